@@ -1,0 +1,116 @@
+//! The typed errors of the operator core.
+//!
+//! Every error names the particle it concerns, the offending value and what to change, so that
+//! a user with a million particles can find the one that failed.
+
+use thiserror::Error;
+
+/// Why a cloud, a neighbour search or an operator could not be built.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum MsphError {
+    /// A coordinate is NaN or infinite.
+    #[error("particle {particle}: coordinate {axis} is {value}, not finite; give every particle finite coordinates")]
+    NonFinitePosition {
+        /// Index of the particle.
+        particle: usize,
+        /// The axis (0 = x, 1 = y, 2 = z).
+        axis: usize,
+        /// The value found.
+        value: f64,
+    },
+    /// A smoothing length is zero, negative or not finite.
+    #[error("particle {particle}: smoothing length h = {value} is not a positive finite number; give every particle h > 0")]
+    BadSmoothingLength {
+        /// Index of the particle.
+        particle: usize,
+        /// The value found.
+        value: f64,
+    },
+    /// A volume m/rho is zero, negative or not finite.
+    #[error("particle {particle}: volume m/rho = {value} is not a positive finite number; give every particle a volume > 0")]
+    BadVolume {
+        /// Index of the particle.
+        particle: usize,
+        /// The value found.
+        value: f64,
+    },
+    /// Two particles sit at the same place (closer than round-off relative to h).
+    #[error("particles {particle} and {other} coincide (distance {distance:e}, h = {h:e}); remove one of them or merge their volumes")]
+    CoincidentParticles {
+        /// Index of the first particle.
+        particle: usize,
+        /// Index of the second particle (for a ghost: its source particle).
+        other: usize,
+        /// Their distance.
+        distance: f64,
+        /// The smoothing length of `particle`.
+        h: f64,
+    },
+    /// Input arrays of different lengths.
+    #[error("{what}: expected {expected} entries, found {found}")]
+    LengthMismatch {
+        /// Which input.
+        what: &'static str,
+        /// The length required.
+        expected: usize,
+        /// The length given.
+        found: usize,
+    },
+    /// Fewer neighbours than the Taylor order needs.
+    #[error("particle {particle}: {neighbours} particles in its support, the order-{order} moment system needs at least {needed}; increase h (the h factor) or lower the order")]
+    TooFewNeighbours {
+        /// Index of the particle.
+        particle: usize,
+        /// Neighbours found (the particle itself included).
+        neighbours: usize,
+        /// The number needed: the size of the moment matrix.
+        needed: usize,
+        /// The Taylor order.
+        order: usize,
+    },
+    /// The moment matrix B of Eq. 2.5 is singular or too ill-conditioned to trust.
+    #[error("particle {particle}: moment matrix of order {order} is ill-conditioned (1-norm condition estimate {condition:.3e} > limit {limit:.1e}, {neighbours} neighbours); increase h, add particles around it, or use IllConditioned::FallBack")]
+    IllConditioned {
+        /// Index of the particle.
+        particle: usize,
+        /// The Taylor order at which it failed.
+        order: usize,
+        /// Neighbours in its support (itself included).
+        neighbours: usize,
+        /// The 1-norm condition estimate (infinite when exactly singular).
+        condition: f64,
+        /// The limit in force.
+        limit: f64,
+    },
+    /// A derivative was asked of a higher degree than the Taylor order gives.
+    #[error("the {requested} needs Taylor order {needed}, but the operators are built at order {order}; raise the order")]
+    OrderTooLow {
+        /// What was asked for.
+        requested: String,
+        /// The order it needs.
+        needed: usize,
+        /// The order in force.
+        order: usize,
+    },
+    /// An axis index not below the dimension.
+    #[error("axis {axis} does not exist in {dim} dimensions")]
+    BadAxis {
+        /// The axis given.
+        axis: usize,
+        /// The dimension.
+        dim: usize,
+    },
+    /// A parameter outside its range.
+    #[error("{name} = {value}: {why}")]
+    BadParameter {
+        /// The parameter.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// What it must satisfy.
+        why: &'static str,
+    },
+}
+
+/// Shorthand for results of the operator core.
+pub type Result<T> = std::result::Result<T, MsphError>;
