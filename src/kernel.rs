@@ -60,8 +60,7 @@ pub trait Kernel: Send + Sync {
 /// `dyn Kernel`): `W`, `W_{,alpha}` and `W_{,alpha beta}` of Eq. 2.7.
 pub trait KernelExt: Kernel {
     /// The normalised kernel `W(x, h)` at offset `x` in `D` dimensions.
-    fn value<const D: usize>(&self, x: &[f64; D], h: f64) -> f64
-    {
+    fn value<const D: usize>(&self, x: &[f64; D], h: f64) -> f64 {
         let q = norm(x) / h;
         if q > self.support() {
             return 0.0;
@@ -70,8 +69,7 @@ pub trait KernelExt: Kernel {
     }
 
     /// The gradient `dW/dx_a = sigma_d / h^(d+2) * (w'(q)/q) x_a`, zero at `x = 0`.
-    fn gradient<const D: usize>(&self, x: &[f64; D], h: f64) -> [f64; D]
-    {
+    fn gradient<const D: usize>(&self, x: &[f64; D], h: f64) -> [f64; D] {
         let q = norm(x) / h;
         if q > self.support() {
             return [0.0; D];
@@ -82,8 +80,7 @@ pub trait KernelExt: Kernel {
 
     /// The Hessian `d^2W/dx_a dx_b = sigma_d / h^(d+2) * [ (w'/q) delta_ab + (w'' - w'/q) n_a n_b ]`
     /// with `n = x / |x|`; at `x = 0` it is `sigma_d / h^(d+2) * w''(0) * I`.
-    fn hessian<const D: usize>(&self, x: &[f64; D], h: f64) -> [[f64; D]; D]
-    {
+    fn hessian<const D: usize>(&self, x: &[f64; D], h: f64) -> [[f64; D]; D] {
         let r = norm(x);
         let q = r / h;
         let mut out = [[0.0; D]; D];
@@ -92,7 +89,11 @@ pub trait KernelExt: Kernel {
         }
         let c = self.sigma(D) / h.powi(D as i32 + 2);
         let g = self.dw_over_q(q);
-        let t = if r > 0.0 { (self.d2w(q) - g) / (r * r) } else { 0.0 };
+        let t = if r > 0.0 {
+            (self.d2w(q) - g) / (r * r)
+        } else {
+            0.0
+        };
         for a in 0..D {
             for b in 0..D {
                 out[a][b] = c * (if a == b { g } else { 0.0 } + t * x[a] * x[b]);
@@ -409,6 +410,30 @@ pub fn kernel_by_name(name: &str) -> Option<Box<dyn Kernel>> {
         "quartic" => Some(Box::new(QuarticSpline)),
         "cubic" => Some(Box::new(CubicSpline)),
         _ => None,
+    }
+}
+
+impl<K: Kernel + ?Sized> Kernel for Box<K> {
+    fn name(&self) -> &'static str {
+        (**self).name()
+    }
+    fn support(&self) -> f64 {
+        (**self).support()
+    }
+    fn w(&self, q: f64) -> f64 {
+        (**self).w(q)
+    }
+    fn dw(&self, q: f64) -> f64 {
+        (**self).dw(q)
+    }
+    fn d2w(&self, q: f64) -> f64 {
+        (**self).d2w(q)
+    }
+    fn dw_over_q(&self, q: f64) -> f64 {
+        (**self).dw_over_q(q)
+    }
+    fn sigma(&self, dim: usize) -> f64 {
+        (**self).sigma(dim)
     }
 }
 

@@ -3,11 +3,39 @@
 //! Meshless differential operators by the modified smoothed-particle hydrodynamics (MSPH)
 //! method of Zhang and Batra, as used by Batra and Zhang (J. Comput. Phys. 201, 2004) for
 //! adiabatic shear bands.
+//!
+//! The pipeline, one module a stage:
+//! 1. [`cloud`]: positions, volumes `m/rho`, smoothing lengths;
+//! 2. [`neighbours`]: k-d tree neighbour lists and mirror (ghost) particles;
+//! 3. [`moments`]: the moment system of Eqs. 2.5-2.10 at Taylor order 0, 1 or 2;
+//! 4. [`operators`]: the requested derivatives as sparse weight matrices ([`sparse`]);
+//! 5. [`kernel`]: the smoothing kernels, pluggable through a trait.
 
 #![warn(missing_docs)]
 
+pub mod cloud;
 pub mod error;
 pub mod kernel;
+pub mod moments;
+pub mod neighbours;
+pub mod operators;
 pub mod sparse;
 
 pub use error::{MsphError, Result};
+
+/// The common imports.
+pub mod prelude {
+    pub use crate::cloud::{
+        lattice, smoothing_lengths_1d, smoothing_lengths_knn, volumes_1d, Cloud,
+    };
+    pub use crate::error::{MsphError, Result};
+    pub use crate::kernel::{
+        kernel_by_name, CubicSpline, GaussianPolynomial, Kernel, KernelExt, QuarticSpline,
+        TruncatedExponential,
+    };
+    pub use crate::neighbours::{MirrorPlane, PairSmoothing, Parity};
+    pub use crate::operators::{
+        Derivative, IllConditioned, Operator, OperatorBuilder, Operators, ParticleReport,
+    };
+    pub use crate::sparse::{CsrMatrix, SparsityPattern};
+}

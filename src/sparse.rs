@@ -21,7 +21,12 @@ impl SparsityPattern {
     /// Builds a pattern from its parts, checking that `row_ptr` is monotone with
     /// `row_ptr[nrows] == col_idx.len()`, and that each row's columns are sorted, unique and
     /// less than `ncols`. Returns `None` if any of these fails.
-    pub fn new(nrows: usize, ncols: usize, row_ptr: Vec<usize>, col_idx: Vec<usize>) -> Option<Self> {
+    pub fn new(
+        nrows: usize,
+        ncols: usize,
+        row_ptr: Vec<usize>,
+        col_idx: Vec<usize>,
+    ) -> Option<Self> {
         if row_ptr.len() != nrows + 1 || row_ptr[0] != 0 || row_ptr[nrows] != col_idx.len() {
             return None;
         }
@@ -35,7 +40,12 @@ impl SparsityPattern {
                 return None;
             }
         }
-        Some(Self { nrows, ncols, row_ptr, col_idx })
+        Some(Self {
+            nrows,
+            ncols,
+            row_ptr,
+            col_idx,
+        })
     }
 
     /// Builds a pattern from unsorted rows that may repeat columns (sorted and deduplicated here).
@@ -55,12 +65,22 @@ impl SparsityPattern {
     pub fn dense(n: usize) -> Self {
         let row_ptr = (0..=n).map(|i| i * n).collect();
         let col_idx = (0..n * n).map(|k| k % n).collect();
-        Self { nrows: n, ncols: n, row_ptr, col_idx }
+        Self {
+            nrows: n,
+            ncols: n,
+            row_ptr,
+            col_idx,
+        }
     }
 
     /// The pattern of the `n x n` identity (diagonal).
     pub fn identity(n: usize) -> Self {
-        Self { nrows: n, ncols: n, row_ptr: (0..=n).collect(), col_idx: (0..n).collect() }
+        Self {
+            nrows: n,
+            ncols: n,
+            row_ptr: (0..=n).collect(),
+            col_idx: (0..n).collect(),
+        }
     }
 
     /// Number of rows.
@@ -96,7 +116,10 @@ impl SparsityPattern {
     /// Position of entry `(i, j)` in the value array, if it is stored.
     pub fn find(&self, i: usize, j: usize) -> Option<usize> {
         let r = self.row_range(i);
-        self.col_idx[r.clone()].binary_search(&j).ok().map(|k| r.start + k)
+        self.col_idx[r.clone()]
+            .binary_search(&j)
+            .ok()
+            .map(|k| r.start + k)
     }
 
     /// The union of two patterns of the same shape.
@@ -104,7 +127,11 @@ impl SparsityPattern {
     /// # Panics
     /// If the shapes differ (a programming error, not a data error).
     pub fn union(&self, other: &Self) -> Self {
-        assert_eq!((self.nrows, self.ncols), (other.nrows, other.ncols), "pattern shapes differ");
+        assert_eq!(
+            (self.nrows, self.ncols),
+            (other.nrows, other.ncols),
+            "pattern shapes differ"
+        );
         let mut row_ptr = Vec::with_capacity(self.nrows + 1);
         row_ptr.push(0);
         let mut col_idx = Vec::with_capacity(self.nnz().max(other.nnz()));
@@ -140,15 +167,27 @@ impl SparsityPattern {
             }
             row_ptr.push(col_idx.len());
         }
-        Self { nrows: self.nrows, ncols: self.ncols, row_ptr, col_idx }
+        Self {
+            nrows: self.nrows,
+            ncols: self.ncols,
+            row_ptr,
+            col_idx,
+        }
     }
 
     /// The pattern of a block matrix whose block `(r, c)` has pattern `blocks[r][c]` (or is zero
     /// where `None`). Every block of block-row `r` must have the same number of rows, and of
     /// block-column `c` the same number of columns; `block_rows` and `block_cols` give them.
-    pub fn block(block_rows: &[usize], block_cols: &[usize], blocks: &[Vec<Option<&SparsityPattern>>]) -> Option<Self> {
+    pub fn block(
+        block_rows: &[usize],
+        block_cols: &[usize],
+        blocks: &[Vec<Option<&SparsityPattern>>],
+    ) -> Option<Self> {
         let ncols: usize = block_cols.iter().sum();
-        let col_off: Vec<usize> = block_cols.iter().scan(0, |s, &n| Some(std::mem::replace(s, *s + n))).collect();
+        let col_off: Vec<usize> = block_cols
+            .iter()
+            .scan(0, |s, &n| Some(std::mem::replace(s, *s + n)))
+            .collect();
         let mut rows = Vec::new();
         for (r, &nr) in block_rows.iter().enumerate() {
             for i in 0..nr {
@@ -169,7 +208,13 @@ impl SparsityPattern {
 
     /// The symbolic structure as `faer` wants it, for sparse LU of a matrix with this pattern.
     pub fn to_faer(&self) -> SymbolicSparseRowMat<usize> {
-        SymbolicSparseRowMat::new_checked(self.nrows, self.ncols, self.row_ptr.clone(), None, self.col_idx.clone())
+        SymbolicSparseRowMat::new_checked(
+            self.nrows,
+            self.ncols,
+            self.row_ptr.clone(),
+            None,
+            self.col_idx.clone(),
+        )
     }
 }
 
@@ -233,7 +278,11 @@ impl CsrMatrix {
         let p = &*self.pattern;
         for (i, yi) in y.iter_mut().enumerate() {
             let r = p.row_ptr[i]..p.row_ptr[i + 1];
-            *yi = p.col_idx[r.clone()].iter().zip(&self.values[r]).map(|(&j, &w)| w * x[j]).sum();
+            *yi = p.col_idx[r.clone()]
+                .iter()
+                .zip(&self.values[r])
+                .map(|(&j, &w)| w * x[j])
+                .sum();
         }
     }
 
@@ -289,14 +338,20 @@ mod tests {
     fn block_pattern() {
         let i2 = SparsityPattern::identity(2);
         let d2 = SparsityPattern::dense(2);
-        let p = SparsityPattern::block(&[2, 2], &[2, 2], &[vec![Some(&i2), Some(&d2)], vec![None, Some(&i2)]]).unwrap();
+        let p = SparsityPattern::block(
+            &[2, 2],
+            &[2, 2],
+            &[vec![Some(&i2), Some(&d2)], vec![None, Some(&i2)]],
+        )
+        .unwrap();
         assert_eq!(p.row(0), &[0, 2, 3]);
         assert_eq!(p.row(3), &[3]);
     }
 
     #[test]
     fn matvec() {
-        let p = std::sync::Arc::new(SparsityPattern::from_rows(3, vec![vec![0, 1], vec![2]]).unwrap());
+        let p =
+            std::sync::Arc::new(SparsityPattern::from_rows(3, vec![vec![0, 1], vec![2]]).unwrap());
         let a = CsrMatrix::new(p, vec![1.0, 2.0, 3.0]);
         assert_eq!(a.mul_vec(&[1.0, 1.0, 2.0]), vec![3.0, 6.0]);
     }

@@ -1,0 +1,338 @@
+//! The MSPH moment system of Eqs. 2.5-2.10, one particle at a time.
+//!
+//! For particle `i`, the Taylor expansion of order `p` (Eq. 2.1) multiplied by the kernel and its
+//! derivatives up to order `p` (Eqs. 2.2-2.4) and summed over the neighbours `j` gives the square
+//! system `B F = T` (Eq. 2.5) with
+//!
+//! `B_{alpha beta} = sum_j Phi_alpha(j) Theta_beta(j) V_j`, `T_alpha = sum_j f_j Phi_alpha(j) V_j`,
+//!
+//! `Phi_alpha = d^alpha W_ij` (Eq. 2.7) and `Theta_beta = (x_j - x_i)^beta / beta!` (Eq. 2.8), over
+//! the multi-indices `|alpha|, |beta| <= p`: `n = 1, 1 + D, (D + 1)(D + 2) / 2` unknowns
+//! (order 0 is the Shepard-normalised SPH value, order 1 CSPM, order 2 MSPH; in 3D at order 2
+//! the ten unknowns of Eq. 2.9).
+//!
+//! Since `F = B^{-1} T` is linear in the `f_j`, every requested derivative `c . F` (a row of the
+//! Hessian, the Laplacian, ...) is a weighted sum `sum_j w_j f_j` with
+//! `w_j = (B^{-T} c) . Phi(j) V_j`: one LU factorisation of `B` per particle and one
+//! transposed solve per requested output.
+//!
+//! The system is assembled in local coordinates scaled by the particle's smoothing length,
+//! `xi = (x_j - x_i) / h_i`, with volumes `V_j / h_i^D` and the kernel `h_i^D W`; its rows are
+//! then equilibrated (each divided by its largest entry). Both are exact similarity-free
+//! rescalings of Eq. 2.5 (row scalings leave `F` unchanged, the column scaling multiplies
+//! `F_beta` by `h_i^{|beta|}`), so the condition number, and the nondimensional weights
+//! `h_i^{|beta|} w_j`, do not depend on the length scale or the origin.
+
+use crate::kernel::Kernel;
+
+/// The largest system size: 3D, order 2.
+pub(crate) const NMAX: usize = 10;
+
+/// The multi-indices `|alpha| <= order` in `D` dimensions, ordered by degree as in Eq. 2.7:
+/// `1; x, y, z; xx, yy, zz, xy, yz, xz` (in 2D `1; x, y; xx, yy, xy`).
+pub fn multi_indices(dim: usize, order: usize) -> Vec<[u8; 3]> {
+    let mut out = vec![[0, 0, 0]];
+    if order >= 1 {
+        for a in 0..dim {
+            let mut m = [0; 3];
+            m[a] = 1;
+            out.push(m);
+        }
+    }
+    if order >= 2 {
+        for a in 0..dim {
+            let mut m = [0; 3];
+            m[a] = 2;
+            out.push(m);
+        }
+        for &(a, b) in &[(0usize, 1usize), (1, 2), (0, 2)] {
+            if b < dim {
+                let mut m = [0; 3];
+                m[a] = 1;
+                m[b] = 1;
+                out.push(m);
+            }
+        }
+    }
+    out
+}
+
+/// Number of unknowns of the order-`order` system in `dim` dimensions.
+pub fn system_size(dim: usize, order: usize) -> usize {
+    match order {
+        0 => 1,
+        1 => 1 + dim,
+        _ => (dim + 1) * (dim + 2) / 2,
+    }
+}
+
+/// `Phi_alpha(j)` for all `alpha` of the basis, for the scaled offset `xi` and `lambda = h_i / h_ij`:
+/// the derivatives of `lambda^D w(lambda |xi|)` with respect to `xi` (see [`Kernel`]).
+#[inline]
+pub(crate) fn kernel_row<K: Kernel + ?Sized, const D: usize>(
+    kernel: &K,
+    xi: &[f64; D],
+    lambda: f64,
+    order: usize,
+    out: &mut [f64; NMAX],
+) {
+    let rho2: f64 = xi.iter().map(|v| v * v).sum();
+    let rho = rho2.sqrt();
+    let q = lambda * rho;
+    let scale = lambda.powi(D as i32);
+    out[0] = scale * kernel.w(q);
+    if order == 0 {
+        return;
+    }
+    let g = kernel.dw_over_q(q);
+    let l2 = lambda * lambda;
+    for a in 0..D {
+        out[1 + a] = scale * l2 * g * xi[a];
+    }
+    if order == 1 {
+        return;
+    }
+    let t = if rho2 > 0.0 {
+        (kernel.d2w(q) - g) / rho2
+    } else {
+        0.0
+    };
+    let c = scale * l2;
+    let mut k = 1 + D;
+    for a in 0..D {
+        out[k] = c * (g + t * xi[a] * xi[a]);
+        k += 1;
+    }
+    for &(a, b) in &[(0usize, 1usize), (1, 2), (0, 2)] {
+        if b < D {
+            out[k] = c * t * xi[a] * xi[b];
+            k += 1;
+        }
+    }
+}
+
+/// `Theta_beta(j) = xi^beta / beta!` for the basis of [`multi_indices`].
+#[inline]
+pub(crate) fn taylor_row<const D: usize>(xi: &[f64; D], order: usize, out: &mut [f64; NMAX]) {
+    out[0] = 1.0;
+    if order == 0 {
+        return;
+    }
+    out[1..(D + 1)].copy_from_slice(&xi[..D]);
+    if order == 1 {
+        return;
+    }
+    let mut k = 1 + D;
+    for a in 0..D {
+        out[k] = 0.5 * xi[a] * xi[a];
+        k += 1;
+    }
+    for &(a, b) in &[(0usize, 1usize), (1, 2), (0, 2)] {
+        if b < D {
+            out[k] = xi[a] * xi[b];
+            k += 1;
+        }
+    }
+}
+
+/// LU factorisation with partial pivoting of an `n x n` matrix (`n <= NMAX`), row-major, in place.
+#[derive(Clone, Debug)]
+pub(crate) struct SmallLu {
+    n: usize,
+    a: [f64; NMAX * NMAX],
+    piv: [usize; NMAX],
+}
+
+impl SmallLu {
+    /// Factorises the leading `n x n` block of `b` (row stride `NMAX`). `None` if a pivot is zero
+    /// or not finite.
+    pub(crate) fn new(b: &[f64; NMAX * NMAX], n: usize) -> Option<Self> {
+        let mut a = *b;
+        let mut piv = [0; NMAX];
+        for k in 0..n {
+            let mut p = k;
+            let mut best = a[k * NMAX + k].abs();
+            for r in k + 1..n {
+                let v = a[r * NMAX + k].abs();
+                if v > best {
+                    best = v;
+                    p = r;
+                }
+            }
+            if best == 0.0 || !best.is_finite() {
+                return None;
+            }
+            piv[k] = p;
+            if p != k {
+                for c in 0..n {
+                    a.swap(k * NMAX + c, p * NMAX + c);
+                }
+            }
+            let inv = 1.0 / a[k * NMAX + k];
+            for r in k + 1..n {
+                let l = a[r * NMAX + k] * inv;
+                a[r * NMAX + k] = l;
+                if l != 0.0 {
+                    for c in k + 1..n {
+                        a[r * NMAX + c] -= l * a[k * NMAX + c];
+                    }
+                }
+            }
+        }
+        Some(Self { n, a, piv })
+    }
+
+    /// Solves `B x = b` in place.
+    pub(crate) fn solve(&self, x: &mut [f64]) {
+        let (n, a) = (self.n, &self.a);
+        for k in 0..n {
+            x.swap(k, self.piv[k]);
+        }
+        for r in 1..n {
+            let s: f64 = (0..r).map(|c| a[r * NMAX + c] * x[c]).sum();
+            x[r] -= s;
+        }
+        for r in (0..n).rev() {
+            let s: f64 = (r + 1..n).map(|c| a[r * NMAX + c] * x[c]).sum();
+            x[r] = (x[r] - s) / a[r * NMAX + r];
+        }
+    }
+
+    /// Solves `B^T x = b` in place.
+    pub(crate) fn solve_transposed(&self, x: &mut [f64]) {
+        let (n, a) = (self.n, &self.a);
+        // U^T y = b.
+        for r in 0..n {
+            let s: f64 = (0..r).map(|c| a[c * NMAX + r] * x[c]).sum();
+            x[r] = (x[r] - s) / a[r * NMAX + r];
+        }
+        // L^T w = y.
+        for r in (0..n).rev() {
+            let s: f64 = (r + 1..n).map(|c| a[c * NMAX + r] * x[c]).sum();
+            x[r] -= s;
+        }
+        for k in (0..n).rev() {
+            x.swap(k, self.piv[k]);
+        }
+    }
+
+    /// Hager's estimate of `||B^{-1}||_1` (as in LAPACK `dlacon`; Higham, Accuracy and Stability of Numerical Algorithms, Sec. 15.3), a lower
+    /// bound that is almost always within a factor 3 of the truth.
+    pub(crate) fn inverse_norm1_estimate(&self) -> f64 {
+        let n = self.n;
+        let mut x = [1.0 / n as f64; NMAX];
+        let mut est = 0.0;
+        for iter in 0..5 {
+            let mut y = x;
+            self.solve(&mut y[..n]);
+            let e: f64 = y[..n].iter().map(|v| v.abs()).sum();
+            if iter > 0 && e <= est {
+                break;
+            }
+            est = e;
+            let mut z = [0.0; NMAX];
+            for k in 0..n {
+                z[k] = if y[k] >= 0.0 { 1.0 } else { -1.0 };
+            }
+            self.solve_transposed(&mut z[..n]);
+            let (mut j, mut zmax) = (0, 0.0);
+            for (k, v) in z[..n].iter().enumerate() {
+                if v.abs() > zmax {
+                    zmax = v.abs();
+                    j = k;
+                }
+            }
+            let ztx: f64 = (0..n).map(|k| z[k] * x[k]).sum();
+            if iter > 0 && zmax <= ztx {
+                break;
+            }
+            x = [0.0; NMAX];
+            x[j] = 1.0;
+        }
+        // Higham's safeguard: the alternating vector.
+        let mut b = [0.0; NMAX];
+        for (k, bk) in b[..n].iter_mut().enumerate() {
+            let s = if k % 2 == 0 { 1.0 } else { -1.0 };
+            *bk = s * (1.0 + k as f64 / (n as f64 - 1.0).max(1.0));
+        }
+        self.solve(&mut b[..n]);
+        let alt = 2.0 * b[..n].iter().map(|v| v.abs()).sum::<f64>() / (3.0 * n as f64);
+        est.max(alt)
+    }
+}
+
+/// The 1-norm of the leading `n x n` block.
+pub(crate) fn norm1(b: &[f64; NMAX * NMAX], n: usize) -> f64 {
+    (0..n)
+        .map(|c| (0..n).map(|r| b[r * NMAX + c].abs()).sum::<f64>())
+        .fold(0.0, f64::max)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn mat(n: usize, f: impl Fn(usize, usize) -> f64) -> [f64; NMAX * NMAX] {
+        let mut a = [0.0; NMAX * NMAX];
+        for r in 0..n {
+            for c in 0..n {
+                a[r * NMAX + c] = f(r, c);
+            }
+        }
+        a
+    }
+
+    #[test]
+    fn lu_solves_both_ways() {
+        let n = 5;
+        let a = mat(n, |r, c| {
+            if r == c {
+                0.1
+            } else {
+                1.0 / (1.0 + r as f64 + 2.0 * c as f64)
+            }
+        });
+        let lu = SmallLu::new(&a, n).unwrap();
+        let x0 = [1.0, -2.0, 3.0, 0.5, -1.5];
+        for transposed in [false, true] {
+            let mut b = [0.0; 5];
+            for r in 0..n {
+                b[r] = (0..n).map(|c| if transposed { a[c * NMAX + r] } else { a[r * NMAX + c] } * x0[c]).sum();
+            }
+            if transposed {
+                lu.solve_transposed(&mut b);
+            } else {
+                lu.solve(&mut b);
+            }
+            for k in 0..n {
+                // Round-off: condition (~1e2) times machine epsilon, with margin.
+                assert!((b[k] - x0[k]).abs() < 1e-12, "{transposed} {k} {}", b[k]);
+            }
+        }
+    }
+
+    #[test]
+    fn condition_estimate_of_hilbert() {
+        // 1-norm condition of the 6x6 Hilbert matrix is 2.907e7.
+        let n = 6;
+        let a = mat(n, |r, c| 1.0 / (r + c + 1) as f64);
+        let lu = SmallLu::new(&a, n).unwrap();
+        let k = norm1(&a, n) * lu.inverse_norm1_estimate();
+        assert!(k > 2.907e7 / 3.0 && k <= 2.907e7 * 1.0001, "{k}");
+    }
+
+    #[test]
+    fn singular_is_none() {
+        let a = mat(3, |r, _| r as f64);
+        assert!(SmallLu::new(&a, 3).is_none());
+    }
+
+    #[test]
+    fn sizes() {
+        for d in 1..=3 {
+            for p in 0..=2 {
+                assert_eq!(multi_indices(d, p).len(), system_size(d, p));
+            }
+        }
+    }
+}

@@ -1,0 +1,297 @@
+//! Neighbour search (k-d tree, `kiddo`) and mirror (ghost) particles.
+//!
+//! Particle `j` is a neighbour of particle `i` when `|x_j - x_i| <= R * h_ij`, with `R` the
+//! kernel's support in units of h and `h_ij` the pair's smoothing length ([`PairSmoothing`]).
+//! The lists are stored in compressed rows: row `i` of a [`SparsityPattern`] holds the
+//! neighbours of real particle `i` (itself included), as indices into the *extended* cloud of
+//! real particles followed by ghosts.
+//!
+//! Ghosts are mirror images of real particles across [`MirrorPlane`]s. Each ghost knows its
+//! source particle and its plane; the operators fold a ghost's weight back onto its source with
+//! the [`Parity`] the field has across that plane, which is how conditions such as the symmetry
+//! of Eq. 3.20 and a held boundary value are imposed without ghost bookkeeping by the user.
+
+use crate::cloud::Cloud;
+use crate::error::{MsphError, Result};
+use crate::sparse::SparsityPattern;
+use kiddo::{ImmutableKdTree, SquaredEuclidean};
+use rayon::prelude::*;
+
+/// A plane `x_axis = position` across which real particles are mirrored into ghosts.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MirrorPlane {
+    /// The axis normal to the plane (0 = x, 1 = y, 2 = z).
+    pub axis: usize,
+    /// The plane's coordinate on that axis.
+    pub position: f64,
+}
+
+impl MirrorPlane {
+    /// The plane `x_axis = position`.
+    pub fn new(axis: usize, position: f64) -> Self {
+        Self { axis, position }
+    }
+    fn reflect<const D: usize>(&self, p: &[f64; D]) -> [f64; D] {
+        let mut q = *p;
+        q[self.axis] = 2.0 * self.position - p[self.axis];
+        q
+    }
+}
+
+/// How a field behaves across a mirror plane: its value at a ghost in terms of the value at the
+/// ghost's source particle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Parity {
+    /// `f(ghost) = f(source)`: symmetric, zero normal derivative at the plane.
+    Even,
+    /// `f(ghost) = -f(source)`: antisymmetric, zero at the plane.
+    Odd,
+    /// `f(ghost) = 2 b - f(source)`: antisymmetric about the value `b` it is held at on the plane.
+    OddAbout(f64),
+}
+
+/// The mirror image of a real particle.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Ghost {
+    /// The real particle it mirrors.
+    pub source: usize,
+    /// The index of its plane in the list given to [`ExtendedCloud::new`].
+    pub plane: usize,
+}
+
+/// How the smoothing length of a pair `(i, j)` is taken.
+///
+/// With `Gather` particle `i` sees its neighbours through its own kernel; `Scatter` uses each
+/// neighbour's kernel; `Mean` the arithmetic mean. On uniform clouds they coincide. On strongly
+/// graded clouds the choice changes the semi-discrete operators and their spectra.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PairSmoothing {
+    /// `h_ij = h_i` (the paper's reading: W(x_i - xi_j, h) with the particle's own h).
+    #[default]
+    Gather,
+    /// `h_ij = h_j`.
+    Scatter,
+    /// `h_ij = (h_i + h_j) / 2`.
+    Mean,
+}
+
+impl PairSmoothing {
+    /// `h_ij` from `h_i` and `h_j`.
+    #[inline]
+    pub fn pair(self, hi: f64, hj: f64) -> f64 {
+        match self {
+            Self::Gather => hi,
+            Self::Scatter => hj,
+            Self::Mean => 0.5 * (hi + hj),
+        }
+    }
+}
+
+/// Real particles followed by their ghosts across the given planes.
+#[derive(Clone, Debug)]
+pub struct ExtendedCloud<const D: usize> {
+    n_real: usize,
+    positions: Vec<[f64; D]>,
+    volumes: Vec<f64>,
+    h: Vec<f64>,
+    ghosts: Vec<Ghost>,
+    planes: Vec<MirrorPlane>,
+}
+
+impl<const D: usize> ExtendedCloud<D> {
+    /// Mirrors every real particle within `reach` of a plane (and not on it) across it. A reach of
+    /// `support * h_max` gives every real particle all the ghosts that can fall in its support.
+    /// Only single reflections are made: a corner where two planes meet gets no doubly
+    /// reflected ghosts.
+    ///
+    /// # Errors
+    /// [`MsphError::BadAxis`] for a plane axis `>= D`, [`MsphError::BadParameter`] for a
+    /// non-finite plane position.
+    pub fn new(cloud: &Cloud<D>, planes: &[MirrorPlane], reach: f64) -> Result<Self> {
+        let n = cloud.len();
+        let mut positions = cloud.positions().to_vec();
+        let mut volumes = cloud.volumes().to_vec();
+        let mut h = cloud.smoothing_lengths().to_vec();
+        let mut ghosts = Vec::new();
+        for (k, plane) in planes.iter().enumerate() {
+            if plane.axis >= D {
+                return Err(MsphError::BadAxis {
+                    axis: plane.axis,
+                    dim: D,
+                });
+            }
+            if !plane.position.is_finite() {
+                return Err(MsphError::BadParameter {
+                    name: "mirror plane position",
+                    value: plane.position,
+                    why: "must be finite",
+                });
+            }
+            for j in 0..n {
+                let p = &cloud.positions()[j];
+                let d = (p[plane.axis] - plane.position).abs();
+                let hj = cloud.smoothing_lengths()[j];
+                if d <= 1e-12 * hj || d > reach {
+                    continue;
+                }
+                positions.push(plane.reflect(p));
+                volumes.push(cloud.volumes()[j]);
+                h.push(hj);
+                ghosts.push(Ghost {
+                    source: j,
+                    plane: k,
+                });
+            }
+        }
+        Ok(Self {
+            n_real: n,
+            positions,
+            volumes,
+            h,
+            ghosts,
+            planes: planes.to_vec(),
+        })
+    }
+
+    /// Number of real particles (the first `n_real()` entries).
+    pub fn n_real(&self) -> usize {
+        self.n_real
+    }
+    /// Number of real particles and ghosts.
+    pub fn len(&self) -> usize {
+        self.positions.len()
+    }
+    /// Whether there are no particles.
+    pub fn is_empty(&self) -> bool {
+        self.positions.is_empty()
+    }
+    /// Positions, real then ghosts.
+    pub fn positions(&self) -> &[[f64; D]] {
+        &self.positions
+    }
+    /// Volumes, real then ghosts.
+    pub fn volumes(&self) -> &[f64] {
+        &self.volumes
+    }
+    /// Smoothing lengths, real then ghosts.
+    pub fn smoothing_lengths(&self) -> &[f64] {
+        &self.h
+    }
+    /// The ghosts; ghost `g` is particle `n_real() + g` of the extended cloud.
+    pub fn ghosts(&self) -> &[Ghost] {
+        &self.ghosts
+    }
+    /// The mirror planes.
+    pub fn planes(&self) -> &[MirrorPlane] {
+        &self.planes
+    }
+}
+
+/// Neighbour lists of the real particles over the extended cloud.
+///
+/// # Errors
+/// [`MsphError::CoincidentParticles`] when a neighbour lies within `1e-14 h_i` of particle `i`.
+pub fn find_neighbours<const D: usize>(
+    cloud: &ExtendedCloud<D>,
+    support: f64,
+    pair: PairSmoothing,
+) -> Result<SparsityPattern> {
+    let tree: ImmutableKdTree<f64, D> = ImmutableKdTree::new_from_slice(cloud.positions())
+        .map_err(|_| MsphError::LengthMismatch {
+            what: "particles (at most u32::MAX)",
+            expected: u32::MAX as usize,
+            found: cloud.len(),
+        })?;
+    let h = cloud.smoothing_lengths();
+    let h_max = h.iter().copied().fold(0.0, f64::max);
+    let rows: Result<Vec<Vec<usize>>> = (0..cloud.n_real())
+        .into_par_iter()
+        .map(|i| {
+            let xi = &cloud.positions()[i];
+            let hi = h[i];
+            let r = support
+                * if pair == PairSmoothing::Gather {
+                    hi
+                } else {
+                    hi.max(h_max)
+                };
+            let found = tree
+                .query(xi)
+                .within::<SquaredEuclidean<f64>>(r * r)
+                .unsorted()
+                .execute();
+            let mut row = Vec::with_capacity(found.len());
+            for item in found {
+                let j = item.item as usize;
+                let d = item.distance.sqrt();
+                if j != i && d <= 1e-14 * hi {
+                    return Err(coincident(cloud, i, j, d, hi));
+                }
+                if d <= support * pair.pair(hi, h[j]) {
+                    row.push(j);
+                }
+            }
+            row.sort_unstable();
+            Ok(row)
+        })
+        .collect();
+    Ok(SparsityPattern::from_rows(cloud.len(), rows?).expect("neighbour indices are in range"))
+}
+
+fn coincident<const D: usize>(
+    cloud: &ExtendedCloud<D>,
+    i: usize,
+    j: usize,
+    d: f64,
+    h: f64,
+) -> MsphError {
+    let other = if j < cloud.n_real() {
+        j
+    } else {
+        cloud.ghosts()[j - cloud.n_real()].source
+    };
+    MsphError::CoincidentParticles {
+        particle: i,
+        other,
+        distance: d,
+        h,
+    }
+}
+
+/// The same lists by an all-pairs search, `O(n^2)`: the reference for tests.
+pub fn find_neighbours_brute_force<const D: usize>(
+    cloud: &ExtendedCloud<D>,
+    support: f64,
+    pair: PairSmoothing,
+) -> SparsityPattern {
+    let h = cloud.smoothing_lengths();
+    let rows = (0..cloud.n_real()).map(|i| {
+        let xi = cloud.positions()[i];
+        (0..cloud.len())
+            .filter(|&j| {
+                let xj = cloud.positions()[j];
+                let d2: f64 = (0..D).map(|a| (xj[a] - xi[a]).powi(2)).sum();
+                let r = support * pair.pair(h[i], h[j]);
+                d2 <= r * r
+            })
+            .collect::<Vec<_>>()
+    });
+    SparsityPattern::from_rows(cloud.len(), rows).expect("indices are in range")
+}
+
+/// The distance from each point to its `k`-th nearest *other* point.
+pub(crate) fn kth_nearest_distance<const D: usize>(positions: &[[f64; D]], k: usize) -> Vec<f64> {
+    let tree: ImmutableKdTree<f64, D> =
+        ImmutableKdTree::new_from_slice(positions).expect("fewer than u32::MAX points");
+    let kk = std::num::NonZero::new(k + 1).expect("k + 1 > 0");
+    positions
+        .par_iter()
+        .map(|p| {
+            let found = tree
+                .query(p)
+                .nearest_n::<SquaredEuclidean<f64>>(kk)
+                .execute();
+            found.last().map_or(0.0, |r| r.distance.sqrt())
+        })
+        .collect()
+}
