@@ -228,7 +228,7 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
                 why: "the Taylor order must be 0, 1 or 2",
             });
         }
-        if !(self.condition_limit > 1.0) {
+        if self.condition_limit.is_nan() || self.condition_limit <= 1.0 {
             return Err(MsphError::BadParameter {
                 name: "condition limit",
                 value: self.condition_limit,
