@@ -8,6 +8,7 @@
 
 pub mod error;
 pub mod kernel;
+pub mod ode;
 pub mod sparse;
 
 pub use error::{MsphError, Result};

@@ -1,0 +1,49 @@
+//! Work-precision table of the BDF integrator on the stiff test set: correct digits (scd and
+//! mescd) against steps, right-hand-side calls and wall time for `rtol = 1e-4 ... 1e-10`.
+//!
+//! `cargo run --release --example stiff_work_precision`
+
+use msph::ode::test_problems::StiffProblem;
+use msph::ode::{Advance, Bdf, BdfOptions, Tolerance};
+use std::time::Instant;
+
+fn main() {
+    println!(
+        "{:<6} {:>6} {:>6} {:>6} {:>7} {:>5} {:>7} {:>5} {:>5} {:>9}",
+        "prob", "rtol", "scd", "mescd", "steps", "rej", "rhs", "jac", "lu", "wall_ms"
+    );
+    for p in StiffProblem::ALL {
+        for k in 4..=10 {
+            let rtol = 10f64.powi(-k);
+            let stald = std::env::var("STALD").map_or(true, |v| v != "0");
+            let opts = BdfOptions {
+                rtol,
+                atol: Tolerance::Scalar(p.atol(rtol)),
+                stability_limit_detection: stald,
+                ..Default::default()
+            };
+            let t0 = Instant::now();
+            let mut bdf = Bdf::new(p.system(), 0.0, &p.y0(), opts).expect("valid options");
+            let res = bdf.advance_to(p.t_end());
+            let wall = t0.elapsed().as_secs_f64() * 1e3;
+            let s = bdf.stats();
+            match res {
+                Ok(Advance::Reached { y, .. }) => println!(
+                    "{:<6} {:>6.0e} {:>6.2} {:>6.2} {:>7} {:>5} {:>7} {:>5} {:>5} {:>9.2}",
+                    p.name(),
+                    rtol,
+                    p.scd(&y),
+                    p.mescd(&y, rtol),
+                    s.steps,
+                    s.rejected_steps,
+                    s.rhs_calls,
+                    s.jac_evals,
+                    s.factorizations,
+                    wall
+                ),
+                Ok(other) => println!("{:<6} {:>6.0e} unexpected {other:?}", p.name(), rtol),
+                Err(e) => println!("{:<6} {:>6.0e} failed: {e}", p.name(), rtol),
+            }
+        }
+    }
+}

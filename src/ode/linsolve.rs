@@ -1,0 +1,524 @@
+//! Linear solvers for the Newton iteration matrix `M = I - γ J`.
+//!
+//! * [`DenseLu`]: LU with partial pivoting on a row-major array (Golub and Van Loan, Alg. 3.4.1).
+//! * [`BandedLu`]: LU with partial pivoting in LAPACK band storage: `kl` sub-diagonals, `ku`
+//!   super-diagonals and `kl` extra super-diagonals for the fill from row interchanges, column by
+//!   column, as `dgbtf2` / `dgbtrs` do.
+//! * [`SparseLu`]: faer's supernodal/simplicial sparse LU. The symbolic analysis (fill-reducing
+//!   ordering and elimination structure) is done once in [`SparseLu::new`] and reused for every
+//!   numeric refactorisation.
+//!
+//! [`IterationMatrix`] chooses one, assembles `M` from the Jacobian values and solves with it.
+
+use super::LinearSolverKind;
+use crate::sparse::SparsityPattern;
+use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+
+/// Dense LU factorisation with partial pivoting, `P A = L U`, stored in place (row-major).
+#[derive(Clone, Debug)]
+pub struct DenseLu {
+    n: usize,
+    a: Vec<f64>,
+    piv: Vec<usize>,
+}
+
+impl DenseLu {
+    /// Storage for an `n x n` matrix.
+    pub fn new(n: usize) -> Self {
+        Self {
+            n,
+            a: vec![0.0; n * n],
+            piv: vec![0; n],
+        }
+    }
+    /// The matrix to be factorised (row-major), to be filled before [`Self::factor`].
+    pub fn matrix_mut(&mut self) -> &mut [f64] {
+        &mut self.a
+    }
+    /// Factorises the matrix in place. Fails on an exactly zero pivot (returns its column).
+    pub fn factor(&mut self) -> Result<(), usize> {
+        let n = self.n;
+        let a = &mut self.a;
+        for k in 0..n {
+            let mut p = k;
+            let mut amax = a[k * n + k].abs();
+            for i in k + 1..n {
+                let v = a[i * n + k].abs();
+                if v > amax {
+                    amax = v;
+                    p = i;
+                }
+            }
+            self.piv[k] = p;
+            if amax == 0.0 || !amax.is_finite() {
+                return Err(k);
+            }
+            if p != k {
+                for j in 0..n {
+                    a.swap(k * n + j, p * n + j);
+                }
+            }
+            let inv = 1.0 / a[k * n + k];
+            let (top, bottom) = a.split_at_mut((k + 1) * n);
+            let rowk = &top[k * n..(k + 1) * n];
+            for i in 0..n - k - 1 {
+                let row = &mut bottom[i * n..(i + 1) * n];
+                let l = row[k] * inv;
+                row[k] = l;
+                if l != 0.0 {
+                    for j in k + 1..n {
+                        row[j] -= l * rowk[j];
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+    /// Solves `A x = b` in place with the factors.
+    pub fn solve(&self, b: &mut [f64]) {
+        let n = self.n;
+        let a = &self.a;
+        for k in 0..n {
+            b.swap(k, self.piv[k]);
+        }
+        for i in 0..n {
+            let row = &a[i * n..i * n + i];
+            let s: f64 = row.iter().zip(&b[..i]).map(|(l, x)| l * x).sum();
+            b[i] -= s;
+        }
+        for i in (0..n).rev() {
+            let row = &a[i * n..(i + 1) * n];
+            let s: f64 = row[i + 1..]
+                .iter()
+                .zip(&b[i + 1..])
+                .map(|(u, x)| u * x)
+                .sum();
+            b[i] = (b[i] - s) / row[i];
+        }
+    }
+}
+
+/// Banded LU with partial pivoting (LAPACK `dgbtrf` layout): entry `(i, j)` with
+/// `j - ku - kl <= i <= j + kl` is stored at `j * ldab + (kl + ku + i - j)`, `ldab = 2 kl + ku + 1`.
+#[derive(Clone, Debug)]
+pub struct BandedLu {
+    n: usize,
+    kl: usize,
+    ku: usize,
+    ldab: usize,
+    ab: Vec<f64>,
+    piv: Vec<usize>,
+}
+
+impl BandedLu {
+    /// Storage for an `n x n` matrix with `kl` sub- and `ku` super-diagonals.
+    pub fn new(n: usize, kl: usize, ku: usize) -> Self {
+        let ldab = 2 * kl + ku + 1;
+        Self {
+            n,
+            kl,
+            ku,
+            ldab,
+            ab: vec![0.0; ldab * n],
+            piv: vec![0; n],
+        }
+    }
+    /// Lower and upper bandwidths.
+    pub fn bandwidths(&self) -> (usize, usize) {
+        (self.kl, self.ku)
+    }
+    #[inline]
+    fn idx(&self, i: usize, j: usize) -> usize {
+        j * self.ldab + (self.kl + self.ku + i - j)
+    }
+    /// Sets every stored entry to zero.
+    pub fn clear(&mut self) {
+        self.ab.fill(0.0);
+    }
+    /// Adds `v` to entry `(i, j)`, which must lie within the band.
+    #[inline]
+    pub fn add(&mut self, i: usize, j: usize, v: f64) {
+        debug_assert!(i <= j + self.kl && j <= i + self.ku);
+        let k = self.idx(i, j);
+        self.ab[k] += v;
+    }
+    /// Factorises in place. Fails on an exactly zero pivot (returns its column).
+    pub fn factor(&mut self) -> Result<(), usize> {
+        let (n, kl, ku, ldab) = (self.n, self.kl, self.ku, self.ldab);
+        let kv = kl + ku;
+        let mut ju = 0usize;
+        for k in 0..n {
+            let km = kl.min(n - 1 - k);
+            // Column k holds rows k..=k+km at offsets kv..=kv+km.
+            let col = k * ldab + kv;
+            let mut p = 0;
+            let mut amax = self.ab[col].abs();
+            for i in 1..=km {
+                let v = self.ab[col + i].abs();
+                if v > amax {
+                    amax = v;
+                    p = i;
+                }
+            }
+            self.piv[k] = k + p;
+            if amax == 0.0 || !amax.is_finite() {
+                return Err(k);
+            }
+            ju = ju.max((k + ku + p).min(n - 1));
+            if p != 0 {
+                for j in k..=ju {
+                    let a = self.idx(k, j);
+                    let b = self.idx(k + p, j);
+                    self.ab.swap(a, b);
+                }
+            }
+            let inv = 1.0 / self.ab[col];
+            for i in 1..=km {
+                self.ab[col + i] *= inv;
+            }
+            for j in k + 1..=ju {
+                let kj = self.idx(k, j);
+                let akj = self.ab[kj];
+                if akj != 0.0 {
+                    for i in 1..=km {
+                        let l = self.ab[col + i];
+                        self.ab[kj + i] -= l * akj;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+    /// Solves `A x = b` in place with the factors.
+    pub fn solve(&self, b: &mut [f64]) {
+        let (n, kl, ku, ldab) = (self.n, self.kl, self.ku, self.ldab);
+        let kv = kl + ku;
+        for k in 0..n {
+            let p = self.piv[k];
+            if p != k {
+                b.swap(k, p);
+            }
+            let km = kl.min(n - 1 - k);
+            let bk = b[k];
+            if bk != 0.0 {
+                let col = k * ldab + kv;
+                for i in 1..=km {
+                    b[k + i] -= self.ab[col + i] * bk;
+                }
+            }
+        }
+        for k in (0..n).rev() {
+            let col = k * ldab + kv;
+            b[k] /= self.ab[col];
+            let bk = b[k];
+            if bk != 0.0 {
+                let i0 = k.saturating_sub(kv);
+                for i in i0..k {
+                    b[i] -= self.ab[col - (k - i)] * bk;
+                }
+            }
+        }
+    }
+}
+
+/// Sparse LU of a matrix with a fixed pattern: faer's LU with the symbolic analysis done once.
+///
+/// The matrix is handed to faer as the CSC matrix `A^T` (same arrays as the CSR of `A`), and
+/// `A x = b` is solved as the transposed system `(A^T)^T x = b`, so no conversion is needed.
+#[derive(Clone, Debug)]
+pub struct SparseLu {
+    pattern: SparsityPattern,
+    symbolic: SymbolicLu<usize>,
+    lu: Option<Lu<usize, f64>>,
+    values: Vec<f64>,
+}
+
+impl SparseLu {
+    /// The symbolic analysis of a square pattern.
+    pub fn new(pattern: SparsityPattern) -> Result<Self, String> {
+        let n = pattern.nrows();
+        let sym =
+            SymbolicSparseColMatRef::new_checked(n, n, pattern.row_ptr(), None, pattern.col_idx());
+        let symbolic =
+            SymbolicLu::try_new(sym).map_err(|e| format!("sparse LU symbolic analysis: {e:?}"))?;
+        let nnz = pattern.nnz();
+        Ok(Self {
+            pattern,
+            symbolic,
+            lu: None,
+            values: vec![0.0; nnz],
+        })
+    }
+    /// The pattern of the matrix.
+    pub fn pattern(&self) -> &SparsityPattern {
+        &self.pattern
+    }
+    /// The values (CSR order of [`Self::pattern`]), to be filled before [`Self::factor`].
+    pub fn values_mut(&mut self) -> &mut [f64] {
+        &mut self.values
+    }
+    /// Numeric factorisation, reusing the symbolic analysis.
+    pub fn factor(&mut self) -> Result<(), String> {
+        let n = self.pattern.nrows();
+        let sym = SymbolicSparseColMatRef::new_checked(
+            n,
+            n,
+            self.pattern.row_ptr(),
+            None,
+            self.pattern.col_idx(),
+        );
+        let mat = SparseColMatRef::new(sym, &self.values);
+        self.lu = None;
+        let lu = Lu::try_new_with_symbolic(self.symbolic.clone(), mat)
+            .map_err(|e| format!("sparse LU: {e:?}"))?;
+        self.lu = Some(lu);
+        Ok(())
+    }
+    /// Solves `A x = b` in place.
+    pub fn solve(&self, b: &mut [f64]) {
+        use faer::linalg::solvers::Solve;
+        let lu = self.lu.as_ref().expect("factor() before solve()");
+        let n = b.len();
+        let rhs = faer::MatMut::from_column_major_slice_mut(b, n, 1);
+        lu.solve_transpose_in_place(rhs);
+    }
+}
+
+/// Lower and upper bandwidths of a square pattern: `max(i - j)` and `max(j - i)` over its entries.
+pub fn bandwidths(p: &SparsityPattern) -> (usize, usize) {
+    let (mut kl, mut ku) = (0, 0);
+    for i in 0..p.nrows() {
+        for &j in p.row(i) {
+            if i > j {
+                kl = kl.max(i - j);
+            } else {
+                ku = ku.max(j - i);
+            }
+        }
+    }
+    (kl, ku)
+}
+
+#[derive(Clone, Debug)]
+enum Backend {
+    Dense(DenseLu),
+    Banded(BandedLu),
+    Sparse {
+        lu: SparseLu,
+        jac_to_m: Vec<usize>,
+        diag: Vec<usize>,
+    },
+}
+
+/// The Newton iteration matrix `M = I - γ J`: assembly from the Jacobian values and LU.
+#[derive(Clone, Debug)]
+pub struct IterationMatrix {
+    n: usize,
+    pattern: Option<SparsityPattern>,
+    backend: Backend,
+}
+
+impl IterationMatrix {
+    /// Chooses the solver for `kind`. `pattern` is the Jacobian pattern (`None` = dense, values
+    /// row-major `n x n`). `Auto`: dense if `n <= 64` or no pattern; banded if `kl + ku <= 64`;
+    /// sparse otherwise.
+    pub fn new(
+        kind: LinearSolverKind,
+        n: usize,
+        pattern: Option<&SparsityPattern>,
+    ) -> Result<Self, String> {
+        let kind = match (kind, pattern) {
+            (LinearSolverKind::Auto, None) => LinearSolverKind::Dense,
+            (LinearSolverKind::Auto, Some(p)) => {
+                let (kl, ku) = bandwidths(p);
+                if n <= 64 {
+                    LinearSolverKind::Dense
+                } else if kl + ku <= 64 {
+                    LinearSolverKind::Banded
+                } else {
+                    LinearSolverKind::SparseLu
+                }
+            }
+            (k, _) => k,
+        };
+        let backend = match kind {
+            LinearSolverKind::Dense | LinearSolverKind::Auto => Backend::Dense(DenseLu::new(n)),
+            LinearSolverKind::Banded => {
+                let (kl, ku) =
+                    pattern.map_or((n.saturating_sub(1), n.saturating_sub(1)), bandwidths);
+                Backend::Banded(BandedLu::new(n, kl, ku))
+            }
+            LinearSolverKind::SparseLu => {
+                let p = pattern
+                    .cloned()
+                    .unwrap_or_else(|| SparsityPattern::dense(n));
+                let m = p.union(&SparsityPattern::identity(n));
+                let jac_to_m = (0..n)
+                    .flat_map(|i| p.row(i).iter().map(move |&j| (i, j)))
+                    .map(|(i, j)| m.find(i, j).expect("pattern in union"))
+                    .collect();
+                let diag = (0..n)
+                    .map(|i| m.find(i, i).expect("diagonal in union"))
+                    .collect();
+                Backend::Sparse {
+                    lu: SparseLu::new(m)?,
+                    jac_to_m,
+                    diag,
+                }
+            }
+        };
+        Ok(Self {
+            n,
+            pattern: pattern.cloned(),
+            backend,
+        })
+    }
+
+    /// The solver in use.
+    pub fn kind(&self) -> LinearSolverKind {
+        match self.backend {
+            Backend::Dense(_) => LinearSolverKind::Dense,
+            Backend::Banded(_) => LinearSolverKind::Banded,
+            Backend::Sparse { .. } => LinearSolverKind::SparseLu,
+        }
+    }
+
+    /// Assembles `M = I - γ J` from the Jacobian values and factorises it.
+    pub fn factor(&mut self, gamma: f64, jac: &[f64]) -> Result<(), String> {
+        let n = self.n;
+        match &mut self.backend {
+            Backend::Dense(lu) => {
+                let a = lu.matrix_mut();
+                match &self.pattern {
+                    None => {
+                        for (m, j) in a.iter_mut().zip(jac) {
+                            *m = -gamma * j;
+                        }
+                    }
+                    Some(p) => {
+                        a.fill(0.0);
+                        for i in 0..n {
+                            for (k, &j) in p.row_range(i).zip(p.row(i)) {
+                                a[i * n + j] = -gamma * jac[k];
+                            }
+                        }
+                    }
+                }
+                for i in 0..n {
+                    a[i * n + i] += 1.0;
+                }
+                lu.factor()
+                    .map_err(|k| format!("zero pivot in column {k} of the dense iteration matrix"))
+            }
+            Backend::Banded(lu) => {
+                lu.clear();
+                match &self.pattern {
+                    None => {
+                        for i in 0..n {
+                            for j in 0..n {
+                                lu.add(i, j, -gamma * jac[i * n + j]);
+                            }
+                        }
+                    }
+                    Some(p) => {
+                        for i in 0..n {
+                            for (k, &j) in p.row_range(i).zip(p.row(i)) {
+                                lu.add(i, j, -gamma * jac[k]);
+                            }
+                        }
+                    }
+                }
+                for i in 0..n {
+                    lu.add(i, i, 1.0);
+                }
+                lu.factor()
+                    .map_err(|k| format!("zero pivot in column {k} of the banded iteration matrix"))
+            }
+            Backend::Sparse { lu, jac_to_m, diag } => {
+                let v = lu.values_mut();
+                v.fill(0.0);
+                for (&k, &j) in jac_to_m.iter().zip(jac) {
+                    v[k] = -gamma * j;
+                }
+                for &d in diag.iter() {
+                    v[d] += 1.0;
+                }
+                lu.factor()
+            }
+        }
+    }
+
+    /// Solves `M x = b` in place.
+    pub fn solve(&self, b: &mut [f64]) {
+        match &self.backend {
+            Backend::Dense(lu) => lu.solve(b),
+            Backend::Banded(lu) => lu.solve(b),
+            Backend::Sparse { lu, .. } => lu.solve(b),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn test_matrix(n: usize, kl: usize, ku: usize) -> Vec<f64> {
+        let mut a = vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..n {
+                if i <= j + kl && j <= i + ku {
+                    // Weak diagonal, so pivoting is needed.
+                    a[i * n + j] =
+                        ((i * 7 + j * 3) % 11) as f64 - 5.0 + if i == j { 0.1 } else { 0.0 };
+                }
+            }
+        }
+        a
+    }
+
+    fn residual(a: &[f64], x: &[f64], b: &[f64]) -> f64 {
+        let n = b.len();
+        (0..n)
+            .map(|i| ((0..n).map(|j| a[i * n + j] * x[j]).sum::<f64>() - b[i]).abs())
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn dense_banded_sparse_agree() {
+        let (n, kl, ku) = (30, 3, 2);
+        let a = test_matrix(n, kl, ku);
+        let b: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
+        let mut d = DenseLu::new(n);
+        d.matrix_mut().copy_from_slice(&a);
+        d.factor().unwrap();
+        let mut xd = b.clone();
+        d.solve(&mut xd);
+        // Tolerance 1e-10: the matrix has condition number well below 1e4.
+        assert!(residual(&a, &xd, &b) < 1e-10);
+        let mut bl = BandedLu::new(n, kl, ku);
+        for i in 0..n {
+            for j in 0..n {
+                if a[i * n + j] != 0.0 {
+                    bl.add(i, j, a[i * n + j]);
+                }
+            }
+        }
+        bl.factor().unwrap();
+        let mut xb = b.clone();
+        bl.solve(&mut xb);
+        assert!(residual(&a, &xb, &b) < 1e-10);
+        let rows = (0..n).map(|i| (0..n).filter(|&j| a[i * n + j] != 0.0).collect::<Vec<_>>());
+        let p = SparsityPattern::from_rows(n, rows).unwrap();
+        let mut s = SparseLu::new(p.clone()).unwrap();
+        for i in 0..n {
+            for (k, &j) in p.row_range(i).zip(p.row(i)) {
+                s.values_mut()[k] = a[i * n + j];
+            }
+        }
+        s.factor().unwrap();
+        let mut xs = b.clone();
+        s.solve(&mut xs);
+        assert!(residual(&a, &xs, &b) < 1e-10);
+    }
+}
