@@ -222,7 +222,12 @@ fn validate(n: usize, y0: &[f64], opts: &BdfOptions) -> Result<Vec<f64>, OdeErro
             return Err(OdeError::bad(format!("h0 = {h} must be finite and > 0")));
         }
     }
-    if !(opts.h_max > 0.0) || !(opts.h_min >= 0.0) || opts.h_min > opts.h_max {
+    if opts.h_max.is_nan()
+        || opts.h_min.is_nan()
+        || opts.h_max <= 0.0
+        || opts.h_min < 0.0
+        || opts.h_min > opts.h_max
+    {
         return Err(OdeError::bad(format!(
             "need 0 <= h_min <= h_max, 0 < h_max (h_min = {}, h_max = {})",
             opts.h_min, opts.h_max
@@ -250,7 +255,7 @@ impl<S: OdeSystem> Bdf<S> {
             return Err(OdeError::bad("t0 is not finite"));
         }
         if let Some(ts) = options.t_stop {
-            if !(ts >= t0) {
+            if ts.is_nan() || ts < t0 {
                 return Err(OdeError::bad(format!("t_stop = {ts} is before t0 = {t0}")));
             }
         }
@@ -458,7 +463,7 @@ impl<S: OdeSystem> Bdf<S> {
                 h = ts - t0;
             }
         }
-        if !(h > 0.0) {
+        if h.is_nan() || h <= 0.0 {
             return Err(OdeError::bad("zero initial step: t_stop equals t0"));
         }
         for (z, f) in self.zn[1].iter_mut().zip(&f0) {

@@ -57,12 +57,15 @@ pub fn color_columns(pattern: &SparsityPattern) -> (Vec<usize>, usize) {
     (color, ncolors)
 }
 
+/// One colour group: the columns it perturbs, each with its (row, value position) pairs.
+type Group = Vec<(usize, Vec<(usize, usize)>)>;
+
 /// A finite-difference Jacobian evaluator for a fixed pattern (or dense).
 #[derive(Clone, Debug)]
 pub struct FdJacobian {
     n: usize,
     /// For each colour: the columns it perturbs, and for each the (row, value position) pairs.
-    groups: Vec<Vec<(usize, Vec<(usize, usize)>)>>,
+    groups: Vec<Group>,
     ytmp: Vec<f64>,
     ftmp: Vec<f64>,
 }
@@ -82,7 +85,7 @@ impl FdJacobian {
                         cols[j].push((i, k));
                     }
                 }
-                let mut groups: Vec<Vec<(usize, Vec<(usize, usize)>)>> = vec![Vec::new(); nc];
+                let mut groups: Vec<Group> = vec![Vec::new(); nc];
                 for (j, c) in cols.into_iter().enumerate() {
                     groups[color[j]].push((j, c));
                 }

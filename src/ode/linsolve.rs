@@ -109,6 +109,7 @@ pub struct BandedLu {
     ldab: usize,
     ab: Vec<f64>,
     piv: Vec<usize>,
+    dinv: Vec<f64>,
 }
 
 impl BandedLu {
@@ -122,6 +123,7 @@ impl BandedLu {
             ldab,
             ab: vec![0.0; ldab * n],
             piv: vec![0; n],
+            dinv: vec![0.0; n],
         }
     }
     /// Lower and upper bandwidths.
@@ -174,6 +176,7 @@ impl BandedLu {
                 }
             }
             let inv = 1.0 / self.ab[col];
+            self.dinv[k] = inv;
             for i in 1..=km {
                 self.ab[col + i] *= inv;
             }
@@ -201,21 +204,23 @@ impl BandedLu {
             }
             let km = kl.min(n - 1 - k);
             let bk = b[k];
-            if bk != 0.0 {
+            if bk != 0.0 && km > 0 {
                 let col = k * ldab + kv;
-                for i in 1..=km {
-                    b[k + i] -= self.ab[col + i] * bk;
+                let l = &self.ab[col + 1..=col + km];
+                for (x, li) in b[k + 1..=k + km].iter_mut().zip(l) {
+                    *x -= li * bk;
                 }
             }
         }
         for k in (0..n).rev() {
             let col = k * ldab + kv;
-            b[k] /= self.ab[col];
+            b[k] *= self.dinv[k];
             let bk = b[k];
             if bk != 0.0 {
                 let i0 = k.saturating_sub(kv);
-                for i in i0..k {
-                    b[i] -= self.ab[col - (k - i)] * bk;
+                let u = &self.ab[col - (k - i0)..col];
+                for (x, ui) in b[i0..k].iter_mut().zip(u) {
+                    *x -= ui * bk;
                 }
             }
         }
@@ -301,14 +306,19 @@ pub fn bandwidths(p: &SparsityPattern) -> (usize, usize) {
 }
 
 #[derive(Clone, Debug)]
+struct SparseBackend {
+    lu: SparseLu,
+    /// Position in `M`'s values of each Jacobian entry.
+    jac_to_m: Vec<usize>,
+    /// Position in `M`'s values of each diagonal entry.
+    diag: Vec<usize>,
+}
+
+#[derive(Clone, Debug)]
 enum Backend {
     Dense(DenseLu),
     Banded(BandedLu),
-    Sparse {
-        lu: SparseLu,
-        jac_to_m: Vec<usize>,
-        diag: Vec<usize>,
-    },
+    Sparse(Box<SparseBackend>),
 }
 
 /// The Newton iteration matrix `M = I - γ J`: assembly from the Jacobian values and LU.
@@ -361,11 +371,11 @@ impl IterationMatrix {
                 let diag = (0..n)
                     .map(|i| m.find(i, i).expect("diagonal in union"))
                     .collect();
-                Backend::Sparse {
+                Backend::Sparse(Box::new(SparseBackend {
                     lu: SparseLu::new(m)?,
                     jac_to_m,
                     diag,
-                }
+                }))
             }
         };
         Ok(Self {
@@ -380,7 +390,7 @@ impl IterationMatrix {
         match self.backend {
             Backend::Dense(_) => LinearSolverKind::Dense,
             Backend::Banded(_) => LinearSolverKind::Banded,
-            Backend::Sparse { .. } => LinearSolverKind::SparseLu,
+            Backend::Sparse(_) => LinearSolverKind::SparseLu,
         }
     }
 
@@ -435,7 +445,8 @@ impl IterationMatrix {
                 lu.factor()
                     .map_err(|k| format!("zero pivot in column {k} of the banded iteration matrix"))
             }
-            Backend::Sparse { lu, jac_to_m, diag } => {
+            Backend::Sparse(sb) => {
+                let SparseBackend { lu, jac_to_m, diag } = &mut **sb;
                 let v = lu.values_mut();
                 v.fill(0.0);
                 for (&k, &j) in jac_to_m.iter().zip(jac) {
@@ -454,7 +465,7 @@ impl IterationMatrix {
         match &self.backend {
             Backend::Dense(lu) => lu.solve(b),
             Backend::Banded(lu) => lu.solve(b),
-            Backend::Sparse { lu, .. } => lu.solve(b),
+            Backend::Sparse(sb) => sb.lu.solve(b),
         }
     }
 }

@@ -104,7 +104,8 @@ impl StiffProblem {
         }
     }
 
-    /// The reference solution at [`Self::t_end`].
+    /// The reference solution at [`Self::t_end`] (the published digits, verbatim).
+    #[allow(clippy::excessive_precision)]
     pub fn reference(self) -> Vec<f64> {
         match self {
             StiffProblem::Rober => vec![
@@ -469,5 +470,90 @@ impl OdeSystem for Pollu {
                 .collect::<Vec<_>>()
         });
         SparsityPattern::from_rows(20, rows)
+    }
+}
+
+/// The 1D Brusselator reaction-diffusion system (Hairer and Wanner, *Solving ODEs II*,
+/// Sect. IV.1, Eq. 1.6'): on `N` interior points `x_i = i/(N+1)`,
+///
+/// `u_i' = A + u_i^2 v_i - (B+1) u_i + α (N+1)^2 (u_{i-1} - 2 u_i + u_{i+1})`,
+/// `v_i' = B u_i - u_i^2 v_i + α (N+1)^2 (v_{i-1} - 2 v_i + v_{i+1})`,
+///
+/// with Dirichlet ends `u_0 = u_{N+1} = 1`, `v_0 = v_{N+1} = 3`, unknowns interleaved
+/// `(u_1, v_1, u_2, v_2, ...)` so that the Jacobian is banded with `kl = ku = 2`.
+/// Standard data: `α = 1/50`, `A = 1`, `B = 3`, `u(x, 0) = 1 + sin(2πx)`, `v(x, 0) = 3`,
+/// `t ∈ [0, 10]`. No analytic Jacobian: finite differences with 5 colours.
+#[derive(Clone, Copy, Debug)]
+pub struct Brusselator1D {
+    /// Number of interior grid points (`2N` unknowns).
+    pub n: usize,
+    /// Diffusion coefficient α.
+    pub alpha: f64,
+    /// Feed rate A.
+    pub a: f64,
+    /// Rate B.
+    pub b: f64,
+}
+
+impl Brusselator1D {
+    /// The standard problem with `n` interior points.
+    pub fn new(n: usize) -> Self {
+        Self {
+            n,
+            alpha: 1.0 / 50.0,
+            a: 1.0,
+            b: 3.0,
+        }
+    }
+    /// The initial state `u = 1 + sin(2π x_i)`, `v = 3`, interleaved.
+    pub fn initial_state(&self) -> Vec<f64> {
+        let h = 1.0 / (self.n + 1) as f64;
+        (0..self.n)
+            .flat_map(|i| {
+                let x = (i + 1) as f64 * h;
+                [1.0 + (2.0 * std::f64::consts::PI * x).sin(), 3.0]
+            })
+            .collect()
+    }
+}
+
+impl OdeSystem for Brusselator1D {
+    fn len(&self) -> usize {
+        2 * self.n
+    }
+    fn rhs(&mut self, _t: f64, y: &[f64], f: &mut [f64]) -> Result<(), RhsError> {
+        let n = self.n;
+        let c = self.alpha * ((n + 1) * (n + 1)) as f64;
+        for i in 0..n {
+            let (u, v) = (y[2 * i], y[2 * i + 1]);
+            let (ul, vl) = if i > 0 {
+                (y[2 * i - 2], y[2 * i - 1])
+            } else {
+                (1.0, 3.0)
+            };
+            let (ur, vr) = if i + 1 < n {
+                (y[2 * i + 2], y[2 * i + 3])
+            } else {
+                (1.0, 3.0)
+            };
+            let uuv = u * u * v;
+            f[2 * i] = self.a + uuv - (self.b + 1.0) * u + c * (ul - 2.0 * u + ur);
+            f[2 * i + 1] = self.b * u - uuv + c * (vl - 2.0 * v + vr);
+        }
+        Ok(())
+    }
+    fn jacobian_pattern(&self) -> Option<SparsityPattern> {
+        let m = 2 * self.n;
+        let rows = (0..m).map(|r| {
+            let mut cols = vec![r, r ^ 1];
+            if r >= 2 {
+                cols.push(r - 2);
+            }
+            if r + 2 < m {
+                cols.push(r + 2);
+            }
+            cols
+        });
+        SparsityPattern::from_rows(m, rows)
     }
 }
