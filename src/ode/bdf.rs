@@ -28,8 +28,9 @@ const DGMAX_J: f64 = 0.2;
 const MSBP: usize = 20;
 const NLSCOEF: f64 = 0.1;
 const HUB_FACTOR: f64 = 0.1;
-const STALD_WINDOW: usize = 5;
-const STALD_GROWTH: f64 = 2.0;
+const STALD_RESID: f64 = 0.1;
+const STALD_RRCUT: f64 = 1.0;
+const STALD_MIN_ANGLE: f64 = 0.45;
 
 /// Why a corrector attempt failed.
 #[derive(Clone, Debug)]
@@ -1124,7 +1125,8 @@ impl<S: OdeSystem> Bdf<S> {
         };
         self.complete_step();
         if !fixed {
-            self.prepare_next_step(dsm, nef + ncf == 0);
+            self.prepare_next_step(dsm);
+            self.stability_check();
         } else {
             self.hprime = self.h;
             self.qprime = self.q;
@@ -1166,7 +1168,7 @@ impl<S: OdeSystem> Bdf<S> {
         self.stats.order_counts[q] += 1;
     }
 
-    fn prepare_next_step(&mut self, dsm: f64, clean: bool) {
+    fn prepare_next_step(&mut self, dsm: f64) {
         let q = self.q;
         let lq = (q + 1) as f64;
         if self.etamax == 1.0 {
@@ -1181,7 +1183,6 @@ impl<S: OdeSystem> Bdf<S> {
             self.eta = etaq;
             self.qprime = q;
             self.set_eta();
-            self.stability_check(clean);
             return;
         }
         self.qwait = 2;
@@ -1220,7 +1221,6 @@ impl<S: OdeSystem> Bdf<S> {
             self.zn[qmax].copy_from_slice(&self.acor);
         }
         self.set_eta();
-        self.stability_check(clean);
     }
 
     fn set_eta(&mut self) {
@@ -1237,34 +1237,72 @@ impl<S: OdeSystem> Bdf<S> {
         }
     }
 
-    /// Stability limit detection (see the module documentation): at orders >= 3, if
-    /// `||z_q|| / h^q` grew at each of the last 5 clean steps, by more than a factor 2 in all,
-    /// reduce the order.
-    fn stability_check(&mut self, clean: bool) {
+    /// Stability limit detection (see the module documentation). At orders `q >= 3` it keeps
+    /// the last four vectors `z_q`; once `q + 5` steps have been taken at a constant step size and
+    /// order, it fits the two-term recurrence `z_q(n+1) = a z_q(n) + b z_q(n-1)` (weighted least
+    /// squares over all components and the last two steps). A mode `z_q(n) ~ Re(c R^n)` satisfies
+    /// it with `a = 2 Re R`, `b = -|R|^2`. If the fit explains `z_q` (relative residual below
+    /// `STALD_RESID`), the root is complex with a rotation above `STALD_MIN_ANGLE` per step (an
+    /// oscillatory mode, which a smooth solution resolved by the step is not) and
+    /// `|R|^2 > STALD_RRCUT` (it grows at a fixed step), the order is reduced by one.
+    fn stability_check(&mut self) {
         let q = self.q;
-        if !self.opts.stability_limit_detection || self.opts.fixed_order.is_some() || q < 3 {
+        let n = self.n;
+        if !self.opts.stability_limit_detection
+            || self.opts.fixed_order.is_some()
+            || q < 3
+            || n == 0
+        {
             self.stald.clear();
             return;
         }
-        if !clean {
+        if self.nscon <= 1 {
             self.stald.clear();
         }
-        let v = wrms(&self.zn[q], &self.ewt) / self.h.abs().powi(q as i32);
-        self.stald.push(v);
-        if self.stald.len() > STALD_WINDOW + 1 {
-            self.stald.remove(0);
+        self.stald.extend_from_slice(&self.zn[q]);
+        if self.stald.len() > 4 * n {
+            self.stald.drain(..self.stald.len() - 4 * n);
         }
-        if self.stald.len() == STALD_WINDOW + 1 && self.qprime >= q {
-            let s = &self.stald;
-            let growing = s.windows(2).all(|w| w[1] > w[0]);
-            if growing && s[STALD_WINDOW] > STALD_GROWTH * s[0] {
-                self.qprime = q - 1;
-                self.hprime = self.h;
-                self.eta = 1.0;
-                self.stats.stability_order_reductions += 1;
-                self.stald.clear();
+        if self.qprime < q || self.nscon < q + 5 || self.stald.len() < 4 * n {
+            return;
+        }
+        let z = |k: usize, i: usize| self.stald[k * n + i];
+        // Normal equations for (a, b): rows (z(k+1), z(k)) -> z(k+2), k = 0, 1, weighted.
+        let (mut s11, mut s12, mut s22, mut r1, mut r2, mut yy) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        for k in 0..2 {
+            for i in 0..n {
+                let w = self.ewt[i];
+                let (x1, x2, y) = (z(k + 1, i) * w, z(k, i) * w, z(k + 2, i) * w);
+                s11 += x1 * x1;
+                s12 += x1 * x2;
+                s22 += x2 * x2;
+                r1 += x1 * y;
+                r2 += x2 * y;
+                yy += y * y;
             }
         }
+        let det = s11 * s22 - s12 * s12;
+        if !(det > 1e-12 * s11 * s22) || yy == 0.0 {
+            return;
+        }
+        let a = (r1 * s22 - r2 * s12) / det;
+        let b = (s11 * r2 - s12 * r1) / det;
+        // Residual of the fit: yy - (a r1 + b r2) for least squares.
+        let res = (yy - a * r1 - b * r2).max(0.0);
+        let rr = -b;
+        if res > STALD_RESID * STALD_RESID * yy || rr <= STALD_RRCUT {
+            return;
+        }
+        let cos = a / (2.0 * rr.sqrt());
+        if cos.abs() >= 1.0 || cos.acos() < STALD_MIN_ANGLE {
+            return;
+        }
+        self.qprime = q - 1;
+        self.hprime = self.h;
+        self.eta = 1.0;
+        self.nscon = 0;
+        self.stats.stability_order_reductions += 1;
+        self.stald.clear();
     }
 
     /// Evaluates the Nordsieck polynomial of the last step at `t` in `[t() - h_last, t()]`.

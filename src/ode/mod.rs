@@ -54,15 +54,23 @@
 //!   `dgbtrf` storage) or sparse LU through `faer` with one symbolic analysis reused for every
 //!   refactorisation; see [`linsolve`] and [`LinearSolverKind`].
 //! * **Stability limit detection.** BDF3-5 are not A-stable: for eigenvalues `hλ` near the
-//!   imaginary axis they amplify oscillatory components. With
-//!   [`BdfOptions::stability_limit_detection`] (on by default) the integrator watches, at orders
-//!   `q >= 3`, the scaled derivative `||z_q|| / h^q` (an estimate of `|y^(q)| / q!`, independent of
-//!   the step size): a smooth solution changes it slowly, whereas a mode growing through
-//!   instability makes it grow geometrically. If it grows on each of 5 consecutive steps at the
-//!   same order, by a total factor above 2 (mean ratio above 1.15 per step), while those steps did
-//!   not fail, the order is reduced by one (counted in [`Stats::stability_order_reductions`]).
-//!   This is a simpler test than CVODE's STALD (which fits the characteristic root from three
-//!   orders' data) aimed at the same failure mode; it can only cost efficiency, never accuracy.
+//!   imaginary axis (undamped oscillations, waves) they amplify oscillatory modes, the error test
+//!   then keeps the step small and the solution is polluted at high order. With
+//!   [`BdfOptions::stability_limit_detection`] (on by default) the integrator looks for such a
+//!   mode, in the spirit of CVODE's STALD but with a simpler test: at orders `q >= 3`, after
+//!   `q + 5` steps at a constant step size and order, it fits the two-term recurrence
+//!   `z_q(n+1) = a z_q(n) + b z_q(n-1)` to the last four Nordsieck vectors `z_q` (weighted least
+//!   squares over all components). A mode `z_q(n) ~ Re(c R^n)` of the step's amplification
+//!   factor `R` satisfies it with `a = 2 Re R`, `b = -|R|^2`. The order is reduced by one if the
+//!   recurrence explains `z_q` (relative residual below 0.1: one mode dominates), `|R| > 1` (it
+//!   grows at a fixed step) and `R` rotates by more than 0.45 rad per step (fewer than 14 steps
+//!   per period, which an oscillation the error test resolves at order >= 3 does not need). The
+//!   usual order selection may raise the order again later. Reductions are counted in
+//!   [`Stats::stability_order_reductions`]. On `x' = -ω (y - cos t) - sin t`,
+//!   `y' = ω (x - sin t) + cos t` with `ω = 1000` at `rtol = 1e-3` it cuts the steps from about
+//!   63 000 to 400 and the error from `2e-2` to `5e-6`; on the stiff test set it is neutral; on
+//!   some resolved-wave problems it costs up to 50 % more steps (false detections): turn it off
+//!   there.
 //! * **Dense output and events.** [`Bdf::interpolate`] evaluates the Nordsieck polynomial
 //!   anywhere in the last step; [`Bdf::advance_to`] never shortens steps to hit output times
 //!   (except that it never passes [`BdfOptions::t_stop`]) and locates sign changes of the event
