@@ -872,8 +872,14 @@ impl<S: OdeSystem> Bdf<S> {
             let (g, rl1) = (self.gamma, self.rl1);
             let del;
             if newton {
-                for i in 0..self.n {
-                    self.tempv[i] = g * self.ftemp[i] - (rl1 * self.zn[1][i] + self.acor[i]);
+                for (((t, f), z), a) in self
+                    .tempv
+                    .iter_mut()
+                    .zip(&self.ftemp)
+                    .zip(&self.zn[1])
+                    .zip(&self.acor)
+                {
+                    *t = g * f - (rl1 * z + a);
                 }
                 self.matrix
                     .as_ref()
@@ -889,16 +895,28 @@ impl<S: OdeSystem> Bdf<S> {
                     return Err(Failure::Diverged);
                 }
                 del = wrms(&self.tempv, &self.ewt);
-                for i in 0..self.n {
-                    self.acor[i] += self.tempv[i];
-                    self.ycur[i] = self.zn[0][i] + self.acor[i];
+                for (((a, t), y), z) in self
+                    .acor
+                    .iter_mut()
+                    .zip(&self.tempv)
+                    .zip(self.ycur.iter_mut())
+                    .zip(&self.zn[0])
+                {
+                    *a += t;
+                    *y = z + *a;
                 }
             } else {
-                for i in 0..self.n {
-                    let a = g * self.ftemp[i] - rl1 * self.zn[1][i];
-                    self.tempv[i] = a - self.acor[i];
-                    self.acor[i] = a;
-                    self.ycur[i] = self.zn[0][i] + a;
+                let it = self
+                    .tempv
+                    .iter_mut()
+                    .zip(&self.ftemp)
+                    .zip(&self.zn[1])
+                    .zip(self.acor.iter_mut());
+                for ((((t, f), z1), ac), (y, z0)) in it.zip(self.ycur.iter_mut().zip(&self.zn[0])) {
+                    let a = g * f - rl1 * z1;
+                    *t = a - *ac;
+                    *ac = a;
+                    *y = z0 + a;
                 }
                 del = wrms(&self.tempv, &self.ewt);
             }
@@ -1259,14 +1277,16 @@ impl<S: OdeSystem> Bdf<S> {
         if self.nscon <= 1 {
             self.stald.clear();
         }
-        self.stald.extend_from_slice(&self.zn[q]);
-        if self.stald.len() > 4 * n {
-            self.stald.drain(..self.stald.len() - 4 * n);
+        // The last four records are the last 4n values; older ones are dropped in batches.
+        if self.stald.len() >= 8 * n {
+            self.stald.drain(..self.stald.len() - 3 * n);
         }
+        self.stald.extend_from_slice(&self.zn[q]);
         if self.qprime < q || self.nscon < q + 5 || self.stald.len() < 4 * n {
             return;
         }
-        let z = |k: usize, i: usize| self.stald[k * n + i];
+        let base = self.stald.len() - 4 * n;
+        let z = |k: usize, i: usize| self.stald[base + k * n + i];
         // Normal equations for (a, b): rows (z(k+1), z(k)) -> z(k+2), k = 0, 1, weighted.
         let (mut s11, mut s12, mut s22, mut r1, mut r2, mut yy) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
         for k in 0..2 {
@@ -1282,7 +1302,7 @@ impl<S: OdeSystem> Bdf<S> {
             }
         }
         let det = s11 * s22 - s12 * s12;
-        if !(det > 1e-12 * s11 * s22) || yy == 0.0 {
+        if det.is_nan() || det <= 1e-12 * s11 * s22 || yy == 0.0 {
             return;
         }
         let a = (r1 * s22 - r2 * s12) / det;

@@ -196,31 +196,33 @@ impl BandedLu {
     /// Solves `A x = b` in place with the factors.
     pub fn solve(&self, b: &mut [f64]) {
         let (n, kl, ku, ldab) = (self.n, self.kl, self.ku, self.ldab);
+        assert_eq!(b.len(), n);
         let kv = kl + ku;
-        for k in 0..n {
+        // Forward: apply the interchanges and L (unit lower, multipliers below the diagonal).
+        for (k, col) in self.ab.chunks_exact(ldab).enumerate() {
             let p = self.piv[k];
             if p != k {
                 b.swap(k, p);
             }
             let km = kl.min(n - 1 - k);
-            let bk = b[k];
-            if bk != 0.0 && km > 0 {
-                let col = k * ldab + kv;
-                let l = &self.ab[col + 1..=col + km];
-                for (x, li) in b[k + 1..=k + km].iter_mut().zip(l) {
-                    *x -= li * bk;
+            let (head, tail) = b.split_at_mut(k + 1);
+            let bk = head[k];
+            if bk != 0.0 {
+                for (x, l) in tail[..km].iter_mut().zip(&col[kv + 1..kv + 1 + km]) {
+                    *x -= l * bk;
                 }
             }
         }
-        for k in (0..n).rev() {
-            let col = k * ldab + kv;
-            b[k] *= self.dinv[k];
-            let bk = b[k];
+        // Backward: U has kv super-diagonals; column k holds U(k-kv..k, k) at offsets 0..kv.
+        for (k, col) in self.ab.chunks_exact(ldab).enumerate().rev() {
+            let (head, tail) = b.split_at_mut(k);
+            let bk = tail[0] * self.dinv[k];
+            tail[0] = bk;
             if bk != 0.0 {
-                let i0 = k.saturating_sub(kv);
-                let u = &self.ab[col - (k - i0)..col];
-                for (x, ui) in b[i0..k].iter_mut().zip(u) {
-                    *x -= ui * bk;
+                let m = kv.min(k);
+                let start = head.len() - m;
+                for (x, u) in head[start..].iter_mut().zip(&col[kv - m..kv]) {
+                    *x -= u * bk;
                 }
             }
         }
