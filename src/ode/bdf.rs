@@ -388,6 +388,12 @@ impl<S: OdeSystem> Bdf<S> {
     pub fn system_mut(&mut self) -> &mut S {
         &mut self.sys
     }
+    /// Marks the Jacobian as out of date, so that it is re-evaluated at the next step (call it
+    /// after changing the system through [`Self::system_mut`] in a way that changes `df/dy`).
+    pub fn invalidate_jacobian(&mut self) {
+        self.jac_valid = false;
+        self.factored = false;
+    }
     /// Gives the system back.
     pub fn into_system(self) -> S {
         self.sys
@@ -1432,9 +1438,11 @@ impl<S: OdeSystem> Bdf<S> {
     }
 
     /// Steps until `t() >= t_out` (or `t_stop`) and returns the interpolated solution at `t_out`
-    /// (at `t_stop` if that comes first), or the first event before it. Steps are never shortened
-    /// for output times. After an event, the next call continues from it without reporting it
-    /// again.
+    /// (at `t_stop` if that comes first: then `Reached { t: t_stop, .. }`), or the first event
+    /// before it. Steps are never shortened for output times, only to land on `t_stop`. After an
+    /// event, the next call continues from it without reporting it again. `t_out` may lie
+    /// anywhere at or after the start of the last step (output times inside a step already taken
+    /// are interpolated without stepping); it is an error before that.
     pub fn advance_to(&mut self, t_out: f64) -> Result<Advance, OdeError> {
         if !t_out.is_finite() {
             return Err(OdeError::bad("t_out is not finite"));
