@@ -68,43 +68,78 @@ enum ConvFail {
 /// values in use (pattern order, or `n*n` row-major), `factored` whether `I - gammap * jac` was
 /// factorised (it is refactorised on restore, which reproduces the same factors).
 #[derive(Clone, Debug, PartialEq)]
-#[allow(missing_docs)]
 pub struct BdfSnapshot {
+    /// Number of unknowns.
     pub n: usize,
+    /// Maximum order (`fixed_order` or `max_order`).
     pub qmax: usize,
+    /// Current time.
     pub t: f64,
+    /// Step size the Nordsieck array is scaled to.
     pub h: f64,
+    /// Step size for the next step.
     pub hprime: f64,
+    /// Last successful step size.
     pub hu: f64,
+    /// Last step-size ratio.
     pub eta: f64,
+    /// Bound on the next step-size ratio.
     pub etamax: f64,
+    /// Current order.
     pub q: usize,
+    /// Order for the next step.
     pub qprime: usize,
+    /// Steps to wait before considering an order change.
     pub qwait: usize,
+    /// Nordsieck array, row-major by derivative order.
     pub zn: Vec<f64>,
+    /// Last step sizes, `tau[1]` the latest.
     pub tau: Vec<f64>,
+    /// Error-test constants `tq[1..=5]`.
     pub tq: Vec<f64>,
+    /// Coefficients of the corrector polynomial.
     pub l: Vec<f64>,
+    /// `tq[5]` saved for the order-increase estimate.
     pub saved_tq5: f64,
+    /// `h / l_1` of the current step.
     pub gamma: f64,
+    /// `gamma` at the last factorisation.
     pub gammap: f64,
+    /// `gamma / gammap`.
     pub gamrat: f64,
+    /// `1 / l_1`.
     pub rl1: f64,
+    /// Newton convergence rate estimate.
     pub crate_: f64,
+    /// Norm of the last correction.
     pub acnrm: f64,
+    /// Steps taken.
     pub nst: usize,
+    /// Steps since the last step-size or order change.
     pub nscon: usize,
+    /// Step of the last factorisation.
     pub nstlp: usize,
+    /// Step of the last Jacobian evaluation.
     pub nstlj: usize,
+    /// Jacobian values in use.
     pub jac: Vec<f64>,
+    /// Whether `jac` may be reused.
     pub jac_valid: bool,
+    /// Whether `I - gammap * jac` was factorised.
     pub factored: bool,
+    /// Error weights.
     pub ewt: Vec<f64>,
+    /// Last correction `y_n - y_n^(0)` (the saved one for order increase is in `zn`).
     pub acor: Vec<f64>,
+    /// Whether the initial step was chosen.
     pub started: bool,
+    /// Stability-limit-detection history (the last `z_q` vectors).
     pub stald: Vec<f64>,
+    /// Time of the last event-function evaluation.
     pub t_g: f64,
+    /// Event-function values at `t_g`.
     pub g_prev: Vec<f64>,
+    /// Whether `g_prev` is set.
     pub events_initialized: bool,
     /// Stats in the order of [`Stats`]'s fields: steps, rejected_steps, rhs_calls,
     /// rhs_calls_jacobian, jac_evals, factorizations, newton_iters, newton_conv_failures,

@@ -4,7 +4,7 @@
 //!
 //! [`Bdf`] integrates `y' = f(t, y)`, `y(t0) = y0` for a system described by the [`OdeSystem`]
 //! trait: the right-hand side, optionally the sparsity pattern of `df/dy` (a
-//! [`SparsityPattern`](crate::sparse::SparsityPattern)), an analytic Jacobian and event
+//! [`crate::sparse::SparsityPattern`]), an analytic Jacobian and event
 //! functions. Integration runs forward in time (`t_out > t`).
 //!
 //! # The method
@@ -177,6 +177,50 @@ pub trait OdeSystem {
     }
     /// Evaluates the event functions `g_k(t, y)`, `k < num_events()`.
     fn events(&mut self, _t: f64, _y: &[f64], _g: &mut [f64]) {}
+}
+
+/// A boxed system (e.g. `Box<dyn OdeSystem>`) is a system.
+impl<T: OdeSystem + ?Sized> OdeSystem for Box<T> {
+    fn len(&self) -> usize {
+        (**self).len()
+    }
+    fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), RhsError> {
+        (**self).rhs(t, y, dydt)
+    }
+    fn jacobian_pattern(&self) -> Option<SparsityPattern> {
+        (**self).jacobian_pattern()
+    }
+    fn jacobian(&mut self, t: f64, y: &[f64], values: &mut [f64]) -> Result<bool, RhsError> {
+        (**self).jacobian(t, y, values)
+    }
+    fn num_events(&self) -> usize {
+        (**self).num_events()
+    }
+    fn events(&mut self, t: f64, y: &[f64], g: &mut [f64]) {
+        (**self).events(t, y, g)
+    }
+}
+
+/// A mutable reference to a system is a system, so the caller can keep ownership.
+impl<T: OdeSystem + ?Sized> OdeSystem for &mut T {
+    fn len(&self) -> usize {
+        (**self).len()
+    }
+    fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), RhsError> {
+        (**self).rhs(t, y, dydt)
+    }
+    fn jacobian_pattern(&self) -> Option<SparsityPattern> {
+        (**self).jacobian_pattern()
+    }
+    fn jacobian(&mut self, t: f64, y: &[f64], values: &mut [f64]) -> Result<bool, RhsError> {
+        (**self).jacobian(t, y, values)
+    }
+    fn num_events(&self) -> usize {
+        (**self).num_events()
+    }
+    fn events(&mut self, t: f64, y: &[f64], g: &mut [f64]) {
+        (**self).events(t, y, g)
+    }
 }
 
 /// Absolute tolerance, `atol_i` in the error weights `w_i = 1 / (rtol |y_i| + atol_i)`.

@@ -187,27 +187,6 @@ impl StiffProblem {
     }
 }
 
-impl<T: OdeSystem + ?Sized> OdeSystem for Box<T> {
-    fn len(&self) -> usize {
-        (**self).len()
-    }
-    fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), RhsError> {
-        (**self).rhs(t, y, dydt)
-    }
-    fn jacobian_pattern(&self) -> Option<SparsityPattern> {
-        (**self).jacobian_pattern()
-    }
-    fn jacobian(&mut self, t: f64, y: &[f64], values: &mut [f64]) -> Result<bool, RhsError> {
-        (**self).jacobian(t, y, values)
-    }
-    fn num_events(&self) -> usize {
-        (**self).num_events()
-    }
-    fn events(&mut self, t: f64, y: &[f64], g: &mut [f64]) {
-        (**self).events(t, y, g)
-    }
-}
-
 /// ROBER: `y1' = -0.04 y1 + 1e4 y2 y3`, `y2' = 0.04 y1 - 1e4 y2 y3 - 3e7 y2^2`, `y3' = 3e7 y2^2`.
 /// Analytic (dense) Jacobian.
 #[derive(Clone, Copy, Debug, Default)]
