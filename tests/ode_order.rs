@@ -140,6 +140,7 @@ fn check_order_with(name: &str, ns: [usize; 4], floor: f64, errs: impl Fn(usize,
             "{name} q={q}: finest error {:e} is near round-off",
             e[3]
         );
+        println!("{name} q={q}: slope {s:.3}, errors {e:?}");
         assert!(
             (s - q as f64).abs() <= 0.3,
             "{name} q={q}: slope {s:.3}, errors {e:?}"
