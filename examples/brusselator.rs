@@ -81,7 +81,12 @@ fn main() {
         .zip(&yref)
         .map(|(a, b)| (a - b).abs())
         .fold(0.0, f64::max);
-    let solver = format!("{used:?}").to_lowercase();
+    let solver = match used {
+        LinearSolverKind::Dense => "dense",
+        LinearSolverKind::Banded => "banded",
+        LinearSolverKind::SparseLu => "sparse",
+        LinearSolverKind::Auto => "auto",
+    };
     if args.json {
         let j = serde_json::json!({
             "n": args.n, "rtol": args.rtol, "atol": args.atol, "solver": solver,
