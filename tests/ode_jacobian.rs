@@ -134,3 +134,38 @@ fn invalidate_jacobian_reevaluates() {
     bdf.step().unwrap();
     assert_eq!(bdf.stats().jac_evals, before + 1);
 }
+
+/// A right-hand side defined only for `y <= 1` (e.g. a saturation): `y' = -(y - 1)^2` with
+/// `y(0) = 1` stays on the bound, every forward difference at `y = 1` steps outside and is
+/// refused, the finite differences take the other side, and the integration proceeds (without
+/// the fallback it fails with `RhsRefused`).
+#[test]
+fn finite_differences_respect_a_domain_bound() {
+    struct Bounded;
+    impl OdeSystem for Bounded {
+        fn len(&self) -> usize {
+            1
+        }
+        fn rhs(&mut self, _t: f64, y: &[f64], f: &mut [f64]) -> Result<(), RhsError> {
+            if y[0] > 1.0 {
+                return Err(RhsError {
+                    component: Some(0),
+                    message: "above saturation".into(),
+                });
+            }
+            f[0] = -(y[0] - 1.0).powi(2);
+            Ok(())
+        }
+    }
+    let opts = BdfOptions {
+        rtol: 1e-6,
+        atol: Tolerance::Scalar(1e-8),
+        ..Default::default()
+    };
+    let mut bdf = Bdf::new(Bounded, 0.0, &[1.0], opts).unwrap();
+    let Advance::Reached { y, .. } = bdf.advance_to(1.0).unwrap() else {
+        panic!()
+    };
+    assert_eq!(y[0], 1.0);
+    assert!(bdf.stats().jac_evals > 0);
+}

@@ -9,7 +9,8 @@
 //! The increment for column `j` is CVODE's `σ_j = max(sqrt(u) |y_j|, σ_min / w_j)` with the
 //! sign of `y_j` (so a positive quantity stays positive), `u` the unit roundoff, `w_j` the
 //! error weight and `σ_min = 1000 u |h| n ||f||` (or 1 if that is zero), which keeps the
-//! increment above roundoff for components near zero.
+//! increment above roundoff for components near zero. If the right-hand side refuses the
+//! perturbed state, the group is perturbed once more in the opposite direction.
 
 use super::{OdeSystem, RhsError, UROUND};
 use crate::sparse::SparsityPattern;
@@ -143,7 +144,18 @@ impl FdJacobian {
                 incs.push(inc);
             }
             calls += 1;
-            let r = sys.rhs(t, &self.ytmp, &mut self.ftmp);
+            let mut r = sys.rhs(t, &self.ytmp, &mut self.ftmp);
+            if r.is_err() {
+                // The perturbed state may be outside the domain (a bound at y_j): try the other
+                // side once.
+                for ((j, _), inc) in group.iter().zip(incs.iter_mut()) {
+                    let yp = y[*j] - *inc;
+                    *inc = yp - y[*j];
+                    self.ytmp[*j] = yp;
+                }
+                calls += 1;
+                r = sys.rhs(t, &self.ytmp, &mut self.ftmp);
+            }
             for (j, _) in group {
                 self.ytmp[*j] = y[*j];
             }
