@@ -1,21 +1,24 @@
 //! Work-precision table of the BDF integrator on the stiff test set: correct digits (scd and
-//! mescd) against steps, right-hand-side calls and wall time for `rtol = 1e-4 ... 1e-10`.
+//! mescd) against steps, right-hand-side calls and wall time for `rtol = 1e-4 ... 1e-10`, with
+//! the absolute tolerances of the test set's experiments (`StiffProblem::atol`).
 //!
-//! `cargo run --release --example stiff_work_precision`
+//! `cargo run --release --example stiff_work_precision` (set `STALD=0` to turn stability limit
+//! detection off).
 
 use msph::ode::test_problems::StiffProblem;
 use msph::ode::{Advance, Bdf, BdfOptions, Tolerance};
 use std::time::Instant;
 
 fn main() {
+    let stald = std::env::var("STALD").map_or(true, |v| v != "0");
     println!(
-        "{:<6} {:>6} {:>6} {:>6} {:>7} {:>5} {:>7} {:>5} {:>5} {:>9}",
+        "{:<6} {:>6} {:>8} {:>6} {:>7} {:>5} {:>7} {:>5} {:>5} {:>9}",
         "prob", "rtol", "scd", "mescd", "steps", "rej", "rhs", "jac", "lu", "wall_ms"
     );
     for p in StiffProblem::ALL {
+        let mut fit = Vec::new();
         for k in 4..=10 {
             let rtol = 10f64.powi(-k);
-            let stald = std::env::var("STALD").map_or(true, |v| v != "0");
             let opts = BdfOptions {
                 rtol,
                 atol: Tolerance::Scalar(p.atol(rtol)),
@@ -28,22 +31,41 @@ fn main() {
             let wall = t0.elapsed().as_secs_f64() * 1e3;
             let s = bdf.stats();
             match res {
-                Ok(Advance::Reached { y, .. }) => println!(
-                    "{:<6} {:>6.0e} {:>6.2} {:>6.2} {:>7} {:>5} {:>7} {:>5} {:>5} {:>9.2}",
-                    p.name(),
-                    rtol,
-                    p.scd(&y),
-                    p.mescd(&y, rtol),
-                    s.steps,
-                    s.rejected_steps,
-                    s.rhs_calls,
-                    s.jac_evals,
-                    s.factorizations,
-                    wall
-                ),
+                Ok(Advance::Reached { y, .. }) => {
+                    let mescd = p.mescd(&y, rtol);
+                    fit.push((k as f64, mescd));
+                    println!(
+                        "{:<6} {:>6.0e} {:>8.2} {:>6.2} {:>7} {:>5} {:>7} {:>5} {:>5} {:>9.2}",
+                        p.name(),
+                        rtol,
+                        p.scd(&y),
+                        mescd,
+                        s.steps,
+                        s.rejected_steps,
+                        s.rhs_calls,
+                        s.jac_evals,
+                        s.factorizations,
+                        wall
+                    )
+                }
                 Ok(other) => println!("{:<6} {:>6.0e} unexpected {other:?}", p.name(), rtol),
                 Err(e) => println!("{:<6} {:>6.0e} failed: {e}", p.name(), rtol),
             }
         }
+        let n = fit.len() as f64;
+        let (mx, my) = (
+            fit.iter().map(|f| f.0).sum::<f64>() / n,
+            fit.iter().map(|f| f.1).sum::<f64>() / n,
+        );
+        let slope = fit.iter().map(|f| (f.0 - mx) * (f.1 - my)).sum::<f64>()
+            / fit.iter().map(|f| (f.0 - mx) * (f.0 - mx)).sum::<f64>();
+        println!(
+            "{:<6} mescd against requested digits: fitted slope {slope:.2}",
+            p.name()
+        );
     }
+    println!(
+        "scd counts every component relatively, also those far below atol (ROBER's y2 ~ 8e-14, \
+         E5's y1 ~ 1e-290); mescd measures them against atol/rtol."
+    );
 }

@@ -76,6 +76,27 @@
 //!   (except that it never passes [`BdfOptions::t_stop`]) and locates sign changes of the event
 //!   functions by the Illinois method on that polynomial.
 //!
+//! # Using it on a large model
+//!
+//! * **Pattern.** Return the pattern of `df/dy` from [`OdeSystem::jacobian_pattern`] (it is
+//!   queried once, in [`Bdf::new`]). Every entry that can be non-zero must be in it: a missing
+//!   entry is silently treated as zero by the finite differences, Newton then converges slowly
+//!   or not at all and the integrator crawls (tiny steps, many failures). Extra entries only cost
+//!   colours. The finite-difference Jacobian costs one rhs call per colour
+//!   ([`Stats::jacobian_colors`]), i.e. about the maximum number of columns sharing a row.
+//! * **Solver choice.** `Auto` takes dense LU for `n <= 64` (or no pattern), banded LU when the
+//!   pattern's `kl + ku <= 64` (order the unknowns so that coupled ones are close: interleave
+//!   fields per particle / grid point), sparse LU otherwise (fill-reducing ordering and symbolic
+//!   analysis once, numeric refactorisation about every 10 steps).
+//! * **Domain.** Return an [`RhsError`] for states outside the model's domain: the step is
+//!   retried smaller; finite differences try the other side of a bound.
+//! * **Changing the model between steps** through [`Bdf::system_mut`]: call
+//!   [`Bdf::invalidate_jacobian`] if `df/dy` changed, and re-create the integrator (or restart
+//!   from a snapshot with a new state) if `f` jumps.
+//! * **Checkpoints.** [`Bdf::snapshot`] returns plain vectors and numbers ([`BdfSnapshot`]);
+//!   [`Bdf::from_snapshot`] with the same options and system continues bit for bit (the
+//!   factorisation is recomputed from the saved Jacobian, which reproduces it exactly).
+//!
 //! # Example
 //!
 //! The Robertson chemical kinetics problem to `t = 40`:
