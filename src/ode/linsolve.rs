@@ -534,4 +534,41 @@ mod tests {
         s.solve(&mut xs);
         assert!(residual(&a, &xs, &b) < 1e-10);
     }
+
+    proptest::proptest! {
+        /// Banded LU (with pivoting) solves random banded systems as accurately as dense LU:
+        /// residual below 1e-9 relative to |A| |x| + |b| (the matrices are random, not
+        /// diagonally dominant; cases with a pivot below 1e-6 |A| are skipped as too ill-conditioned).
+        #[test]
+        fn banded_matches_dense(n in 1usize..40, kl in 0usize..5, ku in 0usize..5, seed in 0u64..1000) {
+            let mut state = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let mut rnd = || { state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407); ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0 };
+            let mut a = vec![0.0; n * n];
+            let mut bl = BandedLu::new(n, kl, ku);
+            for i in 0..n {
+                for j in 0..n {
+                    if i <= j + kl && j <= i + ku {
+                        let v = rnd();
+                        a[i * n + j] = v;
+                        bl.add(i, j, v);
+                    }
+                }
+            }
+            let b: Vec<f64> = (0..n).map(|_| rnd()).collect();
+            let mut d = DenseLu::new(n);
+            d.matrix_mut().copy_from_slice(&a);
+            if d.factor().is_ok() && bl.factor().is_ok() {
+                let amax = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                let minpiv = (0..n).map(|k| d.a[k * n + k].abs()).fold(f64::INFINITY, f64::min);
+                proptest::prop_assume!(minpiv > 1e-6 * amax);
+                let mut x = b.clone();
+                bl.solve(&mut x);
+                for i in 0..n {
+                    let r: f64 = (0..n).map(|j| a[i * n + j] * x[j]).sum::<f64>() - b[i];
+                    let scale: f64 = (0..n).map(|j| (a[i * n + j] * x[j]).abs()).sum::<f64>() + b[i].abs();
+                    proptest::prop_assert!(r.abs() <= 1e-9 * scale.max(1e-300), "row {i}: residual {r:e}, scale {scale:e}");
+                }
+            }
+        }
+    }
 }
