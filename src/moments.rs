@@ -99,8 +99,8 @@ pub(crate) fn kernel_row<K: Kernel + ?Sized, const D: usize>(
     };
     let c = scale * l2;
     let mut k = 1 + D;
-    for a in 0..D {
-        out[k] = c * (g + t * xi[a] * xi[a]);
+    for xa in xi {
+        out[k] = c * (g + t * xa * xa);
         k += 1;
     }
     for &(a, b) in &[(0usize, 1usize), (1, 2), (0, 2)] {
@@ -123,8 +123,8 @@ pub(crate) fn taylor_row<const D: usize>(xi: &[f64; D], order: usize, out: &mut 
         return;
     }
     let mut k = 1 + D;
-    for a in 0..D {
-        out[k] = 0.5 * xi[a] * xi[a];
+    for xa in xi {
+        out[k] = 0.5 * xa * xa;
         k += 1;
     }
     for &(a, b) in &[(0usize, 1usize), (1, 2), (0, 2)] {
@@ -133,6 +133,53 @@ pub(crate) fn taylor_row<const D: usize>(xi: &[f64; D], order: usize, out: &mut 
             k += 1;
         }
     }
+}
+
+/// `B += phi theta^T` on the leading `n x n` block (row stride `NMAX`), unrolled for the system
+/// sizes that occur (1, 2, 3, 4, 6, 10).
+#[inline]
+pub(crate) fn rank1_update(
+    b: &mut [f64; NMAX * NMAX],
+    phi: &[f64; NMAX],
+    theta: &[f64; NMAX],
+    n: usize,
+) {
+    #[inline(always)]
+    fn fixed<const N: usize>(b: &mut [f64; NMAX * NMAX], phi: &[f64; NMAX], theta: &[f64; NMAX]) {
+        for r in 0..N {
+            let pr = phi[r];
+            let row = &mut b[r * NMAX..r * NMAX + N];
+            for (bc, tc) in row.iter_mut().zip(&theta[..N]) {
+                *bc += pr * tc;
+            }
+        }
+    }
+    match n {
+        1 => fixed::<1>(b, phi, theta),
+        2 => fixed::<2>(b, phi, theta),
+        3 => fixed::<3>(b, phi, theta),
+        4 => fixed::<4>(b, phi, theta),
+        6 => fixed::<6>(b, phi, theta),
+        10 => fixed::<10>(b, phi, theta),
+        _ => {
+            for r in 0..n {
+                let pr = phi[r];
+                for c in 0..n {
+                    b[r * NMAX + c] += pr * theta[c];
+                }
+            }
+        }
+    }
+}
+
+/// `sum_{r < m} z_r p_r`, summed in index order (the same arithmetic for every `m`).
+#[inline]
+pub(crate) fn dot_prefix(z: &[f64; NMAX], p: &[f64; NMAX], m: usize) -> f64 {
+    let mut s = 0.0;
+    for r in 0..m {
+        s += z[r] * p[r];
+    }
+    s
 }
 
 /// LU factorisation with partial pivoting of an `n x n` matrix (`n <= NMAX`), row-major, in place.
@@ -184,7 +231,22 @@ impl SmallLu {
 
     /// Solves `B x = b` in place.
     pub(crate) fn solve(&self, x: &mut [f64]) {
-        let (n, a) = (self.n, &self.a);
+        // A constant size per arm lets the compiler unroll the triangular solves.
+        match self.n {
+            1 => self.solve_impl(x, 1),
+            2 => self.solve_impl(x, 2),
+            3 => self.solve_impl(x, 3),
+            4 => self.solve_impl(x, 4),
+            6 => self.solve_impl(x, 6),
+            10 => self.solve_impl(x, 10),
+            n => self.solve_impl(x, n),
+        }
+    }
+
+    #[inline(always)]
+    fn solve_impl(&self, x: &mut [f64], n: usize) {
+        let a = &self.a;
+        let x = &mut x[..n];
         for k in 0..n {
             x.swap(k, self.piv[k]);
         }
@@ -200,7 +262,21 @@ impl SmallLu {
 
     /// Solves `B^T x = b` in place.
     pub(crate) fn solve_transposed(&self, x: &mut [f64]) {
-        let (n, a) = (self.n, &self.a);
+        match self.n {
+            1 => self.solve_transposed_impl(x, 1),
+            2 => self.solve_transposed_impl(x, 2),
+            3 => self.solve_transposed_impl(x, 3),
+            4 => self.solve_transposed_impl(x, 4),
+            6 => self.solve_transposed_impl(x, 6),
+            10 => self.solve_transposed_impl(x, 10),
+            n => self.solve_transposed_impl(x, n),
+        }
+    }
+
+    #[inline(always)]
+    fn solve_transposed_impl(&self, x: &mut [f64], n: usize) {
+        let a = &self.a;
+        let x = &mut x[..n];
         // U^T y = b.
         for r in 0..n {
             let s: f64 = (0..r).map(|c| a[c * NMAX + r] * x[c]).sum();

@@ -189,12 +189,32 @@ impl<const D: usize> ExtendedCloud<D> {
 
 /// Neighbour lists of the real particles over the extended cloud.
 ///
+/// The rows are found in parallel (rayon's current pool), the particles visited in a spatial
+/// (Morton, Z-curve) order so that consecutive queries touch the same parts of the k-d tree
+/// whatever the numbering of the particles; each chunk of queries streams its hits into one flat
+/// buffer (no allocation per particle) and sorts each row once, in place; the rows are then
+/// copied to their place in the compressed-row arrays. The result does not depend on the number
+/// of threads.
+///
 /// # Errors
-/// [`MsphError::CoincidentParticles`] when a neighbour lies within `1e-14 h_i` of particle `i`.
+/// [`MsphError::CoincidentParticles`] when a neighbour lies within `1e-14 h_i` of particle `i`
+/// (the lowest such `i` is reported).
 pub fn find_neighbours<const D: usize>(
     cloud: &ExtendedCloud<D>,
     support: f64,
     pair: PairSmoothing,
+) -> Result<SparsityPattern> {
+    let order = spatial_order(&cloud.positions()[..cloud.n_real()]);
+    find_neighbours_in_order(cloud, support, pair, &order)
+}
+
+/// [`find_neighbours`], visiting the real particles in the given order (a permutation of
+/// `0..n_real`).
+pub(crate) fn find_neighbours_in_order<const D: usize>(
+    cloud: &ExtendedCloud<D>,
+    support: f64,
+    pair: PairSmoothing,
+    order: &[usize],
 ) -> Result<SparsityPattern> {
     let tree: ImmutableKdTree<f64, D> = ImmutableKdTree::new_from_slice(cloud.positions())
         .map_err(|_| MsphError::LengthMismatch {
@@ -203,39 +223,130 @@ pub fn find_neighbours<const D: usize>(
             found: cloud.len(),
         })?;
     let h = cloud.smoothing_lengths();
+    let pos = cloud.positions();
     let h_max = h.iter().copied().fold(0.0, f64::max);
-    let rows: Result<Vec<Vec<usize>>> = (0..cloud.n_real())
-        .into_par_iter()
-        .map(|i| {
-            let xi = &cloud.positions()[i];
-            let hi = h[i];
-            let r = support
-                * if pair == PairSmoothing::Gather {
-                    hi
-                } else {
-                    hi.max(h_max)
-                };
-            let found = tree
-                .query(xi)
-                .within::<SquaredEuclidean<f64>>(r * r)
-                .unsorted()
-                .execute();
-            let mut row = Vec::with_capacity(found.len());
-            for item in found {
-                let j = item.item as usize;
-                let d = item.distance.sqrt();
-                if j != i && d <= 1e-14 * hi {
-                    return Err(coincident(cloud, i, j, d, hi));
+    let n = cloud.n_real();
+    debug_assert_eq!(order.len(), n);
+    const CHUNK: usize = 1024;
+    // Per chunk of `order`: the concatenated rows and the length of each row, or the
+    // coincidence of lowest particle index found in the chunk.
+    type Chunk = std::result::Result<(Vec<usize>, Vec<u32>), (usize, MsphError)>;
+    let chunks: Vec<Chunk> = order
+        .par_chunks(CHUNK)
+        .map(|ids| {
+            let mut cols: Vec<usize> = Vec::new();
+            let mut lens: Vec<u32> = Vec::with_capacity(ids.len());
+            let mut failure: Option<(usize, MsphError)> = None;
+            for &i in ids {
+                let xi = &pos[i];
+                let hi = h[i];
+                let r = support
+                    * if pair == PairSmoothing::Gather {
+                        hi
+                    } else {
+                        hi.max(h_max)
+                    };
+                let start = cols.len();
+                let mut clash: Option<(usize, f64)> = None;
+                tree.query(xi)
+                    .within::<SquaredEuclidean<f64>>(r * r)
+                    .unsorted()
+                    .visit(|item| {
+                        let j = item.item as usize;
+                        let d = item.distance.sqrt();
+                        if j != i && d <= 1e-14 * hi && clash.map_or(true, |(k, _)| j < k) {
+                            clash = Some((j, d));
+                        }
+                        if d <= support * pair.pair(hi, h[j]) {
+                            cols.push(j);
+                        }
+                    });
+                if let Some((j, d)) = clash {
+                    if failure.as_ref().map_or(true, |(k, _)| i < *k) {
+                        failure = Some((i, coincident(cloud, i, j, d, hi)));
+                    }
                 }
-                if d <= support * pair.pair(hi, h[j]) {
-                    row.push(j);
-                }
+                cols[start..].sort_unstable();
+                lens.push((cols.len() - start) as u32);
             }
-            row.sort_unstable();
-            Ok(row)
+            match failure {
+                Some(f) => Err(f),
+                None => Ok((cols, lens)),
+            }
         })
         .collect();
-    Ok(SparsityPattern::from_rows(cloud.len(), rows?).expect("neighbour indices are in range"))
+    if let Some((_, e)) = chunks
+        .iter()
+        .filter_map(|c| c.as_ref().err())
+        .min_by_key(|(i, _)| *i)
+    {
+        return Err(e.clone());
+    }
+    let mut row_ptr = vec![0usize; n + 1];
+    for (ids, ch) in order.chunks(CHUNK).zip(&chunks) {
+        let (_, lens) = ch.as_ref().expect("errors returned above");
+        for (&i, &l) in ids.iter().zip(lens) {
+            row_ptr[i + 1] = l as usize;
+        }
+    }
+    for i in 0..n {
+        row_ptr[i + 1] += row_ptr[i];
+    }
+    let mut col_idx = vec![0usize; row_ptr[n]];
+    for (ids, ch) in order.chunks(CHUNK).zip(chunks) {
+        let (cols, lens) = ch.expect("errors returned above");
+        let mut at = 0;
+        for (&i, &l) in ids.iter().zip(&lens) {
+            let l = l as usize;
+            col_idx[row_ptr[i]..row_ptr[i] + l].copy_from_slice(&cols[at..at + l]);
+            at += l;
+        }
+    }
+    Ok(SparsityPattern::new(n, cloud.len(), row_ptr, col_idx)
+        .expect("neighbour rows are sorted, unique and in range"))
+}
+
+/// The indices `0..positions.len()` sorted along a Morton (Z-order) curve through the bounding
+/// box (21 bits per axis in 3D, 31 in 2D, 63 in 1D), ties broken by index: a deterministic order
+/// in which consecutive particles are close in space.
+pub(crate) fn spatial_order<const D: usize>(positions: &[[f64; D]]) -> Vec<usize> {
+    let n = positions.len();
+    let mut lo = [f64::INFINITY; D];
+    let mut hi = [f64::NEG_INFINITY; D];
+    for p in positions {
+        for a in 0..D {
+            lo[a] = lo[a].min(p[a]);
+            hi[a] = hi[a].max(p[a]);
+        }
+    }
+    let bits: u32 = (63 / D as u32).min(63);
+    let top = ((1u64 << bits) - 1) as f64;
+    let scale: [f64; D] = std::array::from_fn(|a| {
+        let w = hi[a] - lo[a];
+        if w > 0.0 {
+            top / w
+        } else {
+            0.0
+        }
+    });
+    let mut keyed: Vec<(u64, usize)> = positions
+        .par_iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let mut code = 0u64;
+            let q: [u64; D] =
+                std::array::from_fn(|a| (((p[a] - lo[a]) * scale[a]).clamp(0.0, top)) as u64);
+            for b in (0..bits).rev() {
+                for qa in &q {
+                    code = (code << 1) | ((qa >> b) & 1);
+                }
+            }
+            (code, i)
+        })
+        .collect();
+    keyed.par_sort_unstable();
+    debug_assert_eq!(keyed.len(), n);
+    keyed.into_iter().map(|(_, i)| i).collect()
 }
 
 fn coincident<const D: usize>(

@@ -30,9 +30,12 @@
 use crate::cloud::Cloud;
 use crate::error::{MsphError, Result};
 use crate::kernel::Kernel;
-use crate::moments::{kernel_row, norm1, system_size, taylor_row, SmallLu, NMAX};
+use crate::moments::{
+    dot_prefix, kernel_row, norm1, rank1_update, system_size, taylor_row, SmallLu, NMAX,
+};
 use crate::neighbours::{
-    find_neighbours, ExtendedCloud, Ghost, MirrorPlane, PairSmoothing, Parity,
+    find_neighbours_in_order, spatial_order, ExtendedCloud, Ghost, MirrorPlane, PairSmoothing,
+    Parity,
 };
 use crate::sparse::{CsrMatrix, SparsityPattern};
 use rayon::prelude::*;
@@ -228,7 +231,7 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
                 why: "the Taylor order must be 0, 1 or 2",
             });
         }
-        if !(self.condition_limit > 1.0) {
+        if self.condition_limit.is_nan() || self.condition_limit <= 1.0 {
             return Err(MsphError::BadParameter {
                 name: "condition limit",
                 value: self.condition_limit,
@@ -248,35 +251,72 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
         let support = self.kernel.support();
         let reach = support * self.cloud.h_max();
         let ext = ExtendedCloud::new(self.cloud, &self.planes, reach)?;
-        let pattern = Arc::new(find_neighbours(&ext, support, self.pair)?);
         let n = self.cloud.len();
-        const BLOCK: usize = 512;
-        let blocks: Vec<Result<Block>> = (0..n.div_ceil(BLOCK))
-            .into_par_iter()
-            .map(|b| {
-                let rows = b * BLOCK..((b + 1) * BLOCK).min(n);
-                let nnz = pattern.row_ptr()[rows.end] - pattern.row_ptr()[rows.start];
-                let mut out = Block {
-                    values: vec![Vec::with_capacity(nnz); self.requests.len()],
-                    reports: Vec::with_capacity(rows.len()),
-                };
-                let mut scratch = Vec::new();
-                for i in rows {
-                    let report = self.particle(&ext, &pattern, i, &mut scratch, &mut out.values)?;
-                    out.reports.push(report);
+        // Particles are visited in a spatial order, so that consecutive particles share most
+        // of their neighbours in cache whatever the numbering of the cloud; each row is still
+        // written to its own place, and its arithmetic does not depend on the order.
+        let visit = spatial_order(self.cloud.positions());
+        let pattern = Arc::new(find_neighbours_in_order(&ext, support, self.pair, &visit)?);
+        let nnz = pattern.nnz();
+        let nout = self.requests.len();
+        // Position and volume side by side: one cache line per neighbour in the solves.
+        let packed: Vec<Packed<D>> = ext
+            .positions()
+            .par_iter()
+            .zip(ext.volumes().par_iter())
+            .map(|(&x, &v)| Packed { x, v })
+            .collect();
+        // Each output is one zeroed array on the pattern (lazily committed pages), filled in
+        // place, row by row.
+        let mut values: Vec<Vec<f64>> = (0..nout).map(|_| vec![0.0; nnz]).collect();
+        let placeholder = ParticleReport {
+            neighbours: 0,
+            order: 0,
+            condition: 0.0,
+        };
+        let mut reports = vec![placeholder; n];
+        let value_ptrs: Vec<Disjoint<f64>> = values
+            .iter_mut()
+            .map(|v| Disjoint(v.as_mut_ptr()))
+            .collect();
+        let report_ptr = Disjoint(reports.as_mut_ptr());
+        const BLOCK: usize = 256;
+        let failures: Vec<MsphError> = visit
+            .par_chunks(BLOCK)
+            .filter_map(|ids| {
+                let mut phi_v = Vec::new();
+                let mut w = Vec::new();
+                let mut failure: Option<MsphError> = None;
+                for &i in ids {
+                    match self.particle(&ext, &packed, &pattern, i, &mut phi_v, &mut w) {
+                        Ok(report) => {
+                            let r = pattern.row_range(i);
+                            for (k, ptr) in value_ptrs.iter().enumerate() {
+                                // SAFETY: `visit` is a permutation of the rows, so row `i` is
+                                // visited by this worker only, and its range of the value
+                                // arrays (within `0..nnz`) is written by no one else; the
+                                // arrays outlive the parallel loop.
+                                let dst = unsafe { ptr.range(r.clone()) };
+                                dst.copy_from_slice(&w[k * r.len()..(k + 1) * r.len()]);
+                            }
+                            // SAFETY: as above, entry `i < n` is written by this worker only.
+                            unsafe { report_ptr.range(i..i + 1)[0] = report };
+                        }
+                        Err(e) => {
+                            if failure
+                                .as_ref()
+                                .map_or(true, |f| error_particle(&e) < error_particle(f))
+                            {
+                                failure = Some(e);
+                            }
+                        }
+                    }
                 }
-                Ok(out)
+                failure
             })
             .collect();
-        let mut values: Vec<Vec<f64>> =
-            vec![Vec::with_capacity(pattern.nnz()); self.requests.len()];
-        let mut reports = Vec::with_capacity(n);
-        for b in blocks {
-            let b = b?;
-            for (v, bv) in values.iter_mut().zip(b.values) {
-                v.extend_from_slice(&bv);
-            }
-            reports.extend(b.reports);
+        if let Some(e) = failures.into_iter().min_by_key(error_particle) {
+            return Err(e);
         }
         Ok(Operators {
             n_real: n,
@@ -289,18 +329,21 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
         })
     }
 
-    /// Solves particle `i` and appends one weight per neighbour to each requested output.
+    /// Solves particle `i`: the weights of output `k` on its neighbours go to
+    /// `w[k * neighbours..(k + 1) * neighbours]`.
     fn particle(
         &self,
         ext: &ExtendedCloud<D>,
+        packed: &[Packed<D>],
         pattern: &SparsityPattern,
         i: usize,
         phi_v: &mut Vec<[f64; NMAX]>,
-        out: &mut [Vec<f64>],
+        w: &mut Vec<f64>,
     ) -> Result<ParticleReport> {
         let xi0 = ext.positions()[i];
         let hi = ext.smoothing_lengths()[i];
-        let hd = hi.powi(D as i32);
+        let inv_h = 1.0 / hi;
+        let inv_hd = inv_h.powi(D as i32);
         let cols = pattern.row(i);
         let order = self.order;
         let n = system_size(D, order);
@@ -309,25 +352,24 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
         phi_v.clear();
         let mut phi = [0.0; NMAX];
         let mut theta = [0.0; NMAX];
+        let h = ext.smoothing_lengths();
         for &j in cols {
-            let xj = ext.positions()[j];
+            let pj = &packed[j];
             let mut xi = [0.0; D];
             for a in 0..D {
-                xi[a] = (xj[a] - xi0[a]) / hi;
+                xi[a] = (pj.x[a] - xi0[a]) * inv_h;
             }
-            let lambda = hi / self.pair.pair(hi, ext.smoothing_lengths()[j]);
+            let lambda = match self.pair {
+                PairSmoothing::Gather => 1.0,
+                pair => hi / pair.pair(hi, h[j]),
+            };
             kernel_row(self.kernel, &xi, lambda, order, &mut phi);
             taylor_row(&xi, order, &mut theta);
-            let v = ext.volumes()[j] / hd;
-            for r in 0..n {
-                phi[r] *= v;
+            let v = pj.v * inv_hd;
+            for p in phi[..n].iter_mut() {
+                *p *= v;
             }
-            for r in 0..n {
-                let pr = phi[r];
-                for c in 0..n {
-                    b[r * NMAX + c] += pr * theta[c];
-                }
-            }
+            rank1_update(&mut b, &phi, &theta, n);
             phi_v.push(phi);
         }
         // Equilibrate rows: row scale factors also apply to Phi.
@@ -385,24 +427,24 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
         };
         let m = system_size(D, p);
         let self_pos = cols.binary_search(&i).ok();
+        let nc = cols.len();
+        w.clear();
+        w.resize(self.requests.len() * nc, 0.0);
         for (k, &d) in self.requests.iter().enumerate() {
             let scale = 1.0 / hi.powi(d.degree() as i32);
             let c = d.coefficients(D);
-            let o = &mut out[k];
+            let o = &mut w[k * nc..(k + 1) * nc];
             if d.degree() <= p {
                 let mut z = c;
                 lu.solve_transposed(&mut z[..m]);
                 for (r, zr) in z[..m].iter_mut().enumerate() {
-                    *zr *= rs[r];
+                    *zr *= rs[r] * scale;
                 }
-                for pv in phi_v.iter() {
-                    let w: f64 = (0..m).map(|r| z[r] * pv[r]).sum();
-                    o.push(w * scale);
+                for (ow, pv) in o.iter_mut().zip(phi_v.iter()) {
+                    *ow = dot_prefix(&z, pv, m);
                 }
             } else {
                 // Decoupled estimate of each basis output in c: sum_j Phi_beta V (f_j - f_i) / B_bb.
-                let start = o.len();
-                o.resize(start + cols.len(), 0.0);
                 for (beta, &cb) in c.iter().enumerate().take(system_size(D, order)) {
                     if cb == 0.0 {
                         continue;
@@ -418,14 +460,14 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
                         });
                     }
                     let mut sum = 0.0;
-                    for (q, pv) in phi_v.iter().enumerate() {
+                    for (ow, pv) in o.iter_mut().zip(phi_v.iter()) {
                         let w = cb * pv[beta] / bbb * scale;
-                        o[start + q] += w;
+                        *ow += w;
                         sum += w;
                     }
                     // The -f_i term: on the particle itself (always in its own support).
                     let s = self_pos.expect("a particle is its own neighbour");
-                    o[start + s] -= sum;
+                    o[s] -= sum;
                 }
             }
         }
@@ -437,9 +479,46 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
     }
 }
 
-struct Block {
-    values: Vec<Vec<f64>>,
-    reports: Vec<ParticleReport>,
+/// The particle an error names (`usize::MAX` for errors that name none), to report the lowest.
+fn error_particle(e: &MsphError) -> usize {
+    match e {
+        MsphError::NonFinitePosition { particle, .. }
+        | MsphError::BadSmoothingLength { particle, .. }
+        | MsphError::BadVolume { particle, .. }
+        | MsphError::CoincidentParticles { particle, .. }
+        | MsphError::TooFewNeighbours { particle, .. }
+        | MsphError::IllConditioned { particle, .. } => *particle,
+        _ => usize::MAX,
+    }
+}
+
+/// A particle's position and volume, stored together for the solves.
+#[derive(Clone, Copy)]
+struct Packed<const D: usize> {
+    x: [f64; D],
+    v: f64,
+}
+
+/// A raw pointer to an array that parallel workers fill at disjoint positions.
+#[derive(Clone, Copy)]
+struct Disjoint<T>(*mut T);
+
+// SAFETY: the pointer is only dereferenced through `range`, whose callers guarantee that no
+// two threads touch the same elements.
+unsafe impl<T: Send> Send for Disjoint<T> {}
+unsafe impl<T: Send> Sync for Disjoint<T> {}
+
+impl<T> Disjoint<T> {
+    /// The elements `r` of the array as a mutable slice.
+    ///
+    /// # Safety
+    /// `r` lies within the array, the array outlives the slice, and no other reference to these
+    /// elements exists while the slice lives.
+    #[allow(clippy::mut_from_ref)]
+    unsafe fn range(&self, r: std::ops::Range<usize>) -> &mut [T] {
+        // SAFETY: guaranteed by the caller.
+        unsafe { std::slice::from_raw_parts_mut(self.0.add(r.start), r.len()) }
+    }
 }
 
 /// Operator weights on the neighbour pattern of the real particles over the extended cloud.
@@ -593,18 +672,84 @@ impl<const D: usize> Operators<D> {
         })
     }
 
+    /// The weights of `d`, one per entry of [`Self::pattern`] (row `i` holds the weights of
+    /// particle `i` on its neighbours over the extended cloud), without copying them.
+    ///
+    /// # Errors
+    /// [`MsphError::BadParameter`] if `d` was not requested.
+    pub fn weights(&self, d: Derivative) -> Result<&[f64]> {
+        self.values(d)
+    }
+
+    /// `out = W f` for the output `d`, without forming a [`CsrMatrix`] (no copy of the weights),
+    /// when the operators were built without mirror planes. `f` and `out` have one entry per
+    /// particle.
+    ///
+    /// # Errors
+    /// `d` not requested, mirror planes present (use [`Self::operator`]), or lengths of `f` or
+    /// `out` not the number of particles.
+    pub fn apply_into(&self, d: Derivative, f: &[f64], out: &mut [f64]) -> Result<()> {
+        self.no_planes()?;
+        let w = self.values(d)?;
+        for (what, len) in [("field values", f.len()), ("output values", out.len())] {
+            if len != self.n_real {
+                return Err(MsphError::LengthMismatch {
+                    what,
+                    expected: self.n_real,
+                    found: len,
+                });
+            }
+        }
+        let p = &*self.pattern;
+        let (row_ptr, col_idx) = (p.row_ptr(), p.col_idx());
+        const CHUNK: usize = 4096;
+        out.par_chunks_mut(CHUNK).enumerate().for_each(|(c, o)| {
+            let start = c * CHUNK;
+            for (k, oi) in o.iter_mut().enumerate() {
+                let r = row_ptr[start + k]..row_ptr[start + k + 1];
+                *oi = col_idx[r.clone()]
+                    .iter()
+                    .zip(&w[r])
+                    .map(|(&j, &wj)| wj * f[j])
+                    .sum();
+            }
+        });
+        Ok(())
+    }
+
+    /// All outputs as `n x n` matrices sharing one pattern, consuming the operators so that the
+    /// weights are moved, not copied (for operators built without mirror planes).
+    ///
+    /// # Errors
+    /// Mirror planes present (use [`Self::operator`] with parities).
+    pub fn into_matrices(self) -> Result<Vec<(Derivative, CsrMatrix)>> {
+        self.no_planes()?;
+        let pattern = self.pattern;
+        Ok(self
+            .weights
+            .into_iter()
+            .map(|(d, w)| (d, CsrMatrix::new(pattern.clone(), w)))
+            .collect())
+    }
+
+    fn no_planes(&self) -> Result<()> {
+        if self.planes.is_empty() {
+            Ok(())
+        } else {
+            Err(MsphError::LengthMismatch {
+                what: "parities (use Operators::operator with one per mirror plane)",
+                expected: self.planes.len(),
+                found: 0,
+            })
+        }
+    }
+
     /// The `n x n` weight matrix of `d` when the operators were built without mirror planes.
     ///
     /// # Errors
     /// `d` not requested, or mirror planes present (use [`Self::operator`] with parities).
     pub fn matrix(&self, d: Derivative) -> Result<CsrMatrix> {
-        if !self.planes.is_empty() {
-            return Err(MsphError::LengthMismatch {
-                what: "parities (use Operators::operator with one per mirror plane)",
-                expected: self.planes.len(),
-                found: 0,
-            });
-        }
+        self.no_planes()?;
         let w = self.values(d)?;
         Ok(CsrMatrix::new(self.pattern.clone(), w.to_vec()))
     }
