@@ -253,11 +253,16 @@ pub(crate) fn find_neighbours_in_order<const D: usize>(
                     .unsorted()
                     .visit(|item| {
                         let j = item.item as usize;
-                        let d = item.distance.sqrt();
-                        if j != i && d <= 1e-14 * hi && clash.map_or(true, |(k, _)| j < k) {
-                            clash = Some((j, d));
+                        let d2 = item.distance;
+                        if j != i
+                            && d2 <= (1e-14 * hi) * (1e-14 * hi)
+                            && clash.map_or(true, |(k, _)| j < k)
+                        {
+                            clash = Some((j, d2.sqrt()));
                         }
-                        if d <= support * pair.pair(hi, h[j]) {
+                        // Squared distances compared, as in the brute-force reference.
+                        let rij = support * pair.pair(hi, h[j]);
+                        if d2 <= rij * rij {
                             cols.push(j);
                         }
                     });
