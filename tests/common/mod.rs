@@ -84,16 +84,38 @@ pub fn layout_1d(kind: Layout, n: usize, rng: &mut Rng) -> Vec<f64> {
     }
 }
 
-/// The isotropic graded map of the unit box onto itself: `x = u * g(|u|) / g(|u|_max)` along
-/// the ray, with `g(r) = exp(alpha r)` and `alpha = ln(1.05) / du`, so that adjacent spacings
-/// along a ray differ by a factor of about 1.05 (and the cell aspect ratio `1 + alpha r` stays
-/// bounded, unlike a tensor product of graded 1D layouts).
+/// The isotropic graded map of the unit box, `x = u exp(alpha (|u| - |u|_max))` along the ray
+/// through `u`, with `alpha = ln(1.05) / du`, so that adjacent spacings along a ray differ by a
+/// factor of about 1.05 (and the cell aspect ratio `1 + alpha |u|` stays bounded, unlike a
+/// tensor product of graded 1D layouts, whose cells become needles). The image is a box with
+/// curved far faces; the corner `(1, ..., 1)` is fixed.
 pub fn graded_map<const D: usize>(u: [f64; D], du: f64) -> [f64; D] {
-    let alpha = 1.05f64.ln() / du;
+    graded_map_alpha(u, 1.05f64.ln() / du)
+}
+
+/// [`graded_map`] with a given `alpha`: spacings vary by `exp(alpha |u|_max)` across the box.
+pub fn graded_map_alpha<const D: usize>(u: [f64; D], alpha: f64) -> [f64; D] {
     let r = u.iter().map(|v| v * v).sum::<f64>().sqrt();
     let rmax = (D as f64).sqrt();
     let s = (alpha * (r - rmax)).exp();
     u.map(|v| v * s)
+}
+
+/// `|det d map / du|` at `u`, by central differences (relative error ~1e-10, ample for a
+/// volume).
+pub fn jacobian<const D: usize>(map: impl Fn([f64; D]) -> [f64; D], u: [f64; D]) -> f64 {
+    let e = 1e-6;
+    let mut jac = [[0.0; D]; D];
+    for a in 0..D {
+        let (mut up, mut um) = (u, u);
+        up[a] += e;
+        um[a] -= e;
+        let (xp, xm) = (map(up), map(um));
+        for (row, (p, m)) in jac.iter_mut().zip(xp.iter().zip(&xm)) {
+            row[a] = (p - m) / (2.0 * e);
+        }
+    }
+    det(&jac).abs()
 }
 
 /// A layout of `n^D` points in `[0, 1]^D` (faces and corners included), with volumes: Voronoi
@@ -125,24 +147,11 @@ pub fn layout<const D: usize>(kind: Layout, n: usize, rng: &mut Rng) -> (Vec<[f6
         }
         Layout::Graded => {
             let mapped: Vec<[f64; D]> = p.iter().map(|&u| graded_map(u, du)).collect();
-            // Volume: the lattice cell times the local Jacobian, by differences of the map.
+            // Volume: the lattice cell times the local Jacobian.
             let vol = p
                 .iter()
                 .zip(&v)
-                .map(|(&u, &vu)| {
-                    let e = 1e-6;
-                    let mut jac = [[0.0; D]; D];
-                    for a in 0..D {
-                        let (mut up, mut um) = (u, u);
-                        up[a] += e;
-                        um[a] -= e;
-                        let (xp, xm) = (graded_map(up, du), graded_map(um, du));
-                        for b in 0..D {
-                            jac[b][a] = (xp[b] - xm[b]) / (2.0 * e);
-                        }
-                    }
-                    vu * det(&jac).abs()
-                })
+                .map(|(&u, &vu)| vu * jacobian(|w| graded_map(w, du), u))
                 .collect();
             (mapped, vol)
         }
