@@ -27,6 +27,10 @@ mod common;
 use common::*;
 use msph::prelude::*;
 
+/// Per output, per particle: the (column, nondimensional weight) pairs; and the condition
+/// estimates.
+type Weights = (Vec<Vec<Vec<(usize, f64)>>>, Vec<f64>);
+
 /// Builds all order-2 outputs on `p`, `v`, `h` (with an optional mirror plane at `x_0 =
 /// plane`) and returns, per output, the rows as (column, nondimensional weight) lists, plus
 /// the condition estimates.
@@ -35,7 +39,7 @@ fn nondimensional<const D: usize>(
     v: Vec<f64>,
     h: Vec<f64>,
     plane: Option<f64>,
-) -> (Vec<Vec<Vec<(usize, f64)>>>, Vec<f64>) {
+) -> Weights {
     let cloud = Cloud::new(p, v, h).unwrap();
     let mut b = OperatorBuilder::new(&cloud, &GaussianPolynomial).requests(all_derivatives(D, 2));
     if let Some(x) = plane {
@@ -64,15 +68,7 @@ fn nondimensional<const D: usize>(
 }
 
 /// The largest row error in units of the bound; panics above 1. `exact` asks for equality.
-#[allow(clippy::type_complexity)]
-fn compare(
-    a: &(Vec<Vec<Vec<(usize, f64)>>>, Vec<f64>),
-    b: &(Vec<Vec<Vec<(usize, f64)>>>, Vec<f64>),
-    h: &[f64],
-    reach: f64,
-    exact: bool,
-    what: &str,
-) -> f64 {
+fn compare(a: &Weights, b: &Weights, h: &[f64], reach: f64, exact: bool, what: &str) -> f64 {
     let mut worst: f64 = 0.0;
     for (k, (ra, rb)) in a.0.iter().zip(&b.0).enumerate() {
         for (i, (wa, wb)) in ra.iter().zip(rb).enumerate() {
@@ -169,4 +165,47 @@ fn invariance_2d() {
 #[test]
 fn invariance_3d() {
     check::<3>(6, 1.2, false, 5);
+}
+
+/// Operators built in a one-thread and in a two-thread rayon pool are bit-identical (pattern,
+/// every weight, every report), on a cloud large enough for many parallel chunks of the
+/// neighbour search (1024 particles) and of the solves (256), with mirror planes and the
+/// fall-back policy in play.
+#[test]
+fn thread_count_does_not_change_the_operators() {
+    let mut rng = Rng(77);
+    let (p, v) = layout::<2>(Layout::Jittered, 90, &mut rng);
+    let h = smoothing(&p, 1.2);
+    let cloud = Cloud::new(p, v, h).unwrap();
+    let build = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                OperatorBuilder::new(&cloud, &GaussianPolynomial)
+                    .requests(all_derivatives(2, 2))
+                    .mirror(MirrorPlane::new(0, 0.0))
+                    .mirror(MirrorPlane::new(1, 0.0))
+                    .pair_smoothing(PairSmoothing::Mean)
+                    .on_ill_conditioned(IllConditioned::FallBack)
+                    .condition_limit(500.0)
+                    .build()
+                    .unwrap()
+            })
+    };
+    let (a, b) = (build(1), build(2));
+    assert_eq!(a.pattern(), b.pattern());
+    assert_eq!(a.reports(), b.reports());
+    assert!(
+        a.reports().iter().any(|r| r.order < 2),
+        "the test wants some fall-backs"
+    );
+    for d in all_derivatives(2, 2) {
+        let (wa, wb) = (a.weights(d).unwrap(), b.weights(d).unwrap());
+        assert!(
+            wa.iter().zip(wb).all(|(x, y)| x.to_bits() == y.to_bits()),
+            "{d}: weights differ between 1 and 2 threads"
+        );
+    }
 }

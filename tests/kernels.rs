@@ -303,7 +303,7 @@ fn cartesian_derivatives_by_finite_differences() {
         while tested < 200 {
             let x: [f64; D] = std::array::from_fn(|_| (lcg(&mut s) * 2.0 - 1.0) * 2.0 * h);
             let q = x.iter().map(|v| v * v).sum::<f64>().sqrt() / h;
-            if q > 1.99 || q < 1e-3 || (name == "cubic" && (q - 1.0).abs() < 1e-2) {
+            if !(1e-3..=1.99).contains(&q) || (name == "cubic" && (q - 1.0).abs() < 1e-2) {
                 continue;
             }
             tested += 1;

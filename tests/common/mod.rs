@@ -1,5 +1,5 @@
 //! Cloud layouts and fields shared by the reproduction, invariance and convergence tests.
-#![allow(dead_code)]
+#![allow(dead_code, clippy::needless_range_loop)]
 
 use msph::prelude::*;
 
