@@ -11,6 +11,10 @@
 //! 2D and 3D (`smoothing_lengths_knn`), with the h factors given. Particles whose moment matrix is
 //! ill-conditioned fall back to a lower order (`IllConditioned::FallBack`); the table counts them.
 //!
+//! The build's CPU time (user + system, all threads, 10 ms resolution) is printed next to its
+//! wall time: on a machine shared with other work the wall time of a two-thread build is
+//! inflated, its CPU time much less so.
+//!
 //! Peak memory is the growth of the resident-set high-water mark (`VmHWM` of
 //! `/proc/self/status`, reset before each build through `/proc/self/clear_refs`) over the
 //! resident set before the build: the cloud itself is not counted, the neighbour lists, the
@@ -63,6 +67,17 @@ fn status_kib(key: &str) -> Option<u64> {
         .ok()
 }
 
+/// CPU time (user + system) of the process so far, in seconds, from `/proc/self/stat` (clock
+/// ticks of 10 ms).
+fn cpu_seconds() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the parenthesised command name; utime and stime are fields 14 and 15.
+    let rest = &s[s.rfind(')')? + 2..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: f64 = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}
+
 fn reset_peak() {
     let _ = std::fs::write("/proc/self/clear_refs", "5");
 }
@@ -75,6 +90,7 @@ struct Row {
     fallbacks: usize,
     search: f64,
     build: f64,
+    build_cpu: f64,
     apply: f64,
     weight_bytes: usize,
     peak_bytes: Option<u64>,
@@ -113,6 +129,7 @@ fn run<const D: usize>(
         pool.install(|| {
             let mut search = f64::INFINITY;
             let mut build = f64::INFINITY;
+            let mut build_cpu = f64::INFINITY;
             let mut apply = f64::INFINITY;
             let mut peak = None;
             let mut stats = (0.0, 0, 0);
@@ -127,6 +144,7 @@ fn run<const D: usize>(
 
                 let before = status_kib("VmRSS:");
                 reset_peak();
+                let c0 = cpu_seconds();
                 let t0 = Instant::now();
                 let ops = OperatorBuilder::new(&cloud, kernel)
                     .requests(reqs.iter().copied())
@@ -134,6 +152,9 @@ fn run<const D: usize>(
                     .build()
                     .expect("build");
                 build = build.min(t0.elapsed().as_secs_f64());
+                if let (Some(a), Some(b)) = (c0, cpu_seconds()) {
+                    build_cpu = build_cpu.min(b - a);
+                }
                 let after = status_kib("VmHWM:");
                 if let (Some(b), Some(a)) = (before, after) {
                     peak = Some(a.saturating_sub(b) * 1024);
@@ -159,6 +180,7 @@ fn run<const D: usize>(
                 fallbacks: stats.1,
                 search,
                 build,
+                build_cpu,
                 apply,
                 weight_bytes: stats.2,
                 peak_bytes: peak,
@@ -192,12 +214,12 @@ fn main() {
         args.kernel, args.factors
     );
     println!();
-    println!("| D | particles | threads | neighbours/particle | fallbacks | search s | build s | build ns/particle | build Mparticles/s | apply s | weights+cols MB | peak MB |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("| D | particles | threads | neighbours/particle | fallbacks | search s | build s | build CPU s | build ns/particle | build Mparticles/s | apply s | weights+cols MB | peak MB |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for r in &rows {
         let cols = r.neighbours * r.n as f64 * 8.0;
         println!(
-            "| {} | {} | {} | {:.1} | {} | {:.3} | {:.3} | {:.0} | {:.2} | {:.4} | {:.0} | {} |",
+            "| {} | {} | {} | {:.1} | {} | {:.3} | {:.3} | {:.2} | {:.0} | {:.2} | {:.4} | {:.0} | {} |",
             r.dim,
             r.n,
             r.threads,
@@ -205,6 +227,7 @@ fn main() {
             r.fallbacks,
             r.search,
             r.build,
+            r.build_cpu,
             r.build * 1e9 / r.n as f64,
             r.n as f64 / r.build / 1e6,
             r.apply,

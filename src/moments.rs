@@ -193,6 +193,7 @@ pub(crate) struct SmallLu {
 impl SmallLu {
     /// Factorises the leading `n x n` block of `b` (row stride `NMAX`). `None` if a pivot is zero
     /// or not finite.
+    #[inline]
     pub(crate) fn new(b: &[f64; NMAX * NMAX], n: usize) -> Option<Self> {
         let mut a = *b;
         let mut piv = [0; NMAX];
@@ -230,6 +231,7 @@ impl SmallLu {
     }
 
     /// Solves `B x = b` in place.
+    #[inline]
     pub(crate) fn solve(&self, x: &mut [f64]) {
         // A constant size per arm lets the compiler unroll the triangular solves.
         match self.n {
@@ -261,6 +263,7 @@ impl SmallLu {
     }
 
     /// Solves `B^T x = b` in place.
+    #[inline]
     pub(crate) fn solve_transposed(&self, x: &mut [f64]) {
         match self.n {
             1 => self.solve_transposed_impl(x, 1),
@@ -294,6 +297,7 @@ impl SmallLu {
 
     /// Hager's estimate of `||B^{-1}||_1` (as in LAPACK `dlacon`; Higham, Accuracy and Stability of Numerical Algorithms, Sec. 15.3), a lower
     /// bound that is almost always within a factor 3 of the truth.
+    #[inline]
     pub(crate) fn inverse_norm1_estimate(&self) -> f64 {
         let n = self.n;
         let mut x = [1.0 / n as f64; NMAX];
@@ -338,6 +342,7 @@ impl SmallLu {
 }
 
 /// The 1-norm of the leading `n x n` block.
+#[inline]
 pub(crate) fn norm1(b: &[f64; NMAX * NMAX], n: usize) -> f64 {
     (0..n)
         .map(|c| (0..n).map(|r| b[r * NMAX + c].abs()).sum::<f64>())
