@@ -172,14 +172,32 @@ pub(crate) fn rank1_update(
     }
 }
 
-/// `sum_{r < m} z_r p_r`, summed in index order (the same arithmetic for every `m`).
+/// `sum_{r < m} z_r p_r`, summed in index order, unrolled for the system sizes that occur.
 #[inline]
 pub(crate) fn dot_prefix(z: &[f64; NMAX], p: &[f64; NMAX], m: usize) -> f64 {
-    let mut s = 0.0;
-    for r in 0..m {
-        s += z[r] * p[r];
+    #[inline(always)]
+    fn fixed<const M: usize>(z: &[f64; NMAX], p: &[f64; NMAX]) -> f64 {
+        let mut s = 0.0;
+        for r in 0..M {
+            s += z[r] * p[r];
+        }
+        s
     }
-    s
+    match m {
+        1 => fixed::<1>(z, p),
+        2 => fixed::<2>(z, p),
+        3 => fixed::<3>(z, p),
+        4 => fixed::<4>(z, p),
+        6 => fixed::<6>(z, p),
+        10 => fixed::<10>(z, p),
+        _ => {
+            let mut s = 0.0;
+            for r in 0..m {
+                s += z[r] * p[r];
+            }
+            s
+        }
+    }
 }
 
 /// LU factorisation with partial pivoting of an `n x n` matrix (`n <= NMAX`), row-major, in place.
