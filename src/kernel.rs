@@ -177,9 +177,21 @@ pub fn radial_normalisation(w: impl Fn(f64) -> f64, support: f64, dim: usize) ->
 #[derive(Clone, Copy, Debug, Default)]
 pub struct GaussianPolynomial;
 
+/// `sigma_d` for `d = 1, 2, 3` by [`radial_normalisation`], computed once per process.
+fn cached_sigma(cell: &'static std::sync::OnceLock<[f64; 3]>, w: fn(f64) -> f64, dim: usize) -> f64 {
+    match dim {
+        1..=3 => cell.get_or_init(|| [1, 2, 3].map(|d| radial_normalisation(w, 2.0, d)))[dim - 1],
+        _ => radial_normalisation(w, 2.0, dim),
+    }
+}
+
 impl Kernel for GaussianPolynomial {
     fn name(&self) -> &'static str {
         "gaussian"
+    }
+    fn sigma(&self, dim: usize) -> f64 {
+        static SIGMA: std::sync::OnceLock<[f64; 3]> = std::sync::OnceLock::new();
+        cached_sigma(&SIGMA, |q| GaussianPolynomial.w(q), dim)
     }
     fn support(&self) -> f64 {
         2.0
@@ -224,6 +236,10 @@ pub struct TruncatedExponential;
 impl Kernel for TruncatedExponential {
     fn name(&self) -> &'static str {
         "exponential"
+    }
+    fn sigma(&self, dim: usize) -> f64 {
+        static SIGMA: std::sync::OnceLock<[f64; 3]> = std::sync::OnceLock::new();
+        cached_sigma(&SIGMA, |q| TruncatedExponential.w(q), dim)
     }
     fn support(&self) -> f64 {
         2.0
