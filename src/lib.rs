@@ -19,6 +19,7 @@ pub mod kernel;
 pub mod moments;
 pub mod neighbours;
 pub mod operators;
+pub mod shear_band;
 pub mod sparse;
 
 pub use error::{MsphError, Result};

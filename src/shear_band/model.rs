@@ -1,0 +1,457 @@
+//! The MSPH semi-discretisation of Eqs. 3.13-3.17 (Sec. 3.2).
+//!
+//! ## Unknowns
+//! Five per particle, interleaved: `y[5 i + c]` with `c` = [`V`], [`S`], [`THETA`], [`PSI`],
+//! [`GAMMA_P`] (velocity, shear stress, temperature rise, work-hardening variable, plastic
+//! strain). With particles sorted along `y`, the Jacobian is banded.
+//!
+//! ## Equations at particle `i`
+//! - `v_i' = (D s)_i / rho`, except `v_i' = 0` at the particles at `y = 0` and `y = 1`
+//!   (Eq. 3.21 by the paper's device, Sec. 3.2);
+//! - `s_i' = mu ((D v)_i - phi_i)`;
+//! - `theta_i' = kappa (L theta)_i + s_i phi_i`;
+//! - `psi_i' = s_i phi_i / (1 + psi_i/psi0)^n`;
+//! - `gamma_p_i' = phi_i`,
+//!
+//! with `phi_i = phi(s_i, Y(theta_i, psi_i))` the odd flow rule of the [parent
+//! module](super). Only `s_y`, `v_y` and `theta_yy` are MSPH estimates ([`Derivative::D`]`(0)`
+//! and [`Derivative::D2`]`(0, 0)` at Taylor order 2, Eq. 2.12); the local terms use the
+//! particle values (the paper does not say; NOTES).
+//!
+//! ## Symmetry and boundary conditions
+//! Mirror planes at `y = 0` and `y = 1` (ghosts as in Sec. 3.2): `v` odd at `y = 0` (Eq. 3.20)
+//! and odd about 1 at `y = 1` (`v(1) = 1`, Eq. 3.21); `s` and `theta` even at both (symmetry at
+//! 0; at `y = 1` even `theta` is the insulated face, `theta_y = 0`, and even `s` is the
+//! continuation consistent with a rigid loading platen, `v` held). The ghost weights are
+//! folded onto their sources by [`Operators::operator`].
+//!
+//! ## Volumes
+//! `V_j` are the 1D Voronoi cells ([`volumes_1d`]); the particles on the planes `y = 0` and
+//! `y = 1` have no ghost of their own, so with [`BoundaryVolume::Mirrored`] (default) they get
+//! the full cell, their half cell plus its mirror image, which makes the extended cloud a
+//! Voronoi partition of the line. [`BoundaryVolume::Half`] keeps the half cells.
+//!
+//! ## Pair smoothing
+//! The default is [`PairSmoothing::Mean`], `h_ij = (h_i + h_j) / 2`, chosen by the spectrum of
+//! the linearised elastic part (`v' = s_y / rho`, `s' = mu v_y`) on the graded 442-particle
+//! layout (`tests/shear_band_spectrum.rs`, spectral radius ~9.76e7): with `Mean` the largest
+//! real part is 2.2e-2 (2.2e-10 of the radius, round-off); the paper's reading
+//! [`PairSmoothing::Gather`] (`W(x_i - xi_j, h_i)`) has an eigenvalue with real part 5.5e4 and
+//! [`PairSmoothing::Scatter`] 6.5e4, growth by `e^1600` over a run: unstable where the
+//! spacing grades.
+//!
+//! ## Jacobian
+//! The operators are linear and the local terms are closed-form, so the Jacobian is analytic
+//! ([`ShearBand::jacobian_values`]), on the pattern [`ShearBand::pattern`]: the union of the
+//! operators' patterns placed in the interleaved layout plus the local 5x5 couplings, the
+//! diagonal always present.
+
+use super::{FlowRate, InitialConditions, Material, ShearBandError};
+use crate::cloud::{smoothing_lengths_1d, volumes_1d, Cloud};
+use crate::kernel::kernel_by_name;
+use crate::neighbours::{MirrorPlane, PairSmoothing, Parity};
+use crate::operators::{Derivative, Operator, OperatorBuilder};
+use crate::sparse::SparsityPattern;
+
+/// Component index of the velocity `v`.
+pub const V: usize = 0;
+/// Component index of the shear stress `s`.
+pub const S: usize = 1;
+/// Component index of the temperature rise `theta`.
+pub const THETA: usize = 2;
+/// Component index of the work-hardening variable `psi`.
+pub const PSI: usize = 3;
+/// Component index of the plastic strain `gamma_p`.
+pub const GAMMA_P: usize = 4;
+/// Unknowns per particle.
+pub const NC: usize = 5;
+
+/// The volumes of the particles on the mirror planes (module docs).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum BoundaryVolume {
+    /// The full mirrored cell (twice the half cell).
+    #[default]
+    Mirrored,
+    /// The half cell inside `[0, 1]`.
+    Half,
+}
+
+/// How the equations are discretised.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Discretisation {
+    /// The kernel by name ([`kernel_by_name`]); default `gaussian` (Eq. 2.15).
+    pub kernel: String,
+    /// `c` in `h = c Delta` (Sec. 3.2); default 1.5.
+    pub h_factor: f64,
+    /// The pair smoothing rule; default [`PairSmoothing::Mean`] (module docs).
+    pub pair: PairSmoothing,
+    /// The volumes at `y = 0` and `y = 1`; default [`BoundaryVolume::Mirrored`].
+    pub boundary_volume: BoundaryVolume,
+}
+
+impl Default for Discretisation {
+    fn default() -> Self {
+        Self {
+            kernel: "gaussian".into(),
+            h_factor: 1.5,
+            pair: PairSmoothing::Mean,
+            boundary_volume: BoundaryVolume::Mirrored,
+        }
+    }
+}
+
+/// The folded MSPH operators of the problem on a layout.
+#[derive(Clone, Debug)]
+pub struct ShearOperators {
+    /// `s -> s_y`, `s` even at both planes.
+    pub ds: Operator,
+    /// `v -> v_y`, `v` odd at `y = 0`, odd about 1 at `y = 1` (affine: an offset).
+    pub dv: Operator,
+    /// `theta -> theta_yy`, `theta` even at both planes.
+    pub lap: Operator,
+}
+
+impl ShearOperators {
+    /// Builds the operators on the sorted layout `y` (checked by
+    /// [`super::layout::validate`]).
+    ///
+    /// # Errors
+    /// A bad layout, an unknown kernel, `h_factor <= 0`, or an operator build failure
+    /// (ill-conditioned moment matrix, too few neighbours).
+    pub fn new(y: &[f64], disc: &Discretisation) -> Result<Self, ShearBandError> {
+        super::layout::validate(y)?;
+        let kernel = kernel_by_name(&disc.kernel).ok_or_else(|| ShearBandError::UnknownKernel {
+            name: disc.kernel.clone(),
+        })?;
+        let h = smoothing_lengths_1d(y, disc.h_factor)?;
+        let mut vol = volumes_1d(y, 0.0, 1.0)?;
+        if disc.boundary_volume == BoundaryVolume::Mirrored {
+            let n = vol.len();
+            vol[0] *= 2.0;
+            vol[n - 1] *= 2.0;
+        }
+        let cloud = Cloud::new(y.iter().map(|&yi| [yi]).collect(), vol, h)?;
+        let ops = OperatorBuilder::new(&cloud, &kernel)
+            .mirror(MirrorPlane::new(0, 0.0))
+            .mirror(MirrorPlane::new(0, 1.0))
+            .pair_smoothing(disc.pair)
+            .request(Derivative::D(0))
+            .request(Derivative::D2(0, 0))
+            .build()?;
+        let even = [Parity::Even, Parity::Even];
+        Ok(Self {
+            ds: ops.operator(Derivative::D(0), &even)?,
+            dv: ops.operator(Derivative::D(0), &[Parity::Odd, Parity::OddAbout(1.0)])?,
+            lap: ops.operator(Derivative::D2(0, 0), &even)?,
+        })
+    }
+}
+
+/// Which event functions [`ShearBand`] evaluates: `g_k = ds/dt(y = 0) + beta_k mu`, one per
+/// `beta_k`, falling through zero when the stress at the band centre drops faster than `beta_k`
+/// times the elastic loading rate `mu` (nondimensional strain rate 1). See
+/// [`super::measure::t_asb`].
+pub const DEFAULT_BETAS: [f64; 5] = [3.0, 10.0, 30.0, 100.0, 300.0];
+
+/// The MSPH semi-discretisation of the ASB problem: an ODE system `y' = f(y)` of
+/// `5 x particles` unknowns (module docs).
+#[derive(Clone, Debug)]
+pub struct ShearBand {
+    y: Vec<f64>,
+    material: Material,
+    ops: ShearOperators,
+    pinned: Vec<bool>,
+    pattern: SparsityPattern,
+    pos_ds: Vec<usize>,
+    pos_dv: Vec<usize>,
+    pos_lap: Vec<usize>,
+    /// Per particle: positions of (row component, column component) in the pattern, for the
+    /// local couplings, in the order of [`LOCAL`].
+    pos_local: Vec<[usize; LOCAL.len()]>,
+    betas: Vec<f64>,
+    scratch: [Vec<f64>; 6],
+    last_error: Option<ShearBandError>,
+}
+
+/// The local couplings (row component, column component) of one particle.
+const LOCAL: [(usize, usize); 16] = [
+    (V, V),
+    (S, S),
+    (S, THETA),
+    (S, PSI),
+    (THETA, S),
+    (THETA, THETA),
+    (THETA, PSI),
+    (PSI, S),
+    (PSI, THETA),
+    (PSI, PSI),
+    (GAMMA_P, S),
+    (GAMMA_P, THETA),
+    (GAMMA_P, PSI),
+    (GAMMA_P, GAMMA_P),
+    (S, V),
+    (V, S),
+];
+
+impl ShearBand {
+    /// The model on the sorted layout `y` (first particle at 0, last at 1).
+    ///
+    /// # Errors
+    /// Bad material parameters, bad layout, unknown kernel, or an operator build failure.
+    pub fn new(
+        y: &[f64],
+        material: Material,
+        disc: &Discretisation,
+    ) -> Result<Self, ShearBandError> {
+        material.validate()?;
+        let ops = ShearOperators::new(y, disc)?;
+        let n = y.len();
+        let pinned = (0..n).map(|i| i == 0 || i == n - 1).collect();
+        let mut rows: Vec<Vec<usize>> = vec![Vec::new(); NC * n];
+        for i in 0..n {
+            for &(r, c) in &LOCAL {
+                rows[NC * i + r].push(NC * i + c);
+            }
+            for &j in ops.ds.matrix.pattern().row(i) {
+                rows[NC * i + V].push(NC * j + S);
+            }
+            for &j in ops.dv.matrix.pattern().row(i) {
+                rows[NC * i + S].push(NC * j + V);
+            }
+            for &j in ops.lap.matrix.pattern().row(i) {
+                rows[NC * i + THETA].push(NC * j + THETA);
+            }
+        }
+        let pattern = SparsityPattern::from_rows(NC * n, rows)
+            .expect("column indices are below 5 n by construction");
+        let find = |r: usize, c: usize| pattern.find(r, c).expect("entry in the pattern");
+        let positions = |op: &Operator, rc: usize, cc: usize| -> Vec<usize> {
+            let p = op.matrix.pattern();
+            (0..n)
+                .flat_map(|i| p.row(i).iter().map(move |&j| (i, j)))
+                .map(|(i, j)| find(NC * i + rc, NC * j + cc))
+                .collect()
+        };
+        let pos_ds = positions(&ops.ds, V, S);
+        let pos_dv = positions(&ops.dv, S, V);
+        let pos_lap = positions(&ops.lap, THETA, THETA);
+        let pos_local = (0..n)
+            .map(|i| {
+                let mut a = [0; LOCAL.len()];
+                for (k, &(r, c)) in LOCAL.iter().enumerate() {
+                    a[k] = find(NC * i + r, NC * i + c);
+                }
+                a
+            })
+            .collect();
+        Ok(Self {
+            y: y.to_vec(),
+            material,
+            ops,
+            pinned,
+            pattern,
+            pos_ds,
+            pos_dv,
+            pos_lap,
+            pos_local,
+            betas: DEFAULT_BETAS.to_vec(),
+            scratch: Default::default(),
+            last_error: None,
+        })
+    }
+
+    /// Replaces the event thresholds `beta_k` (see [`DEFAULT_BETAS`]).
+    pub fn with_event_thresholds(mut self, betas: &[f64]) -> Self {
+        self.betas = betas.to_vec();
+        self
+    }
+
+    /// The event thresholds `beta_k`.
+    pub fn event_thresholds(&self) -> &[f64] {
+        &self.betas
+    }
+
+    /// Number of particles.
+    pub fn particles(&self) -> usize {
+        self.y.len()
+    }
+    /// Number of unknowns, `5 x particles`.
+    pub fn unknowns(&self) -> usize {
+        NC * self.y.len()
+    }
+    /// The particle positions.
+    pub fn positions(&self) -> &[f64] {
+        &self.y
+    }
+    /// The material.
+    pub fn material(&self) -> &Material {
+        &self.material
+    }
+    /// The folded operators.
+    pub fn operators(&self) -> &ShearOperators {
+        &self.ops
+    }
+    /// The Jacobian's sparsity pattern (module docs).
+    pub fn pattern(&self) -> &SparsityPattern {
+        &self.pattern
+    }
+    /// The last error the right-hand side refused a state with (the integrator only sees its
+    /// message).
+    pub fn last_error(&self) -> Option<&ShearBandError> {
+        self.last_error.as_ref()
+    }
+
+    /// The initial state of Eq. 3.19, interleaved; `gamma_p = 0`.
+    pub fn initial_state(&self, ic: &InitialConditions) -> Vec<f64> {
+        let mut u = vec![0.0; self.unknowns()];
+        for (i, &yi) in self.y.iter().enumerate() {
+            u[NC * i + V] = ic.v(yi);
+            u[NC * i + S] = ic.s(&self.material, yi);
+            u[NC * i + THETA] = ic.theta(yi);
+            u[NC * i + PSI] = ic.psi;
+            u[NC * i + GAMMA_P] = 0.0;
+        }
+        u
+    }
+
+    /// Component `c` of every particle of the interleaved state `u`.
+    pub fn field(u: &[f64], c: usize) -> Vec<f64> {
+        u.iter().skip(c).step_by(NC).copied().collect()
+    }
+
+    /// The plastic strain rate `phi` at every particle of state `u`.
+    ///
+    /// # Errors
+    /// As [`Material::flow_rate`].
+    pub fn plastic_rates(&self, u: &[f64]) -> Result<Vec<f64>, ShearBandError> {
+        (0..self.particles())
+            .map(|i| self.flow(i, u).map(|f| f.phi))
+            .collect()
+    }
+
+    #[inline]
+    fn flow(&self, i: usize, u: &[f64]) -> Result<FlowRate, ShearBandError> {
+        self.material
+            .flow_rate(i, u[NC * i + S], u[NC * i + THETA], u[NC * i + PSI])
+    }
+
+    /// `dudt = f(u)`.
+    ///
+    /// # Errors
+    /// The first particle (lowest index) whose flow rule refuses its state.
+    pub fn rhs_into(&mut self, u: &[f64], dudt: &mut [f64]) -> Result<(), ShearBandError> {
+        let n = self.particles();
+        let [v, s, th, sy, vy, thyy] = &mut self.scratch;
+        for buf in [&mut *v, &mut *s, &mut *th, &mut *sy, &mut *vy, &mut *thyy] {
+            buf.resize(n, 0.0);
+        }
+        for i in 0..n {
+            v[i] = u[NC * i + V];
+            s[i] = u[NC * i + S];
+            th[i] = u[NC * i + THETA];
+        }
+        self.ops.ds.apply_into(s, sy);
+        self.ops.dv.apply_into(v, vy);
+        self.ops.lap.apply_into(th, thyy);
+        let m = &self.material;
+        for i in 0..n {
+            let f = m.flow_rate(i, s[i], th[i], u[NC * i + PSI])?;
+            let work = s[i] * f.phi;
+            let o = &mut dudt[NC * i..NC * i + NC];
+            o[V] = if self.pinned[i] { 0.0 } else { sy[i] / m.rho };
+            o[S] = m.mu * (vy[i] - f.phi);
+            o[THETA] = m.kappa * thyy[i] + work;
+            o[PSI] = work / f.hardening;
+            o[GAMMA_P] = f.phi;
+        }
+        Ok(())
+    }
+
+    /// The analytic Jacobian `df/du` at `u`, values on [`Self::pattern`] in CSR order.
+    ///
+    /// # Errors
+    /// As [`Self::rhs_into`].
+    pub fn jacobian_values(&self, u: &[f64], values: &mut [f64]) -> Result<(), ShearBandError> {
+        values.iter_mut().for_each(|x| *x = 0.0);
+        let m = &self.material;
+        let n = self.particles();
+        let ds = self.ops.ds.matrix.values();
+        for (k, &p) in self.pos_ds.iter().enumerate() {
+            values[p] = ds[k] / m.rho;
+        }
+        // Pinned velocity rows are zero.
+        for i in [0, n - 1] {
+            for k in self.ops.ds.matrix.pattern().row_range(i) {
+                values[self.pos_ds[k]] = 0.0;
+            }
+        }
+        for (&p, &w) in self.pos_dv.iter().zip(self.ops.dv.matrix.values()) {
+            values[p] += m.mu * w;
+        }
+        for (&p, &w) in self.pos_lap.iter().zip(self.ops.lap.matrix.values()) {
+            values[p] += m.kappa * w;
+        }
+        for i in 0..n {
+            let f = self.flow(i, u)?;
+            let s = u[NC * i + S];
+            let psi = u[NC * i + PSI];
+            let pos = &self.pos_local[i];
+            // d(s phi)/d(s, theta, psi)
+            let w_s = f.phi + s * f.d_s;
+            let w_t = s * f.d_theta;
+            let w_p = s * f.d_psi;
+            let hinv = 1.0 / f.hardening;
+            let dh_over_h = m.n / (m.psi0 + psi);
+            let local = [
+                0.0,
+                -m.mu * f.d_s,
+                -m.mu * f.d_theta,
+                -m.mu * f.d_psi,
+                w_s,
+                w_t,
+                w_p,
+                w_s * hinv,
+                w_t * hinv,
+                (w_p - s * f.phi * dh_over_h) * hinv,
+                f.d_s,
+                f.d_theta,
+                f.d_psi,
+                0.0,
+                0.0,
+                0.0,
+            ];
+            for (k, &val) in local.iter().enumerate() {
+                values[pos[k]] += val;
+            }
+        }
+        Ok(())
+    }
+
+    /// `ds/dt` at the particle at `y = 0`, `mu ((D v)_0 - phi_0)`.
+    ///
+    /// # Errors
+    /// As [`Material::flow_rate`] at particle 0.
+    pub fn stress_rate_at_origin(&self, u: &[f64]) -> Result<f64, ShearBandError> {
+        let (cols, w) = self.ops.dv.matrix.row(0);
+        let vy: f64 = cols
+            .iter()
+            .zip(w)
+            .map(|(&j, &w)| w * u[NC * j + V])
+            .sum::<f64>()
+            + self.ops.dv.offset[0];
+        Ok(self.material.mu * (vy - self.flow(0, u)?.phi))
+    }
+
+    /// The event functions `g_k = ds/dt(y = 0) + beta_k mu` (see [`DEFAULT_BETAS`]). On a
+    /// state the flow rule refuses at `y = 0`, every `g_k` is `-inf`.
+    pub fn event_values(&self, u: &[f64], g: &mut [f64]) {
+        let rate = self.stress_rate_at_origin(u).unwrap_or(f64::NEG_INFINITY);
+        for (gk, &b) in g.iter_mut().zip(&self.betas) {
+            *gk = rate + b * self.material.mu;
+        }
+    }
+
+    pub(crate) fn set_last_error(&mut self, e: ShearBandError) {
+        self.last_error = Some(e);
+    }
+}
