@@ -25,7 +25,9 @@
 //! naming the particle, never a NaN.
 
 pub mod layout;
+pub mod measure;
 pub mod model;
+pub mod output;
 
 use crate::error::MsphError;
 use thiserror::Error;

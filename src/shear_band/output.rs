@@ -1,0 +1,123 @@
+//! CSV output, written as the run goes: every row is flushed when written, so a run that is
+//! stopped or fails leaves everything up to its last output time on disk.
+
+use super::measure::Snapshot;
+use super::units;
+use super::ShearBandError;
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// A CSV file with a header, flushed after every row.
+#[derive(Debug)]
+pub struct CsvWriter {
+    out: BufWriter<File>,
+    columns: usize,
+    path: PathBuf,
+}
+
+impl CsvWriter {
+    /// Creates (truncates) `path` and writes the header.
+    ///
+    /// # Errors
+    /// [`ShearBandError::Io`] if the file cannot be created or written.
+    pub fn create(path: &Path, header: &[&str]) -> Result<Self, ShearBandError> {
+        let mut out = BufWriter::new(File::create(path)?);
+        writeln!(out, "{}", header.join(","))?;
+        out.flush()?;
+        Ok(Self {
+            out,
+            columns: header.len(),
+            path: path.to_path_buf(),
+        })
+    }
+
+    /// Writes one row (as many values as header columns) and flushes it.
+    ///
+    /// # Errors
+    /// [`ShearBandError::Io`] on a write failure or a row of the wrong length.
+    pub fn row(&mut self, values: &[f64]) -> Result<(), ShearBandError> {
+        if values.len() != self.columns {
+            return Err(ShearBandError::Io(format!(
+                "{}: row of {} values for {} columns",
+                self.path.display(),
+                values.len(),
+                self.columns
+            )));
+        }
+        let line: Vec<String> = values.iter().map(|v| format!("{v:.10e}")).collect();
+        writeln!(self.out, "{}", line.join(","))?;
+        self.out.flush()?;
+        Ok(())
+    }
+
+    /// The file's path.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+}
+
+/// The columns of the time history at `y = 0`.
+pub const HISTORY_HEADER: [&str; 7] = [
+    "t_us",
+    "s",
+    "theta",
+    "gamma_p",
+    "plastic_strain_rate",
+    "psi",
+    "theta_c",
+];
+
+/// The columns of a spatial snapshot.
+pub const SNAPSHOT_HEADER: [&str; 9] = [
+    "y",
+    "y_um",
+    "v",
+    "s",
+    "theta",
+    "psi",
+    "gamma_p",
+    "plastic_strain_rate",
+    "theta_c",
+];
+
+/// The history row at `y = 0` of a snapshot (columns [`HISTORY_HEADER`]).
+pub fn history_row(s: &Snapshot) -> [f64; 7] {
+    [
+        s.t_us(),
+        s.s[0],
+        s.theta[0],
+        s.gamma_p[0],
+        s.plastic_rate[0],
+        s.psi[0],
+        s.theta[0] * units::C_PER_THETA,
+    ]
+}
+
+/// The file name of the snapshot at `t_us`: `snapshot_060.80us.csv`.
+pub fn snapshot_file_name(t_us: f64) -> String {
+    format!("snapshot_{t_us:06.2}us.csv")
+}
+
+/// Writes a snapshot to `dir/`[`snapshot_file_name`] (columns [`SNAPSHOT_HEADER`]).
+///
+/// # Errors
+/// [`ShearBandError::Io`].
+pub fn write_snapshot(dir: &Path, s: &Snapshot) -> Result<PathBuf, ShearBandError> {
+    let path = dir.join(snapshot_file_name(s.t_us()));
+    let mut w = CsvWriter::create(&path, &SNAPSHOT_HEADER)?;
+    for i in 0..s.y.len() {
+        w.row(&[
+            s.y[i],
+            s.y[i] * units::UM_PER_Y,
+            s.v[i],
+            s.s[i],
+            s.theta[i],
+            s.psi[i],
+            s.gamma_p[i],
+            s.plastic_rate[i],
+            s.theta[i] * units::C_PER_THETA,
+        ])?;
+    }
+    Ok(path)
+}
