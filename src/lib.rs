@@ -9,7 +9,9 @@
 //! 2. [`neighbours`]: k-d tree neighbour lists and mirror (ghost) particles;
 //! 3. [`moments`]: the moment system of Eqs. 2.5-2.10 at Taylor order 0, 1 or 2;
 //! 4. [`operators`]: the requested derivatives as sparse weight matrices ([`sparse`]);
-//! 5. [`kernel`]: the smoothing kernels, pluggable through a trait.
+//! 5. [`kernel`]: the smoothing kernels, pluggable through a trait;
+//! 6. [`ode`]: the adaptive BDF integrator for the stiff semi-discrete systems;
+//! 7. [`shear_band`]: the adiabatic shear band problem of Sec. 3.
 
 #![warn(missing_docs)]
 
@@ -18,6 +20,7 @@ pub mod error;
 pub mod kernel;
 pub mod moments;
 pub mod neighbours;
+pub mod ode;
 pub mod operators;
 pub mod shear_band;
 pub mod sparse;
