@@ -207,10 +207,7 @@ pub struct Onset {
 /// of the event function `ds/dt(y = 0) + beta mu` by the integrator (so independent of the
 /// output interval). Returns the onset with threshold `beta` among `onsets`.
 pub fn t_asb(onsets: &[Onset], beta: f64) -> Option<f64> {
-    onsets
-        .iter()
-        .find(|o| o.beta == beta)
-        .and_then(|o| o.t_us)
+    onsets.iter().find(|o| o.beta == beta).and_then(|o| o.t_us)
 }
 
 #[cfg(test)]
@@ -236,7 +233,10 @@ mod tests {
     #[test]
     fn front_on_a_ramp() {
         let y: Vec<f64> = (0..=100).map(|i| i as f64 / 100.0).collect();
-        let s: Vec<f64> = y.iter().map(|&y| ((y - 0.2) / 0.2).clamp(0.0, 1.0)).collect();
+        let s: Vec<f64> = y
+            .iter()
+            .map(|&y| ((y - 0.2) / 0.2).clamp(0.0, 1.0))
+            .collect();
         let sn = snap(y.clone(), s, vec![1.0; y.len()]);
         assert!((sn.front_position(0.01).unwrap() - 0.398).abs() < 1e-12);
         assert!((sn.front_position(0.5).unwrap() - 0.3).abs() < 1e-12);

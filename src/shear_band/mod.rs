@@ -28,6 +28,7 @@ pub mod layout;
 pub mod measure;
 pub mod model;
 pub mod output;
+pub mod run;
 
 use crate::error::MsphError;
 use thiserror::Error;

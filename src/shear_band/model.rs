@@ -50,6 +50,7 @@ use super::{FlowRate, InitialConditions, Material, ShearBandError};
 use crate::cloud::{smoothing_lengths_1d, volumes_1d, Cloud};
 use crate::kernel::kernel_by_name;
 use crate::neighbours::{MirrorPlane, PairSmoothing, Parity};
+use crate::ode::{OdeSystem, RhsError};
 use crate::operators::{Derivative, Operator, OperatorBuilder};
 use crate::sparse::SparsityPattern;
 
@@ -453,5 +454,47 @@ impl ShearBand {
 
     pub(crate) fn set_last_error(&mut self, e: ShearBandError) {
         self.last_error = Some(e);
+    }
+}
+
+fn refusal(e: ShearBandError) -> RhsError {
+    let component = match &e {
+        ShearBandError::FlowStressVanished { particle, .. } => Some(NC * particle + THETA),
+        ShearBandError::FlowRateOverflow { particle, .. } => Some(NC * particle + S),
+        _ => None,
+    };
+    RhsError {
+        component,
+        message: e.to_string(),
+    }
+}
+
+impl OdeSystem for ShearBand {
+    fn len(&self) -> usize {
+        self.unknowns()
+    }
+    fn rhs(&mut self, _t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), RhsError> {
+        self.rhs_into(y, dydt).map_err(|e| {
+            self.set_last_error(e.clone());
+            refusal(e)
+        })
+    }
+    fn jacobian_pattern(&self) -> Option<SparsityPattern> {
+        Some(self.pattern.clone())
+    }
+    fn jacobian(&mut self, _t: f64, y: &[f64], values: &mut [f64]) -> Result<bool, RhsError> {
+        match self.jacobian_values(y, values) {
+            Ok(()) => Ok(true),
+            Err(e) => {
+                self.set_last_error(e.clone());
+                Err(refusal(e))
+            }
+        }
+    }
+    fn num_events(&self) -> usize {
+        self.betas.len()
+    }
+    fn events(&mut self, _t: f64, y: &[f64], g: &mut [f64]) {
+        self.event_values(y, g);
     }
 }

@@ -1,0 +1,298 @@
+//! The adiabatic shear band of Batra and Zhang (2004), Sec. 3, by MSPH: one run, written as it
+//! goes (CSV time history at y = 0, spatial snapshots), PNG figures like the paper's Figs.
+//! 2(b-d), 3(a-b) and 6, and a summary beside the paper's values (or one JSON object with
+//! `--json`).
+//!
+//! ```text
+//! cargo run --release --example adiabatic_shear -- --particles 442
+//! cargo run --release --example adiabatic_shear -- --scene scenes/paper-442.toml --json
+//! ```
+//!
+//! A scene file (TOML) may hold any of the options under their long names with underscores
+//! (`particles`, `kernel`, `h_factor`, `rtol`, `atol`, `t_end`, `out`, `softening`, `a`,
+//! `pair`); flags on the command line override it.
+
+mod plots;
+
+use clap::Parser;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use msph::neighbours::PairSmoothing;
+use msph::shear_band::run::{run, RunConfig, RunSummary};
+use msph::shear_band::{Material, Softening};
+use serde::Deserialize;
+use std::path::PathBuf;
+
+#[derive(Parser, Debug)]
+#[command(about = "Adiabatic shear band by MSPH (Batra and Zhang 2004, Sec. 3)")]
+struct Cli {
+    /// Particles: 198, 267, 354 or 442 (the layouts of Eq. 3.25) [default: 442].
+    #[arg(long)]
+    particles: Option<usize>,
+    /// Kernel: gaussian (Eq. 2.15), exponential (Eq. 3.26), quartic, cubic [default: gaussian].
+    #[arg(long)]
+    kernel: Option<String>,
+    /// c in h = c Delta [default: 1.5].
+    #[arg(long)]
+    h_factor: Option<f64>,
+    /// Relative tolerance [default: 1e-7, the paper's].
+    #[arg(long)]
+    rtol: Option<f64>,
+    /// Absolute tolerance [default: 1e-7, the paper's].
+    #[arg(long)]
+    atol: Option<f64>,
+    /// Final time, microseconds [default: 61.5].
+    #[arg(long)]
+    t_end: Option<f64>,
+    /// Output directory [default: out/adiabatic_shear].
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Thermal softening: affine (Eq. 3.11) or exponential (Sec. 3.6) [default: affine].
+    #[arg(long)]
+    softening: Option<String>,
+    /// Thermal softening coefficient a [default: 0.4973].
+    #[arg(long)]
+    a: Option<f64>,
+    /// Pair smoothing length: gather, scatter or mean [default: mean].
+    #[arg(long)]
+    pair: Option<String>,
+    /// Print one JSON object on stdout (no progress bar, no table).
+    #[arg(long)]
+    json: bool,
+    /// Skip the PNG figures.
+    #[arg(long)]
+    no_plots: bool,
+    /// A TOML scene file with any of the options above; flags override it.
+    #[arg(long)]
+    scene: Option<PathBuf>,
+}
+
+#[derive(Deserialize, Default, Debug)]
+#[serde(deny_unknown_fields)]
+struct Scene {
+    particles: Option<usize>,
+    kernel: Option<String>,
+    h_factor: Option<f64>,
+    rtol: Option<f64>,
+    atol: Option<f64>,
+    t_end: Option<f64>,
+    out: Option<PathBuf>,
+    softening: Option<String>,
+    a: Option<f64>,
+    pair: Option<String>,
+}
+
+fn fail(msg: impl std::fmt::Display) -> ! {
+    eprintln!("error: {msg}");
+    std::process::exit(2)
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let scene: Scene = match &cli.scene {
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .unwrap_or_else(|e| fail(format!("{}: {e}", p.display())));
+            toml::from_str(&text).unwrap_or_else(|e| fail(format!("{}: {e}", p.display())))
+        }
+        None => Scene::default(),
+    };
+    let particles = cli.particles.or(scene.particles).unwrap_or(442);
+    let mut config = RunConfig::paper(particles).unwrap_or_else(|e| fail(e));
+    let d = &mut config.discretisation;
+    d.kernel = cli
+        .kernel
+        .or(scene.kernel)
+        .unwrap_or_else(|| d.kernel.clone());
+    d.h_factor = cli.h_factor.or(scene.h_factor).unwrap_or(d.h_factor);
+    if let Some(p) = cli.pair.or(scene.pair) {
+        d.pair = match p.as_str() {
+            "gather" => PairSmoothing::Gather,
+            "scatter" => PairSmoothing::Scatter,
+            "mean" => PairSmoothing::Mean,
+            other => fail(format!(
+                "unknown pair rule {other:?}; use gather, scatter or mean"
+            )),
+        };
+    }
+    let a = cli.a.or(scene.a).unwrap_or(Material::paper().softening.a());
+    let softening = cli.softening.or(scene.softening).unwrap_or("affine".into());
+    config.material.softening = Softening::by_name(&softening, a).unwrap_or_else(|| {
+        fail(format!(
+            "unknown softening {softening:?}; use affine or exponential"
+        ))
+    });
+    config.rtol = cli.rtol.or(scene.rtol).unwrap_or(config.rtol);
+    config.atol = cli.atol.or(scene.atol).unwrap_or(config.atol);
+    config.t_end_us = cli.t_end.or(scene.t_end).unwrap_or(config.t_end_us);
+    let out = cli
+        .out
+        .or(scene.out)
+        .unwrap_or_else(|| PathBuf::from("out/adiabatic_shear"));
+    config.out_dir = Some(out.clone());
+
+    let bar = ProgressBar::new(1000);
+    if cli.json {
+        bar.set_draw_target(ProgressDrawTarget::hidden());
+    } else {
+        bar.set_draw_target(ProgressDrawTarget::stderr());
+        bar.set_style(
+            ProgressStyle::with_template("{bar:40} {msg} [{elapsed_precise}]")
+                .expect("a valid template"),
+        );
+    }
+    let mut progress = |p: &msph::shear_band::run::Progress| {
+        bar.set_position((1000.0 * p.t_us / p.t_end_us) as u64);
+        bar.set_message(format!(
+            "t = {:8.3} us  s(y=0) = {:.4}  steps {}",
+            p.t_us, p.s0, p.steps
+        ));
+    };
+    let summary = run(&config, &mut progress).unwrap_or_else(|e| fail(e));
+    bar.finish_and_clear();
+    if !cli.no_plots {
+        if let Err(e) = plots::all(&out, &summary) {
+            eprintln!("warning: figures not written: {e}");
+        }
+    }
+    if cli.json {
+        println!("{}", json(&config, &summary));
+    } else {
+        table(&config, &summary, &out);
+    }
+    if summary.failure.is_some() {
+        std::process::exit(1);
+    }
+}
+
+fn json(config: &RunConfig, s: &RunSummary) -> serde_json::Value {
+    let w = &s.work;
+    serde_json::json!({
+        "particles": s.particles,
+        "kernel": config.discretisation.kernel,
+        "h_factor": config.discretisation.h_factor,
+        "pair": format!("{:?}", config.discretisation.pair).to_lowercase(),
+        "softening": config.material.softening.name(),
+        "a": config.material.softening.a(),
+        "rtol": config.rtol,
+        "atol": config.atol,
+        "t_end_us": config.t_end_us,
+        "t_reached_us": s.t_reached_us,
+        "failure": s.failure,
+        "t_asb_us": s.t_asb_us,
+        "t_asb_by_threshold": s.onsets.iter().map(|o| serde_json::json!({"beta": o.beta, "t_us": o.t_us})).collect::<Vec<_>>(),
+        "wave_speed": s.wave_leading.as_ref().map(|w| w.speed),
+        "wave_speed_mid": s.wave_mid.as_ref().map(|w| w.speed),
+        "delta_s": s.delta_s,
+        "delta_v": s.delta_v,
+        "delta_v_predicted": s.delta_v_predicted,
+        "band_width_um": s.band_width_peak_um,
+        "band_width_rise_um": s.band_width_rise_um,
+        "peak_plastic_strain": s.peak_plastic_strain,
+        "peak_temperature_c": s.peak_temperature_c,
+        "wall_s": s.wall_s,
+        "steps": w.steps,
+        "steps_before_asb": w.steps_before_asb,
+        "steps_after_asb": w.steps_before_asb.map(|b| w.steps - b),
+        "rejected_steps": w.rejected_steps,
+        "rhs_calls": w.rhs_calls,
+        "jac_evals": w.jac_evals,
+        "factorizations": w.factorizations,
+        "newton_iters": w.newton_iters,
+    })
+}
+
+fn table(config: &RunConfig, s: &RunSummary, out: &std::path::Path) {
+    let paper_t = match s.particles {
+        198 => 60.88,
+        267 => 60.68,
+        354 => 60.60,
+        _ => 60.56,
+    };
+    let paper_c = match s.particles {
+        198 => 2535.0,
+        267 => 2502.0,
+        354 => 2476.0,
+        _ => 2473.0,
+    };
+    let f = |x: Option<f64>, p: usize| x.map_or("-".to_string(), |v| format!("{v:.p$}"));
+    println!(
+        "MSPH adiabatic shear band: {} particles, kernel {}, h = {} Delta, pair {:?}, {} softening a = {}, rtol {:e}, atol {:e}",
+        s.particles,
+        config.discretisation.kernel,
+        config.discretisation.h_factor,
+        config.discretisation.pair,
+        config.material.softening.name(),
+        config.material.softening.a(),
+        config.rtol,
+        config.atol
+    );
+    if let Some(e) = &s.failure {
+        println!("run stopped at {:.4} us: {e}", s.t_reached_us);
+    }
+    println!("{:<44} {:>12} {:>12}", "quantity", "this run", "paper");
+    let rows: Vec<(String, String, String)> = vec![
+        (
+            "t_ASB (us)".into(),
+            f(s.t_asb_us, 3),
+            format!("{paper_t:.2}"),
+        ),
+        (
+            "wave speed, leading edge (1 %)".into(),
+            f(s.wave_leading.as_ref().map(|w| w.speed), 1),
+            format!("{paper_c:.0}"),
+        ),
+        (
+            "wave speed, mid-jump (50 %)".into(),
+            f(s.wave_mid.as_ref().map(|w| w.speed), 1),
+            "-".into(),
+        ),
+        ("Delta s at 61.0 us".into(), f(s.delta_s, 3), "1.3".into()),
+        ("Delta v at 61.0 us".into(), f(s.delta_v, 2), "13.38".into()),
+        (
+            "Delta s / (rho C)".into(),
+            f(s.delta_v_predicted, 2),
+            "13.38".into(),
+        ),
+        (
+            "band width, 40 % of peak (um)".into(),
+            f(s.band_width_peak_um, 2),
+            "10.32".into(),
+        ),
+        (
+            "band width, 40 % of rise (um)".into(),
+            f(s.band_width_rise_um, 2),
+            "-".into(),
+        ),
+        (
+            "peak plastic strain".into(),
+            format!("{:.3}", s.peak_plastic_strain),
+            "-".into(),
+        ),
+        (
+            "peak temperature rise (C)".into(),
+            format!("{:.1}", s.peak_temperature_c),
+            "-".into(),
+        ),
+    ];
+    for (q, a, b) in rows {
+        println!("{q:<44} {a:>12} {b:>12}");
+    }
+    println!("t_ASB by threshold (ds/dt at y = 0 below -beta mu):");
+    for o in &s.onsets {
+        println!("  beta = {:>5}: {}", o.beta, f(o.t_us, 4));
+    }
+    let w = &s.work;
+    println!(
+        "wall {:.2} s; steps {} ({} before t_ASB, {} after), rejected {}, rhs calls {}, Jacobians {}, factorizations {}, Newton iterations {}",
+        s.wall_s,
+        w.steps,
+        f(w.steps_before_asb.map(|x| x as f64), 0),
+        f(w.steps_before_asb.map(|b| (w.steps - b) as f64), 0),
+        w.rejected_steps,
+        w.rhs_calls,
+        w.jac_evals,
+        w.factorizations,
+        w.newton_iters
+    );
+    println!("output in {}", out.display());
+}

@@ -1,0 +1,404 @@
+//! A whole run: the model integrated by [`Bdf`] to a final time, with the time history at
+//! `y = 0` and spatial snapshots written as the run goes, the onset events located, and the
+//! measurements of [`super::measure`] taken at the end.
+
+use super::layout::paper_layout;
+use super::measure::{wave_speed, Onset, Snapshot, WaveSpeed};
+use super::model::{Discretisation, ShearBand, DEFAULT_BETAS};
+use super::output::{history_row, write_snapshot, CsvWriter, HISTORY_HEADER};
+use super::{units, InitialConditions, Material, ShearBandError};
+use crate::ode::{Advance, Bdf, BdfOptions, Tolerance};
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Everything a run needs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunConfig {
+    /// The particle positions (sorted, from 0 to 1).
+    pub layout: Vec<f64>,
+    /// The material (Eq. 3.22 by default).
+    pub material: Material,
+    /// Kernel, `h` factor, pair rule, boundary volumes.
+    pub discretisation: Discretisation,
+    /// The initial conditions (Eq. 3.19 by default).
+    pub initial: InitialConditions,
+    /// Relative tolerance of the integrator.
+    pub rtol: f64,
+    /// Absolute tolerance of the integrator (every component).
+    pub atol: f64,
+    /// The final time, microseconds.
+    pub t_end_us: f64,
+    /// The interval of the time history at `y = 0`, microseconds.
+    pub history_interval_us: f64,
+    /// From this time on the history interval is [`Self::fine_history_interval_us`].
+    pub fine_history_from_us: f64,
+    /// The history interval around localisation, microseconds.
+    pub fine_history_interval_us: f64,
+    /// The times of the spatial snapshots, microseconds (sorted).
+    pub snapshot_times_us: Vec<f64>,
+    /// The onset thresholds `beta` (see [`super::model::DEFAULT_BETAS`]).
+    pub betas: Vec<f64>,
+    /// The threshold that defines `t_ASB` (one of [`Self::betas`]).
+    pub primary_beta: f64,
+    /// Where to write CSV files (`None`: nothing is written).
+    pub out_dir: Option<PathBuf>,
+    /// The integrator's step budget.
+    pub max_steps: usize,
+    /// The largest BDF order (default 2; see [`RunConfig::paper`]).
+    pub max_order: usize,
+}
+
+/// The snapshot times of the paper's figures: 0, 20, 40 us and every 0.1 us from 60.5 to
+/// 61.5 us.
+pub fn paper_snapshot_times_us() -> Vec<f64> {
+    let mut t = vec![0.0, 20.0, 40.0];
+    t.extend((0..=10).map(|k| 60.5 + 0.1 * k as f64));
+    t
+}
+
+/// The window of snapshots over which the unloading front is tracked (Fig. 2(c)), us.
+pub const WAVE_WINDOW_US: (f64, f64) = (60.6, 61.3);
+/// The snapshot time at which the band width is measured (Fig. 3(a)), us.
+pub const BAND_WIDTH_AT_US: f64 = 60.8;
+/// The snapshot time at which the jumps across the front are measured, us.
+pub const JUMPS_AT_US: f64 = 61.0;
+/// The default onset threshold: the stress at `y = 0` falling at 30 times the elastic loading
+/// rate (see `measure::t_asb` and the run's sensitivity table).
+pub const DEFAULT_PRIMARY_BETA: f64 = 30.0;
+
+impl RunConfig {
+    /// The paper's run with `particles` particles (Eq. 3.25), `rtol = atol = 1e-7` (Sec. 3.2),
+    /// to 61.5 us.
+    ///
+    /// # Errors
+    /// For a number of particles Eq. 3.25 does not give.
+    pub fn paper(particles: usize) -> Result<Self, ShearBandError> {
+        Ok(Self {
+            layout: paper_layout(particles)?,
+            material: Material::paper(),
+            discretisation: Discretisation::default(),
+            initial: InitialConditions::default(),
+            rtol: 1e-7,
+            atol: 1e-7,
+            t_end_us: 61.5,
+            history_interval_us: 0.1,
+            fine_history_from_us: 60.0,
+            fine_history_interval_us: 0.002,
+            snapshot_times_us: paper_snapshot_times_us(),
+            betas: DEFAULT_BETAS.to_vec(),
+            primary_beta: DEFAULT_PRIMARY_BETA,
+            out_dir: None,
+            max_steps: 2_000_000,
+            max_order: 2,
+        })
+    }
+
+    fn output_times_us(&self) -> Vec<(f64, bool)> {
+        let mut times: Vec<(f64, bool)> = Vec::new();
+        let mut k = 0usize;
+        loop {
+            let t = k as f64 * self.history_interval_us;
+            if t >= self.fine_history_from_us.min(self.t_end_us) {
+                break;
+            }
+            times.push((t, false));
+            k += 1;
+        }
+        let t0 = self.fine_history_from_us.min(self.t_end_us);
+        let mut k = 0usize;
+        loop {
+            let t = t0 + k as f64 * self.fine_history_interval_us;
+            if t > self.t_end_us + 1e-9 {
+                break;
+            }
+            times.push((t, false));
+            k += 1;
+        }
+        for &t in &self.snapshot_times_us {
+            if t <= self.t_end_us + 1e-9 {
+                times.push((t, true));
+            }
+        }
+        times.sort_by(|a, b| a.0.total_cmp(&b.0));
+        // Merge times closer than 1e-9 us, keeping the snapshot flag.
+        let mut merged: Vec<(f64, bool)> = Vec::with_capacity(times.len());
+        for (t, snap) in times {
+            match merged.last_mut() {
+                Some(last) if (t - last.0).abs() < 1e-9 => last.1 |= snap,
+                _ => merged.push((t, snap)),
+            }
+        }
+        merged
+    }
+}
+
+/// What the progress callback is told at every output time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Progress {
+    /// Simulated time, us.
+    pub t_us: f64,
+    /// The final time, us.
+    pub t_end_us: f64,
+    /// The stress at `y = 0`.
+    pub s0: f64,
+    /// Integrator steps so far.
+    pub steps: usize,
+}
+
+/// The integrator's work.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Work {
+    /// Accepted steps.
+    pub steps: usize,
+    /// Rejected steps.
+    pub rejected_steps: usize,
+    /// Right-hand-side calls (all).
+    pub rhs_calls: usize,
+    /// Jacobian evaluations.
+    pub jac_evals: usize,
+    /// LU factorisations.
+    pub factorizations: usize,
+    /// Newton iterations.
+    pub newton_iters: usize,
+    /// Steps taken before `t_ASB` (`None` if not located).
+    pub steps_before_asb: Option<usize>,
+}
+
+/// The results of a run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunSummary {
+    /// Number of particles.
+    pub particles: usize,
+    /// `t_ASB` at the primary threshold, us ([`super::measure::t_asb`]).
+    pub t_asb_us: Option<f64>,
+    /// Every threshold's onset, for the sensitivity of `t_ASB`.
+    pub onsets: Vec<Onset>,
+    /// The leading-edge (1 %) front speed over [`WAVE_WINDOW_US`].
+    pub wave_leading: Option<WaveSpeed>,
+    /// The mid-jump (50 %) front speed over [`WAVE_WINDOW_US`].
+    pub wave_mid: Option<WaveSpeed>,
+    /// `Delta s` at [`JUMPS_AT_US`] ([`Snapshot::stress_jump`]).
+    pub delta_s: Option<f64>,
+    /// `Delta v` at [`JUMPS_AT_US`] ([`Snapshot::velocity_jump`]).
+    pub delta_v: Option<f64>,
+    /// `Delta s / (rho C)` with `C = sqrt(mu / rho)`, to compare with `delta_v`.
+    pub delta_v_predicted: Option<f64>,
+    /// Band width at [`BAND_WIDTH_AT_US`], 40 % of the peak temperature, um.
+    pub band_width_peak_um: Option<f64>,
+    /// Band width at [`BAND_WIDTH_AT_US`], 40 % of the rise above `theta(y = 1)`, um.
+    pub band_width_rise_um: Option<f64>,
+    /// The largest plastic strain at the final time.
+    pub peak_plastic_strain: f64,
+    /// The largest temperature rise at the final time, degrees C.
+    pub peak_temperature_c: f64,
+    /// The time reached, us (the final time unless the run failed).
+    pub t_reached_us: f64,
+    /// Why the run stopped early, if it did.
+    pub failure: Option<String>,
+    /// Wall-clock time, s (model build and integration, outputs included).
+    pub wall_s: f64,
+    /// The integrator's work.
+    pub work: Work,
+    /// The snapshots taken.
+    pub snapshots: Vec<Snapshot>,
+    /// The time history at `y = 0` (rows of [`HISTORY_HEADER`]).
+    pub history: Vec<[f64; 7]>,
+}
+
+/// Runs `config`, calling `progress` at every output time.
+///
+/// An integrator failure after the start (e.g. the flow stress vanishing everywhere the
+/// integrator tries) ends the run early: the summary is returned with `failure` set and the
+/// measurements that the snapshots reached allow.
+///
+/// # Errors
+/// Bad configuration (layout, kernel, parameters), an integrator that cannot start, or output
+/// that cannot be written.
+pub fn run(
+    config: &RunConfig,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<RunSummary, ShearBandError> {
+    let start = Instant::now();
+    if !config.betas.contains(&config.primary_beta) {
+        return Err(ShearBandError::BadParameter {
+            name: "primary beta",
+            value: config.primary_beta,
+            why: "must be one of the onset thresholds",
+        });
+    }
+    for (name, value) in [
+        ("rtol", config.rtol),
+        ("atol", config.atol),
+        ("t_end_us", config.t_end_us),
+        ("history interval", config.history_interval_us),
+        ("fine history interval", config.fine_history_interval_us),
+    ] {
+        if !(value.is_finite() && value > 0.0) {
+            return Err(ShearBandError::BadParameter {
+                name,
+                value,
+                why: "must be positive and finite",
+            });
+        }
+    }
+    let model = ShearBand::new(&config.layout, config.material, &config.discretisation)?
+        .with_event_thresholds(&config.betas);
+    let u0 = model.initial_state(&config.initial);
+    let options = BdfOptions {
+        rtol: config.rtol,
+        atol: Tolerance::Scalar(config.atol),
+        max_steps: config.max_steps,
+        max_order: config.max_order,
+        t_stop: Some(units::t_from_us(config.t_end_us)),
+        ..BdfOptions::default()
+    };
+    let mut bdf = Bdf::new(model, 0.0, &u0, options)
+        .map_err(|e| ShearBandError::Integration(e.to_string()))?;
+    let mut history_csv = match &config.out_dir {
+        Some(dir) => {
+            std::fs::create_dir_all(dir)?;
+            Some(CsvWriter::create(
+                &dir.join("history_y0.csv"),
+                &HISTORY_HEADER,
+            )?)
+        }
+        None => None,
+    };
+    let mut onsets: Vec<Onset> = config
+        .betas
+        .iter()
+        .map(|&beta| Onset {
+            beta,
+            t_us: None,
+            steps: None,
+        })
+        .collect();
+    let mut snapshots = Vec::new();
+    let mut history = Vec::new();
+    let mut failure = None;
+    let mut last: Option<Snapshot> = None;
+    'outputs: for (t_us, is_snapshot) in config.output_times_us() {
+        let t = units::t_from_us(t_us);
+        let u = loop {
+            if t <= 0.0 && bdf.stats().steps == 0 {
+                break bdf.y().to_vec();
+            }
+            // An output time inside the last step: `advance_to` refuses times behind the point
+            // up to which it has searched for events, so interpolate (an event in the rest of
+            // the step is still located by the next call).
+            if t <= bdf.t() {
+                let mut u = vec![0.0; bdf.y().len()];
+                if bdf.interpolate(t, &mut u).is_ok() {
+                    break u;
+                }
+            }
+            match bdf.advance_to(t) {
+                Ok(Advance::Reached { y, .. }) => break y,
+                Ok(Advance::Event {
+                    index,
+                    t: te,
+                    rising,
+                    ..
+                }) => {
+                    let o = &mut onsets[index];
+                    if std::env::var_os("MSPH_DEBUG_EVENTS").is_some() {
+                        eprintln!(
+                            "event beta {} at {} us rising {rising}",
+                            o.beta,
+                            units::t_us(te)
+                        );
+                    }
+                    if !rising && o.t_us.is_none() {
+                        o.t_us = Some(units::t_us(te));
+                        o.steps = Some(bdf.stats().steps);
+                    }
+                }
+                Err(e) => {
+                    let detail = bdf
+                        .system()
+                        .last_error()
+                        .map(|e| format!("; last refusal: {e}"))
+                        .unwrap_or_default();
+                    failure = Some(format!("{e}{detail}"));
+                    break 'outputs;
+                }
+            }
+        };
+        let snap = Snapshot::new(bdf.system(), t, &u)?;
+        let row = history_row(&snap);
+        if let Some(w) = history_csv.as_mut() {
+            w.row(&row)?;
+        }
+        history.push(row);
+        progress(&Progress {
+            t_us,
+            t_end_us: config.t_end_us,
+            s0: snap.s[0],
+            steps: bdf.stats().steps,
+        });
+        if is_snapshot {
+            if let Some(dir) = &config.out_dir {
+                write_snapshot(dir, &snap)?;
+            }
+            snapshots.push(snap.clone());
+        }
+        last = Some(snap);
+    }
+    let wall_s = start.elapsed().as_secs_f64();
+    let stats = bdf.stats();
+    let work = Work {
+        steps: stats.steps,
+        rejected_steps: stats.rejected_steps,
+        rhs_calls: stats.rhs_calls,
+        jac_evals: stats.jac_evals,
+        factorizations: stats.factorizations,
+        newton_iters: stats.newton_iters,
+        steps_before_asb: onsets
+            .iter()
+            .find(|o| o.beta == config.primary_beta)
+            .and_then(|o| o.steps),
+    };
+    let at = |t_us: f64| {
+        snapshots
+            .iter()
+            .find(|s: &&Snapshot| (s.t_us() - t_us).abs() < 1e-6)
+    };
+    let material = bdf.system().material();
+    let (delta_s, delta_v) = match at(JUMPS_AT_US) {
+        Some(s) => (Some(s.stress_jump()), Some(s.velocity_jump())),
+        None => (None, None),
+    };
+    let width = |f: &dyn Fn(&Snapshot) -> Option<f64>| {
+        at(BAND_WIDTH_AT_US)
+            .and_then(f)
+            .map(|y| 2.0 * y * units::UM_PER_Y)
+    };
+    let (peak_plastic_strain, peak_temperature_c, t_reached_us) = match &last {
+        Some(s) => (
+            s.gamma_p.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            s.theta.iter().copied().fold(f64::NEG_INFINITY, f64::max) * units::C_PER_THETA,
+            s.t_us(),
+        ),
+        None => (f64::NAN, f64::NAN, 0.0),
+    };
+    Ok(RunSummary {
+        particles: config.layout.len(),
+        t_asb_us: super::measure::t_asb(&onsets, config.primary_beta),
+        onsets,
+        wave_leading: wave_speed(&snapshots, 0.01, WAVE_WINDOW_US.0, WAVE_WINDOW_US.1),
+        wave_mid: wave_speed(&snapshots, 0.5, WAVE_WINDOW_US.0, WAVE_WINDOW_US.1),
+        delta_s,
+        delta_v,
+        delta_v_predicted: delta_s.map(|ds| ds / (material.rho * material.wave_speed())),
+        band_width_peak_um: width(&|s| s.half_width_of_peak(0.4)),
+        band_width_rise_um: width(&|s| s.half_width_of_rise(0.4)),
+        peak_plastic_strain,
+        peak_temperature_c,
+        t_reached_us,
+        failure,
+        wall_s,
+        work,
+        snapshots,
+        history,
+    })
+}
