@@ -7,9 +7,43 @@ use super::measure::{wave_speed, Onset, Snapshot, WaveSpeed};
 use super::model::{Discretisation, ShearBand, DEFAULT_BETAS};
 use super::output::{history_row, write_snapshot, CsvWriter, HISTORY_HEADER};
 use super::{units, InitialConditions, Material, ShearBandError};
-use crate::ode::{Advance, Bdf, BdfOptions, Tolerance};
+use crate::ode::{Advance, Bdf, BdfOptions, OdeError, OdeSystem, Tolerance};
 use std::path::PathBuf;
 use std::time::Instant;
+
+/// The solution at `t`, advancing `bdf` as needed; every event located on the way is passed
+/// to `on_event(index, t, rising, steps so far)`.
+///
+/// An output time inside the last step is interpolated: [`Bdf::advance_to`] refuses times
+/// behind the point up to which it has searched for events (an event in the rest of that step
+/// is still located by the next call). At `t = t0` before the first step the initial state is
+/// returned.
+///
+/// # Errors
+/// The integrator's.
+pub fn solution_at<S: OdeSystem>(
+    bdf: &mut Bdf<S>,
+    t: f64,
+    on_event: &mut dyn FnMut(usize, f64, bool, usize),
+) -> Result<Vec<f64>, OdeError> {
+    if bdf.stats().steps == 0 && t <= bdf.t() {
+        return Ok(bdf.y().to_vec());
+    }
+    if t <= bdf.t() {
+        let mut u = vec![0.0; bdf.y().len()];
+        if bdf.interpolate(t, &mut u).is_ok() {
+            return Ok(u);
+        }
+    }
+    loop {
+        match bdf.advance_to(t)? {
+            Advance::Reached { y, .. } => return Ok(y),
+            Advance::Event {
+                index, t, rising, ..
+            } => on_event(index, t, rising, bdf.stats().steps),
+        }
+    }
+}
 
 /// Everything a run needs.
 #[derive(Clone, Debug, PartialEq)]
@@ -40,6 +74,10 @@ pub struct RunConfig {
     pub betas: Vec<f64>,
     /// The threshold that defines `t_ASB` (one of [`Self::betas`]).
     pub primary_beta: f64,
+    /// Onset crossings before this time (us) are ignored: the elastic transient of the initial
+    /// state (NOTES) is not the band (default 10 us; no crossing was seen before 60 us with
+    /// `max_order = 2`).
+    pub onset_armed_from_us: f64,
     /// Where to write CSV files (`None`: nothing is written).
     pub out_dir: Option<PathBuf>,
     /// The integrator's step budget.
@@ -87,6 +125,7 @@ impl RunConfig {
             snapshot_times_us: paper_snapshot_times_us(),
             betas: DEFAULT_BETAS.to_vec(),
             primary_beta: DEFAULT_PRIMARY_BETA,
+            onset_armed_from_us: 10.0,
             out_dir: None,
             max_steps: 2_000_000,
             max_order: 2,
@@ -279,49 +318,23 @@ pub fn run(
     let mut last: Option<Snapshot> = None;
     'outputs: for (t_us, is_snapshot) in config.output_times_us() {
         let t = units::t_from_us(t_us);
-        let u = loop {
-            if t <= 0.0 && bdf.stats().steps == 0 {
-                break bdf.y().to_vec();
+        let mut on_event = |index: usize, te: f64, rising: bool, steps: usize| {
+            let o = &mut onsets[index];
+            if !rising && o.t_us.is_none() && units::t_us(te) >= config.onset_armed_from_us {
+                o.t_us = Some(units::t_us(te));
+                o.steps = Some(steps);
             }
-            // An output time inside the last step: `advance_to` refuses times behind the point
-            // up to which it has searched for events, so interpolate (an event in the rest of
-            // the step is still located by the next call).
-            if t <= bdf.t() {
-                let mut u = vec![0.0; bdf.y().len()];
-                if bdf.interpolate(t, &mut u).is_ok() {
-                    break u;
-                }
-            }
-            match bdf.advance_to(t) {
-                Ok(Advance::Reached { y, .. }) => break y,
-                Ok(Advance::Event {
-                    index,
-                    t: te,
-                    rising,
-                    ..
-                }) => {
-                    let o = &mut onsets[index];
-                    if std::env::var_os("MSPH_DEBUG_EVENTS").is_some() {
-                        eprintln!(
-                            "event beta {} at {} us rising {rising}",
-                            o.beta,
-                            units::t_us(te)
-                        );
-                    }
-                    if !rising && o.t_us.is_none() {
-                        o.t_us = Some(units::t_us(te));
-                        o.steps = Some(bdf.stats().steps);
-                    }
-                }
-                Err(e) => {
-                    let detail = bdf
-                        .system()
-                        .last_error()
-                        .map(|e| format!("; last refusal: {e}"))
-                        .unwrap_or_default();
-                    failure = Some(format!("{e}{detail}"));
-                    break 'outputs;
-                }
+        };
+        let u = match solution_at(&mut bdf, t, &mut on_event) {
+            Ok(u) => u,
+            Err(e) => {
+                let detail = bdf
+                    .system()
+                    .last_error()
+                    .map(|e| format!("; last refusal: {e}"))
+                    .unwrap_or_default();
+                failure = Some(format!("{e}{detail}"));
+                break 'outputs;
             }
         };
         let snap = Snapshot::new(bdf.system(), t, &u)?;
