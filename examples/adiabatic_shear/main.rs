@@ -10,13 +10,14 @@
 //!
 //! A scene file (TOML) may hold any of the options under their long names with underscores
 //! (`particles`, `kernel`, `h_factor`, `rtol`, `atol`, `t_end`, `out`, `softening`, `a`,
-//! `pair`); flags on the command line override it.
+//! `pair`, `boundary_volume`, `layout_file`, `max_order`, `beta`); flags on the command line override it.
 
 mod plots;
 
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use msph::neighbours::PairSmoothing;
+use msph::shear_band::model::BoundaryVolume;
 use msph::shear_band::run::{run, RunConfig, RunSummary};
 use msph::shear_band::{Material, Softening};
 use serde::Deserialize;
@@ -55,6 +56,18 @@ struct Cli {
     /// Pair smoothing length: gather, scatter or mean [default: mean].
     #[arg(long)]
     pair: Option<String>,
+    /// Volumes of the particles at y = 0 and y = 1: mirrored (full cells) or half [default: mirrored].
+    #[arg(long)]
+    boundary_volume: Option<String>,
+    /// A file of particle positions, one per line, sorted from 0 to 1 (overrides --particles).
+    #[arg(long)]
+    layout_file: Option<PathBuf>,
+    /// Largest BDF order [default: 2].
+    #[arg(long)]
+    max_order: Option<usize>,
+    /// Onset threshold beta defining t_ASB (one of 3, 10, 30, 100, 300) [default: 10].
+    #[arg(long)]
+    beta: Option<f64>,
     /// Print one JSON object on stdout (no progress bar, no table).
     #[arg(long)]
     json: bool,
@@ -79,6 +92,10 @@ struct Scene {
     softening: Option<String>,
     a: Option<f64>,
     pair: Option<String>,
+    boundary_volume: Option<String>,
+    layout_file: Option<PathBuf>,
+    max_order: Option<usize>,
+    beta: Option<f64>,
 }
 
 fn fail(msg: impl std::fmt::Display) -> ! {
@@ -121,6 +138,31 @@ fn main() {
             "unknown softening {softening:?}; use affine or exponential"
         ))
     });
+    if let Some(b) = cli.boundary_volume.or(scene.boundary_volume) {
+        config.discretisation.boundary_volume = match b.as_str() {
+            "mirrored" => BoundaryVolume::Mirrored,
+            "half" => BoundaryVolume::Half,
+            other => fail(format!(
+                "unknown boundary volume {other:?}; use mirrored or half"
+            )),
+        };
+    }
+    if let Some(path) = cli.layout_file.or(scene.layout_file) {
+        let text = std::fs::read_to_string(&path)
+            .unwrap_or_else(|e| fail(format!("{}: {e}", path.display())));
+        config.layout = text
+            .split_whitespace()
+            .map(|w| {
+                w.parse::<f64>()
+                    .unwrap_or_else(|e| fail(format!("{}: {w:?}: {e}", path.display())))
+            })
+            .collect();
+    }
+    config.max_order = cli
+        .max_order
+        .or(scene.max_order)
+        .unwrap_or(config.max_order);
+    config.primary_beta = cli.beta.or(scene.beta).unwrap_or(config.primary_beta);
     config.rtol = cli.rtol.or(scene.rtol).unwrap_or(config.rtol);
     config.atol = cli.atol.or(scene.atol).unwrap_or(config.atol);
     config.t_end_us = cli.t_end.or(scene.t_end).unwrap_or(config.t_end_us);

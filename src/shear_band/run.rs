@@ -100,9 +100,12 @@ pub const WAVE_WINDOW_US: (f64, f64) = (60.6, 61.3);
 pub const BAND_WIDTH_AT_US: f64 = 60.8;
 /// The snapshot time at which the jumps across the front are measured, us.
 pub const JUMPS_AT_US: f64 = 61.0;
-/// The default onset threshold: the stress at `y = 0` falling at 30 times the elastic loading
-/// rate (see `measure::t_asb` and the run's sensitivity table).
-pub const DEFAULT_PRIMARY_BETA: f64 = 30.0;
+/// The default onset threshold: the stress at `y = 0` falling at 10 times the elastic loading
+/// rate `mu`. Before the band the stress there softens at about `0.5 mu`; the steepest part of
+/// the collapse reaches about `60 mu` (442 particles), so `beta = 10` marks the start of the
+/// 0.1 us collapse the paper describes (Sec. 3.2); see `measure::t_asb` and the run's
+/// sensitivity table.
+pub const DEFAULT_PRIMARY_BETA: f64 = 10.0;
 
 impl RunConfig {
     /// The paper's run with `particles` particles (Eq. 3.25), `rtol = atol = 1e-7` (Sec. 3.2),
