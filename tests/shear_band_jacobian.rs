@@ -119,7 +119,7 @@ fn pattern_is_banded() {
         })
         .max()
         .unwrap();
-    assert!(band <= NC * reach + NC - 1, "{band} vs reach {reach}");
+    assert!(band < NC * reach + NC, "{band} vs reach {reach}");
 }
 
 /// A vanishing flow stress is a typed error naming the particle, not a NaN.

@@ -36,7 +36,7 @@ fn range(series: &[Series], x: bool) -> (f64, f64) {
             }
         }
     }
-    if !(hi > lo) {
+    if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
         (lo - 0.5, lo + 0.5)
     } else {
         let pad = 0.04 * (hi - lo);
@@ -212,7 +212,8 @@ pub fn all(dir: &Path, s: &RunSummary) -> Result<(), Error> {
     root.fill(&WHITE)?;
     let cells = root.split_evenly((2, 3));
     let ymax = 0.01;
-    let fields: [(&str, &str, fn(&Snapshot, usize) -> f64); 6] = [
+    type Field = fn(&Snapshot, usize) -> f64;
+    let fields: [(&str, &str, Field); 6] = [
         ("(a) particle velocity", "v", |x, i| x.v[i]),
         ("(b) work-hardening parameter", "psi", |x, i| x.psi[i]),
         ("(c) plastic strain rate", "rate", |x, i| x.plastic_rate[i]),

@@ -83,7 +83,7 @@ impl Snapshot {
     pub fn front_position(&self, fraction: f64) -> Option<f64> {
         let ahead = self.stress_ahead();
         let jump = self.stress_jump();
-        if !(jump > 0.0) {
+        if jump.is_nan() || jump <= 0.0 {
             return None;
         }
         let level = ahead - fraction * jump;
@@ -170,7 +170,7 @@ pub fn fit_line(points: Vec<(f64, f64)>) -> Option<WaveSpeed> {
     let ym = points.iter().map(|p| p.1).sum::<f64>() / k;
     let stt: f64 = points.iter().map(|p| (p.0 - tm).powi(2)).sum();
     let sty: f64 = points.iter().map(|p| (p.0 - tm) * (p.1 - ym)).sum();
-    if !(stt > 0.0) {
+    if stt.is_nan() || stt <= 0.0 {
         return None;
     }
     let speed = sty / stt;

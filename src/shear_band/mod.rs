@@ -342,7 +342,8 @@ impl Material {
             f64::NAN
         };
         let y = g * hardening;
-        if !(y > 0.0 && y.is_finite()) || !s.is_finite() {
+        let refused = y.is_nan() || y <= 0.0 || y.is_infinite() || !s.is_finite();
+        if refused {
             return Err(ShearBandError::FlowStressVanished {
                 particle,
                 theta,
