@@ -58,10 +58,11 @@ impl Snapshot {
         *self.s.last().unwrap_or(&f64::NAN)
     }
 
-    /// The stress jump `Delta s = s_ahead - min_y s`: from the stress ahead of the front to the
-    /// lowest stress behind it (at the band centre).
+    /// The stress jump `Delta s = s_ahead - s(y = 0)`: from the stress ahead of the front to the
+    /// stress at the band centre, which the unloading wave carries outwards. (Not `min_y s`: after
+    /// about 60.7 us spurious oscillations behind the front reach far below the band stress.)
     pub fn stress_jump(&self) -> f64 {
-        self.stress_ahead() - self.s.iter().copied().fold(f64::INFINITY, f64::min)
+        self.stress_ahead() - self.s[0]
     }
 
     /// The velocity jump `Delta v = max_y (v - y)`: the largest departure of the velocity from
@@ -129,6 +130,9 @@ impl Snapshot {
     }
 }
 
+/// Fronts at or beyond this `y` are left out of [`wave_speed`].
+pub const FRONT_Y_MAX: f64 = 0.9;
+
 /// A least-squares straight line `y = y0 + speed t` through front positions.
 #[derive(Clone, Debug, PartialEq)]
 pub struct WaveSpeed {
@@ -143,8 +147,15 @@ pub struct WaveSpeed {
 }
 
 /// The speed of the unloading front: [`Snapshot::front_position`] at level `fraction` in each
-/// snapshot with `t_from_us <= t_us <= t_to_us` (the paper's Fig. 2(c): 60.6 to 61.3 us, before
-/// the reflection from `y = 1`), fitted by least squares. `None` with fewer than two fronts.
+/// snapshot with `t_from_us <= t_us <= t_to_us` (the paper's Fig. 2(c): 60.6 to 61.3 us),
+/// keeping only fronts at `y < FRONT_Y_MAX` (0.9: before the front reaches the face `y = 1`,
+/// where [`Snapshot::stress_ahead`] is taken, and reflects), fitted by least squares. `None`
+/// with fewer than two fronts.
+///
+/// The leading edge (`fraction = 0.01`) is biased: ahead of the front the stress is not uniform
+/// but carries the inertial gradient `s_y = rho v'` of the accelerating slab (about 0.05 over
+/// `0.4 < y < 1` at 60.6 us), of the order of 1 % of the jump, so the 1 % level partly tracks
+/// that gradient instead of the front. The mid-jump crossing (`0.5`) does not have the bias.
 pub fn wave_speed(
     snapshots: &[Snapshot],
     fraction: f64,
@@ -156,6 +167,7 @@ pub fn wave_speed(
         .iter()
         .filter(|s| s.t_us() >= t_from_us - eps && s.t_us() <= t_to_us + eps)
         .filter_map(|s| s.front_position(fraction).map(|y| (s.t, y)))
+        .filter(|&(_, y)| y < FRONT_Y_MAX)
         .collect();
     fit_line(points)
 }
@@ -228,7 +240,8 @@ mod tests {
         }
     }
 
-    /// A linear ramp from 0 to 1 between y = 0.2 and 0.4, flat 1 beyond: the 1 % level sits at
+    /// A linear ramp from 0 to 1 between y = 0.2 and 0.4, flat 1 beyond (s(0) = 0, so the jump is
+    /// 1): the 1 % level sits at
     /// y = 0.398 and the mid level at 0.3 exactly (linear interpolation is exact on a ramp).
     #[test]
     fn front_on_a_ramp() {
