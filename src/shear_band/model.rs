@@ -40,6 +40,18 @@
 //! [`PairSmoothing::Scatter`] 6.5e4, growth by `e^1600` over a run: unstable where the
 //! spacing grades.
 //!
+//! ## Smoothing length and the post-localisation solution
+//! With the default `h = 1.5 Delta` the solution through the initiation of the band is
+//! converged (t_ASB changes by 0.004 us from `rtol = 1e-7` to `1e-8`), but after the collapse a
+//! spurious local oscillation grows in the graded part of the 442-particle layout: from
+//! 60.55 us the velocity at `y = 0.04` falls from 9.8 to -0.07 by 60.62 us while its neighbours
+//! at `y = 0.01` and `0.1` rise to 11.5 and 11.2, and the stress there reaches -0.78. With
+//! `h = 1.0 Delta` the same oscillation explodes (`v = -50` at 60.58 us); with `h = 2.0 Delta`
+//! the solution stays smooth to about 60.69 us (band velocity 12-13, close to the
+//! `Delta s / (rho C)` of the paper) before oscillations appear at `y = 0`. After about 60.7 us
+//! the solution near the band depends on the tolerance (rtol `1e-7` against `1e-8`): it is not
+//! converged there, and the measurements taken from it (jumps, band width) inherit that.
+//!
 //! ## Jacobian
 //! The operators are linear and the local terms are closed-form, so the Jacobian is analytic
 //! ([`ShearBand::jacobian_values`]), on the pattern [`ShearBand::pattern`]: the union of the
