@@ -288,8 +288,16 @@ fn table(config: &RunConfig, s: &RunSummary, out: &std::path::Path) {
             f(s.wave_mid.as_ref().map(|w| w.speed), 1),
             "-".into(),
         ),
-        ("Delta s at 61.0 us".into(), f(s.delta_s, 3), "1.3".into()),
-        ("Delta v at 61.0 us".into(), f(s.delta_v, 2), "13.38".into()),
+        (
+            "Delta s at 61.0 us (behind front)".into(),
+            f(s.delta_s, 3),
+            "1.3".into(),
+        ),
+        (
+            "Delta v at 61.0 us (behind front)".into(),
+            f(s.delta_v, 2),
+            "13.38".into(),
+        ),
         (
             "Delta s / (rho C)".into(),
             f(s.delta_v_predicted, 2),

@@ -65,14 +65,25 @@ impl Snapshot {
         self.stress_ahead() - self.s[0]
     }
 
-    /// The velocity jump `Delta v = max_y (v - y)`: the largest departure of the velocity from
-    /// the homogeneous profile `v = y` that holds ahead of the front (Eq. 3.19).
-    pub fn velocity_jump(&self) -> f64 {
-        self.v
-            .iter()
-            .zip(&self.y)
-            .map(|(v, y)| v - y)
-            .fold(f64::NEG_INFINITY, f64::max)
+    /// The jumps `(Delta s, Delta v)` across the unloading front, measured behind it: with
+    /// `y_mid` the mid-jump front position ([`Self::front_position`]`(0.5)`), the medians over
+    /// the particles with `0.25 y_mid <= y <= 0.75 y_mid` (behind the front, clear of the band)
+    /// of `s_ahead - s` and of `v - y` (the departure from the homogeneous profile `v = y` that
+    /// holds ahead of the front, Eq. 3.19). Medians, because the solution behind the front
+    /// carries spurious oscillations after about 60.7 us (see [`super::model`]). `None` without a
+    /// front or with no particle in the range.
+    pub fn jumps_behind_front(&self) -> Option<(f64, f64)> {
+        let y_mid = self.front_position(0.5)?;
+        let idx: Vec<usize> = (0..self.y.len())
+            .filter(|&i| self.y[i] >= 0.25 * y_mid && self.y[i] <= 0.75 * y_mid)
+            .collect();
+        if idx.is_empty() {
+            return None;
+        }
+        let ahead = self.stress_ahead();
+        let ds = median(idx.iter().map(|&i| ahead - self.s[i]).collect());
+        let dv = median(idx.iter().map(|&i| self.v[i] - self.y[i]).collect());
+        Some((ds, dv))
     }
 
     /// The position of the unloading front at level `fraction`: the largest `y` at which `s`
@@ -127,6 +138,16 @@ impl Snapshot {
                 let w = (t0 - level) / (t0 - t1);
                 self.y[i - 1] + w * (self.y[i] - self.y[i - 1])
             })
+    }
+}
+
+fn median(mut x: Vec<f64>) -> f64 {
+    x.sort_by(f64::total_cmp);
+    let n = x.len();
+    if n % 2 == 1 {
+        x[n / 2]
+    } else {
+        0.5 * (x[n / 2 - 1] + x[n / 2])
     }
 }
 
@@ -264,6 +285,27 @@ mod tests {
         let sn = snap(y.clone(), vec![1.0; y.len()], th);
         assert!((sn.half_width_of_peak(0.4).unwrap() - 0.6).abs() < 1e-12);
         assert!((sn.half_width_of_rise(0.4).unwrap() - 0.6).abs() < 1e-12);
+    }
+
+    /// Behind a front at y_mid = 0.3 (the ramp above) with v = y + 2 there: medians of a
+    /// uniform state are exact.
+    #[test]
+    fn jumps_behind_a_ramp() {
+        let y: Vec<f64> = (0..=100).map(|i| i as f64 / 100.0).collect();
+        let s: Vec<f64> = y
+            .iter()
+            .map(|&y| ((y - 0.2) / 0.2).clamp(0.0, 1.0))
+            .collect();
+        let mut sn = snap(y.clone(), s, vec![1.0; y.len()]);
+        sn.v = y
+            .iter()
+            .map(|&y| y + if y < 0.2 { 2.0 } else { 0.0 })
+            .collect();
+        let (ds, dv) = sn.jumps_behind_front().unwrap();
+        assert!(
+            (ds - 1.0).abs() < 1e-12 && (dv - 2.0).abs() < 1e-12,
+            "{ds} {dv}"
+        );
     }
 
     #[test]

@@ -219,9 +219,9 @@ pub struct RunSummary {
     pub wave_leading: Option<WaveSpeed>,
     /// The mid-jump (50 %) front speed over [`WAVE_WINDOW_US`].
     pub wave_mid: Option<WaveSpeed>,
-    /// `Delta s` at [`JUMPS_AT_US`] ([`Snapshot::stress_jump`]).
+    /// `Delta s` at [`JUMPS_AT_US`] ([`Snapshot::jumps_behind_front`]).
     pub delta_s: Option<f64>,
-    /// `Delta v` at [`JUMPS_AT_US`] ([`Snapshot::velocity_jump`]).
+    /// `Delta v` at [`JUMPS_AT_US`] ([`Snapshot::jumps_behind_front`]).
     pub delta_v: Option<f64>,
     /// `Delta s / (rho C)` with `C = sqrt(mu / rho)`, to compare with `delta_v`.
     pub delta_v_predicted: Option<f64>,
@@ -380,8 +380,8 @@ pub fn run(
             .find(|s: &&Snapshot| (s.t_us() - t_us).abs() < 1e-6)
     };
     let material = bdf.system().material();
-    let (delta_s, delta_v) = match at(JUMPS_AT_US) {
-        Some(s) => (Some(s.stress_jump()), Some(s.velocity_jump())),
+    let (delta_s, delta_v) = match at(JUMPS_AT_US).and_then(|s| s.jumps_behind_front()) {
+        Some((ds, dv)) => (Some(ds), Some(dv)),
         None => (None, None),
     };
     let width = |f: &dyn Fn(&Snapshot) -> Option<f64>| {
