@@ -23,7 +23,7 @@
 //! and odd about 1 at `y = 1` (`v(1) = 1`, Eq. 3.21); `s` and `theta` even at both (symmetry at
 //! 0; at `y = 1` even `theta` is the insulated face, `theta_y = 0`, and even `s` is the
 //! continuation consistent with a rigid loading platen, `v` held). The ghost weights are
-//! folded onto their sources by [`Operators::operator`].
+//! folded onto their sources by [`crate::operators::Operators::operator`].
 //!
 //! ## Volumes
 //! `V_j` are the 1D Voronoi cells ([`volumes_1d`]); the particles on the planes `y = 0` and
@@ -38,7 +38,15 @@
 //! real part is 2.2e-2 (2.2e-10 of the radius, round-off); the paper's reading
 //! [`PairSmoothing::Gather`] (`W(x_i - xi_j, h_i)`) has an eigenvalue with real part 5.5e4 and
 //! [`PairSmoothing::Scatter`] 6.5e4, growth by `e^1600` over a run: unstable where the
-//! spacing grades.
+//! spacing grades (a run with `Gather` is held to steps of ~4e-10 from 3 us on). At
+//! `h = 2.0 Delta` the picture is the same (Mean 8.8e-3, Gather 8.3e4, Scatter 1.3e5); at
+//! `h = 1.0 Delta` all three are stable to round-off (largest real parts 0.13 to 1.4 against a
+//! radius of 1.24e8). The eigenvalues do not tell everything: the operator is far from normal.
+//! In the energy norm `rho V v^2 + V s^2 / mu` its numerical abscissa (the largest
+//! instantaneous energy growth rate) is +3.1e7, +2.4e7 and +1.6e7 for `h` = 1.0, 1.5 and
+//! 2.0 Delta with `Mean`: MSPH first derivatives on a graded cloud are not skew-adjoint, and
+//! transient growth of short waves is possible, which matches the post-localisation behaviour
+//! below (worst at 1.0, best at 2.0).
 //!
 //! ## Smoothing length and the post-localisation solution
 //! With the default `h = 1.5 Delta` the solution through the initiation of the band is
