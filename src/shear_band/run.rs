@@ -215,7 +215,7 @@ pub struct RunSummary {
     pub t_asb_us: Option<f64>,
     /// Every threshold's onset, for the sensitivity of `t_ASB`.
     pub onsets: Vec<Onset>,
-    /// The leading-edge (1 %) front speed over [`WAVE_WINDOW_US`].
+    /// The leading-edge (1 %) front speed over [`WAVE_WINDOW_US`] (`None` without a band).
     pub wave_leading: Option<WaveSpeed>,
     /// The mid-jump (50 %) front speed over [`WAVE_WINDOW_US`].
     pub wave_mid: Option<WaveSpeed>,
@@ -380,7 +380,13 @@ pub fn run(
             .find(|s: &&Snapshot| (s.t_us() - t_us).abs() < 1e-6)
     };
     let material = bdf.system().material();
-    let (delta_s, delta_v) = match at(JUMPS_AT_US).and_then(|s| s.jumps_behind_front()) {
+    // Without a band there is no unloading front: no wave speed, no jumps.
+    let t_asb_us = super::measure::t_asb(&onsets, config.primary_beta);
+    let banded = t_asb_us.is_some();
+    let (delta_s, delta_v) = match at(JUMPS_AT_US)
+        .filter(|_| banded)
+        .and_then(|s| s.jumps_behind_front())
+    {
         Some((ds, dv)) => (Some(ds), Some(dv)),
         None => (None, None),
     };
@@ -399,10 +405,12 @@ pub fn run(
     };
     Ok(RunSummary {
         particles: config.layout.len(),
-        t_asb_us: super::measure::t_asb(&onsets, config.primary_beta),
+        t_asb_us,
         onsets,
-        wave_leading: wave_speed(&snapshots, 0.01, WAVE_WINDOW_US.0, WAVE_WINDOW_US.1),
-        wave_mid: wave_speed(&snapshots, 0.5, WAVE_WINDOW_US.0, WAVE_WINDOW_US.1),
+        wave_leading: wave_speed(&snapshots, 0.01, WAVE_WINDOW_US.0, WAVE_WINDOW_US.1)
+            .filter(|_| banded),
+        wave_mid: wave_speed(&snapshots, 0.5, WAVE_WINDOW_US.0, WAVE_WINDOW_US.1)
+            .filter(|_| banded),
         delta_s,
         delta_v,
         delta_v_predicted: delta_s.map(|ds| ds / (material.rho * material.wave_speed())),
