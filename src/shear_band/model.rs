@@ -58,7 +58,11 @@
 //! the solution stays smooth to about 60.69 us (band velocity 12-13, close to the
 //! `Delta s / (rho C)` of the paper) before oscillations appear at `y = 0`. After about 60.7 us
 //! the solution near the band depends on the tolerance (rtol `1e-7` against `1e-8`): it is not
-//! converged there, and the measurements taken from it (jumps, band width) inherit that.
+//! converged there, and the measurements taken from it (jumps, band width) inherit that. By
+//! 61.0 us the region behind the unloading front carries a grid-scale (odd-even) oscillation
+//! of amplitude up to ~1.5 in `s` and ~20 in `v` in the coarse uniform part: the central MSPH
+//! first derivative does not see the odd-even mode, so nothing propagates or damps it once the
+//! graded part has fed it. The fronts themselves (mid-jump level) stay clean ahead of it.
 //!
 //! ## Jacobian
 //! The operators are linear and the local terms are closed-form, so the Jacobian is analytic
