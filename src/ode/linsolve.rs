@@ -109,6 +109,7 @@ pub struct BandedLu {
     ldab: usize,
     ab: Vec<f64>,
     piv: Vec<usize>,
+    dinv: Vec<f64>,
 }
 
 impl BandedLu {
@@ -122,6 +123,7 @@ impl BandedLu {
             ldab,
             ab: vec![0.0; ldab * n],
             piv: vec![0; n],
+            dinv: vec![0.0; n],
         }
     }
     /// Lower and upper bandwidths.
@@ -174,6 +176,7 @@ impl BandedLu {
                 }
             }
             let inv = 1.0 / self.ab[col];
+            self.dinv[k] = inv;
             for i in 1..=km {
                 self.ab[col + i] *= inv;
             }
@@ -193,29 +196,33 @@ impl BandedLu {
     /// Solves `A x = b` in place with the factors.
     pub fn solve(&self, b: &mut [f64]) {
         let (n, kl, ku, ldab) = (self.n, self.kl, self.ku, self.ldab);
+        assert_eq!(b.len(), n);
         let kv = kl + ku;
-        for k in 0..n {
+        // Forward: apply the interchanges and L (unit lower, multipliers below the diagonal).
+        for (k, col) in self.ab.chunks_exact(ldab).enumerate() {
             let p = self.piv[k];
             if p != k {
                 b.swap(k, p);
             }
             let km = kl.min(n - 1 - k);
-            let bk = b[k];
+            let (head, tail) = b.split_at_mut(k + 1);
+            let bk = head[k];
             if bk != 0.0 {
-                let col = k * ldab + kv;
-                for i in 1..=km {
-                    b[k + i] -= self.ab[col + i] * bk;
+                for (x, l) in tail[..km].iter_mut().zip(&col[kv + 1..kv + 1 + km]) {
+                    *x -= l * bk;
                 }
             }
         }
-        for k in (0..n).rev() {
-            let col = k * ldab + kv;
-            b[k] /= self.ab[col];
-            let bk = b[k];
+        // Backward: U has kv super-diagonals; column k holds U(k-kv..k, k) at offsets 0..kv.
+        for (k, col) in self.ab.chunks_exact(ldab).enumerate().rev() {
+            let (head, tail) = b.split_at_mut(k);
+            let bk = tail[0] * self.dinv[k];
+            tail[0] = bk;
             if bk != 0.0 {
-                let i0 = k.saturating_sub(kv);
-                for i in i0..k {
-                    b[i] -= self.ab[col - (k - i)] * bk;
+                let m = kv.min(k);
+                let start = head.len() - m;
+                for (x, u) in head[start..].iter_mut().zip(&col[kv - m..kv]) {
+                    *x -= u * bk;
                 }
             }
         }
@@ -301,14 +308,19 @@ pub fn bandwidths(p: &SparsityPattern) -> (usize, usize) {
 }
 
 #[derive(Clone, Debug)]
+struct SparseBackend {
+    lu: SparseLu,
+    /// Position in `M`'s values of each Jacobian entry.
+    jac_to_m: Vec<usize>,
+    /// Position in `M`'s values of each diagonal entry.
+    diag: Vec<usize>,
+}
+
+#[derive(Clone, Debug)]
 enum Backend {
     Dense(DenseLu),
     Banded(BandedLu),
-    Sparse {
-        lu: SparseLu,
-        jac_to_m: Vec<usize>,
-        diag: Vec<usize>,
-    },
+    Sparse(Box<SparseBackend>),
 }
 
 /// The Newton iteration matrix `M = I - γ J`: assembly from the Jacobian values and LU.
@@ -361,11 +373,11 @@ impl IterationMatrix {
                 let diag = (0..n)
                     .map(|i| m.find(i, i).expect("diagonal in union"))
                     .collect();
-                Backend::Sparse {
+                Backend::Sparse(Box::new(SparseBackend {
                     lu: SparseLu::new(m)?,
                     jac_to_m,
                     diag,
-                }
+                }))
             }
         };
         Ok(Self {
@@ -380,7 +392,7 @@ impl IterationMatrix {
         match self.backend {
             Backend::Dense(_) => LinearSolverKind::Dense,
             Backend::Banded(_) => LinearSolverKind::Banded,
-            Backend::Sparse { .. } => LinearSolverKind::SparseLu,
+            Backend::Sparse(_) => LinearSolverKind::SparseLu,
         }
     }
 
@@ -435,7 +447,8 @@ impl IterationMatrix {
                 lu.factor()
                     .map_err(|k| format!("zero pivot in column {k} of the banded iteration matrix"))
             }
-            Backend::Sparse { lu, jac_to_m, diag } => {
+            Backend::Sparse(sb) => {
+                let SparseBackend { lu, jac_to_m, diag } = &mut **sb;
                 let v = lu.values_mut();
                 v.fill(0.0);
                 for (&k, &j) in jac_to_m.iter().zip(jac) {
@@ -454,7 +467,7 @@ impl IterationMatrix {
         match &self.backend {
             Backend::Dense(lu) => lu.solve(b),
             Backend::Banded(lu) => lu.solve(b),
-            Backend::Sparse { lu, .. } => lu.solve(b),
+            Backend::Sparse(sb) => sb.lu.solve(b),
         }
     }
 }
@@ -520,5 +533,42 @@ mod tests {
         let mut xs = b.clone();
         s.solve(&mut xs);
         assert!(residual(&a, &xs, &b) < 1e-10);
+    }
+
+    proptest::proptest! {
+        /// Banded LU (with pivoting) solves random banded systems as accurately as dense LU:
+        /// residual below 1e-9 relative to |A| |x| + |b| (the matrices are random, not
+        /// diagonally dominant; cases with a pivot below 1e-6 |A| are skipped as too ill-conditioned).
+        #[test]
+        fn banded_matches_dense(n in 1usize..40, kl in 0usize..5, ku in 0usize..5, seed in 0u64..1000) {
+            let mut state = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let mut rnd = || { state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407); ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0 };
+            let mut a = vec![0.0; n * n];
+            let mut bl = BandedLu::new(n, kl, ku);
+            for i in 0..n {
+                for j in 0..n {
+                    if i <= j + kl && j <= i + ku {
+                        let v = rnd();
+                        a[i * n + j] = v;
+                        bl.add(i, j, v);
+                    }
+                }
+            }
+            let b: Vec<f64> = (0..n).map(|_| rnd()).collect();
+            let mut d = DenseLu::new(n);
+            d.matrix_mut().copy_from_slice(&a);
+            if d.factor().is_ok() && bl.factor().is_ok() {
+                let amax = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                let minpiv = (0..n).map(|k| d.a[k * n + k].abs()).fold(f64::INFINITY, f64::min);
+                proptest::prop_assume!(minpiv > 1e-6 * amax);
+                let mut x = b.clone();
+                bl.solve(&mut x);
+                for i in 0..n {
+                    let r: f64 = (0..n).map(|j| a[i * n + j] * x[j]).sum::<f64>() - b[i];
+                    let scale: f64 = (0..n).map(|j| (a[i * n + j] * x[j]).abs()).sum::<f64>() + b[i].abs();
+                    proptest::prop_assert!(r.abs() <= 1e-9 * scale.max(1e-300), "row {i}: residual {r:e}, scale {scale:e}");
+                }
+            }
+        }
     }
 }

@@ -4,7 +4,7 @@
 //!
 //! [`Bdf`] integrates `y' = f(t, y)`, `y(t0) = y0` for a system described by the [`OdeSystem`]
 //! trait: the right-hand side, optionally the sparsity pattern of `df/dy` (a
-//! [`SparsityPattern`](crate::sparse::SparsityPattern)), an analytic Jacobian and event
+//! [`crate::sparse::SparsityPattern`]), an analytic Jacobian and event
 //! functions. Integration runs forward in time (`t_out > t`).
 //!
 //! # The method
@@ -54,19 +54,48 @@
 //!   `dgbtrf` storage) or sparse LU through `faer` with one symbolic analysis reused for every
 //!   refactorisation; see [`linsolve`] and [`LinearSolverKind`].
 //! * **Stability limit detection.** BDF3-5 are not A-stable: for eigenvalues `hλ` near the
-//!   imaginary axis they amplify oscillatory components. With
-//!   [`BdfOptions::stability_limit_detection`] (on by default) the integrator watches, at orders
-//!   `q >= 3`, the scaled derivative `||z_q|| / h^q` (an estimate of `|y^(q)| / q!`, independent of
-//!   the step size): a smooth solution changes it slowly, whereas a mode growing through
-//!   instability makes it grow geometrically. If it grows on each of 5 consecutive steps at the
-//!   same order, by a total factor above 2 (mean ratio above 1.15 per step), while those steps did
-//!   not fail, the order is reduced by one (counted in [`Stats::stability_order_reductions`]).
-//!   This is a simpler test than CVODE's STALD (which fits the characteristic root from three
-//!   orders' data) aimed at the same failure mode; it can only cost efficiency, never accuracy.
+//!   imaginary axis (undamped oscillations, waves) they amplify oscillatory modes, the error test
+//!   then keeps the step small and the solution is polluted at high order. With
+//!   [`BdfOptions::stability_limit_detection`] (on by default) the integrator looks for such a
+//!   mode, in the spirit of CVODE's STALD but with a simpler test: at orders `q >= 3`, after
+//!   `q + 5` steps at a constant step size and order, it fits the two-term recurrence
+//!   `z_q(n+1) = a z_q(n) + b z_q(n-1)` to the last four Nordsieck vectors `z_q` (weighted least
+//!   squares over all components). A mode `z_q(n) ~ Re(c R^n)` of the step's amplification
+//!   factor `R` satisfies it with `a = 2 Re R`, `b = -|R|^2`. The order is reduced by one if the
+//!   recurrence explains `z_q` (relative residual below 0.1: one mode dominates), `|R| > 1` (it
+//!   grows at a fixed step) and `R` rotates by more than 0.45 rad per step (fewer than 14 steps
+//!   per period, which an oscillation the error test resolves at order >= 3 does not need). The
+//!   usual order selection may raise the order again later. Reductions are counted in
+//!   [`Stats::stability_order_reductions`]. On `x' = -ω (y - cos t) - sin t`,
+//!   `y' = ω (x - sin t) + cos t` with `ω = 1000` at `rtol = 1e-3` it cuts the steps from about
+//!   63 000 to 400 and the error from `2e-2` to `5e-6`; on the stiff test set it is neutral; on
+//!   some resolved-wave problems it costs up to 50 % more steps (false detections): turn it off
+//!   there.
 //! * **Dense output and events.** [`Bdf::interpolate`] evaluates the Nordsieck polynomial
 //!   anywhere in the last step; [`Bdf::advance_to`] never shortens steps to hit output times
 //!   (except that it never passes [`BdfOptions::t_stop`]) and locates sign changes of the event
 //!   functions by the Illinois method on that polynomial.
+//!
+//! # Using it on a large model
+//!
+//! * **Pattern.** Return the pattern of `df/dy` from [`OdeSystem::jacobian_pattern`] (it is
+//!   queried once, in [`Bdf::new`]). Every entry that can be non-zero must be in it: a missing
+//!   entry is silently treated as zero by the finite differences, Newton then converges slowly
+//!   or not at all and the integrator crawls (tiny steps, many failures). Extra entries only cost
+//!   colours. The finite-difference Jacobian costs one rhs call per colour
+//!   ([`Stats::jacobian_colors`]), i.e. about the maximum number of columns sharing a row.
+//! * **Solver choice.** `Auto` takes dense LU for `n <= 64` (or no pattern), banded LU when the
+//!   pattern's `kl + ku <= 64` (order the unknowns so that coupled ones are close: interleave
+//!   fields per particle / grid point), sparse LU otherwise (fill-reducing ordering and symbolic
+//!   analysis once, numeric refactorisation about every 10 steps).
+//! * **Domain.** Return an [`RhsError`] for states outside the model's domain: the step is
+//!   retried smaller; finite differences try the other side of a bound.
+//! * **Changing the model between steps** through [`Bdf::system_mut`]: call
+//!   [`Bdf::invalidate_jacobian`] if `df/dy` changed, and re-create the integrator (or restart
+//!   from a snapshot with a new state) if `f` jumps.
+//! * **Checkpoints.** [`Bdf::snapshot`] returns plain vectors and numbers ([`BdfSnapshot`]);
+//!   [`Bdf::from_snapshot`] with the same options and system continues bit for bit (the
+//!   factorisation is recomputed from the saved Jacobian, which reproduces it exactly).
 //!
 //! # Example
 //!
@@ -169,6 +198,50 @@ pub trait OdeSystem {
     }
     /// Evaluates the event functions `g_k(t, y)`, `k < num_events()`.
     fn events(&mut self, _t: f64, _y: &[f64], _g: &mut [f64]) {}
+}
+
+/// A boxed system (e.g. `Box<dyn OdeSystem>`) is a system.
+impl<T: OdeSystem + ?Sized> OdeSystem for Box<T> {
+    fn len(&self) -> usize {
+        (**self).len()
+    }
+    fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), RhsError> {
+        (**self).rhs(t, y, dydt)
+    }
+    fn jacobian_pattern(&self) -> Option<SparsityPattern> {
+        (**self).jacobian_pattern()
+    }
+    fn jacobian(&mut self, t: f64, y: &[f64], values: &mut [f64]) -> Result<bool, RhsError> {
+        (**self).jacobian(t, y, values)
+    }
+    fn num_events(&self) -> usize {
+        (**self).num_events()
+    }
+    fn events(&mut self, t: f64, y: &[f64], g: &mut [f64]) {
+        (**self).events(t, y, g)
+    }
+}
+
+/// A mutable reference to a system is a system, so the caller can keep ownership.
+impl<T: OdeSystem + ?Sized> OdeSystem for &mut T {
+    fn len(&self) -> usize {
+        (**self).len()
+    }
+    fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), RhsError> {
+        (**self).rhs(t, y, dydt)
+    }
+    fn jacobian_pattern(&self) -> Option<SparsityPattern> {
+        (**self).jacobian_pattern()
+    }
+    fn jacobian(&mut self, t: f64, y: &[f64], values: &mut [f64]) -> Result<bool, RhsError> {
+        (**self).jacobian(t, y, values)
+    }
+    fn num_events(&self) -> usize {
+        (**self).num_events()
+    }
+    fn events(&mut self, t: f64, y: &[f64], g: &mut [f64]) {
+        (**self).events(t, y, g)
+    }
 }
 
 /// Absolute tolerance, `atol_i` in the error weights `w_i = 1 / (rtol |y_i| + atol_i)`.
