@@ -11,7 +11,8 @@
 //! 4. [`operators`]: the requested derivatives as sparse weight matrices ([`sparse`]);
 //! 5. [`kernel`]: the smoothing kernels, pluggable through a trait;
 //! 6. [`ode`]: an adaptive variable-order BDF integrator for the stiff systems the operators
-//!    produce.
+//!    produce;
+//! 7. [`shear_band`]: the adiabatic shear band problem of Sec. 3.
 
 #![warn(missing_docs)]
 
@@ -22,6 +23,7 @@ pub mod moments;
 pub mod neighbours;
 pub mod ode;
 pub mod operators;
+pub mod shear_band;
 pub mod sparse;
 
 pub use error::{MsphError, Result};
