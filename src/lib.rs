@@ -10,16 +10,23 @@
 //! 3. [`moments`]: the moment system of Eqs. 2.5-2.10 at Taylor order 0, 1 or 2;
 //! 4. [`operators`]: the requested derivatives as sparse weight matrices ([`sparse`]);
 //! 5. [`kernel`]: the smoothing kernels, pluggable through a trait.
+//!
+//! Around it: [`krylov`], preconditioned BiCGSTAB and GMRES for the nonsymmetric systems the
+//! operators give, [`vtk`], particle fields as legacy VTK files, and [`samples`], the clouds and
+//! test function of the validation studies.
 
 #![warn(missing_docs)]
 
 pub mod cloud;
 pub mod error;
 pub mod kernel;
+pub mod krylov;
 pub mod moments;
 pub mod neighbours;
 pub mod operators;
+pub mod samples;
 pub mod sparse;
+pub mod vtk;
 
 pub use error::{MsphError, Result};
 
