@@ -23,6 +23,7 @@ pub mod kernel;
 pub mod krylov;
 pub mod moments;
 pub mod neighbours;
+pub mod ode;
 pub mod operators;
 pub mod samples;
 pub mod sparse;
