@@ -2,6 +2,10 @@
 //! operator-error measurement on the sample clouds of `msph::samples`.
 #![allow(dead_code)]
 
+pub mod bar;
+pub mod dirichlet;
+pub mod heat;
+
 use msph::prelude::*;
 use msph::samples::{unit_box, CloudKind, TestFunction};
 use serde_json::{json, Value as Json};
