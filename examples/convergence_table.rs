@@ -11,7 +11,7 @@
 mod common;
 
 use clap::Parser;
-use common::{kinds, measure, orders, predicted, row_json, Row, OUTPUTS};
+use common::{kinds, last_pair_orders, measure, orders, predicted, row_json, Row, OUTPUTS};
 use serde_json::json;
 use std::time::Instant;
 
@@ -67,17 +67,20 @@ fn table<const D: usize>(sizes: &[usize], json_out: bool) -> msph::Result<serde_
         }
         for (k, name) in OUTPUTS.iter().enumerate() {
             let o = orders(&rows, k);
+            let lp = last_pair_orders(&rows, k);
             let (pi, pb) = predicted(&kind, k);
             if !json_out {
                 println!(
-                    "  {name:>9} order: interior max {:5.2} L2 {:5.2} (predicted {pi}), boundary max {:5.2} L2 {:5.2} (predicted {pb})",
-                    o[0], o[1], o[2], o[3]
+                    "  {name:>9} order: interior max {:5.2} L2 {:5.2} (last pair {:5.2} {:5.2}; predicted {pi}), boundary max {:5.2} L2 {:5.2} (last pair {:5.2} {:5.2}; predicted {pb})",
+                    o[0], o[1], lp[0], lp[1], o[2], o[3], lp[2], lp[3]
                 );
             }
             ord.insert(
                 name.to_string(),
                 json!({"interior_max": o[0], "interior_l2": o[1], "boundary_max": o[2],
-                       "boundary_l2": o[3], "predicted_interior": pi, "predicted_boundary": pb}),
+                       "boundary_l2": o[3], "predicted_interior": pi, "predicted_boundary": pb,
+                       "last_pair": {"interior_max": lp[0], "interior_l2": lp[1],
+                                     "boundary_max": lp[2], "boundary_l2": lp[3]}}),
             );
         }
         out.push(json!({

@@ -115,8 +115,10 @@ struct Args {
     /// Krylov method: bicgstab or gmres.
     #[arg(long, default_value = "bicgstab")]
     method: String,
-    /// Preconditioner: jacobi, none or ilu0 (ILU(0) is unstable on the MSPH Laplacian, whose
-    /// ~130 weights per row have both signs: it needs 20x more iterations than none).
+    /// Preconditioner: jacobi, none or ilu0. ILU(0) cuts the iterations about 3x on the default
+    /// (quartic, h = 1.3 d_6) system, but its triangular solves are serial, so on two cores
+    /// Jacobi is as fast; on the wider Gaussian-polynomial support ILU(0) is unstable (694
+    /// iterations against 41 without it at 11^3).
     #[arg(long, default_value = "jacobi")]
     precond: String,
     /// Relative residual tolerance of the Krylov solve.

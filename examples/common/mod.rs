@@ -170,6 +170,15 @@ pub fn orders(rows: &[Row], k: usize) -> [f64; 4] {
     ]
 }
 
+/// Orders from the last two sizes only (the least asymptotic-range bias), same layout as
+/// [`orders`].
+pub fn last_pair_orders(rows: &[Row], k: usize) -> [f64; 4] {
+    if rows.len() < 2 {
+        return [f64::NAN; 4];
+    }
+    orders(&rows[rows.len() - 2..], k)
+}
+
 /// The predicted orders (interior, boundary) of output `k` on a cloud kind, with the reason.
 pub fn predicted(kind: &CloudKind, k: usize) -> (f64, f64) {
     // A second-order MSPH estimate of a derivative of degree m reproduces quadratics; its error
