@@ -28,8 +28,9 @@ const DGMAX_J: f64 = 0.2;
 const MSBP: usize = 20;
 const NLSCOEF: f64 = 0.1;
 const HUB_FACTOR: f64 = 0.1;
-const STALD_WINDOW: usize = 5;
-const STALD_GROWTH: f64 = 2.0;
+const STALD_RESID: f64 = 0.1;
+const STALD_RRCUT: f64 = 1.0;
+const STALD_MIN_ANGLE: f64 = 0.45;
 
 /// Why a corrector attempt failed.
 #[derive(Clone, Debug)]
@@ -67,43 +68,78 @@ enum ConvFail {
 /// values in use (pattern order, or `n*n` row-major), `factored` whether `I - gammap * jac` was
 /// factorised (it is refactorised on restore, which reproduces the same factors).
 #[derive(Clone, Debug, PartialEq)]
-#[allow(missing_docs)]
 pub struct BdfSnapshot {
+    /// Number of unknowns.
     pub n: usize,
+    /// Maximum order (`fixed_order` or `max_order`).
     pub qmax: usize,
+    /// Current time.
     pub t: f64,
+    /// Step size the Nordsieck array is scaled to.
     pub h: f64,
+    /// Step size for the next step.
     pub hprime: f64,
+    /// Last successful step size.
     pub hu: f64,
+    /// Last step-size ratio.
     pub eta: f64,
+    /// Bound on the next step-size ratio.
     pub etamax: f64,
+    /// Current order.
     pub q: usize,
+    /// Order for the next step.
     pub qprime: usize,
+    /// Steps to wait before considering an order change.
     pub qwait: usize,
+    /// Nordsieck array, row-major by derivative order.
     pub zn: Vec<f64>,
+    /// Last step sizes, `tau[1]` the latest.
     pub tau: Vec<f64>,
+    /// Error-test constants `tq[1..=5]`.
     pub tq: Vec<f64>,
+    /// Coefficients of the corrector polynomial.
     pub l: Vec<f64>,
+    /// `tq[5]` saved for the order-increase estimate.
     pub saved_tq5: f64,
+    /// `h / l_1` of the current step.
     pub gamma: f64,
+    /// `gamma` at the last factorisation.
     pub gammap: f64,
+    /// `gamma / gammap`.
     pub gamrat: f64,
+    /// `1 / l_1`.
     pub rl1: f64,
+    /// Newton convergence rate estimate.
     pub crate_: f64,
+    /// Norm of the last correction.
     pub acnrm: f64,
+    /// Steps taken.
     pub nst: usize,
+    /// Steps since the last step-size or order change.
     pub nscon: usize,
+    /// Step of the last factorisation.
     pub nstlp: usize,
+    /// Step of the last Jacobian evaluation.
     pub nstlj: usize,
+    /// Jacobian values in use.
     pub jac: Vec<f64>,
+    /// Whether `jac` may be reused.
     pub jac_valid: bool,
+    /// Whether `I - gammap * jac` was factorised.
     pub factored: bool,
+    /// Error weights.
     pub ewt: Vec<f64>,
+    /// Last correction `y_n - y_n^(0)` (the saved one for order increase is in `zn`).
     pub acor: Vec<f64>,
+    /// Whether the initial step was chosen.
     pub started: bool,
+    /// Stability-limit-detection history (the last `z_q` vectors).
     pub stald: Vec<f64>,
+    /// Time of the last event-function evaluation.
     pub t_g: f64,
+    /// Event-function values at `t_g`.
     pub g_prev: Vec<f64>,
+    /// Whether `g_prev` is set.
     pub events_initialized: bool,
     /// Stats in the order of [`Stats`]'s fields: steps, rejected_steps, rhs_calls,
     /// rhs_calls_jacobian, jac_evals, factorizations, newton_iters, newton_conv_failures,
@@ -222,7 +258,12 @@ fn validate(n: usize, y0: &[f64], opts: &BdfOptions) -> Result<Vec<f64>, OdeErro
             return Err(OdeError::bad(format!("h0 = {h} must be finite and > 0")));
         }
     }
-    if !(opts.h_max > 0.0) || !(opts.h_min >= 0.0) || opts.h_min > opts.h_max {
+    if opts.h_max.is_nan()
+        || opts.h_min.is_nan()
+        || opts.h_max <= 0.0
+        || opts.h_min < 0.0
+        || opts.h_min > opts.h_max
+    {
         return Err(OdeError::bad(format!(
             "need 0 <= h_min <= h_max, 0 < h_max (h_min = {}, h_max = {})",
             opts.h_min, opts.h_max
@@ -250,7 +291,7 @@ impl<S: OdeSystem> Bdf<S> {
             return Err(OdeError::bad("t0 is not finite"));
         }
         if let Some(ts) = options.t_stop {
-            if !(ts >= t0) {
+            if ts.is_nan() || ts < t0 {
                 return Err(OdeError::bad(format!("t_stop = {ts} is before t0 = {t0}")));
             }
         }
@@ -382,6 +423,12 @@ impl<S: OdeSystem> Bdf<S> {
     pub fn system_mut(&mut self) -> &mut S {
         &mut self.sys
     }
+    /// Marks the Jacobian as out of date, so that it is re-evaluated at the next step (call it
+    /// after changing the system through [`Self::system_mut`] in a way that changes `df/dy`).
+    pub fn invalidate_jacobian(&mut self) {
+        self.jac_valid = false;
+        self.factored = false;
+    }
     /// Gives the system back.
     pub fn into_system(self) -> S {
         self.sys
@@ -458,7 +505,7 @@ impl<S: OdeSystem> Bdf<S> {
                 h = ts - t0;
             }
         }
-        if !(h > 0.0) {
+        if h.is_nan() || h <= 0.0 {
             return Err(OdeError::bad("zero initial step: t_stop equals t0"));
         }
         for (z, f) in self.zn[1].iter_mut().zip(&f0) {
@@ -866,8 +913,14 @@ impl<S: OdeSystem> Bdf<S> {
             let (g, rl1) = (self.gamma, self.rl1);
             let del;
             if newton {
-                for i in 0..self.n {
-                    self.tempv[i] = g * self.ftemp[i] - (rl1 * self.zn[1][i] + self.acor[i]);
+                for (((t, f), z), a) in self
+                    .tempv
+                    .iter_mut()
+                    .zip(&self.ftemp)
+                    .zip(&self.zn[1])
+                    .zip(&self.acor)
+                {
+                    *t = g * f - (rl1 * z + a);
                 }
                 self.matrix
                     .as_ref()
@@ -883,16 +936,28 @@ impl<S: OdeSystem> Bdf<S> {
                     return Err(Failure::Diverged);
                 }
                 del = wrms(&self.tempv, &self.ewt);
-                for i in 0..self.n {
-                    self.acor[i] += self.tempv[i];
-                    self.ycur[i] = self.zn[0][i] + self.acor[i];
+                for (((a, t), y), z) in self
+                    .acor
+                    .iter_mut()
+                    .zip(&self.tempv)
+                    .zip(self.ycur.iter_mut())
+                    .zip(&self.zn[0])
+                {
+                    *a += t;
+                    *y = z + *a;
                 }
             } else {
-                for i in 0..self.n {
-                    let a = g * self.ftemp[i] - rl1 * self.zn[1][i];
-                    self.tempv[i] = a - self.acor[i];
-                    self.acor[i] = a;
-                    self.ycur[i] = self.zn[0][i] + a;
+                let it = self
+                    .tempv
+                    .iter_mut()
+                    .zip(&self.ftemp)
+                    .zip(&self.zn[1])
+                    .zip(self.acor.iter_mut());
+                for ((((t, f), z1), ac), (y, z0)) in it.zip(self.ycur.iter_mut().zip(&self.zn[0])) {
+                    let a = g * f - rl1 * z1;
+                    *t = a - *ac;
+                    *ac = a;
+                    *y = z0 + a;
                 }
                 del = wrms(&self.tempv, &self.ewt);
             }
@@ -1119,7 +1184,8 @@ impl<S: OdeSystem> Bdf<S> {
         };
         self.complete_step();
         if !fixed {
-            self.prepare_next_step(dsm, nef + ncf == 0);
+            self.prepare_next_step(dsm);
+            self.stability_check();
         } else {
             self.hprime = self.h;
             self.qprime = self.q;
@@ -1161,7 +1227,7 @@ impl<S: OdeSystem> Bdf<S> {
         self.stats.order_counts[q] += 1;
     }
 
-    fn prepare_next_step(&mut self, dsm: f64, clean: bool) {
+    fn prepare_next_step(&mut self, dsm: f64) {
         let q = self.q;
         let lq = (q + 1) as f64;
         if self.etamax == 1.0 {
@@ -1176,7 +1242,6 @@ impl<S: OdeSystem> Bdf<S> {
             self.eta = etaq;
             self.qprime = q;
             self.set_eta();
-            self.stability_check(clean);
             return;
         }
         self.qwait = 2;
@@ -1215,7 +1280,6 @@ impl<S: OdeSystem> Bdf<S> {
             self.zn[qmax].copy_from_slice(&self.acor);
         }
         self.set_eta();
-        self.stability_check(clean);
     }
 
     fn set_eta(&mut self) {
@@ -1232,34 +1296,74 @@ impl<S: OdeSystem> Bdf<S> {
         }
     }
 
-    /// Stability limit detection (see the module documentation): at orders >= 3, if
-    /// `||z_q|| / h^q` grew at each of the last 5 clean steps, by more than a factor 2 in all,
-    /// reduce the order.
-    fn stability_check(&mut self, clean: bool) {
+    /// Stability limit detection (see the module documentation). At orders `q >= 3` it keeps
+    /// the last four vectors `z_q`; once `q + 5` steps have been taken at a constant step size and
+    /// order, it fits the two-term recurrence `z_q(n+1) = a z_q(n) + b z_q(n-1)` (weighted least
+    /// squares over all components and the last two steps). A mode `z_q(n) ~ Re(c R^n)` satisfies
+    /// it with `a = 2 Re R`, `b = -|R|^2`. If the fit explains `z_q` (relative residual below
+    /// `STALD_RESID`), the root is complex with a rotation above `STALD_MIN_ANGLE` per step (an
+    /// oscillatory mode, which a smooth solution resolved by the step is not) and
+    /// `|R|^2 > STALD_RRCUT` (it grows at a fixed step), the order is reduced by one.
+    fn stability_check(&mut self) {
         let q = self.q;
-        if !self.opts.stability_limit_detection || self.opts.fixed_order.is_some() || q < 3 {
+        let n = self.n;
+        if !self.opts.stability_limit_detection
+            || self.opts.fixed_order.is_some()
+            || q < 3
+            || n == 0
+        {
             self.stald.clear();
             return;
         }
-        if !clean {
+        if self.nscon <= 1 {
             self.stald.clear();
         }
-        let v = wrms(&self.zn[q], &self.ewt) / self.h.abs().powi(q as i32);
-        self.stald.push(v);
-        if self.stald.len() > STALD_WINDOW + 1 {
-            self.stald.remove(0);
+        // The last four records are the last 4n values; older ones are dropped in batches.
+        if self.stald.len() >= 8 * n {
+            self.stald.drain(..self.stald.len() - 3 * n);
         }
-        if self.stald.len() == STALD_WINDOW + 1 && self.qprime >= q {
-            let s = &self.stald;
-            let growing = s.windows(2).all(|w| w[1] > w[0]);
-            if growing && s[STALD_WINDOW] > STALD_GROWTH * s[0] {
-                self.qprime = q - 1;
-                self.hprime = self.h;
-                self.eta = 1.0;
-                self.stats.stability_order_reductions += 1;
-                self.stald.clear();
+        self.stald.extend_from_slice(&self.zn[q]);
+        if self.qprime < q || self.nscon < q + 5 || self.stald.len() < 4 * n {
+            return;
+        }
+        let base = self.stald.len() - 4 * n;
+        let z = |k: usize, i: usize| self.stald[base + k * n + i];
+        // Normal equations for (a, b): rows (z(k+1), z(k)) -> z(k+2), k = 0, 1, weighted.
+        let (mut s11, mut s12, mut s22, mut r1, mut r2, mut yy) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        for k in 0..2 {
+            for i in 0..n {
+                let w = self.ewt[i];
+                let (x1, x2, y) = (z(k + 1, i) * w, z(k, i) * w, z(k + 2, i) * w);
+                s11 += x1 * x1;
+                s12 += x1 * x2;
+                s22 += x2 * x2;
+                r1 += x1 * y;
+                r2 += x2 * y;
+                yy += y * y;
             }
         }
+        let det = s11 * s22 - s12 * s12;
+        if det.is_nan() || det <= 1e-12 * s11 * s22 || yy == 0.0 {
+            return;
+        }
+        let a = (r1 * s22 - r2 * s12) / det;
+        let b = (s11 * r2 - s12 * r1) / det;
+        // Residual of the fit: yy - (a r1 + b r2) for least squares.
+        let res = (yy - a * r1 - b * r2).max(0.0);
+        let rr = -b;
+        if res > STALD_RESID * STALD_RESID * yy || rr <= STALD_RRCUT {
+            return;
+        }
+        let cos = a / (2.0 * rr.sqrt());
+        if cos.abs() >= 1.0 || cos.acos() < STALD_MIN_ANGLE {
+            return;
+        }
+        self.qprime = q - 1;
+        self.hprime = self.h;
+        self.eta = 1.0;
+        self.nscon = 0;
+        self.stats.stability_order_reductions += 1;
+        self.stald.clear();
     }
 
     /// Evaluates the Nordsieck polynomial of the last step at `t` in `[t() - h_last, t()]`.
@@ -1369,9 +1473,11 @@ impl<S: OdeSystem> Bdf<S> {
     }
 
     /// Steps until `t() >= t_out` (or `t_stop`) and returns the interpolated solution at `t_out`
-    /// (at `t_stop` if that comes first), or the first event before it. Steps are never shortened
-    /// for output times. After an event, the next call continues from it without reporting it
-    /// again.
+    /// (at `t_stop` if that comes first: then `Reached { t: t_stop, .. }`), or the first event
+    /// before it. Steps are never shortened for output times, only to land on `t_stop`. After an
+    /// event, the next call continues from it without reporting it again. `t_out` may lie
+    /// anywhere at or after the start of the last step (output times inside a step already taken
+    /// are interpolated without stepping); it is an error before that.
     pub fn advance_to(&mut self, t_out: f64) -> Result<Advance, OdeError> {
         if !t_out.is_finite() {
             return Err(OdeError::bad("t_out is not finite"));
