@@ -18,6 +18,9 @@ use plotters::prelude::*;
 #[derive(Parser)]
 #[command(about = "Convergence plot (PNG) of the MSPH operators in 2D and 3D")]
 struct Args {
+    /// Print one JSON object (file written, sizes, wall time) instead of a line of text.
+    #[arg(long)]
+    json: bool,
     /// The PNG to write.
     #[arg(long, default_value = "convergence.png")]
     output: std::path::PathBuf,
@@ -144,6 +147,7 @@ where
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
+    let t0 = std::time::Instant::now();
     plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
         .map_err(|_| "the font in assets/ is not a valid TrueType font")?;
     let s2: Vec<usize> = [11, 21, 41, 81, 161, 321]
@@ -184,6 +188,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         &t3,
     )?;
     root.present()?;
-    println!("wrote {}", args.output.display());
+    if args.json {
+        println!(
+            "{}",
+            serde_json::json!({"output": args.output.display().to_string(), "sizes_2d": s2,
+                "sizes_3d": s3, "wall_seconds": t0.elapsed().as_secs_f64()})
+        );
+    } else {
+        println!("wrote {}", args.output.display());
+    }
     Ok(())
 }

@@ -16,6 +16,7 @@
 //! cargo run --release --example heat_plate
 //! cargo run --release --example heat_plate -- --json
 //! cargo run --release --example heat_plate -- --sizes 11,21,41,81,161 --initial uniform
+//! cargo run --release --example heat_plate -- --vtk-dir out   # ParaView files
 //! ```
 
 mod common;
@@ -57,6 +58,9 @@ struct Args {
     /// BDF absolute tolerance.
     #[arg(long, default_value_t = 1e-11)]
     atol: f64,
+    /// Write `heat_plate_<initial>_<cloud>_<n>.vtk` (theta, exact, error at the final time) here.
+    #[arg(long)]
+    vtk_dir: Option<std::path::PathBuf>,
 }
 
 fn kind_by_name(s: &str) -> Result<CloudKind, String> {
@@ -117,6 +121,19 @@ fn run(
     let ex: Vec<f64> = bc.positions.iter().map(|x| exact(initial, x, kt)).collect();
     let err: Vec<f64> = theta.iter().zip(&ex).map(|(a, b)| a - b).collect();
     let norms = Norms::of(&err, &bc.volumes, &vec![true; err.len()]);
+    if let Some(dir) = &args.vtk_dir {
+        std::fs::create_dir_all(dir)?;
+        msph::vtk::write_points_file(
+            dir.join(format!("heat_plate_{initial}_{}_{n}.vtk", kind.name())),
+            &format!(
+                "MSPH heat plate, {initial} initial temperature, {} cloud, t = {}",
+                kind.name(),
+                args.t_final
+            ),
+            &bc.positions,
+            &[("theta", &theta), ("exact", &ex), ("error", &err)],
+        )?;
+    }
     let peak = ex.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let s = bdf.stats();
     Ok(json!({

@@ -1,8 +1,10 @@
 //! Particle fields as legacy ASCII VTK files (`.vtk`), which ParaView and VisIt open.
 //!
-//! [`write_points`] writes a `DATASET POLYDATA` with one `POINTS` entry and one `VERTICES`
-//! cell per particle (so the particles render as points without a glyph filter) and one
-//! `POINT_DATA` `SCALARS` array per field. It is generic over the dimension `D` = 1, 2, 3:
+//! [`write_points`] writes a `DATASET UNSTRUCTURED_GRID` with one `POINTS` entry and one vertex
+//! cell (`VTK_VERTEX`, type 1) per particle, so the particles render as points without a glyph
+//! filter, and one `POINT_DATA` `SCALARS` array per field. (An unstructured grid rather than
+//! polydata, because more readers take it: ParaView, VisIt, and meshio, which has no polydata
+//! reader.) It is generic over the dimension `D` = 1, 2, 3:
 //! missing coordinates are written as zero. [`read_points`] parses such a file back (the
 //! subset written here), for tests and for tools that post-process results.
 //!
@@ -62,13 +64,13 @@ pub struct VtkPoints {
     pub title: String,
     /// The points, always with three coordinates.
     pub positions: Vec<[f64; 3]>,
-    /// The number of vertex cells.
+    /// The number of vertex cells (`CELLS`, or `VERTICES` in polydata).
     pub vertices: usize,
     /// The point fields, by name, in file order.
     pub fields: Vec<(String, Vec<f64>)>,
 }
 
-/// Writes particles and their scalar fields as legacy ASCII VTK polydata. The title is cut to
+/// Writes particles and their scalar fields as a legacy ASCII VTK unstructured grid of vertices. The title is cut to
 /// one line of at most 255 characters, as the format requires.
 ///
 /// # Errors
@@ -105,16 +107,20 @@ pub fn write_points<const D: usize, W: Write>(
     writeln!(w, "# vtk DataFile Version 3.0")?;
     writeln!(w, "{title}")?;
     writeln!(w, "ASCII")?;
-    writeln!(w, "DATASET POLYDATA")?;
+    writeln!(w, "DATASET UNSTRUCTURED_GRID")?;
     writeln!(w, "POINTS {n} double")?;
     for p in positions {
         let mut q = [0.0; 3];
         q[..D].copy_from_slice(p);
         writeln!(w, "{:e} {:e} {:e}", q[0], q[1], q[2])?;
     }
-    writeln!(w, "VERTICES {n} {}", 2 * n)?;
+    writeln!(w, "CELLS {n} {}", 2 * n)?;
     for i in 0..n {
         writeln!(w, "1 {i}")?;
+    }
+    writeln!(w, "CELL_TYPES {n}")?;
+    for _ in 0..n {
+        writeln!(w, "1")?;
     }
     if !fields.is_empty() {
         writeln!(w, "POINT_DATA {n}")?;
@@ -180,8 +186,9 @@ impl<R: BufRead> Lines<R> {
     }
 }
 
-/// Reads a file in the format of [`write_points`]: the header, the points, the vertex cells and
-/// every `SCALARS` array with one component. Counts are checked against the declared sizes.
+/// Reads a file in the format of [`write_points`] (or the same as `POLYDATA` with `VERTICES`):
+/// the header, the points, the cells and every `SCALARS` array with one component. Counts are
+/// checked against the declared sizes, and every cell must be a vertex.
 ///
 /// # Errors
 /// [`VtkError::Parse`] naming the line, or an I/O error.
@@ -198,8 +205,12 @@ pub fn read_points<R: Read>(input: R) -> Result<VtkPoints, VtkError> {
     if l.next_line()?.trim() != "ASCII" {
         return Err(l.err("only ASCII files are read"));
     }
-    if l.next_line()?.trim() != "DATASET POLYDATA" {
-        return Err(l.err("expected DATASET POLYDATA"));
+    let dataset = l.next_line()?;
+    if !matches!(
+        dataset.trim(),
+        "DATASET UNSTRUCTURED_GRID" | "DATASET POLYDATA"
+    ) {
+        return Err(l.err("expected DATASET UNSTRUCTURED_GRID or POLYDATA"));
     }
     let head = l.next_line()?;
     let mut t = head.split_whitespace();
@@ -222,16 +233,28 @@ pub fn read_points<R: Read>(input: R) -> Result<VtkPoints, VtkError> {
     while let Some(s) = l.next_content()? {
         let mut t = s.split_whitespace();
         match t.next() {
-            Some("VERTICES") => {
+            Some("VERTICES") | Some("CELLS") => {
                 vertices = l.number(t.next(), "a cell count")?;
                 let size: usize = l.number(t.next(), "a cell list size")?;
                 let mut read = 0;
                 for _ in 0..vertices {
                     let c = l.next_line()?;
-                    read += c.split_whitespace().count();
+                    let k = c.split_whitespace().count();
+                    if k != 2 || !c.trim_start().starts_with('1') {
+                        return Err(l.err("only vertex cells (one point each) are read"));
+                    }
+                    read += k;
                 }
                 if read != size {
                     return Err(l.err(format!("cell list has {read} entries, declared {size}")));
+                }
+            }
+            Some("CELL_TYPES") => {
+                let m: usize = l.number(t.next(), "a cell-type count")?;
+                for _ in 0..m {
+                    if l.next_line()?.trim() != "1" {
+                        return Err(l.err("only VTK_VERTEX (1) cells are read"));
+                    }
                 }
             }
             Some("POINT_DATA") => {
@@ -302,7 +325,9 @@ mod tests {
         assert_eq!(r.fields[1], ("err".to_string(), b));
         let text = String::from_utf8(buf).unwrap();
         assert!(text.contains("POINTS 7 double\n"));
-        assert!(text.contains("VERTICES 7 14\n"));
+        assert!(text.contains("DATASET UNSTRUCTURED_GRID\n"));
+        assert!(text.contains("CELLS 7 14\n"));
+        assert!(text.contains("CELL_TYPES 7\n1\n"));
         assert!(text.contains("POINT_DATA 7\nSCALARS a double 1\nLOOKUP_TABLE default\n"));
     }
 
