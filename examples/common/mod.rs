@@ -1,5 +1,7 @@
-//! Shared by the examples and by `tests/convergence_2d3d.rs` (included with `#[path]`): the
-//! operator-error measurement on the sample clouds of `msph::samples`.
+//! Shared by the examples and by `tests/convergence_2d3d.rs` and `tests/problems.rs` (included
+//! with `#[path]`): the operator-error measurement on the sample clouds of `msph::samples`, and
+//! the problem set-ups: [`dirichlet`] (elimination of held particles), [`heat`] (the plate's
+//! ODE system and exact solutions), [`bar`] (the elastic bar and its front analysis).
 #![allow(dead_code)]
 
 pub mod bar;
