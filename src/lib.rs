@@ -13,18 +13,25 @@
 //! 6. [`ode`]: an adaptive variable-order BDF integrator for the stiff systems the operators
 //!    produce;
 //! 7. [`shear_band`]: the adiabatic shear band problem of Sec. 3.
+//!
+//! Around it: [`krylov`], preconditioned BiCGSTAB and GMRES for the nonsymmetric systems the
+//! operators give, [`vtk`], particle fields as legacy VTK files, and [`samples`], the clouds and
+//! test function of the validation studies.
 
 #![warn(missing_docs)]
 
 pub mod cloud;
 pub mod error;
 pub mod kernel;
+pub mod krylov;
 pub mod moments;
 pub mod neighbours;
 pub mod ode;
 pub mod operators;
+pub mod samples;
 pub mod shear_band;
 pub mod sparse;
+pub mod vtk;
 
 pub use error::{MsphError, Result};
 
