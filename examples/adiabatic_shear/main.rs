@@ -6,11 +6,19 @@
 //! ```text
 //! cargo run --release --example adiabatic_shear -- --particles 442
 //! cargo run --release --example adiabatic_shear -- --scene scenes/paper-442.toml --json
+//! cargo run --release --example adiabatic_shear -- --t-end 62 --resume
 //! ```
+//!
+//! The run writes a checkpoint into its output folder every `--checkpoint-every` simulated
+//! microseconds and every `--checkpoint-every-s` wall-clock seconds, at the end, and on Ctrl-C
+//! (which stops the run at the next output time, leaving the CSV files valid);
+//! `--resume` continues the run found there to the end time given (the same options
+//! otherwise), with the same results as an uninterrupted run.
 //!
 //! A scene file (TOML) may hold any of the options under their long names with underscores
 //! (`particles`, `kernel`, `h_factor`, `rtol`, `atol`, `t_end`, `out`, `softening`, `a`,
-//! `pair`, `boundary_volume`, `layout_file`, `max_order`, `beta`); flags on the command line override it.
+//! `pair`, `boundary_volume`, `layout_file`, `max_order`, `beta`, `checkpoint_every`,
+//! `checkpoint_every_s`); flags on the command line override it.
 
 mod plots;
 
@@ -18,10 +26,12 @@ use clap::Parser;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use msph::neighbours::PairSmoothing;
 use msph::shear_band::model::BoundaryVolume;
-use msph::shear_band::run::{run, RunConfig, RunSummary};
+use msph::shear_band::run::{run_controlled, RunConfig, RunControl, RunSummary};
 use msph::shear_band::{Material, Softening};
 use serde::Deserialize;
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 
 #[derive(Parser, Debug)]
 #[command(about = "Adiabatic shear band by MSPH (Batra and Zhang 2004, Sec. 3)")]
@@ -77,6 +87,16 @@ struct Cli {
     /// A TOML scene file with any of the options above; flags override it.
     #[arg(long)]
     scene: Option<PathBuf>,
+    /// Simulated time between checkpoints, microseconds [default: 5].
+    #[arg(long)]
+    checkpoint_every: Option<f64>,
+    /// Wall-clock time between checkpoints, seconds [default: 60].
+    #[arg(long)]
+    checkpoint_every_s: Option<f64>,
+    /// Continue the run whose checkpoint is in the output directory (same options; --t-end
+    /// may be later).
+    #[arg(long)]
+    resume: bool,
 }
 
 #[derive(Deserialize, Default, Debug)]
@@ -96,6 +116,8 @@ struct Scene {
     layout_file: Option<PathBuf>,
     max_order: Option<usize>,
     beta: Option<f64>,
+    checkpoint_every: Option<f64>,
+    checkpoint_every_s: Option<f64>,
 }
 
 fn fail(msg: impl std::fmt::Display) -> ! {
@@ -189,8 +211,36 @@ fn main() {
             p.t_us, p.s0, p.steps
         ));
     };
-    let summary = run(&config, &mut progress).unwrap_or_else(|e| fail(e));
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        if let Err(e) = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst)) {
+            eprintln!("warning: no Ctrl-C handler ({e}); Ctrl-C will not write a checkpoint");
+        }
+    }
+    let control = RunControl {
+        checkpoint_every_us: Some(
+            cli.checkpoint_every
+                .or(scene.checkpoint_every)
+                .unwrap_or(5.0),
+        ),
+        checkpoint_every_s: Some(
+            cli.checkpoint_every_s
+                .or(scene.checkpoint_every_s)
+                .unwrap_or(60.0),
+        ),
+        resume: cli.resume,
+        stop: Some(stop),
+    };
+    let summary = run_controlled(&config, &control, &mut progress).unwrap_or_else(|e| fail(e));
     bar.finish_and_clear();
+    if summary.stopped {
+        eprintln!(
+            "stopped at {:.4} us: checkpoint in {}; continue with the same options and --resume",
+            summary.t_reached_us,
+            out.display()
+        );
+    }
     if !cli.no_plots {
         if let Err(e) = plots::all(&out, &summary) {
             eprintln!("warning: figures not written: {e}");
@@ -203,6 +253,9 @@ fn main() {
     }
     if summary.failure.is_some() {
         std::process::exit(1);
+    }
+    if summary.stopped {
+        std::process::exit(130);
     }
 }
 
@@ -240,7 +293,17 @@ fn json(config: &RunConfig, s: &RunSummary) -> serde_json::Value {
         "jac_evals": w.jac_evals,
         "factorizations": w.factorizations,
         "newton_iters": w.newton_iters,
+        "conservation_residual": finite(s.conservation_residual),
+        "energy_residual": finite(s.energy.residual()),
+        "energy_exchanged": s.energy.exchanged,
+        "stopped": s.stopped,
+        "resumed_from_us": s.resumed_from_us,
     })
+}
+
+/// JSON has no NaN: `null` for a non-finite value.
+fn finite(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
 }
 
 fn table(config: &RunConfig, s: &RunSummary, out: &std::path::Path) {
@@ -344,5 +407,14 @@ fn table(config: &RunConfig, s: &RunSummary, out: &std::path::Path) {
         w.factorizations,
         w.newton_iters
     );
+    println!(
+        "energy balance: E(t) - E(0) - int s(1) v(1) dt = {:.3e}, {:.3e} of the energy exchanged at y = 1 ({:.4e})",
+        s.energy.residual(),
+        s.conservation_residual,
+        s.energy.exchanged
+    );
+    if let Some(t) = s.resumed_from_us {
+        println!("resumed from the checkpoint at {t:.4} us");
+    }
     println!("output in {}", out.display());
 }

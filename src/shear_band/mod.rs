@@ -9,6 +9,8 @@
 //! - [`model`]: the MSPH semi-discretisation, a system of ODEs with a banded analytic Jacobian;
 //! - [`measure`]: t_ASB, the unloading wave, the band width and the peaks;
 //! - [`output`]: CSV writers that flush row by row;
+//! - [`energy`]: the energy balance (boundary work against kinetic + elastic + thermal);
+//! - [`checkpoint`]: checkpoints of a run, to resume it;
 //! - [`run`]: a whole run to a final time with outputs and measurements.
 //!
 //! ## The flow rule (Eq. 3.17, made odd in `s`)
@@ -24,6 +26,8 @@
 //! refused with [`ShearBandError::FlowStressVanished`] / [`ShearBandError::FlowRateOverflow`],
 //! naming the particle, never a NaN.
 
+pub mod checkpoint;
+pub mod energy;
 pub mod layout;
 pub mod measure;
 pub mod model;

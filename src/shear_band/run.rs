@@ -5,10 +5,14 @@
 use super::layout::paper_layout;
 use super::measure::{wave_speed, Onset, Snapshot, WaveSpeed};
 use super::model::{Discretisation, ShearBand, DEFAULT_BETAS};
+use super::checkpoint::{self, RunState};
+use super::energy::{EnergyLedger, ENERGY_HEADER};
 use super::output::{history_row, write_snapshot, CsvWriter, HISTORY_HEADER};
 use super::{units, InitialConditions, Material, ShearBandError};
 use crate::ode::{Advance, Bdf, BdfOptions, OdeError, OdeSystem, Tolerance};
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::Instant;
 
 /// The solution at `t`, advancing `bdf` as needed; every event located on the way is passed
@@ -245,19 +249,76 @@ pub struct RunSummary {
     pub snapshots: Vec<Snapshot>,
     /// The time history at `y = 0` (rows of [`HISTORY_HEADER`]).
     pub history: Vec<[f64; 7]>,
+    /// The energy balance at the last output time ([`super::energy`]).
+    pub energy: EnergyLedger,
+    /// Its residual relative to the energy exchanged at the boundary,
+    /// [`EnergyLedger::relative_residual`].
+    pub conservation_residual: f64,
+    /// Whether the run was stopped by [`RunControl::stop`] (a checkpoint was written).
+    pub stopped: bool,
+    /// The output time the run was resumed after, us (`None`: started at 0).
+    pub resumed_from_us: Option<f64>,
+    /// Checkpoints written in this session.
+    pub checkpoints_written: usize,
 }
 
-/// Runs `config`, calling `progress` at every output time.
+/// How a run is checkpointed, resumed and stopped ([`run_controlled`]).
+#[derive(Clone, Debug, Default)]
+pub struct RunControl {
+    /// Write a checkpoint at the first output time at least this much simulated time (us)
+    /// after the last one.
+    pub checkpoint_every_us: Option<f64>,
+    /// Write a checkpoint at the first output time at least this many wall-clock seconds after
+    /// the last one (after localisation simulated time crawls: this is the useful cadence).
+    pub checkpoint_every_s: Option<f64>,
+    /// Continue from the checkpoint in the output directory instead of starting at `t = 0`.
+    pub resume: bool,
+    /// Checked at every output time: when set, the run writes a checkpoint and returns its
+    /// summary so far with [`RunSummary::stopped`] set (for Ctrl-C).
+    pub stop: Option<Arc<AtomicBool>>,
+}
+
+impl RunControl {
+    fn checkpoints(&self) -> bool {
+        self.checkpoint_every_us.is_some() || self.checkpoint_every_s.is_some() || self.stop.is_some()
+    }
+}
+
+/// Runs `config`, calling `progress` at every output time: [`run_controlled`] without
+/// checkpoints.
+///
+/// # Errors
+/// See [`run_controlled`].
+pub fn run(
+    config: &RunConfig,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<RunSummary, ShearBandError> {
+    run_controlled(config, &RunControl::default(), progress)
+}
+
+/// Runs `config`, calling `progress` at every output time, with the checkpoints, resumption
+/// and stop flag of `control` ([`super::checkpoint`]).
 ///
 /// An integrator failure after the start (e.g. the flow stress vanishing everywhere the
 /// integrator tries) ends the run early: the summary is returned with `failure` set and the
-/// measurements that the snapshots reached allow.
+/// measurements that the snapshots reached allow. The CSV files hold every output time
+/// processed, each row flushed as written. With checkpoints, one is written periodically, when
+/// the stop flag is seen, and at the end of a run that completes (so that it can be continued
+/// to a later end time); a failure leaves the last periodic one.
+///
+/// A resumed run restores the integrator bit for bit ([`Bdf::from_snapshot`]) and the run's
+/// state exactly (see [`super::checkpoint`]), so it gives the same results, to the last bit, as
+/// the uninterrupted run with the same configuration (resumed to a later end time than the
+/// first run's, the steps near the first end time differ: the integrator stops at its end
+/// time). Its [`RunSummary::wall_s`] and the progress calls cover this session only.
 ///
 /// # Errors
-/// Bad configuration (layout, kernel, parameters), an integrator that cannot start, or output
-/// that cannot be written.
-pub fn run(
+/// Bad configuration (layout, kernel, parameters), an integrator that cannot start, output
+/// that cannot be written, checkpoints asked for without an output directory, a missing or
+/// mismatched checkpoint on resume.
+pub fn run_controlled(
     config: &RunConfig,
+    control: &RunControl,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<RunSummary, ShearBandError> {
     let start = Instant::now();
@@ -283,9 +344,17 @@ pub fn run(
             });
         }
     }
+    let checkpoint_dir = match (&config.out_dir, control.checkpoints() || control.resume) {
+        (Some(dir), true) => Some(dir.clone()),
+        (None, true) => {
+            return Err(ShearBandError::Io(
+                "checkpoints and --resume need an output directory".into(),
+            ))
+        }
+        (_, false) => None,
+    };
     let model = ShearBand::new(&config.layout, config.material, &config.discretisation)?
         .with_event_thresholds(&config.betas);
-    let u0 = model.initial_state(&config.initial);
     let options = BdfOptions {
         rtol: config.rtol,
         atol: Tolerance::Scalar(config.atol),
@@ -294,33 +363,75 @@ pub fn run(
         t_stop: Some(units::t_from_us(config.t_end_us)),
         ..BdfOptions::default()
     };
-    let mut bdf = Bdf::new(model, 0.0, &u0, options)
-        .map_err(|e| ShearBandError::Integration(e.to_string()))?;
-    let mut history_csv = match &config.out_dir {
+    let integration = |e: OdeError| ShearBandError::Integration(e.to_string());
+    let (mut bdf, mut st) = if control.resume {
+        let dir = checkpoint_dir.as_ref().expect("checked above");
+        let st = checkpoint::load(dir, config)?;
+        let bdf = Bdf::from_snapshot(model, st.bdf.clone(), options).map_err(integration)?;
+        (bdf, st)
+    } else {
+        let u0 = model.initial_state(&config.initial);
+        let energy = EnergyLedger::new(&model, 0.0, &u0)?;
+        let bdf = Bdf::new(model, 0.0, &u0, options).map_err(integration)?;
+        let st = RunState {
+            fingerprint: checkpoint::config_fingerprint(config),
+            last_output_us: f64::NEG_INFINITY,
+            onsets: config
+                .betas
+                .iter()
+                .map(|&beta| Onset {
+                    beta,
+                    t_us: None,
+                    steps: None,
+                })
+                .collect(),
+            history: Vec::new(),
+            snapshot_states: Vec::new(),
+            last_state: None,
+            energy,
+            energy_rows: Vec::new(),
+            bdf: bdf.snapshot(),
+        };
+        (bdf, st)
+    };
+    let resumed_from_us = control.resume.then_some(st.last_output_us);
+    let (mut history_csv, mut energy_csv) = match &config.out_dir {
         Some(dir) => {
             std::fs::create_dir_all(dir)?;
-            Some(CsvWriter::create(
-                &dir.join("history_y0.csv"),
-                &HISTORY_HEADER,
-            )?)
+            // On resume the files are rewritten from the checkpoint: rows written after it by
+            // the interrupted run are dropped, and the run continues them.
+            let mut h = CsvWriter::create(&dir.join("history_y0.csv"), &HISTORY_HEADER)?;
+            for row in &st.history {
+                h.row(row)?;
+            }
+            let mut e = CsvWriter::create(&dir.join("energy.csv"), &ENERGY_HEADER)?;
+            for row in &st.energy_rows {
+                e.row(row)?;
+            }
+            (Some(h), Some(e))
         }
-        None => None,
+        None => (None, None),
     };
-    let mut onsets: Vec<Onset> = config
-        .betas
-        .iter()
-        .map(|&beta| Onset {
-            beta,
-            t_us: None,
-            steps: None,
-        })
-        .collect();
-    let mut snapshots = Vec::new();
-    let mut history = Vec::new();
     let mut failure = None;
-    let mut last: Option<Snapshot> = None;
-    'outputs: for (t_us, is_snapshot) in config.output_times_us() {
+    let mut stopped = false;
+    let mut checkpoints_written = 0usize;
+    let mut last_checkpoint = (st.last_output_us, Instant::now());
+    let mut save = |bdf: &Bdf<ShearBand>, st: &mut RunState| -> Result<(), ShearBandError> {
+        if let Some(dir) = &checkpoint_dir {
+            st.bdf = bdf.snapshot();
+            checkpoint::save(dir, st)?;
+            checkpoints_written += 1;
+        }
+        Ok(())
+    };
+    let after = st.last_output_us;
+    'outputs: for (t_us, is_snapshot) in config
+        .output_times_us()
+        .into_iter()
+        .filter(|&(t, _)| t > after + 1e-9)
+    {
         let t = units::t_from_us(t_us);
+        let onsets = &mut st.onsets;
         let mut on_event = |index: usize, te: f64, rising: bool, steps: usize| {
             let o = &mut onsets[index];
             if !rising && o.t_us.is_none() && units::t_us(te) >= config.onset_armed_from_us {
@@ -345,7 +456,13 @@ pub fn run(
         if let Some(w) = history_csv.as_mut() {
             w.row(&row)?;
         }
-        history.push(row);
+        st.history.push(row);
+        st.energy.record(bdf.system(), t, &u);
+        let erow = st.energy.row();
+        if let Some(w) = energy_csv.as_mut() {
+            w.row(&erow)?;
+        }
+        st.energy_rows.push(erow);
         progress(&Progress {
             t_us,
             t_end_us: config.t_end_us,
@@ -356,10 +473,44 @@ pub fn run(
             if let Some(dir) = &config.out_dir {
                 write_snapshot(dir, &snap)?;
             }
-            snapshots.push(snap.clone());
+            st.snapshot_states.push((t, u.clone()));
         }
-        last = Some(snap);
+        st.last_output_us = t_us;
+        st.last_state = Some((t, u));
+        if control
+            .stop
+            .as_ref()
+            .is_some_and(|f| f.load(Ordering::SeqCst))
+        {
+            save(&bdf, &mut st)?;
+            stopped = true;
+            break 'outputs;
+        }
+        let due_us = control
+            .checkpoint_every_us
+            .is_some_and(|dt| t_us >= last_checkpoint.0 + dt);
+        let due_s = control
+            .checkpoint_every_s
+            .is_some_and(|dt| last_checkpoint.1.elapsed().as_secs_f64() >= dt);
+        if due_us || due_s {
+            save(&bdf, &mut st)?;
+            last_checkpoint = (t_us, Instant::now());
+        }
     }
+    if failure.is_none() && !stopped && control.checkpoints() {
+        save(&bdf, &mut st)?;
+    }
+    let snapshots = st
+        .snapshot_states
+        .iter()
+        .map(|(t, u)| Snapshot::new(bdf.system(), *t, u))
+        .collect::<Result<Vec<_>, _>>()?;
+    let last = match &st.last_state {
+        Some((t, u)) => Some(Snapshot::new(bdf.system(), *t, u)?),
+        None => None,
+    };
+    let onsets = st.onsets.clone();
+    let history = std::mem::take(&mut st.history);
     let wall_s = start.elapsed().as_secs_f64();
     let stats = bdf.stats();
     let work = Work {
@@ -422,6 +573,11 @@ pub fn run(
         failure,
         wall_s,
         work,
+        conservation_residual: st.energy.relative_residual(),
+        energy: st.energy,
+        stopped,
+        resumed_from_us,
+        checkpoints_written,
         snapshots,
         history,
     })

@@ -1,0 +1,206 @@
+//! The energy balance of the shear band: the work done at the boundary against the change of
+//! kinetic, elastic and thermal energy.
+//!
+//! Nondimensionally, per unit area of the half domain `[0, 1]`,
+//!
+//! `E = int_0^1 (rho v^2 / 2 + s^2 / (2 mu) + theta) dy`,
+//!
+//! and Eqs. 3.13-3.15 give `dE/dt = [s v]_0^1 + kappa [theta_y]_0^1 = s(1, t) v(1, t)` (the
+//! plastic work `s gamma_p'` leaves the elastic energy and enters the heat equation unchanged,
+//! `v(0) = 0`, both ends insulated). The residual
+//!
+//! `R(t) = E(t) - E(0) - int_0^t s(1) v(1) dt'`
+//!
+//! vanishes for the exact solution. The MSPH semi-discretisation does not conserve `E` exactly
+//! (its first derivatives do not satisfy a summation-by-parts rule on a graded cloud), and the
+//! integrator adds its own error, so `R` measures both.
+//!
+//! ## Quadrature
+//! - In space: the particles' 1D Voronoi cells in `[0, 1]` ([`crate::cloud::volumes_1d`], half
+//!   cells at the ends, summing to 1) as quadrature weights, whatever the boundary volumes the
+//!   operators use.
+//! - In time: the boundary power `P = s(1) v(1)` by the trapezoidal rule on the times at which
+//!   [`EnergyLedger::record`] is called (the run's output times). Its error is
+//!   `-(T dt^2 / 12) P''`: with the run's output intervals (0.1 us, 0.002 us from 60 us) it is
+//!   far below the spatial part (measured by halving the interval, see the run's report); the
+//!   alternative, the work as an extra unknown of the ODE system, would change the system the
+//!   integrator sees and its step sequence, which this diagnostic must not do.
+//!
+//! The residual is reported relative to the energy exchanged with the boundary,
+//! `int_0^t |P| dt'` ([`EnergyLedger::relative_residual`]).
+
+use super::model::{ShearBand, NC, S, THETA, V};
+use super::ShearBandError;
+use crate::cloud::volumes_1d;
+
+/// The parts of the energy of a state.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Energy {
+    /// `int rho v^2 / 2 dy`.
+    pub kinetic: f64,
+    /// `int s^2 / (2 mu) dy`.
+    pub elastic: f64,
+    /// `int theta dy`.
+    pub thermal: f64,
+}
+
+impl Energy {
+    /// The total `kinetic + elastic + thermal`.
+    pub fn total(&self) -> f64 {
+        self.kinetic + self.elastic + self.thermal
+    }
+}
+
+/// The quadrature weights of the model's particles: their Voronoi cells in `[0, 1]`.
+///
+/// # Errors
+/// A layout that is not sorted in `[0, 1]` (the model has checked it already).
+pub fn quadrature_weights(model: &ShearBand) -> Result<Vec<f64>, ShearBandError> {
+    Ok(volumes_1d(model.positions(), 0.0, 1.0)?)
+}
+
+/// The energy of the interleaved state `u` with the quadrature `weights`.
+pub fn energy(model: &ShearBand, weights: &[f64], u: &[f64]) -> Energy {
+    let m = model.material();
+    let mut e = Energy::default();
+    for (i, &w) in weights.iter().enumerate() {
+        let (v, s, theta) = (u[NC * i + V], u[NC * i + S], u[NC * i + THETA]);
+        e.kinetic += w * 0.5 * m.rho * v * v;
+        e.elastic += w * s * s / (2.0 * m.mu);
+        e.thermal += w * theta;
+    }
+    e
+}
+
+/// The boundary power `s(1) v(1)` of the state `u` (the last particle sits at `y = 1`).
+pub fn boundary_power(u: &[f64]) -> f64 {
+    let last = u.len() / NC - 1;
+    u[NC * last + S] * u[NC * last + V]
+}
+
+/// The running energy balance of a run (module docs). Its fields are its whole state, so a
+/// checkpoint can store and restore it exactly.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EnergyLedger {
+    /// The quadrature weights.
+    pub weights: Vec<f64>,
+    /// `E` at the first recorded time.
+    pub e0: f64,
+    /// The last recorded time (nondimensional).
+    pub t: f64,
+    /// The boundary power at that time.
+    pub power: f64,
+    /// `int s(1) v(1) dt` so far (trapezoidal rule).
+    pub work: f64,
+    /// `int |s(1) v(1)| dt` so far.
+    pub exchanged: f64,
+    /// The energy at the last recorded time.
+    pub last: Energy,
+}
+
+impl EnergyLedger {
+    /// Starts the balance at time `t` with state `u`.
+    ///
+    /// # Errors
+    /// See [`quadrature_weights`].
+    pub fn new(model: &ShearBand, t: f64, u: &[f64]) -> Result<Self, ShearBandError> {
+        let weights = quadrature_weights(model)?;
+        let last = energy(model, &weights, u);
+        Ok(Self {
+            e0: last.total(),
+            weights,
+            t,
+            power: boundary_power(u),
+            work: 0.0,
+            exchanged: 0.0,
+            last,
+        })
+    }
+
+    /// Adds the state `u` at time `t` (not before the last recorded time; a repeated time adds
+    /// nothing).
+    pub fn record(&mut self, model: &ShearBand, t: f64, u: &[f64]) {
+        let p = boundary_power(u);
+        let dt = t - self.t;
+        if dt > 0.0 {
+            self.work += 0.5 * dt * (self.power + p);
+            self.exchanged += 0.5 * dt * (self.power.abs() + p.abs());
+        }
+        self.t = t;
+        self.power = p;
+        self.last = energy(model, &self.weights, u);
+    }
+
+    /// `E(t) - E(0) - int_0^t s(1) v(1) dt'` at the last recorded time.
+    pub fn residual(&self) -> f64 {
+        self.last.total() - self.e0 - self.work
+    }
+
+    /// [`Self::residual`] over the energy exchanged `int |s(1) v(1)| dt` (`NaN` before any
+    /// exchange).
+    pub fn relative_residual(&self) -> f64 {
+        if self.exchanged > 0.0 {
+            self.residual() / self.exchanged
+        } else {
+            f64::NAN
+        }
+    }
+}
+
+/// The columns of the energy CSV (`energy.csv`): time, the three parts, the total, the boundary
+/// work so far, the residual and the residual relative to the energy exchanged.
+pub const ENERGY_HEADER: [&str; 8] = [
+    "t_us",
+    "kinetic",
+    "elastic",
+    "thermal",
+    "energy",
+    "boundary_work",
+    "residual",
+    "relative_residual",
+];
+
+impl EnergyLedger {
+    /// The row of [`ENERGY_HEADER`] at the last recorded time.
+    pub fn row(&self) -> [f64; 8] {
+        [
+            super::units::t_us(self.t),
+            self.last.kinetic,
+            self.last.elastic,
+            self.last.thermal,
+            self.last.total(),
+            self.work,
+            self.residual(),
+            self.relative_residual(),
+        ]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shear_band::model::Discretisation;
+    use crate::shear_band::{InitialConditions, Material};
+
+    /// The quadrature integrates the initial state's pieces as the midpoint-like rule should:
+    /// `int theta0 dy = theta0` exactly for the homogeneous state, `int rho y^2 / 2 = rho / 6`
+    /// to the quadrature's O(Delta^2) (here within 1 %).
+    #[test]
+    fn energy_of_the_homogeneous_state() {
+        let y: Vec<f64> = (0..101).map(|i| i as f64 / 100.0).collect();
+        let model = ShearBand::new(&y, Material::paper(), &Discretisation::default()).unwrap();
+        let ic = InitialConditions::homogeneous();
+        let u = model.initial_state(&ic);
+        let w = quadrature_weights(&model).unwrap();
+        let e = energy(&model, &w, &u);
+        assert!((e.thermal - ic.theta0).abs() < 1e-14, "{}", e.thermal);
+        let rho = Material::paper().rho;
+        assert!((e.kinetic / (rho / 6.0) - 1.0).abs() < 1e-2, "{}", e.kinetic);
+        assert!((boundary_power(&u) - u[NC * 100 + S]).abs() < 1e-15);
+        let mut ledger = EnergyLedger::new(&model, 0.0, &u).unwrap();
+        ledger.record(&model, 1.0, &u);
+        // Constant power P over [0, 1]: work P, residual -P (the state did not change).
+        assert!((ledger.work - boundary_power(&u)).abs() < 1e-15);
+        assert!((ledger.relative_residual() + 1.0).abs() < 1e-15);
+    }
+}
