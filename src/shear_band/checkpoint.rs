@@ -110,7 +110,10 @@ pub fn save(dir: &Path, state: &RunState) -> Result<PathBuf, ShearBandError> {
     w.0.push_str(&format!("fingerprint 1 {:016x}\n", state.fingerprint));
     w.f64("last_output_us", state.last_output_us);
     let none = f64::NAN;
-    w.f64s("onset_beta", &state.onsets.iter().map(|o| o.beta).collect::<Vec<_>>());
+    w.f64s(
+        "onset_beta",
+        &state.onsets.iter().map(|o| o.beta).collect::<Vec<_>>(),
+    );
     w.f64s(
         "onset_t_us",
         &state
@@ -317,8 +320,7 @@ fn parse(text: &str) -> Result<Reader, ShearBandError> {
 /// or one written by a different configuration.
 pub fn load(dir: &Path, config: &RunConfig) -> Result<RunState, ShearBandError> {
     let p = path(dir);
-    let text = std::fs::read_to_string(&p)
-        .map_err(|e| bad(format!("{}: {e}", p.display())))?;
+    let text = std::fs::read_to_string(&p).map_err(|e| bad(format!("{}: {e}", p.display())))?;
     let r = parse(&text)?;
     let fp = r.tokens("fingerprint")?;
     let fingerprint = u64::from_str_radix(&fp[0], 16).map_err(|e| bad(e.to_string()))?;

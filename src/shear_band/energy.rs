@@ -195,7 +195,11 @@ mod tests {
         let e = energy(&model, &w, &u);
         assert!((e.thermal - ic.theta0).abs() < 1e-14, "{}", e.thermal);
         let rho = Material::paper().rho;
-        assert!((e.kinetic / (rho / 6.0) - 1.0).abs() < 1e-2, "{}", e.kinetic);
+        assert!(
+            (e.kinetic / (rho / 6.0) - 1.0).abs() < 1e-2,
+            "{}",
+            e.kinetic
+        );
         assert!((boundary_power(&u) - u[NC * 100 + S]).abs() < 1e-15);
         let mut ledger = EnergyLedger::new(&model, 0.0, &u).unwrap();
         ledger.record(&model, 1.0, &u);

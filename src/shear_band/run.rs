@@ -2,11 +2,11 @@
 //! `y = 0` and spatial snapshots written as the run goes, the onset events located, and the
 //! measurements of [`super::measure`] taken at the end.
 
+use super::checkpoint::{self, RunState};
+use super::energy::{EnergyLedger, ENERGY_HEADER};
 use super::layout::paper_layout;
 use super::measure::{wave_speed, Onset, Snapshot, WaveSpeed};
 use super::model::{Discretisation, ShearBand, DEFAULT_BETAS};
-use super::checkpoint::{self, RunState};
-use super::energy::{EnergyLedger, ENERGY_HEADER};
 use super::output::{history_row, write_snapshot, CsvWriter, HISTORY_HEADER};
 use super::{units, InitialConditions, Material, ShearBandError};
 use crate::ode::{Advance, Bdf, BdfOptions, OdeError, OdeSystem, Tolerance};
@@ -280,7 +280,9 @@ pub struct RunControl {
 
 impl RunControl {
     fn checkpoints(&self) -> bool {
-        self.checkpoint_every_us.is_some() || self.checkpoint_every_s.is_some() || self.stop.is_some()
+        self.checkpoint_every_us.is_some()
+            || self.checkpoint_every_s.is_some()
+            || self.stop.is_some()
     }
 }
 

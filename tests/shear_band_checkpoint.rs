@@ -1,0 +1,161 @@
+//! A run stopped and resumed from its checkpoints gives the same results as the uninterrupted
+//! run, to the last bit: the checkpoint stores every `f64` by its bits and the integrator's
+//! whole state ([`msph::ode::BdfSnapshot`]), and nothing else enters the arithmetic.
+//!
+//! The 198-particle layout to 60.5 us (about 0.6 s a run): through the elastic transient, the
+//! change to the fine history interval at 60 us and the onset of the band (t_ASB = 60.357 us
+//! at beta = 10), so the checkpoints hold onsets found and not yet found.
+
+use msph::shear_band::checkpoint;
+use msph::shear_band::run::{run_controlled, RunConfig, RunControl, RunSummary};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+fn config(dir: &str) -> RunConfig {
+    let mut c = RunConfig::paper(198).unwrap();
+    c.t_end_us = 60.5;
+    c.snapshot_times_us = vec![0.0, 20.0, 40.0, 60.4, 60.5];
+    let out =
+        std::env::temp_dir().join(format!("msph-checkpoint-test-{}-{dir}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    c.out_dir = Some(out);
+    c
+}
+
+/// Runs `c`, setting the stop flag at the first output time at or after `stop_at_us`.
+fn run_until(c: &RunConfig, resume: bool, stop_at_us: Option<f64>) -> RunSummary {
+    let stop = Arc::new(AtomicBool::new(false));
+    let control = RunControl {
+        checkpoint_every_us: Some(7.0),
+        checkpoint_every_s: None,
+        resume,
+        stop: Some(stop.clone()),
+    };
+    run_controlled(c, &control, &mut |p| {
+        if stop_at_us.is_some_and(|t| p.t_us >= t) {
+            stop.store(true, Ordering::SeqCst);
+        }
+    })
+    .unwrap()
+}
+
+fn same_bits(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
+/// Stopped at 30 us and at 60.4 us (after the beta = 10 onset, before the steeper ones) and
+/// resumed each time: the history, the energy balance, the onsets, the snapshots, the
+/// integrator's counters and the CSV files are bit-identical to the uninterrupted run's.
+#[test]
+fn stopped_and_resumed_run_is_bit_identical() {
+    let a_cfg = config("a");
+    let a = run_controlled(&a_cfg, &RunControl::default(), &mut |_| {}).unwrap();
+    assert!(a.failure.is_none() && !a.stopped);
+    assert!(a.t_asb_us.is_some(), "the band initiates before 60.5 us");
+
+    let b_cfg = config("b");
+    let b1 = run_until(&b_cfg, false, Some(30.0));
+    assert!(
+        b1.stopped && b1.t_reached_us >= 29.99 && b1.t_reached_us < 30.2,
+        "{} {} {:?}",
+        b1.stopped,
+        b1.t_reached_us,
+        b1.failure
+    );
+    let b2 = run_until(&b_cfg, true, Some(60.4));
+    assert!(b2.stopped);
+    // The output time as listed (k * 0.1 us) against the one recovered from the state's time.
+    assert!((b2.resumed_from_us.unwrap() - b1.t_reached_us).abs() < 1e-9);
+    let b = run_until(&b_cfg, true, None);
+    assert!(!b.stopped && b.failure.is_none());
+
+    assert_eq!(a.history.len(), b.history.len());
+    for (ra, rb) in a.history.iter().zip(&b.history) {
+        assert!(same_bits(ra, rb), "history {ra:?} vs {rb:?}");
+    }
+    assert_eq!(a.energy, b.energy);
+    assert_eq!(a.onsets, b.onsets);
+    assert_eq!(a.t_asb_us, b.t_asb_us);
+    assert_eq!(a.work, b.work);
+    assert_eq!(a.snapshots.len(), b.snapshots.len());
+    for (sa, sb) in a.snapshots.iter().zip(&b.snapshots) {
+        for (fa, fb) in [
+            (&sa.v, &sb.v),
+            (&sa.s, &sb.s),
+            (&sa.theta, &sb.theta),
+            (&sa.psi, &sb.psi),
+            (&sa.gamma_p, &sb.gamma_p),
+        ] {
+            assert!(same_bits(fa, fb), "snapshot at {} us differs", sa.t_us());
+        }
+    }
+    let dir = |c: &RunConfig| -> PathBuf { c.out_dir.clone().unwrap() };
+    for f in ["history_y0.csv", "energy.csv", "snapshot_060.50us.csv"] {
+        let fa = std::fs::read(dir(&a_cfg).join(f)).unwrap();
+        let fb = std::fs::read(dir(&b_cfg).join(f)).unwrap();
+        assert!(fa == fb, "{f} differs");
+    }
+    let _ = std::fs::remove_dir_all(dir(&a_cfg));
+    let _ = std::fs::remove_dir_all(dir(&b_cfg));
+}
+
+/// A checkpoint is refused, with a typed error, when it was written by another configuration,
+/// is truncated (a process killed while writing it leaves only the temporary file, but a
+/// truncated copy must not be taken for a checkpoint either), or is missing.
+#[test]
+fn bad_checkpoints_are_refused() {
+    let mut c = config("bad");
+    c.t_end_us = 2.0;
+    let s = run_until(&c, false, None);
+    assert!(s.checkpoints_written >= 1);
+    let dir = c.out_dir.clone().unwrap();
+    let path = checkpoint::path(&dir);
+    assert!(checkpoint::load(&dir, &c).is_ok());
+    // Another configuration.
+    let mut other = c.clone();
+    other.rtol = 1e-8;
+    let e = checkpoint::load(&dir, &other).unwrap_err();
+    assert!(e.to_string().contains("different configuration"), "{e}");
+    // A later end time is the same configuration.
+    let mut later = c.clone();
+    later.t_end_us = 5.0;
+    assert!(checkpoint::load(&dir, &later).is_ok());
+    // Truncated.
+    let text = std::fs::read_to_string(&path).unwrap();
+    std::fs::write(&path, &text[..text.len() / 2]).unwrap();
+    let e = checkpoint::load(&dir, &c).unwrap_err();
+    assert!(e.to_string().contains("checkpoint"), "{e}");
+    // Missing.
+    std::fs::remove_file(&path).unwrap();
+    let control = RunControl {
+        resume: true,
+        ..RunControl::default()
+    };
+    assert!(run_controlled(&c, &control, &mut |_| {}).is_err());
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// A completed run to 30 us resumed to 60.5 us: the first run's last step was cut at its end
+/// time, so the steps after it differ from the uninterrupted run's, by the integrator's
+/// tolerance. Asserted: t_ASB within 2e-3 us (its tolerance sensitivity, rtol 1e-7 against
+/// 1e-8, is 4e-3 us) and the final stress at y = 0 within 1e-4 relative.
+#[test]
+fn resumed_to_a_later_end_time() {
+    let a_cfg = config("full");
+    let a = run_controlled(&a_cfg, &RunControl::default(), &mut |_| {}).unwrap();
+    let mut c = config("later");
+    c.t_end_us = 30.0;
+    let first = run_until(&c, false, None);
+    assert!(!first.stopped && first.checkpoints_written >= 1);
+    c.t_end_us = 60.5;
+    let b = run_until(&c, true, None);
+    let (ta, tb) = (a.t_asb_us.unwrap(), b.t_asb_us.unwrap());
+    let (sa, sb) = (a.history.last().unwrap()[1], b.history.last().unwrap()[1]);
+    eprintln!("t_ASB {ta} vs {tb}; s(0) at 60.5 us {sa} vs {sb}");
+    assert!((ta - tb).abs() < 2e-3);
+    assert!((sa - sb).abs() < 1e-4 * sa.abs());
+    assert_eq!(a.history.len(), b.history.len());
+    let _ = std::fs::remove_dir_all(a_cfg.out_dir.unwrap());
+    let _ = std::fs::remove_dir_all(c.out_dir.unwrap());
+}
