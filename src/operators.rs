@@ -427,6 +427,17 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
                     let s = self_pos.expect("a particle is its own neighbour");
                     o[start + s] -= sum;
                 }
+                // A diagonal B_bb that is tiny but not zero (cancellation, subnormal values)
+                // overflows the weights: refuse them rather than return infinities or NaNs.
+                if !o[start..].iter().all(|w| w.is_finite()) {
+                    return Err(MsphError::IllConditioned {
+                        particle: i,
+                        order: 0,
+                        neighbours: cols.len(),
+                        condition: f64::INFINITY,
+                        limit: self.condition_limit,
+                    });
+                }
             }
         }
         Ok(ParticleReport {

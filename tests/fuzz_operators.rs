@@ -200,7 +200,11 @@ fn case<const D: usize>(seed: u64) {
             let w = ops.raw(d).unwrap();
             assert!(
                 w.values().iter().all(|v| v.is_finite()),
-                "{what}: non-finite weight of {d}"
+                "{what}: non-finite weight of {d}: {:?}, reports {:?}, h {:?}, positions {:?}",
+                w.values(),
+                ops.reports(),
+                h,
+                pos
             );
             let op = ops.operator(d, &parities).unwrap();
             assert!(
@@ -226,6 +230,14 @@ fn case<const D: usize>(seed: u64) {
             .unwrap_or_default();
         panic!("{what}: panicked: {msg}");
     }
+}
+
+/// Cases the long fuzzing run found (see the report of each fix in the commit history).
+#[test]
+fn fuzz_regressions() {
+    case::<2>(923741672548079212);
+    case::<3>(12672547546995445468);
+    case::<1>(17662824036124744842);
 }
 
 proptest! {
