@@ -227,7 +227,9 @@ fn h_factor_sweep_1d() {
                 p,
                 IllConditioned::Error,
             ) {
-                Outcome::Ok { .. } => {
+                Outcome::Ok { err, ratio, .. } => {
+                    // Seen: errors to 8e-15 and ratios to 2.6 (the module docs' bound is 1e3).
+                    assert!(err < 1e-13 && ratio < 10.0, "{name}: {err:e}, {ratio}");
                     first_ok.get_or_insert(c);
                     assert!(c > limit + 1e-9, "{name}: built below the limit");
                 }
