@@ -427,18 +427,23 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
                     let s = self_pos.expect("a particle is its own neighbour");
                     o[start + s] -= sum;
                 }
-                // A diagonal B_bb that is tiny but not zero (cancellation, subnormal values)
-                // overflows the weights: refuse them rather than return infinities or NaNs.
-                if !o[start..].iter().all(|w| w.is_finite()) {
-                    return Err(MsphError::IllConditioned {
-                        particle: i,
-                        order: 0,
-                        neighbours: cols.len(),
-                        condition: f64::INFINITY,
-                        limit: self.condition_limit,
-                    });
-                }
             }
+        }
+        // Weights that overflow (a decoupled diagonal B_bb tiny but not zero, volumes near the
+        // smallest normal number whose equilibration factors overflow): refuse them rather
+        // than return infinities or NaNs.
+        // (Each output has just received one weight per neighbour.)
+        if out
+            .iter()
+            .any(|o| !o[o.len() - cols.len()..].iter().all(|w| w.is_finite()))
+        {
+            return Err(MsphError::IllConditioned {
+                particle: i,
+                order: p,
+                neighbours: cols.len(),
+                condition: f64::INFINITY,
+                limit: self.condition_limit,
+            });
         }
         Ok(ParticleReport {
             neighbours: cols.len(),

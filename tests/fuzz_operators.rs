@@ -131,7 +131,8 @@ fn case<const D: usize>(seed: u64) {
     // Mostly valid parameters, so that most cases reach the moment solves; invalid ones
     // (order 3, axes >= D, requests above the order, limits <= 1) a few percent each.
     let order = if r.chance(0.05) { 3 } else { r.below(3) };
-    let k = kernel(r.below(4));
+    let kernel_index = r.below(4);
+    let k = kernel(kernel_index);
     let mut planes = Vec::new();
     for _ in 0..r.below(3) {
         let axis = if r.chance(0.05) { D } else { r.below(D) };
@@ -172,7 +173,7 @@ fn case<const D: usize>(seed: u64) {
         })
         .collect();
     let what = format!(
-        "seed {seed}: D {D}, n {n}, scale {scale:e}, offset {offset:e}, order {order}, planes {planes:?}, requests {requests:?}, policy {policy:?}, limit {limit:e}"
+        "seed {seed}: D {D}, n {n}, scale {scale:e}, offset {offset:e}, order {order}, planes {planes:?}, requests {requests:?}, policy {policy:?}, limit {limit:e}, kernel {kernel_index}, volumes {vol:?}"
     );
     let result = catch_unwind(AssertUnwindSafe(|| {
         let cloud = match Cloud::new(pos.clone(), vol.clone(), h.clone()) {
@@ -238,6 +239,7 @@ fn fuzz_regressions() {
     case::<2>(923741672548079212);
     case::<3>(12672547546995445468);
     case::<1>(17662824036124744842);
+    case::<1>(10781450188185459529);
 }
 
 proptest! {
