@@ -28,6 +28,26 @@
 //!
 //! The residual is reported relative to the energy exchanged with the boundary,
 //! `int_0^t |P| dt'` ([`EnergyLedger::relative_residual`]).
+//!
+//! ## What it measures (442 particles, default discretisation)
+//! | t (us) | rtol 1e-7 | rtol 1e-9 |
+//! |---|---|---|
+//! | 20 | 1.239e-4 | 1.241e-4 |
+//! | 60.0 | 3.818e-4 | 3.823e-4 |
+//! | 60.6 | 3.04e-3 | 2.57e-3 |
+//! | 60.8 | 7.75e-2 | 7.59e-2 |
+//! | 60.954 | 9.53e-2 | 9.18e-2 |
+//! | 61.5 | 1.588e-1 | - |
+//!
+//! (relative residuals; energy exchanged 0.0163 at 20 us, 0.0494 at 61.5 us). Before the band
+//! the residual is the spatial discretisation's: it changes by 5e-7 between the tolerances,
+//! falls by 7.6 from 198 to 442 particles, and by 1.2e-7 when the output interval of the time
+//! quadrature is halved (`tests/shear_band_energy.rs`). After localisation (60.4 us) the
+//! discrete system *creates* energy, 4.7e-3 by 61 us against a kinetic energy of 3e-3: the
+//! MSPH first derivatives on the graded layout are not skew-adjoint (see [`super::model`]:
+//! the numerical abscissa of the elastic operator in the energy norm is positive) and the
+//! short waves behind the unloading front grow; the tolerance changes that by a few percent
+//! only. The residual is thus a measure of the spurious post-localisation oscillation.
 
 use super::model::{ShearBand, NC, S, THETA, V};
 use super::ShearBandError;
