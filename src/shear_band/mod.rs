@@ -24,6 +24,7 @@
 //! refused with [`ShearBandError::FlowStressVanished`] / [`ShearBandError::FlowRateOverflow`],
 //! naming the particle, never a NaN.
 
+pub mod fe;
 pub mod layout;
 pub mod measure;
 pub mod model;

@@ -205,7 +205,32 @@ impl ShearBand {
     ) -> Result<Self, ShearBandError> {
         material.validate()?;
         let ops = ShearOperators::new(y, disc)?;
+        Self::from_operators(y, material, ops)
+    }
+
+    /// The model on the sorted points `y` with given spatial operators: the MSPH ones of
+    /// [`ShearOperators::new`], or another discretisation's, such as the finite element
+    /// reference of [`ShearOperators::finite_element`](super::fe).
+    ///
+    /// # Errors
+    /// Bad material parameters, a bad layout, or operators whose size is not `y.len()`.
+    pub fn from_operators(
+        y: &[f64],
+        material: Material,
+        ops: ShearOperators,
+    ) -> Result<Self, ShearBandError> {
+        material.validate()?;
+        super::layout::validate(y)?;
         let n = y.len();
+        for op in [&ops.ds, &ops.dv, &ops.lap] {
+            if op.matrix.nrows() != n || op.matrix.ncols() != n || op.offset.len() != n {
+                return Err(ShearBandError::BadParameter {
+                    name: "operator size",
+                    value: op.matrix.nrows() as f64,
+                    why: "each operator must be n x n with n offsets, n the number of points",
+                });
+            }
+        }
         let pinned = (0..n).map(|i| i == 0 || i == n - 1).collect();
         let mut rows: Vec<Vec<usize>> = vec![Vec::new(); NC * n];
         for i in 0..n {
