@@ -58,20 +58,32 @@ impl Snapshot {
         *self.s.last().unwrap_or(&f64::NAN)
     }
 
-    /// The stress jump `Delta s = s_ahead - min_y s`: from the stress ahead of the front to the
-    /// lowest stress behind it (at the band centre).
+    /// The stress jump `Delta s = s_ahead - s(y = 0)`: from the stress ahead of the front to the
+    /// stress at the band centre, which the unloading wave carries outwards. (Not `min_y s`: after
+    /// about 60.7 us spurious oscillations behind the front reach far below the band stress.)
     pub fn stress_jump(&self) -> f64 {
-        self.stress_ahead() - self.s.iter().copied().fold(f64::INFINITY, f64::min)
+        self.stress_ahead() - self.s[0]
     }
 
-    /// The velocity jump `Delta v = max_y (v - y)`: the largest departure of the velocity from
-    /// the homogeneous profile `v = y` that holds ahead of the front (Eq. 3.19).
-    pub fn velocity_jump(&self) -> f64 {
-        self.v
-            .iter()
-            .zip(&self.y)
-            .map(|(v, y)| v - y)
-            .fold(f64::NEG_INFINITY, f64::max)
+    /// The jumps `(Delta s, Delta v)` across the unloading front, measured behind it: with
+    /// `y_mid` the mid-jump front position ([`Self::front_position`]`(0.5)`), the medians over
+    /// the particles with `0.25 y_mid <= y <= 0.75 y_mid` (behind the front, clear of the band)
+    /// of `s_ahead - s` and of `v - y` (the departure from the homogeneous profile `v = y` that
+    /// holds ahead of the front, Eq. 3.19). Medians, because the solution behind the front
+    /// carries spurious oscillations after about 60.7 us (see [`super::model`]). `None` without a
+    /// front or with no particle in the range.
+    pub fn jumps_behind_front(&self) -> Option<(f64, f64)> {
+        let y_mid = self.front_position(0.5)?;
+        let idx: Vec<usize> = (0..self.y.len())
+            .filter(|&i| self.y[i] >= 0.25 * y_mid && self.y[i] <= 0.75 * y_mid)
+            .collect();
+        if idx.is_empty() {
+            return None;
+        }
+        let ahead = self.stress_ahead();
+        let ds = median(idx.iter().map(|&i| ahead - self.s[i]).collect());
+        let dv = median(idx.iter().map(|&i| self.v[i] - self.y[i]).collect());
+        Some((ds, dv))
     }
 
     /// The position of the unloading front at level `fraction`: the largest `y` at which `s`
@@ -83,7 +95,7 @@ impl Snapshot {
     pub fn front_position(&self, fraction: f64) -> Option<f64> {
         let ahead = self.stress_ahead();
         let jump = self.stress_jump();
-        if !(jump > 0.0) {
+        if jump.is_nan() || jump <= 0.0 {
             return None;
         }
         let level = ahead - fraction * jump;
@@ -129,6 +141,19 @@ impl Snapshot {
     }
 }
 
+fn median(mut x: Vec<f64>) -> f64 {
+    x.sort_by(f64::total_cmp);
+    let n = x.len();
+    if n % 2 == 1 {
+        x[n / 2]
+    } else {
+        0.5 * (x[n / 2 - 1] + x[n / 2])
+    }
+}
+
+/// Fronts at or beyond this `y` are left out of [`wave_speed`].
+pub const FRONT_Y_MAX: f64 = 0.9;
+
 /// A least-squares straight line `y = y0 + speed t` through front positions.
 #[derive(Clone, Debug, PartialEq)]
 pub struct WaveSpeed {
@@ -143,8 +168,15 @@ pub struct WaveSpeed {
 }
 
 /// The speed of the unloading front: [`Snapshot::front_position`] at level `fraction` in each
-/// snapshot with `t_from_us <= t_us <= t_to_us` (the paper's Fig. 2(c): 60.6 to 61.3 us, before
-/// the reflection from `y = 1`), fitted by least squares. `None` with fewer than two fronts.
+/// snapshot with `t_from_us <= t_us <= t_to_us` (the paper's Fig. 2(c): 60.6 to 61.3 us),
+/// keeping only fronts at `y < FRONT_Y_MAX` (0.9: before the front reaches the face `y = 1`,
+/// where [`Snapshot::stress_ahead`] is taken, and reflects), fitted by least squares. `None`
+/// with fewer than two fronts.
+///
+/// The leading edge (`fraction = 0.01`) is biased: ahead of the front the stress is not uniform
+/// but carries the inertial gradient `s_y = rho v'` of the accelerating slab (about 0.05 over
+/// `0.4 < y < 1` at 60.6 us), of the order of 1 % of the jump, so the 1 % level partly tracks
+/// that gradient instead of the front. The mid-jump crossing (`0.5`) does not have the bias.
 pub fn wave_speed(
     snapshots: &[Snapshot],
     fraction: f64,
@@ -156,6 +188,7 @@ pub fn wave_speed(
         .iter()
         .filter(|s| s.t_us() >= t_from_us - eps && s.t_us() <= t_to_us + eps)
         .filter_map(|s| s.front_position(fraction).map(|y| (s.t, y)))
+        .filter(|&(_, y)| y < FRONT_Y_MAX)
         .collect();
     fit_line(points)
 }
@@ -170,7 +203,7 @@ pub fn fit_line(points: Vec<(f64, f64)>) -> Option<WaveSpeed> {
     let ym = points.iter().map(|p| p.1).sum::<f64>() / k;
     let stt: f64 = points.iter().map(|p| (p.0 - tm).powi(2)).sum();
     let sty: f64 = points.iter().map(|p| (p.0 - tm) * (p.1 - ym)).sum();
-    if !(stt > 0.0) {
+    if stt.is_nan() || stt <= 0.0 {
         return None;
     }
     let speed = sty / stt;
@@ -207,10 +240,7 @@ pub struct Onset {
 /// of the event function `ds/dt(y = 0) + beta mu` by the integrator (so independent of the
 /// output interval). Returns the onset with threshold `beta` among `onsets`.
 pub fn t_asb(onsets: &[Onset], beta: f64) -> Option<f64> {
-    onsets
-        .iter()
-        .find(|o| o.beta == beta)
-        .and_then(|o| o.t_us)
+    onsets.iter().find(|o| o.beta == beta).and_then(|o| o.t_us)
 }
 
 #[cfg(test)]
@@ -231,12 +261,16 @@ mod tests {
         }
     }
 
-    /// A linear ramp from 0 to 1 between y = 0.2 and 0.4, flat 1 beyond: the 1 % level sits at
+    /// A linear ramp from 0 to 1 between y = 0.2 and 0.4, flat 1 beyond (s(0) = 0, so the jump is
+    /// 1): the 1 % level sits at
     /// y = 0.398 and the mid level at 0.3 exactly (linear interpolation is exact on a ramp).
     #[test]
     fn front_on_a_ramp() {
         let y: Vec<f64> = (0..=100).map(|i| i as f64 / 100.0).collect();
-        let s: Vec<f64> = y.iter().map(|&y| ((y - 0.2) / 0.2).clamp(0.0, 1.0)).collect();
+        let s: Vec<f64> = y
+            .iter()
+            .map(|&y| ((y - 0.2) / 0.2).clamp(0.0, 1.0))
+            .collect();
         let sn = snap(y.clone(), s, vec![1.0; y.len()]);
         assert!((sn.front_position(0.01).unwrap() - 0.398).abs() < 1e-12);
         assert!((sn.front_position(0.5).unwrap() - 0.3).abs() < 1e-12);
@@ -251,6 +285,27 @@ mod tests {
         let sn = snap(y.clone(), vec![1.0; y.len()], th);
         assert!((sn.half_width_of_peak(0.4).unwrap() - 0.6).abs() < 1e-12);
         assert!((sn.half_width_of_rise(0.4).unwrap() - 0.6).abs() < 1e-12);
+    }
+
+    /// Behind a front at y_mid = 0.3 (the ramp above) with v = y + 2 there: medians of a
+    /// uniform state are exact.
+    #[test]
+    fn jumps_behind_a_ramp() {
+        let y: Vec<f64> = (0..=100).map(|i| i as f64 / 100.0).collect();
+        let s: Vec<f64> = y
+            .iter()
+            .map(|&y| ((y - 0.2) / 0.2).clamp(0.0, 1.0))
+            .collect();
+        let mut sn = snap(y.clone(), s, vec![1.0; y.len()]);
+        sn.v = y
+            .iter()
+            .map(|&y| y + if y < 0.2 { 2.0 } else { 0.0 })
+            .collect();
+        let (ds, dv) = sn.jumps_behind_front().unwrap();
+        assert!(
+            (ds - 1.0).abs() < 1e-12 && (dv - 2.0).abs() < 1e-12,
+            "{ds} {dv}"
+        );
     }
 
     #[test]

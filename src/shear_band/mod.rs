@@ -29,6 +29,7 @@ pub mod layout;
 pub mod measure;
 pub mod model;
 pub mod output;
+pub mod run;
 
 use crate::error::MsphError;
 use thiserror::Error;
@@ -342,7 +343,8 @@ impl Material {
             f64::NAN
         };
         let y = g * hardening;
-        if !(y > 0.0 && y.is_finite()) || !s.is_finite() {
+        let refused = y.is_nan() || y <= 0.0 || y.is_infinite() || !s.is_finite();
+        if refused {
             return Err(ShearBandError::FlowStressVanished {
                 particle,
                 theta,

@@ -23,7 +23,7 @@
 //! and odd about 1 at `y = 1` (`v(1) = 1`, Eq. 3.21); `s` and `theta` even at both (symmetry at
 //! 0; at `y = 1` even `theta` is the insulated face, `theta_y = 0`, and even `s` is the
 //! continuation consistent with a rigid loading platen, `v` held). The ghost weights are
-//! folded onto their sources by [`Operators::operator`].
+//! folded onto their sources by [`crate::operators::Operators::operator`].
 //!
 //! ## Volumes
 //! `V_j` are the 1D Voronoi cells ([`volumes_1d`]); the particles on the planes `y = 0` and
@@ -38,7 +38,27 @@
 //! real part is 2.2e-2 (2.2e-10 of the radius, round-off); the paper's reading
 //! [`PairSmoothing::Gather`] (`W(x_i - xi_j, h_i)`) has an eigenvalue with real part 5.5e4 and
 //! [`PairSmoothing::Scatter`] 6.5e4, growth by `e^1600` over a run: unstable where the
-//! spacing grades.
+//! spacing grades (a run with `Gather` is held to steps of ~4e-10 from 3 us on). At
+//! `h = 2.0 Delta` the picture is the same (Mean 8.8e-3, Gather 8.3e4, Scatter 1.3e5); at
+//! `h = 1.0 Delta` all three are stable to round-off (largest real parts 0.13 to 1.4 against a
+//! radius of 1.24e8). The eigenvalues do not tell everything: the operator is far from normal.
+//! In the energy norm `rho V v^2 + V s^2 / mu` its numerical abscissa (the largest
+//! instantaneous energy growth rate) is +3.1e7, +2.4e7 and +1.6e7 for `h` = 1.0, 1.5 and
+//! 2.0 Delta with `Mean`: MSPH first derivatives on a graded cloud are not skew-adjoint, and
+//! transient growth of short waves is possible, which matches the post-localisation behaviour
+//! below (worst at 1.0, best at 2.0).
+//!
+//! ## Smoothing length and the post-localisation solution
+//! With the default `h = 1.5 Delta` the solution through the initiation of the band is
+//! converged (t_ASB changes by 0.004 us from `rtol = 1e-7` to `1e-8`), but after the collapse a
+//! spurious local oscillation grows in the graded part of the 442-particle layout: from
+//! 60.55 us the velocity at `y = 0.04` falls from 9.8 to -0.07 by 60.62 us while its neighbours
+//! at `y = 0.01` and `0.1` rise to 11.5 and 11.2, and the stress there reaches -0.78. With
+//! `h = 1.0 Delta` the same oscillation explodes (`v = -50` at 60.58 us); with `h = 2.0 Delta`
+//! the solution stays smooth to about 60.69 us (band velocity 12-13, close to the
+//! `Delta s / (rho C)` of the paper) before oscillations appear at `y = 0`. After about 60.7 us
+//! the solution near the band depends on the tolerance (rtol `1e-7` against `1e-8`): it is not
+//! converged there, and the measurements taken from it (jumps, band width) inherit that.
 //!
 //! ## Jacobian
 //! The operators are linear and the local terms are closed-form, so the Jacobian is analytic
@@ -50,6 +70,7 @@ use super::{FlowRate, InitialConditions, Material, ShearBandError};
 use crate::cloud::{smoothing_lengths_1d, volumes_1d, Cloud};
 use crate::kernel::kernel_by_name;
 use crate::neighbours::{MirrorPlane, PairSmoothing, Parity};
+use crate::ode::{OdeSystem, RhsError};
 use crate::operators::{Derivative, Operator, OperatorBuilder};
 use crate::sparse::SparsityPattern;
 
@@ -478,5 +499,47 @@ impl ShearBand {
 
     pub(crate) fn set_last_error(&mut self, e: ShearBandError) {
         self.last_error = Some(e);
+    }
+}
+
+fn refusal(e: ShearBandError) -> RhsError {
+    let component = match &e {
+        ShearBandError::FlowStressVanished { particle, .. } => Some(NC * particle + THETA),
+        ShearBandError::FlowRateOverflow { particle, .. } => Some(NC * particle + S),
+        _ => None,
+    };
+    RhsError {
+        component,
+        message: e.to_string(),
+    }
+}
+
+impl OdeSystem for ShearBand {
+    fn len(&self) -> usize {
+        self.unknowns()
+    }
+    fn rhs(&mut self, _t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), RhsError> {
+        self.rhs_into(y, dydt).map_err(|e| {
+            self.set_last_error(e.clone());
+            refusal(e)
+        })
+    }
+    fn jacobian_pattern(&self) -> Option<SparsityPattern> {
+        Some(self.pattern.clone())
+    }
+    fn jacobian(&mut self, _t: f64, y: &[f64], values: &mut [f64]) -> Result<bool, RhsError> {
+        match self.jacobian_values(y, values) {
+            Ok(()) => Ok(true),
+            Err(e) => {
+                self.set_last_error(e.clone());
+                Err(refusal(e))
+            }
+        }
+    }
+    fn num_events(&self) -> usize {
+        self.betas.len()
+    }
+    fn events(&mut self, _t: f64, y: &[f64], g: &mut [f64]) {
+        self.event_values(y, g);
     }
 }
