@@ -17,7 +17,7 @@ mod plots;
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use msph::neighbours::PairSmoothing;
-use msph::shear_band::model::BoundaryVolume;
+use msph::shear_band::model::{BoundaryVolume, Discretisation};
 use msph::shear_band::run::{run, RunConfig, RunSummary};
 use msph::shear_band::{Material, Softening};
 use serde::Deserialize;
@@ -115,7 +115,9 @@ fn main() {
     };
     let particles = cli.particles.or(scene.particles).unwrap_or(442);
     let mut config = RunConfig::paper(particles).unwrap_or_else(|e| fail(e));
-    let d = &mut config.discretisation;
+    let d = config
+        .discretisation_mut()
+        .expect("RunConfig::paper is an MSPH run");
     d.kernel = cli
         .kernel
         .or(scene.kernel)
@@ -139,7 +141,10 @@ fn main() {
         ))
     });
     if let Some(b) = cli.boundary_volume.or(scene.boundary_volume) {
-        config.discretisation.boundary_volume = match b.as_str() {
+        config
+            .discretisation_mut()
+            .expect("RunConfig::paper is an MSPH run")
+            .boundary_volume = match b.as_str() {
             "mirrored" => BoundaryVolume::Mirrored,
             "half" => BoundaryVolume::Half,
             other => fail(format!(
@@ -208,11 +213,12 @@ fn main() {
 
 fn json(config: &RunConfig, s: &RunSummary) -> serde_json::Value {
     let w = &s.work;
+    let d = msph_discretisation(config);
     serde_json::json!({
         "particles": s.particles,
-        "kernel": config.discretisation.kernel,
-        "h_factor": config.discretisation.h_factor,
-        "pair": format!("{:?}", config.discretisation.pair).to_lowercase(),
+        "kernel": d.kernel,
+        "h_factor": d.h_factor,
+        "pair": format!("{:?}", d.pair).to_lowercase(),
         "softening": config.material.softening.name(),
         "a": config.material.softening.a(),
         "rtol": config.rtol,
@@ -243,7 +249,16 @@ fn json(config: &RunConfig, s: &RunSummary) -> serde_json::Value {
     })
 }
 
+/// The demo runs MSPH only ([`RunConfig::paper`]).
+fn msph_discretisation(config: &RunConfig) -> &Discretisation {
+    config
+        .method
+        .discretisation()
+        .expect("RunConfig::paper is an MSPH run")
+}
+
 fn table(config: &RunConfig, s: &RunSummary, out: &std::path::Path) {
+    let d = msph_discretisation(config);
     let paper_t = match s.particles {
         198 => 60.88,
         267 => 60.68,
@@ -260,9 +275,7 @@ fn table(config: &RunConfig, s: &RunSummary, out: &std::path::Path) {
     println!(
         "MSPH adiabatic shear band: {} particles, kernel {}, h = {} Delta, pair {:?}, {} softening a = {}, rtol {:e}, atol {:e}",
         s.particles,
-        config.discretisation.kernel,
-        config.discretisation.h_factor,
-        config.discretisation.pair,
+        d.kernel, d.h_factor, d.pair,
         config.material.softening.name(),
         config.material.softening.a(),
         config.rtol,

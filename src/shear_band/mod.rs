@@ -9,7 +9,9 @@
 //! - [`model`]: the MSPH semi-discretisation, a system of ODEs with a banded analytic Jacobian;
 //! - [`measure`]: t_ASB, the unloading wave, the band width and the peaks;
 //! - [`output`]: CSV writers that flush row by row;
-//! - [`run`]: a whole run to a final time with outputs and measurements.
+//! - [`run`]: a whole run to a final time with outputs and measurements, by MSPH or by the
+//!   finite element reference of [`fe`];
+//! - [`study`]: the error measure of Eq. 3.24 over time, parameter sensitivities, Eq. 3.28.
 //!
 //! ## The flow rule (Eq. 3.17, made odd in `s`)
 //! The plastic strain rate is `gamma_p' = A s = phi(s, Y)` with the flow stress
@@ -30,6 +32,7 @@ pub mod measure;
 pub mod model;
 pub mod output;
 pub mod run;
+pub mod study;
 
 use crate::error::MsphError;
 use thiserror::Error;

@@ -2,9 +2,10 @@
 //! `y = 0` and spatial snapshots written as the run goes, the onset events located, and the
 //! measurements of [`super::measure`] taken at the end.
 
+use super::fe::fe_mesh;
 use super::layout::paper_layout;
 use super::measure::{wave_speed, Onset, Snapshot, WaveSpeed};
-use super::model::{Discretisation, ShearBand, DEFAULT_BETAS};
+use super::model::{Discretisation, ShearBand, ShearOperators, DEFAULT_BETAS};
 use super::output::{history_row, write_snapshot, CsvWriter, HISTORY_HEADER};
 use super::{units, InitialConditions, Material, ShearBandError};
 use crate::ode::{Advance, Bdf, BdfOptions, OdeError, OdeSystem, Tolerance};
@@ -45,15 +46,51 @@ pub fn solution_at<S: OdeSystem>(
     }
 }
 
+/// The spatial discretisation of a run: which operators `s -> s_y`, `v -> v_y` and
+/// `theta -> theta_yy` the one model ([`ShearBand`]) uses on the points [`RunConfig::layout`].
+/// Everything else (unknowns, material law, initial and boundary conditions, output,
+/// measurements) is shared.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Method {
+    /// MSPH on the particles ([`ShearOperators::new`]): kernel, `h` factor, pair rule,
+    /// boundary volumes.
+    Msph(Discretisation),
+    /// The Galerkin linear finite elements of [`super::fe`] with nodes at the points
+    /// ([`ShearOperators::finite_element`]), e.g. the graded meshes of Eq. 3.23 built by
+    /// [`RunConfig::fe`].
+    FiniteElement,
+}
+
+impl Method {
+    /// The MSPH discretisation (`None` for the finite elements).
+    pub fn discretisation(&self) -> Option<&Discretisation> {
+        match self {
+            Self::Msph(d) => Some(d),
+            Self::FiniteElement => None,
+        }
+    }
+
+    /// A short name: `msph` or `fe`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Msph(_) => "msph",
+            Self::FiniteElement => "fe",
+        }
+    }
+}
+
+/// The number of nodes of the paper's FE meshes (Eq. 3.23).
+pub const FE_NODES: usize = 201;
+
 /// Everything a run needs.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RunConfig {
-    /// The particle positions (sorted, from 0 to 1).
+    /// The points (sorted, from 0 to 1): the MSPH particles or the FE nodes.
     pub layout: Vec<f64>,
     /// The material (Eq. 3.22 by default).
     pub material: Material,
-    /// Kernel, `h` factor, pair rule, boundary volumes.
-    pub discretisation: Discretisation,
+    /// The spatial discretisation on [`Self::layout`].
+    pub method: Method,
     /// The initial conditions (Eq. 3.19 by default).
     pub initial: InitialConditions,
     /// Relative tolerance of the integrator.
@@ -84,6 +121,10 @@ pub struct RunConfig {
     pub max_steps: usize,
     /// The largest BDF order (default 2; see [`RunConfig::paper`]).
     pub max_order: usize,
+    /// End the run at the first output time this long (us) after `t_ASB` (`None`, the
+    /// default: run to [`Self::t_end_us`]). For studies of `t_ASB` alone, where the
+    /// post-localisation phase is only cost.
+    pub stop_after_asb_us: Option<f64>,
 }
 
 /// The snapshot times of the paper's figures: 0, 20, 40 us and every 0.1 us from 60.5 to
@@ -117,7 +158,7 @@ impl RunConfig {
         Ok(Self {
             layout: paper_layout(particles)?,
             material: Material::paper(),
-            discretisation: Discretisation::default(),
+            method: Method::Msph(Discretisation::default()),
             initial: InitialConditions::default(),
             rtol: 1e-7,
             atol: 1e-7,
@@ -132,7 +173,45 @@ impl RunConfig {
             out_dir: None,
             max_steps: 2_000_000,
             max_order: 2,
+            stop_after_asb_us: None,
         })
+    }
+
+    /// The paper's finite element reference (Sec. 3.2): Galerkin linear elements on the
+    /// [`FE_NODES`]-node mesh `y_n = ((n - 1) / 200)^p` of Eq. 3.23, otherwise as
+    /// [`Self::paper`] (tolerances, outputs, thresholds) except the largest BDF order, 5 (the
+    /// integrator's default; the FE system is integrated to 61.5 us in about a second).
+    ///
+    /// # Errors
+    /// `p < 1` or not finite.
+    pub fn fe(p: f64) -> Result<Self, ShearBandError> {
+        Ok(Self {
+            layout: fe_mesh(FE_NODES, p)?,
+            method: Method::FiniteElement,
+            max_order: BdfOptions::default().max_order,
+            ..Self::paper(442)?
+        })
+    }
+
+    /// The MSPH discretisation, to modify (`None` for the finite elements).
+    pub fn discretisation_mut(&mut self) -> Option<&mut Discretisation> {
+        match &mut self.method {
+            Method::Msph(d) => Some(d),
+            Method::FiniteElement => None,
+        }
+    }
+
+    /// The model this configuration describes, with its onset thresholds.
+    ///
+    /// # Errors
+    /// Bad material parameters, layout or kernel, or an operator build failure.
+    pub fn model(&self) -> Result<ShearBand, ShearBandError> {
+        let ops = match &self.method {
+            Method::Msph(d) => ShearOperators::new(&self.layout, d)?,
+            Method::FiniteElement => ShearOperators::finite_element(&self.layout)?,
+        };
+        Ok(ShearBand::from_operators(&self.layout, self.material, ops)?
+            .with_event_thresholds(&self.betas))
     }
 
     fn output_times_us(&self) -> Vec<(f64, bool)> {
@@ -283,8 +362,7 @@ pub fn run(
             });
         }
     }
-    let model = ShearBand::new(&config.layout, config.material, &config.discretisation)?
-        .with_event_thresholds(&config.betas);
+    let model = config.model()?;
     let u0 = model.initial_state(&config.initial);
     let options = BdfOptions {
         rtol: config.rtol,
@@ -359,6 +437,14 @@ pub fn run(
             snapshots.push(snap.clone());
         }
         last = Some(snap);
+        if let (Some(margin), Some(t_asb)) = (
+            config.stop_after_asb_us,
+            super::measure::t_asb(&onsets, config.primary_beta),
+        ) {
+            if t_us >= t_asb + margin {
+                break 'outputs;
+            }
+        }
     }
     let wall_s = start.elapsed().as_secs_f64();
     let stats = bdf.stats();
