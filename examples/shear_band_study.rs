@@ -1,0 +1,551 @@
+//! The speed/accuracy study of the adiabatic shear band (Batra and Zhang 2004, Sec. 3): a grid
+//! of MSPH and finite element (FE) runs of the one model of `msph::shear_band`, each measured
+//! by `t_ASB`, the error `eta_0` of Eq. 3.24 against the FE solution on the `p = 5` mesh, the
+//! unloading wave speed, the wall time and the integrator's work; the sensitivity of `t_ASB` to
+//! the rounding of the printed material parameters; and, with `--sweep-a`, the fit of Eq. 3.28.
+//!
+//! ```text
+//! cargo run --release --example shear_band_study              # the whole grid, markdown
+//! cargo run --release --example shear_band_study -- --json    # one JSON object per row
+//! cargo run --release --example shear_band_study -- --only fe --sweep-a
+//! cargo run --release --example shear_band_study -- --quick   # a small grid for CI
+//! ```
+//!
+//! ## The grid (one factor at a time around the paper's 442-particle run)
+//! - FE, Eq. 3.23 meshes `p = 3, 4, 5` at `rtol = atol = 1e-7`, and `p = 5` at `1e-4 ... 1e-9`;
+//!   the reference is FE `p = 5` at `rtol = atol = 1e-9`;
+//! - MSPH, gaussian kernel, `h = 1.5 Delta`, `rtol = atol = 1e-7`: the layouts of Eq. 3.25
+//!   (198, 267, 354, 442 particles) and the 442 layout with every interval halved (883) and
+//!   quartered (1765) ([`msph::shear_band::study::subdivided`]);
+//! - MSPH 442: the kernels exponential and quartic; `h = 1.0` and `2.0 Delta`; `rtol = atol =
+//!   1e-4 ... 1e-9`.
+//!
+//! Every run goes to `T = 61 us` with the largest BDF order `--max-order` (default 5) and is
+//! sampled at the times of [`msph::shear_band::study::eta_times_us`]; `eta0` is over
+//! `0 <= t <= 61 us`, `eta0_60` over `0 <= t <= 60 us` (before the band). The wave speed is the
+//! mid-jump (50 %) front speed over the samples from 60.6 to 61 us. The PNG
+//! `eta0_vs_wall.png` in `--out` shows `eta_0` against the wall time with the Pareto front.
+//!
+//! `--quick` runs FE `p = 3, 4, 5` and MSPH 198 only (reference FE `p = 5` at `1e-9`), no
+//! sensitivities.
+
+use clap::{Parser, ValueEnum};
+use msph::shear_band::layout::paper_layout;
+use msph::shear_band::measure::Snapshot;
+use msph::shear_band::run::{run, RunConfig, RunSummary};
+use msph::shear_band::study::{
+    eta0, eta_times_us, fit_alpha, subdivided, Parameter, ETA_FINE_FROM_US, ETA_T_END_US,
+};
+use plotters::prelude::*;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum Only {
+    Fe,
+    Msph,
+}
+
+#[derive(Parser, Debug)]
+#[command(about = "Speed/accuracy study of the adiabatic shear band (MSPH against FE)")]
+struct Cli {
+    /// Print one JSON object per row instead of markdown tables.
+    #[arg(long)]
+    json: bool,
+    /// Run only the FE or only the MSPH rows (the FE reference is always run).
+    #[arg(long, value_enum)]
+    only: Option<Only>,
+    /// A small grid for CI.
+    #[arg(long)]
+    quick: bool,
+    /// Sweep the thermal softening a (FE p = 5) and fit Eq. 3.28.
+    #[arg(long)]
+    sweep_a: bool,
+    /// Skip the parameter sensitivities of t_ASB.
+    #[arg(long)]
+    no_sensitivities: bool,
+    /// Largest BDF order of every run.
+    #[arg(long, default_value_t = 5)]
+    max_order: usize,
+    /// Output directory (the PNG plot).
+    #[arg(long, default_value = "out/shear_band_study")]
+    out: PathBuf,
+}
+
+/// One row of the grid.
+#[derive(Serialize, Debug, Clone)]
+struct Row {
+    kind: &'static str,
+    method: &'static str,
+    particles: Option<usize>,
+    p: Option<f64>,
+    kernel: Option<String>,
+    h_factor: Option<f64>,
+    rtol: f64,
+    t_asb_us: Option<f64>,
+    eta0: Option<f64>,
+    eta0_t_us: Option<f64>,
+    eta0_y: Option<f64>,
+    eta0_60: Option<f64>,
+    wall_s: f64,
+    wave_speed: Option<f64>,
+    steps: usize,
+    rhs_calls: usize,
+    failure: Option<String>,
+}
+
+fn fail(msg: impl std::fmt::Display) -> ! {
+    eprintln!("error: {msg}");
+    std::process::exit(2)
+}
+
+/// What a grid entry runs.
+enum Spec {
+    Fe {
+        p: f64,
+        rtol: f64,
+    },
+    Msph {
+        layout: Layout,
+        kernel: &'static str,
+        h: f64,
+        rtol: f64,
+    },
+}
+
+#[derive(Clone, Copy)]
+enum Layout {
+    Paper(usize),
+    Subdivided442(usize),
+}
+
+impl Layout {
+    fn points(self) -> Vec<f64> {
+        let r = match self {
+            Self::Paper(n) => paper_layout(n),
+            Self::Subdivided442(k) => paper_layout(442).and_then(|y| subdivided(&y, k)),
+        };
+        r.unwrap_or_else(|e| fail(e))
+    }
+}
+
+fn sampled(mut c: RunConfig, rtol: f64, max_order: usize) -> RunConfig {
+    c.rtol = rtol;
+    c.atol = rtol;
+    c.t_end_us = ETA_T_END_US;
+    c.snapshot_times_us = eta_times_us();
+    c.max_order = max_order;
+    c
+}
+
+fn config(spec: &Spec, max_order: usize) -> RunConfig {
+    match *spec {
+        Spec::Fe { p, rtol } => sampled(
+            RunConfig::fe(p).unwrap_or_else(|e| fail(e)),
+            rtol,
+            max_order,
+        ),
+        Spec::Msph {
+            layout,
+            kernel,
+            h,
+            rtol,
+        } => {
+            let mut c = RunConfig::paper(442).unwrap_or_else(|e| fail(e));
+            c.layout = layout.points();
+            let d = c.discretisation_mut().expect("RunConfig::paper is MSPH");
+            d.kernel = kernel.into();
+            d.h_factor = h;
+            sampled(c, rtol, max_order)
+        }
+    }
+}
+
+fn run_quiet(c: &RunConfig) -> RunSummary {
+    run(c, &mut |_| {}).unwrap_or_else(|e| fail(e))
+}
+
+fn row(spec: &Spec, c: &RunConfig, s: &RunSummary, reference: &[Snapshot]) -> Row {
+    let upto = |t_max: f64| {
+        let t_max = t_max.min(s.t_reached_us);
+        eta0(&s.snapshots, reference, t_max).ok()
+    };
+    let e = upto(ETA_T_END_US);
+    let (p, particles, kernel, h_factor) = match spec {
+        Spec::Fe { p, .. } => (Some(*p), None, None, None),
+        Spec::Msph { kernel, h, .. } => (
+            None,
+            Some(c.layout.len()),
+            Some(kernel.to_string()),
+            Some(*h),
+        ),
+    };
+    Row {
+        kind: "grid",
+        method: c.method.name(),
+        particles,
+        p,
+        kernel,
+        h_factor,
+        rtol: c.rtol,
+        t_asb_us: s.t_asb_us,
+        eta0: e.map(|e| e.eta0),
+        eta0_t_us: e.map(|e| e.t_us),
+        eta0_y: e.map(|e| e.y),
+        eta0_60: upto(ETA_FINE_FROM_US).map(|e| e.eta0),
+        wall_s: s.wall_s,
+        wave_speed: s.wave_mid.as_ref().map(|w| w.speed),
+        steps: s.work.steps,
+        rhs_calls: s.work.rhs_calls,
+        failure: s.failure.clone(),
+    }
+}
+
+fn grid(cli: &Cli) -> Vec<Spec> {
+    let mut g = Vec::new();
+    let rtols = [1e-4, 1e-5, 1e-6, 1e-8, 1e-9];
+    if cli.only != Some(Only::Msph) {
+        for p in [3.0, 4.0, 5.0] {
+            g.push(Spec::Fe { p, rtol: 1e-7 });
+        }
+        if !cli.quick {
+            for rtol in rtols {
+                g.push(Spec::Fe { p: 5.0, rtol });
+            }
+        }
+    }
+    if cli.only != Some(Only::Fe) {
+        let msph = |layout, kernel, h, rtol| Spec::Msph {
+            layout,
+            kernel,
+            h,
+            rtol,
+        };
+        if cli.quick {
+            g.push(msph(Layout::Paper(198), "gaussian", 1.5, 1e-7));
+        } else {
+            for n in [198, 267, 354, 442] {
+                g.push(msph(Layout::Paper(n), "gaussian", 1.5, 1e-7));
+            }
+            for k in [2, 4] {
+                g.push(msph(Layout::Subdivided442(k), "gaussian", 1.5, 1e-7));
+            }
+            for kernel in ["exponential", "quartic"] {
+                g.push(msph(Layout::Paper(442), kernel, 1.5, 1e-7));
+            }
+            for h in [1.0, 2.0] {
+                g.push(msph(Layout::Paper(442), "gaussian", h, 1e-7));
+            }
+            for rtol in rtols {
+                g.push(msph(Layout::Paper(442), "gaussian", 1.5, rtol));
+            }
+        }
+    }
+    g
+}
+
+fn opt(x: Option<f64>, p: usize) -> String {
+    x.map_or("-".into(), |v| format!("{v:.p$}"))
+}
+
+fn sci(x: Option<f64>) -> String {
+    x.map_or("-".into(), |v| format!("{v:.3e}"))
+}
+
+fn print_grid(rows: &[Row]) {
+    println!("| method | particles / p | kernel | h/Delta | rtol | t_ASB (us) | eta_0 (0-61 us) | at t (us), y | eta_0 (0-60 us) | wave speed | wall (s) | steps | rhs calls | failure |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for r in rows {
+        let size = match (r.particles, r.p) {
+            (Some(n), _) => n.to_string(),
+            (_, Some(p)) => format!("p = {p}"),
+            _ => "-".into(),
+        };
+        println!(
+            "| {} | {} | {} | {} | {:.0e} | {} | {} | {}, {} | {} | {} | {:.2} | {} | {} | {} |",
+            r.method,
+            size,
+            r.kernel.as_deref().unwrap_or("-"),
+            opt(r.h_factor, 1),
+            r.rtol,
+            opt(r.t_asb_us, 4),
+            sci(r.eta0),
+            opt(r.eta0_t_us, 2),
+            opt(r.eta0_y, 5),
+            sci(r.eta0_60),
+            opt(r.wave_speed, 0),
+            r.wall_s,
+            r.steps,
+            r.rhs_calls,
+            r.failure.as_deref().unwrap_or("")
+        );
+    }
+}
+
+/// The FE p = 5 run at `rtol` for t_ASB only: no snapshots, stopped 0.1 us after t_ASB.
+fn t_asb_config(rtol: f64, max_order: usize, t_end_us: f64) -> RunConfig {
+    let mut c = RunConfig::fe(5.0).unwrap_or_else(|e| fail(e));
+    c.rtol = rtol;
+    c.atol = rtol;
+    c.max_order = max_order;
+    c.t_end_us = t_end_us;
+    c.snapshot_times_us = vec![];
+    c.history_interval_us = 0.5;
+    c.fine_history_from_us = t_end_us;
+    c.fine_history_interval_us = 0.5;
+    c.stop_after_asb_us = Some(0.1);
+    c
+}
+
+fn sensitivities(cli: &Cli) {
+    let base_cfg = t_asb_config(1e-7, cli.max_order, ETA_T_END_US + 0.5);
+    let base = run_quiet(&base_cfg).t_asb_us;
+    if !cli.json {
+        println!("\n## Sensitivity of t_ASB to the printed digits (FE p = 5, rtol 1e-7)\n");
+        println!("base t_ASB = {} us\n", opt(base, 4));
+        println!("| parameter | printed | +-delta | t_ASB(-delta) | t_ASB(+delta) | half spread (us) | dt_ASB/dparam (us) |");
+        println!("|---|---|---|---|---|---|---|");
+    }
+    for p in Parameter::ALL {
+        let d = p.half_unit();
+        let value = p.value(&base_cfg.material);
+        let t = |delta: f64| {
+            let mut c = base_cfg.clone();
+            c.material = p.perturbed(&c.material, delta);
+            run_quiet(&c).t_asb_us
+        };
+        let (lo, hi) = (t(-d), t(d));
+        let slope = lo.zip(hi).map(|(l, h)| (h - l) / (2.0 * d));
+        let spread = lo.zip(hi).map(|(l, h)| 0.5 * (h - l).abs());
+        if cli.json {
+            println!(
+                "{}",
+                serde_json::json!({"kind": "sensitivity", "method": "fe", "p": 5.0, "parameter": p.name(),
+                    "value": value, "delta": d, "t_asb_base_us": base, "t_asb_minus_us": lo,
+                    "t_asb_plus_us": hi, "dt_dparam_us": slope})
+            );
+        } else {
+            println!(
+                "| {} | {} | {} | {} | {} | {} | {} |",
+                p.name(),
+                value,
+                d,
+                opt(lo, 4),
+                opt(hi, 4),
+                opt(spread, 4),
+                opt(slope, 1)
+            );
+        }
+    }
+}
+
+fn sweep_a(cli: &Cli) {
+    let a_values = [0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.4973, 0.55, 0.6];
+    let mut points = Vec::new();
+    if !cli.json {
+        println!("\n## Sweep of the thermal softening a (FE p = 5, rtol 1e-7)\n");
+        println!("| a | t_ASB (us) | searched to (us) | Eq. 3.28 (us) | wall (s) |");
+        println!("|---|---|---|---|---|");
+    }
+    let paper = |a: f64| 10f64.powf(3.4 * (-1.27 * a).exp());
+    for a in a_values {
+        // Double the final time until a band is found (at most 1600 us).
+        let mut t_end = 100.0;
+        let (t_asb, wall) = loop {
+            let mut c = t_asb_config(1e-7, cli.max_order, t_end);
+            c.material = Parameter::A.perturbed(&c.material, a - c.material.softening.a());
+            let s = run_quiet(&c);
+            if s.t_asb_us.is_some() || t_end >= 1600.0 || s.failure.is_some() {
+                break (s.t_asb_us, s.wall_s);
+            }
+            t_end *= 2.0;
+        };
+        if let Some(t) = t_asb {
+            points.push((a, t));
+        }
+        if cli.json {
+            println!(
+                "{}",
+                serde_json::json!({"kind": "sweep_a", "method": "fe", "p": 5.0, "a": a,
+                    "t_asb_us": t_asb, "searched_to_us": t_end, "wall_s": wall})
+            );
+        } else {
+            println!(
+                "| {a} | {} | {t_end} | {:.2} | {wall:.2} |",
+                opt(t_asb, 3),
+                paper(a)
+            );
+        }
+    }
+    match fit_alpha(&points) {
+        Some(f) if cli.json => println!(
+            "{}",
+            serde_json::json!({"kind": "fit", "c1": f.c1, "c2": f.c2, "rms_log10": f.rms,
+                "paper_c1": 3.4, "paper_c2": -1.27, "points": points.len()})
+        ),
+        Some(f) => println!(
+            "\nfit of Eq. 3.28 over {} points: alpha = {:.4} exp({:.4} a) (paper: 3.4 exp(-1.27 a)); rms residual in log10 t = {:.2e}",
+            points.len(),
+            f.c1,
+            f.c2,
+            f.rms
+        ),
+        None => println!("\nfit of Eq. 3.28: too few points with a band"),
+    }
+}
+
+fn plot(path: &Path, rows: &[Row]) -> Result<(), Box<dyn std::error::Error>> {
+    static FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
+    // A font that parses cannot fail to register; a failure only costs the labels.
+    let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    let pts: Vec<(f64, f64, &Row)> = rows
+        .iter()
+        .filter_map(|r| r.eta0.filter(|&e| e > 0.0).map(|e| (r.wall_s, e, r)))
+        .collect();
+    if pts.is_empty() {
+        return Ok(());
+    }
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for &(x, y, _) in &pts {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    let root = BitMapBackend::new(path, (900, 650)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            "eta_0 (Eq. 3.24, 0-61 us) against wall time",
+            ("sans-serif", 20),
+        )
+        .margin(15)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(
+            (x0 / 1.5..x1 * 1.5).log_scale(),
+            (y0 / 2.0..y1 * 2.0).log_scale(),
+        )?;
+    chart
+        .configure_mesh()
+        .x_desc("wall time (s)")
+        .y_desc("eta_0")
+        .label_style(("sans-serif", 13))
+        .draw()?;
+    let groups: [(&str, RGBColor, &dyn Fn(&Row) -> bool); 5] = [
+        ("FE", BLUE, &|r| r.method == "fe"),
+        ("MSPH gaussian h=1.5", RED, &|r| {
+            r.method == "msph" && r.kernel.as_deref() == Some("gaussian") && r.h_factor == Some(1.5)
+        }),
+        ("MSPH exponential", GREEN, &|r| {
+            r.kernel.as_deref() == Some("exponential")
+        }),
+        ("MSPH quartic", MAGENTA, &|r| {
+            r.kernel.as_deref() == Some("quartic")
+        }),
+        ("MSPH h=1.0, 2.0", BLACK, &|r| {
+            r.method == "msph" && r.h_factor != Some(1.5)
+        }),
+    ];
+    for (label, color, pick) in groups {
+        let sel: Vec<(f64, f64)> = pts
+            .iter()
+            .filter(|p| pick(p.2))
+            .map(|p| (p.0, p.1))
+            .collect();
+        if sel.is_empty() {
+            continue;
+        }
+        chart
+            .draw_series(sel.iter().map(|&p| Circle::new(p, 5, color.filled())))?
+            .label(label)
+            .legend(move |(x, y)| Circle::new((x + 8, y), 5, color.filled()));
+    }
+    // The Pareto front: the rows no other row beats in both wall time and eta_0.
+    let mut front: Vec<(f64, f64)> = pts.iter().map(|p| (p.0, p.1)).collect();
+    front.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut best = f64::INFINITY;
+    front.retain(|p| {
+        let keep = p.1 < best;
+        best = best.min(p.1);
+        keep
+    });
+    chart
+        .draw_series(LineSeries::new(front, BLACK.stroke_width(1)))?
+        .label("Pareto front")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], BLACK));
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 13))
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let start = std::time::Instant::now();
+    let reference_spec = Spec::Fe { p: 5.0, rtol: 1e-9 };
+    let reference_cfg = config(&reference_spec, cli.max_order);
+    let reference = run_quiet(&reference_cfg);
+    if let Some(f) = &reference.failure {
+        fail(format!("the FE reference failed: {f}"));
+    }
+    let mut rows = vec![row(
+        &reference_spec,
+        &reference_cfg,
+        &reference,
+        &reference.snapshots,
+    )];
+    let emit = |r: &Row| {
+        if cli.json {
+            println!("{}", serde_json::to_string(r).expect("a row serialises"));
+        } else {
+            eprintln!(
+                "{} {} {}: t_ASB {} eta0 {} wall {:.1} s",
+                r.method,
+                r.particles
+                    .map_or(format!("p={}", r.p.unwrap_or(0.0)), |n| n.to_string()),
+                r.kernel.as_deref().unwrap_or(""),
+                opt(r.t_asb_us, 4),
+                sci(r.eta0),
+                r.wall_s
+            );
+        }
+    };
+    emit(&rows[0]);
+    for spec in grid(&cli) {
+        let c = config(&spec, cli.max_order);
+        let s = run_quiet(&c);
+        let r = row(&spec, &c, &s, &reference.snapshots);
+        emit(&r);
+        rows.push(r);
+    }
+    if !cli.json {
+        println!(
+            "# Shear band study: eta_0 against FE p = 5 at rtol = atol = 1e-9 (first row), max BDF order {}\n",
+            cli.max_order
+        );
+        print_grid(&rows);
+    }
+    if !cli.quick && !cli.no_sensitivities {
+        sensitivities(&cli);
+    }
+    if cli.sweep_a {
+        sweep_a(&cli);
+    }
+    if let Err(e) = std::fs::create_dir_all(&cli.out)
+        .map_err(|e| e.into())
+        .and_then(|_| plot(&cli.out.join("eta0_vs_wall.png"), &rows))
+    {
+        eprintln!("warning: plot not written: {e}");
+    }
+    let total = start.elapsed().as_secs_f64();
+    if cli.json {
+        println!("{}", serde_json::json!({"kind": "total", "wall_s": total}));
+    } else {
+        println!("\nwhole study: {total:.1} s wall");
+    }
+}
