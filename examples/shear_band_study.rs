@@ -20,7 +20,9 @@
 //! - MSPH 442: the kernels exponential and quartic; `h = 1.0` and `2.0 Delta`; `rtol = atol =
 //!   1e-4 ... 1e-9`.
 //!
-//! Every run goes to `T = 61 us` with the largest BDF order `--max-order` (default 5) and is
+//! Every run goes to `T = 61 us` with the largest BDF order of its method (MSPH 2, FE 5;
+//! `--max-order` overrides both: MSPH at order 5 is not robust, the 354-particle run at order 5
+//! crawls from the start and crosses an onset threshold spuriously at 10 us) and is
 //! sampled at the times of [`msph::shear_band::study::eta_times_us`]; `eta0` is over
 //! `0 <= t <= 61 us`, `eta0_60` over `0 <= t <= 60 us` (before the band). The wave speed is the
 //! mid-jump (50 %) front speed over the samples from 60.6 to 61 us. The PNG
@@ -37,7 +39,8 @@ use msph::shear_band::study::{
     eta0, eta_times_us, fit_alpha, subdivided, Parameter, ETA_FINE_FROM_US, ETA_T_END_US,
 };
 use plotters::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -64,19 +67,24 @@ struct Cli {
     /// Skip the parameter sensitivities of t_ASB.
     #[arg(long)]
     no_sensitivities: bool,
-    /// Largest BDF order of every run.
-    #[arg(long, default_value_t = 5)]
-    max_order: usize,
-    /// Output directory (the PNG plot).
+    /// Largest BDF order of every run [default: each method's, MSPH 2 (`RunConfig::paper`),
+    /// FE 5 (`RunConfig::fe`)].
+    #[arg(long)]
+    max_order: Option<usize>,
+    /// Output directory (the PNG plot, and `rows.jsonl`, the grid rows as JSON lines).
     #[arg(long, default_value = "out/shear_band_study")]
     out: PathBuf,
+    /// Run nothing: draw the plot in `--out` from the `rows.jsonl` files of earlier runs
+    /// (e.g. of `--only fe` and `--only msph`).
+    #[arg(long, num_args = 1..)]
+    plot_from: Vec<PathBuf>,
 }
 
 /// One row of the grid.
-#[derive(Serialize, Debug, Clone)]
+#[derive(Serialize, Deserialize, Debug, Clone)]
 struct Row {
-    kind: &'static str,
-    method: &'static str,
+    kind: String,
+    method: String,
     particles: Option<usize>,
     p: Option<f64>,
     kernel: Option<String>,
@@ -129,16 +137,16 @@ impl Layout {
     }
 }
 
-fn sampled(mut c: RunConfig, rtol: f64, max_order: usize) -> RunConfig {
+fn sampled(mut c: RunConfig, rtol: f64, max_order: Option<usize>) -> RunConfig {
     c.rtol = rtol;
     c.atol = rtol;
     c.t_end_us = ETA_T_END_US;
     c.snapshot_times_us = eta_times_us();
-    c.max_order = max_order;
+    c.max_order = max_order.unwrap_or(c.max_order);
     c
 }
 
-fn config(spec: &Spec, max_order: usize) -> RunConfig {
+fn config(spec: &Spec, max_order: Option<usize>) -> RunConfig {
     match *spec {
         Spec::Fe { p, rtol } => sampled(
             RunConfig::fe(p).unwrap_or_else(|e| fail(e)),
@@ -181,8 +189,8 @@ fn row(spec: &Spec, c: &RunConfig, s: &RunSummary, reference: &[Snapshot]) -> Ro
         ),
     };
     Row {
-        kind: "grid",
-        method: c.method.name(),
+        kind: "grid".into(),
+        method: c.method.name().into(),
         particles,
         p,
         kernel,
@@ -227,9 +235,6 @@ fn grid(cli: &Cli) -> Vec<Spec> {
             for n in [198, 267, 354, 442] {
                 g.push(msph(Layout::Paper(n), "gaussian", 1.5, 1e-7));
             }
-            for k in [2, 4] {
-                g.push(msph(Layout::Subdivided442(k), "gaussian", 1.5, 1e-7));
-            }
             for kernel in ["exponential", "quartic"] {
                 g.push(msph(Layout::Paper(442), kernel, 1.5, 1e-7));
             }
@@ -238,6 +243,10 @@ fn grid(cli: &Cli) -> Vec<Spec> {
             }
             for rtol in rtols {
                 g.push(msph(Layout::Paper(442), "gaussian", 1.5, rtol));
+            }
+            // The costliest last.
+            for k in [2, 4] {
+                g.push(msph(Layout::Subdivided442(k), "gaussian", 1.5, 1e-7));
             }
         }
     }
@@ -283,11 +292,11 @@ fn print_grid(rows: &[Row]) {
 }
 
 /// The FE p = 5 run at `rtol` for t_ASB only: no snapshots, stopped 0.1 us after t_ASB.
-fn t_asb_config(rtol: f64, max_order: usize, t_end_us: f64) -> RunConfig {
+fn t_asb_config(rtol: f64, max_order: Option<usize>, t_end_us: f64) -> RunConfig {
     let mut c = RunConfig::fe(5.0).unwrap_or_else(|e| fail(e));
     c.rtol = rtol;
     c.atol = rtol;
-    c.max_order = max_order;
+    c.max_order = max_order.unwrap_or(c.max_order);
     c.t_end_us = t_end_us;
     c.snapshot_times_us = vec![];
     c.history_interval_us = 0.5;
@@ -432,7 +441,8 @@ fn plot(path: &Path, rows: &[Row]) -> Result<(), Box<dyn std::error::Error>> {
         .y_desc("eta_0")
         .label_style(("sans-serif", 13))
         .draw()?;
-    let groups: [(&str, RGBColor, &dyn Fn(&Row) -> bool); 5] = [
+    type Group<'a> = (&'a str, RGBColor, &'a dyn Fn(&Row) -> bool);
+    let groups: [Group; 5] = [
         ("FE", BLUE, &|r| r.method == "fe"),
         ("MSPH gaussian h=1.5", RED, &|r| {
             r.method == "msph" && r.kernel.as_deref() == Some("gaussian") && r.h_factor == Some(1.5)
@@ -484,8 +494,31 @@ fn plot(path: &Path, rows: &[Row]) -> Result<(), Box<dyn std::error::Error>> {
     Ok(())
 }
 
+fn plot_from(cli: &Cli) {
+    let mut rows = Vec::new();
+    for path in &cli.plot_from {
+        let text = std::fs::read_to_string(path)
+            .unwrap_or_else(|e| fail(format!("{}: {e}", path.display())));
+        for line in text.lines().filter(|l| !l.trim().is_empty()) {
+            let r: Row = serde_json::from_str(line)
+                .unwrap_or_else(|e| fail(format!("{}: {e}", path.display())));
+            rows.push(r);
+        }
+    }
+    std::fs::create_dir_all(&cli.out).unwrap_or_else(|e| fail(e));
+    plot(&cli.out.join("eta0_vs_wall.png"), &rows).unwrap_or_else(|e| fail(e));
+}
+
 fn main() {
     let cli = Cli::parse();
+    if !cli.plot_from.is_empty() {
+        plot_from(&cli);
+        return;
+    }
+    std::fs::create_dir_all(&cli.out).unwrap_or_else(|e| fail(e));
+    let rows_path = cli.out.join("rows.jsonl");
+    let mut rows_file = std::fs::File::create(&rows_path)
+        .unwrap_or_else(|e| fail(format!("{}: {e}", rows_path.display())));
     let start = std::time::Instant::now();
     let reference_spec = Spec::Fe { p: 5.0, rtol: 1e-9 };
     let reference_cfg = config(&reference_spec, cli.max_order);
@@ -499,9 +532,13 @@ fn main() {
         &reference,
         &reference.snapshots,
     )];
-    let emit = |r: &Row| {
+    let mut emit = |r: &Row| {
+        let line = serde_json::to_string(r).expect("a row serialises");
+        if let Err(e) = writeln!(rows_file, "{line}") {
+            eprintln!("warning: {}: {e}", rows_path.display());
+        }
         if cli.json {
-            println!("{}", serde_json::to_string(r).expect("a row serialises"));
+            println!("{line}");
         } else {
             eprintln!(
                 "{} {} {}: t_ASB {} eta0 {} wall {:.1} s",
@@ -527,6 +564,7 @@ fn main() {
         println!(
             "# Shear band study: eta_0 against FE p = 5 at rtol = atol = 1e-9 (first row), max BDF order {}\n",
             cli.max_order
+                .map_or("MSPH 2, FE 5".to_string(), |k| k.to_string())
         );
         print_grid(&rows);
     }
@@ -536,10 +574,7 @@ fn main() {
     if cli.sweep_a {
         sweep_a(&cli);
     }
-    if let Err(e) = std::fs::create_dir_all(&cli.out)
-        .map_err(|e| e.into())
-        .and_then(|_| plot(&cli.out.join("eta0_vs_wall.png"), &rows))
-    {
+    if let Err(e) = plot(&cli.out.join("eta0_vs_wall.png"), &rows) {
         eprintln!("warning: plot not written: {e}");
     }
     let total = start.elapsed().as_secs_f64();

@@ -1,9 +1,9 @@
 //! The finite element reference of Sec. 3.2 (Eq. 3.23 meshes) through the runner, the error
 //! measure of Eq. 3.24 over time, and MSPH 442 particles against FE `p = 5`.
 //!
-//! Measured on this model (`t_ASB` at the default threshold `beta = 10`, largest BDF order 5,
+//! Measured on this model (`t_ASB` at the default threshold `beta = 10`, FE largest BDF order 5,
 //! `rtol = atol = 1e-7`): FE `t_ASB` = 60.419 (p = 3), 60.421 (p = 4), 60.424 (p = 5) us, the
-//! paper's 60.55 us for all three; MSPH 442 particles 60.396 us, 0.028 us before FE p = 5.
+//! paper's 60.55 us for all three; MSPH 442 particles (largest BDF order 2) 60.394 us, 0.030 us before FE p = 5.
 
 use msph::shear_band::run::{run, Method, RunConfig, RunSummary};
 use msph::shear_band::study::{eta0, eta_times_us, ETA_FINE_FROM_US, ETA_T_END_US};
@@ -57,12 +57,11 @@ fn fe_meshes_agree_and_converge() {
 }
 
 /// The paper's claim, Table 1: 442 particles initiate the band within 0.05 us of FE p = 5
-/// (here measured 0.028 us apart, both at rtol = atol = 1e-7 and largest BDF order 5; both
-/// runs stop 0.05 us after t_ASB).
+/// (here measured 0.030 us apart, both at rtol = atol = 1e-7, each with its method's largest
+/// BDF order, MSPH 2 and FE 5; both runs stop 0.05 us after t_ASB).
 #[test]
 fn msph_442_initiates_with_fe_p5() {
     let t_asb = |mut c: RunConfig| {
-        c.max_order = 5;
         c.snapshot_times_us = vec![];
         c.stop_after_asb_us = Some(0.05);
         let s = run(&c, &mut |_| {}).unwrap();

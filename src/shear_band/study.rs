@@ -235,7 +235,11 @@ impl AlphaFit {
 /// golden-section search. `None` with fewer than two points, a non-positive time, or all `a`
 /// equal.
 pub fn fit_alpha(points: &[(f64, f64)]) -> Option<AlphaFit> {
-    if points.len() < 2 || points.iter().any(|&(a, t)| !(t > 0.0) || !a.is_finite()) {
+    if points.len() < 2
+        || points
+            .iter()
+            .any(|&(a, t)| t.is_nan() || t <= 0.0 || !a.is_finite())
+    {
         return None;
     }
     let a0 = points[0].0;
@@ -357,7 +361,7 @@ mod tests {
         let pts: Vec<(f64, f64)> = [0.1, 0.15, 0.2, 0.25, 0.4, 0.5]
             .iter()
             .map(|&a: &f64| {
-                let t = 10f64.powf(3.4 * (-1.27 * a as f64).exp());
+                let t = 10f64.powf(3.4 * (-1.27 * a).exp());
                 (a, t)
             })
             .collect();
