@@ -307,7 +307,7 @@ fn t_asb_config(rtol: f64, max_order: Option<usize>, t_end_us: f64) -> RunConfig
 }
 
 fn sensitivities(cli: &Cli) {
-    let base_cfg = t_asb_config(1e-7, cli.max_order, ETA_T_END_US + 0.5);
+    let base_cfg = t_asb_config(1e-7, cli.max_order, 100.0);
     let base = run_quiet(&base_cfg).t_asb_us;
     if !cli.json {
         println!("\n## Sensitivity of t_ASB to the printed digits (FE p = 5, rtol 1e-7)\n");
@@ -403,6 +403,22 @@ fn sweep_a(cli: &Cli) {
     }
 }
 
+/// A tick label on a log axis: three significant digits at most.
+fn tick(v: f64) -> String {
+    let s = format!("{v:.3e}");
+    match s.split_once('e') {
+        Some((m, e)) => {
+            let m = m.trim_end_matches('0').trim_end_matches('.');
+            if e == "0" {
+                m.to_string()
+            } else {
+                format!("{m}e{e}")
+            }
+        }
+        None => s,
+    }
+}
+
 fn plot(path: &Path, rows: &[Row]) -> Result<(), Box<dyn std::error::Error>> {
     static FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
     // A font that parses cannot fail to register; a failure only costs the labels.
@@ -439,6 +455,8 @@ fn plot(path: &Path, rows: &[Row]) -> Result<(), Box<dyn std::error::Error>> {
         .configure_mesh()
         .x_desc("wall time (s)")
         .y_desc("eta_0")
+        .x_label_formatter(&|v| tick(*v))
+        .y_label_formatter(&|v| tick(*v))
         .label_style(("sans-serif", 13))
         .draw()?;
     type Group<'a> = (&'a str, RGBColor, &'a dyn Fn(&Row) -> bool);
