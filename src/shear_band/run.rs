@@ -1,6 +1,9 @@
 //! A whole run: the model integrated by [`Bdf`] to a final time, with the time history at
 //! `y = 0` and spatial snapshots written as the run goes, the onset events located, and the
 //! measurements of [`super::measure`] taken at the end.
+//!
+//! The spatial discretisation is [`RunConfig::method`]: MSPH ([`RunConfig::paper`]) or the
+//! finite element reference ([`RunConfig::fe`]), both the same [`ShearBand`] model.
 
 use super::fe::fe_mesh;
 use super::layout::paper_layout;
