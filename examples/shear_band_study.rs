@@ -25,8 +25,9 @@
 //! crawls from the start and crosses an onset threshold spuriously at 10 us) and is
 //! sampled at the times of [`msph::shear_band::study::eta_times_us`]; `eta0` is over
 //! `0 <= t <= 61 us`, `eta0_60` over `0 <= t <= 60 us` (before the band). The wave speed is the
-//! mid-jump (50 %) front speed over the samples from 60.6 to 61 us. The PNG
-//! `eta0_vs_wall.png` in `--out` shows `eta_0` against the wall time with the Pareto front.
+//! mid-jump (50 %) front speed over the samples from 60.6 to 61 us. The PNGs
+//! `eta0_vs_wall.png` and `eta0_60_vs_wall.png` in `--out` show `eta0` and `eta0_60` against
+//! the wall time with the Pareto front.
 //!
 //! `--quick` runs FE `p = 3, 4, 5` and MSPH 198 only (reference FE `p = 5` at `1e-9`), no
 //! sensitivities.
@@ -419,13 +420,34 @@ fn tick(v: f64) -> String {
     }
 }
 
-fn plot(path: &Path, rows: &[Row]) -> Result<(), Box<dyn std::error::Error>> {
+/// Both plots: `eta0_vs_wall.png` (0-61 us) and `eta0_60_vs_wall.png` (0-60 us).
+fn plots(dir: &Path, rows: &[Row]) -> Result<(), Box<dyn std::error::Error>> {
+    plot(
+        &dir.join("eta0_vs_wall.png"),
+        rows,
+        "eta_0 (Eq. 3.24, 0-61 us) against wall time",
+        &|r| r.eta0,
+    )?;
+    plot(
+        &dir.join("eta0_60_vs_wall.png"),
+        rows,
+        "eta_0 over 0-60 us (before the band) against wall time",
+        &|r| r.eta0_60,
+    )
+}
+
+fn plot(
+    path: &Path,
+    rows: &[Row],
+    title: &str,
+    value: &dyn Fn(&Row) -> Option<f64>,
+) -> Result<(), Box<dyn std::error::Error>> {
     static FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
     // A font that parses cannot fail to register; a failure only costs the labels.
     let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
     let pts: Vec<(f64, f64, &Row)> = rows
         .iter()
-        .filter_map(|r| r.eta0.filter(|&e| e > 0.0).map(|e| (r.wall_s, e, r)))
+        .filter_map(|r| value(r).filter(|&e| e > 0.0).map(|e| (r.wall_s, e, r)))
         .collect();
     if pts.is_empty() {
         return Ok(());
@@ -440,10 +462,7 @@ fn plot(path: &Path, rows: &[Row]) -> Result<(), Box<dyn std::error::Error>> {
     let root = BitMapBackend::new(path, (900, 650)).into_drawing_area();
     root.fill(&WHITE)?;
     let mut chart = ChartBuilder::on(&root)
-        .caption(
-            "eta_0 (Eq. 3.24, 0-61 us) against wall time",
-            ("sans-serif", 20),
-        )
+        .caption(title, ("sans-serif", 20))
         .margin(15)
         .x_label_area_size(40)
         .y_label_area_size(70)
@@ -504,6 +523,7 @@ fn plot(path: &Path, rows: &[Row]) -> Result<(), Box<dyn std::error::Error>> {
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], BLACK));
     chart
         .configure_series_labels()
+        .position(SeriesLabelPosition::LowerRight)
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .label_font(("sans-serif", 13))
@@ -524,7 +544,7 @@ fn plot_from(cli: &Cli) {
         }
     }
     std::fs::create_dir_all(&cli.out).unwrap_or_else(|e| fail(e));
-    plot(&cli.out.join("eta0_vs_wall.png"), &rows).unwrap_or_else(|e| fail(e));
+    plots(&cli.out, &rows).unwrap_or_else(|e| fail(e));
 }
 
 fn main() {
@@ -592,7 +612,7 @@ fn main() {
     if cli.sweep_a {
         sweep_a(&cli);
     }
-    if let Err(e) = plot(&cli.out.join("eta0_vs_wall.png"), &rows) {
+    if let Err(e) = plots(&cli.out, &rows) {
         eprintln!("warning: plot not written: {e}");
     }
     let total = start.elapsed().as_secs_f64();
