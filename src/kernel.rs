@@ -178,7 +178,11 @@ pub fn radial_normalisation(w: impl Fn(f64) -> f64, support: f64, dim: usize) ->
 pub struct GaussianPolynomial;
 
 /// `sigma_d` for `d = 1, 2, 3` by [`radial_normalisation`], computed once per process.
-fn cached_sigma(cell: &'static std::sync::OnceLock<[f64; 3]>, w: fn(f64) -> f64, dim: usize) -> f64 {
+fn cached_sigma(
+    cell: &'static std::sync::OnceLock<[f64; 3]>,
+    w: fn(f64) -> f64,
+    dim: usize,
+) -> f64 {
     match dim {
         1..=3 => cell.get_or_init(|| [1, 2, 3].map(|d| radial_normalisation(w, 2.0, d)))[dim - 1],
         _ => radial_normalisation(w, 2.0, dim),

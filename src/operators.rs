@@ -474,11 +474,7 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
         // Weights that overflow (a decoupled diagonal B_bb tiny but not zero, volumes near the
         // smallest normal number whose equilibration factors overflow): refuse them rather
         // than return infinities or NaNs.
-        // (Each output has just received one weight per neighbour.)
-        if out
-            .iter()
-            .any(|o| !o[o.len() - cols.len()..].iter().all(|w| w.is_finite()))
-        {
+        if !w.iter().all(|x| x.is_finite()) {
             return Err(MsphError::IllConditioned {
                 particle: i,
                 order: p,

@@ -11,7 +11,9 @@
 //! - [`output`]: CSV writers that flush row by row;
 //! - [`energy`]: the energy balance (boundary work against kinetic + elastic + thermal);
 //! - [`checkpoint`]: checkpoints of a run, to resume it;
-//! - [`run`]: a whole run to a final time with outputs and measurements.
+//! - [`run`]: a whole run to a final time with outputs and measurements, by MSPH or by the
+//!   finite element reference of [`fe`];
+//! - [`study`]: the error measure of Eq. 3.24 over time, parameter sensitivities, Eq. 3.28.
 //!
 //! ## The flow rule (Eq. 3.17, made odd in `s`)
 //! The plastic strain rate is `gamma_p' = A s = phi(s, Y)` with the flow stress
@@ -28,11 +30,13 @@
 
 pub mod checkpoint;
 pub mod energy;
+pub mod fe;
 pub mod layout;
 pub mod measure;
 pub mod model;
 pub mod output;
 pub mod run;
+pub mod study;
 
 use crate::error::MsphError;
 use thiserror::Error;
