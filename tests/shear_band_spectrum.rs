@@ -6,7 +6,7 @@
 
 use msph::neighbours::PairSmoothing;
 use msph::shear_band::layout::paper_layout;
-use msph::shear_band::model::{Discretisation, ShearOperators};
+use msph::shear_band::model::{Discretisation, ElasticPair, ShearOperators};
 use msph::shear_band::Material;
 use nalgebra::DMatrix;
 
@@ -14,8 +14,12 @@ use nalgebra::DMatrix;
 fn elastic_spectrum(pair: PairSmoothing) -> (f64, f64) {
     let y = paper_layout(442).unwrap();
     let n = y.len();
+    // The MSPH pair of first derivatives, whose stability depends on the pair rule; with the
+    // adjoint pairs (the default) the elastic part is skew-adjoint in the energy inner product
+    // and the pair rule does not matter for stability (tests/shear_band_elastic_pair.rs).
     let disc = Discretisation {
         pair,
+        elastic_pair: ElasticPair::Msph,
         ..Discretisation::default()
     };
     let ops = ShearOperators::new(&y, &disc).unwrap();

@@ -10,14 +10,15 @@
 //!
 //! A scene file (TOML) may hold any of the options under their long names with underscores
 //! (`particles`, `kernel`, `h_factor`, `rtol`, `atol`, `t_end`, `out`, `softening`, `a`,
-//! `pair`, `boundary_volume`, `layout_file`, `max_order`, `beta`); flags on the command line override it.
+//! `pair`, `boundary_volume`, `elastic_pair`, `layout_file`, `max_order`, `beta`); flags on the
+//! command line override it.
 
 mod plots;
 
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use msph::neighbours::PairSmoothing;
-use msph::shear_band::model::BoundaryVolume;
+use msph::shear_band::model::{BoundaryVolume, ElasticPair};
 use msph::shear_band::run::{run, RunConfig, RunSummary};
 use msph::shear_band::{Material, Softening};
 use serde::Deserialize;
@@ -59,6 +60,11 @@ struct Cli {
     /// Volumes of the particles at y = 0 and y = 1: mirrored (full cells) or half [default: mirrored].
     #[arg(long)]
     boundary_volume: Option<String>,
+    /// Elastic derivative pair: adjoint-consistent (v_y the negative adjoint of s_y, with the
+    /// diagonal term for consistency), adjoint (exactly energy-conserving) or msph (both by
+    /// MSPH) [default: adjoint-consistent].
+    #[arg(long)]
+    elastic_pair: Option<String>,
     /// A file of particle positions, one per line, sorted from 0 to 1 (overrides --particles).
     #[arg(long)]
     layout_file: Option<PathBuf>,
@@ -93,6 +99,7 @@ struct Scene {
     a: Option<f64>,
     pair: Option<String>,
     boundary_volume: Option<String>,
+    elastic_pair: Option<String>,
     layout_file: Option<PathBuf>,
     max_order: Option<usize>,
     beta: Option<f64>,
@@ -128,6 +135,16 @@ fn main() {
             "mean" => PairSmoothing::Mean,
             other => fail(format!(
                 "unknown pair rule {other:?}; use gather, scatter or mean"
+            )),
+        };
+    }
+    if let Some(p) = cli.elastic_pair.or(scene.elastic_pair) {
+        d.elastic_pair = match p.as_str() {
+            "adjoint" => ElasticPair::Adjoint,
+            "adjoint-consistent" => ElasticPair::AdjointConsistent,
+            "msph" => ElasticPair::Msph,
+            other => fail(format!(
+                "unknown elastic pair {other:?}; use adjoint-consistent, adjoint or msph"
             )),
         };
     }
@@ -213,6 +230,7 @@ fn json(config: &RunConfig, s: &RunSummary) -> serde_json::Value {
         "kernel": config.discretisation.kernel,
         "h_factor": config.discretisation.h_factor,
         "pair": format!("{:?}", config.discretisation.pair).to_lowercase(),
+        "elastic_pair": format!("{:?}", config.discretisation.elastic_pair).to_lowercase(),
         "softening": config.material.softening.name(),
         "a": config.material.softening.a(),
         "rtol": config.rtol,

@@ -48,7 +48,7 @@
 //! transient growth of short waves is possible, which matches the post-localisation behaviour
 //! below (worst at 1.0, best at 2.0).
 //!
-//! ## Smoothing length and the post-localisation solution
+//! ## Smoothing length and the post-localisation solution (`ElasticPair::Msph`)
 //! With the default `h = 1.5 Delta` the solution through the initiation of the band is
 //! converged (t_ASB changes by 0.004 us from `rtol = 1e-7` to `1e-8`), but after the collapse a
 //! spurious local oscillation grows in the graded part of the 442-particle layout: from
@@ -64,6 +64,40 @@
 //! first derivative does not see the odd-even mode, so nothing propagates or damps it once the
 //! graded part has fed it. The fronts themselves (mid-jump level) stay clean ahead of it.
 //!
+//! ## Elastic pair
+//! [`Discretisation::elastic_pair`] chooses how `v_y` is built from the same MSPH `s_y`
+//! ([`ElasticPair`]). With `M = diag(V)` (the cells of `[0, 1]`, half cells at the planes) the
+//! discrete elastic energy `E = sum V_i (rho v_i^2 + s_i^2 / mu) / 2` changes under the elastic
+//! part at the rate `v^T M P D_s s + s^T M D_v v` (`P` the free velocities). Summation by
+//! parts, `M D_v = -(M P D_s)^T` on the free velocities, makes that zero: the operator is
+//! skew-adjoint in the energy inner product, hence normal, without transient growth
+//! ([`ElasticPair::Adjoint`]; `tests/shear_band_elastic_pair.rs`: `|A + A^T| / |A|` = 1.5e-16
+//! in the energy coordinates against 3.5e-2 for [`ElasticPair::Msph`], numerical abscissa
+//! round-off against 5.2e6). The held velocities enter through the offset that makes `v = y`
+//! exact, so the homogeneous solution stays exact. The transpose of an MSPH operator is not a
+//! consistent derivative where the grading of the spacing changes (the Eq. 3.25 layouts switch
+//! from uniform to geometric at `y ~ 0.003` and back at `y ~ 0.1`): there the plain adjoint errs
+//! by order 1 (max 1.0 on `v = y + 0.1 sin 2 pi y`, whose derivative reaches 1.63), against
+//! 1.8e-4 for MSPH. [`ElasticPair::AdjointConsistent`] (default) adds to each row clear of
+//! the planes the diagonal term that makes `v_y` of a constant vanish: max error 1.8e-2, a
+//! non-skew part that is diagonal and local (`|A + A^T| / |A|` = 2.2e-3, numerical abscissa
+//! 6.8e5 at `y ~ 0.003`, eigenvalues stable to round-off).
+//!
+//! Measured on the 442-particle run (h = 1.5 Delta, `Mean`, rtol = atol = 1e-7, BDF order 2)
+//! to 61.5 us:
+//!
+//! | pair | t_ASB (us) | steps (after t_ASB) | wall | front speed, mid / 1 % | Delta s | Delta v (Delta s / rho C) | band width peak / rise (um, 60.8 us) |
+//! |---|---|---|---|---|---|---|---|
+//! | `Msph` | 60.394 | ~1.15 M | ~190 s | | | | |
+//! | `Adjoint` | 60.420 | 6406 (3865) | 0.7 s | 2286 / 1348 | 1.194 | 13.62 (12.29) | 12.58 / 10.08 |
+//! | `AdjointConsistent` | 60.393 | 6163 (3808) | 1.0 s | 2404 / 1395 | 1.201 | 13.70 (12.36) | 12.80 / 10.34 |
+//!
+//! The post-collapse oscillations described below are those of `Msph`; with the adjoint pairs
+//! the solution behind the front stays smooth (second differences of `v` in the coarse part
+//! below 0.06, against about 20 with `Msph`). The 1 % leading edge carries the bias described
+//! at [`super::measure::wave_speed`]; the mid-jump front moves at 2429 between 61.0 and
+//! 61.1 us (1.8 % below `sqrt(mu/rho)`).
+//!
 //! ## Jacobian
 //! The operators are linear and the local terms are closed-form, so the Jacobian is analytic
 //! ([`ShearBand::jacobian_values`]), on the pattern [`ShearBand::pattern`]: the union of the
@@ -76,7 +110,8 @@ use crate::kernel::kernel_by_name;
 use crate::neighbours::{MirrorPlane, PairSmoothing, Parity};
 use crate::ode::{OdeSystem, RhsError};
 use crate::operators::{Derivative, Operator, OperatorBuilder};
-use crate::sparse::SparsityPattern;
+use crate::sparse::{CsrMatrix, SparsityPattern};
+use std::sync::Arc;
 
 /// Component index of the velocity `v`.
 pub const V: usize = 0;
@@ -112,6 +147,31 @@ pub struct Discretisation {
     pub pair: PairSmoothing,
     /// The volumes at `y = 0` and `y = 1`; default [`BoundaryVolume::Mirrored`].
     pub boundary_volume: BoundaryVolume,
+    /// How `v_y` is built (module docs); default [`ElasticPair::AdjointConsistent`].
+    pub elastic_pair: ElasticPair,
+}
+
+/// How the pair of first derivatives of the elastic part (`s_y` in the momentum equation,
+/// `v_y` in the stress equation) is built (module docs, "Elastic pair"). In every variant
+/// `s_y` is the MSPH estimate (Eq. 2.12, `s` even at both planes).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ElasticPair {
+    /// `v_y` by MSPH too, with its own parities (odd at `y = 0`, odd about 1 at `y = 1`).
+    /// Consistent, but the elastic operator is not skew-adjoint in the energy norm: transient
+    /// growth of short waves, which after the collapse costs about a million steps.
+    Msph,
+    /// `v_y = -M^{-1} (P D_s)^T M` on the free velocities (`M = diag(V)` with the half cells
+    /// at the planes, `P` the rows of the free velocities), plus the offset that makes `v = y`
+    /// exact. The elastic operator is exactly skew-adjoint in the energy inner product
+    /// (energy conserved to round-off), but `v_y` is not consistent where the grading of the
+    /// spacing changes (errors of order 1 at `y ~ 0.003` and `y ~ 0.1` on the Eq. 3.25
+    /// layouts).
+    Adjoint,
+    /// [`Self::Adjoint`] plus the diagonal term that makes `v_y` of a constant vanish in the
+    /// rows clear of the planes: consistent (errors ~1e-2 at the grading changes), nearly
+    /// skew-adjoint (the only non-skew part is diagonal and local). The default.
+    #[default]
+    AdjointConsistent,
 }
 
 impl Default for Discretisation {
@@ -121,6 +181,7 @@ impl Default for Discretisation {
             h_factor: 1.5,
             pair: PairSmoothing::Mean,
             boundary_volume: BoundaryVolume::Mirrored,
+            elastic_pair: ElasticPair::AdjointConsistent,
         }
     }
 }
@@ -164,11 +225,77 @@ impl ShearOperators {
             .request(Derivative::D2(0, 0))
             .build()?;
         let even = [Parity::Even, Parity::Even];
+        let ds = ops.operator(Derivative::D(0), &even)?;
+        let dv = match disc.elastic_pair {
+            ElasticPair::Msph => {
+                ops.operator(Derivative::D(0), &[Parity::Odd, Parity::OddAbout(1.0)])?
+            }
+            ElasticPair::Adjoint | ElasticPair::AdjointConsistent => {
+                // The quadrature of [0, 1]: half cells at the planes, whatever the kernel sums use.
+                let m = volumes_1d(y, 0.0, 1.0)?;
+                let consistent = disc.elastic_pair == ElasticPair::AdjointConsistent;
+                adjoint_velocity_derivative(&ds, &m, y, consistent)
+            }
+        };
         Ok(Self {
-            ds: ops.operator(Derivative::D(0), &even)?,
-            dv: ops.operator(Derivative::D(0), &[Parity::Odd, Parity::OddAbout(1.0)])?,
+            ds,
+            dv,
             lap: ops.operator(Derivative::D2(0, 0), &even)?,
         })
+    }
+}
+
+/// `D_v = -M^{-1} (P D_s)^T M` restricted to the free velocities (`1..n-1`), with
+/// `M = diag(vol)`, and the offset `b_i = 1 - sum_j (D_v)_ij y_j` that makes the homogeneous
+/// field `v = y` (`v_0 = 0`, `v_{n-1} = 1` held) exact. The held velocities get no column.
+/// With `consistent`, each row whose `D_s` stencil reaches neither plane particle also gets
+/// `-sum_j (D_v)_ij` on its diagonal, so that `D_v 1 = 0` there.
+fn adjoint_velocity_derivative(
+    ds: &Operator,
+    vol: &[f64],
+    y: &[f64],
+    consistent: bool,
+) -> Operator {
+    let n = y.len();
+    let mut rows: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
+    for j in 1..n - 1 {
+        let (cols, w) = ds.matrix.row(j);
+        for (&i, &wji) in cols.iter().zip(w) {
+            rows[i].push((j, -wji * vol[j] / vol[i]));
+        }
+    }
+    let mut offset = vec![0.0; n];
+    let mut row_ptr = Vec::with_capacity(n + 1);
+    row_ptr.push(0);
+    let mut col_idx = Vec::new();
+    let mut values = Vec::new();
+    for (i, row) in rows.iter_mut().enumerate() {
+        row.sort_by_key(|e| e.0);
+        let clear = {
+            let r = ds.matrix.pattern().row(i);
+            !r.contains(&0) && !r.contains(&(n - 1))
+        };
+        if consistent && clear {
+            let d: f64 = row.iter().map(|e| e.1).sum();
+            match row.binary_search_by_key(&i, |e| e.0) {
+                Ok(k) => row[k].1 -= d,
+                Err(k) => row.insert(k, (i, -d)),
+            }
+        }
+        let mut lin = 0.0;
+        for &(j, w) in row.iter() {
+            col_idx.push(j);
+            values.push(w);
+            lin += w * y[j];
+        }
+        offset[i] = 1.0 - lin;
+        row_ptr.push(col_idx.len());
+    }
+    let pattern = SparsityPattern::new(n, n, row_ptr, col_idx)
+        .expect("transposed rows are sorted and unique");
+    Operator {
+        matrix: CsrMatrix::new(Arc::new(pattern), values),
+        offset,
     }
 }
 
