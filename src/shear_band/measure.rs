@@ -169,8 +169,9 @@ pub struct WaveSpeed {
 
 /// The speed of the unloading front: [`Snapshot::front_position`] at level `fraction` in each
 /// snapshot with `t_from_us <= t_us <= t_to_us` (the paper's Fig. 2(c): 60.6 to 61.3 us),
-/// keeping only fronts at `y < FRONT_Y_MAX` (0.9: before the front reaches the face `y = 1`,
-/// where [`Snapshot::stress_ahead`] is taken, and reflects), fitted by least squares. `None`
+/// keeping the fronts in time order up to the first one at `y >= FRONT_Y_MAX` (0.9: before the
+/// front reaches the face `y = 1`, where [`Snapshot::stress_ahead`] is taken, and reflects) or
+/// the first one that does not advance, fitted by least squares. `None`
 /// with fewer than two fronts.
 ///
 /// The leading edge (`fraction = 0.01`) is biased: ahead of the front the stress is not uniform
@@ -184,12 +185,22 @@ pub fn wave_speed(
     t_to_us: f64,
 ) -> Option<WaveSpeed> {
     let eps = 1e-9;
-    let points: Vec<(f64, f64)> = snapshots
+    let mut points: Vec<(f64, f64)> = Vec::new();
+    for s in snapshots
         .iter()
         .filter(|s| s.t_us() >= t_from_us - eps && s.t_us() <= t_to_us + eps)
-        .filter_map(|s| s.front_position(fraction).map(|y| (s.t, y)))
-        .filter(|&(_, y)| y < FRONT_Y_MAX)
-        .collect();
+    {
+        let Some(y) = s.front_position(fraction) else {
+            continue;
+        };
+        // Once the front has reached y = 1 the stress there is no longer the stress ahead and
+        // the scan finds no front or a spurious one behind the last: stop at the first front
+        // that does not advance.
+        if y >= FRONT_Y_MAX || points.last().is_some_and(|&(_, yp)| y <= yp) {
+            break;
+        }
+        points.push((s.t, y));
+    }
     fit_line(points)
 }
 

@@ -84,19 +84,27 @@
 //! 6.8e5 at `y ~ 0.003`, eigenvalues stable to round-off).
 //!
 //! Measured on the 442-particle run (h = 1.5 Delta, `Mean`, rtol = atol = 1e-7, BDF order 2)
-//! to 61.5 us:
+//! to 61.5 us (front speeds fitted over 60.6 to 61.2 us, see [`super::measure::wave_speed`];
+//! band widths at 60.8 us, at 40 % of the peak / of the rise):
 //!
-//! | pair | t_ASB (us) | steps (after t_ASB) | wall | front speed, mid / 1 % | Delta s | Delta v (Delta s / rho C) | band width peak / rise (um, 60.8 us) |
+//! | pair | t_ASB (us) | steps (after t_ASB) | wall | front speed mid / 1 % | Delta s | Delta v (Delta s / rho C) | band width peak / rise (um) |
 //! |---|---|---|---|---|---|---|---|
-//! | `Msph` | 60.394 | ~1.15 M | ~190 s | | | | |
+//! | `Msph` | 60.394 | 1 140 248 (1 137 862) | 190-370 s | 2171 / 910 (fit to 61.3 us) | 1.468 | 16.24 (15.11) | 17.92 / 12.58 |
 //! | `Adjoint` | 60.420 | 6406 (3865) | 0.7 s | 2286 / 1348 | 1.194 | 13.62 (12.29) | 12.58 / 10.08 |
 //! | `AdjointConsistent` | 60.393 | 6163 (3808) | 1.0 s | 2404 / 1395 | 1.201 | 13.70 (12.36) | 12.80 / 10.34 |
 //!
-//! The post-collapse oscillations described below are those of `Msph`; with the adjoint pairs
-//! the solution behind the front stays smooth (second differences of `v` in the coarse part
-//! below 0.06, against about 20 with `Msph`). The 1 % leading edge carries the bias described
-//! at [`super::measure::wave_speed`]; the mid-jump front moves at 2429 between 61.0 and
-//! 61.1 us (1.8 % below `sqrt(mu/rho)`).
+//! With `AdjointConsistent` the measurements hardly move with the tolerance (rtol = atol =
+//! 1e-8: t_ASB 60.398, 13 097 steps, 2.2 s, front 2404 / 1390, Delta s 1.201, Delta v 13.68,
+//! widths 12.76 / 10.30) or with `h` (1.0 Delta: 60.401, 10 405 steps; 2.0 Delta: 60.380,
+//! 14 150 steps; same jumps and widths to 1 %). BDF up to order 5 needs 271 738 steps (the
+//! elastic eigenvalues are imaginary, where BDF3-5 are not stable): keep `max_order = 2`. The
+//! post-collapse oscillations described below are those of `Msph`; with the adjoint pairs the
+//! solution behind the front stays smooth (second differences of `v` in the coarse part below
+//! 0.06). The mid-jump front moves at about 2425 after 60.7 us (2 % below `sqrt(mu/rho)`,
+//! the same for h = 1.0 Delta and rtol 1e-8); the 1 % leading edge tracks the precursor of
+//! the slab's response to the softening band, not the front (`v - y` and `s_ahead - s` already
+//! nonzero ahead of it; [`super::measure::wave_speed`]). Behind the front `(v - y) / (s_ahead
+//! - s)` is 11.3 to 11.6 against `1 / (rho C)` = 10.29.
 //!
 //! ## Jacobian
 //! The operators are linear and the local terms are closed-form, so the Jacobian is analytic
