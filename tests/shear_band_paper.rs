@@ -8,9 +8,9 @@
 //! -0.014 us): a gap of about -0.15 us to the paper that the discretisation does not explain.
 //! The test asserts what the model reaches, not the paper's 0.1 us window.
 //!
-//! It stops at 60.7 us: the run to 61.5 us takes minutes (the post-localisation phase needs
-//! over a million steps, see the report), beyond a CI budget, so the wave speed is not asserted
-//! here.
+//! It stops at 60.7 us. The run through the collapse to 61.5 us (about 6200 steps with the
+//! default `ElasticPair::AdjointConsistent`, over a million with `ElasticPair::Msph`) is
+//! asserted in `tests/shear_band_elastic_pair.rs`.
 
 use msph::shear_band::run::{run, RunConfig};
 
