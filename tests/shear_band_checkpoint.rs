@@ -139,7 +139,9 @@ fn bad_checkpoints_are_refused() {
 /// A completed run to 30 us resumed to 60.5 us: the first run's last step was cut at its end
 /// time, so the steps after it differ from the uninterrupted run's, by the integrator's
 /// tolerance. Asserted: t_ASB within 2e-3 us (its tolerance sensitivity, rtol 1e-7 against
-/// 1e-8, is 4e-3 us) and the final stress at y = 0 within 1e-4 relative.
+/// 1e-8, is 4e-3 us) and the stress at y = 0 at 60.0 us, before the collapse, within 1e-4
+/// relative. (At 60.5 us, inside the collapse, the stress falls at ~30 mu per unit time, so a
+/// shift of the onset by 1e-4 us alone moves it by ~5e-4 relative: no test of the resume.)
 #[test]
 fn resumed_to_a_later_end_time() {
     let a_cfg = config("full");
@@ -151,8 +153,9 @@ fn resumed_to_a_later_end_time() {
     c.t_end_us = 60.5;
     let b = run_until(&c, true, None);
     let (ta, tb) = (a.t_asb_us.unwrap(), b.t_asb_us.unwrap());
-    let (sa, sb) = (a.history.last().unwrap()[1], b.history.last().unwrap()[1]);
-    eprintln!("t_ASB {ta} vs {tb}; s(0) at 60.5 us {sa} vs {sb}");
+    let at_60 = |h: &[[f64; 7]]| h.iter().find(|r| (r[0] - 60.0).abs() < 1e-9).unwrap()[1];
+    let (sa, sb) = (at_60(&a.history), at_60(&b.history));
+    eprintln!("t_ASB {ta} vs {tb}; s(0) at 60.0 us {sa} vs {sb}");
     assert!((ta - tb).abs() < 2e-3);
     assert!((sa - sb).abs() < 1e-4 * sa.abs());
     assert_eq!(a.history.len(), b.history.len());
