@@ -63,17 +63,6 @@ struct Args {
     vtk_dir: Option<std::path::PathBuf>,
 }
 
-fn kind_by_name(s: &str) -> Result<CloudKind, String> {
-    match s {
-        "uniform" => Ok(CloudKind::Uniform),
-        "jittered" => Ok(common::kinds()[1]),
-        "graded" => Ok(common::kinds()[2]),
-        _ => Err(format!(
-            "unknown cloud kind {s}: uniform, jittered or graded"
-        )),
-    }
-}
-
 /// One run: errors at `t_final` and the integrator's work.
 fn run(
     kind: CloudKind,
@@ -158,7 +147,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             return Err(format!("unknown initial condition {initial}: sine or uniform").into());
         }
         for kname in &args.kinds {
-            let kind = kind_by_name(kname)?;
+            let kind = common::kind_by_name(kname)?;
             if !args.json {
                 println!(
                     "\n{initial} initial temperature, {} cloud, kappa = {}, t = {}, BDF rtol {:e} atol {:e}",

@@ -132,17 +132,6 @@ struct Args {
     vtk_dir: Option<std::path::PathBuf>,
 }
 
-fn kind_by_name(s: &str) -> Result<CloudKind, String> {
-    match s {
-        "uniform" => Ok(CloudKind::Uniform),
-        "jittered" => Ok(common::kinds()[1]),
-        "graded" => Ok(common::kinds()[2]),
-        _ => Err(format!(
-            "unknown cloud kind {s}: uniform, jittered or graded"
-        )),
-    }
-}
-
 fn errors(u: &[f64], exact: &[f64], vol: &[f64]) -> Norms {
     let e: Vec<f64> = u.iter().zip(exact).map(|(a, b)| a - b).collect();
     Norms::of(&e, vol, &vec![true; e.len()])
@@ -308,7 +297,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let t0 = Instant::now();
     let mut out = Vec::new();
     for kname in &args.kinds {
-        let kind = kind_by_name(kname)?;
+        let kind = common::kind_by_name(kname)?;
         let mut rows = Vec::new();
         let mut last_lu = None;
         if !args.json {

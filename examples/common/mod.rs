@@ -82,6 +82,19 @@ pub fn kinds() -> [CloudKind; 3] {
     ]
 }
 
+/// A cloud kind of [`kinds`] by its command-line name: `uniform`, `jittered` or `graded`.
+pub fn kind_by_name(s: &str) -> std::result::Result<CloudKind, String> {
+    let [uniform, jittered, graded] = kinds();
+    match s {
+        "uniform" => Ok(uniform),
+        "jittered" => Ok(jittered),
+        "graded" => Ok(graded),
+        _ => Err(format!(
+            "unknown cloud kind {s}: uniform, jittered or graded"
+        )),
+    }
+}
+
 /// The smoothing-length factor `c` of `h = c d_{2D}` used in `D` dimensions.
 pub fn h_factor(dim: usize) -> f64 {
     if dim >= 3 {
