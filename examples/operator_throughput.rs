@@ -48,15 +48,6 @@ struct Args {
     reps: usize,
 }
 
-fn splitmix(s: &mut u64) -> f64 {
-    *s = s.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    let mut z = *s;
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^= z >> 31;
-    (z >> 11) as f64 / (1u64 << 53) as f64
-}
-
 fn status_kib(key: &str) -> Option<u64> {
     let s = std::fs::read_to_string("/proc/self/status").ok()?;
     s.lines()
@@ -103,10 +94,8 @@ fn run<const D: usize>(
     args: &Args,
     rows: &mut Vec<Row>,
 ) {
-    let mut seed = 0x5EED ^ (n as u64) ^ ((D as u64) << 40);
-    let p: Vec<[f64; D]> = (0..n)
-        .map(|_| std::array::from_fn(|_| splitmix(&mut seed)))
-        .collect();
+    let p: Vec<[f64; D]> =
+        msph::samples::random_points(n, 0x5EED ^ (n as u64) ^ ((D as u64) << 40));
     let h = if D == 1 {
         let x: Vec<f64> = p.iter().map(|q| q[0]).collect();
         smoothing_lengths_1d(&x, factor).expect("distinct random points")

@@ -259,6 +259,22 @@ pub fn fitted_order(spacing: &[f64], err: &[f64]) -> f64 {
     num / den
 }
 
+/// `n` points uniformly distributed in the unit cube `[0, 1)^D`, from the SplitMix64 generator
+/// seeded with `seed`: the same points for the same seed on every machine (for benchmarks and
+/// tests).
+pub fn random_points<const D: usize>(n: usize, seed: u64) -> Vec<[f64; D]> {
+    let mut s = seed;
+    let mut next = move || {
+        s = s.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = s;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64
+    };
+    (0..n).map(|_| std::array::from_fn(|_| next())).collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
