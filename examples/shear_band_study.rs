@@ -25,7 +25,8 @@
 //! crawls from the start and crosses an onset threshold spuriously at 10 us) and is
 //! sampled at the times of [`msph::shear_band::study::eta_times_us`]; `eta0` is over
 //! `0 <= t <= 61 us`, `eta0_60` over `0 <= t <= 60 us` (before the band). The wave speed is the
-//! mid-jump (50 %) front speed over the samples from 60.6 to 61 us. The PNGs
+//! speed of the front's leading edge (`RunSummary::wave_speed`: the arrival of the stress rate
+//! `-10 mu` at the particles it reaches by 61 us, from `y = 0.1`). The PNGs
 //! `eta0_vs_wall.png` and `eta0_60_vs_wall.png` in `--out` show `eta0` and `eta0_60` against
 //! the wall time with the Pareto front.
 //!
@@ -203,7 +204,7 @@ fn row(spec: &Spec, c: &RunConfig, s: &RunSummary, reference: &[Snapshot]) -> Ro
         eta0_y: e.map(|e| e.y),
         eta0_60: upto(ETA_FINE_FROM_US).map(|e| e.eta0),
         wall_s: s.wall_s,
-        wave_speed: s.wave_mid.as_ref().map(|w| w.speed),
+        wave_speed: s.wave_speed.as_ref().map(|w| w.speed),
         steps: s.work.steps,
         rhs_calls: s.work.rhs_calls,
         failure: s.failure.clone(),

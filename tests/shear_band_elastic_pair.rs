@@ -138,6 +138,42 @@ fn paper_442_runs_through_the_collapse_within_a_step_budget() {
     let t = s.t_asb_us.unwrap();
     assert!((t - 60.394).abs() < 0.02, "t_ASB = {t}");
     let c = Material::paper().wave_speed();
-    let speed = s.wave_mid.as_ref().unwrap().speed;
-    assert!((speed / c - 1.0).abs() < 0.05, "front speed {speed}");
+    let mid = s.wave_mid.as_ref().unwrap().speed;
+    assert!((mid / c - 1.0).abs() < 0.05, "mid-jump front speed {mid}");
+    // The leading edge (the arrival of the stress rate -10 mu, the t_ASB criterion): measured
+    // 2508, 1.4 % above C, the excess falling with the far-field spacing (2607 at 198
+    // particles; a numerical foot of the front, see README); 2 % leaves room for the solver
+    // tolerance. At -30 mu (a third of the front's steepest rate) it reads 2478, within 1 %.
+    let lead = s.wave_speed.as_ref().unwrap().speed;
+    assert!((lead / c - 1.0).abs() < 0.02, "leading edge speed {lead}");
+    assert!(
+        lead > mid,
+        "the leading edge {lead} runs ahead of the mid-jump {mid}"
+    );
+    let at30 = s
+        .wave_speeds
+        .iter()
+        .find(|w| w.0 == 30.0)
+        .unwrap()
+        .1
+        .unwrap();
+    assert!(
+        (at30 / c - 1.0).abs() < 0.01,
+        "front speed at -30 mu {at30}"
+    );
+    // Gauges at y = 0.3-0.5: Delta v agrees with Delta s / (rho C) to the change of the
+    // left-going characteristic variable (measured 2.7 %); 5 % is the 10 % halved.
+    let j = s.jumps.as_ref().unwrap();
+    let predicted = s.delta_v_predicted.unwrap();
+    assert!(
+        (j.delta_v / predicted - 1.0).abs() < 0.05,
+        "{j:?} vs {predicted}"
+    );
+    assert!(j.gauges >= 10, "{j:?}");
+    // ... and that change is the one the characteristics of the state at 60.5 us bring
+    // (measured -0.0474 against -0.0468): within 10 % of itself.
+    assert!(
+        (j.delta_w_minus_predicted / j.delta_w_minus - 1.0).abs() < 0.1,
+        "{j:?}"
+    );
 }

@@ -25,8 +25,9 @@ mod plots;
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use msph::neighbours::PairSmoothing;
+use msph::shear_band::measure::FRONT_GAUGES_Y;
 use msph::shear_band::model::{BoundaryVolume, Discretisation, ElasticPair};
-use msph::shear_band::run::{run_controlled, RunConfig, RunControl, RunSummary};
+use msph::shear_band::run::{run_controlled, RunConfig, RunControl, RunSummary, JUMP_GAUGES_Y};
 use msph::shear_band::{Material, Softening};
 use serde::Deserialize;
 use std::path::PathBuf;
@@ -298,11 +299,14 @@ fn json(config: &RunConfig, s: &RunSummary) -> serde_json::Value {
         "failure": s.failure,
         "t_asb_us": s.t_asb_us,
         "t_asb_by_threshold": s.onsets.iter().map(|o| serde_json::json!({"beta": o.beta, "t_us": o.t_us})).collect::<Vec<_>>(),
-        "wave_speed": s.wave_leading.as_ref().map(|w| w.speed),
+        "wave_speed": s.wave_speed.as_ref().map(|w| w.speed),
+        "wave_speed_by_threshold": s.wave_speeds.iter().map(|(b, c)| serde_json::json!({"beta": b, "speed": c})).collect::<Vec<_>>(),
         "wave_speed_mid": s.wave_mid.as_ref().map(|w| w.speed),
-        "delta_s": s.delta_s,
-        "delta_v": s.delta_v,
+        "delta_s": s.jumps.as_ref().map(|j| j.delta_s),
+        "delta_v": s.jumps.as_ref().map(|j| j.delta_v),
         "delta_v_predicted": s.delta_v_predicted,
+        "delta_w_minus": s.jumps.as_ref().map(|j| j.delta_w_minus),
+        "delta_w_minus_predicted": s.jumps.as_ref().map(|j| j.delta_w_minus_predicted),
         "band_width_um": s.band_width_peak_um,
         "band_width_rise_um": s.band_width_rise_um,
         "peak_plastic_strain": s.peak_plastic_strain,
@@ -372,29 +376,45 @@ fn table(config: &RunConfig, s: &RunSummary, out: &std::path::Path) {
             format!("{paper_t:.2}"),
         ),
         (
-            "wave speed, leading edge (1 %)".into(),
-            f(s.wave_leading.as_ref().map(|w| w.speed), 1),
+            format!(
+                "wave speed, leading edge (ds/dt < -{} mu)",
+                config.primary_beta
+            ),
+            f(s.wave_speed.as_ref().map(|w| w.speed), 1),
             format!("{paper_c:.0}"),
         ),
         (
-            "wave speed, mid-jump (50 %)".into(),
+            "wave speed, mid-jump crossing".into(),
             f(s.wave_mid.as_ref().map(|w| w.speed), 1),
             "-".into(),
         ),
         (
-            "Delta s at 61.0 us (behind front)".into(),
-            f(s.delta_s, 3),
+            format!(
+                "Delta s at gauges y = {}-{}",
+                JUMP_GAUGES_Y.0, JUMP_GAUGES_Y.1
+            ),
+            f(s.jumps.as_ref().map(|j| j.delta_s), 3),
             "1.3".into(),
         ),
         (
-            "Delta v at 61.0 us (behind front)".into(),
-            f(s.delta_v, 2),
+            "Delta v at the gauges".into(),
+            f(s.jumps.as_ref().map(|j| j.delta_v), 2),
             "13.38".into(),
         ),
         (
             "Delta s / (rho C)".into(),
             f(s.delta_v_predicted, 2),
             "13.38".into(),
+        ),
+        (
+            "rho C Delta v - Delta s = Delta w- (residual)".into(),
+            f(s.jumps.as_ref().map(|j| j.delta_w_minus), 4),
+            "-".into(),
+        ),
+        (
+            "  Delta w- from the characteristics ahead".into(),
+            f(s.jumps.as_ref().map(|j| j.delta_w_minus_predicted), 4),
+            "-".into(),
         ),
         (
             "band width, 40 % of peak (um)".into(),
@@ -420,9 +440,14 @@ fn table(config: &RunConfig, s: &RunSummary, out: &std::path::Path) {
     for (q, a, b) in rows {
         println!("{q:<44} {a:>12} {b:>12}");
     }
-    println!("t_ASB by threshold (ds/dt at y = 0 below -beta mu):");
-    for o in &s.onsets {
-        println!("  beta = {:>5}: {}", o.beta, f(o.t_us, 4));
+    println!("by threshold beta: t_ASB (ds/dt at y = 0 below -beta mu) and the front's speed (arrival of that rate at y = {}-{}):", FRONT_GAUGES_Y.0, FRONT_GAUGES_Y.1);
+    for (o, (_, c)) in s.onsets.iter().zip(&s.wave_speeds) {
+        println!(
+            "  beta = {:>5}: t_ASB {:>9}  speed {:>8}",
+            o.beta,
+            f(o.t_us, 4),
+            f(*c, 1)
+        );
     }
     let w = &s.work;
     println!(

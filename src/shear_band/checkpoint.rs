@@ -3,7 +3,7 @@
 //! snapshot times, the energy balance), so that [`super::run::run_controlled`] can continue a
 //! stopped or killed run.
 //!
-//! ## Format (version 1)
+//! ## Format (version 2)
 //! A text file, one item a line: `key count v1 v2 ...`. The first line is
 //! `msph-shear-band-checkpoint 1`. Every `f64` is written as the 16 hexadecimal digits of its
 //! IEEE 754 bits, so the restored state is bit-identical to the saved one (a decimal format
@@ -17,7 +17,7 @@
 //! [`load`] refuses a checkpoint written by a different configuration.
 
 use super::energy::{Energy, EnergyLedger};
-use super::measure::Onset;
+use super::measure::{FrontArrivals, Onset};
 use super::run::RunConfig;
 use super::ShearBandError;
 use crate::ode::BdfSnapshot;
@@ -26,7 +26,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// The format version written and read.
-pub const VERSION: usize = 1;
+pub const VERSION: usize = 2;
 /// The checkpoint's file name in the output directory.
 pub const FILE_NAME: &str = "checkpoint.txt";
 const MAGIC: &str = "msph-shear-band-checkpoint";
@@ -50,6 +50,8 @@ pub struct RunState {
     pub energy: EnergyLedger,
     /// The energy rows written so far.
     pub energy_rows: Vec<[f64; 8]>,
+    /// The front's arrivals recorded so far.
+    pub arrivals: FrontArrivals,
     /// The integrator.
     pub bdf: BdfSnapshot,
 }
@@ -142,6 +144,11 @@ pub fn save(dir: &Path, state: &RunState) -> Result<PathBuf, ShearBandError> {
         w.f64("last_t", *t);
         w.f64s("last_u", u);
     }
+    let a = &state.arrivals;
+    w.f64s("front_betas", &a.betas);
+    w.f64s("front_arrivals", &a.arrivals.concat());
+    w.f64("front_last_t", a.last_t);
+    w.f64s("front_last_rates", &a.last_rates);
     let e = &state.energy;
     w.f64s("energy_weights", &e.weights);
     w.f64s(
@@ -418,6 +425,22 @@ pub fn load(dir: &Path, config: &RunConfig) -> Result<RunState, ShearBandError> 
         events_initialized: events_initialized == 1,
         stats: r.usizes("bdf_stats")?,
     };
+    let front_betas = r.f64s("front_betas")?;
+    let flat = r.f64s("front_arrivals")?;
+    let per = if front_betas.is_empty() {
+        0
+    } else {
+        flat.len() / front_betas.len()
+    };
+    if per * front_betas.len() != flat.len() {
+        return Err(bad("front_arrivals: not one row per threshold"));
+    }
+    let arrivals = FrontArrivals {
+        arrivals: flat.chunks(per.max(1)).map(<[f64]>::to_vec).collect(),
+        betas: front_betas,
+        last_t: r.f64("front_last_t")?,
+        last_rates: r.f64s("front_last_rates")?,
+    };
     Ok(RunState {
         fingerprint,
         last_output_us: r.f64("last_output_us")?,
@@ -427,6 +450,7 @@ pub fn load(dir: &Path, config: &RunConfig) -> Result<RunState, ShearBandError> 
         last_state,
         energy,
         energy_rows: r.rows::<8>("energy_rows")?,
+        arrivals,
         bdf,
     })
 }

@@ -65,27 +65,6 @@ impl Snapshot {
         self.stress_ahead() - self.s[0]
     }
 
-    /// The jumps `(Delta s, Delta v)` across the unloading front, measured behind it: with
-    /// `y_mid` the mid-jump front position ([`Self::front_position`]`(0.5)`), the medians over
-    /// the particles with `0.25 y_mid <= y <= 0.75 y_mid` (behind the front, clear of the band)
-    /// of `s_ahead - s` and of `v - y` (the departure from the homogeneous profile `v = y` that
-    /// holds ahead of the front, Eq. 3.19). Medians, because the solution behind the front
-    /// carries spurious oscillations after about 60.7 us (see [`super::model`]). `None` without a
-    /// front or with no particle in the range.
-    pub fn jumps_behind_front(&self) -> Option<(f64, f64)> {
-        let y_mid = self.front_position(0.5)?;
-        let idx: Vec<usize> = (0..self.y.len())
-            .filter(|&i| self.y[i] >= 0.25 * y_mid && self.y[i] <= 0.75 * y_mid)
-            .collect();
-        if idx.is_empty() {
-            return None;
-        }
-        let ahead = self.stress_ahead();
-        let ds = median(idx.iter().map(|&i| ahead - self.s[i]).collect());
-        let dv = median(idx.iter().map(|&i| self.v[i] - self.y[i]).collect());
-        Some((ds, dv))
-    }
-
     /// The position of the unloading front at level `fraction`: the largest `y` at which `s`
     /// has fallen to `s_ahead - fraction Delta s` ([`Self::stress_ahead`],
     /// [`Self::stress_jump`]), found by scanning from `y = 1` towards `y = 0` for the first
@@ -105,6 +84,16 @@ impl Snapshot {
             let w = (level - s0) / (s1 - s0);
             self.y[i] + w * (self.y[i + 1] - self.y[i])
         })
+    }
+
+    /// `f` (a field given by particle index) interpolated linearly at `y`, clamped to the
+    /// particles' range.
+    pub fn interpolate(&self, y: f64, f: impl Fn(usize) -> f64) -> f64 {
+        let n = self.y.len();
+        let k = self.y.partition_point(|&p| p < y).clamp(1, n - 1);
+        let (y0, y1) = (self.y[k - 1], self.y[k]);
+        let w = ((y - y0) / (y1 - y0)).clamp(0.0, 1.0);
+        (1.0 - w) * f(k - 1) + w * f(k)
     }
 
     /// The band half-width at `fraction` of the peak temperature rise: the smallest `y` at
@@ -174,10 +163,10 @@ pub struct WaveSpeed {
 /// the first one that does not advance, fitted by least squares. `None`
 /// with fewer than two fronts.
 ///
-/// The leading edge (`fraction = 0.01`) is biased: ahead of the front the stress is not uniform
-/// but carries the inertial gradient `s_y = rho v'` of the accelerating slab (about 0.05 over
-/// `0.4 < y < 1` at 60.6 us), of the order of 1 % of the jump, so the 1 % level partly tracks
-/// that gradient instead of the front. The mid-jump crossing (`0.5`) does not have the bias.
+/// A level defined by the current jump reads low: the stress at the band centre keeps falling
+/// after the front has left it, so the level sinks into later parts of the signal as the jump
+/// grows and the crossing lags behind the characteristic (about 2 % at mid-jump, 442
+/// particles). [`FrontArrivals`] measures the leading edge without that bias.
 pub fn wave_speed(
     snapshots: &[Snapshot],
     fraction: f64,
@@ -230,6 +219,173 @@ pub fn fit_line(points: Vec<(f64, f64)>) -> Option<WaveSpeed> {
         y0,
         rms,
         points,
+    })
+}
+
+/// The arrival of the unloading front at every particle, read like a stress-rate gauge placed at
+/// each particle: for each threshold `beta`, the first time the stress rate `ds/dt` there falls
+/// below `-beta mu`, the criterion of [`t_asb`] applied away from the band centre. A fixed rate
+/// level is carried by a wave at the characteristic speed whatever the jump grows to (a level
+/// set by the current jump is not, see [`wave_speed`]), and ahead of the front the stress
+/// softens at only about `0.6 mu` (442 particles, 60.5 us), so `beta = 10` marks the leading
+/// edge of the front (its steepest part unloads at about `85 mu`).
+///
+/// Recorded from the stress rates at the run's output times ([`Self::record`]; every 0.002 us
+/// from 60 us in [`super::run::RunConfig::paper`]), the crossing interpolated linearly between
+/// two records.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FrontArrivals {
+    /// The thresholds `beta`.
+    pub betas: Vec<f64>,
+    /// `arrivals[k][i]`: the arrival time (nondimensional) at particle `i` for `betas[k]`;
+    /// `NaN`: not (yet) arrived; `-inf`: already below the level at the first record.
+    pub arrivals: Vec<Vec<f64>>,
+    /// The time of the last record (`NaN`: none yet).
+    pub last_t: f64,
+    /// The stress rates over `mu` at the last record.
+    pub last_rates: Vec<f64>,
+}
+
+impl FrontArrivals {
+    /// No records yet, for `particles` particles and the thresholds `betas`.
+    pub fn new(betas: &[f64], particles: usize) -> Self {
+        Self {
+            betas: betas.to_vec(),
+            arrivals: vec![vec![f64::NAN; particles]; betas.len()],
+            last_t: f64::NAN,
+            last_rates: Vec::new(),
+        }
+    }
+
+    /// Records the stress rates over `mu`, `rates[i] = (ds/dt)_i / mu`, at time `t` (after the
+    /// last record).
+    pub fn record(&mut self, t: f64, rates: &[f64]) {
+        let first = self.last_t.is_nan();
+        for (k, &beta) in self.betas.iter().enumerate() {
+            for (i, &r) in rates.iter().enumerate() {
+                let a = &mut self.arrivals[k][i];
+                if !a.is_nan() || r > -beta {
+                    continue;
+                }
+                if first {
+                    *a = f64::NEG_INFINITY;
+                } else {
+                    let r0 = self.last_rates[i];
+                    let w = if r0 > r { (r0 + beta) / (r0 - r) } else { 1.0 };
+                    *a = self.last_t + w.clamp(0.0, 1.0) * (t - self.last_t);
+                }
+            }
+        }
+        self.last_t = t;
+        self.last_rates = rates.to_vec();
+    }
+
+    /// The arrival times for threshold `beta` (`None` if it is not one of [`Self::betas`]).
+    pub fn at(&self, beta: f64) -> Option<&[f64]> {
+        self.betas
+            .iter()
+            .position(|&b| b == beta)
+            .map(|k| self.arrivals[k].as_slice())
+    }
+
+    /// The speed of the leading edge: the least-squares line `y = y0 + speed t` through the
+    /// arrivals for `beta` at the particles `y_range.0 <= y <= y_range.1` (see
+    /// [`FRONT_GAUGES_Y`]). `None` with fewer than three arrivals.
+    pub fn speed(&self, y: &[f64], beta: f64, y_range: (f64, f64)) -> Option<WaveSpeed> {
+        let t = self.at(beta)?;
+        let points: Vec<(f64, f64)> = y
+            .iter()
+            .zip(t)
+            .filter(|(&yi, &ti)| ti.is_finite() && yi >= y_range.0 && yi <= y_range.1)
+            .map(|(&yi, &ti)| (ti, yi))
+            .collect();
+        if points.len() < 3 {
+            return None;
+        }
+        fit_line(points)
+    }
+}
+
+/// The particles whose arrival times [`FrontArrivals::speed`] fits by default: clear of the band
+/// (`y >= 0.1`, where the front has formed) and of the face `y = 1` (`y <= 0.9`: the wave
+/// reflected there is back at 0.9 only after the front has passed it).
+pub const FRONT_GAUGES_Y: (f64, f64) = (0.1, 0.9);
+
+/// The changes of `s` and `v` that the unloading front makes at fixed particles (gauges).
+#[derive(Clone, Debug, PartialEq)]
+pub struct GaugeJumps {
+    /// `Delta s = s(before) - s(after)`, the median over the gauges.
+    pub delta_s: f64,
+    /// `Delta v = v(after) - v(before)`, the median over the gauges.
+    pub delta_v: f64,
+    /// The change of the left-going characteristic variable `w- = s + rho C v` at the gauges,
+    /// `w-(after) - w-(before) = rho C Delta v - Delta s` (per gauge, then the median): what
+    /// makes `Delta v` differ from `Delta s / (rho C)` (see [`gauge_jumps`]).
+    pub delta_w_minus: f64,
+    /// `Delta w-` as the characteristics of the state `before` predict it, with no plastic
+    /// flow and no other wave (see [`gauge_jumps`]): the median over the gauges.
+    pub delta_w_minus_predicted: f64,
+    /// The number of gauges.
+    pub gauges: usize,
+}
+
+/// The jumps across the unloading front as gauges at the particles `y_range.0 <= y <=
+/// y_range.1` record them between the snapshots `before` and `after`, taking only the gauges
+/// the front (`arrivals`, e.g. [`FrontArrivals::at`] the primary threshold) reaches between the
+/// two times. `rho_c` is the impedance `rho C`. `None` without a gauge.
+///
+/// Along the characteristics of Eqs. 3.13 and 3.16 (`rho v_t = s_y`, `s_t = mu (v_y - A s)`),
+/// `w+ = s - rho C v` is carried at `+C` and `w- = s + rho C v` at `-C`, both with the source
+/// `-mu A s`. A front running towards `+y` is a jump in `w+` alone, so at a gauge
+/// `rho C Delta v - Delta s = Delta w-`: zero for a lone front in a uniform state at rest; here
+/// the state ahead is neither uniform nor at rest (the band took up velocity before the
+/// collapse, so outside it `v` runs ahead of `y`), and the left-going characteristics sweep
+/// that state's `w-` gradient past the gauge, plus the plastic source of the material that
+/// still flows ahead of the front. [`GaugeJumps::delta_w_minus`] measures that residual.
+///
+/// [`GaugeJumps::delta_w_minus_predicted`] checks that reading: the left-going characteristic
+/// that reaches gauge `y_g` at `t_a` started at `t_b` from `y* = y_g + C (t_a - t_b)`, or, if
+/// that lies beyond `y = 1`, was reflected there, where `v = v_1` is held, so that it carries
+/// `w+(2 - y*) + 2 rho C v_1` of the state at `t_b`. Interpolated linearly in the snapshot
+/// `before` (`material` gives `rho` and `C`).
+pub fn gauge_jumps(
+    before: &Snapshot,
+    after: &Snapshot,
+    arrivals: &[f64],
+    y_range: (f64, f64),
+    material: &super::Material,
+) -> Option<GaugeJumps> {
+    let c = material.wave_speed();
+    let rho_c = material.rho * c;
+    let idx: Vec<usize> = (0..before.y.len())
+        .filter(|&i| {
+            let y = before.y[i];
+            y >= y_range.0 && y <= y_range.1 && arrivals[i] > before.t && arrivals[i] < after.t
+        })
+        .collect();
+    if idx.is_empty() {
+        return None;
+    }
+    let med = |f: &dyn Fn(usize) -> f64| median(idx.iter().map(|&i| f(i)).collect());
+    Some(GaugeJumps {
+        delta_s: med(&|i| before.s[i] - after.s[i]),
+        delta_v: med(&|i| after.v[i] - before.v[i]),
+        delta_w_minus: med(&|i| {
+            (after.s[i] + rho_c * after.v[i]) - (before.s[i] + rho_c * before.v[i])
+        }),
+        delta_w_minus_predicted: med(&|i| {
+            let y_star = before.y[i] + c * (after.t - before.t);
+            let y_last = *before.y.last().unwrap_or(&1.0);
+            let arriving = if y_star <= y_last {
+                before.interpolate(y_star, |k| before.s[k] + rho_c * before.v[k])
+            } else {
+                let v1 = *before.v.last().unwrap_or(&f64::NAN);
+                before.interpolate(2.0 * y_last - y_star, |k| before.s[k] - rho_c * before.v[k])
+                    + 2.0 * rho_c * v1
+            };
+            arriving - (before.s[i] + rho_c * before.v[i])
+        }),
+        gauges: idx.len(),
     })
 }
 
@@ -298,25 +454,57 @@ mod tests {
         assert!((sn.half_width_of_rise(0.4).unwrap() - 0.6).abs() < 1e-12);
     }
 
-    /// Behind a front at y_mid = 0.3 (the ramp above) with v = y + 2 there: medians of a
-    /// uniform state are exact.
+    /// A rate that falls linearly in time, `r(t) = -100 t`, crosses `-beta` at `t = beta / 100`
+    /// exactly (linear interpolation is exact); a particle already below at the first record is
+    /// marked `-inf`; arrivals `t = y / 2` give the speed 2.
     #[test]
-    fn jumps_behind_a_ramp() {
-        let y: Vec<f64> = (0..=100).map(|i| i as f64 / 100.0).collect();
-        let s: Vec<f64> = y
-            .iter()
-            .map(|&y| ((y - 0.2) / 0.2).clamp(0.0, 1.0))
-            .collect();
-        let mut sn = snap(y.clone(), s, vec![1.0; y.len()]);
-        sn.v = y
-            .iter()
-            .map(|&y| y + if y < 0.2 { 2.0 } else { 0.0 })
-            .collect();
-        let (ds, dv) = sn.jumps_behind_front().unwrap();
+    fn arrivals_interpolate_and_fit() {
+        let mut fa = FrontArrivals::new(&[10.0, 30.0], 2);
+        for k in 0..=10 {
+            let t = 0.1 * k as f64;
+            fa.record(t, &[-100.0 * t, -50.0]);
+        }
+        let a = fa.at(10.0).unwrap();
         assert!(
-            (ds - 1.0).abs() < 1e-12 && (dv - 2.0).abs() < 1e-12,
-            "{ds} {dv}"
+            (a[0] - 0.1).abs() < 1e-12 && a[1] == f64::NEG_INFINITY,
+            "{a:?}"
         );
+        assert!((fa.at(30.0).unwrap()[0] - 0.3).abs() < 1e-12);
+        let mut line = FrontArrivals::new(&[1.0], 5);
+        line.arrivals[0] = vec![0.0, 0.05, 0.1, 0.15, f64::NAN];
+        let y = [0.0, 0.1, 0.2, 0.3, 0.4];
+        let w = line.speed(&y, 1.0, (0.0, 1.0)).unwrap();
+        assert!((w.speed - 2.0).abs() < 1e-12 && w.points.len() == 4);
+    }
+
+    /// A pure right-going front `s = 1 - f`, `v = f / (rho C)` with `f` rising from 0 to 1 at
+    /// the gauges: `Delta s = 1`, `Delta v = 1 / (rho C)` and `Delta w- = 0` to round-off; a
+    /// gauge the front has not reached is left out.
+    #[test]
+    fn gauge_jumps_of_a_pure_front() {
+        let rc = 0.1;
+        let y: Vec<f64> = (0..=10).map(|i| i as f64 / 10.0).collect();
+        let mut before = snap(y.clone(), vec![1.0; 11], vec![0.0; 11]);
+        before.v = vec![0.0; 11];
+        let mut after = before.clone();
+        after.t = 1.0;
+        after.s = vec![0.0; 11];
+        after.v = vec![1.0 / rc; 11];
+        let mut arrivals = vec![0.5; 11];
+        arrivals[3] = 2.0;
+        let m = super::super::Material {
+            rho: rc * rc / 240.3,
+            mu: 240.3,
+            ..super::super::Material::paper()
+        };
+        assert!((m.rho * m.wave_speed() - rc).abs() < 1e-15);
+        let j = gauge_jumps(&before, &after, &arrivals, (0.25, 0.55), &m).unwrap();
+        assert_eq!(j.gauges, 2);
+        assert!((j.delta_s - 1.0).abs() < 1e-13 && (j.delta_v - 10.0).abs() < 1e-12);
+        assert!(j.delta_w_minus.abs() < 1e-13, "{}", j.delta_w_minus);
+        // Uniform state before: the arriving characteristic (reflected or not) carries the
+        // same w- only if v(1) = 0 here, as v is: prediction 0.
+        assert!(j.delta_w_minus_predicted.abs() < 1e-13);
     }
 
     #[test]

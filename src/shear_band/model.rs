@@ -612,6 +612,27 @@ impl ShearBand {
         Ok(())
     }
 
+    /// `ds/dt` at every particle, `mu ((D v)_i - phi_i)` (Eq. 3.16), divided by `mu`: the
+    /// stress rate in units of the elastic loading rate (see [`super::measure::FrontArrivals`]).
+    ///
+    /// # Errors
+    /// As [`Material::flow_rate`].
+    pub fn stress_rates_over_mu(&self, u: &[f64]) -> Result<Vec<f64>, ShearBandError> {
+        let dv = &self.ops.dv;
+        (0..self.particles())
+            .map(|i| {
+                let (cols, w) = dv.matrix.row(i);
+                let vy: f64 = cols
+                    .iter()
+                    .zip(w)
+                    .map(|(&j, &w)| w * u[NC * j + V])
+                    .sum::<f64>()
+                    + dv.offset[i];
+                Ok(vy - self.flow(i, u)?.phi)
+            })
+            .collect()
+    }
+
     /// `ds/dt` at the particle at `y = 0`, `mu ((D v)_0 - phi_0)`.
     ///
     /// # Errors

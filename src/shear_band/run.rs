@@ -9,7 +9,9 @@ use super::checkpoint::{self, RunState};
 use super::energy::{EnergyLedger, ENERGY_HEADER};
 use super::fe::fe_mesh;
 use super::layout::paper_layout;
-use super::measure::{wave_speed, Onset, Snapshot, WaveSpeed};
+use super::measure::{
+    gauge_jumps, wave_speed, FrontArrivals, GaugeJumps, Onset, Snapshot, WaveSpeed, FRONT_GAUGES_Y,
+};
 use super::model::{Discretisation, ShearBand, ShearOperators, DEFAULT_BETAS};
 use super::output::{history_row, write_snapshot, CsvWriter, HISTORY_HEADER};
 use super::{units, InitialConditions, Material, ShearBandError};
@@ -146,8 +148,15 @@ pub fn paper_snapshot_times_us() -> Vec<f64> {
 pub const WAVE_WINDOW_US: (f64, f64) = (60.6, 61.3);
 /// The snapshot time at which the band width is measured (Fig. 3(a)), us.
 pub const BAND_WIDTH_AT_US: f64 = 60.8;
-/// The snapshot time at which the jumps across the front are measured, us.
-pub const JUMPS_AT_US: f64 = 61.0;
+/// The gauges at which the jumps across the front are measured ([`gauge_jumps`]): far enough
+/// from the band for the front to have formed, near enough for the wave reflected at `y = 1` to
+/// be still on its way back at [`JUMPS_AFTER_US`].
+pub const JUMP_GAUGES_Y: (f64, f64) = (0.3, 0.5);
+/// The snapshot before the front reaches the gauges (it is at `y ~ 0.14` then), us.
+pub const JUMPS_BEFORE_US: f64 = 60.5;
+/// The snapshot after it has passed them, before the reflected wave returns (at `y = 0.5`
+/// about 61.6 us), us.
+pub const JUMPS_AFTER_US: f64 = 61.3;
 /// The default onset threshold: the stress at `y = 0` falling at 10 times the elastic loading
 /// rate `mu`. Before the band the stress there softens at about `0.5 mu`; the steepest part of
 /// the collapse reaches about `60 mu` (442 particles), so `beta = 10` marks the start of the
@@ -301,15 +310,20 @@ pub struct RunSummary {
     pub t_asb_us: Option<f64>,
     /// Every threshold's onset, for the sensitivity of `t_ASB`.
     pub onsets: Vec<Onset>,
-    /// The leading-edge (1 %) front speed over [`WAVE_WINDOW_US`] (`None` without a band).
-    pub wave_leading: Option<WaveSpeed>,
-    /// The mid-jump (50 %) front speed over [`WAVE_WINDOW_US`].
+    /// The speed of the leading edge of the unloading front: the arrivals at the primary
+    /// threshold ([`FrontArrivals`]) at the particles in [`FRONT_GAUGES_Y`] (`None` without a
+    /// band).
+    pub wave_speed: Option<WaveSpeed>,
+    /// The same for every threshold of [`RunConfig::betas`]: `(beta, speed)`.
+    pub wave_speeds: Vec<(f64, Option<f64>)>,
+    /// The mid-jump (50 %) crossing's speed over [`WAVE_WINDOW_US`] ([`wave_speed`]; reads low).
     pub wave_mid: Option<WaveSpeed>,
-    /// `Delta s` at [`JUMPS_AT_US`] ([`Snapshot::jumps_behind_front`]).
-    pub delta_s: Option<f64>,
-    /// `Delta v` at [`JUMPS_AT_US`] ([`Snapshot::jumps_behind_front`]).
-    pub delta_v: Option<f64>,
-    /// `Delta s / (rho C)` with `C = sqrt(mu / rho)`, to compare with `delta_v`.
+    /// The front's arrival at every particle.
+    pub arrivals: FrontArrivals,
+    /// The jumps across the front at the gauges [`JUMP_GAUGES_Y`] between [`JUMPS_BEFORE_US`]
+    /// and [`JUMPS_AFTER_US`] ([`gauge_jumps`]).
+    pub jumps: Option<GaugeJumps>,
+    /// `Delta s / (rho C)` with `C = sqrt(mu / rho)`, to compare with the measured `Delta v`.
     pub delta_v_predicted: Option<f64>,
     /// Band width at [`BAND_WIDTH_AT_US`], 40 % of the peak temperature, um.
     pub band_width_peak_um: Option<f64>,
@@ -473,6 +487,7 @@ pub fn run_controlled(
             last_state: None,
             energy,
             energy_rows: Vec::new(),
+            arrivals: FrontArrivals::new(&config.betas, config.layout.len()),
             bdf: bdf.snapshot(),
         };
         (bdf, st)
@@ -535,6 +550,10 @@ pub fn run_controlled(
             }
         };
         let snap = Snapshot::new(bdf.system(), t, &u)?;
+        if t_us >= config.onset_armed_from_us {
+            let rates = bdf.system().stress_rates_over_mu(&u)?;
+            st.arrivals.record(t, &rates);
+        }
         let row = history_row(&snap);
         if let Some(w) = history_csv.as_mut() {
             w.row(&row)?;
@@ -625,13 +644,27 @@ pub fn run_controlled(
     // Without a band there is no unloading front: no wave speed, no jumps.
     let t_asb_us = super::measure::t_asb(&onsets, config.primary_beta);
     let banded = t_asb_us.is_some();
-    let (delta_s, delta_v) = match at(JUMPS_AT_US)
-        .filter(|_| banded)
-        .and_then(|s| s.jumps_behind_front())
-    {
-        Some((ds, dv)) => (Some(ds), Some(dv)),
-        None => (None, None),
+    let rho_c = material.rho * material.wave_speed();
+    let arrivals = st.arrivals.clone();
+    let primary_arrivals = arrivals.at(config.primary_beta).unwrap_or(&[]);
+    let jumps = match (at(JUMPS_BEFORE_US), at(JUMPS_AFTER_US)) {
+        (Some(b), Some(a)) if banded => {
+            gauge_jumps(b, a, primary_arrivals, JUMP_GAUGES_Y, material)
+        }
+        _ => None,
     };
+    let y = bdf.system().positions();
+    let wave_speeds = config
+        .betas
+        .iter()
+        .map(|&beta| {
+            let w = arrivals.speed(y, beta, FRONT_GAUGES_Y).filter(|_| banded);
+            (beta, w.map(|w| w.speed))
+        })
+        .collect();
+    if let (Some(dir), true) = (&config.out_dir, banded) {
+        write_arrivals(dir, y, &arrivals)?;
+    }
     let width = |f: &dyn Fn(&Snapshot) -> Option<f64>| {
         at(BAND_WIDTH_AT_US)
             .and_then(f)
@@ -649,13 +682,15 @@ pub fn run_controlled(
         particles: config.layout.len(),
         t_asb_us,
         onsets,
-        wave_leading: wave_speed(&snapshots, 0.01, WAVE_WINDOW_US.0, WAVE_WINDOW_US.1)
+        wave_speed: arrivals
+            .speed(y, config.primary_beta, FRONT_GAUGES_Y)
             .filter(|_| banded),
+        wave_speeds,
         wave_mid: wave_speed(&snapshots, 0.5, WAVE_WINDOW_US.0, WAVE_WINDOW_US.1)
             .filter(|_| banded),
-        delta_s,
-        delta_v,
-        delta_v_predicted: delta_s.map(|ds| ds / (material.rho * material.wave_speed())),
+        delta_v_predicted: jumps.as_ref().map(|j| j.delta_s / rho_c),
+        jumps,
+        arrivals,
         band_width_peak_um: width(&|s| s.half_width_of_peak(0.4)),
         band_width_rise_um: width(&|s| s.half_width_of_rise(0.4)),
         peak_plastic_strain,
@@ -672,4 +707,34 @@ pub fn run_controlled(
         snapshots,
         history,
     })
+}
+
+/// Writes `front_arrivals.csv`: per particle `y`, `y_um` and the front's arrival time in us for
+/// each threshold (empty where it has not arrived or was already below the level when
+/// recording began).
+fn write_arrivals(
+    dir: &std::path::Path,
+    y: &[f64],
+    arrivals: &FrontArrivals,
+) -> Result<(), ShearBandError> {
+    let names: Vec<String> = arrivals
+        .betas
+        .iter()
+        .map(|b| format!("t_us_beta_{b}"))
+        .collect();
+    let mut header = vec!["y", "y_um"];
+    header.extend(names.iter().map(String::as_str));
+    let mut w = CsvWriter::create(&dir.join("front_arrivals.csv"), &header)?;
+    for (i, &yi) in y.iter().enumerate() {
+        let mut row = vec![yi, yi * units::UM_PER_Y];
+        row.extend(arrivals.arrivals.iter().map(|a| {
+            if a[i].is_finite() {
+                units::t_us(a[i])
+            } else {
+                f64::NAN
+            }
+        }));
+        w.row(&row)?;
+    }
+    Ok(())
 }
