@@ -15,8 +15,8 @@
 //! - FE, Eq. 3.23 meshes `p = 3, 4, 5` at `rtol = atol = 1e-7`, and `p = 5` at `1e-4 ... 1e-9`;
 //!   the reference is FE `p = 5` at `rtol = atol = 1e-9`;
 //! - MSPH, gaussian kernel, `h = 1.5 Delta`, `rtol = atol = 1e-7`: the layouts of Eq. 3.25
-//!   (198, 267, 354, 442 particles) and the 442 layout with every interval halved (883) and
-//!   quartered (1765) ([`msph::shear_band::study::subdivided`]);
+//!   (198, 267, 354, 442 particles) and the 442 layout refined to 1000 and 2000 particles with
+//!   its grading kept smooth ([`msph::shear_band::layout::refined`]);
 //! - MSPH 442: the kernels exponential and quartic; `h = 1.0` and `2.0 Delta`; `rtol = atol =
 //!   1e-4 ... 1e-9`.
 //!
@@ -34,11 +34,11 @@
 //! sensitivities.
 
 use clap::{Parser, ValueEnum};
-use msph::shear_band::layout::paper_layout;
+use msph::shear_band::layout::{paper_layout, refined};
 use msph::shear_band::measure::Snapshot;
 use msph::shear_band::run::{run, RunConfig, RunSummary};
 use msph::shear_band::study::{
-    eta0, eta_times_us, fit_alpha, subdivided, Parameter, ETA_FINE_FROM_US, ETA_T_END_US,
+    eta0, eta_times_us, fit_alpha, Parameter, ETA_FINE_FROM_US, ETA_T_END_US,
 };
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -126,14 +126,14 @@ enum Spec {
 #[derive(Clone, Copy)]
 enum Layout {
     Paper(usize),
-    Subdivided442(usize),
+    Refined442(usize),
 }
 
 impl Layout {
     fn points(self) -> Vec<f64> {
         let r = match self {
             Self::Paper(n) => paper_layout(n),
-            Self::Subdivided442(k) => paper_layout(442).and_then(|y| subdivided(&y, k)),
+            Self::Refined442(n) => paper_layout(442).and_then(|y| refined(&y, n)),
         };
         r.unwrap_or_else(|e| fail(e))
     }
@@ -222,6 +222,11 @@ fn grid(cli: &Cli) -> Vec<Spec> {
             for rtol in rtols {
                 g.push(Spec::Fe { p: 5.0, rtol });
             }
+            // The meshes compared at the reference's tolerance: eta_0 of p = 3, 4 at 1e-7 is
+            // mostly the tolerance's (p = 5 at 1e-8 is as far from the reference).
+            for p in [3.0, 4.0] {
+                g.push(Spec::Fe { p, rtol: 1e-9 });
+            }
         }
     }
     if cli.only != Some(Only::Fe) {
@@ -247,8 +252,8 @@ fn grid(cli: &Cli) -> Vec<Spec> {
                 g.push(msph(Layout::Paper(442), "gaussian", 1.5, rtol));
             }
             // The costliest last.
-            for k in [2, 4] {
-                g.push(msph(Layout::Subdivided442(k), "gaussian", 1.5, 1e-7));
+            for n in [1000, 2000] {
+                g.push(msph(Layout::Refined442(n), "gaussian", 1.5, 1e-7));
             }
         }
     }

@@ -168,6 +168,84 @@ pub fn validate(y: &[f64]) -> Result<(), ShearBandError> {
     Ok(())
 }
 
+/// A layout of `n` points that refines (or coarsens) `base` while keeping its grading smooth:
+/// the spacing is taken as a function of a continuous particle index `xi` in `[0, N - 1]`
+/// (`N = base.len()`), `ln Delta(xi)` interpolated linearly between the midpoints of `base`'s
+/// intervals (constant beyond the first and last midpoint), and the `n` points are placed at
+/// `y(xi_k) = int_0^xi_k Delta`, `xi_k = k (N - 1) / (n - 1)`, scaled so that the last is at
+/// `y = 1`. On a part of `base` where the spacing grows by the ratio `r` per particle, the
+/// refined layout's grows by `r^((N - 1) / (n - 1))`: `n ~ 2 N` halves the spacings and takes
+/// the square root of the ratios.
+///
+/// The ratio matters as much as the spacing. Subdividing every interval into `k` equal parts
+/// halves the spacings too but keeps the jumps of the ratio 1.05 of Eq. 3.25 at every `k`-th
+/// particle, and the adjoint-consistent velocity derivative
+/// ([`super::model::ElasticPair::AdjointConsistent`]) has a consistency error of the order of
+/// `r - 1` at such jumps, whatever the spacing: with subdivided layouts (883 and 1765 points)
+/// `t_ASB` moved away from the converged value instead of towards it (60.106 and 60.255 us
+/// against 60.393 at 442), with these refined layouts it converges (1000 points: 60.407, 2000:
+/// 60.411).
+///
+/// # Errors
+/// A `base` that [`validate`] refuses; `n < 3`.
+pub fn refined(base: &[f64], n: usize) -> Result<Vec<f64>, ShearBandError> {
+    validate(base)?;
+    if n < 3 {
+        return Err(ShearBandError::BadLayout {
+            particle: n,
+            why: format!("{n} particles; at least 3 are needed"),
+        });
+    }
+    let m = base.len() - 1;
+    let ln_d: Vec<f64> = base.windows(2).map(|w| (w[1] - w[0]).ln()).collect();
+    // Integral of Delta from the continuous index a to b (a <= b): ln Delta is linear between
+    // the interval midpoints k + 1/2 and constant outside [1/2, m - 1/2], so the integral is
+    // exact piece by piece.
+    let piece = |a: f64, b: f64| -> f64 {
+        // Breakpoints inside (a, b).
+        let mut x = a;
+        let mut sum = 0.0;
+        while x < b {
+            let next_mid = ((x - 0.5).floor() + 1.0) + 0.5;
+            let x1 = next_mid.min(b);
+            let ln_at = |xi: f64| -> f64 {
+                let p = (xi - 0.5).clamp(0.0, (m - 1) as f64);
+                let k = (p.floor() as usize).min(m.saturating_sub(2));
+                let w = p - k as f64;
+                if m == 1 {
+                    ln_d[0]
+                } else {
+                    (1.0 - w) * ln_d[k] + w * ln_d[k + 1]
+                }
+            };
+            let (l0, l1) = (ln_at(x), ln_at(x1));
+            let slope = (l1 - l0) / (x1 - x);
+            sum += if slope.abs() < 1e-12 {
+                0.5 * (l0.exp() + l1.exp()) * (x1 - x)
+            } else {
+                (l1.exp() - l0.exp()) / slope
+            };
+            x = x1;
+        }
+        sum
+    };
+    let step = m as f64 / (n - 1) as f64;
+    let mut y = Vec::with_capacity(n);
+    y.push(0.0);
+    let mut acc = 0.0;
+    for k in 1..n {
+        acc += piece((k - 1) as f64 * step, k as f64 * step);
+        y.push(acc);
+    }
+    let total = acc;
+    for v in y.iter_mut() {
+        *v /= total;
+    }
+    y[n - 1] = 1.0;
+    validate(&y)?;
+    Ok(y)
+}
+
 /// `n` equally spaced particles on `[0, 1]`.
 ///
 /// # Errors
@@ -211,6 +289,37 @@ mod tests {
             assert!((y[10] - 10.0 * g.fine).abs() < 1e-15);
         }
         assert!(GradedLayout::paper(100).is_err());
+    }
+
+    /// Refining the 442 layout to 883 points (twice the intervals) halves the fine and coarse
+    /// spacings to 0.1 % (the closing at y = 1 rescales) and takes the square root of the
+    /// growth ratio 1.05; refining to its own size returns it to round-off (the exact piecewise
+    /// integral of the interpolated spacing reproduces every interval where the ratio is
+    /// constant, and the two ratio corners move the points by a fraction of a spacing).
+    #[test]
+    fn refinement_keeps_the_grading() {
+        let y = paper_layout(442).unwrap();
+        let z = refined(&y, 883).unwrap();
+        assert_eq!(z.len(), 883);
+        let d = |v: &[f64], i: usize| v[i + 1] - v[i];
+        assert!((d(&z, 10) / (0.5 * d(&y, 10)) - 1.0).abs() < 1e-3);
+        assert!((d(&z, 870) / (0.5 * d(&y, 435)) - 1.0).abs() < 1e-3);
+        let ratio = d(&z, 400) / d(&z, 399);
+        assert!((ratio - 1.05f64.sqrt()).abs() < 1e-9, "{ratio}");
+        let max_ratio = (1..z.len() - 1)
+            .map(|i| d(&z, i) / d(&z, i - 1))
+            .fold(0.0, f64::max);
+        assert!(max_ratio < 1.0247, "{max_ratio}");
+        let same = refined(&y, 442).unwrap();
+        let worst = y
+            .iter()
+            .zip(&same)
+            .enumerate()
+            .map(|(i, (a, b))| (a - b).abs() / d(&y, i.min(440)))
+            .fold(0.0, f64::max);
+        assert!(worst < 0.1, "{worst}");
+        assert!(refined(&y, 2).is_err());
+        assert!(refined(&[0.0, 0.5, 0.4, 1.0], 10).is_err());
     }
 
     #[test]

@@ -69,8 +69,9 @@ impl Snapshot {
     /// has fallen to `s_ahead - fraction Delta s` ([`Self::stress_ahead`],
     /// [`Self::stress_jump`]), found by scanning from `y = 1` towards `y = 0` for the first
     /// particle below the level and interpolating linearly with its neighbour ahead.
-    /// `fraction = 0.01` is the leading edge, `0.5` the mid-jump crossing. `None` if no
-    /// particle is below the level (no front).
+    /// `0.5` is the mid-jump crossing; small fractions track the slab's slow response ahead of
+    /// the front rather than the front (use [`FrontArrivals`] for the leading edge). `None` if
+    /// no particle is below the level (no front).
     pub fn front_position(&self, fraction: f64) -> Option<f64> {
         let ahead = self.stress_ahead();
         let jump = self.stress_jump();

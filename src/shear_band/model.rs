@@ -87,6 +87,10 @@
 //! to 61.5 us (front speeds fitted over 60.6 to 61.2 us, see [`super::measure::wave_speed`];
 //! band widths at 60.8 us, at 40 % of the peak / of the rise):
 //!
+//! (The front speeds here are the crossings of 50 % and 1 % of the current jump, and the jumps
+//! the medians behind the front at 61 us with `Delta v` read as `v - y`: definitions this
+//! table was measured with, since replaced, see below.)
+//!
 //! | pair | t_ASB (us) | steps (after t_ASB) | wall | front speed mid / 1 % | Delta s | Delta v (Delta s / rho C) | band width peak / rise (um) |
 //! |---|---|---|---|---|---|---|---|
 //! | `Msph` | 60.394 | 1 140 248 (1 137 862) | 190-370 s | 2171 / 910 (fit to 61.3 us) | 1.468 | 16.24 (15.11) | 17.92 / 12.58 |
@@ -100,11 +104,16 @@
 //! elastic eigenvalues are imaginary, where BDF3-5 are not stable): keep `max_order = 2`. The
 //! post-collapse oscillations described below are those of `Msph`; with the adjoint pairs the
 //! solution behind the front stays smooth (second differences of `v` in the coarse part below
-//! 0.06). The mid-jump front moves at about 2425 after 60.7 us (2 % below `sqrt(mu/rho)`,
-//! the same for h = 1.0 Delta and rtol 1e-8); the 1 % leading edge tracks the precursor of
-//! the slab's response to the softening band, not the front (`v - y` and `s_ahead - s` already
-//! nonzero ahead of it; [`super::measure::wave_speed`]). Behind the front `(v - y) / (s_ahead
-//! - s)` is 11.3 to 11.6 against `1 / (rho C)` = 10.29.
+//! 0.06). The mid-jump crossing moves at about 2425 after 60.7 us (2 % below `sqrt(mu/rho)`,
+//! the same for h = 1.0 Delta and rtol 1e-8): a level set by the current jump lags as the
+//! jump grows ([`super::measure::wave_speed`]); the 1 % level tracked the slab's slow response
+//! ahead of the front. The measures now used: the leading edge as the arrival of the stress
+//! rate `-10 mu` at every particle ([`super::measure::FrontArrivals`]), 2508 (1.4 % above
+//! `sqrt(mu/rho)`, falling to 2490 and 2486 on the refined layouts of 1000 and 2000
+//! particles), and the jumps as gauges at `y = 0.3-0.5` record them
+//! ([`super::measure::gauge_jumps`]): `Delta s` 1.325, `Delta v` 13.16 against `Delta s /
+//! (rho C)` = 13.64. Reading `Delta v` as `v - y` had added the velocity the slab outside the
+//! band had before the front arrived (`v - y` = 0.8 at `y = 0.5` at 60.5 us).
 //!
 //! ## Jacobian
 //! The operators are linear and the local terms are closed-form, so the Jacobian is analytic

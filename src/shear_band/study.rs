@@ -19,7 +19,7 @@
 //! so both can be reported.
 
 use super::measure::Snapshot;
-use super::{Material, ShearBandError, Softening};
+use super::{Material, Softening};
 use thiserror::Error;
 
 /// The interval of the `eta_0` samples before [`ETA_FINE_FROM_US`], us.
@@ -117,31 +117,6 @@ pub fn eta0(run: &[Snapshot], reference: &[Snapshot], t_max_us: f64) -> Result<E
         return Err(StudyError::NoSamples { t_max_us });
     }
     Ok(best)
-}
-
-/// The layout `layout` with every interval divided into `k` equal parts (`k (N - 1) + 1`
-/// points): a nested refinement that keeps the grading. The study's denser MSPH layouts extend
-/// Eq. 3.25 this way: the 442-particle layout with `k = 2` (883 particles) and `k = 4` (1765).
-///
-/// # Errors
-/// [`ShearBandError::BadParameter`] for `k = 0`; a layout [`super::layout::validate`] refuses.
-pub fn subdivided(layout: &[f64], k: usize) -> Result<Vec<f64>, ShearBandError> {
-    if k == 0 {
-        return Err(ShearBandError::BadParameter {
-            name: "subdivisions",
-            value: 0.0,
-            why: "at least 1",
-        });
-    }
-    super::layout::validate(layout)?;
-    let mut y = Vec::with_capacity(k * (layout.len() - 1) + 1);
-    for w in layout.windows(2) {
-        for j in 0..k {
-            y.push(w[0] + (w[1] - w[0]) * j as f64 / k as f64);
-        }
-    }
-    y.push(1.0);
-    Ok(y)
 }
 
 /// A material parameter of Eq. 3.22 printed to few digits, for the sensitivity of `t_ASB` to
@@ -372,17 +347,6 @@ mod tests {
         assert!((f.t_asb_us(0.3) - 10f64.powf(3.4 * (-1.27 * 0.3f64).exp())).abs() < 1e-6);
         assert!(fit_alpha(&pts[..1]).is_none());
         assert!(fit_alpha(&[(0.2, 10.0), (0.2, 20.0)]).is_none());
-    }
-
-    #[test]
-    fn subdivision_nests() {
-        let y = super::super::layout::paper_layout(442).unwrap();
-        let z = subdivided(&y, 4).unwrap();
-        assert_eq!(z.len(), 1765);
-        for (i, &yi) in y.iter().enumerate() {
-            assert_eq!(z[4 * i], yi);
-        }
-        assert!(subdivided(&y, 0).is_err());
     }
 
     #[test]
