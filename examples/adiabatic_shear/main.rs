@@ -27,7 +27,9 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use msph::neighbours::PairSmoothing;
 use msph::shear_band::measure::FRONT_GAUGES_Y;
 use msph::shear_band::model::{BoundaryVolume, Discretisation, ElasticPair};
-use msph::shear_band::run::{run_controlled, RunConfig, RunControl, RunSummary, JUMP_GAUGES_Y};
+use msph::shear_band::run::{
+    run_controlled, RunConfig, RunControl, RunSummary, CORE_Y, JUMP_GAUGES_Y,
+};
 use msph::shear_band::{Material, Softening};
 use serde::Deserialize;
 use std::path::PathBuf;
@@ -310,6 +312,7 @@ fn json(config: &RunConfig, s: &RunSummary) -> serde_json::Value {
         "band_width_um": s.band_width_peak_um,
         "band_width_rise_um": s.band_width_rise_um,
         "peak_plastic_strain": s.peak_plastic_strain,
+        "odd_even_v": finite(s.odd_even_v),
         "peak_temperature_c": s.peak_temperature_c,
         "wall_s": s.wall_s,
         "steps": w.steps,
@@ -429,6 +432,11 @@ fn table(config: &RunConfig, s: &RunSummary, out: &std::path::Path) {
         (
             "peak plastic strain".into(),
             format!("{:.3}", s.peak_plastic_strain),
+            "-".into(),
+        ),
+        (
+            format!("odd-even amplitude of v, y <= {CORE_Y}"),
+            format!("{:.3}", s.odd_even_v),
             "-".into(),
         ),
         (

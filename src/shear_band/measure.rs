@@ -87,6 +87,19 @@ impl Snapshot {
         })
     }
 
+    /// The amplitude of the odd-even (checkerboard) component of `v` over the interior
+    /// particles with `y <= y_max`: the largest `|v_(i-1) - 2 v_i + v_(i+1)| / 4` there. A pure
+    /// mode `v_i = c + (-1)^i A` gives `A`; a smooth profile gives `|v''| Delta^2 / 4`. On a
+    /// uniform spacing the mode is invisible to every antisymmetric first-derivative stencil
+    /// (`s_y`, `v_y`), so nothing in the elastic operator damps it (see the README).
+    pub fn odd_even_amplitude(&self, y_max: f64) -> f64 {
+        let n = self.v.len();
+        (1..n.saturating_sub(1))
+            .take_while(|&i| self.y[i] <= y_max)
+            .map(|i| (self.v[i - 1] - 2.0 * self.v[i] + self.v[i + 1]).abs() / 4.0)
+            .fold(0.0, f64::max)
+    }
+
     /// `f` (a field given by particle index) interpolated linearly at `y`, clamped to the
     /// particles' range.
     pub fn interpolate(&self, y: f64, f: impl Fn(usize) -> f64) -> f64 {
@@ -506,6 +519,22 @@ mod tests {
         // Uniform state before: the arriving characteristic (reflected or not) carries the
         // same w- only if v(1) = 0 here, as v is: prediction 0.
         assert!(j.delta_w_minus_predicted.abs() < 1e-13);
+    }
+
+    /// `v = y + (-1)^i 0.5` on a uniform spacing: amplitude 0.5 exactly (the linear part has no
+    /// second difference); `v = y` alone: 0 to round-off.
+    #[test]
+    fn odd_even_amplitude_of_a_pure_mode() {
+        let y: Vec<f64> = (0..=20).map(|i| i as f64 / 20.0).collect();
+        let mut sn = snap(y.clone(), vec![1.0; 21], vec![0.0; 21]);
+        assert!(sn.odd_even_amplitude(1.0) < 1e-15);
+        sn.v = y
+            .iter()
+            .enumerate()
+            .map(|(i, &y)| y + if i % 2 == 0 { 0.5 } else { -0.5 })
+            .collect();
+        assert!((sn.odd_even_amplitude(1.0) - 0.5).abs() < 1e-14);
+        assert_eq!(sn.odd_even_amplitude(0.0), 0.0);
     }
 
     #[test]

@@ -146,6 +146,9 @@ pub fn paper_snapshot_times_us() -> Vec<f64> {
 
 /// The window of snapshots over which the unloading front is tracked (Fig. 2(c)), us.
 pub const WAVE_WINDOW_US: (f64, f64) = (60.6, 61.3);
+/// The core where [`RunSummary::odd_even_v`] is measured: the uniformly spaced fine part of the
+/// 442-particle layout (150 spacings of 2e-5).
+pub const CORE_Y: f64 = 0.003;
 /// The snapshot time at which the band width is measured (Fig. 3(a)), us.
 pub const BAND_WIDTH_AT_US: f64 = 60.8;
 /// The gauges at which the jumps across the front are measured ([`gauge_jumps`]): far enough
@@ -331,6 +334,9 @@ pub struct RunSummary {
     pub band_width_rise_um: Option<f64>,
     /// The largest plastic strain at the final time.
     pub peak_plastic_strain: f64,
+    /// The odd-even amplitude of `v` in the core `y <= CORE_Y` at the final time
+    /// ([`Snapshot::odd_even_amplitude`]).
+    pub odd_even_v: f64,
     /// The largest temperature rise at the final time, degrees C.
     pub peak_temperature_c: f64,
     /// The time reached, us (the final time unless the run failed).
@@ -670,13 +676,14 @@ pub fn run_controlled(
             .and_then(f)
             .map(|y| 2.0 * y * units::UM_PER_Y)
     };
-    let (peak_plastic_strain, peak_temperature_c, t_reached_us) = match &last {
+    let (peak_plastic_strain, peak_temperature_c, t_reached_us, odd_even_v) = match &last {
         Some(s) => (
             s.gamma_p.iter().copied().fold(f64::NEG_INFINITY, f64::max),
             s.theta.iter().copied().fold(f64::NEG_INFINITY, f64::max) * units::C_PER_THETA,
             s.t_us(),
+            s.odd_even_amplitude(CORE_Y),
         ),
-        None => (f64::NAN, f64::NAN, 0.0),
+        None => (f64::NAN, f64::NAN, 0.0, f64::NAN),
     };
     Ok(RunSummary {
         particles: config.layout.len(),
@@ -694,6 +701,7 @@ pub fn run_controlled(
         band_width_peak_um: width(&|s| s.half_width_of_peak(0.4)),
         band_width_rise_um: width(&|s| s.half_width_of_rise(0.4)),
         peak_plastic_strain,
+        odd_even_v,
         peak_temperature_c,
         t_reached_us,
         failure,
