@@ -20,7 +20,7 @@
 //! - MSPH 442: the kernels exponential and quartic; `h = 1.0` and `2.0 Delta`; `rtol = atol =
 //!   1e-4 ... 1e-9`.
 //!
-//! Every run goes to `T = 61 us` with the largest BDF order of its method (MSPH 2, FE 5;
+//! Every run goes to `T = 61 us` with the largest BDF order of its method (MSPH 2, FE 3;
 //! `--max-order` overrides both: MSPH at order 5 is not robust, the 354-particle run at order 5
 //! crawls from the start and crosses an onset threshold spuriously at 10 us) and is
 //! sampled at the times of [`msph::shear_band::study::eta_times_us`]; `eta0` is over
@@ -70,7 +70,7 @@ struct Cli {
     #[arg(long)]
     no_sensitivities: bool,
     /// Largest BDF order of every run [default: each method's, MSPH 2 (`RunConfig::paper`),
-    /// FE 5 (`RunConfig::fe`)].
+    /// FE 3 (`RunConfig::fe`)].
     #[arg(long)]
     max_order: Option<usize>,
     /// Output directory (the PNG plot, and `rows.jsonl`, the grid rows as JSON lines).
@@ -299,8 +299,14 @@ fn print_grid(rows: &[Row]) {
 }
 
 /// The FE p = 5 run at `rtol` for t_ASB only: no snapshots, stopped 0.1 us after t_ASB.
-fn t_asb_config(rtol: f64, max_order: Option<usize>, t_end_us: f64) -> RunConfig {
-    let mut c = RunConfig::fe(5.0).unwrap_or_else(|e| fail(e));
+/// A run for `t_ASB` alone: FE `p = 5`, or with `msph` the paper's 442 particles.
+fn t_asb_config(rtol: f64, max_order: Option<usize>, t_end_us: f64, msph: bool) -> RunConfig {
+    let mut c = if msph {
+        RunConfig::paper(442)
+    } else {
+        RunConfig::fe(5.0)
+    }
+    .unwrap_or_else(|e| fail(e));
     c.rtol = rtol;
     c.atol = rtol;
     c.max_order = max_order.unwrap_or(c.max_order);
@@ -314,7 +320,7 @@ fn t_asb_config(rtol: f64, max_order: Option<usize>, t_end_us: f64) -> RunConfig
 }
 
 fn sensitivities(cli: &Cli) {
-    let base_cfg = t_asb_config(1e-7, cli.max_order, 100.0);
+    let base_cfg = t_asb_config(1e-7, cli.max_order, 100.0, false);
     let base = run_quiet(&base_cfg).t_asb_us;
     if !cli.json {
         println!("\n## Sensitivity of t_ASB to the printed digits (FE p = 5, rtol 1e-7)\n");
@@ -355,58 +361,76 @@ fn sensitivities(cli: &Cli) {
     }
 }
 
+/// The sweep's thermal softening coefficients: the paper's a = 0.1 ... 0.25 (Sec. 3.6), its
+/// 0.4973, and values between and beyond.
+const SWEEP_A: [f64; 11] = [
+    0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.4973, 0.55, 0.6,
+];
+/// How far the sweep looks for a band, us (Eq. 3.28 puts a = 0.1 at about 990 us).
+const SWEEP_T_END_US: f64 = 3200.0;
+
 fn sweep_a(cli: &Cli) {
-    let a_values = [0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.4973, 0.55, 0.6];
-    let mut points = Vec::new();
     if !cli.json {
-        println!("\n## Sweep of the thermal softening a (FE p = 5, rtol 1e-7)\n");
-        println!("| a | t_ASB (us) | searched to (us) | Eq. 3.28 (us) | wall (s) |");
-        println!("|---|---|---|---|---|");
+        println!(
+            "\n## Sweep of the thermal softening a (rtol 1e-7; FE p = 5 and MSPH 442 particles; searched to {SWEEP_T_END_US} us)\n"
+        );
+        println!(
+            "| a | FE t_ASB (us) | MSPH t_ASB (us) | Eq. 3.28 (us) | FE wall (s) | MSPH wall (s) |"
+        );
+        println!("|---|---|---|---|---|---|");
     }
     let paper = |a: f64| 10f64.powf(3.4 * (-1.27 * a).exp());
-    for a in a_values {
-        // Double the final time until a band is found (at most 1600 us).
-        let mut t_end = 100.0;
-        let (t_asb, wall) = loop {
-            let mut c = t_asb_config(1e-7, cli.max_order, t_end);
+    let mut points = [Vec::new(), Vec::new()];
+    for a in SWEEP_A {
+        let mut t = [None, None];
+        let mut wall = [0.0, 0.0];
+        for (k, msph) in [false, true].into_iter().enumerate() {
+            let mut c = t_asb_config(1e-7, cli.max_order, SWEEP_T_END_US, msph);
             c.material = Parameter::A.perturbed(&c.material, a - c.material.softening.a());
             let s = run_quiet(&c);
-            if s.t_asb_us.is_some() || t_end >= 1600.0 || s.failure.is_some() {
-                break (s.t_asb_us, s.wall_s);
+            t[k] = s.t_asb_us;
+            wall[k] = s.wall_s;
+            if let Some(ta) = s.t_asb_us {
+                points[k].push((a, ta));
             }
-            t_end *= 2.0;
-        };
-        if let Some(t) = t_asb {
-            points.push((a, t));
+            if cli.json {
+                println!(
+                    "{}",
+                    serde_json::json!({"kind": "sweep_a", "method": c.method.name(),
+                        "p": (!msph).then_some(5.0), "particles": msph.then_some(442),
+                        "a": a, "t_asb_us": s.t_asb_us, "searched_to_us": SWEEP_T_END_US,
+                        "wall_s": s.wall_s, "steps": s.work.steps, "failure": s.failure})
+                );
+            }
         }
-        if cli.json {
+        if !cli.json {
             println!(
-                "{}",
-                serde_json::json!({"kind": "sweep_a", "method": "fe", "p": 5.0, "a": a,
-                    "t_asb_us": t_asb, "searched_to_us": t_end, "wall_s": wall})
-            );
-        } else {
-            println!(
-                "| {a} | {} | {t_end} | {:.2} | {wall:.2} |",
-                opt(t_asb, 3),
-                paper(a)
+                "| {a} | {} | {} | {:.1} | {:.2} | {:.2} |",
+                opt(t[0], 3),
+                opt(t[1], 3),
+                paper(a),
+                wall[0],
+                wall[1]
             );
         }
     }
-    match fit_alpha(&points) {
-        Some(f) if cli.json => println!(
-            "{}",
-            serde_json::json!({"kind": "fit", "c1": f.c1, "c2": f.c2, "rms_log10": f.rms,
-                "paper_c1": 3.4, "paper_c2": -1.27, "points": points.len()})
-        ),
-        Some(f) => println!(
-            "\nfit of Eq. 3.28 over {} points: alpha = {:.4} exp({:.4} a) (paper: 3.4 exp(-1.27 a)); rms residual in log10 t = {:.2e}",
-            points.len(),
-            f.c1,
-            f.c2,
-            f.rms
-        ),
-        None => println!("\nfit of Eq. 3.28: too few points with a band"),
+    for (k, name) in ["fe", "msph"].into_iter().enumerate() {
+        match fit_alpha(&points[k]) {
+            Some(f) if cli.json => println!(
+                "{}",
+                serde_json::json!({"kind": "fit", "method": name, "c1": f.c1, "c2": f.c2,
+                    "rms_log10": f.rms, "paper_c1": 3.4, "paper_c2": -1.27,
+                    "points": points[k].len()})
+            ),
+            Some(f) => println!(
+                "\n{name}: fit of Eq. 3.28 over {} points: alpha = {:.4} exp({:.4} a) (paper: 3.4 exp(-1.27 a)); rms residual in log10 t = {:.2e}",
+                points[k].len(),
+                f.c1,
+                f.c2,
+                f.rms
+            ),
+            None => println!("\n{name}: fit of Eq. 3.28: too few points with a band"),
+        }
     }
 }
 
@@ -608,7 +632,7 @@ fn main() {
         println!(
             "# Shear band study: eta_0 against FE p = 5 at rtol = atol = 1e-9 (first row), max BDF order {}\n",
             cli.max_order
-                .map_or("MSPH 2, FE 5".to_string(), |k| k.to_string())
+                .map_or("MSPH 2, FE 3".to_string(), |k| k.to_string())
         );
         print_grid(&rows);
     }

@@ -1,15 +1,23 @@
-//! Resolution of the band after the collapse: the velocity layer at the band centre is a few
-//! 1e-5 thick by 61 us (the finite element solution on the p = 5 mesh of Eq. 3.23 goes from 0
-//! to 12 over y < 6e-5 at 60.6 us). The core spacing of the 442-particle layout, 2e-5, does not
-//! resolve it, and an odd-even velocity mode grows there (the mode is invisible to the
-//! antisymmetric first-derivative stencils of a uniform spacing); on the 442 layout refined to
-//! 2000 particles (core spacing 4.4e-6) the layer is smooth and the peak plastic strain agrees
-//! with the finite element one.
+//! Resolution of the band after the collapse. By 61 us the velocity jumps from 0 to ~15
+//! across a layer a few 1e-5 thick at the band centre (the finite element solution on the
+//! p = 5 mesh of Eq. 3.23 has v = 12 at y = 6e-5 at 60.6 us). The core spacing of the
+//! 442-particle layout, 2e-5, does not resolve it: an odd-even velocity mode grows there (the
+//! mode is invisible to the antisymmetric first-derivative stencils of a uniform spacing; v
+//! alternates between ~9 and ~21 at 61.5 us, odd-even amplitude 8.4) and the plastic strain at
+//! the centre reaches 350 at 61.5 us. On the 442 layout refined to 2000 and 4000 particles
+//! (core spacings 4.4e-6 and 2.2e-6) the layer is smooth and the plastic strain at the centre
+//! settles at 266 and 256 (2000 particles at rtol 1e-8 and 1e-9: 264.6, 264.3). The finite
+//! element value on the p = 5 mesh is not as well settled: 220 to 262 over rtol 1e-7 to 1e-10
+//! and BDF orders 2 to 5 (its centre elements are 3e-12 long).
 
 use msph::shear_band::layout::refined;
 use msph::shear_band::run::{run, RunConfig};
 
-fn final_state(config: RunConfig) -> (f64, f64) {
+/// `(odd-even amplitude of v in the core, peak plastic strain)` at 61.5 us on the 442 layout
+/// refined to `n` particles.
+fn refined_run(n: usize) -> (f64, f64) {
+    let mut config = RunConfig::paper(442).unwrap();
+    config.layout = refined(&config.layout, n).unwrap();
     let s = run(&config, &mut |_| {}).unwrap();
     assert!(s.failure.is_none(), "{:?}", s.failure);
     assert!((s.t_reached_us - 61.5).abs() < 1e-6);
@@ -17,20 +25,21 @@ fn final_state(config: RunConfig) -> (f64, f64) {
 }
 
 #[test]
-fn refined_layout_resolves_the_band_core() {
-    let mut fine = RunConfig::paper(442).unwrap();
-    fine.layout = refined(&fine.layout, 2000).unwrap();
-    let (odd_even_2000, peak_2000) = final_state(fine);
-    let (_, peak_fe) = final_state(RunConfig::fe(5.0).unwrap());
-    eprintln!("2000 particles: odd-even amplitude of v {odd_even_2000}, peak plastic strain {peak_2000}; FE p = 5: {peak_fe}");
-    // Smooth core: the largest second difference / 4 of v in y <= 0.003 is the layer's own
-    // curvature, measured 0.13 (the 442 run: 8.4, v alternating between ~9 and ~21).
+fn refined_layouts_resolve_the_band_core() {
+    let (odd_even_2000, peak_2000) = refined_run(2000);
+    let (odd_even_4000, peak_4000) = refined_run(4000);
+    eprintln!(
+        "odd-even amplitude of v: {odd_even_2000} (2000), {odd_even_4000} (4000); peak plastic strain {peak_2000}, {peak_4000}"
+    );
+    // Smooth cores: the largest second difference / 4 of v in y <= 0.003 is the layer's own
+    // curvature, measured 0.13 and 0.05 (falling with the spacing squared, roughly), against
+    // 8.4 for the 442 layout.
     assert!(odd_even_2000 < 1.0, "{odd_even_2000}");
-    // Peak plastic strain at 61.5 us, at y = 0: FE p = 5 261, MSPH 2000 266 (1.8 %; the 442
-    // run: 350). The centre strains at ~8e5 (nondimensional) after the collapse, so the
-    // 0.014 us between the two onsets is ~2 % of it; 5 % bounds that.
+    assert!(odd_even_4000 < odd_even_2000, "{odd_even_4000}");
+    // The centre's plastic strain converges: 3.7 % apart (the tolerance moves it by 0.4 %);
+    // 6 % bounds that, where the under-resolved 442 run is 32 % above.
     assert!(
-        (peak_2000 / peak_fe - 1.0).abs() < 0.05,
-        "2000 particles {peak_2000}, FE {peak_fe}"
+        (peak_2000 / peak_4000 - 1.0).abs() < 0.06,
+        "{peak_2000} vs {peak_4000}"
     );
 }

@@ -1,7 +1,7 @@
 //! The finite element reference of Sec. 3.2 (Eq. 3.23 meshes) through the runner, the error
 //! measure of Eq. 3.24 over time, and MSPH 442 particles against FE `p = 5`.
 //!
-//! Measured on this model (`t_ASB` at the default threshold `beta = 10`, FE largest BDF order 5,
+//! Measured on this model (`t_ASB` at the default threshold `beta = 10`, FE largest BDF order 3,
 //! `rtol = atol = 1e-7`): FE `t_ASB` = 60.419 (p = 3), 60.421 (p = 4), 60.424 (p = 5) us, the
 //! paper's 60.55 us for all three; MSPH 442 particles (largest BDF order 2) 60.394 us, 0.030 us before FE p = 5.
 

@@ -198,8 +198,15 @@ impl RunConfig {
 
     /// The paper's finite element reference (Sec. 3.2): Galerkin linear elements on the
     /// [`FE_NODES`]-node mesh `y_n = ((n - 1) / 200)^p` of Eq. 3.23, otherwise as
-    /// [`Self::paper`] (tolerances, outputs, thresholds) except the largest BDF order, 5 (the
-    /// integrator's default; the FE system is integrated to 61.5 us in about a second).
+    /// [`Self::paper`] (tolerances, outputs, thresholds) except the largest BDF order, 3.
+    ///
+    /// Order 3, not 5: the FE system has nearly imaginary eigenvalues up to ~1e15 (elements of
+    /// 3e-12 at the band centre), and over the long runs of weaker softening BDF4-5 let a
+    /// spurious oscillation grow at the centre nodes that looks like a collapse: with a = 0.15
+    /// order 5 crossed the onset thresholds beta = 3, 10 and 30 within 0.0003 us at 695.89 us
+    /// (order 3: a gradual onset at 711.47 us, MSPH 711.35), with a = 0.25 at 290.28 us
+    /// (order 3: 295.21 us) and then stalled at steps of 3e-15. At the paper's a = 0.4973 the
+    /// two orders agree (60.4235 / 60.4239 us at rtol 1e-7) at the same cost.
     ///
     /// # Errors
     /// `p < 1` or not finite.
@@ -207,7 +214,7 @@ impl RunConfig {
         Ok(Self {
             layout: fe_mesh(FE_NODES, p)?,
             method: Method::FiniteElement,
-            max_order: BdfOptions::default().max_order,
+            max_order: 3,
             ..Self::paper(442)?
         })
     }
