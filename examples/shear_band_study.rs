@@ -13,12 +13,16 @@
 //!
 //! ## The grid (one factor at a time around the paper's 442-particle run)
 //! - FE, Eq. 3.23 meshes `p = 3, 4, 5` at `rtol = atol = 1e-7`, and `p = 5` at `1e-4 ... 1e-9`;
-//!   the reference is FE `p = 5` at `rtol = atol = 1e-9`;
+//!   the reference is FE `p = 5` at `rtol = atol = 1e-9`; `p = 3, 4` at `1e-9`; FE with its
+//!   nodes at the 442-particle layout and its refinements to 1000 and 2000 (where FE and MSPH
+//!   converge together);
 //! - MSPH, gaussian kernel, `h = 1.5 Delta`, `rtol = atol = 1e-7`: the layouts of Eq. 3.25
 //!   (198, 267, 354, 442 particles) and the 442 layout refined to 1000 and 2000 particles with
 //!   its grading kept smooth ([`msph::shear_band::layout::refined`]);
 //! - MSPH 442: the kernels exponential and quartic; `h = 1.0` and `2.0 Delta`; `rtol = atol =
-//!   1e-4 ... 1e-9`.
+//!   1e-4 ... 1e-9`; the three kernels with the exactly skew-adjoint elastic pair
+//!   (`ElasticPair::Adjoint`), since the default pair is not stable with the exponential
+//!   kernel (`tests/shear_band_spectrum.rs`).
 //!
 //! Every run goes to `T = 61 us` with the largest BDF order of its method (MSPH 2, FE 3;
 //! `--max-order` overrides both: MSPH at order 5 is not robust, the 354-particle run at order 5
@@ -36,6 +40,7 @@
 use clap::{Parser, ValueEnum};
 use msph::shear_band::layout::{paper_layout, refined};
 use msph::shear_band::measure::Snapshot;
+use msph::shear_band::model::ElasticPair;
 use msph::shear_band::run::{run, RunConfig, RunSummary};
 use msph::shear_band::study::{
     eta0, eta_times_us, fit_alpha, Parameter, ETA_FINE_FROM_US, ETA_T_END_US,
@@ -91,6 +96,8 @@ struct Row {
     p: Option<f64>,
     kernel: Option<String>,
     h_factor: Option<f64>,
+    /// The MSPH elastic pair (`ElasticPair` in lower case; `None` for FE).
+    elastic_pair: Option<String>,
     rtol: f64,
     t_asb_us: Option<f64>,
     eta0: Option<f64>,
@@ -115,11 +122,17 @@ enum Spec {
         p: f64,
         rtol: f64,
     },
+    /// The finite elements with their nodes at an MSPH layout.
+    FeOn {
+        layout: Layout,
+        rtol: f64,
+    },
     Msph {
         layout: Layout,
         kernel: &'static str,
         h: f64,
         rtol: f64,
+        pair: ElasticPair,
     },
 }
 
@@ -155,15 +168,22 @@ fn config(spec: &Spec, max_order: Option<usize>) -> RunConfig {
             rtol,
             max_order,
         ),
+        Spec::FeOn { layout, rtol } => {
+            let mut c = RunConfig::fe(5.0).unwrap_or_else(|e| fail(e));
+            c.layout = layout.points();
+            sampled(c, rtol, max_order)
+        }
         Spec::Msph {
             layout,
             kernel,
             h,
             rtol,
+            pair,
         } => {
             let mut c = RunConfig::paper(442).unwrap_or_else(|e| fail(e));
             c.layout = layout.points();
             let d = c.discretisation_mut().expect("RunConfig::paper is MSPH");
+            d.elastic_pair = pair;
             d.kernel = kernel.into();
             d.h_factor = h;
             sampled(c, rtol, max_order)
@@ -181,13 +201,17 @@ fn row(spec: &Spec, c: &RunConfig, s: &RunSummary, reference: &[Snapshot]) -> Ro
         eta0(&s.snapshots, reference, t_max).ok()
     };
     let e = upto(ETA_T_END_US);
-    let (p, particles, kernel, h_factor) = match spec {
-        Spec::Fe { p, .. } => (Some(*p), None, None, None),
-        Spec::Msph { kernel, h, .. } => (
+    let (p, particles, kernel, h_factor, elastic_pair) = match spec {
+        Spec::Fe { p, .. } => (Some(*p), None, None, None, None),
+        Spec::FeOn { .. } => (None, Some(c.layout.len()), None, None, None),
+        Spec::Msph {
+            kernel, h, pair, ..
+        } => (
             None,
             Some(c.layout.len()),
             Some(kernel.to_string()),
             Some(*h),
+            Some(pair_name(*pair).to_string()),
         ),
     };
     Row {
@@ -197,6 +221,7 @@ fn row(spec: &Spec, c: &RunConfig, s: &RunSummary, reference: &[Snapshot]) -> Ro
         p,
         kernel,
         h_factor,
+        elastic_pair,
         rtol: c.rtol,
         t_asb_us: s.t_asb_us,
         eta0: e.map(|e| e.eta0),
@@ -227,6 +252,16 @@ fn grid(cli: &Cli) -> Vec<Spec> {
             for p in [3.0, 4.0] {
                 g.push(Spec::Fe { p, rtol: 1e-9 });
             }
+            // Nodes at the 442 layout and its refinements: where FE and MSPH converge to
+            // together, and how far the p = 5 mesh is from it.
+            for n in [442, 1000, 2000] {
+                let layout = if n == 442 {
+                    Layout::Paper(442)
+                } else {
+                    Layout::Refined442(n)
+                };
+                g.push(Spec::FeOn { layout, rtol: 1e-7 });
+            }
         }
     }
     if cli.only != Some(Only::Fe) {
@@ -235,6 +270,7 @@ fn grid(cli: &Cli) -> Vec<Spec> {
             kernel,
             h,
             rtol,
+            pair: ElasticPair::AdjointConsistent,
         };
         if cli.quick {
             g.push(msph(Layout::Paper(198), "gaussian", 1.5, 1e-7));
@@ -252,12 +288,31 @@ fn grid(cli: &Cli) -> Vec<Spec> {
                 g.push(msph(Layout::Paper(442), "gaussian", 1.5, rtol));
             }
             // The costliest last.
+            // The exactly skew-adjoint pair, stable with every kernel (the default pair is not
+            // with the exponential kernel: tests/shear_band_spectrum.rs).
+            for kernel in ["gaussian", "exponential", "quartic"] {
+                g.push(Spec::Msph {
+                    layout: Layout::Paper(442),
+                    kernel,
+                    h: 1.5,
+                    rtol: 1e-7,
+                    pair: ElasticPair::Adjoint,
+                });
+            }
             for n in [1000, 2000] {
                 g.push(msph(Layout::Refined442(n), "gaussian", 1.5, 1e-7));
             }
         }
     }
     g
+}
+
+fn pair_name(p: ElasticPair) -> &'static str {
+    match p {
+        ElasticPair::Msph => "msph",
+        ElasticPair::Adjoint => "adjoint",
+        ElasticPair::AdjointConsistent => "adjoint-consistent",
+    }
 }
 
 fn opt(x: Option<f64>, p: usize) -> String {
@@ -269,20 +324,22 @@ fn sci(x: Option<f64>) -> String {
 }
 
 fn print_grid(rows: &[Row]) {
-    println!("| method | particles / p | kernel | h/Delta | rtol | t_ASB (us) | eta_0 (0-61 us) | at t (us), y | eta_0 (0-60 us) | wave speed | wall (s) | steps | rhs calls | failure |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("| method | particles / p | kernel | h/Delta | elastic pair | rtol | t_ASB (us) | eta_0 (0-61 us) | at t (us), y | eta_0 (0-60 us) | wave speed | wall (s) | steps | rhs calls | failure |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for r in rows {
         let size = match (r.particles, r.p) {
+            (Some(n), _) if r.method == "fe" => format!("{n} nodes"),
             (Some(n), _) => n.to_string(),
             (_, Some(p)) => format!("p = {p}"),
             _ => "-".into(),
         };
         println!(
-            "| {} | {} | {} | {} | {:.0e} | {} | {} | {}, {} | {} | {} | {:.2} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {:.0e} | {} | {} | {}, {} | {} | {} | {:.2} | {} | {} | {} |",
             r.method,
             size,
             r.kernel.as_deref().unwrap_or("-"),
             opt(r.h_factor, 1),
+            r.elastic_pair.as_deref().unwrap_or("-"),
             r.rtol,
             opt(r.t_asb_us, 4),
             sci(r.eta0),
@@ -504,25 +561,32 @@ fn plot(
         .configure_mesh()
         .x_desc("wall time (s)")
         .y_desc("eta_0")
+        .x_labels(6)
+        .y_labels(6)
         .x_label_formatter(&|v| tick(*v))
         .y_label_formatter(&|v| tick(*v))
         .label_style(("sans-serif", 13))
         .draw()?;
     type Group<'a> = (&'a str, RGBColor, &'a dyn Fn(&Row) -> bool);
-    let groups: [Group; 5] = [
+    let adjoint = |r: &Row| r.elastic_pair.as_deref() == Some("adjoint");
+    let groups: [Group; 6] = [
         ("FE", BLUE, &|r| r.method == "fe"),
         ("MSPH gaussian h=1.5", RED, &|r| {
-            r.method == "msph" && r.kernel.as_deref() == Some("gaussian") && r.h_factor == Some(1.5)
+            r.method == "msph"
+                && !adjoint(r)
+                && r.kernel.as_deref() == Some("gaussian")
+                && r.h_factor == Some(1.5)
         }),
         ("MSPH exponential", GREEN, &|r| {
-            r.kernel.as_deref() == Some("exponential")
+            !adjoint(r) && r.kernel.as_deref() == Some("exponential")
         }),
         ("MSPH quartic", MAGENTA, &|r| {
-            r.kernel.as_deref() == Some("quartic")
+            !adjoint(r) && r.kernel.as_deref() == Some("quartic")
         }),
         ("MSPH h=1.0, 2.0", BLACK, &|r| {
             r.method == "msph" && r.h_factor != Some(1.5)
         }),
+        ("MSPH adjoint pair (3 kernels)", CYAN, &adjoint),
     ];
     for (label, color, pick) in groups {
         let sel: Vec<(f64, f64)> = pts

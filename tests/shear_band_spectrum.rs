@@ -6,42 +6,27 @@
 
 use msph::neighbours::PairSmoothing;
 use msph::shear_band::layout::paper_layout;
-use msph::shear_band::model::{Discretisation, ElasticPair, ShearOperators};
+use msph::shear_band::model::{Discretisation, ElasticPair, ElasticSpectrum, ShearOperators};
 use msph::shear_band::Material;
-use nalgebra::DMatrix;
 
-/// The largest real part and the spectral radius of the elastic operator for a pair rule.
-fn elastic_spectrum(pair: PairSmoothing) -> (f64, f64) {
+fn spectrum(disc: &Discretisation) -> ElasticSpectrum {
     let y = paper_layout(442).unwrap();
-    let n = y.len();
-    // The MSPH pair of first derivatives, whose stability depends on the pair rule; with the
-    // adjoint pairs (the default) the elastic part is skew-adjoint in the energy inner product
-    // and the pair rule does not matter for stability (tests/shear_band_elastic_pair.rs).
-    let disc = Discretisation {
+    ShearOperators::new(&y, disc)
+        .unwrap()
+        .elastic_spectrum(&Material::paper())
+}
+
+/// The largest real part and the spectral radius of the elastic operator for a pair rule, with
+/// the MSPH pair of first derivatives, whose stability depends on the pair rule (with the
+/// adjoint pairs the elastic part is (nearly) skew-adjoint in the energy inner product;
+/// tests/shear_band_elastic_pair.rs).
+fn elastic_spectrum(pair: PairSmoothing) -> (f64, f64) {
+    let e = spectrum(&Discretisation {
         pair,
         elastic_pair: ElasticPair::Msph,
         ..Discretisation::default()
-    };
-    let ops = ShearOperators::new(&y, &disc).unwrap();
-    let m = Material::paper();
-    // Unknowns (v_0..v_{n-1}, s_0..s_{n-1}); the affine offset of v_y does not enter.
-    let mut a = DMatrix::<f64>::zeros(2 * n, 2 * n);
-    for i in 1..n - 1 {
-        let (c, w) = ops.ds.matrix.row(i);
-        for (&j, &w) in c.iter().zip(w) {
-            a[(i, n + j)] = w / m.rho;
-        }
-    }
-    for i in 0..n {
-        let (c, w) = ops.dv.matrix.row(i);
-        for (&j, &w) in c.iter().zip(w) {
-            a[(n + i, j)] = m.mu * w;
-        }
-    }
-    let ev = a.complex_eigenvalues();
-    let max_re = ev.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
-    let radius = ev.iter().map(|z| z.norm()).fold(0.0, f64::max);
-    (max_re, radius)
+    });
+    (e.max_re, e.radius)
 }
 
 /// The rule the model uses by default, [`PairSmoothing::Mean`]: no eigenvalue with
@@ -73,5 +58,40 @@ fn elastic_spectrum_of_gather_and_scatter_is_unstable() {
             max_re / radius
         );
         assert!(max_re > 1e-6 * radius, "{rule:?} is stable after all");
+    }
+}
+
+/// The kernel matters too. With the default pair ([`ElasticPair::AdjointConsistent`], Mean
+/// rule) at h = 1.5 Delta the Gaussian (Eq. 2.15) and quartic kernels are stable (measured
+/// max Re 3.6e-8 and 4.2e-8, round-off), but the truncated exponential (Eq. 3.26), whose
+/// derivative jumps at its support edge, has an eigenvalue with Re = 188 (a growth of about 280
+/// over a run; 2.2e4 at h = 2.0 Delta). The exactly skew-adjoint pair
+/// [`ElasticPair::Adjoint`] is stable with every kernel: use it with the exponential kernel.
+#[test]
+fn elastic_spectrum_by_kernel() {
+    for (kernel, stable) in [
+        ("gaussian", true),
+        ("quartic", true),
+        ("exponential", false),
+    ] {
+        let e = spectrum(&Discretisation {
+            kernel: kernel.into(),
+            ..Discretisation::default()
+        });
+        eprintln!(
+            "{kernel}, AdjointConsistent: {e:?}, growth over 0.03: {:e}",
+            e.growth_over(0.03)
+        );
+        assert_eq!(e.is_stable(), stable, "{kernel}: {e:?}");
+        if !stable {
+            // Worth the name: amplifies by more than 10 over the run's 0.03 time units.
+            assert!(e.growth_over(0.03) > 10.0, "{kernel}: {e:?}");
+        }
+        let skew = spectrum(&Discretisation {
+            kernel: kernel.into(),
+            elastic_pair: ElasticPair::Adjoint,
+            ..Discretisation::default()
+        });
+        assert!(skew.is_stable(), "{kernel}, Adjoint: {skew:?}");
     }
 }

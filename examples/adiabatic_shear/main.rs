@@ -105,6 +105,10 @@ struct Cli {
     /// may be later).
     #[arg(long)]
     resume: bool,
+    /// Before the run, compute the spectrum of the linearised elastic part (a dense
+    /// eigenvalue solve, about 1 s at 442 particles) and warn if it has a growing mode.
+    #[arg(long)]
+    check_spectrum: bool,
 }
 
 #[derive(Deserialize, Default, Debug)]
@@ -218,6 +222,22 @@ fn main() {
         .unwrap_or_else(|| PathBuf::from("out/adiabatic_shear"));
     config.out_dir = Some(out.clone());
 
+    if cli.check_spectrum {
+        let model = config.model().unwrap_or_else(|e| fail(e));
+        let e = model.operators().elastic_spectrum(model.material());
+        let verdict = if e.is_stable() {
+            "stable".to_string()
+        } else {
+            format!(
+                "UNSTABLE: a mode grows by {:.3e} over the run (try --elastic-pair adjoint)",
+                e.growth_over(msph::shear_band::units::t_from_us(config.t_end_us))
+            )
+        };
+        eprintln!(
+            "elastic spectrum: max Re {:.3e}, spectral radius {:.3e}: {verdict}",
+            e.max_re, e.radius
+        );
+    }
     let bar = ProgressBar::new(1000);
     if cli.json {
         bar.set_draw_target(ProgressDrawTarget::hidden());

@@ -36,7 +36,11 @@ fn range(series: &[Series], x: bool) -> (f64, f64) {
             }
         }
     }
-    if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
+    if !lo.is_finite() {
+        // No points (a run that ends before the panel's window): an empty unit frame, since
+        // plotters cannot lay out ticks on an infinite range.
+        (0.0, 1.0)
+    } else if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
         (lo - 0.5, lo + 0.5)
     } else {
         let pad = 0.04 * (hi - lo);

@@ -262,6 +262,60 @@ impl ShearOperators {
     }
 }
 
+/// The spectrum of the linearised elastic part ([`ShearOperators::elastic_spectrum`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ElasticSpectrum {
+    /// The largest real part of an eigenvalue (the spectral abscissa), nondimensional 1/time.
+    pub max_re: f64,
+    /// The spectral radius.
+    pub radius: f64,
+}
+
+impl ElasticSpectrum {
+    /// Whether no eigenvalue has a real part above `1e-8` times the spectral radius: the
+    /// round-off of a dense eigenvalue solve of this non-normal matrix (about `eps ||A||
+    /// kappa_V`, with room for an eigenvector condition of `~1e7`). An instability that matters
+    /// over a run (growth `e^(Re t)`, `t ~ 0.03`) has `Re > ~100`, i.e. `> 1e-6` of the radius
+    /// on the Eq. 3.25 layouts (`rho(A) ~ 1e8`).
+    pub fn is_stable(&self) -> bool {
+        self.max_re <= 1e-8 * self.radius
+    }
+
+    /// The amplification `e^(max_re t)` of the worst mode over the nondimensional time `t`.
+    pub fn growth_over(&self, t: f64) -> f64 {
+        (self.max_re.max(0.0) * t).exp()
+    }
+}
+
+impl ShearOperators {
+    /// The eigenvalues of the linearised elastic part `v' = s_y / rho`, `s' = mu v_y` with the
+    /// velocity held at both ends (the affine offsets do not enter), by a dense eigenvalue solve
+    /// of the `2 n x 2 n` matrix: `O(n^3)`, about a second for the 442 particles of Eq. 3.25.
+    /// Which pair rule, kernel and `h` give a stable semi-discretisation on a graded layout is
+    /// not obvious (module docs); this is the check.
+    pub fn elastic_spectrum(&self, material: &Material) -> ElasticSpectrum {
+        let n = self.ds.matrix.nrows();
+        let mut a = nalgebra::DMatrix::<f64>::zeros(2 * n, 2 * n);
+        for i in 1..n.saturating_sub(1) {
+            let (c, w) = self.ds.matrix.row(i);
+            for (&j, &w) in c.iter().zip(w) {
+                a[(i, n + j)] = w / material.rho;
+            }
+        }
+        for i in 0..n {
+            let (c, w) = self.dv.matrix.row(i);
+            for (&j, &w) in c.iter().zip(w) {
+                a[(n + i, j)] = material.mu * w;
+            }
+        }
+        let ev = a.complex_eigenvalues();
+        ElasticSpectrum {
+            max_re: ev.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max),
+            radius: ev.iter().map(|z| z.norm()).fold(0.0, f64::max),
+        }
+    }
+}
+
 /// `D_v = -M^{-1} (P D_s)^T M` restricted to the free velocities (`1..n-1`), with
 /// `M = diag(vol)`, and the offset `b_i = 1 - sum_j (D_v)_ij y_j` that makes the homogeneous
 /// field `v = y` (`v_0 = 0`, `v_{n-1} = 1` held) exact. The held velocities get no column.
