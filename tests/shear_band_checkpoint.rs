@@ -45,8 +45,9 @@ fn same_bits(a: &[f64], b: &[f64]) -> bool {
 }
 
 /// Stopped at 30 us and at 60.4 us (after the beta = 10 onset, before the steeper ones) and
-/// resumed each time: the history, the energy balance, the onsets, the snapshots, the
-/// integrator's counters and the CSV files are bit-identical to the uninterrupted run's.
+/// resumed each time: the history, the energy balance, the onsets, the front's arrivals, the
+/// snapshots, the integrator's counters and the CSV files are bit-identical to the
+/// uninterrupted run's.
 #[test]
 fn stopped_and_resumed_run_is_bit_identical() {
     let a_cfg = config("a");
@@ -78,6 +79,10 @@ fn stopped_and_resumed_run_is_bit_identical() {
     assert_eq!(a.onsets, b.onsets);
     assert_eq!(a.t_asb_us, b.t_asb_us);
     assert_eq!(a.work, b.work);
+    assert_eq!(a.arrivals.betas, b.arrivals.betas);
+    for (ta, tb) in a.arrivals.arrivals.iter().zip(&b.arrivals.arrivals) {
+        assert!(same_bits(ta, tb), "front arrivals differ");
+    }
     assert_eq!(a.snapshots.len(), b.snapshots.len());
     for (sa, sb) in a.snapshots.iter().zip(&b.snapshots) {
         for (fa, fb) in [
@@ -91,7 +96,12 @@ fn stopped_and_resumed_run_is_bit_identical() {
         }
     }
     let dir = |c: &RunConfig| -> PathBuf { c.out_dir.clone().unwrap() };
-    for f in ["history_y0.csv", "energy.csv", "snapshot_060.50us.csv"] {
+    for f in [
+        "history_y0.csv",
+        "energy.csv",
+        "snapshot_060.50us.csv",
+        "front_arrivals.csv",
+    ] {
         let fa = std::fs::read(dir(&a_cfg).join(f)).unwrap();
         let fb = std::fs::read(dir(&b_cfg).join(f)).unwrap();
         assert!(fa == fb, "{f} differs");

@@ -182,11 +182,19 @@ pub enum ElasticPair {
     /// exact. The elastic operator is exactly skew-adjoint in the energy inner product
     /// (energy conserved to round-off), but `v_y` is not consistent where the grading of the
     /// spacing changes (errors of order 1 at `y ~ 0.003` and `y ~ 0.1` on the Eq. 3.25
-    /// layouts).
+    /// layouts). Stable with every kernel: the pair to use with the truncated exponential.
+    /// On the 442 layout its `t_ASB` (60.420 us) lies nearer the converged value (about
+    /// 60.412 us) than the default's (60.393), but on the coarser layouts of Eq. 3.25 it lets
+    /// large odd-even velocity modes grow after the collapse.
     Adjoint,
     /// [`Self::Adjoint`] plus the diagonal term that makes `v_y` of a constant vanish in the
-    /// rows clear of the planes: consistent (errors ~1e-2 at the grading changes), nearly
-    /// skew-adjoint (the only non-skew part is diagonal and local). The default.
+    /// rows clear of the planes: consistent (errors ~1e-2 at the grading changes, of the order
+    /// of the jump of the spacing ratio there: refine with [`super::layout::refined`], not by
+    /// subdividing intervals), nearly skew-adjoint (the only non-skew part is diagonal and
+    /// local). The default. Stable with the Gaussian and quartic kernels; with the truncated
+    /// exponential (Eq. 3.26), whose derivative jumps at the support edge, it has a growing
+    /// mode (Re = 188 at h = 1.5 Delta on the 442 layout; check with
+    /// [`ShearOperators::elastic_spectrum`]).
     #[default]
     AdjointConsistent,
 }
