@@ -32,7 +32,7 @@
 //! speed of the front's leading edge (`RunSummary::wave_speed`: the arrival of the stress rate
 //! `-10 mu` at the particles it reaches by 61 us, from `y = 0.1`). The PNGs
 //! `eta0_vs_wall.png` and `eta0_60_vs_wall.png` in `--out` show `eta0` and `eta0_60` against
-//! the wall time with the Pareto front.
+//! the wall time with the Pareto front; with `--sweep-a`, `t_asb_vs_a.png` shows Fig. 7.
 //!
 //! `--quick` runs FE `p = 3, 4, 5` and MSPH 198 only (reference FE `p = 5` at `1e-9`), no
 //! sensitivities.
@@ -489,6 +489,93 @@ fn sweep_a(cli: &Cli) {
             None => println!("\n{name}: fit of Eq. 3.28: too few points with a band"),
         }
     }
+    let path = cli.out.join("t_asb_vs_a.png");
+    let written = std::fs::create_dir_all(&cli.out)
+        .map_err(|e| e.into())
+        .and_then(|()| plot_sweep(&path, &points));
+    if let Err(e) = written {
+        eprintln!("warning: {} not written: {e}", path.display());
+    }
+}
+
+/// Fig. 7 of the paper: `t_ASB` against `a` on a log axis, FE and MSPH points, the fit of
+/// Eq. 3.28 to each and the paper's.
+fn plot_sweep(
+    path: &Path,
+    points: &[Vec<(f64, f64)>; 2],
+) -> Result<(), Box<dyn std::error::Error>> {
+    static FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
+    let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    let all: Vec<(f64, f64)> = points.iter().flatten().copied().collect();
+    if all.is_empty() {
+        return Ok(());
+    }
+    let (a0, a1) = (0.05, 0.65);
+    let t_min = all.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
+    let t_max = all.iter().map(|p| p.1).fold(0.0, f64::max);
+    let (t_lo, t_hi) = (t_min / 1.5, t_max * 1.5);
+    let root = BitMapBackend::new(path, (900, 650)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            "t_ASB against the thermal softening a (Fig. 7, Eq. 3.28)",
+            ("sans-serif", 20),
+        )
+        .margin(15)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(a0..a1, (t_lo..t_hi).log_scale())?;
+    chart
+        .configure_mesh()
+        .x_desc("a")
+        .y_desc("t_ASB (us)")
+        .y_labels(6)
+        .y_label_formatter(&|v| tick(*v))
+        .label_style(("sans-serif", 13))
+        .draw()?;
+    let curve = move |c1: f64, c2: f64| {
+        (0..=120)
+            .map(move |k| {
+                let a = a0 + (a1 - a0) * k as f64 / 120.0;
+                (a, 10f64.powf(c1 * (c2 * a).exp()))
+            })
+            .filter(move |p| p.1 >= t_lo && p.1 <= t_hi)
+    };
+    chart
+        .draw_series(LineSeries::new(curve(3.4, -1.27), BLACK.stroke_width(2)))?
+        .label("paper: 10^(3.4 exp(-1.27 a))")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], BLACK.stroke_width(2)));
+    // FE as open circles around the MSPH dots: the two agree to 0.12 us.
+    for (k, (name, color, size, fill)) in [("FE p = 5", BLUE, 8, false), ("MSPH 442", RED, 4, true)]
+        .into_iter()
+        .enumerate()
+    {
+        let pts = &points[k];
+        let style = if fill {
+            color.filled()
+        } else {
+            color.stroke_width(2)
+        };
+        chart
+            .draw_series(pts.iter().map(|&p| Circle::new(p, size, style)))?
+            .label(name)
+            .legend(move |(x, y)| Circle::new((x + 8, y), size.min(5), style));
+        if let Some(f) = fit_alpha(pts) {
+            chart
+                .draw_series(LineSeries::new(curve(f.c1, f.c2), color.stroke_width(1)))?
+                .label(format!("{name} fit: 10^({:.3} exp({:.3} a))", f.c1, f.c2))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color));
+        }
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 13))
+        .draw()?;
+    root.present()?;
+    Ok(())
 }
 
 /// A tick label on a log axis: three significant digits at most.
