@@ -504,8 +504,7 @@ fn plot_sweep(
     path: &Path,
     points: &[Vec<(f64, f64)>; 2],
 ) -> Result<(), Box<dyn std::error::Error>> {
-    static FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
-    let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    register_font();
     let all: Vec<(f64, f64)> = points.iter().flatten().copied().collect();
     if all.is_empty() {
         return Ok(());
@@ -567,14 +566,30 @@ fn plot_sweep(
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color));
         }
     }
+    legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+    root.present()?;
+    Ok(())
+}
+
+/// Registers the committed DejaVu Sans as "sans-serif" (no system fonts needed). A font that
+/// parses cannot fail to register; a failure only costs the labels.
+fn register_font() {
+    static FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
+    let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+}
+
+/// The legend of the study's plots, at `position`.
+fn legend<'a, CT: CoordTranslate>(
+    chart: &mut ChartContext<'a, BitMapBackend<'a>, CT>,
+    position: SeriesLabelPosition,
+) -> Result<(), Box<dyn std::error::Error>> {
     chart
         .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
+        .position(position)
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .label_font(("sans-serif", 13))
         .draw()?;
-    root.present()?;
     Ok(())
 }
 
@@ -616,9 +631,7 @@ fn plot(
     title: &str,
     value: &dyn Fn(&Row) -> Option<f64>,
 ) -> Result<(), Box<dyn std::error::Error>> {
-    static FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
-    // A font that parses cannot fail to register; a failure only costs the labels.
-    let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    register_font();
     let pts: Vec<(f64, f64, &Row)> = rows
         .iter()
         .filter_map(|r| value(r).filter(|&e| e > 0.0).map(|e| (r.wall_s, e, r)))
@@ -702,13 +715,7 @@ fn plot(
         .draw_series(LineSeries::new(front, BLACK.stroke_width(1)))?
         .label("Pareto front")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], BLACK));
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 13))
-        .draw()?;
+    legend(&mut chart, SeriesLabelPosition::LowerRight)?;
     root.present()?;
     Ok(())
 }
