@@ -374,7 +374,10 @@ pub fn gauge_jumps(
     let idx: Vec<usize> = (0..before.y.len())
         .filter(|&i| {
             let y = before.y[i];
-            y >= y_range.0 && y <= y_range.1 && arrivals[i] > before.t && arrivals[i] < after.t
+            let arrived = arrivals
+                .get(i)
+                .is_some_and(|&a| a > before.t && a < after.t);
+            y >= y_range.0 && y <= y_range.1 && arrived
         })
         .collect();
     if idx.is_empty() {

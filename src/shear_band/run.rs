@@ -659,6 +659,8 @@ pub fn run_controlled(
     let banded = t_asb_us.is_some();
     let rho_c = material.rho * material.wave_speed();
     let arrivals = st.arrivals.clone();
+    // `None` cannot happen (the primary threshold is one of the betas, checked above); no
+    // arrivals then means no gauge.
     let primary_arrivals = arrivals.at(config.primary_beta).unwrap_or(&[]);
     let jumps = match (at(JUMPS_BEFORE_US), at(JUMPS_AFTER_US)) {
         (Some(b), Some(a)) if banded => {
