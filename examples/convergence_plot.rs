@@ -1,8 +1,8 @@
 //! A PNG of the convergence of the order-2 MSPH operators: interior L2 error of the value,
 //! gradient and Laplacian against the particle spacing, in 2D (left) and 3D (right), on uniform
 //! (solid), jittered (dashed markers) and graded (crosses) clouds, with reference slopes. The
-//! text is drawn with the DejaVu Sans font of `assets/fonts` (Bitstream Vera licence, see
-//! `assets/fonts/DejaVu-LICENSE`), so no system font library is needed.
+//! text is drawn with the font of the workspace crate `figures`, so no system font library is
+//! needed.
 //!
 //! ```text
 //! cargo run --release --example convergence_plot                     # writes convergence.png
@@ -31,8 +31,6 @@ struct Args {
     #[arg(long, default_value_t = 33)]
     max_3d: usize,
 }
-
-static FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
 
 const COLOURS: [RGBColor; 3] = [
     RGBColor(31, 119, 180),
@@ -148,8 +146,7 @@ where
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
     let t0 = std::time::Instant::now();
-    plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
-        .map_err(|_| "the font in assets/ is not a valid TrueType font")?;
+    figures::register_font()?;
     let s2: Vec<usize> = [11, 21, 41, 81, 161, 321]
         .into_iter()
         .filter(|&n| n <= args.max_2d)

@@ -12,7 +12,6 @@
 //! 5. [`kernel`]: the smoothing kernels, pluggable through a trait;
 //! 6. [`ode`]: an adaptive variable-order BDF integrator for the stiff systems the operators
 //!    produce;
-//! 7. [`shear_band`]: the adiabatic shear band problem of Sec. 3.
 //!
 //! Around it: [`krylov`], preconditioned BiCGSTAB and GMRES for the nonsymmetric systems the
 //! operators give, [`vtk`], particle fields as legacy VTK files, and [`samples`], the clouds and
@@ -29,7 +28,6 @@ pub mod neighbours;
 pub mod ode;
 pub mod operators;
 pub mod samples;
-pub mod shear_band;
 pub mod sparse;
 pub mod vtk;
 

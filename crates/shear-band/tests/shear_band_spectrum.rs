@@ -5,9 +5,9 @@
 //! the integrator must resolve it.
 
 use msph::neighbours::PairSmoothing;
-use msph::shear_band::layout::paper_layout;
-use msph::shear_band::model::{Discretisation, ElasticPair, ElasticSpectrum, ShearOperators};
-use msph::shear_band::Material;
+use shear_band::layout::paper_layout;
+use shear_band::model::{Discretisation, ElasticPair, ElasticSpectrum, ShearOperators};
+use shear_band::Material;
 
 fn spectrum(disc: &Discretisation) -> ElasticSpectrum {
     let y = paper_layout(442).unwrap();

@@ -10,11 +10,11 @@
 //! the transient growth.
 
 use msph::cloud::volumes_1d;
-use msph::shear_band::layout::paper_layout;
-use msph::shear_band::model::{Discretisation, ElasticPair, ShearOperators};
-use msph::shear_band::run::{run, RunConfig};
-use msph::shear_band::Material;
 use nalgebra::DMatrix;
+use shear_band::layout::paper_layout;
+use shear_band::model::{Discretisation, ElasticPair, ShearOperators};
+use shear_band::run::{run, RunConfig};
+use shear_band::Material;
 use std::f64::consts::PI;
 
 fn operators(pair: ElasticPair) -> (Vec<f64>, ShearOperators) {

@@ -10,8 +10,8 @@
 //! element value on the p = 5 mesh is not as well settled: 220 to 262 over rtol 1e-7 to 1e-10
 //! and BDF orders 2 to 5 (its centre elements are 3e-12 long).
 
-use msph::shear_band::layout::refined;
-use msph::shear_band::run::{run, RunConfig};
+use shear_band::layout::refined;
+use shear_band::run::{run, RunConfig};
 
 /// `(odd-even amplitude of v in the core, peak plastic strain)` at 61.5 us on the 442 layout
 /// refined to `n` particles.

@@ -4,10 +4,10 @@
 //! `1 / Delta`) can break the symmetry between particles.
 
 use msph::ode::{Bdf, BdfOptions, Tolerance};
-use msph::shear_band::layout::paper_layout;
-use msph::shear_band::model::{Discretisation, ShearBand, NC, S, THETA};
-use msph::shear_band::run::solution_at;
-use msph::shear_band::{units, InitialConditions, Material};
+use shear_band::layout::paper_layout;
+use shear_band::model::{Discretisation, ShearBand, NC, S, THETA};
+use shear_band::run::solution_at;
+use shear_band::{units, InitialConditions, Material};
 
 fn spread(u: &[f64], c: usize) -> f64 {
     let f = ShearBand::field(u, c);

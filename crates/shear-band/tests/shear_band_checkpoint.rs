@@ -6,8 +6,8 @@
 //! change to the fine history interval at 60 us and the onset of the band (t_ASB = 60.357 us
 //! at beta = 10), so the checkpoints hold onsets found and not yet found.
 
-use msph::shear_band::checkpoint;
-use msph::shear_band::run::{run_controlled, RunConfig, RunControl, RunSummary};
+use shear_band::checkpoint;
+use shear_band::run::{run_controlled, RunConfig, RunControl, RunSummary};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;

@@ -1,4 +1,4 @@
-//! The energy balance of the shear band ([`msph::shear_band::energy`]): `E(t) - E(0)` against
+//! The energy balance of the shear band ([`shear_band::energy`]): `E(t) - E(0)` against
 //! the work done at `y = 1`, before localisation (to 20 us, the homogeneous-like loading with
 //! the elastic transient of the initial state).
 //!
@@ -10,7 +10,7 @@
 //! (0.1 us to 0.05 us) changes it by 1.2e-7. The tolerances below leave a factor of 2 to 50
 //! around those.
 
-use msph::shear_band::run::{run, RunConfig, RunSummary};
+use shear_band::run::{run, RunConfig, RunSummary};
 
 fn run_to(particles: usize, t_end_us: f64, rtol: f64, history_us: f64) -> RunSummary {
     let mut c = RunConfig::paper(particles).unwrap();

@@ -1,23 +1,18 @@
 //! PNG figures like the paper's Figs. 2(b-d), 3(a-b) and 6, drawn with plotters' bitmap
-//! backend and the DejaVu Sans font shipped in `assets/fonts` (no system font libraries).
+//! backend and the DejaVu Sans font of the `figures` crate (no system font libraries).
 
-use msph::shear_band::measure::Snapshot;
-use msph::shear_band::run::RunSummary;
-use msph::shear_band::units;
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use shear_band::measure::Snapshot;
+use shear_band::run::RunSummary;
+use shear_band::units;
 use std::path::Path;
 
 type Error = Box<dyn std::error::Error>;
 
-static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
-
 fn register_font() {
-    static ONCE: std::sync::Once = std::sync::Once::new();
-    ONCE.call_once(|| {
-        // A font that parses cannot fail to register; a failure only costs the labels.
-        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
-    });
+    // A failure only costs the labels.
+    let _ = figures::register_font();
 }
 
 struct Series {

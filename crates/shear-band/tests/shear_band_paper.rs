@@ -12,7 +12,7 @@
 //! default `ElasticPair::AdjointConsistent`, over a million with `ElasticPair::Msph`) is
 //! asserted in `tests/shear_band_elastic_pair.rs`.
 
-use msph::shear_band::run::{run, RunConfig};
+use shear_band::run::{run, RunConfig};
 
 /// Tolerances: t_ASB within 0.02 us of the 60.394 us this model reaches (the tolerance
 /// sensitivity is 0.004 us between 1e-7 and 1e-8, the spread over kernels and h factors

@@ -23,7 +23,7 @@
 //! and odd about 1 at `y = 1` (`v(1) = 1`, Eq. 3.21); `s` and `theta` even at both (symmetry at
 //! 0; at `y = 1` even `theta` is the insulated face, `theta_y = 0`, and even `s` is the
 //! continuation consistent with a rigid loading platen, `v` held). The ghost weights are
-//! folded onto their sources by [`crate::operators::Operators::operator`].
+//! folded onto their sources by [`msph::operators::Operators::operator`].
 //!
 //! ## Volumes
 //! `V_j` are the 1D Voronoi cells ([`volumes_1d`]); the particles on the planes `y = 0` and
@@ -122,12 +122,12 @@
 //! diagonal always present.
 
 use super::{FlowRate, InitialConditions, Material, ShearBandError};
-use crate::cloud::{smoothing_lengths_1d, volumes_1d, Cloud};
-use crate::kernel::kernel_by_name;
-use crate::neighbours::{MirrorPlane, PairSmoothing, Parity};
-use crate::ode::{OdeSystem, RhsError};
-use crate::operators::{Derivative, Operator, OperatorBuilder};
-use crate::sparse::{CsrMatrix, SparsityPattern};
+use msph::cloud::{smoothing_lengths_1d, volumes_1d, Cloud};
+use msph::kernel::kernel_by_name;
+use msph::neighbours::{MirrorPlane, PairSmoothing, Parity};
+use msph::ode::{OdeSystem, RhsError};
+use msph::operators::{Derivative, Operator, OperatorBuilder};
+use msph::sparse::{CsrMatrix, SparsityPattern};
 use std::sync::Arc;
 
 /// Component index of the velocity `v`.

@@ -3,15 +3,15 @@
 //! `1 / theta_max(0)`, where the flow stress vanishes at the start), exponential softening, and
 //! the homogeneous state, printing one table row per case: how far it got, why it stopped
 //! (the typed error naming time, step, components and the model's last refusal), the onset
-//! time and the energy balance of `msph::shear_band::energy`.
+//! time and the energy balance of `shear_band::energy`.
 //!
 //! ```text
 //! cargo run --release --example shear_band_extremes -- --particles 198 --max-steps 2000000 --t-end 62.5
 //! ```
 
 use clap::Parser;
-use msph::shear_band::run::{run, RunConfig};
-use msph::shear_band::{InitialConditions, Softening};
+use shear_band::run::{run, RunConfig};
+use shear_band::{InitialConditions, Softening};
 
 #[derive(Parser, Debug)]
 #[command(about = "The shear band run at its extremes, one table row a case")]

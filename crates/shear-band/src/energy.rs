@@ -16,7 +16,7 @@
 //! integrator adds its own error, so `R` measures both.
 //!
 //! ## Quadrature
-//! - In space: the particles' 1D Voronoi cells in `[0, 1]` ([`crate::cloud::volumes_1d`], half
+//! - In space: the particles' 1D Voronoi cells in `[0, 1]` ([`msph::cloud::volumes_1d`], half
 //!   cells at the ends, summing to 1) as quadrature weights, whatever the boundary volumes the
 //!   operators use.
 //! - In time: the boundary power `P = s(1) v(1)` by the trapezoidal rule on the times at which
@@ -51,7 +51,7 @@
 
 use super::model::{ShearBand, NC, S, THETA, V};
 use super::ShearBandError;
-use crate::cloud::volumes_1d;
+use msph::cloud::volumes_1d;
 
 /// The parts of the energy of a state.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -199,8 +199,8 @@ impl EnergyLedger {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::shear_band::model::Discretisation;
-    use crate::shear_band::{InitialConditions, Material};
+    use crate::model::Discretisation;
+    use crate::{InitialConditions, Material};
 
     /// The quadrature integrates the initial state's pieces as the midpoint-like rule should:
     /// `int theta0 dy = theta0` exactly for the homogeneous state, `int rho y^2 / 2 = rho / 6`

@@ -1,5 +1,5 @@
 //! The speed/accuracy study of the adiabatic shear band (Batra and Zhang 2004, Sec. 3): a grid
-//! of MSPH and finite element (FE) runs of the one model of `msph::shear_band`, each measured
+//! of MSPH and finite element (FE) runs of the one model of `shear_band`, each measured
 //! by `t_ASB`, the error `eta_0` of Eq. 3.24 against the FE solution on the `p = 5` mesh, the
 //! unloading wave speed, the wall time and the integrator's work; the sensitivity of `t_ASB` to
 //! the rounding of the printed material parameters; and, with `--sweep-a`, the fit of Eq. 3.28.
@@ -18,7 +18,7 @@
 //!   converge together);
 //! - MSPH, gaussian kernel, `h = 1.5 Delta`, `rtol = atol = 1e-7`: the layouts of Eq. 3.25
 //!   (198, 267, 354, 442 particles) and the 442 layout refined to 1000 and 2000 particles with
-//!   its grading kept smooth ([`msph::shear_band::layout::refined`]);
+//!   its grading kept smooth ([`shear_band::layout::refined`]);
 //! - MSPH 442: the kernels exponential and quartic; `h = 1.0` and `2.0 Delta`; `rtol = atol =
 //!   1e-4 ... 1e-9`; the three kernels with the exactly skew-adjoint elastic pair
 //!   (`ElasticPair::Adjoint`), since the default pair is not stable with the exponential
@@ -27,7 +27,7 @@
 //! Every run goes to `T = 61 us` with the largest BDF order of its method (MSPH 2, FE 3;
 //! `--max-order` overrides both: MSPH at order 5 is not robust, the 354-particle run at order 5
 //! crawls from the start and crosses an onset threshold spuriously at 10 us) and is
-//! sampled at the times of [`msph::shear_band::study::eta_times_us`]; `eta0` is over
+//! sampled at the times of [`shear_band::study::eta_times_us`]; `eta0` is over
 //! `0 <= t <= 61 us`, `eta0_60` over `0 <= t <= 60 us` (before the band). The wave speed is the
 //! speed of the front's leading edge (`RunSummary::wave_speed`: the arrival of the stress rate
 //! `-10 mu` at the particles it reaches by 61 us, from `y = 0.1`). The PNGs
@@ -38,15 +38,13 @@
 //! sensitivities.
 
 use clap::{Parser, ValueEnum};
-use msph::shear_band::layout::{paper_layout, refined};
-use msph::shear_band::measure::Snapshot;
-use msph::shear_band::model::ElasticPair;
-use msph::shear_band::run::{run, RunConfig, RunSummary};
-use msph::shear_band::study::{
-    eta0, eta_times_us, fit_alpha, Parameter, ETA_FINE_FROM_US, ETA_T_END_US,
-};
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
+use shear_band::layout::{paper_layout, refined};
+use shear_band::measure::Snapshot;
+use shear_band::model::ElasticPair;
+use shear_band::run::{run, RunConfig, RunSummary};
+use shear_band::study::{eta0, eta_times_us, fit_alpha, Parameter, ETA_FINE_FROM_US, ETA_T_END_US};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -574,8 +572,7 @@ fn plot_sweep(
 /// Registers the committed DejaVu Sans as "sans-serif" (no system fonts needed). A font that
 /// parses cannot fail to register; a failure only costs the labels.
 fn register_font() {
-    static FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
-    let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    let _ = figures::register_font();
 }
 
 /// The legend of the study's plots, at `position`.

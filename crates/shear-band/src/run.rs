@@ -15,7 +15,7 @@ use super::measure::{
 use super::model::{Discretisation, ShearBand, ShearOperators, DEFAULT_BETAS};
 use super::output::{history_row, write_snapshot, CsvWriter, HISTORY_HEADER};
 use super::{units, InitialConditions, Material, ShearBandError};
-use crate::ode::{Advance, Bdf, BdfOptions, OdeError, OdeSystem, Tolerance};
+use msph::ode::{Advance, Bdf, BdfOptions, OdeError, OdeSystem, Tolerance};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;

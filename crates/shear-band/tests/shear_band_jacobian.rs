@@ -1,9 +1,9 @@
 //! The analytic Jacobian of the ASB model against central finite differences.
 
 use msph::neighbours::PairSmoothing;
-use msph::shear_band::layout::GradedLayout;
-use msph::shear_band::model::{Discretisation, ShearBand, GAMMA_P, NC, PSI, S, THETA, V};
-use msph::shear_band::{InitialConditions, Material, ShearBandError};
+use shear_band::layout::GradedLayout;
+use shear_band::model::{Discretisation, ShearBand, GAMMA_P, NC, PSI, S, THETA, V};
+use shear_band::{InitialConditions, Material, ShearBandError};
 
 /// A small graded layout like Eq. 3.25 (fine, graded by 1.05, coarse), closed at y = 1.
 fn small_layout() -> Vec<f64> {

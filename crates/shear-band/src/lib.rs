@@ -38,7 +38,7 @@ pub mod output;
 pub mod run;
 pub mod study;
 
-use crate::error::MsphError;
+use msph::error::MsphError;
 use thiserror::Error;
 
 /// Conversions from the nondimensional variables of Eq. 3.12 (average strain rate 500 1/s,
@@ -65,7 +65,7 @@ pub mod units {
 /// Errors of the shear band model: bad input, and states the material law refuses.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ShearBandError {
-    /// A kernel name [`crate::kernel::kernel_by_name`] does not know.
+    /// A kernel name [`msph::kernel::kernel_by_name`] does not know.
     #[error("unknown kernel {name:?}; use one of gaussian, exponential, quartic, cubic")]
     UnknownKernel {
         /// The name given.

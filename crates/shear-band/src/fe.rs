@@ -29,8 +29,8 @@
 
 use super::model::ShearOperators;
 use super::ShearBandError;
-use crate::operators::Operator;
-use crate::sparse::{CsrMatrix, SparsityPattern};
+use msph::operators::Operator;
+use msph::sparse::{CsrMatrix, SparsityPattern};
 use std::sync::Arc;
 
 /// The FE meshes of Eq. 3.23: `nodes` nodes `y_n = ((n - 1) / (nodes - 1))^p` on `[0, 1]`

@@ -5,8 +5,8 @@
 //! `rtol = atol = 1e-7`): FE `t_ASB` = 60.419 (p = 3), 60.421 (p = 4), 60.424 (p = 5) us, the
 //! paper's 60.55 us for all three; MSPH 442 particles (largest BDF order 2) 60.394 us, 0.030 us before FE p = 5.
 
-use msph::shear_band::run::{run, Method, RunConfig, RunSummary};
-use msph::shear_band::study::{eta0, eta_times_us, ETA_FINE_FROM_US, ETA_T_END_US};
+use shear_band::run::{run, Method, RunConfig, RunSummary};
+use shear_band::study::{eta0, eta_times_us, ETA_FINE_FROM_US, ETA_T_END_US};
 
 fn fe(p: f64, rtol: f64) -> RunSummary {
     let mut c = RunConfig::fe(p).unwrap();

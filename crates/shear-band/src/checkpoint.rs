@@ -20,7 +20,7 @@ use super::energy::{Energy, EnergyLedger};
 use super::measure::{FrontArrivals, Onset};
 use super::run::RunConfig;
 use super::ShearBandError;
-use crate::ode::BdfSnapshot;
+use msph::ode::BdfSnapshot;
 use std::collections::HashMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};

@@ -25,13 +25,11 @@ mod plots;
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use msph::neighbours::PairSmoothing;
-use msph::shear_band::measure::FRONT_GAUGES_Y;
-use msph::shear_band::model::{BoundaryVolume, Discretisation, ElasticPair};
-use msph::shear_band::run::{
-    run_controlled, RunConfig, RunControl, RunSummary, CORE_Y, JUMP_GAUGES_Y,
-};
-use msph::shear_band::{Material, Softening};
 use serde::Deserialize;
+use shear_band::measure::FRONT_GAUGES_Y;
+use shear_band::model::{BoundaryVolume, Discretisation, ElasticPair};
+use shear_band::run::{run_controlled, RunConfig, RunControl, RunSummary, CORE_Y, JUMP_GAUGES_Y};
+use shear_band::{Material, Softening};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -230,7 +228,7 @@ fn main() {
         } else {
             format!(
                 "UNSTABLE: a mode grows by {:.3e} over the run (try --elastic-pair adjoint)",
-                e.growth_over(msph::shear_band::units::t_from_us(config.t_end_us))
+                e.growth_over(shear_band::units::t_from_us(config.t_end_us))
             )
         };
         eprintln!(
@@ -248,7 +246,7 @@ fn main() {
                 .expect("a valid template"),
         );
     }
-    let mut progress = |p: &msph::shear_band::run::Progress| {
+    let mut progress = |p: &shear_band::run::Progress| {
         bar.set_position((1000.0 * p.t_us / p.t_end_us) as u64);
         bar.set_message(format!(
             "t = {:8.3} us  s(y=0) = {:.4}  steps {}",

@@ -5,8 +5,8 @@
 //! or a hang. 198 particles (the coarsest layout of Eq. 3.25) to keep the test short; the
 //! example `shear_band_extremes` runs the same cases with larger budgets.
 
-use msph::shear_band::run::{run, RunConfig, RunSummary};
-use msph::shear_band::{InitialConditions, ShearBandError, Softening};
+use shear_band::run::{run, RunConfig, RunSummary};
+use shear_band::{InitialConditions, ShearBandError, Softening};
 
 const BUDGET: usize = 15_000;
 
