@@ -33,17 +33,19 @@ pub mod vtk;
 
 pub use error::{MsphError, Result};
 
-/// The common imports.
+/// The common imports: `use msph::prelude::*` brings the pipeline's types and the integrator's,
+/// and leaves `std::result::Result` alone (the crate's alias is [`msph::Result`](crate::Result)).
 pub mod prelude {
     pub use crate::cloud::{
         lattice, smoothing_lengths_1d, smoothing_lengths_knn, volumes_1d, Cloud,
     };
-    pub use crate::error::{MsphError, Result};
+    pub use crate::error::MsphError;
     pub use crate::kernel::{
         kernel_by_name, CubicSpline, GaussianPolynomial, Kernel, KernelExt, QuarticSpline,
         TruncatedExponential,
     };
     pub use crate::neighbours::{MirrorPlane, PairSmoothing, Parity};
+    pub use crate::ode::{Advance, Bdf, BdfOptions, OdeError, OdeSystem, RhsError, Tolerance};
     pub use crate::operators::{
         Derivative, IllConditioned, Operator, OperatorBuilder, Operators, ParticleReport,
     };

@@ -16,8 +16,7 @@
 //! at 321^2 particles). It must not exceed the prediction by more than 1, which would mean the
 //! prediction (or the measurement) is wrong.
 
-#[path = "../examples/common/mod.rs"]
-mod common;
+use crate::examples_common as common;
 
 use common::{kinds, measure, orders, predicted, Row, OUTPUTS};
 

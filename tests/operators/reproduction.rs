@@ -32,8 +32,7 @@
 //! this tolerance. A wrong weight would show as a truncation
 //! error of the size of the neglected Taylor terms, orders of magnitude above (see
 //! `cubic_is_not_reproduced`).
-mod common;
-use common::*;
+use crate::common::*;
 use msph::prelude::*;
 use proptest::prelude::*;
 

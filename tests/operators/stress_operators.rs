@@ -187,7 +187,7 @@ fn check<const D: usize>(
     }
 }
 
-fn cloud_1d(x: &[f64], c: f64) -> Result<Cloud<1>> {
+fn cloud_1d(x: &[f64], c: f64) -> msph::Result<Cloud<1>> {
     let lo = x.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = x.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let h = smoothing_lengths_1d(x, c)?;

@@ -23,8 +23,7 @@
 //! (printed with `--nocapture`): the worst change is 2e-3 to 3e-2 of this bound, and the
 //! changes under the shift are larger than under the scalings by about the predicted factor
 //! `(|s| + 1) / 1`, i.e. they are the rounding of the shifted positions, not of the solve.
-mod common;
-use common::*;
+use crate::common::*;
 use msph::prelude::*;
 
 /// Per output, per particle: the (column, nondimensional weight) pairs; and the condition

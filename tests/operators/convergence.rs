@@ -35,8 +35,7 @@
 //! 2.8 to 3.6, gradient 1.9 to 2.0, second derivatives 0.9 to 1.9 in the interior, where the
 //! `O(h)` jitter term takes over from the `O(h^2)` symmetric one only on fine levels (2D:
 //! 1.7, 1.4, 1.2 from level to level), and 1.0 at the boundary.
-mod common;
-use common::*;
+use crate::common::*;
 use msph::prelude::*;
 use std::f64::consts::PI;
 

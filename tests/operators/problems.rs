@@ -2,8 +2,7 @@
 //! sparse LU and BiCGSTAB) and the elastic bar (1D waves, BDF). The large-size runs are the
 //! examples of the same names.
 
-#[path = "../examples/common/mod.rs"]
-mod common;
+use crate::examples_common as common;
 
 use common::bar::{analyse, analysis_times, simulate, BarSetup};
 use common::dirichlet::restrict;

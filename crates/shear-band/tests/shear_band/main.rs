@@ -1,0 +1,15 @@
+//! The tests of the shear band application: the model, its run driver, checkpoints and
+//! measurements against the paper and the finite element reference.
+//!
+//! One test binary with a module a concern, so that the dependency graph is linked once.
+
+mod checkpoint;
+mod elastic_pair;
+mod energy;
+mod extremes;
+mod homogeneous;
+mod jacobian;
+mod paper;
+mod resolution;
+mod spectrum;
+mod study;

@@ -1,0 +1,12 @@
+//! The tests of `msph::ode`: orders, stiff problems, events, Jacobians, snapshots, errors.
+//!
+//! One test binary with a module a concern, so that the dependency graph is linked once.
+
+mod brusselator;
+mod errors;
+mod events;
+mod jacobian;
+mod order;
+mod snapshot;
+mod stability;
+mod stiff;
