@@ -19,7 +19,7 @@ use std::time::Duration;
 
 fn random_cloud<const D: usize>(n: usize) -> Cloud<D> {
     let p: Vec<[f64; D]> =
-        msph::samples::random_points(n, 0x5EED ^ (n as u64) ^ ((D as u64) << 40));
+        msph::validation::random_points(n, 0x5EED ^ (n as u64) ^ ((D as u64) << 40));
     let h = if D == 1 {
         let x: Vec<f64> = p.iter().map(|q| q[0]).collect();
         smoothing_lengths_1d(&x, 1.5).unwrap()

@@ -1,6 +1,6 @@
 //! Convergence tables of the order-2 MSPH value, gradient and Laplacian in 2D and 3D, on
 //! uniform, jittered and graded clouds of the unit box, interior and near-boundary particles
-//! apart, for the test function `exp(q.x) sin(k.x + phi)` of `msph::samples::TestFunction`.
+//! apart, for the test function `exp(q.x) sin(k.x + phi)` of `msph::validation::TestFunction`.
 //!
 //! ```text
 //! cargo run --release --example convergence_table             # readable tables

@@ -27,7 +27,7 @@ use common::heat::{exact, Heat};
 use common::Norms;
 use msph::ode::{Advance, Bdf, BdfOptions, Tolerance};
 use msph::prelude::{Derivative, GaussianPolynomial, OperatorBuilder};
-use msph::samples::{fitted_order, unit_box, CloudKind};
+use msph::validation::{fitted_order, unit_box, CloudKind};
 use serde_json::{json, Value as Json};
 use std::time::Instant;
 

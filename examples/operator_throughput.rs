@@ -95,7 +95,7 @@ fn run<const D: usize>(
     rows: &mut Vec<Row>,
 ) {
     let p: Vec<[f64; D]> =
-        msph::samples::random_points(n, 0x5EED ^ (n as u64) ^ ((D as u64) << 40));
+        msph::validation::random_points(n, 0x5EED ^ (n as u64) ^ ((D as u64) << 40));
     let h = if D == 1 {
         let x: Vec<f64> = p.iter().map(|q| q[0]).collect();
         smoothing_lengths_1d(&x, factor).expect("distinct random points")

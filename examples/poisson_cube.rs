@@ -1,5 +1,5 @@
 //! The Poisson problem `-Lap u = f` in the unit cube with the manufactured, non-separable
-//! solution `u = exp(q.x) sin(k.x + phi)` (`msph::samples::TestFunction`) and Dirichlet boundary
+//! solution `u = exp(q.x) sin(k.x + phi)` (`msph::validation::TestFunction`) and Dirichlet boundary
 //! particles (`u = exact` on the faces, eliminated from the unknowns), discretised with the
 //! order-2 MSPH Laplacian and solved by sparse LU (faer) up to the size where its fill-in makes
 //! it too slow or too large, and by preconditioned BiCGSTAB / GMRES (`msph::krylov`) beyond.
@@ -30,7 +30,7 @@ use common::dirichlet::restrict;
 use common::Norms;
 use msph::krylov::{bicgstab, gmres, Identity, Ilu0, Jacobi, KrylovOptions, Preconditioner};
 use msph::prelude::{kernel_by_name, Derivative, OperatorBuilder};
-use msph::samples::{fitted_order, unit_box, CloudKind, TestFunction};
+use msph::validation::{fitted_order, unit_box, CloudKind, TestFunction};
 use serde_json::{json, Value as Json};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering::Relaxed};

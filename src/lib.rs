@@ -14,7 +14,7 @@
 //!    produce;
 //!
 //! Around it: [`krylov`], preconditioned BiCGSTAB and GMRES for the nonsymmetric systems the
-//! operators give, [`vtk`], particle fields as legacy VTK files, and [`samples`], the clouds and
+//! operators give, [`vtk`], particle fields as legacy VTK files, and [`validation`], the clouds and
 //! test function of the validation studies.
 
 #![warn(missing_docs)]
@@ -27,8 +27,8 @@ pub mod moments;
 pub mod neighbours;
 pub mod ode;
 pub mod operators;
-pub mod samples;
 pub mod sparse;
+pub mod validation;
 pub mod vtk;
 
 pub use error::{MsphError, Result};

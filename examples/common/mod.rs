@@ -1,5 +1,5 @@
 //! Shared by the examples and by `tests/convergence_2d3d.rs` and `tests/problems.rs` (included
-//! with `#[path]`): the operator-error measurement on the sample clouds of `msph::samples`, and
+//! with `#[path]`): the operator-error measurement on the sample clouds of `msph::validation`, and
 //! the problem set-ups: [`dirichlet`] (elimination of held particles), [`heat`] (the plate's
 //! ODE system and exact solutions), [`bar`] (the elastic bar and its front analysis).
 #![allow(dead_code)]
@@ -9,7 +9,7 @@ pub mod dirichlet;
 pub mod heat;
 
 use msph::prelude::*;
-use msph::samples::{unit_box, CloudKind, TestFunction};
+use msph::validation::{unit_box, CloudKind, TestFunction};
 use serde_json::{json, Value as Json};
 use std::time::Instant;
 
@@ -175,7 +175,7 @@ pub fn orders(rows: &[Row], k: usize) -> [f64; 4] {
     let h: Vec<f64> = rows.iter().map(|r| r.spacing).collect();
     let pick = |g: &dyn Fn(&Split) -> f64| -> f64 {
         let e: Vec<f64> = rows.iter().map(|r| g(&r.output(k))).collect();
-        msph::samples::fitted_order(&h, &e)
+        msph::validation::fitted_order(&h, &e)
     };
     [
         pick(&|s| s.interior.max),

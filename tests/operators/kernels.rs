@@ -278,11 +278,12 @@ fn radial_derivatives_by_finite_differences() {
     }
 }
 
+/// The test suite's one generator, stepped in place.
 fn lcg(s: &mut u64) -> f64 {
-    *s = s
-        .wrapping_mul(6364136223846793005)
-        .wrapping_add(1442695040888963407);
-    (*s >> 11) as f64 / (1u64 << 53) as f64
+    let mut r = crate::common::Rng(*s);
+    let u = r.uniform();
+    *s = r.0;
+    u
 }
 
 /// `KernelExt::gradient` against central differences of `value`, and `hessian` against central

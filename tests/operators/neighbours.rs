@@ -10,11 +10,12 @@
 use msph::neighbours::{find_neighbours, find_neighbours_brute_force, ExtendedCloud};
 use msph::prelude::*;
 
+/// The test suite's one generator, stepped in place.
 fn lcg(s: &mut u64) -> f64 {
-    *s = s
-        .wrapping_mul(6364136223846793005)
-        .wrapping_add(1442695040888963407);
-    (*s >> 11) as f64 / (1u64 << 53) as f64
+    let mut r = crate::common::Rng(*s);
+    let u = r.uniform();
+    *s = r.0;
+    u
 }
 
 /// `n` random points in `[0, 1]^D` with `h` from `h0` to about `3 h0` along the first axis.

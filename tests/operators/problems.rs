@@ -11,7 +11,7 @@ use common::{kinds, Norms};
 use msph::krylov::{bicgstab, Jacobi, KrylovOptions};
 use msph::ode::{Advance, Bdf, BdfOptions, Tolerance};
 use msph::prelude::{Derivative, GaussianPolynomial, OperatorBuilder, QuarticSpline};
-use msph::samples::{fitted_order, unit_box, TestFunction};
+use msph::validation::{fitted_order, unit_box, TestFunction};
 
 /// Heat plate, sine initial temperature, on the three cloud kinds: the error at `t = 0.05`
 /// falls at order 2 in the L2 norm. The Laplacian is O(h^2) inside and O(h) in the layer of

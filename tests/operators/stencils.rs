@@ -50,14 +50,10 @@ fn three_points_give_central_differences() {
 fn jittered<const D: usize>(n: usize, jitter: f64, seed: u64) -> (Vec<[f64; D]>, Vec<f64>) {
     let (mut p, v) = lattice::<D>(0.0, 1.0, n);
     let dx = 1.0 / (n - 1) as f64;
-    let mut s = seed;
+    let mut rng = crate::common::Rng(seed);
     for x in p.iter_mut() {
         for c in x.iter_mut() {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            let u = (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
-            *c += jitter * dx * u;
+            *c += jitter * dx * (rng.uniform() - 0.5);
         }
     }
     (p, v)

@@ -1,5 +1,5 @@
-//! Sample clouds and a smooth test function for validation studies: the unit box `[0, 1]^D`
-//! filled with uniform, jittered or graded particles, with their volumes, which of them lie on
+//! Validation fixtures, public so that users can rerun the crate's own studies: sample clouds
+//! and a smooth test function. The unit box `[0, 1]^D` filled with uniform, jittered or graded particles, with their volumes, which of them lie on
 //! the boundary, and how far each is from it (to tell particles with truncated supports from
 //! interior ones).
 //!
