@@ -22,9 +22,9 @@ enum Solver {
 #[derive(Parser, Debug)]
 #[command(about = "1D Brusselator integrated by msph's BDF")]
 struct Args {
-    /// Number of interior grid points.
-    #[arg(long, default_value_t = 1000)]
-    n: usize,
+    /// Number of interior grid points (at least 1).
+    #[arg(long, default_value_t = 1000, value_parser = clap::value_parser!(u32).range(1..))]
+    n: u32,
     /// Relative tolerance.
     #[arg(long, default_value_t = 1e-7)]
     rtol: f64,
@@ -74,8 +74,8 @@ fn main() {
         Solver::Banded => LinearSolverKind::Banded,
         Solver::Sparse => LinearSolverKind::SparseLu,
     };
-    let (y, setup, wall, stats, used) = solve(args.n, args.rtol, args.atol, kind);
-    let (yref, _, ref_wall, ref_stats, _) = solve(args.n, 1e-12, 1e-12, kind);
+    let (y, setup, wall, stats, used) = solve(args.n as usize, args.rtol, args.atol, kind);
+    let (yref, _, ref_wall, ref_stats, _) = solve(args.n as usize, 1e-12, 1e-12, kind);
     let err = y
         .iter()
         .zip(&yref)

@@ -143,8 +143,11 @@ where
     Ok(())
 }
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let args = Args::parse();
+fn main() -> std::process::ExitCode {
+    common::exit_on_error(run_main(Args::parse()))
+}
+
+fn run_main(args: Args) -> Result<(), Box<dyn std::error::Error>> {
     let t0 = std::time::Instant::now();
     figures::register_font()?;
     let s2: Vec<usize> = [11, 21, 41, 81, 161, 321]

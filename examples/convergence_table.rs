@@ -91,8 +91,11 @@ fn table<const D: usize>(sizes: &[usize], json_out: bool) -> msph::Result<serde_
     Ok(json!(out))
 }
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let args = Args::parse();
+fn main() -> std::process::ExitCode {
+    common::exit_on_error(run_main(Args::parse()))
+}
+
+fn run_main(args: Args) -> Result<(), Box<dyn std::error::Error>> {
     let t = Instant::now();
     let s2: Vec<usize> = [11, 21, 41, 81, 161, 321, 641]
         .into_iter()
@@ -102,6 +105,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .into_iter()
         .filter(|&n| n <= args.max_3d)
         .collect();
+    // A convergence order is a fit over at least two sizes.
+    common::check_sizes(&format!("--max-2d {}", args.max_2d), &s2, 11, 2)?;
+    common::check_sizes(&format!("--max-3d {}", args.max_3d), &s3, 9, 2)?;
     let t2 = table::<2>(&s2, args.json)?;
     let t3 = table::<3>(&s3, args.json)?;
     let wall = t.elapsed().as_secs_f64();

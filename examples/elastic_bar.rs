@@ -34,7 +34,7 @@ struct Args {
     #[arg(long)]
     json: bool,
     /// Numbers of particles.
-    #[arg(long, value_delimiter = ',', default_values_t = vec![100, 200, 400, 800])]
+    #[arg(long, value_delimiter = ',', num_args = 1.., default_values_t = vec![100, 200, 400, 800])]
     sizes: Vec<usize>,
     /// Smoothing-length factor `h = c Delta`.
     #[arg(long, default_value_t = 1.5)]
@@ -47,8 +47,12 @@ struct Args {
     vtk_dir: Option<std::path::PathBuf>,
 }
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let args = Args::parse();
+fn main() -> std::process::ExitCode {
+    common::exit_on_error(run_main(Args::parse()))
+}
+
+fn run_main(args: Args) -> Result<(), Box<dyn std::error::Error>> {
+    common::check_sizes("--sizes", &args.sizes, 10, 1)?;
     let t0 = Instant::now();
     let mut rows = Vec::new();
     if !args.json {

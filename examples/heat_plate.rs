@@ -38,13 +38,13 @@ struct Args {
     #[arg(long)]
     json: bool,
     /// Particles per axis.
-    #[arg(long, value_delimiter = ',', default_values_t = vec![11, 21, 41, 81])]
+    #[arg(long, value_delimiter = ',', num_args = 1.., default_values_t = vec![11, 21, 41, 81])]
     sizes: Vec<usize>,
     /// Cloud kinds: uniform, jittered, graded.
-    #[arg(long, value_delimiter = ',', default_values_t = vec!["uniform".to_string(), "jittered".to_string(), "graded".to_string()])]
+    #[arg(long, value_delimiter = ',', num_args = 1.., default_values_t = vec!["uniform".to_string(), "jittered".to_string(), "graded".to_string()])]
     kinds: Vec<String>,
     /// Initial conditions: sine, uniform.
-    #[arg(long, value_delimiter = ',', default_values_t = vec!["sine".to_string(), "uniform".to_string()])]
+    #[arg(long, value_delimiter = ',', num_args = 1.., default_values_t = vec!["sine".to_string(), "uniform".to_string()])]
     initial: Vec<String>,
     /// Diffusivity.
     #[arg(long, default_value_t = 1.0)]
@@ -138,8 +138,12 @@ fn run(
     }))
 }
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let args = Args::parse();
+fn main() -> std::process::ExitCode {
+    common::exit_on_error(run_main(Args::parse()))
+}
+
+fn run_main(args: Args) -> Result<(), Box<dyn std::error::Error>> {
+    common::check_sizes("--sizes", &args.sizes, 5, 1)?;
     let t0 = Instant::now();
     let mut out = Vec::new();
     for initial in &args.initial {

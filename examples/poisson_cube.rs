@@ -72,16 +72,46 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static ALLOC: Counting = Counting;
 
-/// Starts a memory measurement: returns the bytes in use and resets the peak to them.
-fn mem_start() -> usize {
-    let now = IN_USE.load(Relaxed);
-    PEAK.store(now, Relaxed);
-    now
+/// The process's resident set (`VmRSS`) or its high-water mark (`VmHWM`) in bytes, on Linux.
+fn proc_status_bytes(key: &str) -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with(key))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024.0)
 }
 
-/// The peak growth of heap bytes since [`mem_start`] returned `base`.
-fn mem_peak(base: usize) -> f64 {
-    PEAK.load(Relaxed).saturating_sub(base) as f64
+/// A memory measurement: heap bytes requested from the allocator and, on Linux, resident
+/// bytes. The two differ: sparse LU reserves workspace that it never touches, so its requested
+/// peak can be gigabytes above what is ever resident.
+struct MemBase {
+    heap: usize,
+    resident: Option<f64>,
+}
+
+/// Starts a memory measurement: resets the heap peak to the bytes in use and, where the kernel
+/// allows it (`/proc/self/clear_refs`), the resident high-water mark to the resident set.
+fn mem_start() -> MemBase {
+    let heap = IN_USE.load(Relaxed);
+    PEAK.store(heap, Relaxed);
+    let reset = std::fs::write("/proc/self/clear_refs", "5").is_ok();
+    MemBase {
+        heap,
+        resident: if reset {
+            proc_status_bytes("VmRSS:")
+        } else {
+            None
+        },
+    }
+}
+
+/// The peak growth since [`mem_start`]: `(heap bytes requested, resident bytes)`.
+fn mem_peak(base: &MemBase) -> (f64, Option<f64>) {
+    let heap = PEAK.load(Relaxed).saturating_sub(base.heap) as f64;
+    let resident = base
+        .resident
+        .zip(proc_status_bytes("VmHWM:"))
+        .map(|(b, hwm)| (hwm - b).max(0.0));
+    (heap, resident)
 }
 
 #[derive(Parser)]
@@ -91,7 +121,7 @@ struct Args {
     #[arg(long)]
     json: bool,
     /// Particles per axis (n^3 particles each).
-    #[arg(long, value_delimiter = ',', default_values_t = vec![11, 16, 21, 26, 31, 41, 51, 64])]
+    #[arg(long, value_delimiter = ',', num_args = 1.., default_values_t = vec![11, 16, 21, 26, 31, 41, 51, 64])]
     sizes: Vec<usize>,
     /// Kernel: quartic, gaussian, cubic or exponential.
     #[arg(long, default_value = "quartic")]
@@ -100,7 +130,7 @@ struct Args {
     #[arg(long, default_value_t = 1.3)]
     h_factor: f64,
     /// Cloud kinds: uniform, jittered, graded.
-    #[arg(long, value_delimiter = ',', default_values_t = vec!["uniform".to_string()])]
+    #[arg(long, value_delimiter = ',', num_args = 1.., default_values_t = vec!["uniform".to_string()])]
     kinds: Vec<String>,
     /// Largest number of particles for the sparse LU (0: never). The default stops at 41^3: the
     /// LU's peak memory grows as unknowns^1.8 (8.6 GB at 41^3), so 51^3 would need ~27 GB.
@@ -137,8 +167,8 @@ fn errors(u: &[f64], exact: &[f64], vol: &[f64]) -> Norms {
     Norms::of(&e, vol, &vec![true; e.len()])
 }
 
-fn mem_json(bytes: Option<f64>) -> Json {
-    bytes.map_or(Json::Null, |b| json!(b))
+fn mem_json(peak: (f64, Option<f64>)) -> Json {
+    json!({"heap_requested": peak.0, "resident": peak.1})
 }
 
 struct Case {
@@ -161,8 +191,8 @@ fn run(
         .request(Derivative::Laplacian)
         .build()?;
     let build_s = t.elapsed().as_secs_f64();
-    let build_peak = mem_peak(base);
-    let build_kept = IN_USE.load(Relaxed).saturating_sub(base) as f64;
+    let build_peak = mem_peak(&base);
+    let build_kept = IN_USE.load(Relaxed).saturating_sub(base.heap) as f64;
     let lap = ops.matrix(Derivative::Laplacian)?;
     drop(ops);
     let f = TestFunction;
@@ -191,7 +221,7 @@ fn run(
         "cloud": case.kind.name(), "per_axis": case.n, "particles": bc.len(), "spacing": bc.spacing,
         "unknowns": m, "nnz_operator": nnz_full, "nnz_system": sys.matrix.pattern().nnz(),
         "operator_build_seconds": build_s, "assemble_seconds": assemble_s,
-        "operator_build_peak_bytes": build_peak, "operator_bytes": build_kept,
+        "operator_build_peak_bytes": mem_json(build_peak), "operator_bytes": build_kept,
     });
     let mut u_out = None;
     // Sparse LU.
@@ -210,7 +240,7 @@ fn run(
             lu.solve_in_place(faer::ColMut::from_slice_mut(&mut x));
         }
         let solve_s = t.elapsed().as_secs_f64();
-        let peak = Some(mem_peak(base));
+        let peak = mem_peak(&base);
         drop(lu);
         drop(a);
         let u = scatter(&x);
@@ -237,12 +267,10 @@ fn run(
             p => return Err(format!("unknown preconditioner {p}").into()),
         };
         let setup_s = t.elapsed().as_secs_f64();
-        let opts = KrylovOptions {
-            rtol: args.rtol,
-            restart: args.restart,
-            max_iter: 20_000,
-            ..Default::default()
-        };
+        let opts = KrylovOptions::default()
+            .rtol(args.rtol)
+            .restart(args.restart)
+            .max_iter(20_000);
         let mut x = vec![0.0; m];
         let t = Instant::now();
         let stats = match args.method.as_str() {
@@ -251,7 +279,7 @@ fn run(
             other => return Err(format!("unknown method {other}").into()),
         };
         let solve_s = t.elapsed().as_secs_f64();
-        let peak = Some(mem_peak(base));
+        let peak = mem_peak(&base);
         let u = scatter(&x);
         let e = errors(&u, &exact, &bc.volumes);
         let diff_lu = u_out.as_ref().map(|ul: &Vec<f64>| {
@@ -292,8 +320,12 @@ fn run(
     Ok(row)
 }
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let args = Args::parse();
+fn main() -> std::process::ExitCode {
+    common::exit_on_error(run_main(Args::parse()))
+}
+
+fn run_main(args: Args) -> Result<(), Box<dyn std::error::Error>> {
+    common::check_sizes("--sizes", &args.sizes, 5, 1)?;
     let t0 = Instant::now();
     let mut out = Vec::new();
     for kname in &args.kinds {
@@ -311,14 +343,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 args.rtol
             );
             println!("{:>5} {:>9} {:>8} | {:>7} | {:>8} {:>8} {:>9} {:>9} {:>9} | {:>8} {:>6} {:>8} {:>9} {:>9} {:>9}",
-                "n", "particles", "nnz/row", "build s", "LU fac s", "solve s", "mem MB", "max err", "L2 err",
-                "setup s", "iters", "solve s", "mem MB", "max err", "L2 err");
+                "n", "particles", "nnz/row", "build s", "LU fac s", "solve s", "RSS MB", "max err", "L2 err",
+                "setup s", "iters", "solve s", "RSS MB", "max err", "L2 err");
         }
         for &n in &args.sizes {
             let r = run(&Case { kind, n }, &args, &mut last_lu)?;
             if !args.json {
                 let g = |v: &Json, k: &str| v.get(k).and_then(Json::as_f64);
-                let mb = |v: Option<f64>| v.map_or("-".to_string(), |b| format!("{:.0}", b / 1e6));
+                // Resident growth where the kernel reports it, else the requested heap bytes
+                // (marked with a `*`: an upper bound, since untouched workspace is counted).
+                let rss = |v: &Json| match (v["resident"].as_f64(), v["heap_requested"].as_f64()) {
+                    (Some(b), _) => format!("{:.0}", b / 1e6),
+                    (None, Some(b)) => format!("{:.0}*", b / 1e6),
+                    _ => "-".to_string(),
+                };
                 let num =
                     |v: Option<f64>, p: usize| v.map_or("-".to_string(), |x| format!("{x:.p$}"));
                 let ee = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.2e}"));
@@ -328,10 +366,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     "{:>5} {:>9} {:>8.1} | {:>7.2} | {:>8} {:>8} {:>9} {:>9} {:>9} | {:>8} {:>6} {:>8} {:>9} {:>9} {:>9}",
                     n, r["particles"].as_u64().unwrap_or(0), g(&r, "nnz_system").unwrap_or(0.0) / g(&r, "unknowns").unwrap_or(1.0),
                     g(&r, "operator_build_seconds").unwrap_or(0.0),
-                    num(g(lu, "factor_seconds"), 2), num(g(lu, "solve_seconds"), 3), mb(g(lu, "peak_memory_bytes")),
+                    num(g(lu, "factor_seconds"), 2), num(g(lu, "solve_seconds"), 3), rss(&lu["peak_memory_bytes"]),
                     ee(lu["error"].get("max").and_then(Json::as_f64)), ee(lu["error"].get("l2").and_then(Json::as_f64)),
                     num(g(kr, "setup_seconds"), 2), kr.get("iterations").map_or("-".to_string(), |v| v.to_string()),
-                    num(g(kr, "solve_seconds"), 2), mb(g(kr, "peak_memory_bytes")),
+                    num(g(kr, "solve_seconds"), 2), rss(&kr["peak_memory_bytes"]),
                     ee(kr["error"].get("max").and_then(Json::as_f64)), ee(kr["error"].get("l2").and_then(Json::as_f64)),
                 );
             }

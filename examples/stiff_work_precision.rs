@@ -2,15 +2,24 @@
 //! mescd) against steps, right-hand-side calls and wall time for `rtol = 1e-4 ... 1e-10`, with
 //! the absolute tolerances of the test set's experiments (`StiffProblem::atol`).
 //!
-//! `cargo run --release --example stiff_work_precision` (set `STALD=0` to turn stability limit
+//! `cargo run --release --example stiff_work_precision` (`--no-stald` turns stability limit
 //! detection off).
 
+use clap::Parser;
 use msph::ode::test_problems::StiffProblem;
 use msph::ode::{Advance, Bdf, BdfOptions, Tolerance};
 use std::time::Instant;
 
+#[derive(Parser)]
+#[command(about = "Work-precision table of msph's BDF on the stiff test set (rtol 1e-4 ... 1e-10)")]
+struct Args {
+    /// Turn the stability limit detection of the integrator off.
+    #[arg(long)]
+    no_stald: bool,
+}
+
 fn main() {
-    let stald = std::env::var("STALD").map_or(true, |v| v != "0");
+    let stald = !Args::parse().no_stald;
     println!(
         "{:<6} {:>6} {:>8} {:>6} {:>7} {:>5} {:>7} {:>5} {:>5} {:>9}",
         "prob", "rtol", "scd", "mescd", "steps", "rej", "rhs", "jac", "lu", "wall_ms"

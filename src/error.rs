@@ -7,6 +7,7 @@ use thiserror::Error;
 
 /// Why a cloud, a neighbour search or an operator could not be built.
 #[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
 pub enum MsphError {
     /// A coordinate is NaN or infinite.
     #[error("particle {particle}: coordinate {axis} is {value}, not finite; give every particle finite coordinates")]

@@ -52,6 +52,7 @@ use thiserror::Error;
 
 /// Why a Krylov solve or a preconditioner set-up failed.
 #[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
 pub enum KrylovError {
     /// The matrix is not square, or a vector's length does not match it.
     #[error("{what}: expected length {expected}, found {found}")]
@@ -112,8 +113,9 @@ pub enum KrylovError {
     },
 }
 
-/// Options of the Krylov solvers.
+/// Options of the Krylov solvers: `KrylovOptions::default().rtol(1e-9).restart(30)`.
 #[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct KrylovOptions {
     /// Relative tolerance on the residual 2-norm, relative to `||b||_2` (default `1e-10`).
     pub rtol: f64,
@@ -136,8 +138,32 @@ impl Default for KrylovOptions {
     }
 }
 
+impl KrylovOptions {
+    /// Sets the relative tolerance [`KrylovOptions::rtol`].
+    pub fn rtol(mut self, rtol: f64) -> Self {
+        self.rtol = rtol;
+        self
+    }
+    /// Sets the absolute tolerance [`KrylovOptions::atol`].
+    pub fn atol(mut self, atol: f64) -> Self {
+        self.atol = atol;
+        self
+    }
+    /// Sets the iteration limit [`KrylovOptions::max_iter`].
+    pub fn max_iter(mut self, max_iter: usize) -> Self {
+        self.max_iter = max_iter;
+        self
+    }
+    /// Sets the GMRES cycle length [`KrylovOptions::restart`].
+    pub fn restart(mut self, restart: usize) -> Self {
+        self.restart = restart;
+        self
+    }
+}
+
 /// What a converged solve did.
 #[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct KrylovStats {
     /// Iterations (BiCGSTAB: full iterations, two mat-vecs each; GMRES: inner iterations).
     pub iterations: usize,

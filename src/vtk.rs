@@ -27,6 +27,7 @@ use thiserror::Error;
 
 /// Why a VTK file could not be written or read.
 #[derive(Debug, Error)]
+#[non_exhaustive]
 pub enum VtkError {
     /// An I/O error.
     #[error("VTK I/O: {0}")]

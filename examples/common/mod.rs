@@ -219,3 +219,37 @@ pub fn row_json(r: &Row) -> Json {
         "value": s(&r.value), "gradient": s(&r.gradient), "laplacian": s(&r.laplacian),
     })
 }
+
+/// Runs an example's body: an error is printed once, in its `Display` form with the option or
+/// path it names, and the process exits with status 1 (a `main` returning `Result` would print
+/// the `Debug` form).
+pub fn exit_on_error(result: Result<(), Box<dyn std::error::Error>>) -> std::process::ExitCode {
+    match result {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+/// Refuses an empty list of sizes, or a size below `min`, naming the option: a convergence
+/// order needs at least two sizes, and a cloud at least `min` particles per axis.
+pub fn check_sizes(
+    option: &str,
+    sizes: &[usize],
+    min: usize,
+    at_least: usize,
+) -> Result<(), String> {
+    if sizes.len() < at_least {
+        return Err(format!(
+            "{option} gives {} size(s); at least {at_least} are needed",
+            sizes.len()
+        )
+        .into());
+    }
+    if let Some(&n) = sizes.iter().find(|&&n| n < min) {
+        return Err(format!("{option}: the size {n} is below the smallest usable, {min}").into());
+    }
+    Ok(())
+}

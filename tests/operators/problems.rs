@@ -97,10 +97,7 @@ fn poisson_cube_lu_and_krylov_agree_and_converge() {
             let mut x_lu = rhs.clone();
             lu.solve_in_place(faer::ColMut::from_slice_mut(&mut x_lu));
             let mut x_k = vec![0.0; rhs.len()];
-            let opts = KrylovOptions {
-                rtol: 1e-11,
-                ..Default::default()
-            };
+            let opts = KrylovOptions::default().rtol(1e-11);
             let stats = bicgstab(
                 &sys.matrix,
                 &rhs,
