@@ -1,8 +1,10 @@
 //! # msph
 //!
 //! Meshless differential operators by the modified smoothed-particle hydrodynamics (MSPH)
-//! method of Zhang and Batra, as used by Batra and Zhang (J. Comput. Phys. 201, 2004) for
-//! adiabatic shear bands.
+//! method of Zhang and Batra (Batra and Zhang, J. Comput. Phys. 201, 2004, Sec. 2) on scattered
+//! particles in 1D, 2D and 3D, and an adaptive BDF integrator for the stiff systems they
+//! produce. The library holds no application; the paper's shear band study is a separate crate
+//! of the workspace that uses this public API.
 //!
 //! The pipeline, one module a stage:
 //! 1. [`cloud`]: positions, volumes `m/rho`, smoothing lengths;
@@ -11,7 +13,7 @@
 //! 4. [`operators`]: the requested derivatives as sparse weight matrices ([`sparse`]);
 //! 5. [`kernel`]: the smoothing kernels, pluggable through a trait;
 //! 6. [`ode`]: an adaptive variable-order BDF integrator for the stiff systems the operators
-//!    produce;
+//!    produce.
 //!
 //! Around it: [`krylov`], preconditioned BiCGSTAB and GMRES for the nonsymmetric systems the
 //! operators give, [`vtk`], particle fields as legacy VTK files, and [`validation`], the clouds and
@@ -32,6 +34,11 @@ pub mod validation;
 pub mod vtk;
 
 pub use error::{MsphError, Result};
+
+/// The README's code blocks, compiled and run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;
 
 /// The common imports: `use msph::prelude::*` brings the pipeline's types and the integrator's,
 /// and leaves `std::result::Result` alone (the crate's alias is [`msph::Result`](crate::Result)).
