@@ -245,11 +245,12 @@ pub fn check_sizes(
         return Err(format!(
             "{option} gives {} size(s); at least {at_least} are needed",
             sizes.len()
-        )
-        .into());
+        ));
     }
     if let Some(&n) = sizes.iter().find(|&&n| n < min) {
-        return Err(format!("{option}: the size {n} is below the smallest usable, {min}").into());
+        return Err(format!(
+            "{option}: the size {n} is below the smallest usable, {min}"
+        ));
     }
     Ok(())
 }
