@@ -5,6 +5,7 @@
 //! [`SparsityPattern`] is the sparsity pattern of the Jacobian of any right-hand side built from
 //! these operators, which is how the integrator learns which columns it may colour together.
 
+use crate::error::MsphError;
 use faer::sparse::{SparseRowMat, SymbolicSparseRowMat};
 
 /// The structure of a CSR matrix: row `i` holds the columns `col_idx[row_ptr[i]..row_ptr[i + 1]]`,
@@ -271,10 +272,12 @@ impl CsrMatrix {
     /// `y = A x`.
     ///
     /// # Panics
-    /// If the lengths do not match the shape.
+    /// If the lengths do not match the shape (a programming error on the hot path; use
+    /// [`Self::try_mul_vec_into`] for a typed error instead).
     pub fn mul_vec_into(&self, x: &[f64], y: &mut [f64]) {
-        assert_eq!(x.len(), self.ncols());
-        assert_eq!(y.len(), self.nrows());
+        if let Err(e) = self.check_shape(x.len(), y.len()) {
+            panic!("CsrMatrix::mul_vec_into: {e}");
+        }
         let p = &*self.pattern;
         for (i, yi) in y.iter_mut().enumerate() {
             let r = p.row_ptr[i]..p.row_ptr[i + 1];
@@ -286,7 +289,38 @@ impl CsrMatrix {
         }
     }
 
+    /// `y = A x`, with a typed error instead of a panic on a length mismatch.
+    ///
+    /// # Errors
+    /// [`MsphError::LengthMismatch`] if `x.len() != ncols` or `y.len() != nrows`.
+    pub fn try_mul_vec_into(&self, x: &[f64], y: &mut [f64]) -> Result<(), MsphError> {
+        self.check_shape(x.len(), y.len())?;
+        self.mul_vec_into(x, y);
+        Ok(())
+    }
+
+    fn check_shape(&self, x_len: usize, y_len: usize) -> Result<(), MsphError> {
+        if x_len != self.ncols() {
+            return Err(MsphError::LengthMismatch {
+                what: "mat-vec: the input vector against the matrix's columns",
+                expected: self.ncols(),
+                found: x_len,
+            });
+        }
+        if y_len != self.nrows() {
+            return Err(MsphError::LengthMismatch {
+                what: "mat-vec: the output vector against the matrix's rows",
+                expected: self.nrows(),
+                found: y_len,
+            });
+        }
+        Ok(())
+    }
+
     /// `A x` as a new vector.
+    ///
+    /// # Panics
+    /// If `x.len()` is not the number of columns (see [`Self::try_mul_vec_into`]).
     pub fn mul_vec(&self, x: &[f64]) -> Vec<f64> {
         let mut y = vec![0.0; self.nrows()];
         self.mul_vec_into(x, &mut y);
@@ -314,6 +348,45 @@ impl CsrMatrix {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_wrong_length_is_a_typed_error_or_a_named_panic() {
+        let p = SparsityPattern::from_rows(3, vec![vec![0, 2], vec![1]]).unwrap();
+        let a = CsrMatrix::new(std::sync::Arc::new(p), vec![1.0, 2.0, 3.0]);
+        let mut y = vec![0.0; 2];
+        let e = a.try_mul_vec_into(&[1.0, 1.0], &mut y).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                MsphError::LengthMismatch {
+                    expected: 3,
+                    found: 2,
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        let e = a.try_mul_vec_into(&[1.0; 3], &mut [0.0; 3]).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                MsphError::LengthMismatch {
+                    expected: 2,
+                    found: 3,
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        a.try_mul_vec_into(&[1.0, 1.0, 1.0], &mut y).unwrap();
+        assert_eq!(y, vec![3.0, 3.0]);
+        let panic = std::panic::catch_unwind(|| a.mul_vec(&[1.0])).unwrap_err();
+        let msg = panic.downcast_ref::<String>().unwrap();
+        assert!(
+            msg.contains("input vector") && msg.contains("expected 3"),
+            "{msg}"
+        );
+    }
 
     #[test]
     fn union_and_find() {
