@@ -387,6 +387,11 @@ impl IterationMatrix {
         })
     }
 
+    /// The Jacobian pattern the values are laid out by (`None` = dense, row-major `n x n`).
+    pub fn pattern(&self) -> Option<&SparsityPattern> {
+        self.pattern.as_ref()
+    }
+
     /// The solver in use.
     pub fn kind(&self) -> LinearSolverKind {
         match self.backend {

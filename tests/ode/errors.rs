@@ -22,10 +22,7 @@ impl OdeSystem for RefuseAfterOne {
     }
     fn rhs(&mut self, t: f64, y: &[f64], f: &mut [f64]) -> Result<(), RhsError> {
         if t > 1.0 {
-            return Err(RhsError {
-                component: Some(0),
-                message: "temperature out of table range".into(),
-            });
+            return Err(RhsError::new("temperature out of table range").with_component(0));
         }
         f[0] = -y[0];
         Ok(())

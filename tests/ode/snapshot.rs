@@ -1,7 +1,10 @@
-//! Resuming from a snapshot continues bit for bit as the uninterrupted run.
+//! Resuming from a snapshot continues bit for bit as the uninterrupted run; a snapshot that does
+//! not fit the system or options is refused.
 
-use msph::ode::test_problems::{Brusselator1D, Rober};
-use msph::ode::{Advance, Bdf, BdfOptions, BdfSnapshot, LinearSolverKind, OdeSystem, Tolerance};
+use msph::ode::test_problems::{Brusselator1D, Rober, StiffProblem};
+use msph::ode::{
+    Advance, Bdf, BdfOptions, BdfSnapshot, LinearSolverKind, OdeError, OdeSystem, Tolerance,
+};
 
 fn bits(v: &[f64]) -> Vec<u64> {
     v.iter().map(|x| x.to_bits()).collect()
@@ -18,7 +21,7 @@ fn check<S: OdeSystem, F: Fn() -> S>(make: F, y0: &[f64], opts: BdfOptions, t1: 
         zn: snap
             .zn
             .iter()
-            .map(|x| f64::from_bits(x.to_bits()))
+            .map(|z| z.iter().map(|x| f64::from_bits(x.to_bits())).collect())
             .collect(),
         ..snap.clone()
     };
@@ -74,4 +77,98 @@ fn brusselator_banded_and_sparse_resume_bit_for_bit() {
             &[2.0, 5.0, 10.0],
         );
     }
+}
+
+/// A snapshot after every step of VDPOL and OREGO (finite-difference Jacobians, corrector and
+/// error-test failures, order changes) continues with the same next step: the state holds
+/// everything a step reads, including whether the Jacobian is current.
+#[test]
+fn every_step_resumes_bit_for_bit() {
+    for p in [StiffProblem::Vdpol, StiffProblem::Orego] {
+        let opts = BdfOptions {
+            rtol: 1e-5,
+            atol: Tolerance::Scalar(p.atol(1e-5)),
+            ..Default::default()
+        };
+        let mut a = Bdf::new(p.system(), 0.0, &p.y0(), opts.clone()).unwrap();
+        a.step().unwrap();
+        let t_end = p.t_end();
+        let mut checked = 0;
+        while a.t() < t_end && checked < 3000 {
+            let mut b = Bdf::from_snapshot(p.system(), a.snapshot(), opts.clone()).unwrap();
+            a.step().unwrap();
+            b.step().unwrap();
+            assert_eq!(
+                a.snapshot(),
+                b.snapshot(),
+                "{} after step {}",
+                p.name(),
+                a.stats().steps
+            );
+            checked += 1;
+        }
+        let s = a.stats();
+        assert!(
+            s.newton_conv_failures + s.rejected_steps > 0,
+            "{}: no failure was exercised",
+            p.name()
+        );
+    }
+}
+
+/// The state serialises (with the `serde` feature) and continues bit for bit after the round
+/// trip (through `serde_json::Value`, which keeps every `f64` as it is).
+#[cfg(feature = "serde")]
+#[test]
+fn serde_round_trip_resumes_bit_for_bit() {
+    let opts = BdfOptions {
+        rtol: 1e-6,
+        atol: Tolerance::PerComponent(vec![1e-10, 1e-14, 1e-10]),
+        ..Default::default()
+    };
+    let mut a = Bdf::new(Rober, 0.0, &[1.0, 0.0, 0.0], opts.clone()).unwrap();
+    a.advance_to(3.7).unwrap();
+    // (`BdfOptions` is not serialised: its default `h_max` is infinite, which JSON cannot hold.)
+    let value = serde_json::to_value(a.snapshot()).unwrap();
+    assert!(value["stats"]["steps"].as_u64().unwrap() > 0);
+    let snap: BdfSnapshot = serde_json::from_value(value).unwrap();
+    assert_eq!(snap, a.snapshot());
+    let mut b = Bdf::from_snapshot(Rober, snap, opts).unwrap();
+    a.advance_to(1e6).unwrap();
+    b.advance_to(1e6).unwrap();
+    assert_eq!(a.snapshot(), b.snapshot());
+}
+
+/// Snapshots that do not fit are refused with a message naming what is wrong, never continued.
+#[test]
+fn mismatched_snapshots_are_refused() {
+    let opts = BdfOptions::default();
+    let mut a = Bdf::new(Rober, 0.0, &[1.0, 0.0, 0.0], opts.clone()).unwrap();
+    a.advance_to(1.0).unwrap();
+    let snap = a.snapshot();
+    let refused = |s: BdfSnapshot, o: BdfOptions, what: &str| match Bdf::from_snapshot(Rober, s, o)
+    {
+        Err(OdeError::BadInput { message }) => {
+            assert!(message.contains(what), "{message:?} does not name {what:?}")
+        }
+        Err(e) => panic!("expected BadInput naming {what:?}, got {e}"),
+        Ok(_) => panic!("a snapshot with a bad {what} was accepted"),
+    };
+    let mut short_row = snap.clone();
+    short_row.zn[2].pop();
+    refused(short_row, opts.clone(), "Nordsieck row 2");
+    let mut order = snap.clone();
+    order.q = 9;
+    refused(order, opts.clone(), "order 9");
+    let mut tau = snap.clone();
+    tau.tau.push(1.0);
+    refused(tau, opts.clone(), "tau");
+    let lower = BdfOptions {
+        max_order: 3,
+        ..opts.clone()
+    };
+    refused(snap.clone(), lower, "maximum order");
+    let mut jac = snap;
+    jac.jac.truncate(4);
+    refused(jac, opts, "jac");
 }

@@ -20,7 +20,7 @@ use super::energy::{Energy, EnergyLedger};
 use super::measure::{FrontArrivals, Onset};
 use super::run::RunConfig;
 use super::ShearBandError;
-use msph::ode::BdfSnapshot;
+use msph::ode::{BdfSnapshot, Stats};
 use std::collections::HashMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -199,7 +199,7 @@ pub fn save(dir: &Path, state: &RunState) -> Result<PathBuf, ShearBandError> {
             usize::from(b.events_initialized),
         ],
     );
-    w.f64s("bdf_zn", &b.zn);
+    w.f64s("bdf_zn", &b.zn.concat());
     w.f64s("bdf_tau", &b.tau);
     w.f64s("bdf_tq", &b.tq);
     w.f64s("bdf_l", &b.l);
@@ -208,7 +208,8 @@ pub fn save(dir: &Path, state: &RunState) -> Result<PathBuf, ShearBandError> {
     w.f64s("bdf_acor", &b.acor);
     w.f64s("bdf_stald", &b.stald);
     w.f64s("bdf_g_prev", &b.g_prev);
-    w.usizes("bdf_stats", &b.stats);
+    w.bool("bdf_jcur", b.jcur);
+    w.usizes("bdf_stats", &stats_counts(&b.stats));
     w.0.push_str("end 0\n");
     let final_path = path(dir);
     let tmp = dir.join(format!("{FILE_NAME}.tmp"));
@@ -398,9 +399,9 @@ pub fn load(dir: &Path, config: &RunConfig) -> Result<RunState, ShearBandError> 
         q,
         qprime,
         qwait,
-        zn: r.f64s("bdf_zn")?,
+        zn: nordsieck_rows(r.f64s("bdf_zn")?, n)?,
         tau: r.f64s("bdf_tau")?,
-        tq: r.f64s("bdf_tq")?,
+        tq: Reader::fixed(r.f64s("bdf_tq")?, "bdf_tq")?,
         l: r.f64s("bdf_l")?,
         saved_tq5,
         gamma,
@@ -423,7 +424,9 @@ pub fn load(dir: &Path, config: &RunConfig) -> Result<RunState, ShearBandError> 
         t_g,
         g_prev: r.f64s("bdf_g_prev")?,
         events_initialized: events_initialized == 1,
-        stats: r.usizes("bdf_stats")?,
+        // Checkpoints written before the item was saved continue with a stale Jacobian flag.
+        jcur: r.items.contains_key("bdf_jcur") && r.usize("bdf_jcur")? == 1,
+        stats: stats_from_counts(r.usizes("bdf_stats")?)?,
     };
     let front_betas = r.f64s("front_betas")?;
     let flat = r.f64s("front_arrivals")?;
@@ -453,4 +456,54 @@ pub fn load(dir: &Path, config: &RunConfig) -> Result<RunState, ShearBandError> 
         arrivals,
         bdf,
     })
+}
+
+/// The integrator's counters in the order of the `bdf_stats` item.
+fn stats_counts(s: &Stats) -> Vec<usize> {
+    let mut v = vec![
+        s.steps,
+        s.rejected_steps,
+        s.rhs_calls,
+        s.rhs_calls_jacobian,
+        s.jac_evals,
+        s.factorizations,
+        s.newton_iters,
+        s.newton_conv_failures,
+    ];
+    v.extend_from_slice(&s.order_counts);
+    v.extend([
+        s.stability_order_reductions,
+        s.event_evals,
+        s.jacobian_colors,
+    ]);
+    v
+}
+
+/// The counters from a `bdf_stats` item ([`stats_counts`]'s order).
+fn stats_from_counts(v: Vec<usize>) -> Result<Stats, ShearBandError> {
+    let [steps, rejected, rhs, rhs_jac, jac, fact, iters, conv, o0, o1, o2, o3, o4, o5, stald, events, colors] =
+        Reader::fixed(v, "bdf_stats")?;
+    let mut s = Stats::default();
+    (s.steps, s.rejected_steps, s.rhs_calls, s.rhs_calls_jacobian) =
+        (steps, rejected, rhs, rhs_jac);
+    (s.jac_evals, s.factorizations, s.newton_iters) = (jac, fact, iters);
+    s.newton_conv_failures = conv;
+    s.order_counts = [o0, o1, o2, o3, o4, o5];
+    (
+        s.stability_order_reductions,
+        s.event_evals,
+        s.jacobian_colors,
+    ) = (stald, events, colors);
+    Ok(s)
+}
+
+/// The Nordsieck rows of `n` values each from the flat `bdf_zn` item.
+fn nordsieck_rows(flat: Vec<f64>, n: usize) -> Result<Vec<Vec<f64>>, ShearBandError> {
+    if n == 0 || flat.len() % n != 0 {
+        return Err(bad(format!(
+            "bdf_zn: {} values are not whole rows of {n}",
+            flat.len()
+        )));
+    }
+    Ok(flat.chunks(n).map(<[f64]>::to_vec).collect())
 }

@@ -739,10 +739,9 @@ fn refusal(e: ShearBandError) -> RhsError {
         ShearBandError::FlowRateOverflow { particle, .. } => Some(NC * particle + S),
         _ => None,
     };
-    RhsError {
-        component,
-        message: e.to_string(),
-    }
+    let mut r = RhsError::from_source(e);
+    r.component = component;
+    r
 }
 
 impl OdeSystem for ShearBand {

@@ -1,0 +1,83 @@
+//! Event location: sign changes of the event functions `g_k(t, y)` over the last step, found by
+//! the Illinois method on the Nordsieck interpolant.
+
+use super::Bdf;
+use crate::ode::{OdeError, OdeSystem, UROUND};
+
+impl<S: OdeSystem> Bdf<S> {
+    /// Evaluates the event functions at `t` in the last step into `out`.
+    pub(super) fn eval_events(&mut self, t: f64, out: &mut Vec<f64>) -> Result<(), OdeError> {
+        let mut y = vec![0.0; self.st.n];
+        if t == self.st.t {
+            y.copy_from_slice(&self.st.zn[0]);
+        } else {
+            self.interpolate(t, &mut y)?;
+        }
+        self.st.stats.event_evals += 1;
+        out.resize(self.st.g_prev.len(), 0.0);
+        self.sys.events(t, &y, out);
+        Ok(())
+    }
+
+    /// Locates the earliest sign change of the event functions in `(t_g, t]`, by the Illinois
+    /// method on the interpolant. Returns `(index, t_right, g_at_t_right, rising)`.
+    #[allow(clippy::type_complexity)]
+    pub(super) fn find_event(&mut self) -> Result<Option<(usize, f64, Vec<f64>, bool)>, OdeError> {
+        let ne = self.st.g_prev.len();
+        if ne == 0 || self.st.t <= self.st.t_g {
+            return Ok(None);
+        }
+        let mut g_new = std::mem::take(&mut self.work.g_tmp);
+        let tn = self.st.t;
+        self.eval_events(tn, &mut g_new)?;
+        let crossed = |gp: f64, gn: f64| (gp < 0.0 && gn >= 0.0) || (gp > 0.0 && gn <= 0.0);
+        let mut best: Option<(usize, f64, Vec<f64>, bool)> = None;
+        let tol = 4.0 * UROUND * (tn.abs() + self.st.hu.abs());
+        for k in 0..ne {
+            if !crossed(self.st.g_prev[k], g_new[k]) {
+                continue;
+            }
+            let tmax = best.as_ref().map_or(tn, |b| b.1);
+            let (mut ta, mut ga) = (self.st.t_g, self.st.g_prev[k]);
+            let (mut tb, mut gb) = (tn, g_new[k]);
+            let mut gbv = g_new.clone();
+            let mut side = 0i32;
+            let mut g = Vec::new();
+            for _ in 0..200 {
+                if tb - ta <= tol || gb == 0.0 {
+                    break;
+                }
+                let mut tc = tb - gb * (tb - ta) / (gb - ga);
+                if !(tc > ta && tc < tb) {
+                    tc = 0.5 * (ta + tb);
+                }
+                // Keep away from the ends so the bracket shrinks.
+                let margin = 0.5 * tol;
+                tc = tc.clamp(ta + margin, tb - margin);
+                self.eval_events(tc, &mut g)?;
+                let gc = g[k];
+                if crossed(ga, gc) {
+                    tb = tc;
+                    gb = gc;
+                    gbv.clone_from(&g);
+                    if side == -1 {
+                        ga *= 0.5;
+                    }
+                    side = -1;
+                } else {
+                    ta = tc;
+                    ga = gc;
+                    if side == 1 {
+                        gb *= 0.5;
+                    }
+                    side = 1;
+                }
+            }
+            if tb <= tmax && best.as_ref().map_or(true, |b| tb < b.1) {
+                best = Some((k, tb, gbv, self.st.g_prev[k] < 0.0));
+            }
+        }
+        self.work.g_tmp = g_new;
+        Ok(best)
+    }
+}

@@ -1,0 +1,193 @@
+//! The BDF integrator (see the [module documentation](super) for the method), in parts:
+//!
+//! * [`options`]: the options and their validation;
+//! * [`state`]: everything that evolves, one `Clone` type that is also the snapshot;
+//! * [`start`]: the initial step and the first Nordsieck row;
+//! * [`nordsieck`]: the Nordsieck array's operations (rescale, predict, correct, order change)
+//!   and the method's coefficients;
+//! * [`newton`]: the corrector iteration and the iteration matrix;
+//! * [`step`]: one step, its local error test and the recovery from failures;
+//! * [`select`]: the next step size and order;
+//! * [`stability`]: stability limit detection;
+//! * [`output`] and [`events`]: dense output, output times and event location;
+//! * [`snapshot`]: taking a snapshot and continuing from one.
+
+mod events;
+mod newton;
+mod nordsieck;
+mod options;
+mod output;
+mod select;
+mod snapshot;
+mod stability;
+mod start;
+mod state;
+mod step;
+
+pub use options::{BdfOptions, LinearSolverKind, NewtonKind, Tolerance};
+pub use output::Advance;
+pub use state::{BdfSnapshot, BdfState, Stats};
+
+use super::jacobian::FdJacobian;
+use super::linsolve::IterationMatrix;
+use super::{OdeError, OdeSystem};
+
+/// Variable-order, variable-step BDF integrator (orders 1-5, Nordsieck form, CVODE's strategy).
+pub struct Bdf<S: OdeSystem> {
+    sys: S,
+    opts: BdfOptions,
+    /// `atol_i` per component.
+    atol: Vec<f64>,
+    /// Everything that evolves (and is saved in a snapshot).
+    st: BdfState,
+    /// `M = I - γ J` and its factors (`None` for fixed-point iteration).
+    matrix: Option<IterationMatrix>,
+    /// The finite-difference Jacobian's colouring (`None` for fixed-point iteration).
+    fd: Option<FdJacobian>,
+    work: Work,
+}
+
+/// Scratch vectors, overwritten before they are read within a step (not part of the state).
+struct Work {
+    /// `f` at the current iterate.
+    ftemp: Vec<f64>,
+    /// The current iterate `y_n^(m)`.
+    ycur: Vec<f64>,
+    /// The Newton residual / correction, and other temporaries.
+    tempv: Vec<f64>,
+    /// Event-function values at the end of the last step.
+    g_tmp: Vec<f64>,
+}
+
+impl<S: OdeSystem> Bdf<S> {
+    /// Sets up the integration of `system` from `(t0, y0)`. Queries the Jacobian pattern and
+    /// prepares the linear solver (symbolic analysis, colouring); no right-hand side is evaluated
+    /// until the first step.
+    pub fn new(system: S, t0: f64, y0: &[f64], options: BdfOptions) -> Result<Self, OdeError> {
+        let n = system.len();
+        let atol = options::validate(n, y0, &options)?;
+        if !t0.is_finite() {
+            return Err(OdeError::bad("t0 is not finite"));
+        }
+        if let Some(ts) = options.t_stop {
+            if ts.is_nan() || ts < t0 {
+                return Err(OdeError::bad(format!("t_stop = {ts} is before t0 = {t0}")));
+            }
+        }
+        let qmax = options.fixed_order.unwrap_or(options.max_order);
+        let q = options.fixed_order.unwrap_or(1);
+        let (matrix, fd, jac_len) = Self::linear_setup(&system, n, &options)?;
+        let ne = system.num_events();
+        let mut st = BdfState::initial(t0, y0, qmax, q, jac_len, ne);
+        if options.fixed_order.is_some() {
+            st.hold_order();
+        }
+        st.stats.jacobian_colors = fd.as_ref().map_or(0, |f| f.num_colors());
+        st.set_ewt(options.rtol, &atol);
+        Ok(Self {
+            sys: system,
+            opts: options,
+            atol,
+            st,
+            matrix,
+            fd,
+            work: Work {
+                ftemp: vec![0.0; n],
+                ycur: vec![0.0; n],
+                tempv: vec![0.0; n],
+                g_tmp: vec![0.0; ne],
+            },
+        })
+    }
+
+    /// The iteration matrix, the finite-difference Jacobian and the number of Jacobian values
+    /// for `options.newton` and `options.linear_solver`.
+    #[allow(clippy::type_complexity)]
+    fn linear_setup(
+        system: &S,
+        n: usize,
+        options: &BdfOptions,
+    ) -> Result<(Option<IterationMatrix>, Option<FdJacobian>, usize), OdeError> {
+        if options.newton == NewtonKind::FixedPoint {
+            return Ok((None, None, 0));
+        }
+        let pattern = system.jacobian_pattern();
+        if let Some(p) = &pattern {
+            if p.nrows() != n || p.ncols() != n {
+                return Err(OdeError::bad(format!(
+                    "Jacobian pattern is {}x{}, the system has {n} unknowns",
+                    p.nrows(),
+                    p.ncols()
+                )));
+            }
+        }
+        if options.linear_solver == LinearSolverKind::Banded && pattern.is_none() && n > 0 {
+            return Err(OdeError::bad("the banded solver needs a Jacobian pattern"));
+        }
+        let m = IterationMatrix::new(options.linear_solver, n, pattern.as_ref())
+            .map_err(OdeError::bad)?;
+        let fd = FdJacobian::new(n, pattern.as_ref());
+        let nv = pattern.as_ref().map_or(n * n, |p| p.nnz());
+        Ok((Some(m), Some(fd), nv))
+    }
+
+    /// The current time (end of the last step).
+    pub fn t(&self) -> f64 {
+        self.st.t
+    }
+    /// The solution at [`Self::t`].
+    pub fn y(&self) -> &[f64] {
+        &self.st.zn[0]
+    }
+    /// The step size to be attempted next (0 before the start).
+    pub fn h(&self) -> f64 {
+        if self.st.nst > 0 {
+            self.st.hprime
+        } else {
+            self.st.h
+        }
+    }
+    /// The step size of the last successful step (0 before the first).
+    pub fn last_step(&self) -> f64 {
+        self.st.hu
+    }
+    /// The order of the last step (the order to be used next before the first step).
+    pub fn order(&self) -> usize {
+        self.st.q
+    }
+    /// Work counters.
+    pub fn stats(&self) -> &Stats {
+        &self.st.stats
+    }
+    /// The system.
+    pub fn system(&self) -> &S {
+        &self.sys
+    }
+    /// The system, mutable (changing it between steps changes the problem: if `f` jumps, reset).
+    pub fn system_mut(&mut self) -> &mut S {
+        &mut self.sys
+    }
+    /// Marks the Jacobian as out of date, so that it is re-evaluated at the next step (call it
+    /// after changing the system through [`Self::system_mut`] in a way that changes `df/dy`).
+    pub fn invalidate_jacobian(&mut self) {
+        self.st.jac_valid = false;
+        self.st.factored = false;
+    }
+    /// Gives the system back.
+    pub fn into_system(self) -> S {
+        self.sys
+    }
+    /// The options in use.
+    pub fn options(&self) -> &BdfOptions {
+        &self.opts
+    }
+    /// The linear solver in use (`None` for fixed-point iteration).
+    pub fn linear_solver(&self) -> Option<LinearSolverKind> {
+        self.matrix.as_ref().map(|m| m.kind())
+    }
+
+    /// Sets the error weights from the current solution.
+    fn set_ewt(&mut self) {
+        self.st.set_ewt(self.opts.rtol, &self.atol);
+    }
+}

@@ -1,0 +1,133 @@
+//! Dense output and output times: the Nordsieck polynomial of the last step evaluated anywhere
+//! in it, and [`Bdf::advance_to`], which steps past an output time (never shortening steps for
+//! it, only to land on `t_stop`) and stops at the first event before it.
+
+use super::Bdf;
+use crate::ode::{OdeError, OdeSystem, UROUND};
+
+/// The result of [`Bdf::advance_to`].
+#[derive(Clone, Debug, PartialEq)]
+pub enum Advance {
+    /// The output time (or `t_stop`, if it comes first) was reached; `y` is the solution there.
+    Reached {
+        /// The time reached.
+        t: f64,
+        /// The solution at `t`.
+        y: Vec<f64>,
+    },
+    /// Event function `index` changed sign at `t` before the output time.
+    Event {
+        /// Index of the event function.
+        index: usize,
+        /// Location of the root.
+        t: f64,
+        /// The solution at `t`.
+        y: Vec<f64>,
+        /// `true` if `g` went from negative to positive.
+        rising: bool,
+    },
+}
+
+impl<S: OdeSystem> Bdf<S> {
+    /// Evaluates the Nordsieck polynomial of the last step at `t` in `[t() - h_last, t()]`.
+    pub fn interpolate(&self, t: f64, out: &mut [f64]) -> Result<(), OdeError> {
+        if out.len() != self.st.n {
+            return Err(OdeError::bad(format!(
+                "output has {} components, the system {}",
+                out.len(),
+                self.st.n
+            )));
+        }
+        let fuzz = 100.0 * UROUND * (self.st.t.abs() + self.st.hu.abs());
+        let tlo = self.st.t - self.st.hu;
+        if !(t >= tlo - fuzz && t <= self.st.t + fuzz) {
+            return Err(OdeError::bad(format!(
+                "t = {t} is outside the last step [{tlo}, {}]",
+                self.st.t
+            )));
+        }
+        if self.st.nst == 0 || !self.st.started {
+            out.copy_from_slice(&self.st.zn[0]);
+            return Ok(());
+        }
+        let s = (t - self.st.t) / self.st.h;
+        out.copy_from_slice(&self.st.zn[self.st.q]);
+        for j in (0..self.st.q).rev() {
+            for (o, z) in out.iter_mut().zip(&self.st.zn[j]) {
+                *o = *o * s + z;
+            }
+        }
+        Ok(())
+    }
+
+    /// Steps until `t() >= t_out` (or `t_stop`) and returns the interpolated solution at `t_out`
+    /// (at `t_stop` if that comes first: then `Reached { t: t_stop, .. }`), or the first event
+    /// before it. Steps are never shortened for output times, only to land on `t_stop`. After an
+    /// event, the next call continues from it without reporting it again. `t_out` may lie
+    /// anywhere at or after the start of the last step (output times inside a step already taken
+    /// are interpolated without stepping); it is an error before that.
+    pub fn advance_to(&mut self, t_out: f64) -> Result<Advance, OdeError> {
+        if !t_out.is_finite() {
+            return Err(OdeError::bad("t_out is not finite"));
+        }
+        let t_floor = if self.st.nst > 0 {
+            (self.st.t - self.st.hu).max(self.st.t_g)
+        } else {
+            self.st.t
+        };
+        if t_out < t_floor {
+            return Err(OdeError::bad(format!(
+                "t_out = {t_out} is behind the solution (t = {}); integration goes forward only",
+                t_floor
+            )));
+        }
+        self.ensure_started(Some(t_out))?;
+        if !self.st.g_prev.is_empty() {
+            if !self.st.events_initialized {
+                let mut g = Vec::new();
+                let t = self.st.t;
+                self.eval_events(t, &mut g)?;
+                self.st.g_prev = g;
+                self.st.t_g = t;
+                self.st.events_initialized = true;
+            } else if self.st.nst > 0 && self.st.t_g < self.st.t - self.st.hu {
+                // Steps taken by step(): restart the search at the beginning of the last step.
+                let t = self.st.t - self.st.hu;
+                let mut g = Vec::new();
+                self.eval_events(t, &mut g)?;
+                self.st.g_prev = g;
+                self.st.t_g = t;
+            }
+        }
+        let t_end = self.opts.t_stop.map_or(t_out, |ts| ts.min(t_out));
+        loop {
+            if let Some((index, t, g, rising)) = self.find_event()? {
+                if t <= t_end {
+                    self.st.g_prev = g;
+                    self.st.t_g = t;
+                    let mut y = vec![0.0; self.st.n];
+                    self.interpolate(t, &mut y)?;
+                    return Ok(Advance::Event {
+                        index,
+                        t,
+                        y,
+                        rising,
+                    });
+                }
+                let mut y = vec![0.0; self.st.n];
+                self.interpolate(t_end, &mut y)?;
+                return Ok(Advance::Reached { t: t_end, y });
+            } else if !self.st.g_prev.is_empty() && self.st.t > self.st.t_g {
+                let g = self.work.g_tmp.clone();
+                self.st.g_prev = g;
+                self.st.t_g = self.st.t;
+            }
+            if self.st.t >= t_end {
+                let mut y = vec![0.0; self.st.n];
+                self.interpolate(t_end, &mut y)?;
+                return Ok(Advance::Reached { t: t_end, y });
+            }
+            self.step_inner()?;
+        }
+    }
+}
