@@ -205,8 +205,10 @@ pub enum OdeError {
         message: String,
         /// Dominant components.
         worst: Vec<usize>,
-        /// The refusal itself (with the model's own error as its source, if it gave one).
-        source: RhsError,
+        /// The refusal itself (with the model's own error as its source, if it gave one; boxed
+        /// to keep the error small). [`OdeError::rhs_error`] and [`OdeError::rhs_source`] reach
+        /// it and the model's error.
+        source: Box<RhsError>,
     },
     /// `max_steps` steps were taken.
     #[error("{max_steps} steps taken before reaching the output time (at t = {t:e}, h = {h:e}, order {order}; components {worst:?} limit the step). Raise max_steps or loosen the tolerances")]
@@ -275,7 +277,7 @@ impl OdeError {
     /// [`OdeError::InitialRhs`] from a refusal).
     pub fn rhs_error(&self) -> Option<&RhsError> {
         match self {
-            OdeError::RhsRefused { source, .. } => Some(source),
+            OdeError::RhsRefused { source, .. } => Some(&**source),
             OdeError::InitialRhs { source, .. } => source.as_ref(),
             _ => None,
         }

@@ -89,13 +89,20 @@
 //!   fields per particle / grid point), sparse LU otherwise (fill-reducing ordering and symbolic
 //!   analysis once, numeric refactorisation about every 10 steps).
 //! * **Domain.** Return an [`RhsError`] for states outside the model's domain: the step is
-//!   retried smaller; finite differences try the other side of a bound.
+//!   retried smaller; finite differences try the other side of a bound. Build it with
+//!   [`RhsError::from_source`] from the model's own error: if the integration fails on it,
+//!   [`OdeError::rhs_source`] gives that error back (no side channel in the model needed).
+//! * **Failures** are typed ([`OdeError`]): they name the time, step, order and the dominant
+//!   components; a non-finite Jacobian entry is [`OdeError::NonFiniteJacobian`] with its row and
+//!   column, a non-finite right-hand side [`OdeError::NonFiniteRhs`] with its component.
 //! * **Changing the model between steps** through [`Bdf::system_mut`]: call
 //!   [`Bdf::invalidate_jacobian`] if `df/dy` changed, and re-create the integrator (or restart
 //!   from a snapshot with a new state) if `f` jumps.
-//! * **Checkpoints.** [`Bdf::snapshot`] returns plain vectors and numbers ([`BdfSnapshot`]);
-//!   [`Bdf::from_snapshot`] with the same options and system continues bit for bit (the
-//!   factorisation is recomputed from the saved Jacobian, which reproduces it exactly).
+//! * **Checkpoints.** [`Bdf::snapshot`] returns the integrator's state ([`BdfSnapshot`], the
+//!   `Clone` type [`BdfState`] with named fields and the [`Stats`]; `Serialize`/`Deserialize`
+//!   with the crate's `serde` feature); [`Bdf::from_snapshot`] with the same options and system
+//!   continues bit for bit (the factorisation is recomputed from the saved Jacobian, which
+//!   reproduces it exactly) and refuses a snapshot whose arrays do not fit.
 //!
 //! # Example
 //!

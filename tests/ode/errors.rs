@@ -198,3 +198,137 @@ fn t_stop_is_never_passed() {
     }
     assert!(bdf.step().is_err());
 }
+
+/// The model's own error type behind a refusal.
+#[derive(Debug, PartialEq, thiserror::Error)]
+#[error("pressure {pressure} below the vapour pressure")]
+struct Cavitation {
+    pressure: f64,
+}
+
+/// `y' = -1`: refuses with a [`Cavitation`] once `y < 0` (at `t > 1`).
+struct Cavitating;
+impl OdeSystem for Cavitating {
+    fn len(&self) -> usize {
+        1
+    }
+    fn rhs(&mut self, _t: f64, y: &[f64], f: &mut [f64]) -> Result<(), RhsError> {
+        if y[0] < 0.0 {
+            return Err(RhsError::from_source(Cavitation { pressure: y[0] }).with_component(0));
+        }
+        f[0] = -1.0;
+        Ok(())
+    }
+}
+
+#[test]
+fn the_models_error_is_reachable_from_the_failure() {
+    use std::error::Error;
+    let mut bdf = Bdf::new(Cavitating, 0.0, &[1.0], opts()).unwrap();
+    let err = bdf.advance_to(2.0).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            OdeError::RhsRefused {
+                component: Some(0),
+                ..
+            }
+        ),
+        "{err:?}"
+    );
+    let model = err.rhs_source::<Cavitation>().expect("the model's error");
+    assert!(model.pressure < 0.0);
+    assert_eq!(err.rhs_error().unwrap().component, Some(0));
+    // Through the standard source chain too: OdeError -> RhsError -> Cavitation.
+    let rhs = err.source().expect("the refusal");
+    let inner = rhs.source().expect("the model's error");
+    assert_eq!(inner.downcast_ref::<Cavitation>(), Some(model));
+    assert!(err.to_string().contains("vapour pressure"));
+    // A refusal without a source has none, and downcasts to nothing.
+    let plain = RhsError::new("out of range");
+    assert!(plain.source().is_none());
+    assert!(plain.downcast_ref::<Cavitation>().is_none());
+}
+
+#[test]
+fn a_refusal_at_the_initial_state_keeps_its_source() {
+    let mut bdf = Bdf::new(Cavitating, 0.0, &[-1.0], opts()).unwrap();
+    let err = bdf.advance_to(1.0).unwrap_err();
+    assert!(matches!(err, OdeError::InitialRhs { .. }), "{err:?}");
+    assert_eq!(
+        err.rhs_source::<Cavitation>(),
+        Some(&Cavitation { pressure: -1.0 })
+    );
+}
+
+/// `y' = -y` with an analytic Jacobian that is NaN in row 1, column 0 once `t > 1`.
+struct NanJacobian;
+impl OdeSystem for NanJacobian {
+    fn len(&self) -> usize {
+        2
+    }
+    fn rhs(&mut self, _t: f64, y: &[f64], f: &mut [f64]) -> Result<(), RhsError> {
+        f[0] = -y[0];
+        f[1] = -1000.0 * (y[1] - y[0]);
+        Ok(())
+    }
+    fn jacobian(&mut self, t: f64, _y: &[f64], j: &mut [f64]) -> Result<bool, RhsError> {
+        j.copy_from_slice(&[-1.0, 0.0, 1000.0, -1000.0]);
+        if t > 1.0 {
+            j[2] = f64::NAN;
+        }
+        Ok(true)
+    }
+}
+
+/// `y0' = -y0`, `y1' = 0` with `y1 = 1`; `f0` is NaN for `y1 > 1`, so the finite difference
+/// in column 1 (which perturbs `y1` upwards) is not finite while every iterate is.
+struct NanNextToTheState;
+impl OdeSystem for NanNextToTheState {
+    fn len(&self) -> usize {
+        2
+    }
+    fn rhs(&mut self, _t: f64, y: &[f64], f: &mut [f64]) -> Result<(), RhsError> {
+        f[0] = if y[1] > 1.0 { f64::NAN } else { -y[0] };
+        f[1] = 0.0;
+        Ok(())
+    }
+}
+
+#[test]
+fn a_non_finite_jacobian_is_reported_as_such() {
+    // Re-evaluated at least every 5 steps, so the NaN is met soon after t = 1.
+    let o = BdfOptions {
+        jacobian_max_age: 5,
+        ..opts()
+    };
+    let mut bdf = Bdf::new(NanJacobian, 0.0, &[1.0, 1.0], o).unwrap();
+    match bdf.advance_to(10.0) {
+        Err(e @ OdeError::NonFiniteJacobian { .. }) => {
+            let OdeError::NonFiniteJacobian {
+                row,
+                column,
+                analytic,
+                t,
+                ..
+            } = e
+            else {
+                unreachable!()
+            };
+            assert_eq!((row, column, analytic), (1, 0, true));
+            assert!(t > 1.0, "t = {t}");
+            assert!(e.to_string().contains("df[1]/dy[0]"), "{e}");
+        }
+        other => panic!("expected NonFiniteJacobian, got {other:?}"),
+    }
+    let mut bdf = Bdf::new(NanNextToTheState, 0.0, &[1.0, 1.0], opts()).unwrap();
+    match bdf.advance_to(1.0) {
+        Err(OdeError::NonFiniteJacobian {
+            row,
+            column,
+            analytic,
+            ..
+        }) => assert_eq!((row, column, analytic), (0, 1, false)),
+        other => panic!("expected NonFiniteJacobian, got {other:?}"),
+    }
+}

@@ -80,4 +80,29 @@ impl<S: OdeSystem> Bdf<S> {
         self.work.g_tmp = g_new;
         Ok(best)
     }
+
+    /// Brings the event functions' reference values `g_prev` at `t_g` up to date before a search:
+    /// evaluated at the start on the first call, or at the beginning of the last step if steps
+    /// were taken by [`Self::step`] since.
+    pub(super) fn sync_events(&mut self) -> Result<(), OdeError> {
+        if self.st.g_prev.is_empty() {
+            return Ok(());
+        }
+        if !self.st.events_initialized {
+            let mut g = Vec::new();
+            let t = self.st.t;
+            self.eval_events(t, &mut g)?;
+            self.st.g_prev = g;
+            self.st.t_g = t;
+            self.st.events_initialized = true;
+        } else if self.st.nst > 0 && self.st.t_g < self.st.t - self.st.hu {
+            // Steps taken by step(): restart the search at the beginning of the last step.
+            let t = self.st.t - self.st.hu;
+            let mut g = Vec::new();
+            self.eval_events(t, &mut g)?;
+            self.st.g_prev = g;
+            self.st.t_g = t;
+        }
+        Ok(())
+    }
 }

@@ -123,68 +123,78 @@ impl BdfState {
 
     /// Changes the order by `+1` or `-1`, adjusting the Nordsieck array (`cvAdjustOrder`).
     pub(super) fn adjust_order(&mut self, deltaq: isize) {
-        let q = self.q;
         if deltaq == 1 {
-            // cvIncreaseBDF
-            for v in self.l.iter_mut() {
-                *v = 0.0;
-            }
-            self.l[2] = 1.0;
-            let mut alpha1 = 1.0;
-            let mut prod = 1.0;
-            let mut xiold = 1.0;
-            let mut alpha0 = -1.0;
-            let mut hsum = self.h;
-            if q > 1 {
-                for j in 1..q {
-                    hsum += self.tau[j + 1];
-                    let xi = hsum / self.h;
-                    prod *= xi;
-                    alpha0 -= 1.0 / (j + 1) as f64;
-                    alpha1 += 1.0 / xi;
-                    for i in (2..=j + 2).rev() {
-                        self.l[i] = self.l[i] * xiold + self.l[i - 1];
-                    }
-                    xiold = xi;
-                }
-            }
-            let a1 = (-alpha0 - alpha1) / prod;
-            let lq = q + 1;
-            let qmax = self.qmax;
-            if lq != qmax {
-                let (lo, hi) = self.zn.split_at_mut(qmax);
-                lo[lq].copy_from_slice(&hi[0]);
-            }
-            for z in self.zn[lq].iter_mut() {
-                *z *= a1;
-            }
-            for j in 2..=q {
-                let lj = self.l[j];
-                let (lo, hi) = self.zn.split_at_mut(lq);
-                for (a, b) in lo[j].iter_mut().zip(&hi[0]) {
-                    *a += lj * b;
-                }
-            }
-        } else if deltaq == -1 && q > 2 {
-            // cvDecreaseBDF
-            for v in self.l.iter_mut() {
-                *v = 0.0;
-            }
-            self.l[2] = 1.0;
-            let mut hsum = 0.0;
-            for j in 1..=q - 2 {
-                hsum += self.tau[j];
+            self.increase_order();
+        } else if deltaq == -1 && self.q > 2 {
+            self.decrease_order();
+        }
+    }
+
+    /// Adds `z_{q+1}` for order `q + 1` from the saved correction in `z_qmax`, so that the
+    /// history stays that of the variable-step formula (`cvIncreaseBDF`).
+    fn increase_order(&mut self) {
+        let q = self.q;
+        for v in self.l.iter_mut() {
+            *v = 0.0;
+        }
+        self.l[2] = 1.0;
+        let mut alpha1 = 1.0;
+        let mut prod = 1.0;
+        let mut xiold = 1.0;
+        let mut alpha0 = -1.0;
+        let mut hsum = self.h;
+        if q > 1 {
+            for j in 1..q {
+                hsum += self.tau[j + 1];
                 let xi = hsum / self.h;
+                prod *= xi;
+                alpha0 -= 1.0 / (j + 1) as f64;
+                alpha1 += 1.0 / xi;
                 for i in (2..=j + 2).rev() {
-                    self.l[i] = self.l[i] * xi + self.l[i - 1];
+                    self.l[i] = self.l[i] * xiold + self.l[i - 1];
                 }
+                xiold = xi;
             }
-            for j in 2..q {
-                let lj = self.l[j];
-                let (lo, hi) = self.zn.split_at_mut(q);
-                for (a, b) in lo[j].iter_mut().zip(&hi[0]) {
-                    *a -= lj * b;
-                }
+        }
+        let a1 = (-alpha0 - alpha1) / prod;
+        let lq = q + 1;
+        let qmax = self.qmax;
+        if lq != qmax {
+            let (lo, hi) = self.zn.split_at_mut(qmax);
+            lo[lq].copy_from_slice(&hi[0]);
+        }
+        for z in self.zn[lq].iter_mut() {
+            *z *= a1;
+        }
+        for j in 2..=q {
+            let lj = self.l[j];
+            let (lo, hi) = self.zn.split_at_mut(lq);
+            for (a, b) in lo[j].iter_mut().zip(&hi[0]) {
+                *a += lj * b;
+            }
+        }
+    }
+
+    /// Drops `z_q` for order `q - 1`, adjusting the lower rows (`cvDecreaseBDF`).
+    fn decrease_order(&mut self) {
+        let q = self.q;
+        for v in self.l.iter_mut() {
+            *v = 0.0;
+        }
+        self.l[2] = 1.0;
+        let mut hsum = 0.0;
+        for j in 1..=q - 2 {
+            hsum += self.tau[j];
+            let xi = hsum / self.h;
+            for i in (2..=j + 2).rev() {
+                self.l[i] = self.l[i] * xi + self.l[i - 1];
+            }
+        }
+        for j in 2..q {
+            let lj = self.l[j];
+            let (lo, hi) = self.zn.split_at_mut(q);
+            for (a, b) in lo[j].iter_mut().zip(&hi[0]) {
+                *a -= lj * b;
             }
         }
     }

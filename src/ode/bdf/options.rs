@@ -47,7 +47,7 @@ pub enum LinearSolverKind {
     SparseLu,
 }
 
-/// Options of [`Bdf`].
+/// Options of [`Bdf`](super::Bdf).
 #[derive(Clone, Debug, PartialEq)]
 pub struct BdfOptions {
     /// Relative tolerance (default `1e-6`).

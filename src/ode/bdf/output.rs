@@ -82,23 +82,7 @@ impl<S: OdeSystem> Bdf<S> {
             )));
         }
         self.ensure_started(Some(t_out))?;
-        if !self.st.g_prev.is_empty() {
-            if !self.st.events_initialized {
-                let mut g = Vec::new();
-                let t = self.st.t;
-                self.eval_events(t, &mut g)?;
-                self.st.g_prev = g;
-                self.st.t_g = t;
-                self.st.events_initialized = true;
-            } else if self.st.nst > 0 && self.st.t_g < self.st.t - self.st.hu {
-                // Steps taken by step(): restart the search at the beginning of the last step.
-                let t = self.st.t - self.st.hu;
-                let mut g = Vec::new();
-                self.eval_events(t, &mut g)?;
-                self.st.g_prev = g;
-                self.st.t_g = t;
-            }
-        }
+        self.sync_events()?;
         let t_end = self.opts.t_stop.map_or(t_out, |ts| ts.min(t_out));
         loop {
             if let Some((index, t, g, rising)) = self.find_event()? {

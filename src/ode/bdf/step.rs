@@ -287,7 +287,7 @@ impl<S: OdeSystem> Bdf<S> {
                 component: e.component,
                 message: e.message.clone(),
                 worst,
-                source: e.clone(),
+                source: Box::new(e.clone()),
             },
             Failure::NonFinite(c) => OdeError::NonFiniteRhs {
                 t,
