@@ -89,13 +89,20 @@
 //!   fields per particle / grid point), sparse LU otherwise (fill-reducing ordering and symbolic
 //!   analysis once, numeric refactorisation about every 10 steps).
 //! * **Domain.** Return an [`RhsError`] for states outside the model's domain: the step is
-//!   retried smaller; finite differences try the other side of a bound.
+//!   retried smaller; finite differences try the other side of a bound. Build it with
+//!   [`RhsError::from_source`] from the model's own error: if the integration fails on it,
+//!   [`OdeError::rhs_source`] gives that error back (no side channel in the model needed).
+//! * **Failures** are typed ([`OdeError`]): they name the time, step, order and the dominant
+//!   components; a non-finite Jacobian entry is [`OdeError::NonFiniteJacobian`] with its row and
+//!   column, a non-finite right-hand side [`OdeError::NonFiniteRhs`] with its component.
 //! * **Changing the model between steps** through [`Bdf::system_mut`]: call
 //!   [`Bdf::invalidate_jacobian`] if `df/dy` changed, and re-create the integrator (or restart
 //!   from a snapshot with a new state) if `f` jumps.
-//! * **Checkpoints.** [`Bdf::snapshot`] returns plain vectors and numbers ([`BdfSnapshot`]);
-//!   [`Bdf::from_snapshot`] with the same options and system continues bit for bit (the
-//!   factorisation is recomputed from the saved Jacobian, which reproduces it exactly).
+//! * **Checkpoints.** [`Bdf::snapshot`] returns the integrator's state ([`BdfSnapshot`], the
+//!   `Clone` type [`BdfState`] with named fields and the [`Stats`]; `Serialize`/`Deserialize`
+//!   with the crate's `serde` feature); [`Bdf::from_snapshot`] with the same options and system
+//!   continues bit for bit (the factorisation is recomputed from the saved Jacobian, which
+//!   reproduces it exactly) and refuses a snapshot whose arrays do not fit.
 //!
 //! # Example
 //!
@@ -128,45 +135,18 @@
 use crate::sparse::SparsityPattern;
 
 mod bdf;
+mod error;
 pub mod jacobian;
 pub mod linsolve;
 pub mod test_problems;
 
-pub use bdf::{Bdf, BdfSnapshot};
+pub use bdf::{
+    Advance, Bdf, BdfOptions, BdfSnapshot, BdfState, LinearSolverKind, NewtonKind, Stats, Tolerance,
+};
+pub use error::{OdeError, RhsError};
 
 /// Unit roundoff of `f64`.
 pub(crate) const UROUND: f64 = f64::EPSILON;
-
-/// A refusal by the right-hand side to evaluate at a state (outside its domain, or a
-/// non-finite intermediate). The integrator treats it like a convergence failure: it retries the
-/// step with a quarter of the step size, and reports [`OdeError::RhsRefused`] if that keeps
-/// failing.
-#[derive(Clone, Debug, PartialEq)]
-pub struct RhsError {
-    /// The offending component, if known.
-    pub component: Option<usize>,
-    /// What went wrong.
-    pub message: String,
-}
-
-impl RhsError {
-    /// A refusal with a message and no component.
-    pub fn new(message: impl Into<String>) -> Self {
-        Self {
-            component: None,
-            message: message.into(),
-        }
-    }
-}
-
-impl std::fmt::Display for RhsError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self.component {
-            Some(c) => write!(f, "{} (component {c})", self.message),
-            None => write!(f, "{}", self.message),
-        }
-    }
-}
 
 /// A system of ODEs `y' = f(t, y)`.
 pub trait OdeSystem {
@@ -241,294 +221,6 @@ impl<T: OdeSystem + ?Sized> OdeSystem for &mut T {
     }
     fn events(&mut self, t: f64, y: &[f64], g: &mut [f64]) {
         (**self).events(t, y, g)
-    }
-}
-
-/// Absolute tolerance, `atol_i` in the error weights `w_i = 1 / (rtol |y_i| + atol_i)`.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Tolerance {
-    /// The same for every component.
-    Scalar(f64),
-    /// One per component.
-    PerComponent(Vec<f64>),
-}
-
-impl Tolerance {
-    /// The tolerance of component `i`.
-    pub fn get(&self, i: usize) -> f64 {
-        match self {
-            Tolerance::Scalar(a) => *a,
-            Tolerance::PerComponent(v) => v[i],
-        }
-    }
-}
-
-/// The nonlinear solver for the corrector equation.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum NewtonKind {
-    /// Modified Newton with `M = I - γ J`, `J` and its factorisation reused across steps.
-    #[default]
-    Modified,
-    /// Functional (fixed-point) iteration, no Jacobian: for non-stiff problems only.
-    FixedPoint,
-}
-
-/// The linear solver for `M = I - γ J`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum LinearSolverKind {
-    /// Dense LU if `n <= 64` or there is no pattern; banded LU if the pattern's lower plus upper
-    /// bandwidth is at most 64; sparse LU otherwise.
-    #[default]
-    Auto,
-    /// Dense LU with partial pivoting (`n^2` storage, `n^3/3` flops per factorisation).
-    Dense,
-    /// Banded LU with partial pivoting, bandwidths taken from the pattern.
-    Banded,
-    /// Sparse LU (faer), symbolic analysis done once.
-    SparseLu,
-}
-
-/// Options of [`Bdf`].
-#[derive(Clone, Debug, PartialEq)]
-pub struct BdfOptions {
-    /// Relative tolerance (default `1e-6`).
-    pub rtol: f64,
-    /// Absolute tolerance (default `1e-9`).
-    pub atol: Tolerance,
-    /// Maximum order, `1..=5` (default 5).
-    pub max_order: usize,
-    /// Initial step; `None` = CVODE's estimate from `f(t0, y0)` and a second-derivative estimate.
-    pub h0: Option<f64>,
-    /// Maximum step size (default `f64::INFINITY`).
-    pub h_max: f64,
-    /// Minimum step size (default 0); a step below it is an error.
-    pub h_min: f64,
-    /// Maximum number of steps in the life of the integrator (default 500 000).
-    pub max_steps: usize,
-    /// A time never to step past (the last step is shortened to land on it).
-    pub t_stop: Option<f64>,
-    /// The corrector iteration (default modified Newton).
-    pub newton: NewtonKind,
-    /// The linear solver (default [`LinearSolverKind::Auto`]).
-    pub linear_solver: LinearSolverKind,
-    /// Keep the order fixed at this value (for order tests). Default `None`.
-    pub fixed_order: Option<usize>,
-    /// Take steps of exactly this size, without error control (for order tests). Default `None`.
-    /// With it a Newton failure is an error instead of a step reduction.
-    pub fixed_step: Option<f64>,
-    /// Reduce the order when growth consistent with BDF instability is detected (default on;
-    /// see the module documentation).
-    pub stability_limit_detection: bool,
-    /// Maximum corrector iterations per attempt (default 3, as CVODE).
-    pub max_newton_iters: usize,
-    /// Steps between Jacobian re-evaluations (default 50).
-    pub jacobian_max_age: usize,
-    /// Maximum error-test failures at one step (default 7).
-    pub max_error_test_failures: usize,
-    /// Maximum corrector convergence failures at one step (default 10).
-    pub max_convergence_failures: usize,
-}
-
-impl Default for BdfOptions {
-    fn default() -> Self {
-        Self {
-            rtol: 1e-6,
-            atol: Tolerance::Scalar(1e-9),
-            max_order: 5,
-            h0: None,
-            h_max: f64::INFINITY,
-            h_min: 0.0,
-            max_steps: 500_000,
-            t_stop: None,
-            newton: NewtonKind::Modified,
-            linear_solver: LinearSolverKind::Auto,
-            fixed_order: None,
-            fixed_step: None,
-            stability_limit_detection: true,
-            max_newton_iters: 3,
-            jacobian_max_age: 50,
-            max_error_test_failures: 7,
-            max_convergence_failures: 10,
-        }
-    }
-}
-
-/// The result of [`Bdf::advance_to`].
-#[derive(Clone, Debug, PartialEq)]
-pub enum Advance {
-    /// The output time (or `t_stop`, if it comes first) was reached; `y` is the solution there.
-    Reached {
-        /// The time reached.
-        t: f64,
-        /// The solution at `t`.
-        y: Vec<f64>,
-    },
-    /// Event function `index` changed sign at `t` before the output time.
-    Event {
-        /// Index of the event function.
-        index: usize,
-        /// Location of the root.
-        t: f64,
-        /// The solution at `t`.
-        y: Vec<f64>,
-        /// `true` if `g` went from negative to positive.
-        rising: bool,
-    },
-}
-
-/// Counters of the work done.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
-pub struct Stats {
-    /// Successful steps.
-    pub steps: usize,
-    /// Steps rejected by the error test.
-    pub rejected_steps: usize,
-    /// All right-hand-side evaluations (including those for Jacobians and the initial step).
-    pub rhs_calls: usize,
-    /// Right-hand-side evaluations made for finite-difference Jacobians.
-    pub rhs_calls_jacobian: usize,
-    /// Jacobian evaluations (analytic or finite differences).
-    pub jac_evals: usize,
-    /// LU factorisations of `M = I - γ J`.
-    pub factorizations: usize,
-    /// Corrector iterations.
-    pub newton_iters: usize,
-    /// Corrector convergence failures (including refused and non-finite right-hand sides).
-    pub newton_conv_failures: usize,
-    /// Steps taken at each order (index = order, 0 unused).
-    pub order_counts: [usize; 6],
-    /// Order reductions by stability limit detection.
-    pub stability_order_reductions: usize,
-    /// Event function evaluations.
-    pub event_evals: usize,
-    /// Number of colours (rhs calls per finite-difference Jacobian).
-    pub jacobian_colors: usize,
-}
-
-/// Failures of the integrator. Each carries the time `t` reached, the step size `h` and order
-/// being attempted, and `worst`: the (up to 3) components with the largest weighted local error
-/// (or Newton correction) at the failure, largest first.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
-pub enum OdeError {
-    /// The step size fell below `h_min` or below `10 uround |t|`.
-    #[error("step size underflow at t = {t:e}: h = {h:e} (order {order}); components {worst:?} dominate the error. The solution may blow up or have a singularity here; check the model near t, or loosen rtol/atol (or lower h_min)")]
-    StepSizeUnderflow {
-        /// Time reached.
-        t: f64,
-        /// Attempted step.
-        h: f64,
-        /// Order.
-        order: usize,
-        /// Dominant components.
-        worst: Vec<usize>,
-    },
-    /// Too many error-test failures at one step.
-    #[error("{failures} error-test failures at one step at t = {t:e}, h = {h:e} (order {order}); components {worst:?} dominate the error. Check those components (discontinuity or singularity?), or raise atol for components that are tiny")]
-    ErrorTestFailures {
-        /// Time reached.
-        t: f64,
-        /// Attempted step.
-        h: f64,
-        /// Order.
-        order: usize,
-        /// Dominant components.
-        worst: Vec<usize>,
-        /// Failures at that step.
-        failures: usize,
-    },
-    /// Too many corrector convergence failures at one step.
-    #[error("{failures} corrector convergence failures at one step at t = {t:e}, h = {h:e} (order {order}); components {worst:?} dominate the Newton correction. Check the Jacobian (analytic one and pattern), or use modified Newton for a stiff problem")]
-    ConvergenceFailures {
-        /// Time reached.
-        t: f64,
-        /// Attempted step.
-        h: f64,
-        /// Order.
-        order: usize,
-        /// Dominant components.
-        worst: Vec<usize>,
-        /// Failures at that step.
-        failures: usize,
-    },
-    /// The right-hand side kept returning non-finite values although the step was reduced.
-    #[error("right-hand side not finite at t = {t:e}, h = {h:e} (order {order}), component {component:?}; components {worst:?} dominated the last correction. The model leaves its domain: check it near t or tighten tolerances")]
-    NonFiniteRhs {
-        /// Time of the evaluation.
-        t: f64,
-        /// Attempted step.
-        h: f64,
-        /// Order.
-        order: usize,
-        /// First non-finite component.
-        component: Option<usize>,
-        /// Dominant components.
-        worst: Vec<usize>,
-    },
-    /// The right-hand side kept refusing the state although the step was reduced.
-    #[error("right-hand side refused the state at t = {t:e}, h = {h:e} (order {order}): {message} (component {component:?}); components {worst:?} dominated the last correction. Tighten tolerances or check the model's domain")]
-    RhsRefused {
-        /// Time of the evaluation.
-        t: f64,
-        /// Attempted step.
-        h: f64,
-        /// Order.
-        order: usize,
-        /// The component the system reported.
-        component: Option<usize>,
-        /// The system's message.
-        message: String,
-        /// Dominant components.
-        worst: Vec<usize>,
-    },
-    /// `max_steps` steps were taken.
-    #[error("{max_steps} steps taken before reaching the output time (at t = {t:e}, h = {h:e}, order {order}; components {worst:?} limit the step). Raise max_steps or loosen the tolerances")]
-    TooManySteps {
-        /// Time reached.
-        t: f64,
-        /// Current step.
-        h: f64,
-        /// Order.
-        order: usize,
-        /// The limit.
-        max_steps: usize,
-        /// Components with the largest weighted local error at the last step.
-        worst: Vec<usize>,
-    },
-    /// Invalid input (lengths, tolerances, options, output times).
-    #[error("bad input: {message}")]
-    BadInput {
-        /// What is wrong.
-        message: String,
-    },
-    /// The iteration matrix could not be factorised even after a fresh Jacobian and smaller step.
-    #[error("linear solver failed at t = {t:e}, h = {h:e} (order {order}): {message}; components {worst:?}. The iteration matrix is singular: check the Jacobian pattern")]
-    LinearSolver {
-        /// Time reached.
-        t: f64,
-        /// Attempted step.
-        h: f64,
-        /// Order.
-        order: usize,
-        /// Description.
-        message: String,
-        /// Dominant components.
-        worst: Vec<usize>,
-    },
-    /// The initial right-hand side evaluation failed (no step can be taken).
-    #[error("right-hand side failed at the initial state t = {t:e}: {message}")]
-    InitialRhs {
-        /// Initial time.
-        t: f64,
-        /// Description.
-        message: String,
-    },
-}
-
-impl OdeError {
-    pub(crate) fn bad(message: impl Into<String>) -> Self {
-        OdeError::BadInput {
-            message: message.into(),
-        }
     }
 }
 
