@@ -1,78 +1,268 @@
 //! Checkpoints of a run: the integrator's whole state ([`BdfSnapshot`]) and the run's own
-//! (the last output time processed, the onsets located, the time history, the states at the
-//! snapshot times, the energy balance), so that [`super::run::run_controlled`] can continue a
-//! stopped or killed run.
+//! (the last output time processed, the onsets located, the time history kept in memory, the
+//! states at the snapshot times, the energy balance, the front's arrivals, how far the CSV
+//! files had been written), so that [`crate::run::run_controlled`] can continue a stopped or
+//! killed run.
 //!
-//! ## Format (version 2)
+//! ## Format (version 3)
 //! A text file, one item a line: `key count v1 v2 ...`. The first line is
-//! `msph-shear-band-checkpoint 1`. Every `f64` is written as the 16 hexadecimal digits of its
+//! `msph-shear-band-checkpoint 3`. Every `f64` is written as the 16 hexadecimal digits of its
 //! IEEE 754 bits, so the restored state is bit-identical to the saved one (a decimal format
 //! would need 17 significant digits and a correctly rounding parser for the same guarantee);
-//! integers in decimal. The file is written to `checkpoint.txt.tmp`, flushed and synced, then
-//! renamed onto `checkpoint.txt`: a reader sees either the old checkpoint or the new one, never
-//! a partial file (rename is atomic on POSIX file systems).
+//! integers in decimal; the configuration items as text with `%`, space and line breaks
+//! percent-encoded. The last line, `crc32 1 xxxxxxxx`, is the CRC-32 (IEEE) of every byte
+//! before it: a checkpoint whose bytes changed (one hex digit of a state is enough to change
+//! the run's result) is refused with [`CheckpointError::Corrupt`], never resumed. The file is
+//! written to `checkpoint.txt.tmp`, flushed and synced, then renamed onto `checkpoint.txt`: a
+//! reader sees either the old checkpoint or the new one, never a partial file (rename is
+//! atomic on POSIX file systems).
 //!
-//! The run's configuration is identified by a 64-bit FNV-1a hash of its `Debug` text with the
-//! final time and the output directory left out (a run may be resumed to a later end time);
-//! [`load`] refuses a checkpoint written by a different configuration.
+//! The run's configuration is stored item by item ([`config_items`]) with the final time and
+//! the output directory left out (a run may be resumed to a later end time); [`load`] refuses
+//! a checkpoint written by a different configuration and names the items that differ.
+//!
+//! The CSV files are not copied into the checkpoint: it records their length in bytes, and a
+//! resumed run cuts them back to that length and continues them.
 
-use super::energy::{Energy, EnergyLedger};
-use super::measure::{FrontArrivals, Onset};
-use super::run::RunConfig;
-use super::ShearBandError;
+use crate::energy::{Energy, EnergyLedger};
+use crate::measure::{FrontArrivals, Onset};
+use crate::run::{History, Method, RunConfig};
 use msph::ode::BdfSnapshot;
 use std::collections::HashMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use thiserror::Error;
 
 /// The format version written and read.
-pub const VERSION: usize = 2;
+pub const VERSION: usize = 3;
 /// The checkpoint's file name in the output directory.
 pub const FILE_NAME: &str = "checkpoint.txt";
 const MAGIC: &str = "msph-shear-band-checkpoint";
 
+/// Why a checkpoint cannot be resumed.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum CheckpointError {
+    /// No checkpoint file, or it cannot be read.
+    #[error("{path}: no checkpoint to resume ({why}); run without --resume to start afresh")]
+    Missing {
+        /// The checkpoint's path.
+        path: PathBuf,
+        /// The system's error.
+        why: String,
+    },
+    /// The checksum does not match the contents: the file was changed or damaged.
+    #[error("{path}: corrupted checkpoint (CRC-32 {found:08x}, the file says {stored:08x}); it cannot be resumed: start afresh with --replace")]
+    Corrupt {
+        /// The checkpoint's path.
+        path: PathBuf,
+        /// The checksum of the contents.
+        found: u32,
+        /// The checksum the file records.
+        stored: u32,
+    },
+    /// Not a checkpoint of this format, truncated, or an item that does not parse.
+    #[error("{path}: not a readable checkpoint: {why}")]
+    Malformed {
+        /// The checkpoint's path.
+        path: PathBuf,
+        /// What is wrong.
+        why: String,
+    },
+    /// Written by another configuration.
+    #[error("{path} was written with other options: {}; resume with the same options, or start afresh with --replace", differences.join("; "))]
+    OtherConfiguration {
+        /// The checkpoint's path.
+        path: PathBuf,
+        /// One entry per item that differs: `name: checkpoint ..., this run ...`.
+        differences: Vec<String>,
+    },
+    /// The final time asked for is before the checkpoint's time.
+    #[error("t_end = {t_end_us} us is before the checkpoint's time {checkpoint_us:.4} us ({path}): give a later --t-end to continue the run")]
+    EndBeforeCheckpoint {
+        /// The checkpoint's path.
+        path: PathBuf,
+        /// The final time asked for, us.
+        t_end_us: f64,
+        /// The last output time in the checkpoint, us.
+        checkpoint_us: f64,
+    },
+}
+
 /// Everything a run needs to continue.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RunState {
-    /// [`config_fingerprint`] of the configuration that wrote it.
-    pub fingerprint: u64,
+    /// [`config_items`] of the configuration that wrote it.
+    pub configuration: Vec<(String, String)>,
     /// The last output time processed, us (later output times are still to do).
     pub last_output_us: f64,
     /// The onsets located so far.
     pub onsets: Vec<Onset>,
-    /// The time history rows written so far.
-    pub history: Vec<[f64; 7]>,
+    /// The time history kept in memory.
+    pub history: History,
+    /// The length of `history_y0.csv` when the checkpoint was written, bytes.
+    pub history_csv_bytes: u64,
+    /// The length of `energy.csv` when the checkpoint was written, bytes.
+    pub energy_csv_bytes: u64,
     /// The times (nondimensional) and interleaved states of the snapshots taken so far.
     pub snapshot_states: Vec<(f64, Vec<f64>)>,
     /// The time and state of the last output (for the final measurements).
     pub last_state: Option<(f64, Vec<f64>)>,
     /// The energy balance.
     pub energy: EnergyLedger,
-    /// The energy rows written so far.
-    pub energy_rows: Vec<[f64; 8]>,
     /// The front's arrivals recorded so far.
     pub arrivals: FrontArrivals,
     /// The integrator.
     pub bdf: BdfSnapshot,
 }
 
-/// The hash identifying a configuration up to its final time and output directory.
-pub fn config_fingerprint(config: &RunConfig) -> u64 {
-    let mut c = config.clone();
-    c.t_end_us = 0.0;
-    c.out_dir = None;
-    let text = format!("{c:?}");
+/// A configuration item by item, as `(name, value)`: the names are the command line's
+/// options where there is one (`particles`/`layout`, `kernel`, `h-factor`, `pair`,
+/// `boundary-volume`, `elastic-pair`, `material` for the softening law and `a`, `rtol`, `atol`,
+/// `max-order`, `beta`), otherwise [`RunConfig`]'s fields. The final time and the output
+/// directory are left out.
+pub fn config_items(config: &RunConfig) -> Vec<(String, String)> {
+    let mut items: Vec<(String, String)> = Vec::new();
+    let mut put = |k: &str, v: String| items.push((k.to_string(), v));
+    put(
+        "layout",
+        format!(
+            "{} points, hash {:016x}",
+            config.layout.len(),
+            fnv1a(
+                &config
+                    .layout
+                    .iter()
+                    .flat_map(|y| y.to_bits().to_le_bytes())
+                    .collect::<Vec<u8>>()
+            )
+        ),
+    );
+    put("material", format!("{:?}", config.material));
+    put("method", config.method.name().to_string());
+    if let Method::Msph(d) = &config.method {
+        put("kernel", d.kernel.clone());
+        put("h-factor", format!("{:?}", d.h_factor));
+        put("pair", format!("{:?}", d.pair));
+        put("boundary-volume", format!("{:?}", d.boundary_volume));
+        put("elastic-pair", format!("{:?}", d.elastic_pair));
+        // Whatever else the discretisation holds.
+        put("discretisation", format!("{d:?}"));
+    }
+    put("initial", format!("{:?}", config.initial));
+    put("rtol", format!("{:?}", config.rtol));
+    put("atol", format!("{:?}", config.atol));
+    put(
+        "history_interval_us",
+        format!("{:?}", config.history_interval_us),
+    );
+    put(
+        "fine_history_from_us",
+        format!("{:?}", config.fine_history_from_us),
+    );
+    put(
+        "fine_history_interval_us",
+        format!("{:?}", config.fine_history_interval_us),
+    );
+    put(
+        "snapshot_times_us",
+        format!("{:?}", config.snapshot_times_us),
+    );
+    put("betas", format!("{:?}", config.betas));
+    put("beta", format!("{:?}", config.primary_beta));
+    put(
+        "onset_armed_from_us",
+        format!("{:?}", config.onset_armed_from_us),
+    );
+    put("max_steps", format!("{}", config.max_steps));
+    put("max-order", format!("{}", config.max_order));
+    put(
+        "stop_after_asb_us",
+        format!("{:?}", config.stop_after_asb_us),
+    );
+    items
+}
+
+fn fnv1a(bytes: &[u8]) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in text.bytes() {
+    for &b in bytes {
         h ^= u64::from(b);
         h = h.wrapping_mul(0x0100_0000_01b3);
     }
     h
 }
 
+/// A 64-bit hash (FNV-1a) of [`config_items`]: the configuration up to its final time and
+/// output directory.
+pub fn config_fingerprint(config: &RunConfig) -> u64 {
+    fnv1a(format!("{:?}", config_items(config)).as_bytes())
+}
+
+/// The items of `now` that differ from `then`, each as `name: checkpoint ..., this run ...`.
+pub fn differences(then: &[(String, String)], now: &[(String, String)]) -> Vec<String> {
+    let find = |items: &[(String, String)], k: &str| {
+        items.iter().find(|(n, _)| n == k).map(|(_, v)| v.clone())
+    };
+    let mut names: Vec<&str> = then.iter().map(|(k, _)| k.as_str()).collect();
+    for (k, _) in now {
+        if !names.contains(&k.as_str()) {
+            names.push(k);
+        }
+    }
+    names
+        .into_iter()
+        // The catch-all item differs whenever one of its parts does: name it only alone.
+        .filter(|&k| {
+            k != "discretisation"
+                || [
+                    "kernel",
+                    "h-factor",
+                    "pair",
+                    "boundary-volume",
+                    "elastic-pair",
+                ]
+                .iter()
+                .all(|p| find(then, p) == find(now, p))
+        })
+        .filter_map(|k| {
+            let (a, b) = (find(then, k), find(now, k));
+            (a != b).then(|| {
+                format!(
+                    "{k}: checkpoint {}, this run {}",
+                    a.as_deref().unwrap_or("(none)"),
+                    b.as_deref().unwrap_or("(none)")
+                )
+            })
+        })
+        .collect()
+}
+
 /// The checkpoint path in `dir`.
 pub fn path(dir: &Path) -> PathBuf {
     dir.join(FILE_NAME)
+}
+
+fn encode(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '%' => out.push_str("%25"),
+            ' ' => out.push_str("%20"),
+            '\n' => out.push_str("%0A"),
+            '\r' => out.push_str("%0D"),
+            '\t' => out.push_str("%09"),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+fn decode(s: &str) -> String {
+    s.replace("%20", " ")
+        .replace("%0A", "\n")
+        .replace("%0D", "\r")
+        .replace("%09", "\t")
+        .replace("%25", "%")
 }
 
 struct Writer(String);
@@ -101,70 +291,12 @@ impl Writer {
     fn bool(&mut self, key: &str, x: bool) {
         self.usize(key, usize::from(x));
     }
+    fn text(&mut self, key: &str, x: &str) {
+        self.0.push_str(&format!("{key} 1 {}\n", encode(x)));
+    }
 }
 
-/// Writes `state` to `dir/`[`FILE_NAME`] atomically (module docs).
-///
-/// # Errors
-/// [`ShearBandError::Io`].
-pub fn save(dir: &Path, state: &RunState) -> Result<PathBuf, ShearBandError> {
-    let mut w = Writer(format!("{MAGIC} {VERSION}\n"));
-    w.0.push_str(&format!("fingerprint 1 {:016x}\n", state.fingerprint));
-    w.f64("last_output_us", state.last_output_us);
-    let none = f64::NAN;
-    w.f64s(
-        "onset_beta",
-        &state.onsets.iter().map(|o| o.beta).collect::<Vec<_>>(),
-    );
-    w.f64s(
-        "onset_t_us",
-        &state
-            .onsets
-            .iter()
-            .map(|o| o.t_us.unwrap_or(none))
-            .collect::<Vec<_>>(),
-    );
-    w.usizes(
-        "onset_steps",
-        &state
-            .onsets
-            .iter()
-            .map(|o| o.steps.map_or(0, |s| s + 1))
-            .collect::<Vec<_>>(),
-    );
-    w.f64s("history", &state.history.concat());
-    w.f64s("energy_rows", &state.energy_rows.concat());
-    w.usize("snapshots", state.snapshot_states.len());
-    for (k, (t, u)) in state.snapshot_states.iter().enumerate() {
-        w.f64(&format!("snapshot_t_{k}"), *t);
-        w.f64s(&format!("snapshot_u_{k}"), u);
-    }
-    w.bool("has_last", state.last_state.is_some());
-    if let Some((t, u)) = &state.last_state {
-        w.f64("last_t", *t);
-        w.f64s("last_u", u);
-    }
-    let a = &state.arrivals;
-    w.f64s("front_betas", &a.betas);
-    w.f64s("front_arrivals", &a.arrivals.concat());
-    w.f64("front_last_t", a.last_t);
-    w.f64s("front_last_rates", &a.last_rates);
-    let e = &state.energy;
-    w.f64s("energy_weights", &e.weights);
-    w.f64s(
-        "energy_scalars",
-        &[
-            e.e0,
-            e.t,
-            e.power,
-            e.work,
-            e.exchanged,
-            e.last.kinetic,
-            e.last.elastic,
-            e.last.thermal,
-        ],
-    );
-    let b = &state.bdf;
+fn write_bdf(w: &mut Writer, b: &BdfSnapshot) {
     w.usizes(
         "bdf_ints",
         &[
@@ -209,66 +341,165 @@ pub fn save(dir: &Path, state: &RunState) -> Result<PathBuf, ShearBandError> {
     w.f64s("bdf_stald", &b.stald);
     w.f64s("bdf_g_prev", &b.g_prev);
     w.usizes("bdf_stats", &b.stats);
+}
+
+/// The checkpoint's text, checksum line included.
+fn render(state: &RunState) -> String {
+    let mut w = Writer(format!("{MAGIC} {VERSION}\n"));
+    w.usize("configuration", state.configuration.len());
+    for (k, (name, value)) in state.configuration.iter().enumerate() {
+        w.text(&format!("config_name_{k}"), name);
+        w.text(&format!("config_value_{k}"), value);
+    }
+    w.f64("last_output_us", state.last_output_us);
+    let none = f64::NAN;
+    w.f64s(
+        "onset_beta",
+        &state.onsets.iter().map(|o| o.beta).collect::<Vec<_>>(),
+    );
+    w.f64s(
+        "onset_t_us",
+        &state
+            .onsets
+            .iter()
+            .map(|o| o.t_us.unwrap_or(none))
+            .collect::<Vec<_>>(),
+    );
+    w.usizes(
+        "onset_steps",
+        &state
+            .onsets
+            .iter()
+            .map(|o| o.steps.map_or(0, |s| s + 1))
+            .collect::<Vec<_>>(),
+    );
+    w.f64s("history", &state.history.rows.concat());
+    w.usizes(
+        "history_counts",
+        &[state.history.stride, state.history.seen],
+    );
+    w.usizes(
+        "csv_bytes",
+        &[
+            state.history_csv_bytes as usize,
+            state.energy_csv_bytes as usize,
+        ],
+    );
+    w.usize("snapshots", state.snapshot_states.len());
+    for (k, (t, u)) in state.snapshot_states.iter().enumerate() {
+        w.f64(&format!("snapshot_t_{k}"), *t);
+        w.f64s(&format!("snapshot_u_{k}"), u);
+    }
+    w.bool("has_last", state.last_state.is_some());
+    if let Some((t, u)) = &state.last_state {
+        w.f64("last_t", *t);
+        w.f64s("last_u", u);
+    }
+    let a = &state.arrivals;
+    w.f64s("front_betas", &a.betas);
+    w.f64s("front_arrivals", &a.arrivals.concat());
+    w.f64("front_last_t", a.last_t);
+    w.f64s("front_last_rates", &a.last_rates);
+    let e = &state.energy;
+    w.f64s("energy_weights", &e.weights);
+    w.f64s(
+        "energy_scalars",
+        &[
+            e.e0,
+            e.t,
+            e.power,
+            e.work,
+            e.exchanged,
+            e.last.kinetic,
+            e.last.elastic,
+            e.last.thermal,
+        ],
+    );
+    write_bdf(&mut w, &state.bdf);
     w.0.push_str("end 0\n");
+    let crc = crc32fast::hash(w.0.as_bytes());
+    w.0.push_str(&format!("crc32 1 {crc:08x}\n"));
+    w.0
+}
+
+/// Writes `state` to `dir/`[`FILE_NAME`] atomically (module docs).
+///
+/// # Errors
+/// [`crate::ShearBandError::Io`] naming the path.
+pub fn save(dir: &Path, state: &RunState) -> Result<PathBuf, crate::ShearBandError> {
+    let text = render(state);
     let final_path = path(dir);
     let tmp = dir.join(format!("{FILE_NAME}.tmp"));
+    let io = |p: &Path, e: std::io::Error| {
+        crate::ShearBandError::Io(format!("checkpoint {}: {e}", p.display()))
+    };
     {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(w.0.as_bytes())?;
-        f.sync_all()?;
+        let mut f = std::fs::File::create(&tmp).map_err(|e| io(&tmp, e))?;
+        f.write_all(text.as_bytes()).map_err(|e| io(&tmp, e))?;
+        f.sync_all().map_err(|e| io(&tmp, e))?;
     }
-    std::fs::rename(&tmp, &final_path)?;
+    std::fs::rename(&tmp, &final_path).map_err(|e| io(&final_path, e))?;
     Ok(final_path)
 }
 
-fn bad(why: impl Into<String>) -> ShearBandError {
-    ShearBandError::Io(format!("checkpoint: {}", why.into()))
-}
-
-struct Reader {
+struct Reader<'a> {
     items: HashMap<String, Vec<String>>,
+    path: &'a Path,
 }
 
-impl Reader {
-    fn tokens(&self, key: &str) -> Result<&[String], ShearBandError> {
+impl Reader<'_> {
+    fn bad(&self, why: impl Into<String>) -> CheckpointError {
+        CheckpointError::Malformed {
+            path: self.path.to_path_buf(),
+            why: why.into(),
+        }
+    }
+    fn tokens(&self, key: &str) -> Result<&[String], CheckpointError> {
         self.items
             .get(key)
             .map(Vec::as_slice)
-            .ok_or_else(|| bad(format!("missing item {key:?}")))
+            .ok_or_else(|| self.bad(format!("missing item {key:?}")))
     }
-    fn f64s(&self, key: &str) -> Result<Vec<f64>, ShearBandError> {
+    fn f64s(&self, key: &str) -> Result<Vec<f64>, CheckpointError> {
         self.tokens(key)?
             .iter()
             .map(|t| {
                 u64::from_str_radix(t, 16)
                     .map(f64::from_bits)
-                    .map_err(|e| bad(format!("{key}: {t:?}: {e}")))
+                    .map_err(|e| self.bad(format!("{key}: {t:?}: {e}")))
             })
             .collect()
     }
-    fn usizes(&self, key: &str) -> Result<Vec<usize>, ShearBandError> {
+    fn usizes(&self, key: &str) -> Result<Vec<usize>, CheckpointError> {
         self.tokens(key)?
             .iter()
-            .map(|t| t.parse().map_err(|e| bad(format!("{key}: {t:?}: {e}"))))
+            .map(|t| {
+                t.parse()
+                    .map_err(|e| self.bad(format!("{key}: {t:?}: {e}")))
+            })
             .collect()
     }
-    fn fixed<T, const K: usize>(v: Vec<T>, key: &str) -> Result<[T; K], ShearBandError> {
+    fn fixed<T, const K: usize>(&self, v: Vec<T>, key: &str) -> Result<[T; K], CheckpointError> {
         let n = v.len();
         v.try_into()
-            .map_err(|_| bad(format!("{key}: {n} values, expected {K}")))
+            .map_err(|_| self.bad(format!("{key}: {n} values, expected {K}")))
     }
-    fn f64(&self, key: &str) -> Result<f64, ShearBandError> {
-        let [x] = Self::fixed(self.f64s(key)?, key)?;
+    fn f64(&self, key: &str) -> Result<f64, CheckpointError> {
+        let [x] = self.fixed(self.f64s(key)?, key)?;
         Ok(x)
     }
-    fn usize(&self, key: &str) -> Result<usize, ShearBandError> {
-        let [x] = Self::fixed(self.usizes(key)?, key)?;
+    fn usize(&self, key: &str) -> Result<usize, CheckpointError> {
+        let [x] = self.fixed(self.usizes(key)?, key)?;
         Ok(x)
     }
-    fn rows<const K: usize>(&self, key: &str) -> Result<Vec<[f64; K]>, ShearBandError> {
+    fn text(&self, key: &str) -> Result<String, CheckpointError> {
+        let [x] = self.fixed(self.tokens(key)?.to_vec(), key)?;
+        Ok(decode(&x))
+    }
+    fn rows<const K: usize>(&self, key: &str) -> Result<Vec<[f64; K]>, CheckpointError> {
         let v = self.f64s(key)?;
         if v.len() % K != 0 {
-            return Err(bad(format!("{key}: {} values, not rows of {K}", v.len())));
+            return Err(self.bad(format!("{key}: {} values, not rows of {K}", v.len())));
         }
         Ok(v.chunks(K)
             .map(|c| c.try_into().expect("chunks of K"))
@@ -276,8 +507,32 @@ impl Reader {
     }
 }
 
-fn parse(text: &str) -> Result<Reader, ShearBandError> {
-    let mut lines = text.lines();
+/// Checks the checksum line and splits the items.
+fn parse<'a>(text: &str, path: &'a Path) -> Result<Reader<'a>, CheckpointError> {
+    let bad = |why: &str| CheckpointError::Malformed {
+        path: path.to_path_buf(),
+        why: why.to_string(),
+    };
+    let body_end = text
+        .trim_end_matches('\n')
+        .rfind('\n')
+        .map(|k| k + 1)
+        .ok_or_else(|| bad("truncated (no checksum line)"))?;
+    let (body, last) = text.split_at(body_end);
+    let stored = last
+        .trim_end()
+        .strip_prefix("crc32 1 ")
+        .and_then(|h| u32::from_str_radix(h, 16).ok())
+        .ok_or_else(|| bad("truncated (no checksum line)"))?;
+    let found = crc32fast::hash(body.as_bytes());
+    if found != stored {
+        return Err(CheckpointError::Corrupt {
+            path: path.to_path_buf(),
+            found,
+            stored,
+        });
+    }
+    let mut lines = body.lines();
     let head = lines.next().ok_or_else(|| bad("empty file"))?;
     let mut h = head.split_whitespace();
     if h.next() != Some(MAGIC) {
@@ -288,7 +543,7 @@ fn parse(text: &str) -> Result<Reader, ShearBandError> {
         .and_then(|v| v.parse().ok())
         .ok_or_else(|| bad("no version"))?;
     if version != VERSION {
-        return Err(bad(format!(
+        return Err(bad(&format!(
             "format version {version}, this build reads {VERSION}"
         )));
     }
@@ -300,14 +555,14 @@ fn parse(text: &str) -> Result<Reader, ShearBandError> {
         let count: usize = t
             .next()
             .and_then(|c| c.parse().ok())
-            .ok_or_else(|| bad(format!("{key}: no count")))?;
+            .ok_or_else(|| bad(&format!("{key}: no count")))?;
         let values: Vec<String> = t.map(str::to_string).collect();
         if key == "end" {
             ended = true;
             break;
         }
         if values.len() != count {
-            return Err(bad(format!(
+            return Err(bad(&format!(
                 "{key}: {} values, the line says {count}",
                 values.len()
             )));
@@ -317,31 +572,41 @@ fn parse(text: &str) -> Result<Reader, ShearBandError> {
     if !ended {
         return Err(bad("truncated (no end line)"));
     }
-    Ok(Reader { items })
+    Ok(Reader { items, path })
 }
 
-/// Reads the checkpoint in `dir` and checks that `config` wrote it.
+/// Reads the checkpoint in `dir` and checks that `config` wrote it (its final time may differ).
 ///
 /// # Errors
-/// [`ShearBandError::Io`]: no checkpoint, a corrupt or truncated one, another format version,
-/// or one written by a different configuration.
-pub fn load(dir: &Path, config: &RunConfig) -> Result<RunState, ShearBandError> {
+/// [`CheckpointError`]: no checkpoint, a corrupted one (checksum), a truncated or unreadable
+/// one, another format version, or one written by a different configuration (naming the
+/// items that differ).
+pub fn load(dir: &Path, config: &RunConfig) -> Result<RunState, CheckpointError> {
     let p = path(dir);
-    let text = std::fs::read_to_string(&p).map_err(|e| bad(format!("{}: {e}", p.display())))?;
-    let r = parse(&text)?;
-    let fp = r.tokens("fingerprint")?;
-    let fingerprint = u64::from_str_radix(&fp[0], 16).map_err(|e| bad(e.to_string()))?;
-    if fingerprint != config_fingerprint(config) {
-        return Err(bad(format!(
-            "{} was written by a different configuration (particles, material, tolerances, outputs ...); resume with the same options, or remove it",
-            p.display()
-        )));
+    let text = std::fs::read_to_string(&p).map_err(|e| CheckpointError::Missing {
+        path: p.clone(),
+        why: e.to_string(),
+    })?;
+    let r = parse(&text, &p)?;
+    let mut configuration = Vec::new();
+    for k in 0..r.usize("configuration")? {
+        configuration.push((
+            r.text(&format!("config_name_{k}"))?,
+            r.text(&format!("config_value_{k}"))?,
+        ));
+    }
+    let diff = differences(&configuration, &config_items(config));
+    if !diff.is_empty() {
+        return Err(CheckpointError::OtherConfiguration {
+            path: p,
+            differences: diff,
+        });
     }
     let betas = r.f64s("onset_beta")?;
     let ts = r.f64s("onset_t_us")?;
     let steps = r.usizes("onset_steps")?;
     if ts.len() != betas.len() || steps.len() != betas.len() {
-        return Err(bad("onsets of different lengths"));
+        return Err(r.bad("onsets of different lengths"));
     }
     let onsets = betas
         .iter()
@@ -353,6 +618,13 @@ pub fn load(dir: &Path, config: &RunConfig) -> Result<RunState, ShearBandError> 
             steps: s.checked_sub(1),
         })
         .collect();
+    let [stride, seen] = r.fixed(r.usizes("history_counts")?, "history_counts")?;
+    let history = History {
+        rows: r.rows::<7>("history")?,
+        stride,
+        seen,
+    };
+    let [history_csv_bytes, energy_csv_bytes] = r.fixed(r.usizes("csv_bytes")?, "csv_bytes")?;
     let mut snapshot_states = Vec::new();
     for k in 0..r.usize("snapshots")? {
         snapshot_states.push((
@@ -366,7 +638,7 @@ pub fn load(dir: &Path, config: &RunConfig) -> Result<RunState, ShearBandError> 
         None
     };
     let [e0, t, power, work, exchanged, kinetic, elastic, thermal] =
-        Reader::fixed(r.f64s("energy_scalars")?, "energy_scalars")?;
+        r.fixed(r.f64s("energy_scalars")?, "energy_scalars")?;
     let energy = EnergyLedger {
         weights: r.f64s("energy_weights")?,
         e0,
@@ -380,13 +652,54 @@ pub fn load(dir: &Path, config: &RunConfig) -> Result<RunState, ShearBandError> 
             thermal,
         },
     };
+    let bdf = read_bdf(&r)?;
+    let front_betas = r.f64s("front_betas")?;
+    let flat = r.f64s("front_arrivals")?;
+    let per = if front_betas.is_empty() {
+        0
+    } else {
+        flat.len() / front_betas.len()
+    };
+    if per * front_betas.len() != flat.len() {
+        return Err(r.bad("front_arrivals: not one row per threshold"));
+    }
+    let arrivals = FrontArrivals {
+        arrivals: flat.chunks(per.max(1)).map(<[f64]>::to_vec).collect(),
+        betas: front_betas,
+        last_t: r.f64("front_last_t")?,
+        last_rates: r.f64s("front_last_rates")?,
+    };
+    let last_output_us = r.f64("last_output_us")?;
+    if config.t_end_us < last_output_us - 1e-9 {
+        return Err(CheckpointError::EndBeforeCheckpoint {
+            path: p,
+            t_end_us: config.t_end_us,
+            checkpoint_us: last_output_us,
+        });
+    }
+    Ok(RunState {
+        configuration,
+        last_output_us,
+        onsets,
+        history,
+        history_csv_bytes: history_csv_bytes as u64,
+        energy_csv_bytes: energy_csv_bytes as u64,
+        snapshot_states,
+        last_state,
+        energy,
+        arrivals,
+        bdf,
+    })
+}
+
+fn read_bdf(r: &Reader<'_>) -> Result<BdfSnapshot, CheckpointError> {
     let [n, qmax, q, qprime, qwait, nst, nscon, nstlp, nstlj] =
-        Reader::fixed(r.usizes("bdf_ints")?, "bdf_ints")?;
+        r.fixed(r.usizes("bdf_ints")?, "bdf_ints")?;
     let [bt, h, hprime, hu, eta, etamax, saved_tq5, gamma, gammap, gamrat, rl1, crate_, acnrm, t_g] =
-        Reader::fixed(r.f64s("bdf_scalars")?, "bdf_scalars")?;
+        r.fixed(r.f64s("bdf_scalars")?, "bdf_scalars")?;
     let [jac_valid, factored, started, events_initialized] =
-        Reader::fixed(r.usizes("bdf_flags")?, "bdf_flags")?;
-    let bdf = BdfSnapshot {
+        r.fixed(r.usizes("bdf_flags")?, "bdf_flags")?;
+    Ok(BdfSnapshot {
         n,
         qmax,
         t: bt,
@@ -424,33 +737,5 @@ pub fn load(dir: &Path, config: &RunConfig) -> Result<RunState, ShearBandError> 
         g_prev: r.f64s("bdf_g_prev")?,
         events_initialized: events_initialized == 1,
         stats: r.usizes("bdf_stats")?,
-    };
-    let front_betas = r.f64s("front_betas")?;
-    let flat = r.f64s("front_arrivals")?;
-    let per = if front_betas.is_empty() {
-        0
-    } else {
-        flat.len() / front_betas.len()
-    };
-    if per * front_betas.len() != flat.len() {
-        return Err(bad("front_arrivals: not one row per threshold"));
-    }
-    let arrivals = FrontArrivals {
-        arrivals: flat.chunks(per.max(1)).map(<[f64]>::to_vec).collect(),
-        betas: front_betas,
-        last_t: r.f64("front_last_t")?,
-        last_rates: r.f64s("front_last_rates")?,
-    };
-    Ok(RunState {
-        fingerprint,
-        last_output_us: r.f64("last_output_us")?,
-        onsets,
-        history: r.rows::<7>("history")?,
-        snapshot_states,
-        last_state,
-        energy,
-        energy_rows: r.rows::<8>("energy_rows")?,
-        arrivals,
-        bdf,
     })
 }

@@ -42,7 +42,7 @@
 //! (relative residuals; energy exchanged 0.0163 at 20 us, 0.0494 at 61.5 us). Before the band
 //! the residual is the spatial discretisation's: it changes by 5e-7 between the tolerances,
 //! falls by 7.6 from 198 to 442 particles, and by 1.2e-7 when the output interval of the time
-//! quadrature is halved (`tests/shear_band_energy.rs`). After localisation (60.4 us) the
+//! quadrature is halved (`tests/shear_band/energy.rs`). After localisation (60.4 us) the
 //! discrete system *creates* energy, 4.7e-3 by 61 us against a kinetic energy of 3e-3: the
 //! MSPH first derivatives on the graded layout are not skew-adjoint (see [`super::model`]:
 //! the numerical abscissa of the elastic operator in the energy norm is positive) and the

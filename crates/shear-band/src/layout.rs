@@ -4,7 +4,7 @@
 //! growth `Delta y_I = 1.05 Delta y_{I-1}` for `I1 < I < I2`, and a coarse constant spacing for
 //! `I2 <= I <= N`. Our reading: `y_1 = 0` and `y_I = y_{I-1} + Delta y_I` for `I = 2..N`
 //! (`Delta y_1` is unused). Summed as printed this ends past `y = 1` by 0.00037 (198), 0.00083
-//! (267), 0.00086 (354) and 0.00171 (442), as NOTES says. We close the layout at `y = 1` by
+//! (267), 0.00086 (354) and 0.00171 (442): the last particle belongs at `y = 1`. We close the layout at `y = 1` by
 //! shrinking the coarse spacings (`I2 <= I <= N`) uniformly, so that `y_N = 1` exactly; the fine
 //! and graded parts, where the band forms, are as printed. The coarse spacing shrinks by 0.2 %
 //! at most (442 particles).
@@ -266,7 +266,7 @@ pub fn uniform(n: usize) -> Result<Vec<f64>, ShearBandError> {
 mod tests {
     use super::*;
 
-    /// The overshoots NOTES quotes (0.0004 to 0.0017), to the printed digits.
+    /// The overshoots of the layouts summed as printed (0.0004 to 0.0017), to the printed digits.
     #[test]
     fn paper_layouts_close_at_one() {
         for (n, over) in [

@@ -22,7 +22,7 @@
 //! `phi(s, Y) = sign(s) max(0, ((|s| / Y)^(1/m) - 1) / b)`,
 //!
 //! which is Eq. 3.17 for `s > 0` and extends it oddly to the negative stresses the reflected
-//! unloading wave carries (NOTES). Then `A s^2 = s phi >= 0`, and Eqs. 3.14-3.16 read
+//! unloading wave carries (Sec. 3.2), where Eq. 3.17's `(s / Y)^(1/m)` is undefined. Then `A s^2 = s phi >= 0`, and Eqs. 3.14-3.16 read
 //! `theta' = kappa theta_yy + s phi`, `s' = mu (v_y - phi)`, `psi' = s phi / (1 + psi/psi0)^n`.
 //! A flow stress `Y <= 0` (affine softening at `theta >= 1/a`) or a rate that overflows is
 //! refused with [`ShearBandError::FlowStressVanished`] / [`ShearBandError::FlowRateOverflow`],
@@ -42,7 +42,7 @@ use msph::error::MsphError;
 use thiserror::Error;
 
 /// Conversions from the nondimensional variables of Eq. 3.12 (average strain rate 500 1/s,
-/// `H = 2.58 mm`, NOTES) to physical units.
+/// `H = 2.58 mm`, so that 60.55 us is `t = 0.030275`) to physical units.
 pub mod units {
     /// The average strain rate, 1/s.
     pub const STRAIN_RATE: f64 = 500.0;
@@ -119,6 +119,18 @@ pub enum ShearBandError {
     /// Writing output failed.
     #[error("output: {0}")]
     Io(String),
+    /// A checkpoint that cannot be resumed ([`checkpoint::load`]).
+    #[error(transparent)]
+    Checkpoint(#[from] checkpoint::CheckpointError),
+    /// An output folder that cannot be used: it cannot be created or written, is not a folder,
+    /// or holds another run's files ([`run::prepare_out_dir`]).
+    #[error("output folder {path}: {why}")]
+    OutputFolder {
+        /// The folder.
+        path: std::path::PathBuf,
+        /// What is wrong, and the fix.
+        why: String,
+    },
 }
 
 impl From<std::io::Error> for ShearBandError {
@@ -228,7 +240,8 @@ pub struct Material {
     pub mu: f64,
     /// Work hardening exponent `n`.
     pub n: f64,
-    /// Thermal conductivity `kappa` (the "k" of Eq. 3.22, NOTES).
+    /// Thermal conductivity `kappa` of Eq. 3.14 (the `k = 3.978e-3` listed in Eq. 3.22 is this
+    /// nondimensional conductivity, not the hardening function `k` of Eq. 3.9).
     pub kappa: f64,
     /// Work hardening parameter `psi0`.
     pub psi0: f64,

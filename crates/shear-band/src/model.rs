@@ -16,7 +16,7 @@
 //! with `phi_i = phi(s_i, Y(theta_i, psi_i))` the odd flow rule of the [parent
 //! module](super). Only `s_y`, `v_y` and `theta_yy` are MSPH estimates ([`Derivative::D`]`(0)`
 //! and [`Derivative::D2`]`(0, 0)` at Taylor order 2, Eq. 2.12); the local terms use the
-//! particle values (the paper does not say; NOTES).
+//! particle values (the paper does not say which; only the derivatives need MSPH estimates).
 //!
 //! ## Symmetry and boundary conditions
 //! Mirror planes at `y = 0` and `y = 1` (ghosts as in Sec. 3.2): `v` odd at `y = 0` (Eq. 3.20)
@@ -33,36 +33,14 @@
 //!
 //! ## Pair smoothing
 //! The default is [`PairSmoothing::Mean`], `h_ij = (h_i + h_j) / 2`, chosen by the spectrum of
-//! the linearised elastic part (`v' = s_y / rho`, `s' = mu v_y`) on the graded 442-particle
-//! layout (`tests/shear_band_spectrum.rs`, spectral radius ~9.76e7): with `Mean` the largest
-//! real part is 2.2e-2 (2.2e-10 of the radius, round-off); the paper's reading
-//! [`PairSmoothing::Gather`] (`W(x_i - xi_j, h_i)`) has an eigenvalue with real part 5.5e4 and
-//! [`PairSmoothing::Scatter`] 6.5e4, growth by `e^1600` over a run: unstable where the
-//! spacing grades (a run with `Gather` is held to steps of ~4e-10 from 3 us on). At
-//! `h = 2.0 Delta` the picture is the same (Mean 8.8e-3, Gather 8.3e4, Scatter 1.3e5); at
-//! `h = 1.0 Delta` all three are stable to round-off (largest real parts 0.13 to 1.4 against a
-//! radius of 1.24e8). The eigenvalues do not tell everything: the operator is far from normal.
-//! In the energy norm `rho V v^2 + V s^2 / mu` its numerical abscissa (the largest
-//! instantaneous energy growth rate) is +3.1e7, +2.4e7 and +1.6e7 for `h` = 1.0, 1.5 and
-//! 2.0 Delta with `Mean`: MSPH first derivatives on a graded cloud are not skew-adjoint, and
-//! transient growth of short waves is possible, which matches the post-localisation behaviour
-//! below (worst at 1.0, best at 2.0).
-//!
-//! ## Smoothing length and the post-localisation solution (`ElasticPair::Msph`)
-//! With the default `h = 1.5 Delta` the solution through the initiation of the band is
-//! converged (t_ASB changes by 0.004 us from `rtol = 1e-7` to `1e-8`), but after the collapse a
-//! spurious local oscillation grows in the graded part of the 442-particle layout: from
-//! 60.55 us the velocity at `y = 0.04` falls from 9.8 to -0.07 by 60.62 us while its neighbours
-//! at `y = 0.01` and `0.1` rise to 11.5 and 11.2, and the stress there reaches -0.78. With
-//! `h = 1.0 Delta` the same oscillation explodes (`v = -50` at 60.58 us); with `h = 2.0 Delta`
-//! the solution stays smooth to about 60.69 us (band velocity 12-13, close to the
-//! `Delta s / (rho C)` of the paper) before oscillations appear at `y = 0`. After about 60.7 us
-//! the solution near the band depends on the tolerance (rtol `1e-7` against `1e-8`): it is not
-//! converged there, and the measurements taken from it (jumps, band width) inherit that. By
-//! 61.0 us the region behind the unloading front carries a grid-scale (odd-even) oscillation
-//! of amplitude up to ~1.5 in `s` and ~20 in `v` in the coarse uniform part: the central MSPH
-//! first derivative does not see the odd-even mode, so nothing propagates or damps it once the
-//! graded part has fed it. The fronts themselves (mid-jump level) stay clean ahead of it.
+//! the linearised elastic part (`v' = s_y / rho`, `s' = mu v_y`) on the graded layouts
+//! (`tests/shear_band/spectrum.rs`): with `Mean` no eigenvalue has a real part above
+//! round-off, while the paper's reading [`PairSmoothing::Gather`] (`W(x_i - xi_j, h_i)`) and
+//! [`PairSmoothing::Scatter`] have growing modes where the spacing grades. The operator is far
+//! from normal: in the energy norm `rho V v^2 + V s^2 / mu` its numerical abscissa is positive
+//! (MSPH first derivatives on a graded cloud are not skew-adjoint), so short waves can grow
+//! transiently; the [`ElasticPair`] below removes that. The measurements are in the crate's
+//! `docs/model.md`.
 //!
 //! ## Elastic pair
 //! [`Discretisation::elastic_pair`] chooses how `v_y` is built from the same MSPH `s_y`
@@ -71,7 +49,7 @@
 //! part at the rate `v^T M P D_s s + s^T M D_v v` (`P` the free velocities). Summation by
 //! parts, `M D_v = -(M P D_s)^T` on the free velocities, makes that zero: the operator is
 //! skew-adjoint in the energy inner product, hence normal, without transient growth
-//! ([`ElasticPair::Adjoint`]; `tests/shear_band_elastic_pair.rs`: `|A + A^T| / |A|` = 1.5e-16
+//! ([`ElasticPair::Adjoint`]; `tests/shear_band/elastic_pair.rs`: `|A + A^T| / |A|` = 1.5e-16
 //! in the energy coordinates against 3.5e-2 for [`ElasticPair::Msph`], numerical abscissa
 //! round-off against 5.2e6). The held velocities enter through the offset that makes `v = y`
 //! exact, so the homogeneous solution stays exact. The transpose of an MSPH operator is not a
@@ -82,38 +60,7 @@
 //! the planes the diagonal term that makes `v_y` of a constant vanish: max error 1.8e-2, a
 //! non-skew part that is diagonal and local (`|A + A^T| / |A|` = 2.2e-3, numerical abscissa
 //! 6.8e5 at `y ~ 0.003`, eigenvalues stable to round-off).
-//!
-//! Measured on the 442-particle run (h = 1.5 Delta, `Mean`, rtol = atol = 1e-7, BDF order 2)
-//! to 61.5 us (front speeds fitted over 60.6 to 61.2 us, see [`super::measure::wave_speed`];
-//! band widths at 60.8 us, at 40 % of the peak / of the rise):
-//!
-//! (The front speeds here are the crossings of 50 % and 1 % of the current jump, and the jumps
-//! the medians behind the front at 61 us with `Delta v` read as `v - y`: definitions this
-//! table was measured with, since replaced, see below.)
-//!
-//! | pair | t_ASB (us) | steps (after t_ASB) | wall | front speed mid / 1 % | Delta s | Delta v (Delta s / rho C) | band width peak / rise (um) |
-//! |---|---|---|---|---|---|---|---|
-//! | `Msph` | 60.394 | 1 140 248 (1 137 862) | 190-370 s | 2171 / 910 (fit to 61.3 us) | 1.468 | 16.24 (15.11) | 17.92 / 12.58 |
-//! | `Adjoint` | 60.420 | 6406 (3865) | 0.7 s | 2286 / 1348 | 1.194 | 13.62 (12.29) | 12.58 / 10.08 |
-//! | `AdjointConsistent` | 60.393 | 6163 (3808) | 1.0 s | 2404 / 1395 | 1.201 | 13.70 (12.36) | 12.80 / 10.34 |
-//!
-//! With `AdjointConsistent` the measurements hardly move with the tolerance (rtol = atol =
-//! 1e-8: t_ASB 60.398, 13 097 steps, 2.2 s, front 2404 / 1390, Delta s 1.201, Delta v 13.68,
-//! widths 12.76 / 10.30) or with `h` (1.0 Delta: 60.401, 10 405 steps; 2.0 Delta: 60.380,
-//! 14 150 steps; same jumps and widths to 1 %). BDF up to order 5 needs 271 738 steps (the
-//! elastic eigenvalues are imaginary, where BDF3-5 are not stable): keep `max_order = 2`. The
-//! post-collapse oscillations described below are those of `Msph`; with the adjoint pairs the
-//! solution behind the front stays smooth (second differences of `v` in the coarse part below
-//! 0.06). The mid-jump crossing moves at about 2425 after 60.7 us (2 % below `sqrt(mu/rho)`,
-//! the same for h = 1.0 Delta and rtol 1e-8): a level set by the current jump lags as the
-//! jump grows ([`super::measure::wave_speed`]); the 1 % level tracked the slab's slow response
-//! ahead of the front. The measures now used: the leading edge as the arrival of the stress
-//! rate `-10 mu` at every particle ([`super::measure::FrontArrivals`]), 2508 (1.4 % above
-//! `sqrt(mu/rho)`, falling to 2490 and 2486 on the refined layouts of 1000 and 2000
-//! particles), and the jumps as gauges at `y = 0.3-0.5` record them
-//! ([`super::measure::gauge_jumps`]): `Delta s` 1.325, `Delta v` 13.16 against `Delta s /
-//! (rho C)` = 13.64. Reading `Delta v` as `v - y` had added the velocity the slab outside the
-//! band had before the front arrived (`v - y` = 0.8 at `y = 0.5` at 60.5 us).
+//! The measured runs of the three pairs are in the crate's `docs/model.md`.
 //!
 //! ## Jacobian
 //! The operators are linear and the local terms are closed-form, so the Jacobian is analytic

@@ -5,7 +5,7 @@ use super::measure::Snapshot;
 use super::units;
 use super::ShearBandError;
 use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::{BufWriter, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
 /// A CSV file with a header, flushed after every row.
@@ -14,21 +14,57 @@ pub struct CsvWriter {
     out: BufWriter<File>,
     columns: usize,
     path: PathBuf,
+    bytes: u64,
 }
 
 impl CsvWriter {
     /// Creates (truncates) `path` and writes the header.
     ///
     /// # Errors
-    /// [`ShearBandError::Io`] if the file cannot be created or written.
+    /// [`ShearBandError::Io`] naming the path if the file cannot be created or written.
     pub fn create(path: &Path, header: &[&str]) -> Result<Self, ShearBandError> {
-        let mut out = BufWriter::new(File::create(path)?);
-        writeln!(out, "{}", header.join(","))?;
-        out.flush()?;
+        Self::open(path, header, None)
+    }
+
+    /// With `keep = None` as [`Self::create`]; with `keep = Some(n)`, continues the file at
+    /// `path` after its first `n` bytes (a resumed run: rows written after the checkpoint by
+    /// the interrupted run are dropped, and the run writes them again).
+    ///
+    /// # Errors
+    /// [`ShearBandError::Io`] naming the path: the file cannot be opened or written, or it
+    /// holds fewer than `n` bytes (it is not the file the checkpoint was written with).
+    pub fn open(path: &Path, header: &[&str], keep: Option<u64>) -> Result<Self, ShearBandError> {
+        let io = |e: std::io::Error| ShearBandError::Io(format!("{}: {e}", path.display()));
+        let (file, bytes) = match keep {
+            None => {
+                let mut f = File::create(path).map_err(io)?;
+                let head = format!("{}\n", header.join(","));
+                f.write_all(head.as_bytes()).map_err(io)?;
+                (f, head.len() as u64)
+            }
+            Some(n) => {
+                let mut f = std::fs::OpenOptions::new()
+                    .read(true)
+                    .write(true)
+                    .open(path)
+                    .map_err(io)?;
+                let len = f.metadata().map_err(io)?.len();
+                if len < n {
+                    return Err(ShearBandError::Io(format!(
+                        "{}: {len} bytes, the checkpoint was written after {n}: not the file of the checkpointed run",
+                        path.display()
+                    )));
+                }
+                f.set_len(n).map_err(io)?;
+                f.seek(SeekFrom::End(0)).map_err(io)?;
+                (f, n)
+            }
+        };
         Ok(Self {
-            out,
+            out: BufWriter::new(file),
             columns: header.len(),
             path: path.to_path_buf(),
+            bytes,
         })
     }
 
@@ -46,9 +82,17 @@ impl CsvWriter {
             )));
         }
         let line: Vec<String> = values.iter().map(|v| format!("{v:.10e}")).collect();
-        writeln!(self.out, "{}", line.join(","))?;
-        self.out.flush()?;
+        let line = format!("{}\n", line.join(","));
+        let io = |e: std::io::Error| ShearBandError::Io(format!("{}: {e}", self.path.display()));
+        self.out.write_all(line.as_bytes()).map_err(io)?;
+        self.out.flush().map_err(io)?;
+        self.bytes += line.len() as u64;
         Ok(())
+    }
+
+    /// Bytes in the file so far (header included).
+    pub fn bytes(&self) -> u64 {
+        self.bytes
     }
 
     /// The file's path.

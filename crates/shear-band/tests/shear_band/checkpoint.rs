@@ -6,8 +6,9 @@
 //! change to the fine history interval at 60 us and the onset of the band (t_ASB = 60.357 us
 //! at beta = 10), so the checkpoints hold onsets found and not yet found.
 
-use shear_band::checkpoint;
+use shear_band::checkpoint::{self, CheckpointError};
 use shear_band::run::{run_controlled, RunConfig, RunControl, RunSummary};
+use shear_band::ShearBandError;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -26,12 +27,7 @@ fn config(dir: &str) -> RunConfig {
 /// Runs `c`, setting the stop flag at the first output time at or after `stop_at_us`.
 fn run_until(c: &RunConfig, resume: bool, stop_at_us: Option<f64>) -> RunSummary {
     let stop = Arc::new(AtomicBool::new(false));
-    let control = RunControl {
-        checkpoint_every_us: Some(7.0),
-        checkpoint_every_s: None,
-        resume,
-        stop: Some(stop.clone()),
-    };
+    let control = RunControl::new(Some(7.0), None, resume, Some(stop.clone()));
     run_controlled(c, &control, &mut |p| {
         if stop_at_us.is_some_and(|t| p.t_us >= t) {
             stop.store(true, Ordering::SeqCst);
@@ -126,7 +122,7 @@ fn bad_checkpoints_are_refused() {
     let mut other = c.clone();
     other.rtol = 1e-8;
     let e = checkpoint::load(&dir, &other).unwrap_err();
-    assert!(e.to_string().contains("different configuration"), "{e}");
+    assert!(e.to_string().contains("other options: rtol"), "{e}");
     // A later end time is the same configuration.
     let mut later = c.clone();
     later.t_end_us = 5.0;
@@ -138,22 +134,23 @@ fn bad_checkpoints_are_refused() {
     assert!(e.to_string().contains("checkpoint"), "{e}");
     // Missing.
     std::fs::remove_file(&path).unwrap();
-    let control = RunControl {
-        resume: true,
-        ..RunControl::default()
-    };
-    assert!(run_controlled(&c, &control, &mut |_| {}).is_err());
+    let control = RunControl::new(None, None, true, None);
+    let e = run_controlled(&c, &control, &mut |_| {}).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            ShearBandError::Checkpoint(CheckpointError::Missing { .. })
+        ),
+        "{e}"
+    );
     let _ = std::fs::remove_dir_all(dir);
 }
 
-/// A completed run to 30 us resumed to 60.5 us: the first run's last step was cut at its end
-/// time, so the steps after it differ from the uninterrupted run's, by the integrator's
-/// tolerance. Asserted: t_ASB within 2e-3 us (its tolerance sensitivity, rtol 1e-7 against
-/// 1e-8, is 4e-3 us) and the stress at y = 0 at 60.0 us, before the collapse, within 1e-4
-/// relative. (At 60.5 us, inside the collapse, the stress falls at ~30 mu per unit time, so a
-/// shift of the onset by 1e-4 us alone moves it by ~5e-4 relative: no test of the resume.)
+/// A completed run to 30 us continued to 60.5 us gives the uninterrupted run to 60.5 us bit
+/// for bit: the integrator is never stopped at the final time (output times are
+/// interpolated), so its steps do not depend on where the first run ended.
 #[test]
-fn resumed_to_a_later_end_time() {
+fn extended_run_is_bit_identical() {
     let a_cfg = config("full");
     let a = run_controlled(&a_cfg, &RunControl::default(), &mut |_| {}).unwrap();
     let mut c = config("later");
@@ -162,13 +159,95 @@ fn resumed_to_a_later_end_time() {
     assert!(!first.stopped && first.checkpoints_written >= 1);
     c.t_end_us = 60.5;
     let b = run_until(&c, true, None);
-    let (ta, tb) = (a.t_asb_us.unwrap(), b.t_asb_us.unwrap());
-    let at_60 = |h: &[[f64; 7]]| h.iter().find(|r| (r[0] - 60.0).abs() < 1e-9).unwrap()[1];
-    let (sa, sb) = (at_60(&a.history), at_60(&b.history));
-    eprintln!("t_ASB {ta} vs {tb}; s(0) at 60.0 us {sa} vs {sb}");
-    assert!((ta - tb).abs() < 2e-3);
-    assert!((sa - sb).abs() < 1e-4 * sa.abs());
+    assert_eq!(a.t_asb_us, b.t_asb_us);
+    assert_eq!(a.onsets, b.onsets);
+    assert_eq!(a.work, b.work);
+    assert_eq!(a.energy, b.energy);
     assert_eq!(a.history.len(), b.history.len());
+    for (ra, rb) in a.history.iter().zip(&b.history) {
+        assert!(same_bits(ra, rb), "history {ra:?} vs {rb:?}");
+    }
+    for f in ["history_y0.csv", "energy.csv", "snapshot_060.50us.csv"] {
+        let fa = std::fs::read(a_cfg.out_dir.as_ref().unwrap().join(f)).unwrap();
+        let fb = std::fs::read(c.out_dir.as_ref().unwrap().join(f)).unwrap();
+        assert!(fa == fb, "{f} differs");
+    }
     let _ = std::fs::remove_dir_all(a_cfg.out_dir.unwrap());
     let _ = std::fs::remove_dir_all(c.out_dir.unwrap());
+}
+
+/// One hexadecimal digit changed in the integrator's state (`bdf_zn`, the Nordsieck history):
+/// the checksum refuses the checkpoint with [`CheckpointError::Corrupt`], and `--resume`
+/// fails with it instead of continuing from a wrong state.
+#[test]
+fn corrupted_checkpoint_is_refused() {
+    let mut c = config("corrupt");
+    c.t_end_us = 2.0;
+    run_until(&c, false, None);
+    let dir = c.out_dir.clone().unwrap();
+    let path = checkpoint::path(&dir);
+    let text = std::fs::read_to_string(&path).unwrap();
+    let line = text.lines().position(|l| l.starts_with("bdf_zn ")).unwrap();
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    // The last digit of the fifth value: still a valid hexadecimal number.
+    let tokens: Vec<&str> = lines[line].split(' ').collect();
+    let mut v = tokens[6].to_string();
+    let last = v.pop().unwrap();
+    v.push(if last == '0' { '1' } else { '0' });
+    let mut tokens: Vec<String> = tokens.iter().map(|t| t.to_string()).collect();
+    tokens[6] = v;
+    lines[line] = tokens.join(" ");
+    std::fs::write(&path, lines.join("\n") + "\n").unwrap();
+    let e = checkpoint::load(&dir, &c).unwrap_err();
+    assert!(matches!(e, CheckpointError::Corrupt { .. }), "{e}");
+    assert!(e.to_string().contains(&path.display().to_string()), "{e}");
+    let control = RunControl::new(None, None, true, None);
+    let e = run_controlled(&c, &control, &mut |_| {}).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            ShearBandError::Checkpoint(CheckpointError::Corrupt { .. })
+        ),
+        "{e}"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// A resume with another option names it (with both values), and a final time before the
+/// checkpoint's is refused in microseconds.
+#[test]
+fn resume_errors_name_the_option_in_microseconds() {
+    let mut c = config("options");
+    c.t_end_us = 2.0;
+    run_until(&c, false, None);
+    let dir = c.out_dir.clone().unwrap();
+    let mut other = c.clone();
+    other.rtol = 1e-8;
+    other.discretisation_mut().unwrap().h_factor = 2.0;
+    let e = checkpoint::load(&dir, &other).unwrap_err();
+    let CheckpointError::OtherConfiguration { differences, .. } = &e else {
+        panic!("{e}");
+    };
+    assert_eq!(differences.len(), 2, "{differences:?}");
+    assert!(
+        differences[0].starts_with("h-factor: checkpoint 1.5, this run 2.0"),
+        "{e}"
+    );
+    assert!(
+        differences[1].starts_with("rtol: checkpoint 1e-7, this run 1e-8"),
+        "{e}"
+    );
+    let mut earlier = c.clone();
+    earlier.t_end_us = 1.0;
+    let e = checkpoint::load(&dir, &earlier).unwrap_err();
+    assert!(
+        matches!(e, CheckpointError::EndBeforeCheckpoint { .. }),
+        "{e}"
+    );
+    let msg = e.to_string();
+    assert!(
+        msg.contains("t_end = 1 us") && msg.contains("2.0000 us"),
+        "{msg}"
+    );
+    let _ = std::fs::remove_dir_all(dir);
 }

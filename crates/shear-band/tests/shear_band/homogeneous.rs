@@ -1,4 +1,6 @@
-//! Without the temperature perturbation of Eq. 3.19 the solution must stay homogeneous (NOTES):
+//! Without the temperature perturbation of Eq. 3.19 the solution must stay homogeneous
+//! to within round-off and the solver tolerance (the equations have no other source of
+//! spatial variation):
 //! the MSPH operators reproduce the linear velocity `v = y` and constant `s`, `theta` exactly
 //! up to round-off, so only round-off in the operator weights (amplified by `1 / rho` and
 //! `1 / Delta`) can break the symmetry between particles.

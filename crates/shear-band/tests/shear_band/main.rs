@@ -4,12 +4,16 @@
 //! One test binary with a module a concern, so that the dependency graph is linked once.
 
 mod checkpoint;
+mod cli;
 mod elastic_pair;
 mod energy;
 mod extremes;
 mod homogeneous;
 mod jacobian;
+mod memory;
+mod outdir;
 mod paper;
+mod preflight;
 mod resolution;
 mod spectrum;
 mod study;

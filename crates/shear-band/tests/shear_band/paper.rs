@@ -10,7 +10,7 @@
 //!
 //! It stops at 60.7 us. The run through the collapse to 61.5 us (about 6200 steps with the
 //! default `ElasticPair::AdjointConsistent`, over a million with `ElasticPair::Msph`) is
-//! asserted in `tests/shear_band_elastic_pair.rs`.
+//! asserted in `tests/shear_band/elastic_pair.rs`.
 
 use shear_band::run::{run, RunConfig};
 

@@ -19,7 +19,7 @@ fn spectrum(disc: &Discretisation) -> ElasticSpectrum {
 /// The largest real part and the spectral radius of the elastic operator for a pair rule, with
 /// the MSPH pair of first derivatives, whose stability depends on the pair rule (with the
 /// adjoint pairs the elastic part is (nearly) skew-adjoint in the energy inner product;
-/// tests/shear_band_elastic_pair.rs).
+/// tests/shear_band/elastic_pair.rs).
 fn elastic_spectrum(pair: PairSmoothing) -> (f64, f64) {
     let e = spectrum(&Discretisation {
         pair,

@@ -1,0 +1,143 @@
+//! Checks before a run that catch configurations known to go wrong, cheaply enough to run by
+//! default ([`preflight`]): a smoothing length whose support spans the slab, and a growing
+//! mode of the linearised elastic part ([`fast_elastic_spectrum`]).
+
+use super::{Method, RunConfig};
+use crate::model::{ElasticSpectrum, ShearOperators};
+use crate::{units, Material, ShearBandError};
+use msph::cloud::smoothing_lengths_1d;
+use msph::kernel::kernel_by_name;
+
+/// A warning from [`preflight`].
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum Warning {
+    /// The kernel's support (`support * h`) at some particle spans more than
+    /// [`SUPPORT_LIMIT`] of the slab `0 <= y <= 1`: the particles there see a large part of
+    /// the slab, the operators are no longer local, and the band (about 0.004 wide) cannot be
+    /// resolved.
+    SupportSpansSlab {
+        /// The `h` factor `c` of `h = c Delta`.
+        h_factor: f64,
+        /// The particle with the widest support.
+        particle: usize,
+        /// Its support radius, in units of the slab half-height (the fraction of the slab).
+        radius: f64,
+    },
+    /// The linearised elastic part has an eigenvalue with a growing real part
+    /// ([`ElasticSpectrum::is_stable`]).
+    GrowingMode {
+        /// The spectrum.
+        spectrum: ElasticSpectrum,
+        /// The amplification of the worst mode over the run, `e^(max_re t_end)`.
+        growth: f64,
+    },
+}
+
+impl std::fmt::Display for Warning {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::SupportSpansSlab {
+                h_factor,
+                particle,
+                radius,
+            } => write!(
+                f,
+                "--h-factor {h_factor}: the kernel's support at particle {particle} spans {:.0} % of the slab (0 <= y <= 1): the operators are not local and cannot resolve a band; the paper uses 1.5", 100.0 * radius
+            ),
+            Self::GrowingMode { spectrum, growth } => write!(
+                f,
+                "the linearised elastic part has a growing mode (largest real part {:.3e}, {:.1e} of the spectral radius): it grows by a factor {growth:.3e} over the run; try --elastic-pair adjoint (skew-adjoint in the energy norm)",
+                spectrum.max_re,
+                spectrum.max_re / spectrum.radius
+            ),
+        }
+    }
+}
+
+/// The spectrum of the linearised elastic part `v' = P D_s s / rho`, `s' = mu D_v v` (velocity
+/// held at both ends, `P` zeroing those rows), as [`ShearOperators::elastic_spectrum`] gives
+/// it, from an `n x n` eigenvalue problem instead of `2n x 2n`: for `A = [0, B; C, 0]` with
+/// `B = P D_s / rho`, `C = mu D_v`, `A (p, q) = lambda (p, q)` gives `B C p = lambda^2 p`, so
+/// the eigenvalues of `A` are the square roots `+-sqrt(mu_k)` of those of `B C`. The spectral
+/// abscissa is `max |Re sqrt(mu_k)|`, the radius `sqrt(max |mu_k|)`. About 8 times cheaper
+/// (0.1 s at 442 particles); `tests/shear_band/preflight.rs` checks it against the full solve.
+pub fn fast_elastic_spectrum(ops: &ShearOperators, material: &Material) -> ElasticSpectrum {
+    let n = ops.ds.matrix.nrows();
+    let mut b = nalgebra::DMatrix::<f64>::zeros(n, n);
+    for i in 1..n.saturating_sub(1) {
+        let (c, w) = ops.ds.matrix.row(i);
+        for (&j, &w) in c.iter().zip(w) {
+            b[(i, j)] = w / material.rho;
+        }
+    }
+    let mut c = nalgebra::DMatrix::<f64>::zeros(n, n);
+    for i in 0..n {
+        let (cols, w) = ops.dv.matrix.row(i);
+        for (&j, &w) in cols.iter().zip(w) {
+            c[(i, j)] = material.mu * w;
+        }
+    }
+    let ev = (b * c).complex_eigenvalues();
+    ElasticSpectrum {
+        max_re: ev
+            .iter()
+            .map(|z| z.sqrt().re.abs())
+            .fold(f64::NEG_INFINITY, f64::max),
+        radius: ev.iter().map(|z| z.norm()).fold(0.0, f64::max).sqrt(),
+    }
+}
+
+/// The largest support radius (in units of the slab half-height) [`support_check`] accepts:
+/// a quarter of the slab, four times the widest support of the paper's runs (`h = 1.5 Delta`
+/// on the coarse spacing 0.02 of the 198-particle layout: radius 0.06; 0.015 at 442).
+pub const SUPPORT_LIMIT: f64 = 0.25;
+
+/// The support check alone (no operators built): the widest support radius
+/// `kernel.support() * h_i` against [`SUPPORT_LIMIT`], for an MSPH configuration.
+///
+/// # Errors
+/// An unknown kernel or a layout the smoothing lengths refuse.
+pub fn support_check(config: &RunConfig) -> Result<Option<Warning>, ShearBandError> {
+    let Method::Msph(d) = &config.method else {
+        return Ok(None);
+    };
+    let kernel = kernel_by_name(&d.kernel).ok_or_else(|| ShearBandError::UnknownKernel {
+        name: d.kernel.clone(),
+    })?;
+    let h = smoothing_lengths_1d(&config.layout, d.h_factor)?;
+    let (particle, h_max) =
+        h.iter()
+            .copied()
+            .enumerate()
+            .fold((0, 0.0), |a, (i, h)| if h > a.1 { (i, h) } else { a });
+    let radius = kernel.support() * h_max;
+    Ok(
+        (radius > SUPPORT_LIMIT).then_some(Warning::SupportSpansSlab {
+            h_factor: d.h_factor,
+            particle,
+            radius,
+        }),
+    )
+}
+
+/// The checks before a run: [`support_check`], and with `audit` the elastic spectrum
+/// ([`fast_elastic_spectrum`], MSPH only: the finite elements' pair is skew-adjoint by
+/// construction).
+///
+/// # Errors
+/// A configuration whose operators cannot be built.
+pub fn preflight(config: &RunConfig, audit: bool) -> Result<Vec<Warning>, ShearBandError> {
+    let mut warnings: Vec<Warning> = support_check(config)?.into_iter().collect();
+    if audit && matches!(config.method, Method::Msph(_)) && warnings.is_empty() {
+        let model = config.model()?;
+        let spectrum = fast_elastic_spectrum(model.operators(), model.material());
+        if !spectrum.is_stable() {
+            warnings.push(Warning::GrowingMode {
+                spectrum,
+                growth: spectrum.growth_over(units::t_from_us(config.t_end_us)),
+            });
+        }
+    }
+    Ok(warnings)
+}

@@ -1,0 +1,61 @@
+//! The checks before a run: a support that spans the slab, and a growing elastic mode found by
+//! the reduced eigenvalue problem, which must agree with the full one.
+
+use shear_band::layout::paper_layout;
+use shear_band::model::{Discretisation, ElasticPair, ShearOperators};
+use shear_band::run::{fast_elastic_spectrum, preflight, RunConfig, Warning};
+use shear_band::Material;
+
+/// The reduced `n x n` problem against the full `2n x 2n` one on the 442-particle layout,
+/// stable (default) and unstable (exponential kernel with the default pair; MSPH pair with the
+/// gather rule): the radius to 1e-10 relative (both dense solves, round-off of a radius of
+/// ~1e8), the verdict the same, the abscissa of an unstable case within 1 % (a well separated
+/// eigenvalue; the stable cases' abscissae are round-off and only their verdict is compared).
+#[test]
+fn reduced_spectrum_agrees_with_the_full_one() {
+    let y = paper_layout(442).unwrap();
+    let m = Material::paper();
+    let cases = [
+        Discretisation::default(),
+        Discretisation {
+            kernel: "exponential".into(),
+            ..Discretisation::default()
+        },
+        Discretisation {
+            pair: msph::neighbours::PairSmoothing::Gather,
+            elastic_pair: ElasticPair::Msph,
+            ..Discretisation::default()
+        },
+    ];
+    for d in cases {
+        let ops = ShearOperators::new(&y, &d).unwrap();
+        let (full, fast) = (ops.elastic_spectrum(&m), fast_elastic_spectrum(&ops, &m));
+        eprintln!("{} {:?}: full {full:?}, reduced {fast:?}", d.kernel, d.pair);
+        assert!((full.radius - fast.radius).abs() < 1e-10 * full.radius);
+        assert_eq!(full.is_stable(), fast.is_stable());
+        if !full.is_stable() {
+            assert!((full.max_re - fast.max_re).abs() < 1e-2 * full.max_re);
+        }
+    }
+}
+
+/// `--kernel exponential` with the default elastic pair is warned about (a growing mode), the
+/// default is not, and `--h-factor 100` is warned about as a support spanning the slab.
+#[test]
+fn known_unstable_configurations_are_warned_about() {
+    let c = RunConfig::paper(442).unwrap();
+    assert!(preflight(&c, true).unwrap().is_empty());
+    let mut exp = c.clone();
+    exp.discretisation_mut().unwrap().kernel = "exponential".into();
+    let w = preflight(&exp, true).unwrap();
+    assert!(
+        matches!(w[..], [Warning::GrowingMode { growth, .. }] if growth > 10.0),
+        "{w:?}"
+    );
+    assert!(preflight(&exp, false).unwrap().is_empty());
+    let mut wide = c.clone();
+    wide.discretisation_mut().unwrap().h_factor = 100.0;
+    let w = preflight(&wide, false).unwrap();
+    assert!(matches!(w[..], [Warning::SupportSpansSlab { .. }]), "{w:?}");
+    assert!(w[0].to_string().contains("--h-factor 100"), "{}", w[0]);
+}
