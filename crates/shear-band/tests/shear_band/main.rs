@@ -14,6 +14,7 @@ mod memory;
 mod outdir;
 mod paper;
 mod preflight;
+mod progress;
 mod resolution;
 mod spectrum;
 mod study;
