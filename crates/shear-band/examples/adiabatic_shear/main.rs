@@ -25,6 +25,7 @@
 //! `checkpoint_every`, `checkpoint_every_s`); flags on the command line override it.
 
 mod cli;
+mod figure;
 mod plots;
 mod report;
 

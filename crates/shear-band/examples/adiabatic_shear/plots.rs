@@ -1,230 +1,126 @@
-//! PNG figures like the paper's Figs. 2(b-d), 3(a-b) and 6, drawn with plotters' bitmap
-//! backend and the DejaVu Sans font of the `figures` crate (no system font libraries).
+//! PNG figures like the paper's Figs. 2(b-d), 3(a-b) and 6 ([`super::figure`] says what each
+//! shows), drawn with plotters' bitmap backend and the DejaVu Sans font of the `figures` crate
+//! (no system font libraries).
+//!
+//! Each curve is drawn clipped to its axes ([`clip`]) and segment by segment: a polyline drawn
+//! in one piece with a stroke wider than a pixel gets mitred joins, which on the odd-even
+//! oscillation behind the band (a zigzag at every particle) become spikes far outside the
+//! axes. The times are told apart by the viridis colour map (perceptually uniform, readable in
+//! grey), in a legend beside the panels rather than over the data.
 
+use super::figure::{self, clip, Figure, Panel};
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use shear_band::measure::Snapshot;
 use shear_band::run::RunSummary;
-use shear_band::units;
 use std::path::Path;
 
 type Error = Box<dyn std::error::Error>;
 
-fn register_font() {
-    // A failure only costs the labels.
-    let _ = figures::register_font();
+/// Viridis (matplotlib's default colour map, perceptually uniform) at 0, 1/8, ..., 1.
+const VIRIDIS: [(u8, u8, u8); 9] = [
+    (68, 1, 84),
+    (71, 45, 123),
+    (59, 82, 139),
+    (44, 114, 142),
+    (33, 145, 140),
+    (40, 174, 128),
+    (94, 201, 98),
+    (173, 220, 48),
+    (253, 231, 37),
+];
+
+/// The colour of a shade (0 to 1) on viridis, interpolated linearly between its anchors and
+/// kept off the pale yellow end, which is faint on white.
+fn colour(shade: f64) -> RGBColor {
+    let x = 0.88 * shade.clamp(0.0, 1.0) * (VIRIDIS.len() - 1) as f64;
+    let k = (x.floor() as usize).min(VIRIDIS.len() - 2);
+    let f = x - k as f64;
+    let mix = |a: u8, b: u8| (f64::from(a) + f * (f64::from(b) - f64::from(a))).round() as u8;
+    let (a, b) = (VIRIDIS[k], VIRIDIS[k + 1]);
+    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
 }
 
-struct Series {
-    label: String,
-    points: Vec<(f64, f64)>,
-}
-
-fn range(series: &[Series], x: bool) -> (f64, f64) {
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for s in series {
-        for p in &s.points {
-            let v = if x { p.0 } else { p.1 };
-            if v.is_finite() {
-                lo = lo.min(v);
-                hi = hi.max(v);
-            }
-        }
-    }
-    if !lo.is_finite() {
-        // No points (a run that ends before the panel's window): an empty unit frame, since
-        // plotters cannot lay out ticks on an infinite range.
-        (0.0, 1.0)
-    } else if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
-        (lo - 0.5, lo + 0.5)
+/// A tick label: plain for moderate values, scientific beyond 1e5 or below 1e-3.
+fn tick(v: &f64) -> String {
+    let a = v.abs();
+    if a != 0.0 && !(1e-3..1e5).contains(&a) {
+        format!("{v:.1e}")
     } else {
-        let pad = 0.04 * (hi - lo);
-        if x {
-            (lo, hi)
-        } else {
-            (lo - pad, hi + pad)
-        }
+        let s = format!("{v:.4}");
+        let s = s.trim_end_matches('0');
+        s.strip_suffix('.').unwrap_or(s).to_string()
     }
 }
 
-fn panel(
-    area: &DrawingArea<BitMapBackend, Shift>,
-    title: &str,
-    xlabel: &str,
-    ylabel: &str,
-    series: &[Series],
-) -> Result<(), Error> {
-    let (x0, x1) = range(series, true);
-    let (y0, y1) = range(series, false);
+fn panel(area: &DrawingArea<BitMapBackend, Shift>, p: &Panel) -> Result<(), Error> {
     let mut chart = ChartBuilder::on(area)
-        .caption(title, ("sans-serif", 18))
-        .margin(10)
-        .x_label_area_size(35)
-        .y_label_area_size(60)
-        .build_cartesian_2d(x0..x1, y0..y1)?;
+        .caption(&p.title, ("sans-serif", 17))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(p.x.0..p.x.1, p.y.0..p.y.1)?;
     chart
         .configure_mesh()
-        .x_desc(xlabel)
-        .y_desc(ylabel)
+        .x_desc(&p.x_label)
+        .y_desc(&p.y_label)
+        .x_labels(8)
+        .y_labels(8)
+        .y_label_formatter(&tick)
+        .x_label_formatter(&tick)
         .label_style(("sans-serif", 12))
+        .axis_desc_style(("sans-serif", 14))
         .draw()?;
-    let labelled = series.len() > 1 && series.len() <= 12;
-    for (k, s) in series.iter().enumerate() {
-        let color = Palette99::pick(k).to_rgba();
-        let line = chart.draw_series(LineSeries::new(
-            s.points.iter().copied(),
-            color.stroke_width(2),
-        ))?;
-        if labelled {
-            line.label(s.label.clone()).legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 15, y)], color.stroke_width(2))
-            });
+    for c in &p.curves {
+        let style = colour(c.shade).stroke_width(2);
+        for piece in clip(&c.points, p.x, p.y) {
+            chart.draw_series(
+                piece
+                    .windows(2)
+                    .map(|w| PathElement::new(vec![w[0], w[1]], style)),
+            )?;
         }
-    }
-    if labelled {
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 11))
-            .draw()?;
     }
     Ok(())
 }
 
-fn profiles(
-    snaps: &[&Snapshot],
-    y_max: f64,
-    field: impl Fn(&Snapshot, usize) -> f64,
-) -> Vec<Series> {
-    snaps
-        .iter()
-        .map(|s| Series {
-            label: format!("{:.1} us", s.t_us()),
-            points: (0..s.y.len())
-                .filter(|&i| s.y[i] <= y_max)
-                .map(|i| (s.y[i], field(s, i)))
-                .collect(),
-        })
-        .collect()
+fn legend(
+    area: &DrawingArea<BitMapBackend, Shift>,
+    entries: &[(String, f64)],
+) -> Result<(), Error> {
+    let font = ("sans-serif", 14).into_font();
+    area.draw(&Text::new("t", (12, 40), font.clone()))?;
+    for (k, (label, shade)) in entries.iter().enumerate() {
+        let y = 70 + 24 * k as i32;
+        let style = colour(*shade).stroke_width(4);
+        area.draw(&PathElement::new(vec![(12, y), (42, y)], style))?;
+        area.draw(&Text::new(label.as_str(), (50, y - 7), font.clone()))?;
+    }
+    Ok(())
 }
 
-fn history(s: &RunSummary, col: usize, from: f64, to: f64) -> Vec<Series> {
-    vec![Series {
-        label: String::new(),
-        points: s
-            .history
-            .iter()
-            .filter(|r| r[0] >= from && r[0] <= to)
-            .map(|r| (r[0], r[col]))
-            .collect(),
-    }]
+fn draw(dir: &Path, f: &Figure) -> Result<(), Error> {
+    let path = dir.join(f.file);
+    let root = BitMapBackend::new(&path, f.size).into_drawing_area();
+    root.fill(&WHITE)?;
+    let legend_width = if f.legend.is_empty() { 0 } else { 110 };
+    let (main, side) = root.split_horizontally(f.size.0 - legend_width);
+    let cells = main.split_evenly(f.grid);
+    for (cell, p) in cells.iter().zip(&f.panels) {
+        panel(cell, p)?;
+    }
+    if !f.legend.is_empty() {
+        legend(&side, &f.legend)?;
+    }
+    root.present()?;
+    Ok(())
 }
 
 /// Writes every figure into `dir`.
 pub fn all(dir: &Path, s: &RunSummary) -> Result<(), Error> {
-    register_font();
-    let late: Vec<&Snapshot> = s.snapshots.iter().filter(|x| x.t_us() >= 60.45).collect();
-    let early: Vec<&Snapshot> = s
-        .snapshots
-        .iter()
-        .filter(|x| {
-            let t = x.t_us();
-            [0.0, 20.0, 40.0, 60.5, 60.8]
-                .iter()
-                .any(|&w| (t - w).abs() < 1e-6)
-        })
-        .collect();
-    let t_end = s.history.last().map_or(0.0, |r| r[0]);
-
-    let two = |name: &str,
-               left: (&str, &str, &str, Vec<Series>),
-               right: (&str, &str, &str, Vec<Series>)|
-     -> Result<(), Error> {
-        let path = dir.join(name);
-        let root = BitMapBackend::new(&path, (1400, 550)).into_drawing_area();
-        root.fill(&WHITE)?;
-        let halves = root.split_evenly((1, 2));
-        panel(&halves[0], left.0, left.1, left.2, &left.3)?;
-        panel(&halves[1], right.0, right.1, right.2, &right.3)?;
-        root.present()?;
-        Ok(())
-    };
-    two(
-        "fig2b_stress_history.png",
-        (
-            "Fig. 2(b): shear stress at y = 0",
-            "t (us)",
-            "s",
-            history(s, 1, 0.0, t_end),
-        ),
-        ("60.4 to 61.1 us", "t (us)", "s", history(s, 1, 60.4, 61.1)),
-    )?;
-    two(
-        "fig2cd_stress_velocity_profiles.png",
-        (
-            "Fig. 2(c): shear stress, every 0.1 us from 60.5 us",
-            "y",
-            "s",
-            profiles(&late, 1.0, |x, i| x.s[i]),
-        ),
-        (
-            "Fig. 2(d): particle velocity",
-            "y",
-            "v",
-            profiles(&late, 1.0, |x, i| x.v[i]),
-        ),
-    )?;
-    two(
-        "fig3a_temperature_profiles.png",
-        (
-            "Fig. 3(a): temperature rise",
-            "y",
-            "theta",
-            profiles(&early, 1.0, |x, i| x.theta[i]),
-        ),
-        (
-            "near y = 0 (y < 0.01)",
-            "y",
-            "theta",
-            profiles(&early, 0.01, |x, i| x.theta[i]),
-        ),
-    )?;
-    two(
-        "fig3b_temperature_history.png",
-        (
-            "Fig. 3(b): temperature rise at y = 0",
-            "t (us)",
-            "theta",
-            history(s, 2, 0.0, t_end),
-        ),
-        (
-            "60.4 to 61.1 us",
-            "t (us)",
-            "theta",
-            history(s, 2, 60.4, 61.1),
-        ),
-    )?;
-
-    let path = dir.join("fig6_band.png");
-    let root = BitMapBackend::new(&path, (1500, 1000)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let cells = root.split_evenly((2, 3));
-    let ymax = 0.01;
-    type Field = fn(&Snapshot, usize) -> f64;
-    let fields: [(&str, &str, Field); 6] = [
-        ("(a) particle velocity", "v", |x, i| x.v[i]),
-        ("(b) work-hardening parameter", "psi", |x, i| x.psi[i]),
-        ("(c) plastic strain rate", "rate", |x, i| x.plastic_rate[i]),
-        ("(d) plastic strain", "gamma_p", |x, i| x.gamma_p[i]),
-        ("(e) shear stress", "s", |x, i| x.s[i]),
-        ("(f) temperature rise (C)", "theta C", |x, i| {
-            x.theta[i] * units::C_PER_THETA
-        }),
-    ];
-    for (cell, (title, yl, f)) in cells.iter().zip(fields) {
-        panel(cell, title, "y", yl, &profiles(&late, ymax, f))?;
+    // A failure only costs the labels.
+    let _ = figures::register_font();
+    for f in figure::figures(s) {
+        draw(dir, &f)?;
     }
-    root.present()?;
     Ok(())
 }

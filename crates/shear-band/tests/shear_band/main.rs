@@ -8,6 +8,7 @@ mod cli;
 mod elastic_pair;
 mod energy;
 mod extremes;
+mod figures;
 mod homogeneous;
 mod jacobian;
 mod memory;

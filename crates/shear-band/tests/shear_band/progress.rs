@@ -17,7 +17,10 @@ fn rate_collapse_is_reported_once() {
         let (t_us, steps) = if wall <= 3.0 {
             (30.0 * wall, (1000.0 * wall) as usize)
         } else {
-            (90.0 + 0.1 * (wall - 3.0), 3000 + (5000.0 * (wall - 3.0)) as usize)
+            (
+                90.0 + 0.1 * (wall - 3.0),
+                3000 + (5000.0 * (wall - 3.0)) as usize,
+            )
         };
         let r = m.update(wall, t_us, steps, 100.0);
         if let Some(f) = r.collapsed_by {
