@@ -165,13 +165,16 @@ fn show(bar: &ProgressBar, monitor: &mut RateMonitor, p: &Progress) {
         r.eta_s.map_or("?".into(), duration)
     ));
     if let Some(factor) = r.collapsed_by {
-        bar.println(format!(
-            "warning: at {:.3} us simulated time advances {factor:.0} times slower than before ({:.2e} us per step): {} more at this rate to reach {} us; Ctrl-C stops with a checkpoint",
-            p.t_us,
-            r.us_per_step,
-            r.eta_s.map_or("?".into(), duration),
-            p.t_end_us
-        ));
+        // Printed also without a terminal (a batch log), where the bar is hidden.
+        bar.suspend(|| {
+            eprintln!(
+                "warning: at {:.3} us simulated time advances {factor:.0} times slower than before ({:.2e} us per step): {} more at this rate to reach {} us; Ctrl-C or SIGTERM stops with a checkpoint",
+                p.t_us,
+                r.us_per_step,
+                r.eta_s.map_or("?".into(), duration),
+                p.t_end_us
+            )
+        });
     }
 }
 

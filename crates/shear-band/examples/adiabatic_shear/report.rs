@@ -65,8 +65,13 @@ fn msph_discretisation(config: &RunConfig) -> &Discretisation {
         .expect("RunConfig::paper is an MSPH run")
 }
 
-pub fn table(config: &RunConfig, s: &RunSummary, out: &std::path::Path) {
-    let d = msph_discretisation(config);
+/// `x` with `p` decimals, `-` for none.
+fn fmt(x: Option<f64>, p: usize) -> String {
+    x.map_or("-".to_string(), |v| format!("{v:.p$}"))
+}
+
+/// The rows of the table: quantity, this run, the paper's value (Table 1, Sec. 3.2).
+fn rows(config: &RunConfig, s: &RunSummary) -> Vec<(String, String, String)> {
     let paper_t = match s.particles {
         198 => 60.88,
         267 => 60.68,
@@ -79,21 +84,8 @@ pub fn table(config: &RunConfig, s: &RunSummary, out: &std::path::Path) {
         354 => 2476.0,
         _ => 2473.0,
     };
-    let f = |x: Option<f64>, p: usize| x.map_or("-".to_string(), |v| format!("{v:.p$}"));
-    println!(
-        "MSPH adiabatic shear band: {} particles, kernel {}, h = {} Delta, pair {:?}, {} softening a = {}, rtol {:e}, atol {:e}",
-        s.particles,
-        d.kernel, d.h_factor, d.pair,
-        config.material.softening.name(),
-        config.material.softening.a(),
-        config.rtol,
-        config.atol
-    );
-    if let Some(e) = &s.failure {
-        println!("run stopped at {:.4} us: {e}", s.t_reached_us);
-    }
-    println!("{:<44} {:>12} {:>12}", "quantity", "this run", "paper");
-    let rows: Vec<(String, String, String)> = vec![
+    let f = fmt;
+    vec![
         (
             "t_ASB (us)".into(),
             f(s.t_asb_us, 3),
@@ -165,8 +157,26 @@ pub fn table(config: &RunConfig, s: &RunSummary, out: &std::path::Path) {
             format!("{:.1}", s.peak_temperature_c),
             "-".into(),
         ),
-    ];
-    for (q, a, b) in rows {
+    ]
+}
+
+pub fn table(config: &RunConfig, s: &RunSummary, out: &std::path::Path) {
+    let d = msph_discretisation(config);
+    let f = fmt;
+    println!(
+        "MSPH adiabatic shear band: {} particles, kernel {}, h = {} Delta, pair {:?}, {} softening a = {}, rtol {:e}, atol {:e}",
+        s.particles,
+        d.kernel, d.h_factor, d.pair,
+        config.material.softening.name(),
+        config.material.softening.a(),
+        config.rtol,
+        config.atol
+    );
+    if let Some(e) = &s.failure {
+        println!("run stopped at {:.4} us: {e}", s.t_reached_us);
+    }
+    println!("{:<44} {:>12} {:>12}", "quantity", "this run", "paper");
+    for (q, a, b) in rows(config, s) {
         println!("{q:<44} {a:>12} {b:>12}");
     }
     println!("by threshold beta: t_ASB (ds/dt at y = 0 below -beta mu) and the front's speed (arrival of that rate at y = {}-{}):", FRONT_GAUGES_Y.0, FRONT_GAUGES_Y.1);

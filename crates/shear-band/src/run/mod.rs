@@ -1,7 +1,7 @@
 //! A whole run: the model integrated by [`Bdf`] to a final time, each output time handed to
-//! the observers of [`observers`] (time history at `y = 0`, energy balance, front arrivals,
+//! the [`Observer`]s (time history at `y = 0`, energy balance, front arrivals,
 //! snapshots; each writes its CSV file as the run goes), the onset events located, checkpoints
-//! written on a clock and on request, and the summary of [`summary`] computed at the end from
+//! written on a clock and on request, and the [`RunSummary`] computed at the end from
 //! what the observers collected.
 //!
 //! The spatial discretisation is [`RunConfig::method`]: MSPH ([`RunConfig::paper`]) or the
