@@ -89,7 +89,7 @@ pub struct Cli {
     #[arg(long)]
     pub resume: bool,
     /// Skip the checks before the run (the support of the kernel against the slab, and the
-    /// spectrum of the linearised elastic part: a growing mode is warned about; about 0.1 s at
+    /// spectrum of the linearised elastic part: a growing mode is warned about; about 0.3 s at
     /// 442 particles).
     #[arg(long)]
     pub no_check: bool,

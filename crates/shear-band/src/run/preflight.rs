@@ -60,8 +60,8 @@ impl std::fmt::Display for Warning {
 /// it, from an `n x n` eigenvalue problem instead of `2n x 2n`: for `A = [0, B; C, 0]` with
 /// `B = P D_s / rho`, `C = mu D_v`, `A (p, q) = lambda (p, q)` gives `B C p = lambda^2 p`, so
 /// the eigenvalues of `A` are the square roots `+-sqrt(mu_k)` of those of `B C`. The spectral
-/// abscissa is `max |Re sqrt(mu_k)|`, the radius `sqrt(max |mu_k|)`. About 8 times cheaper
-/// (0.1 s at 442 particles); `tests/shear_band/preflight.rs` checks it against the full solve.
+/// abscissa is `max |Re sqrt(mu_k)|`, the radius `sqrt(max |mu_k|)`. About 8 times fewer flops
+/// (0.3 s at 442 particles); `tests/shear_band/preflight.rs` checks it against the full solve.
 pub fn fast_elastic_spectrum(ops: &ShearOperators, material: &Material) -> ElasticSpectrum {
     let n = ops.ds.matrix.nrows();
     let mut b = nalgebra::DMatrix::<f64>::zeros(n, n);
