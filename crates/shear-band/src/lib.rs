@@ -36,6 +36,7 @@ pub mod measure;
 pub mod model;
 pub mod output;
 pub mod run;
+pub mod scene;
 pub mod study;
 
 use msph::error::MsphError;
@@ -119,6 +120,9 @@ pub enum ShearBandError {
     /// Writing output failed.
     #[error("output: {0}")]
     Io(String),
+    /// A scene that cannot be served ([`scene::SceneError`]).
+    #[error("scene: {0}")]
+    Scene(String),
 }
 
 impl From<std::io::Error> for ShearBandError {
