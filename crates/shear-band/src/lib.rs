@@ -390,6 +390,29 @@ impl Material {
     }
 }
 
+/// The shape of the initial temperature perturbation.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum PerturbationProfile {
+    /// `(1 - y^2)^9 exp(-5 y^2)`, Eq. 3.19.
+    #[default]
+    Paper,
+    /// `exp(-(y / width)^2)`, `0 < width <= 1`.
+    Gaussian {
+        /// The width in units of the half height.
+        width: f64,
+    },
+}
+
+impl PerturbationProfile {
+    /// The profile at `y`, 1 at `y = 0`.
+    pub fn at(&self, y: f64) -> f64 {
+        match *self {
+            Self::Paper => (1.0 - y * y).powi(9) * (-5.0 * y * y).exp(),
+            Self::Gaussian { width } => (-(y / width).powi(2)).exp(),
+        }
+    }
+}
+
 /// The initial conditions of Eq. 3.19.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct InitialConditions {
@@ -397,6 +420,8 @@ pub struct InitialConditions {
     pub theta0: f64,
     /// The amplitude of the temperature perturbation, 0.1 (0 for none).
     pub perturbation: f64,
+    /// The shape of the perturbation.
+    pub profile: PerturbationProfile,
     /// The initial work-hardening variable, 0.1.
     pub psi: f64,
 }
@@ -406,6 +431,7 @@ impl Default for InitialConditions {
         Self {
             theta0: 0.1003,
             perturbation: 0.1,
+            profile: PerturbationProfile::Paper,
             psi: 0.1,
         }
     }
@@ -419,9 +445,10 @@ impl InitialConditions {
             ..Self::default()
         }
     }
-    /// `theta(y, 0) = theta0 + perturbation (1 - y^2)^9 exp(-5 y^2)`.
+    /// `theta(y, 0) = theta0 + perturbation (1 - y^2)^9 exp(-5 y^2)` (Eq. 3.19), or with the
+    /// [`PerturbationProfile`] given.
     pub fn theta(&self, y: f64) -> f64 {
-        self.theta0 + self.perturbation * (1.0 - y * y).powi(9) * (-5.0 * y * y).exp()
+        self.theta0 + self.perturbation * self.profile.at(y)
     }
     /// `v(y, 0) = y`.
     pub fn v(&self, y: f64) -> f64 {

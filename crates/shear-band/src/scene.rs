@@ -21,9 +21,13 @@
 //! `mu = 80.0 GPa`, `c = 473 J/(kg K)`, `kappa = 49.2 W/(m K)`), written to 17 digits so that
 //! the groups come back to round-off.
 
+use crate::model::{BoundaryVolume, ElasticPair};
+use crate::run::RunConfig;
 use crate::ShearBandError;
 use clap::{Args, ValueEnum};
+use msph::neighbours::PairSmoothing;
 use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
 
 /// A scene that cannot be served: the key, the value, and what to do.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -184,7 +188,146 @@ pub struct InitialScene {
     pub perturbation_width_m: Option<f64>,
 }
 
-/// A whole problem: material, loading, initial state. Numerics and outputs are the run's.
+/// The kernel (Sec. 2, 3.4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum KernelChoice {
+    /// The Gaussian-polynomial kernel, Eq. 2.15.
+    Gaussian,
+    /// The truncated exponential, Eq. 3.26.
+    Exponential,
+    /// The modified quartic spline, Sec. 3.4.
+    Quartic,
+    /// The cubic B-spline.
+    Cubic,
+}
+
+impl KernelChoice {
+    /// The name `msph::kernel::kernel_by_name` takes.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Gaussian => "gaussian",
+            Self::Exponential => "exponential",
+            Self::Quartic => "quartic",
+            Self::Cubic => "cubic",
+        }
+    }
+}
+
+/// The particle layout.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum LayoutChoice {
+    /// Eq. 3.25 with `particles` one of 198, 267, 354, 442.
+    Paper,
+    /// The 442 layout of Eq. 3.25 refined smoothly to `particles` points
+    /// ([`crate::layout::refined`]).
+    Refined,
+    /// The positions in `layout_file`, one a line.
+    File,
+}
+
+/// The pair smoothing length of a particle pair.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum PairChoice {
+    /// `h_i`.
+    Gather,
+    /// `h_j`.
+    Scatter,
+    /// `(h_i + h_j) / 2`.
+    Mean,
+}
+
+/// How the elastic pair of first derivatives is built ([`crate::model::ElasticPair`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum ElasticPairChoice {
+    /// [`crate::model::ElasticPair::AdjointConsistent`].
+    AdjointConsistent,
+    /// [`crate::model::ElasticPair::Adjoint`].
+    Adjoint,
+    /// [`crate::model::ElasticPair::Msph`].
+    Msph,
+}
+
+/// The volumes of the particles on the planes ([`crate::model::BoundaryVolume`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum BoundaryVolumeChoice {
+    /// The full mirrored cell.
+    Mirrored,
+    /// The half cell inside the slab.
+    Half,
+}
+
+/// The numerics: layout, kernel, smoothing length, derivative pair, integrator.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, Args)]
+#[serde(deny_unknown_fields)]
+pub struct NumericsScene {
+    /// The particle layout.
+    #[arg(long, value_enum)]
+    pub layout: Option<LayoutChoice>,
+    /// Particles (with `layout = paper`: 198, 267, 354 or 442).
+    #[arg(long)]
+    pub particles: Option<usize>,
+    /// A file of positions in `[0, 1]` (units of H), one a line, sorted (with `layout = file`).
+    #[arg(long)]
+    pub layout_file: Option<PathBuf>,
+    /// The kernel.
+    #[arg(long, value_enum)]
+    pub kernel: Option<KernelChoice>,
+    /// `c` in `h = c Delta`.
+    #[arg(long)]
+    pub h_factor: Option<f64>,
+    /// The pair smoothing length.
+    #[arg(long, value_enum)]
+    pub pair: Option<PairChoice>,
+    /// The elastic derivative pair.
+    #[arg(long, value_enum)]
+    pub elastic_pair: Option<ElasticPairChoice>,
+    /// The volumes of the particles at `y = 0` and `y = H`.
+    #[arg(long, value_enum)]
+    pub boundary_volume: Option<BoundaryVolumeChoice>,
+    /// Relative tolerance of the integrator.
+    #[arg(long, allow_negative_numbers = true)]
+    pub rtol: Option<f64>,
+    /// Absolute tolerance of the integrator.
+    #[arg(long, allow_negative_numbers = true)]
+    pub atol: Option<f64>,
+    /// The largest BDF order (1 to 5).
+    #[arg(long)]
+    pub max_order: Option<usize>,
+    /// The onset threshold `beta` that defines `t_ASB` (one of 3, 10, 30, 100, 300).
+    #[arg(long)]
+    pub beta: Option<f64>,
+}
+
+/// What a run writes.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, Args)]
+#[serde(deny_unknown_fields)]
+pub struct OutputScene {
+    /// The output folder.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// The times of the spatial snapshots, microseconds.
+    #[arg(long, value_delimiter = ',', num_args = 1..)]
+    pub snapshot_times_us: Option<Vec<f64>>,
+    /// End the run 0.1 us after the onset of the band (`t_ASB`).
+    #[arg(long)]
+    pub stop_at_onset: Option<bool>,
+    /// Draw the PNG figures.
+    #[arg(long)]
+    pub plots: Option<bool>,
+    /// Simulated time between checkpoints, microseconds.
+    #[arg(long)]
+    pub checkpoint_every_us: Option<f64>,
+    /// Wall-clock time between checkpoints, seconds.
+    #[arg(long)]
+    pub checkpoint_every_s: Option<f64>,
+}
+
+/// A whole problem: material, loading, initial state, numerics, outputs.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, Args)]
 #[serde(deny_unknown_fields)]
 pub struct Scene {
@@ -200,6 +343,14 @@ pub struct Scene {
     #[command(flatten)]
     #[serde(default)]
     pub initial: InitialScene,
+    /// The numerics.
+    #[command(flatten)]
+    #[serde(default)]
+    pub numerics: NumericsScene,
+    /// The outputs.
+    #[command(flatten)]
+    #[serde(default)]
+    pub output: OutputScene,
 }
 
 /// Lays `over` on `base`, field by field: a field set in `over` wins.
@@ -252,6 +403,28 @@ impl Scene {
                 perturbation_amplitude_k: Some(0.1 * 89.6),
                 perturbation_width_m: Some(0.0),
             },
+            numerics: NumericsScene {
+                layout: Some(LayoutChoice::Paper),
+                particles: Some(442),
+                layout_file: None,
+                kernel: Some(KernelChoice::Gaussian),
+                h_factor: Some(1.5),
+                pair: Some(PairChoice::Mean),
+                elastic_pair: Some(ElasticPairChoice::AdjointConsistent),
+                boundary_volume: Some(BoundaryVolumeChoice::Mirrored),
+                rtol: Some(1e-7),
+                atol: Some(1e-7),
+                max_order: Some(2),
+                beta: Some(10.0),
+            },
+            output: OutputScene {
+                out: Some(PathBuf::from("out/adiabatic_shear")),
+                snapshot_times_us: Some(crate::run::paper_snapshot_times_us()),
+                stop_at_onset: Some(false),
+                plots: Some(true),
+                checkpoint_every_us: Some(5.0),
+                checkpoint_every_s: Some(60.0),
+            },
         }
     }
 
@@ -260,6 +433,8 @@ impl Scene {
         let (m, om) = (self.material, over.material);
         let (l, ol) = (self.loading, over.loading);
         let (i, oi) = (self.initial, over.initial);
+        let (nu, onu) = (self.numerics, over.numerics);
+        let (o, oo) = (self.output, over.output);
         Self {
             material: overlay_fields!(
                 m,
@@ -299,6 +474,36 @@ impl Scene {
                     perturbation_width_m,
                 }
             ),
+            numerics: overlay_fields!(
+                nu,
+                onu,
+                NumericsScene {
+                    layout,
+                    particles,
+                    layout_file,
+                    kernel,
+                    h_factor,
+                    pair,
+                    elastic_pair,
+                    boundary_volume,
+                    rtol,
+                    atol,
+                    max_order,
+                    beta,
+                }
+            ),
+            output: overlay_fields!(
+                o,
+                oo,
+                OutputScene {
+                    out,
+                    snapshot_times_us,
+                    stop_at_onset,
+                    plots,
+                    checkpoint_every_us,
+                    checkpoint_every_s,
+                }
+            ),
         }
     }
 
@@ -328,7 +533,9 @@ impl Scene {
 
 /// The keys of each section, from the types themselves (a fully set scene serialised).
 fn known_keys() -> Vec<(String, Vec<String>)> {
-    let v = toml::Value::try_from(Scene::paper()).expect("the paper's scene serialises");
+    let mut full = Scene::paper();
+    full.numerics.layout_file = Some(PathBuf::new());
+    let v = toml::Value::try_from(full).expect("the paper's scene serialises");
     let table = v.as_table().expect("a scene is a table");
     table
         .iter()
@@ -523,6 +730,10 @@ impl Scene {
         let initial = crate::InitialConditions {
             theta0: theta0_k / t_ref,
             perturbation: amplitude,
+            profile: match shape {
+                PerturbationShape::Gaussian => crate::PerturbationProfile::Gaussian { width },
+                _ => crate::PerturbationProfile::Paper,
+            },
             psi,
         };
         // The hottest point is the perturbation's peak at y = 0.
@@ -550,6 +761,126 @@ impl Scene {
         };
         Ok((s, problem))
     }
+}
+
+impl Scene {
+    /// The run this resolved scene describes (call on the scene [`Scene::resolve`] returned).
+    ///
+    /// # Errors
+    /// [`SceneError::BadValue`] naming the key: a layout and particle count that do not fit
+    /// together (`layout = paper` takes 198, 267, 354 or 442; `layout = file` needs
+    /// `layout_file`), a tolerance or order out of range, an unreadable layout file.
+    pub fn run_config(&self, problem: &Problem) -> Result<RunConfig, SceneError> {
+        let nu = &self.numerics;
+        let particles = nu.particles.unwrap_or(442);
+        let layout = match nu.layout.unwrap_or(LayoutChoice::Paper) {
+            LayoutChoice::Paper => {
+                crate::layout::paper_layout(particles).map_err(|_| SceneError::BadValue {
+                    key: "numerics.particles",
+                    value: particles.to_string(),
+                    fix: "layout = \"paper\" (Eq. 3.25) has 198, 267, 354 or 442 particles; \
+                          for another count use layout = \"refined\""
+                        .into(),
+                })?
+            }
+            LayoutChoice::Refined => {
+                let base = crate::layout::paper_layout(442).expect("Eq. 3.25 has 442");
+                crate::layout::refined(&base, particles).map_err(|e| SceneError::BadValue {
+                    key: "numerics.particles",
+                    value: particles.to_string(),
+                    fix: format!("layout = \"refined\": {e}"),
+                })?
+            }
+            LayoutChoice::File => read_layout(nu.layout_file.as_ref(), nu.particles)?,
+        };
+        let rtol = positive("numerics.rtol", nu.rtol)?;
+        let atol = positive("numerics.atol", nu.atol)?;
+        let max_order = match nu.max_order {
+            Some(q @ 1..=5) => q,
+            other => {
+                return Err(SceneError::BadValue {
+                    key: "numerics.max_order",
+                    value: format!("{other:?}"),
+                    fix: "BDF orders are 1 to 5".into(),
+                })
+            }
+        };
+        let mut config = RunConfig::paper(442).expect("Eq. 3.25 has 442");
+        config.layout = layout;
+        config.material = problem.material;
+        config.initial = problem.initial;
+        config.rtol = rtol;
+        config.atol = atol;
+        config.max_order = max_order;
+        config.t_end_us = problem.t_end_us;
+        config.primary_beta = nu.beta.unwrap_or(config.primary_beta);
+        if let Some(t) = &self.output.snapshot_times_us {
+            config.snapshot_times_us = t.clone();
+        }
+        if self.output.stop_at_onset == Some(true) {
+            config.stop_after_asb_us = Some(0.1);
+        }
+        config.out_dir = self.output.out.clone();
+        let d = config
+            .discretisation_mut()
+            .expect("RunConfig::paper is an MSPH run");
+        d.kernel = nu.kernel.unwrap_or(KernelChoice::Gaussian).name().into();
+        d.h_factor = positive("numerics.h_factor", nu.h_factor)?;
+        d.pair = match nu.pair.unwrap_or(PairChoice::Mean) {
+            PairChoice::Gather => PairSmoothing::Gather,
+            PairChoice::Scatter => PairSmoothing::Scatter,
+            PairChoice::Mean => PairSmoothing::Mean,
+        };
+        d.elastic_pair = match nu
+            .elastic_pair
+            .unwrap_or(ElasticPairChoice::AdjointConsistent)
+        {
+            ElasticPairChoice::AdjointConsistent => ElasticPair::AdjointConsistent,
+            ElasticPairChoice::Adjoint => ElasticPair::Adjoint,
+            ElasticPairChoice::Msph => ElasticPair::Msph,
+        };
+        d.boundary_volume = match nu.boundary_volume.unwrap_or(BoundaryVolumeChoice::Mirrored) {
+            BoundaryVolumeChoice::Mirrored => BoundaryVolume::Mirrored,
+            BoundaryVolumeChoice::Half => BoundaryVolume::Half,
+        };
+        Ok(config)
+    }
+}
+
+/// The positions of a layout file, one a line, checked against `particles` where it is given.
+fn read_layout(path: Option<&PathBuf>, particles: Option<usize>) -> Result<Vec<f64>, SceneError> {
+    let Some(path) = path else {
+        return Err(SceneError::BadValue {
+            key: "numerics.layout_file",
+            value: "none".into(),
+            fix: "layout = \"file\" needs layout_file = \"<path>\"".into(),
+        });
+    };
+    let shown = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| SceneError::File {
+        path: shown.clone(),
+        why: e.to_string(),
+    })?;
+    let y = text
+        .split_whitespace()
+        .map(|w| {
+            w.parse::<f64>().map_err(|e| SceneError::File {
+                path: shown.clone(),
+                why: format!("{w:?}: {e}"),
+            })
+        })
+        .collect::<Result<Vec<f64>, _>>()?;
+    if let Some(n) = particles.filter(|&n| n != y.len()) {
+        return Err(SceneError::BadValue {
+            key: "numerics.particles",
+            value: n.to_string(),
+            fix: format!(
+                "{shown} holds {} positions; give that count or none",
+                y.len()
+            ),
+        });
+    }
+    Ok(y)
 }
 
 #[cfg(test)]
@@ -622,5 +953,42 @@ mod tests {
         assert_eq!(back, resolved);
         assert_eq!(back.resolve().unwrap().1, p);
         assert!(text.contains("strain_rate_per_s = 1000.0"), "{text}");
+    }
+
+    #[test]
+    fn the_paper_scene_is_the_paper_run() {
+        let (resolved, p) = Scene::default().resolve().unwrap();
+        let c = resolved.run_config(&p).unwrap();
+        let paper = RunConfig::paper(442).unwrap();
+        assert_eq!(c.layout, paper.layout);
+        assert_eq!(c.method, paper.method);
+        assert_eq!(
+            (c.rtol, c.atol, c.max_order),
+            (paper.rtol, paper.atol, paper.max_order)
+        );
+        assert_eq!(c.snapshot_times_us, paper.snapshot_times_us);
+        assert_eq!(c.t_end_us, paper.t_end_us);
+    }
+
+    #[test]
+    fn layout_and_particle_count_must_fit() {
+        let mut s = Scene::default();
+        s.numerics.particles = Some(300);
+        let (r, p) = s.resolve().unwrap();
+        let e = r.run_config(&p).unwrap_err();
+        assert!(e.to_string().contains("198, 267, 354 or 442"), "{e}");
+        let mut s = Scene::default();
+        s.numerics.layout = Some(LayoutChoice::Refined);
+        s.numerics.particles = Some(1000);
+        let (r, p) = s.resolve().unwrap();
+        assert_eq!(r.run_config(&p).unwrap().layout.len(), 1000);
+        let mut s = Scene::default();
+        s.numerics.layout = Some(LayoutChoice::File);
+        let (r, p) = s.resolve().unwrap();
+        assert!(r
+            .run_config(&p)
+            .unwrap_err()
+            .to_string()
+            .contains("layout_file"));
     }
 }
