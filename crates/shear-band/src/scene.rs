@@ -163,7 +163,7 @@ pub struct LoadingScene {
     #[arg(long, value_enum)]
     pub thermal_face: Option<ThermalFace>,
     /// The final time, microseconds.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub t_end_us: Option<f64>,
 }
 
@@ -637,12 +637,16 @@ pub struct Problem {
     pub t_end_us: f64,
 }
 
+fn shown(v: Option<f64>) -> String {
+    v.map_or("missing".into(), |x| x.to_string())
+}
+
 fn positive(key: &'static str, v: Option<f64>) -> Result<f64, SceneError> {
     match v {
         Some(x) if x.is_finite() && x > 0.0 => Ok(x),
         other => Err(SceneError::BadValue {
             key,
-            value: format!("{other:?}"),
+            value: shown(other),
             fix: "must be positive and finite".into(),
         }),
     }
@@ -653,7 +657,7 @@ fn non_negative(key: &'static str, v: Option<f64>) -> Result<f64, SceneError> {
         Some(x) if x.is_finite() && x >= 0.0 => Ok(x),
         other => Err(SceneError::BadValue {
             key,
-            value: format!("{other:?}"),
+            value: shown(other),
             fix: "must be zero or positive, and finite".into(),
         }),
     }
@@ -772,6 +776,14 @@ impl Scene {
     /// `layout_file`), a tolerance or order out of range, an unreadable layout file.
     pub fn run_config(&self, problem: &Problem) -> Result<RunConfig, SceneError> {
         let nu = &self.numerics;
+        if problem.thermal_face == ThermalFace::Held {
+            return Err(SceneError::BadValue {
+                key: "loading.thermal_face",
+                value: "held".into(),
+                fix: "the MSPH model has the insulated face of Eq. 3.21 only; use \"insulated\""
+                    .into(),
+            });
+        }
         let particles = nu.particles.unwrap_or(442);
         let layout = match nu.layout.unwrap_or(LayoutChoice::Paper) {
             LayoutChoice::Paper => {

@@ -5,11 +5,11 @@
 //!
 //! ```text
 //! cargo run --release --example adiabatic_shear -- --particles 442
-//! cargo run --release --example adiabatic_shear -- --scene scenes/paper-442.toml --json
-//! cargo run --release --example adiabatic_shear -- --t-end 62 --resume
+//! cargo run --release --example adiabatic_shear -- --scene crates/shear-band/scenes/paper-442.toml --json
+//! cargo run --release --example adiabatic_shear -- --t-end-us 62 --resume
 //! ```
 //!
-//! The run writes a checkpoint into its output folder every `--checkpoint-every` simulated
+//! The run writes a checkpoint into its output folder every `--checkpoint-every-us` simulated
 //! microseconds and every `--checkpoint-every-s` wall-clock seconds, at the end, and on Ctrl-C
 //! or SIGTERM (which stop the run at the next output time, leaving the CSV files valid, and
 //! print the command that continues it); `--resume` continues the run found there to the end
@@ -19,10 +19,11 @@
 //! wrong (`--no-check` skips it); the progress bar shows the step rate and the time left, and
 //! warns when the rate collapses.
 //!
-//! A scene file (TOML) may hold any of the options under their long names with underscores
-//! (`particles`, `kernel`, `h_factor`, `rtol`, `atol`, `t_end`, `out`, `softening`, `a`,
-//! `pair`, `boundary_volume`, `elastic_pair`, `layout_file`, `max_order`, `beta`,
-//! `checkpoint_every`, `checkpoint_every_s`); flags on the command line override it.
+//! A scene ([`shear_band::scene`]) states the whole problem in physical units (material,
+//! loading, initial state) and the numerics and outputs; every key is also an option
+//! (`--density-kg-m3`, `--t-end-us`, `--kernel`, ...), and options override the scene file. The
+//! run writes its resolved scene, every default included, as `scene.toml` into its output
+//! folder: `--scene <out>/scene.toml` reruns it.
 
 mod cli;
 mod figure;
@@ -45,8 +46,8 @@ fn fail(msg: impl std::fmt::Display) -> ! {
 
 fn main() {
     let cli = Cli::parse();
-    let scene = cli::scene(&cli).unwrap_or_else(|e| fail(e));
-    let resolved = cli::resolve(&cli, scene).unwrap_or_else(|e| fail(e));
+    let file = cli::scene_file(&cli).unwrap_or_else(|e| fail(e));
+    let resolved = cli::resolve(&cli, file).unwrap_or_else(|e| fail(e));
     let config = resolved.config;
     config.validate().unwrap_or_else(|e| fail(e));
     checks(&cli, &config);
@@ -68,7 +69,12 @@ fn main() {
         cli.resume,
         Some(stop),
     )
-    .replacing(cli.replace);
+    .replacing(cli.replace)
+    .with_scene(format!(
+        "# The resolved scene of this run (shear-band {}); rerun it with\n# cargo run --release --example adiabatic_shear -- --scene <this file>\n{}",
+        env!("CARGO_PKG_VERSION"),
+        resolved.scene.to_toml()
+    ));
     let summary = run_controlled(&config, &control, &mut progress).unwrap_or_else(|e| fail(e));
     bar.finish_and_clear();
     let out = resolved.out;
@@ -80,7 +86,7 @@ fn main() {
             resume_command()
         );
     }
-    if !cli.no_plots {
+    if resolved.plots {
         if let Err(e) = plots::all(&out, &summary) {
             eprintln!("warning: figures not written: {e}");
         }

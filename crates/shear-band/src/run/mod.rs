@@ -98,7 +98,13 @@ pub struct RunControl {
     /// Checked at every output time: when set, the run writes a checkpoint and returns its
     /// summary so far with [`RunSummary::stopped`] set (for Ctrl-C and SIGTERM).
     pub stop: Option<Arc<AtomicBool>>,
+    /// The resolved scene of the run, written into the output directory as [`SCENE_FILE`] once
+    /// it is prepared, so that the folder says how to rerun it.
+    pub scene: Option<String>,
 }
+
+/// The file that holds the resolved scene of the run that wrote a folder.
+pub const SCENE_FILE: &str = "scene.toml";
 
 impl RunControl {
     /// Checkpoints every `every_us` simulated microseconds and `every_s` wall seconds (either
@@ -115,6 +121,15 @@ impl RunControl {
             resume,
             replace: false,
             stop,
+            scene: None,
+        }
+    }
+
+    /// The same, writing `scene` (a resolved scene as TOML) into the output directory.
+    pub fn with_scene(self, scene: String) -> Self {
+        Self {
+            scene: Some(scene),
+            ..self
         }
     }
 
@@ -174,6 +189,13 @@ impl Session {
             _ => None,
         };
         prepare_out_dir(config, control.resume, control.replace)?;
+        if let (Some(dir), Some(scene), false) = (&config.out_dir, &control.scene, control.resume) {
+            let path = dir.join(SCENE_FILE);
+            std::fs::write(&path, scene).map_err(|e| ShearBandError::OutputFolder {
+                path: dir.clone(),
+                why: format!("cannot write {}: {e}", path.display()),
+            })?;
+        }
         let model = config.model()?;
         let options = BdfOptions {
             rtol: config.rtol,

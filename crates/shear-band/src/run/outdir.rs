@@ -12,7 +12,8 @@ use std::path::{Path, PathBuf};
 pub const MANIFEST_FILE: &str = "run.txt";
 
 /// Whether `name` is one of the files a run (or the demo's figures) writes: the CSV files, the
-/// snapshots `snapshot_*us.csv`, the checkpoint, the manifest, the figures `fig*.png`.
+/// snapshots `snapshot_*us.csv`, the checkpoint, the manifest, the resolved scene, the figures
+/// `fig*.png`.
 pub fn is_run_file(name: &str) -> bool {
     let checkpoint_tmp = format!("{}.tmp", checkpoint::FILE_NAME);
     [
@@ -22,6 +23,7 @@ pub fn is_run_file(name: &str) -> bool {
         checkpoint::FILE_NAME,
         checkpoint_tmp.as_str(),
         MANIFEST_FILE,
+        super::SCENE_FILE,
     ]
     .contains(&name)
         || (name.starts_with("snapshot_") && name.ends_with("us.csv"))

@@ -1,52 +1,56 @@
-//! The demo's command line (its `cli` module, mounted here): negative numbers reach the
-//! crate's own checks, unknown names are refused naming the option, `--force` is `--replace`.
+//! The demo's command line (its `cli` module, mounted here): the scene's keys are its options,
+//! negative numbers reach the crate's own checks, bad values are refused naming the key,
+//! `--force` is `--replace`.
 
 #[path = "../../examples/adiabatic_shear/cli.rs"]
 #[allow(dead_code)]
 mod demo;
 
 use clap::Parser;
-use demo::{resolve, Cli, Scene};
+use demo::{resolve, Cli};
+use shear_band::scene::Scene;
 
 fn parse(args: &[&str]) -> Cli {
     Cli::try_parse_from(std::iter::once("adiabatic_shear").chain(args.iter().copied())).unwrap()
 }
 
+fn error(args: &[&str]) -> String {
+    resolve(&parse(args), Scene::default()).err().unwrap()
+}
+
 #[test]
 fn negative_numbers_get_the_crates_message() {
     let cli = parse(&["--rtol", "-1"]);
-    assert_eq!(cli.rtol, Some(-1.0));
-    let r = resolve(&cli, Scene::default()).unwrap();
-    let e = r.config.validate().unwrap_err();
-    assert_eq!(e.to_string(), "rtol = -1: must be positive and finite");
-    let cli = parse(&["--t-end", "-5"]);
-    let e = resolve(&cli, Scene::default())
-        .unwrap()
-        .config
-        .validate()
-        .unwrap_err();
-    assert!(e.to_string().starts_with("t_end (us) = -5"), "{e}");
+    assert_eq!(cli.scene.numerics.rtol, Some(-1.0));
+    assert_eq!(
+        error(&["--rtol", "-1"]),
+        "`numerics.rtol` = -1: must be positive and finite"
+    );
+    let e = error(&["--t-end-us", "-5"]);
+    assert!(e.starts_with("`loading.t_end_us` = -5"), "{e}");
 }
 
 #[test]
 fn bad_names_and_values_name_the_option() {
-    let e = resolve(&parse(&["--pair", "middle"]), Scene::default())
-        .err()
-        .unwrap();
-    assert!(
-        e.starts_with("--pair \"middle\": unknown; use one of gather"),
-        "{e}"
-    );
-    let e = resolve(&parse(&["--checkpoint-every", "0"]), Scene::default())
-        .err()
-        .unwrap();
-    assert!(e.starts_with("--checkpoint-every 0"), "{e}");
-    let e = resolve(
-        &parse(&["--layout-file", "/no/such/file"]),
-        Scene::default(),
-    )
-    .err()
-    .unwrap();
-    assert!(e.starts_with("--layout-file /no/such/file"), "{e}");
+    assert!(Cli::try_parse_from(["adiabatic_shear", "--pair", "middle"]).is_err());
+    let e = error(&["--checkpoint-every-us", "0"]);
+    assert!(e.starts_with("`output.checkpoint_every_us` = 0"), "{e}");
+    let e = error(&["--layout", "file", "--layout-file", "/no/such/file"]);
+    assert!(e.starts_with("/no/such/file"), "{e}");
+    let e = error(&["--particles", "300"]);
+    assert!(e.contains("198, 267, 354 or 442"), "{e}");
     assert!(parse(&["--force"]).replace && parse(&["--replace"]).replace);
+}
+
+#[test]
+fn the_command_line_overrides_the_scene_file() {
+    let file = Scene::from_toml("[numerics]\nh_factor = 2.0\nrtol = 1e-6\n", "s.toml").unwrap();
+    let r = resolve(&parse(&["--h-factor", "1.25"]), file).unwrap();
+    let d = match &r.config.method {
+        shear_band::run::Method::Msph(d) => d.clone(),
+        other => panic!("{other:?}"),
+    };
+    assert_eq!(d.h_factor, 1.25);
+    assert_eq!(r.config.rtol, 1e-6);
+    assert_eq!(r.scene.numerics.h_factor, Some(1.25));
 }

@@ -17,5 +17,6 @@ mod paper;
 mod preflight;
 mod progress;
 mod resolution;
+mod scenes;
 mod spectrum;
 mod study;
