@@ -15,11 +15,14 @@
 //!
 //! Around it: [`krylov`], preconditioned BiCGSTAB and GMRES for the nonsymmetric systems the
 //! operators give, [`vtk`], particle fields as legacy VTK files, and [`validation`], the clouds and
-//! test function of the validation studies.
+//! test function of the validation studies. With the `mpi` feature, `distributed`
+//! spreads the cloud, the operators and the Krylov solves over MPI ranks.
 
 #![warn(missing_docs)]
 
 pub mod cloud;
+#[cfg(feature = "mpi")]
+pub mod distributed;
 pub mod error;
 pub mod kernel;
 pub mod krylov;
