@@ -1,1 +1,199 @@
-fn main(){}
+//! Costs of the distributed pipeline on the Poisson cube of `poisson_cube.rs` (quartic spline,
+//! `h = 1.3 d_6`, Dirichlet particles on the faces): partition, halo, operator build, mat-vec
+//! with halo exchange, and a BiCGSTAB solve, each the slowest rank's time; halo sizes and bytes
+//! per mat-vec against the partition's surface. Run under MPI, one row per run:
+//!
+//! ```text
+//! cargo build --release --features mpi --example distributed_scaling
+//! for p in 1 2 4; do
+//!   RAYON_NUM_THREADS=1 mpirun --oversubscribe -np $p \
+//!     target/release/examples/distributed_scaling --per-axis 46          # strong scaling
+//!   RAYON_NUM_THREADS=1 mpirun --oversubscribe -np $p \
+//!     target/release/examples/distributed_scaling --per-axis 46 --weak   # weak scaling
+//! done
+//! ```
+//!
+//! Every rank generates the whole cloud and its smoothing lengths (not timed), then starts from
+//! its block of indices, as a code reading its piece of a file would.
+//!
+//! Columns: `halo` the halo particles received (all ranks), `used` the halo columns the
+//! Laplacian's rows use (what each mat-vec exchanges), `layer` the owned particles with a column
+//! on another rank (the partition's surface, one support deep), `B/mv` the bytes moved per
+//! mat-vec (all ranks), `nbr` the most ranks one rank exchanges with, `rows nnz` the stored
+//! entries of the owned rows, `local nnz` those of the local build (the halo's truncated rows
+//! included), and the slowest rank's seconds for each stage.
+
+use clap::Parser;
+use mpi::traits::*;
+use msph::distributed::{
+    bicgstab, BlockPreconditioner, DistMatrix, DistributedCloud, DistributedOperatorBuilder,
+    Halo,
+};
+use msph::krylov::KrylovOptions;
+use msph::prelude::{Derivative, QuarticSpline};
+use msph::validation::{unit_box, CloudKind, TestFunction};
+use std::time::Instant;
+
+#[derive(Parser)]
+#[command(about = "Distributed MSPH Poisson cube: partition, halo, build, mat-vec, BiCGSTAB")]
+struct Args {
+    /// Particles per axis on one rank (the cube has n^3 particles).
+    #[arg(long, default_value_t = 46)]
+    per_axis: usize,
+    /// Weak scaling: n^3 particles per rank (n p^(1/3) per axis) instead of n^3 in all.
+    #[arg(long)]
+    weak: bool,
+    /// Cloud: uniform or jittered.
+    #[arg(long, default_value = "jittered")]
+    kind: String,
+    /// Mat-vecs timed.
+    #[arg(long, default_value_t = 20)]
+    matvecs: usize,
+    /// BiCGSTAB solves timed (0: none).
+    #[arg(long, default_value_t = 1)]
+    solves: usize,
+    /// Preconditioner: none, jacobi or ilu0 (per rank).
+    #[arg(long, default_value = "jacobi")]
+    precond: String,
+    /// Relative residual tolerance of the solve.
+    #[arg(long, default_value_t = 1e-8)]
+    rtol: f64,
+    /// Print the header line.
+    #[arg(long)]
+    header: bool,
+}
+
+/// The slowest rank's value.
+fn slowest<C: Communicator>(w: &C, t: f64) -> f64 {
+    let mut m = 0.0;
+    w.all_reduce_into(&t, &mut m, mpi::collective::SystemOperation::max());
+    m
+}
+
+fn total<C: Communicator>(w: &C, x: u64) -> u64 {
+    let mut s = 0;
+    w.all_reduce_into(&x, &mut s, mpi::collective::SystemOperation::sum());
+    s
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args = Args::parse();
+    let universe = mpi::initialize().ok_or("MPI initialises once")?;
+    let w = universe.world();
+    let p = w.size() as usize;
+    let n = if args.weak {
+        (args.per_axis as f64 * (p as f64).cbrt()).round() as usize
+    } else {
+        args.per_axis
+    };
+    let kind = match args.kind.as_str() {
+        "uniform" => CloudKind::Uniform,
+        "jittered" => CloudKind::Jittered {
+            amplitude: 0.4,
+            seed: 5,
+        },
+        k => return Err(format!("unknown cloud kind {k}: uniform or jittered").into()),
+    };
+    let bc = unit_box::<3>(n, kind)?;
+    let cloud = bc.cloud(1.3)?;
+    let kernel = QuarticSpline;
+    w.barrier();
+    let t = Instant::now();
+    let dc = DistributedCloud::from_replicated(&w, &cloud, Halo::for_kernel(&kernel))?;
+    let setup_s = slowest(&w, t.elapsed().as_secs_f64());
+    let st = dc.stats().clone();
+    let t = Instant::now();
+    let ops = DistributedOperatorBuilder::new(&dc, &kernel)
+        .request(Derivative::Laplacian)
+        .build(&w)?;
+    let build_s = slowest(&w, t.elapsed().as_secs_f64());
+    let local_nnz = ops.local().pattern().nnz() as u64;
+    let f = TestFunction;
+    let exact: Vec<f64> = bc.positions.iter().map(|x| f.value(x)).collect();
+    let (rows, _) = ops.rows(Derivative::Laplacian, &[])?;
+    let t = Instant::now();
+    let lap = DistMatrix::new(&w, &rows, |j| ops.owner_of(j))?;
+    let assemble_s = slowest(&w, t.elapsed().as_secs_f64());
+    // The partition's surface: owned particles with a column owned elsewhere.
+    let n_own = lap.len();
+    let layer = (0..rows.len())
+        .filter(|&k| rows.row(k).0.iter().any(|&j| ops.owner_of(j) != Some(dc.rank())))
+        .count() as u64;
+    let x: Vec<f64> = lap.rows().iter().map(|&g| exact[g]).collect();
+    let mut y = vec![0.0; n_own];
+    let mut work = Vec::new();
+    lap.apply_with(&w, &x, &mut y, &mut work);
+    w.barrier();
+    let t = Instant::now();
+    for _ in 0..args.matvecs {
+        lap.apply_with(&w, &x, &mut y, &mut work);
+    }
+    let matvec_s = slowest(&w, t.elapsed().as_secs_f64()) / args.matvecs.max(1) as f64;
+    // The Dirichlet system and its solve.
+    let (a_rows, coupling) = rows.restrict(|j| bc.on_boundary[j], |j| exact[j], -1.0);
+    let a = DistMatrix::new(&w, &a_rows, |j| ops.owner_of(j))?;
+    let b: Vec<f64> = a
+        .rows()
+        .iter()
+        .zip(&coupling)
+        .map(|(&i, c)| -f.laplacian(&bc.positions[i]) - c)
+        .collect();
+    let m = BlockPreconditioner::by_name(&w, &args.precond, &a)?;
+    let opts = KrylovOptions {
+        rtol: args.rtol,
+        max_iter: 20_000,
+        ..Default::default()
+    };
+    let (mut solve_s, mut iters, mut err) = (0.0, 0, 0.0f64);
+    for _ in 0..args.solves {
+        let mut xs = vec![0.0; a.len()];
+        w.barrier();
+        let t = Instant::now();
+        let s = bicgstab(&w, &a, &b, &mut xs, &m, &opts)?;
+        solve_s = slowest(&w, t.elapsed().as_secs_f64());
+        iters = s.iterations;
+        let e = a
+            .rows()
+            .iter()
+            .zip(&xs)
+            .fold(0.0f64, |d, (&i, v)| d.max((v - exact[i]).abs()));
+        err = slowest(&w, e);
+    }
+    let ex = lap.exchange();
+    let used = total(&w, ex.received() as u64);
+    let halo = total(&w, st.halo as u64);
+    let layer_all = total(&w, layer);
+    let rows_nnz = total(&w, lap.nnz() as u64);
+    let local_all = total(&w, local_nnz);
+    let nbr = slowest(&w, ex.sources().max(ex.destinations()) as f64) as usize;
+    if w.rank() == 0 {
+        if args.header {
+            println!(
+                "{:>5} {:>9} {:>6} | {:>8} {:>8} {:>8} {:>10} {:>3} | {:>10} {:>10} | {:>7} {:>7} {:>7} {:>9} {:>7} {:>5} {:>8}",
+                "ranks", "particles", "weak", "halo", "used", "layer", "B/mv", "nbr", "rows nnz",
+                "local nnz", "setup s", "build s", "asm s", "matvec ms", "solve s", "iters", "max err"
+            );
+        }
+        println!(
+            "{:>5} {:>9} {:>6} | {:>8} {:>8} {:>8} {:>10} {:>3} | {:>10} {:>10} | {:>7.3} {:>7.3} {:>7.3} {:>9.3} {:>7.3} {:>5} {:>8.1e}",
+            p,
+            dc.global_len(),
+            args.weak,
+            halo,
+            used,
+            layer_all,
+            8 * used,
+            nbr,
+            rows_nnz,
+            local_all,
+            setup_s,
+            build_s,
+            assemble_s,
+            1e3 * matvec_s,
+            solve_s,
+            iters,
+            err
+        );
+    }
+    Ok(())
+}

@@ -435,6 +435,13 @@ fn poisson_cube_agrees(w: &SimpleCommunicator) -> Outcome {
             w.size(),
             st.iterations
         );
+        if w.rank() == 0 {
+            println!(
+                "  {method} + {prec}: {} iterations, max difference {:.2e} relative",
+                st.iterations,
+                worst / scale
+            );
+        }
     }
     Ok(())
 }
