@@ -21,13 +21,13 @@
 //! on another rank (the partition's surface, one support deep), `B/mv` the bytes moved per
 //! mat-vec (all ranks), `nbr` the most ranks one rank exchanges with, `rows nnz` the stored
 //! entries of the owned rows, `local nnz` those of the local build (the halo's truncated rows
-//! included), and the slowest rank's seconds for each stage.
+//! included), and the slowest rank's seconds for each stage; then the CPU seconds of the build,
+//! a mat-vec and the solve summed over ranks (the work, whatever the machine's load).
 
 use clap::Parser;
 use mpi::traits::*;
 use msph::distributed::{
-    bicgstab, BlockPreconditioner, DistMatrix, DistributedCloud, DistributedOperatorBuilder,
-    Halo,
+    bicgstab, BlockPreconditioner, DistMatrix, DistributedCloud, DistributedOperatorBuilder, Halo,
 };
 use msph::krylov::KrylovOptions;
 use msph::prelude::{Derivative, QuarticSpline};
@@ -63,11 +63,33 @@ struct Args {
     header: bool,
 }
 
+/// This process's CPU seconds (user and system, all threads) from `/proc/self/stat`, in clock
+/// ticks of 10 ms: on a machine shared with other work, wall times measure the load, CPU times
+/// the work (MPI's busy waiting included).
+fn cpu_seconds() -> f64 {
+    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    // Fields after the command name (which is in parentheses): utime and stime are 12 and 13.
+    let rest = stat.rsplit(')').next().unwrap_or("");
+    let f: Vec<f64> = rest
+        .split_whitespace()
+        .skip(11)
+        .take(2)
+        .filter_map(|v| v.parse().ok())
+        .collect();
+    f.iter().sum::<f64>() / 100.0
+}
+
 /// The slowest rank's value.
 fn slowest<C: Communicator>(w: &C, t: f64) -> f64 {
     let mut m = 0.0;
     w.all_reduce_into(&t, &mut m, mpi::collective::SystemOperation::max());
     m
+}
+
+fn sum_f64<C: Communicator>(w: &C, x: f64) -> f64 {
+    let mut s = 0.0;
+    w.all_reduce_into(&x, &mut s, mpi::collective::SystemOperation::sum());
+    s
 }
 
 fn total<C: Communicator>(w: &C, x: u64) -> u64 {
@@ -102,11 +124,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let dc = DistributedCloud::from_replicated(&w, &cloud, Halo::for_kernel(&kernel))?;
     let setup_s = slowest(&w, t.elapsed().as_secs_f64());
     let st = dc.stats().clone();
-    let t = Instant::now();
+    let (t, c) = (Instant::now(), cpu_seconds());
     let ops = DistributedOperatorBuilder::new(&dc, &kernel)
         .request(Derivative::Laplacian)
         .build(&w)?;
     let build_s = slowest(&w, t.elapsed().as_secs_f64());
+    let build_cpu = sum_f64(&w, cpu_seconds() - c);
     let local_nnz = ops.local().pattern().nnz() as u64;
     let f = TestFunction;
     let exact: Vec<f64> = bc.positions.iter().map(|x| f.value(x)).collect();
@@ -117,18 +140,24 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // The partition's surface: owned particles with a column owned elsewhere.
     let n_own = lap.len();
     let layer = (0..rows.len())
-        .filter(|&k| rows.row(k).0.iter().any(|&j| ops.owner_of(j) != Some(dc.rank())))
+        .filter(|&k| {
+            rows.row(k)
+                .0
+                .iter()
+                .any(|&j| ops.owner_of(j) != Some(dc.rank()))
+        })
         .count() as u64;
     let x: Vec<f64> = lap.rows().iter().map(|&g| exact[g]).collect();
     let mut y = vec![0.0; n_own];
     let mut work = Vec::new();
     lap.apply_with(&w, &x, &mut y, &mut work);
     w.barrier();
-    let t = Instant::now();
+    let (t, c) = (Instant::now(), cpu_seconds());
     for _ in 0..args.matvecs {
         lap.apply_with(&w, &x, &mut y, &mut work);
     }
     let matvec_s = slowest(&w, t.elapsed().as_secs_f64()) / args.matvecs.max(1) as f64;
+    let matvec_cpu = sum_f64(&w, cpu_seconds() - c) / args.matvecs.max(1) as f64;
     // The Dirichlet system and its solve.
     let (a_rows, coupling) = rows.restrict(|j| bc.on_boundary[j], |j| exact[j], -1.0);
     let a = DistMatrix::new(&w, &a_rows, |j| ops.owner_of(j))?;
@@ -144,13 +173,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         max_iter: 20_000,
         ..Default::default()
     };
-    let (mut solve_s, mut iters, mut err) = (0.0, 0, 0.0f64);
+    let (mut solve_s, mut solve_cpu, mut iters, mut err) = (0.0, 0.0, 0, 0.0f64);
     for _ in 0..args.solves {
         let mut xs = vec![0.0; a.len()];
         w.barrier();
-        let t = Instant::now();
+        let (t, c) = (Instant::now(), cpu_seconds());
         let s = bicgstab(&w, &a, &b, &mut xs, &m, &opts)?;
         solve_s = slowest(&w, t.elapsed().as_secs_f64());
+        solve_cpu = sum_f64(&w, cpu_seconds() - c);
         iters = s.iterations;
         let e = a
             .rows()
@@ -169,13 +199,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if w.rank() == 0 {
         if args.header {
             println!(
-                "{:>5} {:>9} {:>6} | {:>8} {:>8} {:>8} {:>10} {:>3} | {:>10} {:>10} | {:>7} {:>7} {:>7} {:>9} {:>7} {:>5} {:>8}",
+                "{:>5} {:>9} {:>6} | {:>8} {:>8} {:>8} {:>10} {:>3} | {:>10} {:>10} | {:>7} {:>7} {:>7} {:>9} {:>7} {:>5} {:>8} | {:>9} {:>10} {:>9}",
                 "ranks", "particles", "weak", "halo", "used", "layer", "B/mv", "nbr", "rows nnz",
-                "local nnz", "setup s", "build s", "asm s", "matvec ms", "solve s", "iters", "max err"
+                "local nnz", "setup s", "build s", "asm s", "matvec ms", "solve s", "iters", "max err",
+                "build cpu", "mv cpu ms", "solve cpu"
             );
         }
         println!(
-            "{:>5} {:>9} {:>6} | {:>8} {:>8} {:>8} {:>10} {:>3} | {:>10} {:>10} | {:>7.3} {:>7.3} {:>7.3} {:>9.3} {:>7.3} {:>5} {:>8.1e}",
+            "{:>5} {:>9} {:>6} | {:>8} {:>8} {:>8} {:>10} {:>3} | {:>10} {:>10} | {:>7.3} {:>7.3} {:>7.3} {:>9.3} {:>7.3} {:>5} {:>8.1e} | {:>9.2} {:>10.2} {:>9.2}",
             p,
             dc.global_len(),
             args.weak,
@@ -192,7 +223,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             1e3 * matvec_s,
             solve_s,
             iters,
-            err
+            err,
+            build_cpu,
+            1e3 * matvec_cpu,
+            solve_cpu
         );
     }
     Ok(())

@@ -198,7 +198,11 @@ impl<const D: usize> DistributedCloud<D> {
     ///
     /// # Errors
     /// As [`Self::new`].
-    pub fn from_replicated<C: Communicator>(comm: &C, cloud: &Cloud<D>, halo: Halo) -> Result<Self> {
+    pub fn from_replicated<C: Communicator>(
+        comm: &C,
+        cloud: &Cloud<D>,
+        halo: Halo,
+    ) -> Result<Self> {
         let (r, p, n) = (comm.rank() as usize, comm.size() as usize, cloud.len());
         let range = r * n / p..(r + 1) * n / p;
         let piece = Cloud::new(
@@ -251,6 +255,9 @@ impl<const D: usize> DistributedCloud<D> {
     }
 }
 
+/// A rank's region: its boxes, and their union's bounding box.
+type Region<const D: usize> = (Vec<([f64; D], [f64; D])>, [f64; D], [f64; D]);
+
 /// An index that is repeated or out of range, if any: each rank checks a block of the index
 /// range, every index sent to the rank checking it.
 fn check_ids<C: Communicator>(comm: &C, ids: &[usize], n: usize) -> Option<usize> {
@@ -300,7 +307,7 @@ fn find_halo<C: Communicator, const D: usize>(
     let mut radii = vec![0.0; size];
     comm.all_gather_into(&r2, &mut radii[..]);
     // Per rank: its boxes, and their union's bounding box for a quick rejection.
-    let mut regions: Vec<(Vec<([f64; D], [f64; D])>, [f64; D], [f64; D])> = Vec::new();
+    let mut regions: Vec<Region<D>> = Vec::new();
     let mut at = 0;
     for &c in &counts {
         let mut list = Vec::new();
@@ -323,7 +330,10 @@ fn find_halo<C: Communicator, const D: usize>(
             if r == rank || list.is_empty() || box_distance2(x, lo, hi) > radii[r] {
                 continue;
             }
-            if list.iter().any(|(bl, bh)| box_distance2(x, bl, bh) <= radii[r]) {
+            if list
+                .iter()
+                .any(|(bl, bh)| box_distance2(x, bl, bh) <= radii[r])
+            {
                 to.push(r);
             }
         }

@@ -71,9 +71,7 @@ impl Preconditioner for BlockPreconditioner {
 
 fn global_row(e: KrylovError, a: &DistMatrix) -> KrylovError {
     match e {
-        KrylovError::MissingDiagonal { row } => KrylovError::MissingDiagonal {
-            row: a.rows()[row],
-        },
+        KrylovError::MissingDiagonal { row } => KrylovError::MissingDiagonal { row: a.rows()[row] },
         KrylovError::ZeroPivot { row, value } => KrylovError::ZeroPivot {
             row: a.rows()[row],
             value,

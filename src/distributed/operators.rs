@@ -127,7 +127,11 @@ impl<'a, K: Kernel + ?Sized, const D: usize> DistributedOperatorBuilder<'a, K, D
                 })
             })
             .flatten();
-        agree(comm, "the owned rows' moment systems", failed.map_or(Ok(()), Err))?;
+        agree(
+            comm,
+            "the owned rows' moment systems",
+            failed.map_or(Ok(()), Err),
+        )?;
         Ok(DistributedOperators {
             ops,
             global: ids.to_vec(),

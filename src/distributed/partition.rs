@@ -10,7 +10,7 @@
 //! particles then move to their owners in one all-to-all.
 //!
 //! A piece of the curve is a union of aligned Morton blocks (cubes of the quantised grid);
-//! [`owned_boxes`] describes a rank's region by the bounding boxes of its particles in each
+//! `owned_boxes` describes a rank's region by the bounding boxes of its particles in each
 //! block, tight enough for the halo search whatever the number of ranks.
 
 use super::{all_to_all_v, sum_u64};
@@ -51,8 +51,16 @@ impl<const D: usize> MortonCurve<D> {
             }
         }
         let (mut glo, mut ghi) = ([0.0; D], [0.0; D]);
-        comm.all_reduce_into(&lo[..], &mut glo[..], mpi::collective::SystemOperation::min());
-        comm.all_reduce_into(&hi[..], &mut ghi[..], mpi::collective::SystemOperation::max());
+        comm.all_reduce_into(
+            &lo[..],
+            &mut glo[..],
+            mpi::collective::SystemOperation::min(),
+        );
+        comm.all_reduce_into(
+            &hi[..],
+            &mut ghi[..],
+            mpi::collective::SystemOperation::max(),
+        );
         Self::new(glo, ghi)
     }
 

@@ -25,9 +25,14 @@ use msph::validation::{random_points, unit_box, CloudKind, TestFunction};
 
 type Outcome = Result<(), String>;
 
+/// A test: its name and its body, run by every rank.
+type Test = (&'static str, fn(&SimpleCommunicator) -> Outcome);
+
 macro_rules! ensure {
     ($cond:expr, $($fmt:tt)*) => {
-        if !$cond {
+        // A NaN comparison is false, so it fails the check.
+        let ok: bool = $cond;
+        if !ok {
             return Err(format!($($fmt)*));
         }
     };
@@ -90,7 +95,11 @@ fn cases() -> (Vec<Case<3>>, Vec<Case<2>>) {
 }
 
 fn requests(d: usize) -> Vec<Derivative> {
-    let mut r = vec![Derivative::Value, Derivative::Laplacian, Derivative::D2(0, 1)];
+    let mut r = vec![
+        Derivative::Value,
+        Derivative::Laplacian,
+        Derivative::D2(0, 1),
+    ];
     r.extend((0..d).map(Derivative::D));
     r
 }
@@ -99,8 +108,14 @@ fn requests(d: usize) -> Vec<Derivative> {
 fn both<const D: usize>(
     w: &SimpleCommunicator,
     case: &Case<D>,
-) -> Result<(Operators<D>, DistributedCloud<D>, msph::distributed::DistributedOperators<D>), String>
-{
+) -> Result<
+    (
+        Operators<D>,
+        DistributedCloud<D>,
+        msph::distributed::DistributedOperators<D>,
+    ),
+    String,
+> {
     let kernel = QuarticSpline;
     let mut b = OperatorBuilder::new(&case.cloud, &kernel)
         .pair_smoothing(case.pair)
@@ -109,12 +124,14 @@ fn both<const D: usize>(
     for &p in &case.planes {
         b = b.mirror(p);
     }
-    let single = b.build().map_err(|e| format!("{}: single build: {e}", case.name))?;
+    let single = b
+        .build()
+        .map_err(|e| format!("{}: single build: {e}", case.name))?;
     let halo = Halo::for_kernel(&kernel).pair(case.pair);
     let dc = DistributedCloud::from_replicated(w, &case.cloud, halo)
         .map_err(|e| format!("{}: partition: {e}", case.name))?;
-    let mut db = DistributedOperatorBuilder::new(&dc, &kernel)
-        .on_ill_conditioned(IllConditioned::FallBack);
+    let mut db =
+        DistributedOperatorBuilder::new(&dc, &kernel).on_ill_conditioned(IllConditioned::FallBack);
     for d in requests(D) {
         db = db.request(d);
     }
@@ -410,7 +427,11 @@ fn poisson_cube_agrees(w: &SimpleCommunicator) -> Outcome {
         .map(|(&i, c)| -f.laplacian(&bc.positions[i]) - c)
         .collect();
     let scale = reference.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    for (method, prec) in [("bicgstab", "jacobi"), ("gmres", "ilu0"), ("bicgstab", "ilu0")] {
+    for (method, prec) in [
+        ("bicgstab", "jacobi"),
+        ("gmres", "ilu0"),
+        ("bicgstab", "ilu0"),
+    ] {
         let m = BlockPreconditioner::by_name(w, prec, &a).map_err(|e| e.to_string())?;
         let mut x = vec![0.0; a.len()];
         let st = match method {
@@ -424,11 +445,7 @@ fn poisson_cube_agrees(w: &SimpleCommunicator) -> Outcome {
             .zip(&x)
             .fold(0.0f64, |d, (&i, v)| d.max((v - reference[i]).abs()));
         let mut worst = 0.0;
-        w.all_reduce_into(
-            &diff,
-            &mut worst,
-            mpi::collective::SystemOperation::max(),
-        );
+        w.all_reduce_into(&diff, &mut worst, mpi::collective::SystemOperation::max());
         ensure!(
             worst <= 1e-8 * scale,
             "{method} + {prec} on {} ranks: max difference {worst:e} from the single-process solve (scale {scale:e}), {} iterations",
@@ -462,7 +479,7 @@ fn errors_reach_every_rank(w: &SimpleCommunicator) -> Outcome {
     )
     .map_err(|e| e.to_string())?;
     match DistributedCloud::new(w, &ids, &piece, Halo::new(2.0)) {
-        Err(DistributedError::Msph(MsphError::BadParameter { value, .. })) if value == 0.0 => {}
+        Err(DistributedError::Msph(MsphError::BadParameter { value: 0.0, .. })) => {}
         Err(DistributedError::OnRank { .. }) => {}
         other => return Err(format!("a repeated index gave {other:?}")),
     }
@@ -473,7 +490,10 @@ fn errors_reach_every_rank(w: &SimpleCommunicator) -> Outcome {
         .request(Derivative::Laplacian)
         .build(w);
     ensure!(
-        matches!(r, Err(DistributedError::Msph(MsphError::BadParameter { .. }))),
+        matches!(
+            r,
+            Err(DistributedError::Msph(MsphError::BadParameter { .. }))
+        ),
         "a kernel wider than the halo was accepted: {:?}",
         r.map(|_| ())
     );
@@ -494,8 +514,11 @@ fn main() {
     let universe = mpi::initialize().expect("MPI initialises once");
     let world = universe.world();
     let filter = std::env::args().skip(1).find(|a| !a.starts_with('-'));
-    let tests: [(&str, fn(&SimpleCommunicator) -> Outcome); 6] = [
-        ("partition_covers_and_balances", partition_covers_and_balances),
+    let tests: [Test; 6] = [
+        (
+            "partition_covers_and_balances",
+            partition_covers_and_balances,
+        ),
         ("neighbours_equal_brute_force", neighbours_equal_brute_force),
         ("rows_bitwise_equal", rows_bitwise_equal),
         ("poisson_cube_agrees", poisson_cube_agrees),
