@@ -19,7 +19,8 @@
 //! Columns: `halo` the halo particles received (all ranks), `used` the halo columns the
 //! Laplacian's rows use (what each mat-vec exchanges), `layer` the owned particles with a column
 //! on another rank (the partition's surface, one support deep), `B/mv` the bytes moved per
-//! mat-vec (all ranks), `nbr` the most ranks one rank exchanges with, `rows nnz` the stored
+//! mat-vec (all ranks), `nbr` the most ranks one rank exchanges with, `boxes` the most boxes
+//! describing one rank's region in the halo search, `rows nnz` the stored
 //! entries of the owned rows, `local nnz` those of the local build (the halo's truncated rows
 //! included), and the slowest rank's seconds for each stage; then the CPU seconds of the build,
 //! a mat-vec and the solve summed over ranks (the work, whatever the machine's load).
@@ -134,8 +135,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let f = TestFunction;
     let exact: Vec<f64> = bc.positions.iter().map(|x| f.value(x)).collect();
     let (rows, _) = ops.rows(Derivative::Laplacian, &[])?;
+    let copy = rows.clone();
     let t = Instant::now();
-    let lap = DistMatrix::new(&w, &rows, |j| ops.owner_of(j))?;
+    let lap = DistMatrix::new(&w, copy, |j| ops.owner_of(j))?;
     let assemble_s = slowest(&w, t.elapsed().as_secs_f64());
     // The partition's surface: owned particles with a column owned elsewhere.
     let n_own = lap.len();
@@ -160,7 +162,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let matvec_cpu = sum_f64(&w, cpu_seconds() - c) / args.matvecs.max(1) as f64;
     // The Dirichlet system and its solve.
     let (a_rows, coupling) = rows.restrict(|j| bc.on_boundary[j], |j| exact[j], -1.0);
-    let a = DistMatrix::new(&w, &a_rows, |j| ops.owner_of(j))?;
+    let a = DistMatrix::new(&w, a_rows, |j| ops.owner_of(j))?;
     let b: Vec<f64> = a
         .rows()
         .iter()
@@ -196,17 +198,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let rows_nnz = total(&w, lap.nnz() as u64);
     let local_all = total(&w, local_nnz);
     let nbr = slowest(&w, ex.sources().max(ex.destinations()) as f64) as usize;
+    let boxes = slowest(&w, st.boxes as f64) as usize;
     if w.rank() == 0 {
         if args.header {
             println!(
-                "{:>5} {:>9} {:>6} | {:>8} {:>8} {:>8} {:>10} {:>3} | {:>10} {:>10} | {:>7} {:>7} {:>7} {:>9} {:>7} {:>5} {:>8} | {:>9} {:>10} {:>9}",
-                "ranks", "particles", "weak", "halo", "used", "layer", "B/mv", "nbr", "rows nnz",
+                "{:>5} {:>9} {:>6} | {:>8} {:>8} {:>8} {:>10} {:>3} {:>5} | {:>10} {:>10} | {:>7} {:>7} {:>7} {:>9} {:>7} {:>5} {:>8} | {:>9} {:>10} {:>9}",
+                "ranks", "particles", "weak", "halo", "used", "layer", "B/mv", "nbr", "boxes", "rows nnz",
                 "local nnz", "setup s", "build s", "asm s", "matvec ms", "solve s", "iters", "max err",
                 "build cpu", "mv cpu ms", "solve cpu"
             );
         }
         println!(
-            "{:>5} {:>9} {:>6} | {:>8} {:>8} {:>8} {:>10} {:>3} | {:>10} {:>10} | {:>7.3} {:>7.3} {:>7.3} {:>9.3} {:>7.3} {:>5} {:>8.1e} | {:>9.2} {:>10.2} {:>9.2}",
+            "{:>5} {:>9} {:>6} | {:>8} {:>8} {:>8} {:>10} {:>3} {:>5} | {:>10} {:>10} | {:>7.3} {:>7.3} {:>7.3} {:>9.3} {:>7.3} {:>5} {:>8.1e} | {:>9.2} {:>10.2} {:>9.2}",
             p,
             dc.global_len(),
             args.weak,
@@ -215,6 +218,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             layer_all,
             8 * used,
             nbr,
+            boxes,
             rows_nnz,
             local_all,
             setup_s,

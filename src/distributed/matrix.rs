@@ -153,7 +153,7 @@ pub struct DistMatrix {
 }
 
 impl DistMatrix {
-    /// The matrix of the rows each rank holds (the rows of all ranks together the unknowns
+    /// The matrix of the rows each rank holds (consumed: their arrays are reused) (the rows of all ranks together the unknowns
     /// `0..N`, in any spread), with `owner(j)` the rank owning a column `j` this rank does not.
     /// Collective.
     ///
@@ -161,7 +161,7 @@ impl DistMatrix {
     /// [`MsphError::BadParameter`] naming a column whose owner is unknown or does not own it.
     pub fn new<C: Communicator>(
         comm: &C,
-        a: &GlobalRows,
+        a: GlobalRows,
         owner: impl Fn(usize) -> Option<usize>,
     ) -> Result<Self> {
         let n = a.rows.len();
@@ -195,19 +195,24 @@ impl DistMatrix {
             .map(|(k, &(_, j))| (j, n + k))
             .collect();
         by_id.sort_unstable();
-        let cols = a
-            .cols
-            .iter()
-            .map(|&j| match a.rows.binary_search(&j) {
+        let GlobalRows {
+            rows,
+            row_ptr,
+            mut cols,
+            values,
+        } = a;
+        // Global columns become local ones in place: the entries are the largest array.
+        for j in cols.iter_mut() {
+            *j = match rows.binary_search(j) {
                 Ok(k) => k,
-                Err(_) => by_id[by_id.partition_point(|e| e.0 < j)].1,
-            })
-            .collect();
+                Err(_) => by_id[by_id.partition_point(|e| e.0 < *j)].1,
+            };
+        }
         Ok(Self {
-            rows: a.rows.clone(),
-            row_ptr: a.row_ptr.clone(),
+            rows,
+            row_ptr,
             cols,
-            values: a.values.clone(),
+            values,
             halo: halo.iter().map(|e| e.1).collect(),
             plan,
             n_global: sum_u64(comm, n as u64) as usize,

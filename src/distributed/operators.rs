@@ -291,7 +291,7 @@ impl<const D: usize> DistributedOperators<D> {
         parity: &[Parity],
     ) -> Result<(DistMatrix, Vec<f64>)> {
         let (rows, offset) = agree(comm, "the operator's rows", self.rows(d, parity))?;
-        let m = DistMatrix::new(comm, &rows, |j| self.owner_of(j))?;
+        let m = DistMatrix::new(comm, rows, |j| self.owner_of(j))?;
         Ok((m, offset))
     }
 

@@ -419,7 +419,7 @@ fn poisson_cube_agrees(w: &SimpleCommunicator) -> Outcome {
         .rows(Derivative::Laplacian, &[])
         .map_err(|e| e.to_string())?;
     let (a_rows, coupling) = rows.restrict(|j| bc.on_boundary[j], |j| exact[j], -1.0);
-    let a = DistMatrix::new(w, &a_rows, |j| dops.owner_of(j)).map_err(|e| e.to_string())?;
+    let a = DistMatrix::new(w, a_rows, |j| dops.owner_of(j)).map_err(|e| e.to_string())?;
     let b: Vec<f64> = a
         .rows()
         .iter()
