@@ -305,3 +305,40 @@ impl DistMatrix {
         CsrMatrix::new(Arc::new(p), vals)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bad_rows_are_named() {
+        let e = GlobalRows::new(vec![3, 1], vec![0, 1, 2], vec![0, 1], vec![1.0, 2.0]);
+        assert!(
+            matches!(e, Err(MsphError::BadParameter { name: "row index", value, .. }) if value == 1.0)
+        );
+        let e = GlobalRows::new(vec![1], vec![0, 2], vec![5, 4], vec![1.0, 2.0]);
+        assert!(
+            matches!(e, Err(MsphError::BadParameter { name: "column index", value, .. }) if value == 4.0)
+        );
+        let e = GlobalRows::new(vec![1], vec![0, 2], vec![4, 5], vec![1.0]);
+        assert!(matches!(e, Err(MsphError::LengthMismatch { .. })));
+    }
+
+    #[test]
+    fn restriction_moves_held_columns_to_the_coupling() {
+        // Rows 1, 2, 4 of a matrix over 0..6; particles 0 and 4 held.
+        let a = GlobalRows::new(
+            vec![1, 2, 4],
+            vec![0, 3, 5, 7],
+            vec![0, 1, 2, 2, 4, 3, 4],
+            vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0],
+        )
+        .unwrap();
+        let held = |j: usize| j == 0 || j == 4;
+        let (r, c) = a.restrict(held, |j| 10.0 * j as f64, -1.0);
+        assert_eq!(r.rows, vec![1, 2]);
+        assert_eq!(r.row(0), (&[1, 2][..], &[-2.0, -3.0][..]));
+        assert_eq!(r.row(1), (&[2][..], &[-4.0][..]));
+        assert_eq!(c, vec![-0.0, -(5.0 * 40.0)]);
+    }
+}

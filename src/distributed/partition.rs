@@ -280,3 +280,46 @@ pub(crate) fn box_distance2<const D: usize>(p: &[f64; D], lo: &[f64; D], hi: &[f
     }
     d2
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::validation::random_points;
+
+    #[test]
+    fn morton_blocks_cover_every_particle_of_a_code_range() {
+        let pts = random_points::<3>(3000, 4);
+        let curve = MortonCurve::new([0.0; 3], [1.0; 3]);
+        let mut keyed: Vec<(u64, usize)> = pts
+            .iter()
+            .enumerate()
+            .map(|(i, p)| (curve.code(p), i))
+            .collect();
+        keyed.sort_unstable();
+        // A piece of the curve, as a rank of three would own.
+        let piece = &keyed[1000..2000];
+        let x: Vec<[f64; 3]> = piece.iter().map(|&(_, i)| pts[i]).collect();
+        let codes: Vec<u64> = piece.iter().map(|&(c, _)| c).collect();
+        let boxes = owned_boxes(&curve, &x, &codes);
+        assert!(
+            !boxes.is_empty() && boxes.len() <= 2 * 7 * 21,
+            "{}",
+            boxes.len()
+        );
+        for p in &x {
+            assert!(boxes.iter().any(|(lo, hi)| box_distance2(p, lo, hi) == 0.0));
+        }
+        // The boxes are tight: together far smaller than the piece's bounding box.
+        let vol = |(lo, hi): &([f64; 3], [f64; 3])| (0..3).map(|a| hi[a] - lo[a]).product::<f64>();
+        let total: f64 = boxes.iter().map(vol).sum();
+        assert!(total < 0.6, "boxes cover {total} of the unit cube");
+    }
+
+    #[test]
+    fn box_distance_is_zero_inside_and_euclidean_outside() {
+        let (lo, hi) = ([0.0, 0.0], [1.0, 2.0]);
+        assert_eq!(box_distance2(&[0.5, 1.0], &lo, &hi), 0.0);
+        assert_eq!(box_distance2(&[4.0, 6.0], &lo, &hi), 9.0 + 16.0);
+        assert_eq!(box_distance2(&[-2.0, 1.0], &lo, &hi), 4.0);
+    }
+}
