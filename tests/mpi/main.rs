@@ -500,6 +500,42 @@ fn errors_reach_every_rank(w: &SimpleCommunicator) -> Outcome {
     Ok(())
 }
 
+/// An isolated particle fails the single-process build; the distributed build names the same
+/// particle, on the rank that owns it, and fails on every other rank too.
+fn owned_failures_name_the_particle(w: &SimpleCommunicator) -> Outcome {
+    let b = unit_box::<2>(12, CloudKind::Uniform).map_err(|e| e.to_string())?;
+    let mut pos = b.positions.clone();
+    let k = pos.len() / 2;
+    pos[k] = [5.0, 5.0];
+    let mut h = smoothing_lengths_knn(&b.positions, 1.3).map_err(|e| e.to_string())?;
+    h[k] = 0.1;
+    let cloud = Cloud::new(pos, b.volumes.clone(), h).map_err(|e| e.to_string())?;
+    let single = OperatorBuilder::new(&cloud, &QuarticSpline)
+        .request(Derivative::Laplacian)
+        .build();
+    let named = |e: &MsphError| match e {
+        MsphError::TooFewNeighbours { particle, .. }
+        | MsphError::IllConditioned { particle, .. } => Some(*particle),
+        _ => None,
+    };
+    let want = single.as_ref().err().and_then(named);
+    ensure!(want == Some(k), "single build: {:?}", single.map(|_| ()));
+    let dc = DistributedCloud::from_replicated(w, &cloud, Halo::for_kernel(&QuarticSpline))
+        .map_err(|e| e.to_string())?;
+    let r = DistributedOperatorBuilder::new(&dc, &QuarticSpline)
+        .request(Derivative::Laplacian)
+        .build(w);
+    let owner = dc.owned_ids().contains(&k);
+    match r {
+        Err(DistributedError::Msph(e)) if owner => {
+            ensure!(named(&e) == Some(k), "the owner reports {e}");
+        }
+        Err(DistributedError::OnRank { .. }) if !owner => {}
+        other => return Err(format!("rank {}: {:?}", w.rank(), other.map(|_| ()))),
+    }
+    Ok(())
+}
+
 fn map_gather_keeps_the_order(w: &SimpleCommunicator) -> Outcome {
     // Jobs of varying output length, more jobs than ranks and fewer.
     for n in [0, 3, 17] {
@@ -514,7 +550,7 @@ fn main() {
     let universe = mpi::initialize().expect("MPI initialises once");
     let world = universe.world();
     let filter = std::env::args().skip(1).find(|a| !a.starts_with('-'));
-    let tests: [Test; 6] = [
+    let tests: [Test; 7] = [
         (
             "partition_covers_and_balances",
             partition_covers_and_balances,
@@ -523,6 +559,10 @@ fn main() {
         ("rows_bitwise_equal", rows_bitwise_equal),
         ("poisson_cube_agrees", poisson_cube_agrees),
         ("errors_reach_every_rank", errors_reach_every_rank),
+        (
+            "owned_failures_name_the_particle",
+            owned_failures_name_the_particle,
+        ),
         ("map_gather_keeps_the_order", map_gather_keeps_the_order),
     ];
     let mut failed = 0;
