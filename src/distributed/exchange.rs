@@ -71,6 +71,18 @@ impl HaloExchange {
     /// Receives the halo values into `halo` (one per slot) and sends this rank's `owned` values
     /// to the ranks that use them. Collective over the ranks of the plan.
     pub fn exchange<C: Communicator>(&self, comm: &C, owned: &[f64], halo: &mut [f64]) {
+        self.exchange_while(comm, owned, halo, || ());
+    }
+
+    /// [`Self::exchange`], running `work` while the messages are in flight (the rows that need
+    /// no halo value, to hide the exchange's latency). Collective.
+    pub fn exchange_while<C: Communicator, R>(
+        &self,
+        comm: &C,
+        owned: &[f64],
+        halo: &mut [f64],
+        work: impl FnOnce() -> R,
+    ) -> R {
         let packed: Vec<Vec<f64>> = self
             .sends
             .iter()
@@ -90,10 +102,12 @@ impl HaloExchange {
                 let p = comm.process_at_rank(*r as i32);
                 reqs.push(p.immediate_send(scope, &buf[..]));
             }
+            let out = work();
             for q in reqs {
                 q.wait();
             }
-        });
+            out
+        })
     }
 
     /// Ranks this rank receives from.

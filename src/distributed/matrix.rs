@@ -148,6 +148,8 @@ pub struct DistMatrix {
     cols: Vec<usize>,
     values: Vec<f64>,
     halo: Vec<usize>,
+    /// Whether each row uses a halo value.
+    border: Vec<bool>,
     plan: HaloExchange,
     n_global: usize,
 }
@@ -208,11 +210,15 @@ impl DistMatrix {
                 Err(_) => by_id[by_id.partition_point(|e| e.0 < *j)].1,
             };
         }
+        let border = (0..n)
+            .map(|i| cols[row_ptr[i]..row_ptr[i + 1]].iter().any(|&j| j >= n))
+            .collect();
         Ok(Self {
             rows,
             row_ptr,
             cols,
             values,
+            border,
             halo: halo.iter().map(|e| e.1).collect(),
             plan,
             n_global: sum_u64(comm, n as u64) as usize,
@@ -249,7 +255,9 @@ impl DistMatrix {
     }
 
     /// `y = A x` on the owned rows: `x` and `y` hold the owned unknowns, `work` is resized to
-    /// owned plus halo. Collective.
+    /// owned plus halo. The rows that use no halo value are computed while the halo exchange is
+    /// in flight, the others after it; every row is summed in its stored order either way.
+    /// Collective.
     pub fn apply_with<C: Communicator>(
         &self,
         comm: &C,
@@ -261,12 +269,21 @@ impl DistMatrix {
         work.resize(n + self.halo.len(), 0.0);
         work[..n].copy_from_slice(x);
         let (own, halo) = work.split_at_mut(n);
-        self.plan.exchange(comm, own, halo);
-        let w: &[f64] = work;
+        let own: &[f64] = own;
+        self.plan
+            .exchange_while(comm, own, halo, || self.rows_into(own, y, false));
+        self.rows_into(work, y, true);
+    }
+
+    /// `y_i = sum_k a_ik w_k` for the rows that use halo values (`border`) or those that do not.
+    fn rows_into(&self, w: &[f64], y: &mut [f64], border: bool) {
         const CHUNK: usize = 4096;
         y.par_chunks_mut(CHUNK).enumerate().for_each(|(c, out)| {
             for (k, yi) in out.iter_mut().enumerate() {
                 let i = c * CHUNK + k;
+                if self.border[i] != border {
+                    continue;
+                }
                 let r = self.row_ptr[i]..self.row_ptr[i + 1];
                 *yi = self.cols[r.clone()]
                     .iter()
