@@ -784,6 +784,7 @@ impl Scene {
                     .into(),
             });
         }
+        check_paper_scales(&problem.scales)?;
         let particles = nu.particles.unwrap_or(442);
         let layout = match nu.layout.unwrap_or(LayoutChoice::Paper) {
             LayoutChoice::Paper => {
@@ -857,6 +858,48 @@ impl Scene {
         };
         Ok(config)
     }
+}
+
+/// Refuses scales other than the paper's: the run's outputs (CSV, figures, summary) are written
+/// in the paper's units (`crate::units`: 500 1/s, H = 2.58 mm, 89.6 K per unit of
+/// temperature), so a scene that changes the strain rate, the height, or the temperature unit
+/// `k0 / (rho c)` would be reported in the wrong units. Materials that keep `k0 / (rho c)` (any
+/// shear modulus, conductivity, flow-rule constant or softening coefficient) are free.
+fn check_paper_scales(s: &Scales) -> Result<(), SceneError> {
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs();
+    let checks = [
+        (
+            "loading.strain_rate_per_s",
+            s.strain_rate_per_s,
+            crate::units::STRAIN_RATE,
+            "1/s",
+        ),
+        (
+            "loading.half_height_m",
+            s.length_m,
+            crate::units::UM_PER_Y * 1e-6,
+            "m",
+        ),
+        (
+            "material.yield_stress_pa / (density_kg_m3 specific_heat_j_kg_k)",
+            s.temperature_k,
+            crate::units::C_PER_THETA,
+            "K",
+        ),
+    ];
+    for (key, value, paper, unit) in checks {
+        if !close(value, paper) {
+            return Err(SceneError::BadValue {
+                key: "loading",
+                value: format!("{key} = {value} {unit}"),
+                fix: format!(
+                    "the run reports in the paper's units, which need {paper} {unit} here; \
+                     scale the other constants instead (Eq. 3.12)"
+                ),
+            });
+        }
+    }
+    Ok(())
 }
 
 /// The positions of a layout file, one a line, checked against `particles` where it is given.
@@ -965,6 +1008,10 @@ mod tests {
         assert_eq!(back, resolved);
         assert_eq!(back.resolve().unwrap().1, p);
         assert!(text.contains("strain_rate_per_s = 1000.0"), "{text}");
+        // The groups follow the rate (Eq. 3.12), but the run refuses to report in wrong units.
+        assert!((p.material.rho / crate::Material::paper().rho - 4.0).abs() < 1e-12);
+        let e = resolved.run_config(&p).unwrap_err();
+        assert!(e.to_string().contains("strain_rate_per_s = 1000"), "{e}");
     }
 
     #[test]
