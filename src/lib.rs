@@ -8,9 +8,12 @@
 //! 1. [`cloud`]: positions, volumes `m/rho`, smoothing lengths;
 //! 2. [`neighbours`]: k-d tree neighbour lists and mirror (ghost) particles;
 //! 3. [`moments`]: the moment system of Eqs. 2.5-2.10 at Taylor order 0, 1 or 2;
-//! 4. [`operators`]: the requested derivatives as sparse weight matrices ([`sparse`]);
-//! 5. [`kernel`]: the smoothing kernels, pluggable through a trait;
-//! 6. [`ode`]: an adaptive variable-order BDF integrator for the stiff systems the operators
+//! 4. [`operators`]: the requested derivatives as sparse weight matrices ([`sparse`]), and
+//!    [`derived`] ones: the energy-consistent adjoint pair, scale-selective dissipation;
+//! 5. [`audit`]: the stability of a linear or linearised semi-discrete operator (spectral and
+//!    numerical abscissa);
+//! 6. [`kernel`]: the smoothing kernels, pluggable through a trait;
+//! 7. [`ode`]: an adaptive variable-order BDF integrator for the stiff systems the operators
 //!    produce;
 //!
 //! Around it: [`krylov`], preconditioned BiCGSTAB and GMRES for the nonsymmetric systems the
@@ -19,7 +22,9 @@
 
 #![warn(missing_docs)]
 
+pub mod audit;
 pub mod cloud;
+pub mod derived;
 pub mod error;
 pub mod kernel;
 pub mod krylov;

@@ -151,6 +151,7 @@ pub fn save(dir: &Path, state: &RunState) -> Result<PathBuf, ShearBandError> {
     w.f64s("front_last_rates", &a.last_rates);
     let e = &state.energy;
     w.f64s("energy_weights", &e.weights);
+    w.f64s("energy_dissipation", &[e.dissipation_power, e.dissipated]);
     w.f64s(
         "energy_scalars",
         &[
@@ -367,8 +368,12 @@ pub fn load(dir: &Path, config: &RunConfig) -> Result<RunState, ShearBandError> 
     };
     let [e0, t, power, work, exchanged, kinetic, elastic, thermal] =
         Reader::fixed(r.f64s("energy_scalars")?, "energy_scalars")?;
+    let [dissipation_power, dissipated] =
+        Reader::fixed(r.f64s("energy_dissipation")?, "energy_dissipation")?;
     let energy = EnergyLedger {
         weights: r.f64s("energy_weights")?,
+        dissipation_power,
+        dissipated,
         e0,
         t,
         power,

@@ -26,6 +26,10 @@
 //!   alternative, the work as an extra unknown of the ODE system, would change the system the
 //!   integrator sees and its step sequence, which this diagnostic must not do.
 //!
+//! With the dissipative scheme ([`super::model::Scheme::Dissipative`]) the dissipation's power
+//! `P_d` ([`ShearBand::dissipation_power`]) is integrated the same way
+//! ([`EnergyLedger::dissipated`]) and enters the balance: `R = E - E(0) - W - int P_d dt`.
+//!
 //! The residual is reported relative to the energy exchanged with the boundary,
 //! `int_0^t |P| dt'` ([`EnergyLedger::relative_residual`]).
 //!
@@ -114,6 +118,11 @@ pub struct EnergyLedger {
     pub work: f64,
     /// `int |s(1) v(1)| dt` so far.
     pub exchanged: f64,
+    /// The dissipation's power at the last recorded time ([`ShearBand::dissipation_power`]).
+    pub dissipation_power: f64,
+    /// `int P_d dt` so far (trapezoidal rule): the energy the dissipation of
+    /// [`crate::model::Scheme::Dissipative`] has removed (negative), zero for the other schemes.
+    pub dissipated: f64,
     /// The energy at the last recorded time.
     pub last: Energy,
 }
@@ -126,6 +135,7 @@ impl EnergyLedger {
     pub fn new(model: &ShearBand, t: f64, u: &[f64]) -> Result<Self, ShearBandError> {
         let weights = quadrature_weights(model)?;
         let last = energy(model, &weights, u);
+        let dissipation_power = model.dissipation_power(&weights, u);
         Ok(Self {
             e0: last.total(),
             weights,
@@ -133,6 +143,8 @@ impl EnergyLedger {
             power: boundary_power(u),
             work: 0.0,
             exchanged: 0.0,
+            dissipation_power,
+            dissipated: 0.0,
             last,
         })
     }
@@ -141,19 +153,23 @@ impl EnergyLedger {
     /// nothing).
     pub fn record(&mut self, model: &ShearBand, t: f64, u: &[f64]) {
         let p = boundary_power(u);
+        let pd = model.dissipation_power(&self.weights, u);
         let dt = t - self.t;
         if dt > 0.0 {
             self.work += 0.5 * dt * (self.power + p);
             self.exchanged += 0.5 * dt * (self.power.abs() + p.abs());
+            self.dissipated += 0.5 * dt * (self.dissipation_power + pd);
         }
         self.t = t;
         self.power = p;
+        self.dissipation_power = pd;
         self.last = energy(model, &self.weights, u);
     }
 
-    /// `E(t) - E(0) - int_0^t s(1) v(1) dt'` at the last recorded time.
+    /// `E(t) - E(0) - int_0^t s(1) v(1) dt' - int_0^t P_d dt'` at the last recorded time
+    /// (`P_d` the dissipation's power, zero without dissipation).
     pub fn residual(&self) -> f64 {
-        self.last.total() - self.e0 - self.work
+        self.last.total() - self.e0 - self.work - self.dissipated
     }
 
     /// [`Self::residual`] over the energy exchanged `int |s(1) v(1)| dt` (`NaN` before any

@@ -122,6 +122,7 @@ impl ShearOperators {
             ds: operator(n, ds, vec![0.0; n]),
             dv: operator(n, dv, dv_offset),
             lap: operator(n, lap, vec![0.0; n]),
+            dissipation: None,
         })
     }
 }

@@ -122,13 +122,14 @@
 //! diagonal always present.
 
 use super::{FlowRate, InitialConditions, Material, ShearBandError};
+use msph::audit::{assemble_blocks, audit, AuditMode, AuditOptions, AuditReport, Block};
 use msph::cloud::{smoothing_lengths_1d, volumes_1d, Cloud};
+use msph::derived::{affine_offset, hyperviscosity, negative_adjoint, Consistency};
 use msph::kernel::kernel_by_name;
 use msph::neighbours::{MirrorPlane, PairSmoothing, Parity};
 use msph::ode::{OdeSystem, RhsError};
 use msph::operators::{Derivative, Operator, OperatorBuilder};
 use msph::sparse::{CsrMatrix, SparsityPattern};
-use std::sync::Arc;
 
 /// Component index of the velocity `v`.
 pub const V: usize = 0;
@@ -166,7 +167,55 @@ pub struct Discretisation {
     pub boundary_volume: BoundaryVolume,
     /// How `v_y` is built (module docs); default [`ElasticPair::AdjointConsistent`].
     pub elastic_pair: ElasticPair,
+    /// The cure of the odd-even mode, if any (module docs, "Schemes"); default
+    /// [`Scheme::Collocated`].
+    pub scheme: Scheme,
 }
+
+/// The scheme of the elastic pair after the collapse (module docs, "Schemes").
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[non_exhaustive]
+pub enum Scheme {
+    /// The paper's: velocity and stress collocated on the particles, nothing added. Its
+    /// defect: the odd-even velocity mode that neither `s_y` nor `v_y` sees grows after the
+    /// collapse in the uniform core (`y <= 0.003`; RMS 6.2 at 61.5 us on the 442 layout).
+    #[default]
+    Collocated,
+    /// The collocated pair plus the order-`order` hyperviscosity of
+    /// [`msph::derived::hyperviscosity`] on `v - y` (odd at both planes) and on `s` (even),
+    /// with strength `eps = strength * sqrt(mu / rho)` and the smoothing lengths as `h`:
+    /// `v' += eps Q_v (v - y)`, `s' += eps Q_s s`. It removes energy only (`<f, Q f>_M <= 0`),
+    /// acts on the odd-even mode at the rate `~ eps / h`, and on the band's profile (width
+    /// `w`) at `~ eps h^(order-1) / w^order`.
+    Dissipative {
+        /// The dimensionless strength `eps_0`.
+        strength: f64,
+        /// The order `2p` (4, 8, ...).
+        order: usize,
+    },
+}
+
+impl Scheme {
+    /// The dissipative scheme at the strength and order measured best on the 442 layout (see
+    /// the module docs).
+    pub fn dissipative() -> Self {
+        Self::Dissipative {
+            strength: DEFAULT_STRENGTH,
+            order: 4,
+        }
+    }
+
+    /// A short name: `collocated` or `dissipative`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Collocated => "collocated",
+            Self::Dissipative { .. } => "dissipative",
+        }
+    }
+}
+
+/// The default strength `eps_0` of [`Scheme::dissipative`].
+pub const DEFAULT_STRENGTH: f64 = 0.01;
 
 /// How the pair of first derivatives of the elastic part (`s_y` in the momentum equation,
 /// `v_y` in the stress equation) is built (module docs, "Elastic pair"). In every variant
@@ -207,6 +256,7 @@ impl Default for Discretisation {
             pair: PairSmoothing::Mean,
             boundary_volume: BoundaryVolume::Mirrored,
             elastic_pair: ElasticPair::AdjointConsistent,
+            scheme: Scheme::Collocated,
         }
     }
 }
@@ -220,6 +270,18 @@ pub struct ShearOperators {
     pub dv: Operator,
     /// `theta -> theta_yy`, `theta` even at both planes.
     pub lap: Operator,
+    /// The dissipation of [`Scheme::Dissipative`] (`None` for the other schemes).
+    pub dissipation: Option<Dissipation>,
+}
+
+/// The hyperviscosity operators of [`Scheme::Dissipative`], strength `eps_0` folded in, without
+/// the wave speed `sqrt(mu / rho)` (the model multiplies by it).
+#[derive(Clone, Debug)]
+pub struct Dissipation {
+    /// On `v - y` (odd at both planes).
+    pub v: CsrMatrix,
+    /// On `s` (even at both planes).
+    pub s: CsrMatrix,
 }
 
 impl ShearOperators {
@@ -241,7 +303,7 @@ impl ShearOperators {
             vol[0] *= 2.0;
             vol[n - 1] *= 2.0;
         }
-        let cloud = Cloud::new(y.iter().map(|&yi| [yi]).collect(), vol, h)?;
+        let cloud = Cloud::new(y.iter().map(|&yi| [yi]).collect(), vol, h.clone())?;
         let ops = OperatorBuilder::new(&cloud, &kernel)
             .mirror(MirrorPlane::new(0, 0.0))
             .mirror(MirrorPlane::new(0, 1.0))
@@ -250,6 +312,19 @@ impl ShearOperators {
             .request(Derivative::D2(0, 0))
             .build()?;
         let even = [Parity::Even, Parity::Even];
+        let dissipation = match disc.scheme {
+            Scheme::Collocated => None,
+            Scheme::Dissipative { strength, order } => {
+                let m = volumes_1d(y, 0.0, 1.0)?;
+                let odd = [Parity::Odd, Parity::Odd];
+                let lap_v = ops.operator(Derivative::D2(0, 0), &odd)?.matrix;
+                let lap_s = ops.operator(Derivative::D2(0, 0), &even)?.matrix;
+                Some(Dissipation {
+                    v: hyperviscosity(&lap_v, &m, &h, order, strength)?,
+                    s: hyperviscosity(&lap_s, &m, &h, order, strength)?,
+                })
+            }
+        };
         let ds = ops.operator(Derivative::D(0), &even)?;
         let dv = match disc.elastic_pair {
             ElasticPair::Msph => {
@@ -259,13 +334,14 @@ impl ShearOperators {
                 // The quadrature of [0, 1]: half cells at the planes, whatever the kernel sums use.
                 let m = volumes_1d(y, 0.0, 1.0)?;
                 let consistent = disc.elastic_pair == ElasticPair::AdjointConsistent;
-                adjoint_velocity_derivative(&ds, &m, y, consistent)
+                adjoint_velocity_derivative(&ds, &m, y, consistent)?
             }
         };
         Ok(Self {
             ds,
             dv,
             lap: ops.operator(Derivative::D2(0, 0), &even)?,
+            dissipation,
         })
     }
 }
@@ -302,80 +378,119 @@ impl ShearOperators {
     /// Which pair rule, kernel and `h` give a stable semi-discretisation on a graded layout is
     /// not obvious (module docs); this is the check.
     pub fn elastic_spectrum(&self, material: &Material) -> ElasticSpectrum {
-        let n = self.ds.matrix.nrows();
-        let mut a = nalgebra::DMatrix::<f64>::zeros(2 * n, 2 * n);
-        for i in 1..n.saturating_sub(1) {
-            let (c, w) = self.ds.matrix.row(i);
-            for (&j, &w) in c.iter().zip(w) {
-                a[(i, n + j)] = w / material.rho;
-            }
-        }
-        for i in 0..n {
-            let (c, w) = self.dv.matrix.row(i);
-            for (&j, &w) in c.iter().zip(w) {
-                a[(n + i, j)] = material.mu * w;
-            }
-        }
-        let ev = a.complex_eigenvalues();
+        let report = self
+            .elastic_audit(material, AuditOptions::default().mode(AuditMode::Dense))
+            .expect("the elastic operator's blocks have matching sizes");
         ElasticSpectrum {
-            max_re: ev.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max),
-            radius: ev.iter().map(|z| z.norm()).fold(0.0, f64::max),
+            max_re: report.spectral_abscissa,
+            radius: report.spectral_radius,
         }
+    }
+
+    /// The linearised elastic part `v' = s_y / rho`, `s' = mu v_y` (velocity held at both
+    /// ends, affine offsets left out) as one CSR matrix over `(v, s)`, velocities first.
+    /// With [`Scheme::Dissipative`] the dissipation blocks are included.
+    pub fn elastic_operator(&self, material: &Material) -> CsrMatrix {
+        let n = self.ds.matrix.nrows();
+        let ds_free = zero_rows(&self.ds.matrix, &[0, n - 1]);
+        let c = material.wave_speed();
+        let diss = self
+            .dissipation
+            .as_ref()
+            .map(|d| (zero_rows(&d.v, &[0, n - 1]), d.s.clone()));
+        let mut blocks = vec![
+            Block {
+                row: 0,
+                col: 1,
+                scale: 1.0 / material.rho,
+                matrix: &ds_free,
+            },
+            Block {
+                row: 1,
+                col: 0,
+                scale: material.mu,
+                matrix: &self.dv.matrix,
+            },
+        ];
+        if let Some((qv, qs)) = &diss {
+            blocks.push(Block {
+                row: 0,
+                col: 0,
+                scale: c,
+                matrix: qv,
+            });
+            blocks.push(Block {
+                row: 1,
+                col: 1,
+                scale: c,
+                matrix: qs,
+            });
+        }
+        assemble_blocks(&[n, n], &blocks).expect("square blocks of one size")
+    }
+
+    /// The energy weights of the elastic energy `sum V_i (rho v_i^2 + s_i^2 / mu) / 2` over
+    /// `(v, s)`, with `V` the cells of `[0, 1]` (half cells at the planes).
+    ///
+    /// # Errors
+    /// A layout `y` that is not sorted in `[0, 1]`.
+    pub fn elastic_energy_weights(
+        y: &[f64],
+        material: &Material,
+    ) -> Result<Vec<f64>, ShearBandError> {
+        let v = volumes_1d(y, 0.0, 1.0)?;
+        Ok(v.iter()
+            .map(|&m| m * material.rho)
+            .chain(v.iter().map(|&m| m / material.mu))
+            .collect())
+    }
+
+    /// The stability audit ([`msph::audit`]) of [`Self::elastic_operator`] with `opts` (give
+    /// [`Self::elastic_energy_weights`] for the numerical abscissa in the energy norm).
+    ///
+    /// # Errors
+    /// Bad weights in `opts`, or a dense eigenvalue solve that failed.
+    pub fn elastic_audit(
+        &self,
+        material: &Material,
+        opts: AuditOptions,
+    ) -> Result<AuditReport, ShearBandError> {
+        Ok(audit(&self.elastic_operator(material), &opts)?)
     }
 }
 
+/// `a` with the rows `rows` emptied (their entries set to zero).
+pub(crate) fn zero_rows(a: &CsrMatrix, rows: &[usize]) -> CsrMatrix {
+    let mut out = a.clone();
+    for &i in rows {
+        let r = out.pattern().row_range(i);
+        out.values_mut()[r].iter_mut().for_each(|v| *v = 0.0);
+    }
+    out
+}
+
 /// `D_v = -M^{-1} (P D_s)^T M` restricted to the free velocities (`1..n-1`), with
-/// `M = diag(vol)`, and the offset `b_i = 1 - sum_j (D_v)_ij y_j` that makes the homogeneous
-/// field `v = y` (`v_0 = 0`, `v_{n-1} = 1` held) exact. The held velocities get no column.
-/// With `consistent`, each row whose `D_s` stencil reaches neither plane particle also gets
-/// `-sum_j (D_v)_ij` on its diagonal, so that `D_v 1 = 0` there.
+/// `M = diag(vol)` ([`msph::derived::negative_adjoint`]), and the offset
+/// `b_i = 1 - sum_j (D_v)_ij y_j` that makes the homogeneous field `v = y` (`v_0 = 0`,
+/// `v_{n-1} = 1` held) exact ([`msph::derived::affine_offset`]). With `consistent`, each row
+/// whose `D_s` stencil reaches neither plane particle also gets `-sum_j (D_v)_ij` on its
+/// diagonal, so that `D_v 1 = 0` there.
 fn adjoint_velocity_derivative(
     ds: &Operator,
     vol: &[f64],
     y: &[f64],
     consistent: bool,
-) -> Operator {
+) -> Result<Operator, ShearBandError> {
     let n = y.len();
-    let mut rows: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
-    for j in 1..n - 1 {
-        let (cols, w) = ds.matrix.row(j);
-        for (&i, &wji) in cols.iter().zip(w) {
-            rows[i].push((j, -wji * vol[j] / vol[i]));
-        }
-    }
-    let mut offset = vec![0.0; n];
-    let mut row_ptr = Vec::with_capacity(n + 1);
-    row_ptr.push(0);
-    let mut col_idx = Vec::new();
-    let mut values = Vec::new();
-    for (i, row) in rows.iter_mut().enumerate() {
-        row.sort_by_key(|e| e.0);
-        let clear = {
-            let r = ds.matrix.pattern().row(i);
-            !r.contains(&0) && !r.contains(&(n - 1))
-        };
-        if consistent && clear {
-            let d: f64 = row.iter().map(|e| e.1).sum();
-            match row.binary_search_by_key(&i, |e| e.0) {
-                Ok(k) => row[k].1 -= d,
-                Err(k) => row.insert(k, (i, -d)),
-            }
-        }
-        let mut lin = 0.0;
-        for &(j, w) in row.iter() {
-            col_idx.push(j);
-            values.push(w);
-            lin += w * y[j];
-        }
-        offset[i] = 1.0 - lin;
-        row_ptr.push(col_idx.len());
-    }
-    let pattern = SparsityPattern::new(n, n, row_ptr, col_idx)
-        .expect("transposed rows are sorted and unique");
-    Operator {
-        matrix: CsrMatrix::new(Arc::new(pattern), values),
-        offset,
-    }
+    let held: Vec<bool> = (0..n).map(|i| i == 0 || i == n - 1).collect();
+    let consistency = if consistent {
+        Consistency::ZeroRowSum
+    } else {
+        Consistency::None
+    };
+    let matrix = negative_adjoint(&ds.matrix, vol, &held, consistency)?;
+    let offset = affine_offset(&matrix, y, &vec![1.0; n])?;
+    Ok(Operator { matrix, offset })
 }
 
 /// Which event functions [`ShearBand`] evaluates: `g_k = ds/dt(y = 0) + beta_k mu`, one per
@@ -396,11 +511,16 @@ pub struct ShearBand {
     pos_ds: Vec<usize>,
     pos_dv: Vec<usize>,
     pos_lap: Vec<usize>,
+    /// Positions of the dissipation's entries in the (v, v) and (s, s) blocks.
+    pos_qv: Vec<usize>,
+    pos_qs: Vec<usize>,
+    /// `eps Q_v y`, subtracted so that the dissipation acts on `v - y`.
+    qv_y: Vec<f64>,
     /// Per particle: positions of (row component, column component) in the pattern, for the
     /// local couplings, in the order of [`LOCAL`].
     pos_local: Vec<[usize; LOCAL.len()]>,
     betas: Vec<f64>,
-    scratch: [Vec<f64>; 6],
+    scratch: [Vec<f64>; 8],
     last_error: Option<ShearBandError>,
 }
 
@@ -453,8 +573,14 @@ impl ShearBand {
         material.validate()?;
         super::layout::validate(y)?;
         let n = y.len();
+        let diss = ops.dissipation.as_ref().map(|d| [&d.v, &d.s]);
+        let bad_diss = diss
+            .iter()
+            .flatten()
+            .any(|q| q.nrows() != n || q.ncols() != n);
         for op in [&ops.ds, &ops.dv, &ops.lap] {
-            if op.matrix.nrows() != n || op.matrix.ncols() != n || op.offset.len() != n {
+            if bad_diss || op.matrix.nrows() != n || op.matrix.ncols() != n || op.offset.len() != n
+            {
                 return Err(ShearBandError::BadParameter {
                     name: "operator size",
                     value: op.matrix.nrows() as f64,
@@ -477,20 +603,36 @@ impl ShearBand {
             for &j in ops.lap.matrix.pattern().row(i) {
                 rows[NC * i + THETA].push(NC * j + THETA);
             }
+            if let Some(d) = &ops.dissipation {
+                rows[NC * i + V].extend(d.v.pattern().row(i).iter().map(|&j| NC * j + V));
+                rows[NC * i + S].extend(d.s.pattern().row(i).iter().map(|&j| NC * j + S));
+            }
+        }
+        for r in rows.iter_mut() {
+            r.sort_unstable();
+            r.dedup();
         }
         let pattern = SparsityPattern::from_rows(NC * n, rows)
             .expect("column indices are below 5 n by construction");
         let find = |r: usize, c: usize| pattern.find(r, c).expect("entry in the pattern");
-        let positions = |op: &Operator, rc: usize, cc: usize| -> Vec<usize> {
-            let p = op.matrix.pattern();
+        let positions = |op: &CsrMatrix, rc: usize, cc: usize| -> Vec<usize> {
+            let p = op.pattern();
             (0..n)
                 .flat_map(|i| p.row(i).iter().map(move |&j| (i, j)))
                 .map(|(i, j)| find(NC * i + rc, NC * j + cc))
                 .collect()
         };
-        let pos_ds = positions(&ops.ds, V, S);
-        let pos_dv = positions(&ops.dv, S, V);
-        let pos_lap = positions(&ops.lap, THETA, THETA);
+        let pos_ds = positions(&ops.ds.matrix, V, S);
+        let pos_dv = positions(&ops.dv.matrix, S, V);
+        let pos_lap = positions(&ops.lap.matrix, THETA, THETA);
+        let (pos_qv, pos_qs, qv_y) = match &ops.dissipation {
+            Some(d) => {
+                let c = material.wave_speed();
+                let qv_y = d.v.mul_vec(y).iter().map(|x| c * x).collect();
+                (positions(&d.v, V, V), positions(&d.s, S, S), qv_y)
+            }
+            None => (Vec::new(), Vec::new(), vec![0.0; n]),
+        };
         let pos_local = (0..n)
             .map(|i| {
                 let mut a = [0; LOCAL.len()];
@@ -509,6 +651,9 @@ impl ShearBand {
             pos_ds,
             pos_dv,
             pos_lap,
+            pos_qv,
+            pos_qs,
+            qv_y,
             pos_local,
             betas: DEFAULT_BETAS.to_vec(),
             scratch: Default::default(),
@@ -597,8 +742,10 @@ impl ShearBand {
     /// The first particle (lowest index) whose flow rule refuses its state.
     pub fn rhs_into(&mut self, u: &[f64], dudt: &mut [f64]) -> Result<(), ShearBandError> {
         let n = self.particles();
-        let [v, s, th, sy, vy, thyy] = &mut self.scratch;
-        for buf in [&mut *v, &mut *s, &mut *th, &mut *sy, &mut *vy, &mut *thyy] {
+        let [v, s, th, sy, vy, thyy, qv, qs] = &mut self.scratch;
+        for buf in [
+            &mut *v, &mut *s, &mut *th, &mut *sy, &mut *vy, &mut *thyy, &mut *qv, &mut *qs,
+        ] {
             buf.resize(n, 0.0);
         }
         for i in 0..n {
@@ -610,12 +757,27 @@ impl ShearBand {
         self.ops.dv.apply_into(v, vy);
         self.ops.lap.apply_into(th, thyy);
         let m = &self.material;
+        if let Some(d) = &self.ops.dissipation {
+            let c = m.wave_speed();
+            d.v.mul_vec_into(v, qv);
+            d.s.mul_vec_into(s, qs);
+            for i in 0..n {
+                qv[i] = c * qv[i] - self.qv_y[i];
+                qs[i] *= c;
+            }
+        } else {
+            qv.iter_mut().chain(qs.iter_mut()).for_each(|x| *x = 0.0);
+        }
         for i in 0..n {
             let f = m.flow_rate(i, s[i], th[i], u[NC * i + PSI])?;
             let work = s[i] * f.phi;
             let o = &mut dudt[NC * i..NC * i + NC];
-            o[V] = if self.pinned[i] { 0.0 } else { sy[i] / m.rho };
-            o[S] = m.mu * (vy[i] - f.phi);
+            o[V] = if self.pinned[i] {
+                0.0
+            } else {
+                sy[i] / m.rho + qv[i]
+            };
+            o[S] = m.mu * (vy[i] - f.phi) + qs[i];
             o[THETA] = m.kappa * thyy[i] + work;
             o[PSI] = work / f.hardening;
             o[GAMMA_P] = f.phi;
@@ -646,6 +808,18 @@ impl ShearBand {
         }
         for (&p, &w) in self.pos_lap.iter().zip(self.ops.lap.matrix.values()) {
             values[p] += m.kappa * w;
+        }
+        if let Some(d) = &self.ops.dissipation {
+            let c = m.wave_speed();
+            let qv = d.v.pattern();
+            for i in (0..n).filter(|&i| !self.pinned[i]) {
+                for k in qv.row_range(i) {
+                    values[self.pos_qv[k]] += c * d.v.values()[k];
+                }
+            }
+            for (&p, &w) in self.pos_qs.iter().zip(d.s.values()) {
+                values[p] += c * w;
+            }
         }
         for i in 0..n {
             let f = self.flow(i, u)?;
@@ -699,9 +873,43 @@ impl ShearBand {
                     .map(|(&j, &w)| w * u[NC * j + V])
                     .sum::<f64>()
                     + dv.offset[i];
-                Ok(vy - self.flow(i, u)?.phi)
+                Ok(vy - self.flow(i, u)?.phi + self.stress_dissipation(i, u) / self.material.mu)
             })
             .collect()
+    }
+
+    /// The dissipation's part of `ds/dt` at particle `i` (zero without one).
+    fn stress_dissipation(&self, i: usize, u: &[f64]) -> f64 {
+        self.ops.dissipation.as_ref().map_or(0.0, |d| {
+            let (cols, w) = d.s.row(i);
+            let qs: f64 = cols.iter().zip(w).map(|(&j, &w)| w * u[NC * j + S]).sum();
+            self.material.wave_speed() * qs
+        })
+    }
+
+    /// The rate `dE/dt` at which the dissipation of [`Scheme::Dissipative`] changes the energy
+    /// `sum_i m_i (rho v_i^2 / 2 + s_i^2 / (2 mu))` with the quadrature `weights` `m`: not
+    /// positive up to the work of `eps Q_v y` (zero for the continuation `v = y`); zero without
+    /// dissipation.
+    pub fn dissipation_power(&self, weights: &[f64], u: &[f64]) -> f64 {
+        let Some(d) = &self.ops.dissipation else {
+            return 0.0;
+        };
+        let (n, m) = (self.particles(), &self.material);
+        let c = m.wave_speed();
+        let v = Self::field(u, V);
+        let s = Self::field(u, S);
+        let (qv, qs) = (d.v.mul_vec(&v), d.s.mul_vec(&s));
+        (0..n)
+            .map(|i| {
+                let pv = if self.pinned[i] {
+                    0.0
+                } else {
+                    m.rho * v[i] * (c * qv[i] - self.qv_y[i])
+                };
+                weights[i] * (pv + s[i] * c * qs[i] / m.mu)
+            })
+            .sum()
     }
 
     /// `ds/dt` at the particle at `y = 0`, `mu ((D v)_0 - phi_0)`.
@@ -716,7 +924,7 @@ impl ShearBand {
             .map(|(&j, &w)| w * u[NC * j + V])
             .sum::<f64>()
             + self.ops.dv.offset[0];
-        Ok(self.material.mu * (vy - self.flow(0, u)?.phi))
+        Ok(self.material.mu * (vy - self.flow(0, u)?.phi) + self.stress_dissipation(0, u))
     }
 
     /// The event functions `g_k = ds/dt(y = 0) + beta_k mu` (see [`DEFAULT_BETAS`]). On a

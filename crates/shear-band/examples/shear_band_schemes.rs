@@ -1,0 +1,171 @@
+//! The schemes of the shear band after the collapse, measured on one layout: the odd-even
+//! velocity mode, the plastic strain at the band centre, the time of the peak plastic strain
+//! rate, `t_ASB`, the energy balance and the stability audit of the linearised elastic part.
+//!
+//! ```text
+//! cargo run --release -p shear-band --example shear_band_schemes -- --scheme dissipative
+//! cargo run --release -p shear-band --example shear_band_schemes -- --refined 4000
+//! ```
+//! Prints one JSON object.
+
+use clap::Parser;
+use msph::audit::AuditOptions;
+use shear_band::layout::{paper_layout, refined};
+use shear_band::measure::Snapshot;
+use shear_band::model::{Scheme, ShearBand, ShearOperators};
+use shear_band::run::{run, RunConfig, CORE_Y};
+use shear_band::study::{eta0, eta_times_us};
+
+#[derive(Parser, Debug)]
+struct Cli {
+    /// Particles of the paper's layout (Eq. 3.25).
+    #[arg(long, default_value_t = 442)]
+    particles: usize,
+    /// The 442 layout refined to this many particles instead ([`refined`]).
+    #[arg(long)]
+    refined: Option<usize>,
+    /// collocated or dissipative.
+    #[arg(long, default_value = "collocated")]
+    scheme: String,
+    /// The dissipation's strength eps_0.
+    #[arg(long, default_value_t = shear_band::model::DEFAULT_STRENGTH)]
+    strength: f64,
+    /// The dissipation's order (4, 8, ...).
+    #[arg(long, default_value_t = 4)]
+    order: usize,
+    /// rtol = atol.
+    #[arg(long, default_value_t = 1e-7)]
+    tol: f64,
+    /// Final time, us.
+    #[arg(long, default_value_t = 61.5)]
+    t_end: f64,
+    /// Largest BDF order.
+    #[arg(long, default_value_t = 2)]
+    max_order: usize,
+    /// Also measure eta_0 over 0-60 us against the FE reference (p = 5).
+    #[arg(long)]
+    eta: bool,
+    /// Skip the dense audit (large layouts).
+    #[arg(long)]
+    no_audit: bool,
+}
+
+/// RMS over the core interior particles (`y <= CORE_Y`) of `(v[i-1] - 2 v[i] + v[i+1]) / 4`.
+fn odd_even_rms(s: &Snapshot) -> f64 {
+    let n = s.v.len();
+    let d: Vec<f64> = (1..n - 1)
+        .take_while(|&i| s.y[i] <= CORE_Y)
+        .map(|i| (s.v[i - 1] - 2.0 * s.v[i] + s.v[i + 1]) / 4.0)
+        .collect();
+    (d.iter().map(|x| x * x).sum::<f64>() / d.len().max(1) as f64).sqrt()
+}
+
+fn at(snaps: &[Snapshot], t_us: f64) -> Option<&Snapshot> {
+    snaps.iter().find(|s| (s.t_us() - t_us).abs() < 1e-6)
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let mut config = RunConfig::paper(cli.particles).expect("a paper layout");
+    if let Some(n) = cli.refined {
+        config.layout = refined(&paper_layout(442).expect("442 layout"), n).expect("refined");
+    }
+    let scheme = match cli.scheme.as_str() {
+        "collocated" => Scheme::Collocated,
+        "dissipative" => Scheme::Dissipative {
+            strength: cli.strength,
+            order: cli.order,
+        },
+        other => panic!("unknown scheme {other}"),
+    };
+    config.discretisation_mut().expect("MSPH").scheme = scheme;
+    config.rtol = cli.tol;
+    config.atol = cli.tol;
+    config.t_end_us = cli.t_end;
+    config.max_order = cli.max_order;
+    if cli.eta {
+        let mut t = eta_times_us();
+        t.retain(|&x| x <= 60.0 + 1e-9);
+        t.extend(
+            config
+                .snapshot_times_us
+                .iter()
+                .copied()
+                .filter(|&x| x > 60.0),
+        );
+        t.sort_by(f64::total_cmp);
+        t.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+        config.snapshot_times_us = t;
+    }
+    let model: ShearBand = config.model().expect("model");
+    let audit = (!cli.no_audit).then(|| {
+        let w = ShearOperators::elastic_energy_weights(model.positions(), model.material())
+            .expect("weights");
+        model
+            .operators()
+            .elastic_audit(model.material(), AuditOptions::with_weights(w))
+            .expect("audit")
+    });
+    let summary = run(&config, &mut |_| {}).expect("run");
+    let snaps = &summary.snapshots;
+    let rms = |t| at(snaps, t).map(odd_even_rms);
+    let gp0 = |t| at(snaps, t).map(|s| s.gamma_p[0]);
+    // The peak plastic strain rate at y = 0 over the history (refined by a parabola).
+    let h = &summary.history;
+    let k = (0..h.len())
+        .max_by(|&a, &b| h[a][4].total_cmp(&h[b][4]))
+        .unwrap_or(0);
+    let t_peak = if k > 0 && k + 1 < h.len() {
+        let (f0, f1, f2) = (h[k - 1][4], h[k][4], h[k + 1][4]);
+        let dt = h[k + 1][0] - h[k][0];
+        let den = f0 - 2.0 * f1 + f2;
+        h[k][0]
+            + if den != 0.0 {
+                0.5 * dt * (f0 - f2) / den
+            } else {
+                0.0
+            }
+    } else {
+        h.get(k).map_or(f64::NAN, |r| r[0])
+    };
+    let eta = cli.eta.then(|| {
+        let mut fe = RunConfig::fe(5.0).expect("fe");
+        fe.snapshot_times_us = eta_times_us()
+            .into_iter()
+            .filter(|&t| t <= 60.0 + 1e-9)
+            .collect();
+        fe.t_end_us = 60.0;
+        let r = run(&fe, &mut |_| {}).expect("fe run");
+        eta0(snaps, &r.snapshots, 60.0).map(|e| e.eta0).ok()
+    });
+    let e = &summary.energy;
+    let json = serde_json::json!({
+        "scheme": scheme.name(),
+        "strength": cli.strength,
+        "order": cli.order,
+        "particles": summary.particles,
+        "tol": cli.tol,
+        "max_order": cli.max_order,
+        "t_reached_us": summary.t_reached_us,
+        "failure": summary.failure,
+        "t_asb_us": summary.t_asb_us,
+        "odd_even_rms_61_0": rms(61.0),
+        "odd_even_rms_61_5": rms(61.5),
+        "gamma_p0_61_0": gp0(61.0),
+        "gamma_p0_61_5": gp0(61.5),
+        "t_peak_rate_us": t_peak,
+        "peak_rate": h.get(k).map(|r| r[4]),
+        "eta0_0_60": eta.flatten(),
+        "steps": summary.work.steps,
+        "wall_s": summary.wall_s,
+        "energy_residual_rel": e.relative_residual(),
+        "energy_dissipated": e.dissipated,
+        "energy_exchanged": e.exchanged,
+        "wave_speed": summary.wave_speed.as_ref().map(|w| w.speed),
+        "band_width_um": summary.band_width_peak_um,
+        "audit_spectral_abscissa": audit.as_ref().map(|a| a.spectral_abscissa),
+        "audit_numerical_abscissa": audit.as_ref().map(|a| a.numerical_abscissa),
+        "audit_radius": audit.as_ref().map(|a| a.spectral_radius),
+    });
+    println!("{json}");
+}

@@ -1,0 +1,335 @@
+//! Operators derived from the moment-built ones ([`crate::operators`]): the energy-consistent
+//! adjoint of a first derivative, and scale-selective dissipation.
+//!
+//! Both act on CSR weight matrices over one point set with a diagonal mass (quadrature)
+//! `M = diag(m)`, the inner product `<f, g>_M = sum_i m_i f_i g_i` in which a semi-discrete
+//! energy is measured.
+//!
+//! ## The energy-consistent adjoint pair
+//! A first-order system `u' = D_s s`, `s' = D_u u` (an elastic or acoustic wave) conserves
+//! `<u, u>_M + <s, s>_M` when `M D_u = -(M D_s)^T`, the discrete integration by parts
+//! (summation by parts). Collocated moment-built derivatives do not satisfy it on a graded or
+//! scattered cloud, and their pair can grow. [`negative_adjoint`] builds
+//! `D_u = -M^{-1} (P D_s)^T M` from a given `D_s` (`P` keeps the rows of the unknowns that
+//! evolve; rows of held values are dropped, so their columns do not appear in `D_u`): the pair
+//! is then skew-adjoint in the energy inner product (no growth, no transient growth).
+//! The transpose of a consistent derivative is not consistent where the spacing grades
+//! unevenly; [`Consistency::ZeroRowSum`] adds the diagonal term that makes `D_u 1 = 0` in
+//! every row whose `D_s` stencil reaches no held point, which restores consistency to the
+//! order of the grading's jumps at the price of a diagonal, local non-skew part.
+//! [`affine_offset`] gives the offset that makes a known field (the held boundary values'
+//! continuation, e.g. a homogeneous solution) exact.
+//!
+//! ## Scale-selective dissipation
+//! [`hyperviscosity`] builds `Q = -eps M^{-1} (L^q)^T M H^(4q-1) L^q` from a moment-built
+//! Laplacian `L`, `H = diag(h)`: the hyperviscosity `-eps h^(2p-1) Delta^p` of order
+//! `2p = 4q` (order 4 for `q = 1`: `-eps h^3 Delta^2`). In the mass inner product
+//! `<f, Q f>_M = -eps sum_i m_i h_i^(4q-1) ((L^q f)_i)^2 <= 0` for every `f` and every `L`,
+//! whatever its own symmetry: the term can only remove energy. On a smooth field of
+//! wavelength `lambda` its rate is `eps h^(4q-1) (2 pi / lambda)^(4q)`, which vanishes as
+//! `h^(4q-1)` under refinement (faster than the error of an order-2 scheme for every `q >= 1`);
+//! on the odd-even mode of a uniform spacing `Delta`, where the collocated first derivative
+//! is blind, `L` has its largest eigenvalue, of order `-4 / Delta^2`, and the rate is of order
+//! `eps h^(4q-1) (4 / Delta^2)^(2q)`, i.e. `eps / h` times a constant of the stencil.
+//! For a wave of speed `c`, `eps = eps_0 c` with `eps_0` a dimensionless strength.
+
+use crate::error::{MsphError, Result};
+use crate::sparse::{CsrMatrix, SparsityPattern};
+use std::sync::Arc;
+
+/// Whether [`negative_adjoint`] corrects the rows of the adjoint so that it differentiates a
+/// constant exactly.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Consistency {
+    /// The plain negative adjoint: exactly skew-adjoint pair, but not consistent where the
+    /// spacing grades unevenly.
+    None,
+    /// Adds `-sum_j (D_u)_ij` to the diagonal of every row `i` whose `D_s` stencil reaches no
+    /// held point, so that `D_u 1 = 0` there (module docs).
+    #[default]
+    ZeroRowSum,
+}
+
+fn check_len(what: &'static str, expected: usize, found: usize) -> Result<()> {
+    if expected == found {
+        Ok(())
+    } else {
+        Err(MsphError::LengthMismatch {
+            what,
+            expected,
+            found,
+        })
+    }
+}
+
+fn check_positive(name: &'static str, values: &[f64]) -> Result<()> {
+    match values.iter().find(|&&m| !(m > 0.0 && m.is_finite())) {
+        Some(&value) => Err(MsphError::BadParameter {
+            name,
+            value,
+            why: "every entry must be positive and finite",
+        }),
+        None => Ok(()),
+    }
+}
+
+/// The negative adjoint `D_u = -M^{-1} (P D_s)^T M` of the square derivative `ds` in the mass
+/// inner product `M = diag(mass)` (module docs, Eq. `M D_u = -(M P D_s)^T`), with `P` the rows
+/// of `ds` whose point is not `held`: row `j` of `ds` contributes `-w_ji m_j / m_i` to entry
+/// `(i, j)` of `D_u` only if `held[j]` is false. With [`Consistency::ZeroRowSum`] the rows whose
+/// `ds` stencil reaches no held point get the diagonal term that makes their row sum zero.
+///
+/// The pair (`ds` on the evolving rows, `D_u`) is then exactly skew-adjoint in `<., .>_M`
+/// (with [`Consistency::None`]) or up to a diagonal term (with [`Consistency::ZeroRowSum`]).
+/// The held values enter through an affine part, [`affine_offset`].
+///
+/// # Errors
+/// A non-square `ds`, `mass` or `held` of the wrong length, or a mass that is not positive.
+///
+/// # Example
+/// ```
+/// use msph::derived::{negative_adjoint, Consistency};
+/// use msph::sparse::{CsrMatrix, SparsityPattern};
+/// use std::sync::Arc;
+/// // Central differences on 4 points of spacing 1 (one-sided at the ends).
+/// let rows = vec![vec![0, 1], vec![0, 2], vec![1, 3], vec![2, 3]];
+/// let p = Arc::new(SparsityPattern::from_rows(4, rows).unwrap());
+/// let ds = CsrMatrix::new(p, vec![-1.0, 1.0, -0.5, 0.5, -0.5, 0.5, -1.0, 1.0]);
+/// let held = [true, false, false, true];
+/// let du = negative_adjoint(&ds, &[0.5, 1.0, 1.0, 0.5], &held, Consistency::None).unwrap();
+/// // M D_u = -(M P D_s)^T: entry (1, 2) is -(D_s)_21 m_2 / m_1 = 0.5.
+/// assert_eq!(du.get(1, 2), 0.5);
+/// assert_eq!(du.get(0, 1), 0.5 * 1.0 / 0.5);
+/// ```
+pub fn negative_adjoint(
+    ds: &CsrMatrix,
+    mass: &[f64],
+    held: &[bool],
+    consistency: Consistency,
+) -> Result<CsrMatrix> {
+    let n = ds.nrows();
+    check_len("adjoint: columns of the derivative", n, ds.ncols())?;
+    check_len("adjoint: masses (one per point)", n, mass.len())?;
+    check_len("adjoint: held flags (one per point)", n, held.len())?;
+    check_positive("adjoint: mass", mass)?;
+    let mut rows: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
+    for j in (0..n).filter(|&j| !held[j]) {
+        let (cols, w) = ds.row(j);
+        for (&i, &wji) in cols.iter().zip(w) {
+            rows[i].push((j, -wji * mass[j] / mass[i]));
+        }
+    }
+    let mut row_ptr = Vec::with_capacity(n + 1);
+    row_ptr.push(0);
+    let mut col_idx = Vec::new();
+    let mut values = Vec::new();
+    for (i, row) in rows.iter_mut().enumerate() {
+        row.sort_by_key(|e| e.0);
+        let clear = !ds.pattern().row(i).iter().any(|&j| held[j]);
+        if consistency == Consistency::ZeroRowSum && clear {
+            let d: f64 = row.iter().map(|e| e.1).sum();
+            match row.binary_search_by_key(&i, |e| e.0) {
+                Ok(k) => row[k].1 -= d,
+                Err(k) => row.insert(k, (i, -d)),
+            }
+        }
+        for &(j, w) in row.iter() {
+            col_idx.push(j);
+            values.push(w);
+        }
+        row_ptr.push(col_idx.len());
+    }
+    let pattern = SparsityPattern::new(n, n, row_ptr, col_idx)
+        .expect("transposed rows are sorted and unique");
+    Ok(CsrMatrix::new(Arc::new(pattern), values))
+}
+
+/// The offset `b = g' - A g` that makes the affine operator `f -> A f + b` exact on the field
+/// `exact` (values `g` at the points) with derivative `derivative` (`g'`): for an operator whose
+/// held values have no column (as [`negative_adjoint`]'s), the offset carries them.
+///
+/// # Errors
+/// Lengths that do not match the matrix.
+pub fn affine_offset(a: &CsrMatrix, exact: &[f64], derivative: &[f64]) -> Result<Vec<f64>> {
+    check_len(
+        "offset: exact field (one per column)",
+        a.ncols(),
+        exact.len(),
+    )?;
+    check_len(
+        "offset: derivative (one per row)",
+        a.nrows(),
+        derivative.len(),
+    )?;
+    let ag = a.mul_vec(exact);
+    Ok(derivative.iter().zip(ag).map(|(d, x)| d - x).collect())
+}
+
+/// The transpose of a CSR matrix.
+pub fn transpose(a: &CsrMatrix) -> CsrMatrix {
+    let (nr, nc) = (a.nrows(), a.ncols());
+    let mut rows: Vec<Vec<(usize, f64)>> = vec![Vec::new(); nc];
+    for i in 0..nr {
+        let (cols, w) = a.row(i);
+        for (&j, &v) in cols.iter().zip(w) {
+            rows[j].push((i, v));
+        }
+    }
+    from_sorted_rows(nr, rows)
+}
+
+/// The product `a b` of two CSR matrices (`a.ncols() == b.nrows()`).
+///
+/// # Errors
+/// Inner dimensions that differ.
+pub fn product(a: &CsrMatrix, b: &CsrMatrix) -> Result<CsrMatrix> {
+    check_len("product: rows of the right factor", a.ncols(), b.nrows())?;
+    let nc = b.ncols();
+    let mut acc = vec![0.0; nc];
+    let mut mark = vec![usize::MAX; nc];
+    let mut rows = Vec::with_capacity(a.nrows());
+    for i in 0..a.nrows() {
+        let mut cols_i = Vec::new();
+        let (ca, wa) = a.row(i);
+        for (&k, &x) in ca.iter().zip(wa) {
+            let (cb, wb) = b.row(k);
+            for (&j, &y) in cb.iter().zip(wb) {
+                if mark[j] != i {
+                    mark[j] = i;
+                    acc[j] = 0.0;
+                    cols_i.push(j);
+                }
+                acc[j] += x * y;
+            }
+        }
+        cols_i.sort_unstable();
+        rows.push(cols_i.into_iter().map(|j| (j, acc[j])).collect());
+    }
+    Ok(from_sorted_rows(nc, rows))
+}
+
+fn from_sorted_rows(ncols: usize, rows: Vec<Vec<(usize, f64)>>) -> CsrMatrix {
+    let mut row_ptr = Vec::with_capacity(rows.len() + 1);
+    row_ptr.push(0);
+    let mut col_idx = Vec::new();
+    let mut values = Vec::new();
+    for row in &rows {
+        for &(j, v) in row {
+            col_idx.push(j);
+            values.push(v);
+        }
+        row_ptr.push(col_idx.len());
+    }
+    let pattern = SparsityPattern::new(rows.len(), ncols, row_ptr, col_idx)
+        .expect("rows built sorted and unique");
+    CsrMatrix::new(Arc::new(pattern), values)
+}
+
+/// The hyperviscosity `Q = -eps M^{-1} (L^q)^T M H^(2p-1) L^q` of order `2p = 4q` (module
+/// docs): `order` is `2p` (4, 8, 12, ...), `lap` a square Laplacian (with the parities of the
+/// field it will act on folded in), `mass` the diagonal mass, `h` the length scale per point
+/// (the smoothing lengths, or the spacing), `eps` the strength (for a wave of speed `c`,
+/// `eps_0 c`). `Q` approximates `-eps h^(2p-1) Delta^p` on smooth fields and satisfies
+/// `<f, Q f>_M <= 0` for every `f` (the dissipation rate is
+/// [`dissipation_rate`]).
+///
+/// # Errors
+/// An order that is not a positive multiple of 4, a negative or non-finite `eps`, lengths that
+/// do not match, or masses or lengths that are not positive.
+///
+/// # Example
+/// ```
+/// use msph::cloud::{smoothing_lengths_1d, volumes_1d, Cloud};
+/// use msph::derived::{dissipation_rate, hyperviscosity};
+/// use msph::kernel::GaussianPolynomial;
+/// use msph::neighbours::{MirrorPlane, Parity};
+/// use msph::operators::{Derivative, OperatorBuilder};
+/// let x: Vec<f64> = (0..41).map(|i| i as f64 / 40.0).collect();
+/// let (h, m) = (smoothing_lengths_1d(&x, 1.5).unwrap(), volumes_1d(&x, 0.0, 1.0).unwrap());
+/// let cloud = Cloud::new(x.iter().map(|&v| [v]).collect(), m.clone(), h.clone()).unwrap();
+/// let ops = OperatorBuilder::new(&cloud, &GaussianPolynomial)
+///     .mirror(MirrorPlane::new(0, 0.0))
+///     .mirror(MirrorPlane::new(0, 1.0))
+///     .request(Derivative::D2(0, 0))
+///     .build()
+///     .unwrap();
+/// let lap = ops.operator(Derivative::D2(0, 0), &[Parity::Even, Parity::Even]).unwrap();
+/// let q = hyperviscosity(&lap.matrix, &m, &h, 4, 1.0).unwrap();
+/// // The odd-even mode loses energy much faster than a smooth one.
+/// let odd_even: Vec<f64> = (0..41).map(|i| if i % 2 == 0 { 1.0 } else { -1.0 }).collect();
+/// let smooth: Vec<f64> = x.iter().map(|v| (std::f64::consts::PI * v).cos()).collect();
+/// let r_oe = dissipation_rate(&q, &m, &odd_even).unwrap();
+/// let r_s = dissipation_rate(&q, &m, &smooth).unwrap();
+/// assert!(r_oe < 0.0 && r_s <= 0.0 && r_oe < 1e4 * r_s);
+/// ```
+pub fn hyperviscosity(
+    lap: &CsrMatrix,
+    mass: &[f64],
+    h: &[f64],
+    order: usize,
+    eps: f64,
+) -> Result<CsrMatrix> {
+    let n = lap.nrows();
+    if order == 0 || order % 4 != 0 {
+        return Err(MsphError::BadParameter {
+            name: "hyperviscosity order",
+            value: order as f64,
+            why: "must be 4, 8, 12, ... (the form -M^-1 (L^q)^T M H L^q, negative semidefinite for every L)",
+        });
+    }
+    if !(eps >= 0.0 && eps.is_finite()) {
+        return Err(MsphError::BadParameter {
+            name: "hyperviscosity strength",
+            value: eps,
+            why: "must be finite and not negative",
+        });
+    }
+    check_len("hyperviscosity: columns of the Laplacian", n, lap.ncols())?;
+    check_len("hyperviscosity: masses (one per point)", n, mass.len())?;
+    check_len("hyperviscosity: lengths (one per point)", n, h.len())?;
+    check_positive("hyperviscosity: mass", mass)?;
+    check_positive("hyperviscosity: length h", h)?;
+    let q = order / 4;
+    let mut b = lap.clone();
+    for _ in 1..q {
+        b = product(&b, lap)?;
+    }
+    // (M^{-1} B^T) diag(eps M H^(order-1)) B, negated.
+    let power = (order - 1) as i32;
+    let mut bt = transpose(&b);
+    for i in 0..n {
+        let (range, row_mass) = (bt.pattern().row_range(i), mass[i]);
+        let cols: Vec<usize> = bt.pattern().row(i).to_vec();
+        let vals = &mut bt.values_mut()[range];
+        for (v, &k) in vals.iter_mut().zip(&cols) {
+            *v *= -eps * mass[k] * h[k].powi(power) / row_mass;
+        }
+    }
+    product(&bt, &b)
+}
+
+/// The rate `<f, Q f>_M` at which the dissipation `q` changes the energy `<f, f>_M / 2` of the
+/// field `f` (not positive for [`hyperviscosity`]'s operators).
+///
+/// # Errors
+/// Lengths that do not match.
+pub fn dissipation_rate(q: &CsrMatrix, mass: &[f64], f: &[f64]) -> Result<f64> {
+    check_len(
+        "dissipation rate: field (one per column)",
+        q.ncols(),
+        f.len(),
+    )?;
+    check_len(
+        "dissipation rate: masses (one per row)",
+        q.nrows(),
+        mass.len(),
+    )?;
+    let qf = q.mul_vec(f);
+    Ok(qf
+        .iter()
+        .zip(f)
+        .zip(mass)
+        .map(|((a, b), m)| a * b * m)
+        .sum())
+}
