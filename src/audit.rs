@@ -555,3 +555,59 @@ fn iterative_audit(
         converged: sres <= opts.tol && (omega.is_nan() || nres <= opts.tol),
     }
 }
+
+/// The eigenvalues `(re, im)` of `a` by a dense solve (`O(n^3)`), for a look at where they lie
+/// (e.g. against an integrator's stability region, [`largest_bdf_order`]).
+///
+/// # Errors
+/// A non-square matrix or an eigenvalue solve that did not converge.
+pub fn eigenvalues(a: &CsrMatrix) -> Result<Vec<(f64, f64)>> {
+    let n = a.nrows();
+    check_len("eigenvalues: columns of the operator", n, a.ncols())?;
+    let mut m = Mat::<f64>::zeros(n, n);
+    for i in 0..n {
+        let (c, w) = a.row(i);
+        for (&j, &v) in c.iter().zip(w) {
+            m[(i, j)] += v;
+        }
+    }
+    let ev = m.eigenvalues().map_err(|_| evd_failed())?;
+    Ok(ev.iter().map(|z| (z.re, z.im)).collect())
+}
+
+/// The angles `alpha_k` (degrees) of A(alpha)-stability of the BDF methods of orders 1 to 6:
+/// BDF-k is stable for every step on the eigenvalues in the sector `|arg(-lambda)| <= alpha_k`
+/// (Hairer and Wanner, Solving ODEs II, Table V.2.3): 90, 90, 86.03, 73.35, 51.84, 17.84.
+pub const BDF_STABILITY_ANGLE_DEG: [f64; 6] = [90.0, 90.0, 86.03, 73.35, 51.84, 17.84];
+
+/// The angle `|arg(-lambda)|` in degrees (0 on the negative real axis, 90 on the imaginary
+/// axis, above 90 for a growing eigenvalue).
+pub fn angle_deg(re: f64, im: f64) -> f64 {
+    im.abs().atan2(-re).to_degrees()
+}
+
+/// The largest BDF order (0 to 6) whose A(alpha) sector ([`BDF_STABILITY_ANGLE_DEG`]) holds
+/// every eigenvalue of modulus at least `min_modulus` (smaller ones are resolved by the
+/// accuracy of a step of about `1 / min_modulus`, where each BDF method's region contains a
+/// neighbourhood of the origin's left half). A real part up to `1e-8` of the spectral radius
+/// counts as zero (the round-off of a dense solve, [`AuditReport::has_growing_mode`]); a larger
+/// positive one gives 0. Eigenvalues on the imaginary axis (an undamped wave) allow order 2
+/// only.
+pub fn largest_bdf_order(eigs: &[(f64, f64)], min_modulus: f64) -> usize {
+    let radius = eigs.iter().map(|(r, i)| r.hypot(*i)).fold(0.0, f64::max);
+    let worst = eigs
+        .iter()
+        .filter(|(re, im)| re.hypot(*im) >= min_modulus)
+        .map(|&(re, im)| {
+            if re > 1e-8 * radius {
+                f64::INFINITY
+            } else {
+                angle_deg(re.min(0.0), im)
+            }
+        })
+        .fold(0.0, f64::max);
+    BDF_STABILITY_ANGLE_DEG
+        .iter()
+        .take_while(|&&a| worst <= a)
+        .count()
+}

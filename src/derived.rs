@@ -29,8 +29,9 @@
 //! wavelength `lambda` its rate is `eps h^(4q-1) (2 pi / lambda)^(4q)`, which vanishes as
 //! `h^(4q-1)` under refinement (faster than the error of an order-2 scheme for every `q >= 1`);
 //! on the odd-even mode of a uniform spacing `Delta`, where the collocated first derivative
-//! is blind, `L` has its largest eigenvalue, of order `-4 / Delta^2`, and the rate is of order
-//! `eps h^(4q-1) (4 / Delta^2)^(2q)`, i.e. `eps / h` times a constant of the stencil.
+//! is blind, `L` is of order `-c_L / Delta^2` (`c_L = 4` for three points; about 0.8 for the
+//! Gaussian MSPH Laplacian at `h = 1.5 Delta`), and the rate is
+//! `eps h^(4q-1) (c_L / Delta^2)^(2q)`, i.e. `eps / h` times a constant of the stencil.
 //! For a wave of speed `c`, `eps = eps_0 c` with `eps_0` a dimensionless strength.
 
 use crate::error::{MsphError, Result};

@@ -8,8 +8,10 @@ mod common;
 #[path = "../../examples/common/mod.rs"]
 mod examples_common;
 
+mod audit;
 mod convergence;
 mod convergence_2d3d;
+mod derived;
 mod errors;
 mod fuzz_operators;
 mod invariance;

@@ -9,7 +9,9 @@
 //! Prints one JSON object.
 
 use clap::Parser;
-use msph::audit::AuditOptions;
+use msph::audit::{
+    angle_deg, eigenvalues, largest_bdf_order, AuditOptions, BDF_STABILITY_ANGLE_DEG,
+};
 use shear_band::layout::{paper_layout, refined};
 use shear_band::measure::Snapshot;
 use shear_band::model::{Scheme, ShearBand, ShearOperators};
@@ -106,6 +108,29 @@ fn main() {
             .elastic_audit(model.material(), AuditOptions::with_weights(w))
             .expect("audit")
     });
+    // Where the elastic eigenvalues lie against the BDF sectors (|lambda| >= 1e4, about
+    // 1 / step over most of the run), and their largest angle.
+    let bdf = (!cli.no_audit).then(|| {
+        let eigs = eigenvalues(&model.operators().elastic_operator(model.material())).expect("evd");
+        let big: Vec<_> = eigs
+            .iter()
+            .copied()
+            .filter(|(r, i)| r.hypot(*i) >= 1e4)
+            .collect();
+        let worst = big
+            .iter()
+            .map(|&(r, i)| angle_deg(r, i))
+            .fold(0.0, f64::max);
+        let outside = |a: f64| big.iter().filter(|&&(r, i)| angle_deg(r, i) > a).count();
+        serde_json::json!({
+            "largest_bdf_order": largest_bdf_order(&eigs, 1e4),
+            "largest_angle_deg": worst,
+            "eigenvalues_1e4": big.len(),
+            "outside_bdf3": outside(BDF_STABILITY_ANGLE_DEG[2]),
+            "outside_bdf4": outside(BDF_STABILITY_ANGLE_DEG[3]),
+            "outside_bdf5": outside(BDF_STABILITY_ANGLE_DEG[4]),
+        })
+    });
     let summary = run(&config, &mut |_| {}).expect("run");
     let snaps = &summary.snapshots;
     let rms = |t| at(snaps, t).map(odd_even_rms);
@@ -166,6 +191,7 @@ fn main() {
         "audit_spectral_abscissa": audit.as_ref().map(|a| a.spectral_abscissa),
         "audit_numerical_abscissa": audit.as_ref().map(|a| a.numerical_abscissa),
         "audit_radius": audit.as_ref().map(|a| a.spectral_radius),
+        "bdf_sectors": bdf,
     });
     println!("{json}");
 }

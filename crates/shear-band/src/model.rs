@@ -115,6 +115,55 @@
 //! (rho C)` = 13.64. Reading `Delta v` as `v - y` had added the velocity the slab outside the
 //! band had before the front arrived (`v - y` = 0.8 at `y = 0.5` at 60.5 us).
 //!
+//! ## Schemes
+//! [`Discretisation::scheme`] chooses what is done about the odd-even velocity mode of the
+//! collocated pair ([`Scheme`]). [`Scheme::Collocated`] is the paper's (nothing added);
+//! [`Scheme::Dissipative`] (default) adds the order-4 hyperviscosity of
+//! [`msph::derived::hyperviscosity`] to the velocity and stress equations,
+//! `eps Q = -eps M^-1 L^T M H^3 L` with `eps = eps_0 sqrt(mu / rho)`, `L` the MSPH Laplacian
+//! (odd parities for `v - y`, even for `s`), `H` the smoothing lengths, `M` the cells of
+//! `[0, 1]`. It only removes energy ([`ShearBand::dissipation_power`], booked in the energy
+//! balance), damps the odd-even mode at a rate `~ eps / h`, and vanishes as `h^3` on smooth
+//! fields. Measured on the 442 layout (rtol = atol = 1e-7, BDF order 2, to 61.5 us; odd-even
+//! RMS of `(v[i-1] - 2 v[i] + v[i+1]) / 4` over the core `y <= 0.003`; `t_peak` the time of the
+//! largest plastic strain rate at `y = 0`, from the 0.002 us history; command:
+//! `cargo run --release -p shear-band --example shear_band_schemes -- --scheme dissipative
+//! --strength <eps_0>`):
+//!
+//! | scheme | odd-even RMS 61.0 / 61.5 us | `gamma_p(0)` 61.0 / 61.5 us | `t_peak` (us) | t_ASB (us) | steps |
+//! |---|---|---|---|---|---|
+//! | collocated | 2.99 / 6.18 | 157.1 / 350.4 | still rising at 61.5 | 60.3929 | 6163 |
+//! | `eps_0` = 1e-2 | 0.083 / 0.075 | 90.4 / 175.6 | 60.753 | 60.3928 | 5872 |
+//! | `eps_0` = 3e-3 | 0.120 / 0.106 | 108.9 / 213.3 | 60.815 | 60.3930 | 5756 |
+//! | `eps_0` = 1e-3 | 0.161 / 0.160 | 124.7 / 205.0 | 61.089 | 60.3929 | 6780 |
+//! | `eps_0` = 7e-4 (default) | 0.363 / 0.170 | 113.6 / 266.3 | 60.917 | 60.3932 | 8329 |
+//! | `eps_0` = 5e-4 | 0.390 / 0.177 | 114.6 / 277.3 | 60.917 | 60.3929 | 9419 |
+//! | `eps_0` = 3e-4 | 0.409 / 0.355 | 129.1 / 274.6 | 60.892 | 60.3929 | 13365 |
+//! | `eps_0` = 1e-4 | 0.654 / 0.480 | 122.5 / 304.1 | 61.048 | 60.3941 | 16922 |
+//! | collocated, 442 refined to 4000 | 0.0029 / 0.0033 | 124.5 / 256.1 | 60.926 | 60.4104 | 7668 |
+//!
+//! With order 8 at `eps_0` = 1e-2 and 1e-3 the plastic strain falls further (80.6 / 159.4,
+//! 104.5 / 206.9): the centre's profile is itself at the grid scale of the 442 layout late in
+//! the collapse, so no dissipation strong enough to stop the mode leaves it untouched, and
+//! `gamma_p(0)` at 61.5 us moves non-monotonically with `eps_0`. The default `7e-4` is the
+//! value of this sweep that meets most of the targets against the 4000-particle run: odd-even
+//! RMS 0.17 at 61.5 us, `gamma_p(0)` +4.0 % at 61.5 us but -8.8 % at 61.0 us, `t_peak` within
+//! 0.01 us; rtol 1e-8 (112.0 / 265.1, 60.921) and BDF order 5 (112.6 / 265.6) agree, so the
+//! numbers are the semi-discretisation's. `t_ASB` does not depend on the scheme: its 0.017 us
+//! below the refined run's is the 442 layout's error before the collapse. The energy residual
+//! at 61.5 us is 3.7e-4 of the energy exchanged (collocated 4.1e-4), the dissipation's share
+//! -7.4e-6 (energy exchanged 0.0495); `eta_0` over 0-60 us against the FE reference (p = 5)
+//! 1.276e-3 (collocated 1.289e-3). The elastic part's audit ([`ShearOperators::elastic_audit`])
+//! finds no growing mode for either (spectral abscissa 5.7e-3 and 2.2e-6 against a radius of
+//! 9.8e7, round-off), numerical abscissa 5.0e5 against 6.8e5.
+//!
+//! The dissipation does not lift the BDF order cap: it is scale-selective, so the resolved
+//! waves keep their eigenvalues next to the imaginary axis. Of the 874 elastic eigenvalues with
+//! `|lambda| >= 1e4` (about one over the step) all lie outside the BDF3-5 sectors of
+//! A(alpha)-stability for the collocated pair, 870 outside BDF3's with `eps_0` = 7e-4, 474 with
+//! 1e-2 and still 34 with `eps_0` = 1 ([`msph::audit::largest_bdf_order`]: 2 in every case);
+//! the run at `max_order` 5 takes 11 666 steps against 8329 at order 2.
+//!
 //! ## Jacobian
 //! The operators are linear and the local terms are closed-form, so the Jacobian is analytic
 //! ([`ShearBand::jacobian_values`]), on the pattern [`ShearBand::pattern`]: the union of the
@@ -168,18 +217,19 @@ pub struct Discretisation {
     /// How `v_y` is built (module docs); default [`ElasticPair::AdjointConsistent`].
     pub elastic_pair: ElasticPair,
     /// The cure of the odd-even mode, if any (module docs, "Schemes"); default
-    /// [`Scheme::Collocated`].
+    /// [`Scheme::dissipative`].
     pub scheme: Scheme,
 }
 
-/// The scheme of the elastic pair after the collapse (module docs, "Schemes").
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+/// The scheme of the elastic pair after the collapse (module docs, "Schemes"). The default is
+/// [`Scheme::dissipative`].
+#[derive(Clone, Copy, Debug, PartialEq)]
 #[non_exhaustive]
 pub enum Scheme {
     /// The paper's: velocity and stress collocated on the particles, nothing added. Its
     /// defect: the odd-even velocity mode that neither `s_y` nor `v_y` sees grows after the
-    /// collapse in the uniform core (`y <= 0.003`; RMS 6.2 at 61.5 us on the 442 layout).
-    #[default]
+    /// collapse in the uniform core (`y <= 0.003`; RMS 6.2 at 61.5 us on the 442 layout) and
+    /// drives the plastic strain at the centre 37 % above the refined layouts' by 61.5 us.
     Collocated,
     /// The collocated pair plus the order-`order` hyperviscosity of
     /// [`msph::derived::hyperviscosity`] on `v - y` (odd at both planes) and on `s` (even),
@@ -195,9 +245,15 @@ pub enum Scheme {
     },
 }
 
+impl Default for Scheme {
+    fn default() -> Self {
+        Self::dissipative()
+    }
+}
+
 impl Scheme {
     /// The dissipative scheme at the strength and order measured best on the 442 layout (see
-    /// the module docs).
+    /// the module docs, "Schemes").
     pub fn dissipative() -> Self {
         Self::Dissipative {
             strength: DEFAULT_STRENGTH,
@@ -214,8 +270,8 @@ impl Scheme {
     }
 }
 
-/// The default strength `eps_0` of [`Scheme::dissipative`].
-pub const DEFAULT_STRENGTH: f64 = 0.01;
+/// The default strength `eps_0` of [`Scheme::dissipative`] (module docs, "Schemes").
+pub const DEFAULT_STRENGTH: f64 = 7e-4;
 
 /// How the pair of first derivatives of the elastic part (`s_y` in the momentum equation,
 /// `v_y` in the stress equation) is built (module docs, "Elastic pair"). In every variant
@@ -256,7 +312,7 @@ impl Default for Discretisation {
             pair: PairSmoothing::Mean,
             boundary_volume: BoundaryVolume::Mirrored,
             elastic_pair: ElasticPair::AdjointConsistent,
-            scheme: Scheme::Collocated,
+            scheme: Scheme::default(),
         }
     }
 }

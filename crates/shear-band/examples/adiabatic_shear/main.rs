@@ -17,7 +17,7 @@
 //!
 //! A scene file (TOML) may hold any of the options under their long names with underscores
 //! (`particles`, `kernel`, `h_factor`, `rtol`, `atol`, `t_end`, `out`, `softening`, `a`,
-//! `pair`, `boundary_volume`, `elastic_pair`, `layout_file`, `max_order`, `beta`,
+//! `pair`, `boundary_volume`, `elastic_pair`, `scheme`, `dissipation`, `layout_file`, `max_order`, `beta`,
 //! `checkpoint_every`, `checkpoint_every_s`); flags on the command line override it.
 
 mod plots;
@@ -27,7 +27,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use msph::neighbours::PairSmoothing;
 use serde::Deserialize;
 use shear_band::measure::FRONT_GAUGES_Y;
-use shear_band::model::{BoundaryVolume, Discretisation, ElasticPair};
+use shear_band::model::{BoundaryVolume, Discretisation, ElasticPair, Scheme};
 use shear_band::run::{run_controlled, RunConfig, RunControl, RunSummary, CORE_Y, JUMP_GAUGES_Y};
 use shear_band::{Material, Softening};
 use std::path::PathBuf;
@@ -75,6 +75,13 @@ struct Cli {
     /// MSPH) [default: adjoint-consistent].
     #[arg(long)]
     elastic_pair: Option<String>,
+    /// The scheme after the collapse: collocated (the paper's) or dissipative (order-4
+    /// hyperviscosity, strength --dissipation) [default: dissipative].
+    #[arg(long)]
+    scheme: Option<String>,
+    /// The dissipative scheme's strength eps_0 [default: shear_band::model::DEFAULT_STRENGTH].
+    #[arg(long)]
+    dissipation: Option<f64>,
     /// A file of particle positions, one per line, sorted from 0 to 1 (overrides --particles).
     #[arg(long)]
     layout_file: Option<PathBuf>,
@@ -124,6 +131,8 @@ struct Scene {
     pair: Option<String>,
     boundary_volume: Option<String>,
     elastic_pair: Option<String>,
+    scheme: Option<String>,
+    dissipation: Option<f64>,
     layout_file: Option<PathBuf>,
     max_order: Option<usize>,
     beta: Option<f64>,
@@ -165,6 +174,19 @@ fn main() {
                 "unknown pair rule {other:?}; use gather, scatter or mean"
             )),
         };
+    }
+    let strength = cli.dissipation.or(scene.dissipation);
+    if let Some(p) = cli.scheme.or(scene.scheme) {
+        d.scheme = match p.as_str() {
+            "collocated" => Scheme::Collocated,
+            "dissipative" => Scheme::dissipative(),
+            other => fail(format!(
+                "unknown scheme {other:?}; use collocated or dissipative"
+            )),
+        };
+    }
+    if let (Some(e), Scheme::Dissipative { strength, .. }) = (strength, &mut d.scheme) {
+        *strength = e;
     }
     if let Some(p) = cli.elastic_pair.or(scene.elastic_pair) {
         d.elastic_pair = match p.as_str() {
@@ -304,7 +326,7 @@ fn main() {
 fn json(config: &RunConfig, s: &RunSummary) -> serde_json::Value {
     let w = &s.work;
     let d = msph_discretisation(config);
-    serde_json::json!({
+    let mut v = serde_json::json!({
         "particles": s.particles,
         "kernel": d.kernel,
         "h_factor": d.h_factor,
@@ -346,7 +368,9 @@ fn json(config: &RunConfig, s: &RunSummary) -> serde_json::Value {
         "energy_exchanged": s.energy.exchanged,
         "stopped": s.stopped,
         "resumed_from_us": s.resumed_from_us,
-    })
+    });
+    v["scheme"] = d.scheme.name().into();
+    v
 }
 
 /// JSON has no NaN: `null` for a non-finite value.

@@ -2,7 +2,7 @@
 
 use msph::neighbours::PairSmoothing;
 use shear_band::layout::GradedLayout;
-use shear_band::model::{Discretisation, ShearBand, GAMMA_P, NC, PSI, S, THETA, V};
+use shear_band::model::{Discretisation, Scheme, ShearBand, GAMMA_P, NC, PSI, S, THETA, V};
 use shear_band::{InitialConditions, Material, ShearBandError};
 
 /// A small graded layout like Eq. 3.25 (fine, graded by 1.05, coarse), closed at y = 1.
@@ -48,9 +48,18 @@ fn rhs(model: &mut ShearBand, u: &[f64]) -> Vec<f64> {
 /// Tolerance: `1e-6` times (the entry plus the largest entry of its row).
 #[test]
 fn analytic_jacobian_matches_finite_differences() {
-    for pair in [PairSmoothing::Gather, PairSmoothing::Mean] {
+    let strong = Scheme::Dissipative {
+        strength: 1e-2,
+        order: 4,
+    };
+    for (pair, scheme) in [
+        (PairSmoothing::Gather, Scheme::Collocated),
+        (PairSmoothing::Mean, Scheme::Collocated),
+        (PairSmoothing::Mean, strong),
+    ] {
         let disc = Discretisation {
             pair,
+            scheme,
             ..Discretisation::default()
         };
         let mut model = ShearBand::new(&small_layout(), Material::paper(), &disc).unwrap();
@@ -92,7 +101,8 @@ fn analytic_jacobian_matches_finite_differences() {
 }
 
 /// The pattern is banded in the interleaved layout: the half bandwidth is at most five times
-/// the largest neighbour offset plus four.
+/// the largest neighbour offset plus four (twice the offset with the hyperviscosity, whose
+/// stencil is that of two Laplacians).
 #[test]
 fn pattern_is_banded() {
     let model = ShearBand::new(
@@ -119,7 +129,7 @@ fn pattern_is_banded() {
         })
         .max()
         .unwrap();
-    assert!(band < NC * reach + NC, "{band} vs reach {reach}");
+    assert!(band < NC * 2 * reach + NC, "{band} vs reach {reach}");
 }
 
 /// A vanishing flow stress is a typed error naming the particle, not a NaN.

@@ -11,5 +11,6 @@ mod homogeneous;
 mod jacobian;
 mod paper;
 mod resolution;
+mod schemes;
 mod spectrum;
 mod study;

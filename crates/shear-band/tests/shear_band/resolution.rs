@@ -11,6 +11,7 @@
 //! and BDF orders 2 to 5 (its centre elements are 3e-12 long).
 
 use shear_band::layout::refined;
+use shear_band::model::Scheme;
 use shear_band::run::{run, RunConfig};
 
 /// `(odd-even amplitude of v in the core, peak plastic strain)` at 61.5 us on the 442 layout
@@ -18,6 +19,7 @@ use shear_band::run::{run, RunConfig};
 fn refined_run(n: usize) -> (f64, f64) {
     let mut config = RunConfig::paper(442).unwrap();
     config.layout = refined(&config.layout, n).unwrap();
+    config.discretisation_mut().unwrap().scheme = Scheme::Collocated;
     let s = run(&config, &mut |_| {}).unwrap();
     assert!(s.failure.is_none(), "{:?}", s.failure);
     assert!((s.t_reached_us - 61.5).abs() < 1e-6);
