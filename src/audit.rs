@@ -515,10 +515,8 @@ fn iterative_audit(
     w: &[f64],
     opts: &AuditOptions,
 ) -> AuditReport {
-    let (alpha, imag, sres, radius) = match arnoldi_rightmost(n, &mut *apply, opts) {
-        Ok(r) => r,
-        Err(_) => (f64::NAN, f64::NAN, f64::INFINITY, 0.0),
-    };
+    let (alpha, imag, sres, radius) =
+        arnoldi_rightmost(n, &mut *apply, opts).unwrap_or((f64::NAN, f64::NAN, f64::INFINITY, 0.0));
     let (omega, nres, sym_radius) = match transpose {
         Some(tr) => {
             let sq: Vec<f64> = w.iter().map(|x| x.sqrt()).collect();

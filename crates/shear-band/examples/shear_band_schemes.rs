@@ -153,6 +153,12 @@ fn main() {
     } else {
         h.get(k).map_or(f64::NAN, |r| r[0])
     };
+    // Every local maximum of the rate at y = 0 above half the largest (the rate can peak twice:
+    // Sec. 3.5 of the paper, momentary elastic unloading at the centre).
+    let peaks: Vec<(f64, f64)> = (1..h.len().saturating_sub(1))
+        .filter(|&i| h[i][4] > h[i - 1][4] && h[i][4] >= h[i + 1][4] && h[i][4] >= 0.5 * h[k][4])
+        .map(|i| (h[i][0], h[i][4]))
+        .collect();
     let eta = cli.eta.then(|| {
         let mut fe = RunConfig::fe(5.0).expect("fe");
         fe.snapshot_times_us = eta_times_us()
@@ -180,6 +186,7 @@ fn main() {
         "gamma_p0_61_5": gp0(61.5),
         "t_peak_rate_us": t_peak,
         "peak_rate": h.get(k).map(|r| r[4]),
+        "rate_peaks": peaks,
         "eta0_0_60": eta.flatten(),
         "steps": summary.work.steps,
         "wall_s": summary.wall_s,

@@ -149,7 +149,13 @@
 //! value of this sweep that meets most of the targets against the 4000-particle run: odd-even
 //! RMS 0.17 at 61.5 us, `gamma_p(0)` +4.0 % at 61.5 us but -8.8 % at 61.0 us, `t_peak` within
 //! 0.01 us; rtol 1e-8 (112.0 / 265.1, 60.921) and BDF order 5 (112.6 / 265.6) agree, so the
-//! numbers are the semi-discretisation's. `t_ASB` does not depend on the scheme: its 0.017 us
+//! numbers are the semi-discretisation's. The rate at `y = 0` of the refined runs has two peaks
+//! of nearly equal height (2000 particles: 1.30e6 at 60.908 and 1.35e6 at 61.346 us; 4000:
+//! 1.28e6 at 60.926 and 1.24e6 at 61.408 us), so which one is the largest flips with the
+//! layout; the default's largest, 7.1e5 at 60.916 us, matches the first in time but not in
+//! height, and it has no second peak above half of it before 61.5 us. Refined to 4000
+//! particles the default gives 124.2 / 255.1 and 60.927 us (collocated 124.5 / 256.1, 60.926):
+//! the dissipation's effect vanishes under refinement. `t_ASB` does not depend on the scheme: its 0.017 us
 //! below the refined run's is the 442 layout's error before the collapse. The energy residual
 //! at 61.5 us is 3.7e-4 of the energy exchanged (collocated 4.1e-4), the dissipation's share
 //! -7.4e-6 (energy exchanged 0.0495); `eta_0` over 0-60 us against the FE reference (p = 5)
