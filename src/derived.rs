@@ -235,6 +235,13 @@ fn from_sorted_rows(ncols: usize, rows: Vec<Vec<(usize, f64)>>) -> CsrMatrix {
 /// `<f, Q f>_M <= 0` for every `f` (the dissipation rate is
 /// [`dissipation_rate`]).
 ///
+/// With mirror planes, `mass` holds the cells of the domain (half cells for the points on a
+/// plane) and `Q` is then the restriction of the extended cloud's hyperviscosity to fields of
+/// the given parity. Its consistency up to the plane needs `lap` built with the full mirrored
+/// cells of the points on the plane in the kernel sums (they have no ghost of their own): with
+/// half cells there, `M^-1 L^T M` is not a Laplacian next to the plane and `Q` errs at `O(h)`
+/// in those rows instead of `O(h^3)`.
+///
 /// # Errors
 /// An order that is not a positive multiple of 4, a negative or non-finite `eps`, lengths that
 /// do not match, or masses or lengths that are not positive.
@@ -248,7 +255,11 @@ fn from_sorted_rows(ncols: usize, rows: Vec<Vec<(usize, f64)>>) -> CsrMatrix {
 /// use msph::operators::{Derivative, OperatorBuilder};
 /// let x: Vec<f64> = (0..41).map(|i| i as f64 / 40.0).collect();
 /// let (h, m) = (smoothing_lengths_1d(&x, 1.5).unwrap(), volumes_1d(&x, 0.0, 1.0).unwrap());
-/// let cloud = Cloud::new(x.iter().map(|&v| [v]).collect(), m.clone(), h.clone()).unwrap();
+/// // The points on the planes: full mirrored cells in the kernel sums, half cells in `mass`.
+/// let mut full = m.clone();
+/// full[0] *= 2.0;
+/// full[40] *= 2.0;
+/// let cloud = Cloud::new(x.iter().map(|&v| [v]).collect(), full, h.clone()).unwrap();
 /// let ops = OperatorBuilder::new(&cloud, &GaussianPolynomial)
 ///     .mirror(MirrorPlane::new(0, 0.0))
 ///     .mirror(MirrorPlane::new(0, 1.0))

@@ -1,7 +1,10 @@
 //! The acoustic wave `p' = -div u`, `u' = -grad p` (speed 1) in the unit square or cube with
 //! rigid walls (mirror planes on every face: `p` even, the normal velocity odd), on a jittered
 //! cloud, as one CSR operator for the stability audit ([`msph::audit`]). Shared by
-//! `examples/wave_audit.rs` and `tests/operators/audit.rs` (included with `#[path]`).
+//! `examples/wave_audit.rs` and `tests/operators/audit.rs` (included with `#[path]`). The face
+//! particles keep the box's half (quarter, ...) cells in the kernel sums too, which costs the
+//! hyperviscosity its order next to the walls (see [`msph::derived::hyperviscosity`]) but not
+//! its sign: the audit's statements do not depend on it.
 #![allow(dead_code)]
 
 use msph::audit::{assemble_blocks, Block};

@@ -98,3 +98,35 @@ fn iterative_audit_agrees_with_dense() {
         }
     }
 }
+
+/// A closure without its transpose: the dense path computes both numbers (it builds the
+/// matrix column by column), the iterative one the spectral abscissa only (`NaN` for the
+/// numerical one, so `energy_stable` is false: no certificate without it). Bad weights and a
+/// non-square matrix are typed errors.
+#[test]
+fn closures_and_bad_input() {
+    // u' = A u with A = diag(-1, -2, ..., -n) + a superdiagonal of 3: eigenvalues -1..-n.
+    let n = 40;
+    let mut apply = |x: &[f64], y: &mut [f64]| {
+        for i in 0..n {
+            y[i] = -((i + 1) as f64) * x[i] + if i + 1 < n { 3.0 * x[i + 1] } else { 0.0 };
+        }
+    };
+    let dense = msph::audit::audit_fn(n, &mut apply, None, &AuditOptions::default()).unwrap();
+    assert!((dense.spectral_abscissa + 1.0).abs() < 1e-10, "{dense:?}");
+    assert!(dense.numerical_abscissa > 0.0); // the superdiagonal: transient growth
+    let opts = AuditOptions::default().mode(AuditMode::Iterative);
+    let it = msph::audit::audit_fn(n, &mut apply, None, &opts).unwrap();
+    assert!(it.numerical_abscissa.is_nan() && !it.energy_stable(1e-8));
+    assert!(
+        (it.spectral_abscissa + 1.0).abs() < 1e-6 || !it.converged,
+        "{it:?}"
+    );
+    let p =
+        std::sync::Arc::new(msph::sparse::SparsityPattern::from_rows(3, vec![vec![0, 2]]).unwrap());
+    let rect = msph::sparse::CsrMatrix::new(p, vec![1.0, 2.0]);
+    assert!(audit(&rect, &AuditOptions::default()).is_err());
+    let (a, _) = wave::<2>(6, Pair::Adjoint, 0.0);
+    assert!(audit(&a, &AuditOptions::with_weights(vec![1.0; 3])).is_err());
+    assert!(audit(&a, &AuditOptions::with_weights(vec![-1.0; a.nrows()])).is_err());
+}

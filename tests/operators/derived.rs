@@ -24,11 +24,18 @@ fn graded(d0: f64) -> Vec<f64> {
     y
 }
 
-/// `(D_s even at both planes, D2 even, D2 odd, volumes, h)` on the layout `y`.
+/// `(D_s even at both planes, D2 even, D2 odd, volumes, h)` on the layout `y`: the volumes
+/// are the cells of `[0, 1]` (half cells at the planes), the kernel sums use the full mirrored
+/// cells at the planes.
 fn ops_1d(y: &[f64]) -> (CsrMatrix, CsrMatrix, CsrMatrix, Vec<f64>, Vec<f64>) {
     let h = smoothing_lengths_1d(y, 1.5).unwrap();
     let m = volumes_1d(y, 0.0, 1.0).unwrap();
-    let cloud = Cloud::new(y.iter().map(|&v| [v]).collect(), m.clone(), h.clone()).unwrap();
+    // The points on the planes have no ghost: their full (mirrored) cells in the kernel sums.
+    let mut full = m.clone();
+    let last = full.len() - 1;
+    full[0] *= 2.0;
+    full[last] *= 2.0;
+    let cloud = Cloud::new(y.iter().map(|&v| [v]).collect(), full, h.clone()).unwrap();
     let ops = OperatorBuilder::new(&cloud, &GaussianPolynomial)
         .mirror(MirrorPlane::new(0, 0.0))
         .mirror(MirrorPlane::new(0, 1.0))
@@ -162,8 +169,12 @@ fn hyperviscosity_only_removes_energy() {
 }
 
 /// Scale selectivity on uniform 1D layouts of `n = 41, 81, 161` points: on the smooth
-/// `cos(pi x)` (even at both planes) `max |Q f|` falls at the order 3 of `eps h^3 Delta^2`
-/// (fitted order within 0.3 of 3: the next term of the expansion is `O(h^5)`); on the odd-even
+/// `cos(pi x)` (even at both planes) `max |Q f|` over every point, the planes included, falls
+/// at the order 3 of `eps h^3 Delta^2` (fitted order within 0.3 of 3: the next term of the
+/// expansion is `O(h^5)`; measured 0.00512, 0.000642, 0.0000802 against `h^3 pi^4` = 0.00514,
+/// 0.000642, 0.0000803). That holds because the points on the planes carry their full mirrored
+/// cell in the kernel sums ([`ops_1d`]); with their half cells there the rows next to the planes
+/// err at `O(h)` (measured 0.103, 0.054, 0.028: order 0.95); on the odd-even
 /// mode the rate per unit energy grows as `1 / h` (ratio between successive layouts within
 /// 10 % of 2), and exceeds the smooth field's by more than 1e4 at `n = 41` (measured 86.5 against 5.1e-3:
 /// the Gaussian MSPH Laplacian at `h = 1.5 Delta` gives the odd-even mode about `-0.8 / Delta^2`,
