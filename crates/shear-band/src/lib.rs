@@ -36,6 +36,7 @@ pub mod measure;
 pub mod model;
 pub mod output;
 pub mod run;
+pub mod scheme;
 pub mod study;
 
 use msph::error::MsphError;

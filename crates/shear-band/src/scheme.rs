@@ -1,0 +1,281 @@
+//! The schemes of the elastic pair after the collapse ([`Scheme`], chosen by
+//! [`Discretisation::scheme`](super::model::Discretisation::scheme)), and the stability audit of the linearised elastic part
+//! ([`ShearOperators::elastic_audit`], on [`msph::audit`]).
+//!
+//! [`Discretisation::scheme`](super::model::Discretisation::scheme) chooses what is done about the odd-even velocity mode of the
+//! collocated pair ([`Scheme`]). [`Scheme::Collocated`] is the paper's (nothing added);
+//! [`Scheme::Dissipative`] (default) adds the order-4 hyperviscosity of
+//! [`msph::derived::hyperviscosity`] to the velocity and stress equations,
+//! `eps Q = -eps M^-1 L^T M H^3 L` with `eps = eps_0 sqrt(mu / rho)`, `L` the MSPH Laplacian
+//! (odd parities for `v - y`, even for `s`), `H` the smoothing lengths, `M` the cells of
+//! `[0, 1]`. It only removes energy ([`super::model::ShearBand::dissipation_power`], booked in the energy
+//! balance), damps the odd-even mode at a rate `~ eps / h`, and vanishes as `h^3` on smooth
+//! fields. Measured on the 442 layout (rtol = atol = 1e-7, BDF order 2, to 61.5 us; odd-even
+//! RMS of `(v[i-1] - 2 v[i] + v[i+1]) / 4` over the core `y <= 0.003`; `t_peak` the time of the
+//! largest plastic strain rate at `y = 0`, from the 0.002 us history; command:
+//! `cargo run --release -p shear-band --example shear_band_schemes -- --scheme dissipative
+//! --strength <eps_0>`):
+//!
+//! | scheme | odd-even RMS 61.0 / 61.5 us | `gamma_p(0)` 61.0 / 61.5 us | `t_peak` (us) | t_ASB (us) | steps |
+//! |---|---|---|---|---|---|
+//! | collocated | 2.99 / 6.18 | 157.1 / 350.4 | still rising at 61.5 | 60.3929 | 6163 |
+//! | `eps_0` = 1e-2 | 0.083 / 0.075 | 90.4 / 175.6 | 60.753 | 60.3928 | 5872 |
+//! | `eps_0` = 3e-3 | 0.120 / 0.106 | 108.9 / 213.3 | 60.815 | 60.3930 | 5756 |
+//! | `eps_0` = 1e-3 | 0.161 / 0.160 | 124.7 / 205.0 | 61.089 | 60.3929 | 6780 |
+//! | `eps_0` = 7e-4 (default) | 0.363 / 0.170 | 113.6 / 266.3 | 60.917 | 60.3932 | 8329 |
+//! | `eps_0` = 5e-4 | 0.390 / 0.177 | 114.6 / 277.3 | 60.917 | 60.3929 | 9419 |
+//! | `eps_0` = 3e-4 | 0.409 / 0.355 | 129.1 / 274.6 | 60.892 | 60.3929 | 13365 |
+//! | `eps_0` = 1e-4 | 0.654 / 0.480 | 122.5 / 304.1 | 61.048 | 60.3941 | 16922 |
+//! | collocated, 442 refined to 4000 | 0.0029 / 0.0033 | 124.5 / 256.1 | 60.926 | 60.4104 | 7668 |
+//!
+//! With order 8 at `eps_0` = 1e-2 and 1e-3 the plastic strain falls further (80.6 / 159.4,
+//! 104.5 / 206.9): the centre's profile is itself at the grid scale of the 442 layout late in
+//! the collapse, so no dissipation strong enough to stop the mode leaves it untouched, and
+//! `gamma_p(0)` at 61.5 us moves non-monotonically with `eps_0`. The default `7e-4` is the
+//! value of this sweep that meets most of the targets against the 4000-particle run: odd-even
+//! RMS 0.17 at 61.5 us, `gamma_p(0)` +4.0 % at 61.5 us but -8.8 % at 61.0 us, `t_peak` within
+//! 0.01 us; rtol 1e-8 (112.0 / 265.1, 60.921) and BDF order 5 (112.6 / 265.6) agree, so the
+//! numbers are the semi-discretisation's. The rate at `y = 0` of the refined runs has two peaks
+//! of nearly equal height (2000 particles: 1.30e6 at 60.908 and 1.35e6 at 61.346 us; 4000:
+//! 1.28e6 at 60.926 and 1.24e6 at 61.408 us), so which one is the largest flips with the
+//! layout; the default's largest, 7.1e5 at 60.916 us, matches the first in time but not in
+//! height, and it has no second peak above half of it before 61.5 us. Refined to 4000
+//! particles the default gives 124.2 / 255.1 and 60.927 us (collocated 124.5 / 256.1, 60.926):
+//! the dissipation's effect vanishes under refinement. `t_ASB` does not depend on the scheme: its 0.017 us
+//! below the refined run's is the 442 layout's error before the collapse. The energy residual
+//! at 61.5 us is 3.7e-4 of the energy exchanged (collocated 4.1e-4), the dissipation's share
+//! -7.4e-6 (energy exchanged 0.0495); `eta_0` over 0-60 us against the FE reference (p = 5)
+//! 1.276e-3 (collocated 1.289e-3). The elastic part's audit ([`ShearOperators::elastic_audit`])
+//! finds no growing mode for either (spectral abscissa 5.7e-3 and 2.2e-6 against a radius of
+//! 9.8e7, round-off), numerical abscissa 5.0e5 against 6.8e5.
+//!
+//! The dissipation does not lift the BDF order cap: it is scale-selective, so the resolved
+//! waves keep their eigenvalues next to the imaginary axis. Of the 874 elastic eigenvalues with
+//! `|lambda| >= 1e4` (about one over the step) all lie outside the BDF3-5 sectors of
+//! A(alpha)-stability for the collocated pair, 870 outside BDF3's with `eps_0` = 7e-4, 474 with
+//! 1e-2 and still 34 with `eps_0` = 1 ([`msph::audit::largest_bdf_order`]: 2 in every case);
+//! the run at `max_order` 5 takes 11 666 steps against 8329 at order 2.
+//!
+use super::model::ShearOperators;
+use super::{Material, ShearBandError};
+use msph::audit::{assemble_blocks, audit, AuditMode, AuditOptions, AuditReport, Block};
+use msph::cloud::volumes_1d;
+use msph::derived::hyperviscosity;
+use msph::neighbours::Parity;
+use msph::operators::{Derivative, Operators};
+use msph::sparse::CsrMatrix;
+
+/// The scheme of the elastic pair after the collapse (module docs, "Schemes"). The default is
+/// [`Scheme::dissipative`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum Scheme {
+    /// The paper's: velocity and stress collocated on the particles, nothing added. Its
+    /// defect: the odd-even velocity mode that neither `s_y` nor `v_y` sees grows after the
+    /// collapse in the uniform core (`y <= 0.003`; RMS 6.2 at 61.5 us on the 442 layout) and
+    /// drives the plastic strain at the centre 37 % above the refined layouts' by 61.5 us.
+    Collocated,
+    /// The collocated pair plus the order-`order` hyperviscosity of
+    /// [`msph::derived::hyperviscosity`] on `v - y` (odd at both planes) and on `s` (even),
+    /// with strength `eps = strength * sqrt(mu / rho)` and the smoothing lengths as `h`:
+    /// `v' += eps Q_v (v - y)`, `s' += eps Q_s s`. It removes energy only (`<f, Q f>_M <= 0`),
+    /// acts on the odd-even mode at the rate `~ eps / h`, and on the band's profile (width
+    /// `w`) at `~ eps h^(order-1) / w^order`.
+    Dissipative {
+        /// The dimensionless strength `eps_0`.
+        strength: f64,
+        /// The order `2p` (4, 8, ...).
+        order: usize,
+    },
+}
+
+impl Default for Scheme {
+    fn default() -> Self {
+        Self::dissipative()
+    }
+}
+
+impl Scheme {
+    /// The dissipative scheme at the strength and order measured best on the 442 layout (see
+    /// the module docs, "Schemes").
+    pub fn dissipative() -> Self {
+        Self::Dissipative {
+            strength: DEFAULT_STRENGTH,
+            order: 4,
+        }
+    }
+
+    /// A short name: `collocated` or `dissipative`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Collocated => "collocated",
+            Self::Dissipative { .. } => "dissipative",
+        }
+    }
+}
+
+/// The default strength `eps_0` of [`Scheme::dissipative`] (module docs, "Schemes").
+pub const DEFAULT_STRENGTH: f64 = 7e-4;
+
+/// The hyperviscosity operators of [`Scheme::Dissipative`], strength `eps_0` folded in, without
+/// the wave speed `sqrt(mu / rho)` (the model multiplies by it).
+#[derive(Clone, Debug)]
+pub struct Dissipation {
+    /// On `v - y` (odd at both planes).
+    pub v: CsrMatrix,
+    /// On `s` (even at both planes).
+    pub s: CsrMatrix,
+}
+
+impl Dissipation {
+    /// The hyperviscosity of `scheme` on the layout `y` with smoothing lengths `h`, from the
+    /// MSPH second derivative in `ops` (`None` for [`Scheme::Collocated`]).
+    ///
+    /// # Errors
+    /// A bad layout, an order that is not a multiple of 4, a negative strength, or a second
+    /// derivative that was not built.
+    pub fn build(
+        ops: &Operators<1>,
+        y: &[f64],
+        h: &[f64],
+        scheme: Scheme,
+    ) -> Result<Option<Self>, ShearBandError> {
+        let even = [Parity::Even, Parity::Even];
+        Ok(match scheme {
+            Scheme::Collocated => None,
+            Scheme::Dissipative { strength, order } => {
+                let m = volumes_1d(y, 0.0, 1.0)?;
+                let odd = [Parity::Odd, Parity::Odd];
+                let lap_v = ops.operator(Derivative::D2(0, 0), &odd)?.matrix;
+                let lap_s = ops.operator(Derivative::D2(0, 0), &even)?.matrix;
+                Some(Self {
+                    v: hyperviscosity(&lap_v, &m, h, order, strength)?,
+                    s: hyperviscosity(&lap_s, &m, h, order, strength)?,
+                })
+            }
+        })
+    }
+}
+
+/// The spectrum of the linearised elastic part ([`ShearOperators::elastic_spectrum`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ElasticSpectrum {
+    /// The largest real part of an eigenvalue (the spectral abscissa), nondimensional 1/time.
+    pub max_re: f64,
+    /// The spectral radius.
+    pub radius: f64,
+}
+
+impl ElasticSpectrum {
+    /// Whether no eigenvalue has a real part above `1e-8` times the spectral radius: the
+    /// round-off of a dense eigenvalue solve of this non-normal matrix (about `eps ||A||
+    /// kappa_V`, with room for an eigenvector condition of `~1e7`). An instability that matters
+    /// over a run (growth `e^(Re t)`, `t ~ 0.03`) has `Re > ~100`, i.e. `> 1e-6` of the radius
+    /// on the Eq. 3.25 layouts (`rho(A) ~ 1e8`).
+    pub fn is_stable(&self) -> bool {
+        self.max_re <= 1e-8 * self.radius
+    }
+
+    /// The amplification `e^(max_re t)` of the worst mode over the nondimensional time `t`.
+    pub fn growth_over(&self, t: f64) -> f64 {
+        (self.max_re.max(0.0) * t).exp()
+    }
+}
+
+impl ShearOperators {
+    /// The eigenvalues of the linearised elastic part `v' = s_y / rho`, `s' = mu v_y` with the
+    /// velocity held at both ends (the affine offsets do not enter), by a dense eigenvalue solve
+    /// of the `2 n x 2 n` matrix: `O(n^3)`, about a second for the 442 particles of Eq. 3.25.
+    /// Which pair rule, kernel and `h` give a stable semi-discretisation on a graded layout is
+    /// not obvious (module docs); this is the check.
+    pub fn elastic_spectrum(&self, material: &Material) -> ElasticSpectrum {
+        let report = self
+            .elastic_audit(material, AuditOptions::default().mode(AuditMode::Dense))
+            .expect("the elastic operator's blocks have matching sizes");
+        ElasticSpectrum {
+            max_re: report.spectral_abscissa,
+            radius: report.spectral_radius,
+        }
+    }
+
+    /// The linearised elastic part `v' = s_y / rho`, `s' = mu v_y` (velocity held at both
+    /// ends, affine offsets left out) as one CSR matrix over `(v, s)`, velocities first.
+    /// With [`Scheme::Dissipative`] the dissipation blocks are included.
+    pub fn elastic_operator(&self, material: &Material) -> CsrMatrix {
+        let n = self.ds.matrix.nrows();
+        let ds_free = zero_rows(&self.ds.matrix, &[0, n - 1]);
+        let c = material.wave_speed();
+        let diss = self
+            .dissipation
+            .as_ref()
+            .map(|d| (zero_rows(&d.v, &[0, n - 1]), d.s.clone()));
+        let mut blocks = vec![
+            Block {
+                row: 0,
+                col: 1,
+                scale: 1.0 / material.rho,
+                matrix: &ds_free,
+            },
+            Block {
+                row: 1,
+                col: 0,
+                scale: material.mu,
+                matrix: &self.dv.matrix,
+            },
+        ];
+        if let Some((qv, qs)) = &diss {
+            blocks.push(Block {
+                row: 0,
+                col: 0,
+                scale: c,
+                matrix: qv,
+            });
+            blocks.push(Block {
+                row: 1,
+                col: 1,
+                scale: c,
+                matrix: qs,
+            });
+        }
+        assemble_blocks(&[n, n], &blocks).expect("square blocks of one size")
+    }
+
+    /// The energy weights of the elastic energy `sum V_i (rho v_i^2 + s_i^2 / mu) / 2` over
+    /// `(v, s)`, with `V` the cells of `[0, 1]` (half cells at the planes).
+    ///
+    /// # Errors
+    /// A layout `y` that is not sorted in `[0, 1]`.
+    pub fn elastic_energy_weights(
+        y: &[f64],
+        material: &Material,
+    ) -> Result<Vec<f64>, ShearBandError> {
+        let v = volumes_1d(y, 0.0, 1.0)?;
+        Ok(v.iter()
+            .map(|&m| m * material.rho)
+            .chain(v.iter().map(|&m| m / material.mu))
+            .collect())
+    }
+
+    /// The stability audit ([`msph::audit`]) of [`Self::elastic_operator`] with `opts` (give
+    /// [`Self::elastic_energy_weights`] for the numerical abscissa in the energy norm).
+    ///
+    /// # Errors
+    /// Bad weights in `opts`, or a dense eigenvalue solve that failed.
+    pub fn elastic_audit(
+        &self,
+        material: &Material,
+        opts: AuditOptions,
+    ) -> Result<AuditReport, ShearBandError> {
+        Ok(audit(&self.elastic_operator(material), &opts)?)
+    }
+}
+
+/// `a` with the rows `rows` emptied (their entries set to zero).
+pub(crate) fn zero_rows(a: &CsrMatrix, rows: &[usize]) -> CsrMatrix {
+    let mut out = a.clone();
+    for &i in rows {
+        let r = out.pattern().row_range(i);
+        out.values_mut()[r].iter_mut().for_each(|v| *v = 0.0);
+    }
+    out
+}
