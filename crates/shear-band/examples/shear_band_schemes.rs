@@ -16,6 +16,7 @@ use shear_band::layout::{paper_layout, refined};
 use shear_band::measure::Snapshot;
 use shear_band::model::{Scheme, ShearBand, ShearOperators};
 use shear_band::run::{run, RunConfig, CORE_Y};
+use shear_band::scheme::odd_even_rms;
 use shear_band::study::{eta0, eta_times_us};
 
 #[derive(Parser, Debug)]
@@ -50,16 +51,6 @@ struct Cli {
     /// Skip the dense audit (large layouts).
     #[arg(long)]
     no_audit: bool,
-}
-
-/// RMS over the core interior particles (`y <= CORE_Y`) of `(v[i-1] - 2 v[i] + v[i+1]) / 4`.
-fn odd_even_rms(s: &Snapshot) -> f64 {
-    let n = s.v.len();
-    let d: Vec<f64> = (1..n - 1)
-        .take_while(|&i| s.y[i] <= CORE_Y)
-        .map(|i| (s.v[i - 1] - 2.0 * s.v[i] + s.v[i + 1]) / 4.0)
-        .collect();
-    (d.iter().map(|x| x * x).sum::<f64>() / d.len().max(1) as f64).sqrt()
 }
 
 fn at(snaps: &[Snapshot], t_us: f64) -> Option<&Snapshot> {
@@ -133,7 +124,7 @@ fn main() {
     });
     let summary = run(&config, &mut |_| {}).expect("run");
     let snaps = &summary.snapshots;
-    let rms = |t| at(snaps, t).map(odd_even_rms);
+    let rms = |t| at(snaps, t).map(|s| odd_even_rms(s, CORE_Y));
     let gp0 = |t| at(snaps, t).map(|s| s.gamma_p[0]);
     // The peak plastic strain rate at y = 0 over the history (refined by a parabola).
     let h = &summary.history;

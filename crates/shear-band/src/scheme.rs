@@ -279,3 +279,16 @@ pub(crate) fn zero_rows(a: &CsrMatrix, rows: &[usize]) -> CsrMatrix {
     }
     out
 }
+
+/// The RMS over the interior particles with `y <= y_max` of the odd-even component
+/// `(v[i-1] - 2 v[i] + v[i+1]) / 4` of the velocity (a pure mode `c + (-1)^i A` gives `A`; a
+/// smooth profile `|v''| Delta^2 / 4`): the measure of the module docs' table, with
+/// [`super::run::CORE_Y`] as `y_max`. `NaN` if no interior particle lies there.
+pub fn odd_even_rms(snapshot: &super::measure::Snapshot, y_max: f64) -> f64 {
+    let (y, v) = (&snapshot.y, &snapshot.v);
+    let d: Vec<f64> = (1..v.len().saturating_sub(1))
+        .take_while(|&i| y[i] <= y_max)
+        .map(|i| (v[i - 1] - 2.0 * v[i] + v[i + 1]) / 4.0)
+        .collect();
+    (d.iter().map(|x| x * x).sum::<f64>() / d.len() as f64).sqrt()
+}

@@ -29,6 +29,7 @@ use serde::Deserialize;
 use shear_band::measure::FRONT_GAUGES_Y;
 use shear_band::model::{BoundaryVolume, Discretisation, ElasticPair, Scheme};
 use shear_band::run::{run_controlled, RunConfig, RunControl, RunSummary, CORE_Y, JUMP_GAUGES_Y};
+use shear_band::scheme::odd_even_rms;
 use shear_band::{Material, Softening};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -370,6 +371,11 @@ fn json(config: &RunConfig, s: &RunSummary) -> serde_json::Value {
         "resumed_from_us": s.resumed_from_us,
     });
     v["scheme"] = d.scheme.name().into();
+    for (key, t_us) in [("61_0", 61.0), ("61_5", 61.5)] {
+        let snap = s.snapshots.iter().find(|x| (x.t_us() - t_us).abs() < 1e-6);
+        v[format!("odd_even_rms_{key}")] = snap.map(|x| odd_even_rms(x, CORE_Y)).into();
+        v[format!("gamma_p0_{key}")] = snap.map(|x| x.gamma_p[0]).into();
+    }
     v
 }
 

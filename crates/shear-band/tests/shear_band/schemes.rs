@@ -7,6 +7,7 @@ use shear_band::energy::quadrature_weights;
 use shear_band::layout::paper_layout;
 use shear_band::model::{Discretisation, Scheme, ShearBand, ShearOperators, NC, S, V};
 use shear_band::run::{run, RunConfig, CORE_Y};
+use shear_band::scheme::odd_even_rms;
 use shear_band::{InitialConditions, Material};
 
 /// The dissipation's power is negative on states with rough velocity and stress deviations
@@ -91,11 +92,7 @@ fn dissipative_run_through_the_collapse() {
         .iter()
         .find(|x| (x.t_us() - 61.5).abs() < 1e-6)
         .unwrap();
-    let d: Vec<f64> = (1..snap.v.len() - 1)
-        .take_while(|&i| snap.y[i] <= CORE_Y)
-        .map(|i| (snap.v[i - 1] - 2.0 * snap.v[i] + snap.v[i + 1]) / 4.0)
-        .collect();
-    let rms = (d.iter().map(|x| x * x).sum::<f64>() / d.len() as f64).sqrt();
+    let rms = odd_even_rms(snap, CORE_Y);
     let e = &s.energy;
     eprintln!(
         "odd-even RMS {rms}, energy residual {:e}, dissipated {:e}, t_ASB {:?}",
