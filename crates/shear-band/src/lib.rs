@@ -37,6 +37,7 @@ pub mod model;
 pub mod output;
 pub mod run;
 pub mod scene;
+pub mod scheme;
 pub mod study;
 
 use msph::error::MsphError;

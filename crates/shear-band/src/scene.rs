@@ -261,6 +261,16 @@ pub enum BoundaryVolumeChoice {
     Half,
 }
 
+/// The scheme after the collapse ([`crate::model::Scheme`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum SchemeChoice {
+    /// The paper's collocated scheme, nothing added.
+    Collocated,
+    /// The collocated pair with the order-4 hyperviscosity of strength `dissipation`.
+    Dissipative,
+}
+
 /// The numerics: layout, kernel, smoothing length, derivative pair, integrator.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, Args)]
 #[serde(deny_unknown_fields)]
@@ -289,6 +299,12 @@ pub struct NumericsScene {
     /// The volumes of the particles at `y = 0` and `y = H`.
     #[arg(long, value_enum)]
     pub boundary_volume: Option<BoundaryVolumeChoice>,
+    /// The scheme after the collapse.
+    #[arg(long, value_enum)]
+    pub scheme: Option<SchemeChoice>,
+    /// The dissipative scheme's dimensionless strength `eps_0`.
+    #[arg(long)]
+    pub dissipation: Option<f64>,
     /// Relative tolerance of the integrator.
     #[arg(long, allow_negative_numbers = true)]
     pub rtol: Option<f64>,
@@ -412,6 +428,8 @@ impl Scene {
                 pair: Some(PairChoice::Mean),
                 elastic_pair: Some(ElasticPairChoice::AdjointConsistent),
                 boundary_volume: Some(BoundaryVolumeChoice::Mirrored),
+                scheme: Some(SchemeChoice::Dissipative),
+                dissipation: Some(crate::scheme::DEFAULT_STRENGTH),
                 rtol: Some(1e-7),
                 atol: Some(1e-7),
                 max_order: Some(2),
@@ -486,6 +504,8 @@ impl Scene {
                     pair,
                     elastic_pair,
                     boundary_volume,
+                    scheme,
+                    dissipation,
                     rtol,
                     atol,
                     max_order,
@@ -851,6 +871,18 @@ impl Scene {
             ElasticPairChoice::AdjointConsistent => ElasticPair::AdjointConsistent,
             ElasticPairChoice::Adjoint => ElasticPair::Adjoint,
             ElasticPairChoice::Msph => ElasticPair::Msph,
+        };
+        d.scheme = match nu.scheme.unwrap_or(SchemeChoice::Dissipative) {
+            SchemeChoice::Collocated => crate::model::Scheme::Collocated,
+            SchemeChoice::Dissipative => {
+                let strength = positive("numerics.dissipation", nu.dissipation)?;
+                match crate::model::Scheme::dissipative() {
+                    crate::model::Scheme::Dissipative { order, .. } => {
+                        crate::model::Scheme::Dissipative { strength, order }
+                    }
+                    other => other,
+                }
+            }
         };
         d.boundary_volume = match nu.boundary_volume.unwrap_or(BoundaryVolumeChoice::Mirrored) {
             BoundaryVolumeChoice::Mirrored => BoundaryVolume::Mirrored,

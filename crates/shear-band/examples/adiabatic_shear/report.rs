@@ -3,11 +3,12 @@
 use shear_band::measure::FRONT_GAUGES_Y;
 use shear_band::model::Discretisation;
 use shear_band::run::{RunConfig, RunSummary, CORE_Y, JUMP_GAUGES_Y};
+use shear_band::scheme::odd_even_rms;
 
 pub fn json(config: &RunConfig, s: &RunSummary) -> serde_json::Value {
     let w = &s.work;
     let d = msph_discretisation(config);
-    serde_json::json!({
+    let mut v = serde_json::json!({
         "particles": s.particles,
         "kernel": d.kernel,
         "h_factor": d.h_factor,
@@ -49,7 +50,15 @@ pub fn json(config: &RunConfig, s: &RunSummary) -> serde_json::Value {
         "energy_exchanged": s.energy.exchanged,
         "stopped": s.stopped,
         "resumed_from_us": s.resumed_from_us,
-    })
+    });
+    // Added after the macro, whose recursion limit one more key would pass.
+    v["scheme"] = d.scheme.name().into();
+    for (key, t_us) in [("61_0", 61.0), ("61_5", 61.5)] {
+        let snap = s.snapshots.iter().find(|x| (x.t_us() - t_us).abs() < 1e-6);
+        v[format!("odd_even_rms_{key}")] = snap.map(|x| odd_even_rms(x, CORE_Y)).into();
+        v[format!("gamma_p0_{key}")] = snap.map(|x| x.gamma_p[0]).into();
+    }
+    v
 }
 
 /// JSON has no NaN: `null` for a non-finite value.

@@ -18,5 +18,6 @@ mod preflight;
 mod progress;
 mod resolution;
 mod scenes;
+mod schemes;
 mod spectrum;
 mod study;
