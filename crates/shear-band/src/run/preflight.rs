@@ -62,6 +62,8 @@ impl std::fmt::Display for Warning {
 /// the eigenvalues of `A` are the square roots `+-sqrt(mu_k)` of those of `B C`. The spectral
 /// abscissa is `max |Re sqrt(mu_k)|`, the radius `sqrt(max |mu_k|)`. About 8 times fewer flops
 /// (0.3 s at 442 particles); `tests/shear_band/preflight.rs` checks it against the full solve.
+/// It is the spectrum of the elastic pair alone: a dissipative scheme's hyperviscosity is left
+/// out, so the check speaks for the pair the dissipation is added to.
 pub fn fast_elastic_spectrum(ops: &ShearOperators, material: &Material) -> ElasticSpectrum {
     let n = ops.ds.matrix.nrows();
     let mut b = nalgebra::DMatrix::<f64>::zeros(n, n);

@@ -15,16 +15,22 @@ use shear_band::Material;
 fn reduced_spectrum_agrees_with_the_full_one() {
     let y = paper_layout(442).unwrap();
     let m = Material::paper();
+    // The reduced solve covers the elastic pair alone: compare it with the full spectrum of
+    // the scheme that adds nothing to the pair.
+    let collocated = Discretisation {
+        scheme: shear_band::model::Scheme::Collocated,
+        ..Discretisation::default()
+    };
     let cases = [
-        Discretisation::default(),
+        collocated.clone(),
         Discretisation {
             kernel: "exponential".into(),
-            ..Discretisation::default()
+            ..collocated.clone()
         },
         Discretisation {
             pair: msph::neighbours::PairSmoothing::Gather,
             elastic_pair: ElasticPair::Msph,
-            ..Discretisation::default()
+            ..collocated
         },
     ];
     for d in cases {

@@ -29,3 +29,28 @@ fn the_paper_scenes_are_the_paper_runs() {
         }
     }
 }
+
+/// Every committed scene runs, in a short form: resolved, then integrated for 1 us without
+/// output (the whole runs are the demo's; see the crate's README for their results).
+#[test]
+fn every_scene_runs_in_a_short_form() {
+    let mut names: Vec<_> = std::fs::read_dir("scenes")
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    names.sort();
+    assert!(names.len() >= 7, "{names:?}");
+    for path in names {
+        let text = std::fs::read_to_string(&path).unwrap();
+        let shown = path.display().to_string();
+        let mut scene = Scene::from_toml(&text, &shown).unwrap();
+        scene.loading.t_end_us = Some(1.0);
+        scene.output.out = None;
+        let (resolved, problem) = scene.resolve().unwrap();
+        let mut config = resolved.run_config(&problem).unwrap();
+        config.out_dir = None;
+        let summary = shear_band::run::run(&config, &mut |_| {}).unwrap();
+        assert!((summary.t_reached_us - 1.0).abs() < 1e-9, "{shown}");
+    }
+}
