@@ -7,6 +7,7 @@ use thiserror::Error;
 
 /// Why a cloud, a neighbour search or an operator could not be built.
 #[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
 pub enum MsphError {
     /// A coordinate is NaN or infinite.
     #[error("particle {particle}: coordinate {axis} is {value}, not finite; give every particle finite coordinates")]
@@ -91,6 +92,64 @@ pub enum MsphError {
         needed: usize,
         /// The order in force.
         order: usize,
+    },
+    /// A mirror plane with real particles on both sides of it.
+    #[error("mirror plane {plane} (x_{axis} = {position}) lies inside the cloud: particle {above} is on one side, particle {below} on the other; a mirror plane must bound the cloud (move it to the cloud's edge, or remove the particles beyond it)")]
+    MirrorInsideCloud {
+        /// The index of the plane.
+        plane: usize,
+        /// Its axis.
+        axis: usize,
+        /// Its position.
+        position: f64,
+        /// A particle above it.
+        above: usize,
+        /// A particle below it.
+        below: usize,
+    },
+    /// A target point's stencil could not be built.
+    #[error("target {target}: {source}")]
+    AtTarget {
+        /// The index of the target point.
+        target: usize,
+        /// What failed there (its `particle` field is the target's index).
+        source: Box<MsphError>,
+    },
+    /// An output whose stencil failed the quality test even with the largest support allowed.
+    #[error("particle {particle}: the {output} stencil fails the quality test (truncation bound {quality:.2e} times its lattice value, limit {limit:.1e}) with h enlarged {growth:.2}x (the limit); add particles around it, raise the growth limit, or allow a fallback for this output")]
+    PoorStencil {
+        /// Index of the particle.
+        particle: usize,
+        /// The output.
+        output: String,
+        /// The quality measure reached (1 on a lattice).
+        quality: f64,
+        /// The limit in force.
+        limit: f64,
+        /// The smoothing-length growth reached.
+        growth: f64,
+    },
+    /// A fallback was allowed, but no lower order can estimate this output.
+    #[error("particle {particle}: the {output} needs Taylor order {needed} or more, and the stencil fails there ({reason}); a lower order cannot estimate it: increase h or add particles around it")]
+    FallBackImpossible {
+        /// Index of the particle.
+        particle: usize,
+        /// The output.
+        output: String,
+        /// The lowest order that can estimate it.
+        needed: usize,
+        /// Why the stencil failed at the requested order.
+        reason: Box<MsphError>,
+    },
+    /// No point to serve, or fewer points than the basis has terms.
+    #[error("the cloud cannot be served: {why} (particle {particle}); {fix}")]
+    Unservable {
+        /// The particle concerned.
+        particle: usize,
+        /// What is wrong.
+        why: String,
+        /// What to do.
+        fix: &'static str,
     },
     /// An axis index not below the dimension.
     #[error("axis {axis} does not exist in {dim} dimensions")]

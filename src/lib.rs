@@ -6,7 +6,8 @@
 //!
 //! The pipeline, one module a stage:
 //! 1. [`cloud`]: positions, volumes `m/rho`, smoothing lengths;
-//! 2. [`neighbours`]: k-d tree neighbour lists and mirror (ghost) particles;
+//! 2. [`support`]: who the neighbours are (support rules, k-d tree lists, mirror ghosts:
+//!    [`neighbours`]), built once and reusable;
 //! 3. [`moments`]: the moment system of Eqs. 2.5-2.10 at Taylor order 0, 1 or 2;
 //! 4. [`operators`]: the requested derivatives as sparse weight matrices ([`sparse`]);
 //! 5. [`kernel`]: the smoothing kernels, pluggable through a trait;
@@ -28,6 +29,7 @@ pub mod neighbours;
 pub mod ode;
 pub mod operators;
 pub mod sparse;
+pub mod support;
 pub mod validation;
 pub mod vtk;
 
@@ -47,7 +49,9 @@ pub mod prelude {
     pub use crate::neighbours::{MirrorPlane, PairSmoothing, Parity};
     pub use crate::ode::{Advance, Bdf, BdfOptions, OdeError, OdeSystem, RhsError, Tolerance};
     pub use crate::operators::{
-        Derivative, IllConditioned, Operator, OperatorBuilder, Operators, ParticleReport,
+        Adaptive, BuildSummary, Derivative, IllConditioned, Operator, OperatorBuilder, Operators,
+        ParticleReport, PoorQuality,
     };
     pub use crate::sparse::{CsrMatrix, SparsityPattern};
+    pub use crate::support::{Support, SupportOptions, SupportRule};
 }

@@ -28,6 +28,35 @@ use crate::kernel::Kernel;
 /// The largest system size: 3D, order 2.
 pub(crate) const NMAX: usize = 10;
 
+/// The mixed second-order terms `(a, b)`, `a < b`, in basis order: `xy, yz, xz` (those with
+/// `b < D` in `D` dimensions). The one place the order of the cross terms is written down: the
+/// kernel rows, the Taylor rows and the output coefficients all read it from here.
+pub const CROSS_TERMS: [(usize, usize); 3] = [(0, 1), (1, 2), (0, 2)];
+
+/// The cross terms present in `dim` dimensions, in basis order.
+pub fn cross_terms(dim: usize) -> impl Iterator<Item = (usize, usize)> {
+    CROSS_TERMS.into_iter().filter(move |&(_, b)| b < dim)
+}
+
+/// The position in the basis of [`multi_indices`] of the multi-index with `alpha_a = 1` (first
+/// derivatives, `a < dim`): `1 + a`.
+pub fn first_index(a: usize) -> usize {
+    1 + a
+}
+
+/// The position in the basis of [`multi_indices`] of `d^2 / dx_a dx_b` (`a, b < dim`, either
+/// order): `1 + dim + a` on the diagonal, `1 + 2 dim + k` for the `k`-th of [`cross_terms`].
+pub fn second_index(dim: usize, a: usize, b: usize) -> usize {
+    let (a, b) = (a.min(b), a.max(b));
+    if a == b {
+        return 1 + dim + a;
+    }
+    let k = cross_terms(dim)
+        .position(|p| p == (a, b))
+        .expect("axes below the dimension");
+    1 + 2 * dim + k
+}
+
 /// The multi-indices `|alpha| <= order` in `D` dimensions, ordered by degree as in Eq. 2.7:
 /// `1; x, y, z; xx, yy, zz, xy, yz, xz` (in 2D `1; x, y; xx, yy, xy`).
 pub fn multi_indices(dim: usize, order: usize) -> Vec<[u8; 3]> {
@@ -45,13 +74,11 @@ pub fn multi_indices(dim: usize, order: usize) -> Vec<[u8; 3]> {
             m[a] = 2;
             out.push(m);
         }
-        for &(a, b) in &[(0usize, 1usize), (1, 2), (0, 2)] {
-            if b < dim {
-                let mut m = [0; 3];
-                m[a] = 1;
-                m[b] = 1;
-                out.push(m);
-            }
+        for (a, b) in cross_terms(dim) {
+            let mut m = [0; 3];
+            m[a] = 1;
+            m[b] = 1;
+            out.push(m);
         }
     }
     out
@@ -103,11 +130,9 @@ pub(crate) fn kernel_row<K: Kernel + ?Sized, const D: usize>(
         out[k] = c * (g + t * xa * xa);
         k += 1;
     }
-    for &(a, b) in &[(0usize, 1usize), (1, 2), (0, 2)] {
-        if b < D {
-            out[k] = c * t * xi[a] * xi[b];
-            k += 1;
-        }
+    for (a, b) in cross_terms(D) {
+        out[k] = c * t * xi[a] * xi[b];
+        k += 1;
     }
 }
 
@@ -127,11 +152,9 @@ pub(crate) fn taylor_row<const D: usize>(xi: &[f64; D], order: usize, out: &mut 
         out[k] = 0.5 * xa * xa;
         k += 1;
     }
-    for &(a, b) in &[(0usize, 1usize), (1, 2), (0, 2)] {
-        if b < D {
-            out[k] = xi[a] * xi[b];
-            k += 1;
-        }
+    for (a, b) in cross_terms(D) {
+        out[k] = xi[a] * xi[b];
+        k += 1;
     }
 }
 
@@ -431,6 +454,24 @@ mod tests {
         for d in 1..=3 {
             for p in 0..=2 {
                 assert_eq!(multi_indices(d, p).len(), system_size(d, p));
+            }
+        }
+    }
+
+    #[test]
+    fn indices_agree_with_the_multi_indices() {
+        for d in 1..=3 {
+            let m = multi_indices(d, 2);
+            for a in 0..d {
+                let mut e = [0u8; 3];
+                e[a] = 1;
+                assert_eq!(m[first_index(a)], e);
+                for b in 0..d {
+                    let mut e = [0u8; 3];
+                    e[a] += 1;
+                    e[b] += 1;
+                    assert_eq!(m[second_index(d, a, b)], e);
+                }
             }
         }
     }

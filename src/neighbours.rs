@@ -127,6 +127,30 @@ impl<const D: usize> ExtendedCloud<D> {
                     why: "must be finite",
                 });
             }
+            // A mirror plane bounds the cloud: particles on both sides of it would meet each
+            // other's images.
+            let side = |j: usize| {
+                let p = cloud.positions()[j][plane.axis];
+                let tol = 1e-12 * cloud.smoothing_lengths()[j];
+                if p > plane.position + tol {
+                    1
+                } else if p < plane.position - tol {
+                    -1
+                } else {
+                    0
+                }
+            };
+            let above = (0..n).find(|&j| side(j) > 0);
+            let below = (0..n).find(|&j| side(j) < 0);
+            if let (Some(a), Some(b)) = (above, below) {
+                return Err(MsphError::MirrorInsideCloud {
+                    plane: k,
+                    axis: plane.axis,
+                    position: plane.position,
+                    above: a,
+                    below: b,
+                });
+            }
             for j in 0..n {
                 let p = &cloud.positions()[j];
                 let d = (p[plane.axis] - plane.position).abs();
@@ -216,16 +240,95 @@ pub(crate) fn find_neighbours_in_order<const D: usize>(
     pair: PairSmoothing,
     order: &[usize],
 ) -> Result<SparsityPattern> {
-    let tree: ImmutableKdTree<f64, D> = ImmutableKdTree::new_from_slice(cloud.positions())
-        .map_err(|_| MsphError::LengthMismatch {
-            what: "particles (at most u32::MAX)",
-            expected: u32::MAX as usize,
-            found: cloud.len(),
-        })?;
-    let h = cloud.smoothing_lengths();
-    let pos = cloud.positions();
-    let h_max = h.iter().copied().fold(0.0, f64::max);
+    let tree = build_tree(cloud)?;
     let n = cloud.n_real();
+    search_rows(
+        &tree,
+        cloud,
+        &cloud.positions()[..n],
+        &cloud.smoothing_lengths()[..n],
+        true,
+        support,
+        pair,
+        order,
+    )
+}
+
+/// The k-d tree over the extended cloud (real particles and ghosts).
+pub(crate) fn build_tree<const D: usize>(
+    cloud: &ExtendedCloud<D>,
+) -> Result<ImmutableKdTree<f64, D>> {
+    ImmutableKdTree::new_from_slice(cloud.positions()).map_err(|_| MsphError::LengthMismatch {
+        what: "particles (at most u32::MAX)",
+        expected: u32::MAX as usize,
+        found: cloud.len(),
+    })
+}
+
+/// Appends to `cols` the points `j` of the extended cloud with `|x_j - x| <= R pair(h, h_j)`,
+/// sorted. With `me = Some(i)` (the centre is real particle `i`), returns the lowest-indexed
+/// other point within `1e-14 h` of it and its distance, if any.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub(crate) fn gather_row<const D: usize>(
+    tree: &ImmutableKdTree<f64, D>,
+    h: &[f64],
+    h_max: f64,
+    x: &[f64; D],
+    hc: f64,
+    support: f64,
+    pair: PairSmoothing,
+    me: Option<usize>,
+    cols: &mut Vec<usize>,
+) -> Option<(usize, f64)> {
+    let r = support
+        * if pair == PairSmoothing::Gather {
+            hc
+        } else {
+            hc.max(h_max)
+        };
+    let start = cols.len();
+    let mut clash: Option<(usize, f64)> = None;
+    tree.query(x)
+        .within::<SquaredEuclidean<f64>>(r * r)
+        .unsorted()
+        .visit(|item| {
+            let j = item.item as usize;
+            let d2 = item.distance;
+            if let Some(i) = me {
+                if j != i && d2 <= (1e-14 * hc) * (1e-14 * hc) && clash.map_or(true, |(k, _)| j < k)
+                {
+                    clash = Some((j, d2.sqrt()));
+                }
+            }
+            // Squared distances compared, as in the brute-force reference.
+            let rij = support * pair.pair(hc, h[j]);
+            if d2 <= rij * rij {
+                cols.push(j);
+            }
+        });
+    cols[start..].sort_unstable();
+    clash
+}
+
+/// The support rows of the given centres (row `c` for centre `c`, positions `x[c]`, smoothing
+/// lengths `hc[c]`) over the extended cloud, visiting the centres in `order`. With
+/// `centres_are_particles`, centre `c` is real particle `c` and a coincident neighbour is an
+/// error.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn search_rows<const D: usize>(
+    tree: &ImmutableKdTree<f64, D>,
+    cloud: &ExtendedCloud<D>,
+    x: &[[f64; D]],
+    hc: &[f64],
+    centres_are_particles: bool,
+    support: f64,
+    pair: PairSmoothing,
+    order: &[usize],
+) -> Result<SparsityPattern> {
+    let h = cloud.smoothing_lengths();
+    let h_max = h.iter().copied().fold(0.0, f64::max);
+    let n = x.len();
     debug_assert_eq!(order.len(), n);
     const CHUNK: usize = 1024;
     // Per chunk of `order`: the concatenated rows and the length of each row, or the
@@ -238,40 +341,14 @@ pub(crate) fn find_neighbours_in_order<const D: usize>(
             let mut lens: Vec<u32> = Vec::with_capacity(ids.len());
             let mut failure: Option<(usize, MsphError)> = None;
             for &i in ids {
-                let xi = &pos[i];
-                let hi = h[i];
-                let r = support
-                    * if pair == PairSmoothing::Gather {
-                        hi
-                    } else {
-                        hi.max(h_max)
-                    };
                 let start = cols.len();
-                let mut clash: Option<(usize, f64)> = None;
-                tree.query(xi)
-                    .within::<SquaredEuclidean<f64>>(r * r)
-                    .unsorted()
-                    .visit(|item| {
-                        let j = item.item as usize;
-                        let d2 = item.distance;
-                        if j != i
-                            && d2 <= (1e-14 * hi) * (1e-14 * hi)
-                            && clash.map_or(true, |(k, _)| j < k)
-                        {
-                            clash = Some((j, d2.sqrt()));
-                        }
-                        // Squared distances compared, as in the brute-force reference.
-                        let rij = support * pair.pair(hi, h[j]);
-                        if d2 <= rij * rij {
-                            cols.push(j);
-                        }
-                    });
+                let me = centres_are_particles.then_some(i);
+                let clash = gather_row(tree, h, h_max, &x[i], hc[i], support, pair, me, &mut cols);
                 if let Some((j, d)) = clash {
                     if failure.as_ref().map_or(true, |(k, _)| i < *k) {
-                        failure = Some((i, coincident(cloud, i, j, d, hi)));
+                        failure = Some((i, coincident(cloud, i, j, d, hc[i])));
                     }
                 }
-                cols[start..].sort_unstable();
                 lens.push((cols.len() - start) as u32);
             }
             match failure {
@@ -401,6 +478,28 @@ pub(crate) fn kth_nearest_distance<const D: usize>(positions: &[[f64; D]], k: us
         ImmutableKdTree::new_from_slice(positions).expect("fewer than u32::MAX points");
     let kk = std::num::NonZero::new(k + 1).expect("k + 1 > 0");
     positions
+        .par_iter()
+        .map(|p| {
+            let found = tree
+                .query(p)
+                .nearest_n::<SquaredEuclidean<f64>>(kk)
+                .execute();
+            found.last().map_or(0.0, |r| r.distance.sqrt())
+        })
+        .collect()
+}
+
+/// The distance from each query point to its `k`-th nearest source point (`k >= 1`; a source at
+/// the query point counts).
+pub(crate) fn kth_nearest_source<const D: usize>(
+    sources: &[[f64; D]],
+    queries: &[[f64; D]],
+    k: usize,
+) -> Vec<f64> {
+    let tree: ImmutableKdTree<f64, D> =
+        ImmutableKdTree::new_from_slice(sources).expect("fewer than u32::MAX points");
+    let kk = std::num::NonZero::new(k.max(1)).expect("k > 0");
+    queries
         .par_iter()
         .map(|p| {
             let found = tree

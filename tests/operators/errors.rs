@@ -164,8 +164,10 @@ fn coincident_particles_in_1d() {
 }
 
 /// The paper: a 1D particle needs at least three particles in its support at order 2 (the
-/// moment matrix is 3 x 3); two, or one, is a typed error naming the particle, and with
-/// several such particles the lowest index is named whatever the order of the search.
+/// moment matrix is 3 x 3). A cloud of two particles cannot serve any: a typed error naming
+/// the last particle and the fix; a particle with two or one in its support is a typed error
+/// naming it, and with several such particles the lowest index is named whatever the order of
+/// the search.
 #[test]
 fn too_few_neighbours() {
     let c = Cloud::<1>::new(vec![[0.0], [1.0]], vec![1.0; 2], vec![1.0; 2]).unwrap();
@@ -174,17 +176,10 @@ fn too_few_neighbours() {
         .build()
         .unwrap_err();
     assert!(
-        matches!(
-            e,
-            MsphError::TooFewNeighbours {
-                particle: 0,
-                neighbours: 2,
-                needed: 3,
-                order: 2
-            }
-        ),
+        matches!(e, MsphError::Unservable { particle: 1, .. }),
         "{e:?}"
     );
+    assert!(e.to_string().contains("lower the Taylor order"), "{e}");
     // Order 1 needs two: fine here.
     OperatorBuilder::new(&c, &GaussianPolynomial)
         .order(1)
@@ -215,9 +210,10 @@ fn too_few_neighbours() {
 }
 
 /// All 2D particles on a line: the order-2 and order-1 moment matrices are singular (no
-/// information across the line): a typed error; under `FallBack` the order drops to 0 at every
-/// particle, the report says so, and the x-derivatives take the decoupled estimate, finite,
-/// exact for a linear field on the symmetric interior stencils.
+/// information across the line), even with the support enlarged: a typed error. Under
+/// `FallBack` the value falls back to order 0 (the Shepard estimate, which it can estimate),
+/// reported at every particle; a first or second derivative cannot be estimated by order 0,
+/// so asking for one is an error that says so, never a silent estimate.
 #[test]
 fn singular_moment_matrix_and_fall_back() {
     let n = 21;
@@ -240,8 +236,6 @@ fn singular_moment_matrix_and_fall_back() {
     );
     let ops = OperatorBuilder::new(&c, &GaussianPolynomial)
         .request(Derivative::Value)
-        .request(Derivative::D(0))
-        .request(Derivative::D2(0, 0))
         .on_ill_conditioned(IllConditioned::FallBack)
         .build()
         .unwrap();
@@ -249,25 +243,29 @@ fn singular_moment_matrix_and_fall_back() {
         assert_eq!(r.order, 0, "{r:?}");
         assert!(r.condition.is_finite() && r.condition >= 1.0);
     }
-    for d in [Derivative::Value, Derivative::D(0), Derivative::D2(0, 0)] {
-        assert!(ops.weights(d).unwrap().iter().all(|w| w.is_finite()), "{d}");
+    assert_eq!(ops.summary().fell_back, n);
+    // Order 0 reproduces constants exactly (round-off).
+    let v = ops
+        .matrix(Derivative::Value)
+        .unwrap()
+        .mul_vec(&vec![2.5; n]);
+    assert!(v.iter().all(|x| (x - 2.5).abs() < 1e-13), "{v:?}");
+    for d in [
+        Derivative::D(0),
+        Derivative::D2(0, 0),
+        Derivative::Laplacian,
+    ] {
+        let e = OperatorBuilder::new(&c, &GaussianPolynomial)
+            .request(Derivative::Value)
+            .request(d)
+            .on_ill_conditioned(IllConditioned::FallBack)
+            .build()
+            .unwrap_err();
+        assert!(
+            matches!(e, MsphError::FallBackImpossible { particle: 0, .. }),
+            "{d}: {e:?}"
+        );
     }
-    let f: Vec<f64> = p.iter().map(|x| 1.0 + 3.0 * x[0]).collect();
-    let fx = ops.matrix(Derivative::D(0)).unwrap().mul_vec(&f);
-    for (i, v) in fx.iter().enumerate().take(n - 6).skip(6) {
-        // Symmetric stencil: round-off of a sum of a few O(1/h) terms.
-        assert!((v - 3.0).abs() < 1e-12, "particle {i}: {v}");
-    }
-    // The y-derivative has no decoupled estimate on a line (B_yy = 0): an error, not NaN.
-    let e = OperatorBuilder::new(&c, &GaussianPolynomial)
-        .request(Derivative::D(1))
-        .on_ill_conditioned(IllConditioned::FallBack)
-        .build()
-        .unwrap_err();
-    assert!(
-        matches!(e, MsphError::IllConditioned { order: 0, .. }),
-        "{e:?}"
-    );
 }
 
 /// A regular but ill-conditioned end particle (h factor just above 1 in 1D, so the end
@@ -305,24 +303,45 @@ fn ill_conditioned_falls_back_where_needed() {
         ),
         "{e:?}"
     );
-    let ops = OperatorBuilder::new(&c, &GaussianPolynomial)
+    // The second derivative cannot fall back: an error naming the end particle.
+    let e = OperatorBuilder::new(&c, &GaussianPolynomial)
         .request(Derivative::D(0))
         .request(Derivative::D2(0, 0))
+        .condition_limit(limit)
+        .on_ill_conditioned(IllConditioned::FallBack)
+        .build()
+        .unwrap_err();
+    assert!(
+        matches!(
+            e,
+            MsphError::FallBackImpossible {
+                particle: 0,
+                needed: 2,
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    // The first derivative can: order 1 (CSPM) at the ends, and only there.
+    let ops = OperatorBuilder::new(&c, &GaussianPolynomial)
+        .request(Derivative::D(0))
         .condition_limit(limit)
         .on_ill_conditioned(IllConditioned::FallBack)
         .build()
         .unwrap();
     for (i, r) in ops.reports().iter().enumerate() {
         if k[i] > limit {
-            assert!(r.order < 2, "particle {i}: {r:?}");
+            assert_eq!(r.order, 1, "particle {i}: {r:?}");
             assert!(r.condition <= limit);
         } else {
             assert_eq!(r.order, 2, "particle {i}");
         }
     }
-    for d in [Derivative::D(0), Derivative::D2(0, 0)] {
-        assert!(ops.weights(d).unwrap().iter().all(|w| w.is_finite()));
-    }
+    assert!(ops
+        .weights(Derivative::D(0))
+        .unwrap()
+        .iter()
+        .all(|w| w.is_finite()));
 }
 
 /// An empty cloud builds empty operators.

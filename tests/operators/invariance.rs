@@ -182,8 +182,10 @@ fn thread_count_does_not_change_the_operators() {
             .build()
             .unwrap()
             .install(|| {
+                // First derivatives and the value (which a lower order can estimate), so
+                // that the fallback is in play along with the adaptive enlargement.
                 OperatorBuilder::new(&cloud, &GaussianPolynomial)
-                    .requests(all_derivatives(2, 2))
+                    .requests(all_derivatives(2, 1))
                     .mirror(MirrorPlane::new(0, 0.0))
                     .mirror(MirrorPlane::new(1, 0.0))
                     .pair_smoothing(PairSmoothing::Mean)
@@ -195,12 +197,17 @@ fn thread_count_does_not_change_the_operators() {
     };
     let (a, b) = (build(1), build(2));
     assert_eq!(a.pattern(), b.pattern());
-    assert_eq!(a.reports(), b.reports());
+    // Debug text, so that the NaN quality of fallen-back stencils compares equal.
+    assert_eq!(format!("{:?}", a.reports()), format!("{:?}", b.reports()));
     assert!(
         a.reports().iter().any(|r| r.order < 2),
         "the test wants some fall-backs"
     );
-    for d in all_derivatives(2, 2) {
+    assert!(
+        a.summary().enlarged > 0,
+        "the test wants some enlarged supports"
+    );
+    for d in all_derivatives(2, 1) {
         let (wa, wb) = (a.weights(d).unwrap(), b.weights(d).unwrap());
         assert!(
             wa.iter().zip(wb).all(|(x, y)| x.to_bits() == y.to_bits()),

@@ -19,3 +19,4 @@ mod problems;
 mod reproduction;
 mod stencils;
 mod stress_operators;
+mod targets;

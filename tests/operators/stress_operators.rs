@@ -66,8 +66,11 @@ fn check<const D: usize>(
         }
     }
     let built = catch_unwind(AssertUnwindSafe(|| {
+        // The given h, not enlarged: these cases stress the moment system itself.
         let mut b = OperatorBuilder::new(cloud, kernel)
             .order(order)
+            .support_rule(SupportRule::Given)
+            .adaptive(None)
             .on_ill_conditioned(policy)
             .requests(requests.iter().copied());
         for &p in planes {
@@ -492,9 +495,8 @@ fn coordinate_scales_and_offsets() {
 /// Fewer neighbours than the order needs: a 2D lattice with `h = 0.4 Delta` (each particle
 /// alone in its support) and a 1D pair of particles. Under IllConditioned::Error:
 /// TooFewNeighbours naming particle 0 (the lowest index) with 1 neighbour against 6 (2D
-/// order 2); under FallBack the order drops to 0 (the Shepard value alone is regular), and the
-/// decoupled estimate of the derivatives divides by `B_xx = 0` (no neighbour off the particle):
-/// IllConditioned, the documented failure of the fallback.
+/// order 2); under FallBack the order would have to drop to 0 (the Shepard value alone is
+/// regular), which cannot estimate a derivative: FallBackImpossible, naming particle 0.
 #[test]
 fn fewer_neighbours_than_the_order_needs() {
     let (p, v) = lattice::<2>(0.0, 1.0, 6);
@@ -535,7 +537,7 @@ fn fewer_neighbours_than_the_order_needs() {
     assert!(
         matches!(
             o,
-            Outcome::Err(MsphError::IllConditioned { particle: 0, .. })
+            Outcome::Err(MsphError::FallBackImpossible { particle: 0, .. })
         ),
         "{o:?}"
     );
@@ -549,11 +551,9 @@ fn fewer_neighbours_than_the_order_needs() {
         &[],
         IllConditioned::Error,
     ) {
-        Outcome::Err(MsphError::TooFewNeighbours {
-            neighbours: 2,
-            needed: 3,
-            ..
-        }) => {}
+        // Fewer points than the basis in the whole cloud: a typed error naming a particle and
+        // the fix.
+        Outcome::Err(MsphError::Unservable { particle: 1, .. }) => {}
         o => panic!("{o:?}"),
     }
 }

@@ -1,0 +1,700 @@
+//! [`OperatorBuilder`]: the options of a build and the parallel loop over stencils.
+
+use super::stencil::{lattice_reference, solve, Ctx, Failure, Packed, Scratch};
+use super::{
+    Adaptive, BuildSummary, Derivative, IllConditioned, Operators, ParticleReport, PoorQuality,
+};
+use crate::cloud::Cloud;
+use crate::error::{MsphError, Result};
+use crate::kernel::Kernel;
+use crate::moments::system_size;
+use crate::neighbours::{gather_row, search_rows, spatial_order, MirrorPlane, PairSmoothing};
+use crate::sparse::SparsityPattern;
+use crate::support::{Support, SupportOptions, SupportRule};
+use rayon::prelude::*;
+use std::sync::Arc;
+use std::time::Instant;
+
+/// Configures and builds [`Operators`].
+pub struct OperatorBuilder<'a, K: Kernel + ?Sized, const D: usize> {
+    cloud: &'a Cloud<D>,
+    kernel: &'a K,
+    order: usize,
+    planes: Vec<MirrorPlane>,
+    pair: PairSmoothing,
+    requests: Vec<Derivative>,
+    policy: IllConditioned,
+    condition_limit: f64,
+    rule: Option<SupportRule>,
+    support: Option<&'a Support<D>>,
+    adaptive: Option<Adaptive>,
+    quality_limit: f64,
+    poor: PoorQuality,
+    targets: Option<(&'a [[f64; D]], &'a [f64])>,
+    threads: Option<usize>,
+}
+
+impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
+    /// A builder at order 2 (MSPH), gather smoothing lengths, no mirror planes, no outputs yet,
+    /// the default support rule ([`SupportRule::default_for`]: the given h in 1D, at least 9
+    /// (2D) or 15 (3D) neighbours), the default adaptive enlargement ([`Adaptive::default_for`]:
+    /// off in 1D, `h_i` grown by 1.25 up to 2 times where a stencil fails in 2D and 3D), a
+    /// condition limit of `1e10`, a quality limit of 10 ([`Self::quality_limit`]), erroring on
+    /// stencils that are still singular, ill-conditioned or short of neighbours, and reporting
+    /// those whose quality still exceeds the limit ([`PoorQuality::Report`]).
+    pub fn new(cloud: &'a Cloud<D>, kernel: &'a K) -> Self {
+        Self {
+            cloud,
+            kernel,
+            order: 2,
+            planes: Vec::new(),
+            pair: PairSmoothing::Gather,
+            requests: Vec::new(),
+            policy: IllConditioned::Error,
+            condition_limit: 1e10,
+            rule: None,
+            support: None,
+            adaptive: Adaptive::default_for(D),
+            quality_limit: 10.0,
+            poor: PoorQuality::Report,
+            targets: None,
+            threads: None,
+        }
+    }
+    /// The Taylor order: 0 (SPH, Shepard-normalised value), 1 (CSPM), 2 (MSPH).
+    pub fn order(mut self, order: usize) -> Self {
+        self.order = order;
+        self
+    }
+    /// Adds a mirror plane (ghost particles across it). It must bound the cloud.
+    pub fn mirror(mut self, plane: MirrorPlane) -> Self {
+        self.planes.push(plane);
+        self
+    }
+    /// How a pair's smoothing length is taken (default [`PairSmoothing::Gather`]).
+    pub fn pair_smoothing(mut self, pair: PairSmoothing) -> Self {
+        self.pair = pair;
+        self
+    }
+    /// The support rule (default [`SupportRule::default_for`] the dimension and order).
+    pub fn support_rule(mut self, rule: SupportRule) -> Self {
+        self.rule = Some(rule);
+        self
+    }
+    /// Reuses a support stage built once ([`Support::new`]): its smoothing lengths, mirror
+    /// planes, pair rule and neighbour lists replace the builder's (the planes and pair rule
+    /// given to the builder are ignored).
+    pub fn with_support(mut self, support: &'a Support<D>) -> Self {
+        self.support = Some(support);
+        self
+    }
+    /// The adaptive enlargement of failing stencils (`None`: off).
+    pub fn adaptive(mut self, adaptive: Option<Adaptive>) -> Self {
+        self.adaptive = adaptive;
+        self
+    }
+    /// The largest acceptable stencil quality (truncation bound over its lattice value, see
+    /// [`ParticleReport::quality`]); default 10 (lattice stencils, boundary ones included, are
+    /// below 4, graded ones below 7; on uniformly random clouds a few stencils in a thousand
+    /// exceed 10).
+    pub fn quality_limit(mut self, limit: f64) -> Self {
+        self.quality_limit = limit;
+        self
+    }
+    /// What to do with a stencil whose quality still exceeds the limit after enlargement
+    /// (default [`PoorQuality::Report`]).
+    pub fn on_poor_quality(mut self, p: PoorQuality) -> Self {
+        self.poor = p;
+        self
+    }
+    /// Builds the operators at the given target points (smoothing length `h[t]` at target `t`)
+    /// from the cloud's particles, the sources: `n_targets x n_sources` matrices. The support
+    /// rule applies to the targets too (with [`SupportRule::AtLeast`] a target's h is raised to
+    /// reach its `k` nearest sources).
+    pub fn targets(mut self, positions: &'a [[f64; D]], h: &'a [f64]) -> Self {
+        self.targets = Some((positions, h));
+        self
+    }
+    /// Runs the build on a pool of its own with this many threads (default: rayon's current
+    /// pool).
+    pub fn threads(mut self, threads: usize) -> Self {
+        self.threads = Some(threads);
+        self
+    }
+    /// Asks for an output. Only what is asked for is solved and stored.
+    pub fn request(mut self, d: Derivative) -> Self {
+        let d = d.canonical();
+        if !self.requests.contains(&d) {
+            self.requests.push(d);
+        }
+        self
+    }
+    /// Asks for several outputs.
+    pub fn requests(mut self, ds: impl IntoIterator<Item = Derivative>) -> Self {
+        for d in ds {
+            self = self.request(d);
+        }
+        self
+    }
+    /// Asks for the gradient: the `D` first derivatives
+    /// ([`Operators::gradient`] returns them together).
+    pub fn gradient(self) -> Self {
+        self.requests((0..D).map(Derivative::D))
+    }
+    /// The policy for stencils that are singular, ill-conditioned or short of neighbours after
+    /// enlargement (default [`IllConditioned::Error`]).
+    pub fn on_ill_conditioned(mut self, policy: IllConditioned) -> Self {
+        self.policy = policy;
+        self
+    }
+    /// The largest acceptable 1-norm condition estimate of a moment matrix (default `1e10`).
+    pub fn condition_limit(mut self, limit: f64) -> Self {
+        self.condition_limit = limit;
+        self
+    }
+
+    fn check(&self) -> Result<()> {
+        if self.order > 2 {
+            return Err(MsphError::BadParameter {
+                name: "order",
+                value: self.order as f64,
+                why: "the Taylor order must be 0, 1 or 2",
+            });
+        }
+        if self.condition_limit.is_nan() || self.condition_limit <= 1.0 {
+            return Err(MsphError::BadParameter {
+                name: "condition limit",
+                value: self.condition_limit,
+                why: "must exceed 1",
+            });
+        }
+        if self.quality_limit.is_nan() || self.quality_limit < 1.0 {
+            return Err(MsphError::BadParameter {
+                name: "quality limit",
+                value: self.quality_limit,
+                why: "must be at least 1 (the lattice value)",
+            });
+        }
+        if let Some(a) = self.adaptive {
+            a.check()?;
+        }
+        for &d in &self.requests {
+            d.check(D)?;
+            if d.degree() > self.order {
+                return Err(MsphError::OrderTooLow {
+                    requested: d.to_string(),
+                    needed: d.degree(),
+                    order: self.order,
+                });
+            }
+        }
+        let needed = system_size(D, self.order);
+        if !self.cloud.is_empty() && self.cloud.len() < needed {
+            return Err(MsphError::Unservable {
+                particle: self.cloud.len().saturating_sub(1),
+                why: format!(
+                    "{} particles in all, the order-{} moment system has {needed} unknowns",
+                    self.cloud.len(),
+                    self.order
+                ),
+                fix: "add particles or lower the Taylor order",
+            });
+        }
+        Ok(())
+    }
+
+    /// Finds the supports and solves the moment systems, in parallel over stencils. The result
+    /// does not depend on the number of threads: each stencil's arithmetic is the same.
+    ///
+    /// What happened at each stencil is in [`Operators::reports`], and the counts a user must
+    /// not miss (stencils enlarged, fallen back, of poor quality; the worst quality and where)
+    /// in [`Operators::summary`].
+    ///
+    /// # Errors
+    /// Bad requests ([`MsphError::OrderTooLow`], [`MsphError::BadAxis`]), bad planes (one inside
+    /// the cloud: [`MsphError::MirrorInsideCloud`]), coincident particles, a cloud with fewer
+    /// particles than the basis ([`MsphError::Unservable`]), and the first stencil (lowest
+    /// index) that still fails after enlargement under the policies: too few neighbours,
+    /// ill-conditioned, a fallback that cannot estimate an output, or under
+    /// [`PoorQuality::Error`] a poor stencil. Errors at target points are
+    /// [`MsphError::AtTarget`].
+    pub fn build(self) -> Result<Operators<D>> {
+        self.check()?;
+        match self.threads {
+            Some(t) => rayon::ThreadPoolBuilder::new()
+                .num_threads(t)
+                .build()
+                .map_err(|_| MsphError::BadParameter {
+                    name: "threads",
+                    value: t as f64,
+                    why: "a thread pool of this size could not be started",
+                })?
+                .install(|| self.build_here()),
+            None => self.build_here(),
+        }
+    }
+
+    fn build_here(self) -> Result<Operators<D>> {
+        let t0 = Instant::now();
+        let support = self.kernel.support();
+        let growth = self.adaptive.map_or(1.0, |a| a.max_growth);
+        let owned;
+        let sup: &Support<D> = match self.support {
+            Some(s) => {
+                if s.kernel_support() != support {
+                    return Err(MsphError::BadParameter {
+                        name: "support kernel radius",
+                        value: s.kernel_support(),
+                        why: "the Support was gathered for a kernel of another support radius",
+                    });
+                }
+                s
+            }
+            None => {
+                let opts = SupportOptions {
+                    rule: Some(self.rule.unwrap_or(SupportRule::default_for(D, self.order))),
+                    planes: self.planes.clone(),
+                    pair: self.pair,
+                    reach_growth: growth,
+                };
+                owned = Support::new(self.cloud, support, &opts)?;
+                &owned
+            }
+        };
+        let ext = sup.extended();
+        let pair = sup.pair();
+        // Ghosts exist within the support's reach only: no growth beyond it.
+        let adaptive = self.adaptive.map(|mut a| {
+            a.max_growth = a.max_growth.min(sup.reach_growth());
+            a
+        });
+        // Target rows, or the particles' own.
+        let (pattern, centres, centre_h, visit): (Arc<SparsityPattern>, _, Vec<f64>, Vec<usize>) =
+            match self.targets {
+                None => (
+                    sup.pattern_arc().clone(),
+                    &ext.positions()[..ext.n_real()],
+                    sup.smoothing_lengths().to_vec(),
+                    sup.visit_order().to_vec(),
+                ),
+                Some((x, h)) => {
+                    let h = self.target_h(sup, x, h)?;
+                    let visit = spatial_order(x);
+                    let p = search_rows(sup.tree(), ext, x, &h, false, support, pair, &visit)?;
+                    (Arc::new(p), x, h, visit)
+                }
+            };
+        let search_seconds = t0.elapsed().as_secs_f64();
+        let packed: Vec<Packed<D>> = ext
+            .positions()
+            .par_iter()
+            .zip(ext.volumes().par_iter())
+            .map(|(&x, &v)| Packed { x, v })
+            .collect();
+        let reference = lattice_reference::<K, D>(self.kernel, self.order, &self.requests);
+        let ctx = Ctx {
+            kernel: self.kernel,
+            pair,
+            requests: &self.requests,
+            packed: &packed,
+            h: ext.smoothing_lengths(),
+            condition_limit: self.condition_limit,
+            reference: &reference,
+        };
+        let h_max = ext.smoothing_lengths().iter().copied().fold(0.0, f64::max);
+        let rows = Rows {
+            ctx: &ctx,
+            order: self.order,
+            policy: self.policy,
+            poor: self.poor,
+            adaptive,
+            quality_limit: self.quality_limit,
+            support,
+            h_max,
+            tree: sup.tree(),
+            pattern: &pattern,
+            centres,
+            centre_h: &centre_h,
+        };
+        let (pattern, weights, reports) = rows.run(&visit).map_err(|e| {
+            if self.targets.is_some() {
+                MsphError::AtTarget {
+                    target: super::error_particle(&e),
+                    source: Box::new(e),
+                }
+            } else {
+                e
+            }
+        })?;
+        let summary = BuildSummary::from_reports(
+            &reports,
+            search_seconds,
+            t0.elapsed().as_secs_f64() - search_seconds,
+            self.order,
+        );
+        Ok(Operators {
+            n_rows: centres.len(),
+            n_real: ext.n_real(),
+            ghosts: ext.ghosts().to_vec(),
+            planes: ext.planes().to_vec(),
+            pattern,
+            weights: self.requests.into_iter().zip(weights).collect(),
+            reports,
+            order: self.order,
+            summary,
+        })
+    }
+
+    /// The targets' smoothing lengths after the support rule.
+    fn target_h(&self, sup: &Support<D>, x: &[[f64; D]], h: &[f64]) -> Result<Vec<f64>> {
+        if h.len() != x.len() {
+            return Err(MsphError::LengthMismatch {
+                what: "target smoothing lengths",
+                expected: x.len(),
+                found: h.len(),
+            });
+        }
+        for (t, p) in x.iter().enumerate() {
+            crate::cloud::check_position(t, p).map_err(|e| MsphError::AtTarget {
+                target: t,
+                source: Box::new(e),
+            })?;
+            if !(h[t].is_finite() && h[t] > 0.0) {
+                return Err(MsphError::AtTarget {
+                    target: t,
+                    source: Box::new(MsphError::BadSmoothingLength {
+                        particle: t,
+                        value: h[t],
+                    }),
+                });
+            }
+        }
+        match sup.rule() {
+            SupportRule::AtLeast { k, margin } | SupportRule::NeighbourCount { k, margin } => {
+                let n = sup.extended().n_real();
+                let src = &sup.extended().positions()[..n];
+                let d = crate::neighbours::kth_nearest_source(src, x, k);
+                let keep = matches!(sup.rule(), SupportRule::AtLeast { .. });
+                let r = self.kernel.support();
+                Ok(h.iter()
+                    .zip(d)
+                    .map(|(&ht, dk)| {
+                        let need = margin * dk / r;
+                        if keep {
+                            ht.max(need)
+                        } else {
+                            need
+                        }
+                    })
+                    .collect())
+            }
+            _ => Ok(h.to_vec()),
+        }
+    }
+}
+
+/// The parallel loop over the rows of a build.
+struct Rows<'a, 'c, K: Kernel + ?Sized, const D: usize> {
+    ctx: &'a Ctx<'c, K, D>,
+    order: usize,
+    policy: IllConditioned,
+    poor: PoorQuality,
+    adaptive: Option<Adaptive>,
+    quality_limit: f64,
+    support: f64,
+    h_max: f64,
+    tree: &'a kiddo::ImmutableKdTree<f64, D>,
+    pattern: &'a Arc<SparsityPattern>,
+    centres: &'a [[f64; D]],
+    centre_h: &'a [f64],
+}
+
+/// A row's result: its report, and its own columns when enlarged.
+type RowOut = (ParticleReport, Option<Vec<usize>>);
+
+/// A raw pointer to an array that parallel workers fill at disjoint positions.
+#[derive(Clone, Copy)]
+struct Disjoint<T>(*mut T);
+
+// SAFETY: the pointer is only dereferenced through `range`, whose callers guarantee that no
+// two threads touch the same elements.
+unsafe impl<T: Send> Send for Disjoint<T> {}
+unsafe impl<T: Send> Sync for Disjoint<T> {}
+
+impl<T> Disjoint<T> {
+    /// The elements `r` of the array as a mutable slice.
+    ///
+    /// # Safety
+    /// `r` lies within the array, the array outlives the slice, and no other reference to these
+    /// elements exists while the slice lives.
+    #[allow(clippy::mut_from_ref)]
+    unsafe fn range(&self, r: std::ops::Range<usize>) -> &mut [T] {
+        // SAFETY: guaranteed by the caller.
+        unsafe { std::slice::from_raw_parts_mut(self.0.add(r.start), r.len()) }
+    }
+}
+/// The pattern, the weights per output and the reports of a build.
+type Built = (Arc<SparsityPattern>, Vec<Vec<f64>>, Vec<ParticleReport>);
+
+impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
+    fn run(&self, visit: &[usize]) -> Result<Built> {
+        let nrows = self.centres.len();
+        let nout = self.ctx.requests.len();
+        let base = self.pattern;
+        // Each output is one zeroed array on the given pattern (lazily committed pages), filled
+        // in place, row by row; enlarged rows, which have columns of their own, are kept aside
+        // and merged after the loop.
+        let mut values: Vec<Vec<f64>> = (0..nout).map(|_| vec![0.0; base.nnz()]).collect();
+        let mut reports = vec![ParticleReport::placeholder(); nrows];
+        let value_ptrs: Vec<Disjoint<f64>> = values
+            .iter_mut()
+            .map(|v| Disjoint(v.as_mut_ptr()))
+            .collect();
+        let report_ptr = Disjoint(reports.as_mut_ptr());
+        const BLOCK: usize = 256;
+        type Block = std::result::Result<Vec<(usize, Vec<usize>, Vec<f64>)>, MsphError>;
+        let blocks: Vec<Block> = visit
+            .par_chunks(BLOCK)
+            .map(|ids| {
+                let mut s = Scratch::default();
+                let mut w = Vec::new();
+                let mut own_rows = Vec::new();
+                let mut failure: Option<MsphError> = None;
+                for &i in ids {
+                    match self.row(i, &mut s, &mut w) {
+                        Ok((report, None)) => {
+                            let r = base.row_range(i);
+                            for (k, ptr) in value_ptrs.iter().enumerate() {
+                                // SAFETY: `visit` is a permutation of the rows, so row `i` is
+                                // visited by this worker only, and its range of the value
+                                // arrays (within `0..nnz`) is written by no one else; the
+                                // arrays outlive the parallel loop.
+                                let dst = unsafe { ptr.range(r.clone()) };
+                                dst.copy_from_slice(&w[k * r.len()..(k + 1) * r.len()]);
+                            }
+                            // SAFETY: as above, entry `i < nrows` is written by this worker only.
+                            unsafe { report_ptr.range(i..i + 1)[0] = report };
+                        }
+                        Ok((report, Some(cols))) => {
+                            // SAFETY: as above.
+                            unsafe { report_ptr.range(i..i + 1)[0] = report };
+                            own_rows.push((i, cols, w.clone()));
+                        }
+                        Err(e) => {
+                            if failure.as_ref().map_or(true, |f| {
+                                super::error_particle(&e) < super::error_particle(f)
+                            }) {
+                                failure = Some(e);
+                            }
+                        }
+                    }
+                }
+                failure.map_or(Ok(own_rows), Err)
+            })
+            .collect();
+        if let Some(e) = blocks
+            .iter()
+            .filter_map(|b| b.as_ref().err())
+            .min_by_key(|e| super::error_particle(e))
+        {
+            return Err(e.clone());
+        }
+        let own_rows: Vec<(usize, Vec<usize>, Vec<f64>)> = blocks
+            .into_iter()
+            .flat_map(|b| b.expect("errors returned above"))
+            .collect();
+        if own_rows.is_empty() {
+            return Ok((base.clone(), values, reports));
+        }
+        // Merge: the enlarged rows replace theirs in a new pattern.
+        let mut slot = vec![usize::MAX; nrows];
+        for (k, (i, _, _)) in own_rows.iter().enumerate() {
+            slot[*i] = k;
+        }
+        let len = |i: usize| {
+            if slot[i] == usize::MAX {
+                base.row(i).len()
+            } else {
+                own_rows[slot[i]].1.len()
+            }
+        };
+        let mut row_ptr = vec![0usize; nrows + 1];
+        for i in 0..nrows {
+            row_ptr[i + 1] = row_ptr[i] + len(i);
+        }
+        let mut col_idx = vec![0usize; row_ptr[nrows]];
+        for i in 0..nrows {
+            let dst = &mut col_idx[row_ptr[i]..row_ptr[i + 1]];
+            if slot[i] == usize::MAX {
+                dst.copy_from_slice(base.row(i));
+            } else {
+                dst.copy_from_slice(&own_rows[slot[i]].1);
+            }
+        }
+        let pattern = Arc::new(
+            SparsityPattern::new(nrows, base.ncols(), row_ptr, col_idx)
+                .expect("rows sorted and in range"),
+        );
+        let merged = values
+            .into_iter()
+            .enumerate()
+            .map(|(k, old)| {
+                let mut v = vec![0.0; pattern.nnz()];
+                for i in 0..nrows {
+                    let dst = &mut v[pattern.row_range(i)];
+                    if slot[i] == usize::MAX {
+                        dst.copy_from_slice(&old[base.row_range(i)]);
+                    } else {
+                        let l = dst.len();
+                        dst.copy_from_slice(&own_rows[slot[i]].2[k * l..(k + 1) * l]);
+                    }
+                }
+                v
+            })
+            .collect();
+        Ok((pattern, merged, reports))
+    }
+
+    /// Row `i`: solve, enlarge while it fails (and the adaptive step allows), then apply the
+    /// policies to what still fails.
+    fn row(&self, i: usize, s: &mut Scratch, w: &mut Vec<f64>) -> Result<RowOut> {
+        let ctx = self.ctx;
+        let x = &self.centres[i];
+        let h0 = self.centre_h[i];
+        let nout = ctx.requests.len();
+        let p = self.order;
+        let d_max = ctx.requests.iter().map(|d| d.degree()).max().unwrap_or(0);
+        let mut g = 1.0;
+        let mut own: Option<Vec<usize>> = None;
+        // The best acceptable attempt so far: (bound, growth, columns, weights, solved).
+        let mut best: Option<(
+            f64,
+            f64,
+            Option<Vec<usize>>,
+            Vec<f64>,
+            super::stencil::Solved,
+        )> = None;
+        let mut last_failure = None;
+        loop {
+            let cols: &[usize] = own.as_deref().unwrap_or(self.pattern.row(i));
+            w.clear();
+            w.resize(nout * cols.len(), 0.0);
+            match solve(ctx, x, h0 * g, cols, p, |_| true, s, w) {
+                Ok(sv) => {
+                    let q = if sv.quality.is_nan() { 1.0 } else { sv.quality };
+                    // The predicted truncation bound scales as q h^{p + 1 - d}.
+                    let bound = q * g.powi((p + 1 - d_max.min(p + 1)) as i32);
+                    let passes = q <= self.quality_limit;
+                    if best.as_ref().map_or(true, |b| bound < b.0) {
+                        best = Some((bound, g, own.clone(), w.clone(), sv));
+                    }
+                    if passes {
+                        break;
+                    }
+                }
+                Err(f) => last_failure = Some(f),
+            }
+            match self.adaptive {
+                Some(a) if g * a.growth <= a.max_growth * (1.0 + 1e-12) => {
+                    g *= a.growth;
+                    let mut c = Vec::new();
+                    gather_row(
+                        self.tree,
+                        ctx.h,
+                        self.h_max,
+                        x,
+                        h0 * g,
+                        self.support,
+                        ctx.pair,
+                        None,
+                        &mut c,
+                    );
+                    own = Some(c);
+                }
+                _ => break,
+            }
+        }
+        if let Some((_, g, cols, wb, sv)) = best {
+            let cols_len = cols.as_ref().map_or(self.pattern.row(i).len(), |c| c.len());
+            let poor = !sv.quality.is_nan() && sv.quality > self.quality_limit;
+            if poor && self.poor == PoorQuality::Error {
+                return Err(MsphError::PoorStencil {
+                    particle: i,
+                    output: ctx.requests[0].to_string(),
+                    quality: sv.quality,
+                    limit: self.quality_limit,
+                    growth: g,
+                });
+            }
+            *w = wb;
+            let report = ParticleReport {
+                neighbours: cols_len,
+                order: p,
+                condition: sv.condition,
+                quality: sv.quality,
+                moment_residual: sv.residual,
+                growth: g,
+                h: h0 * g,
+                poor,
+            };
+            return Ok((report, cols));
+        }
+        // No order-p solve at any size: the policies.
+        let cols: &[usize] = own.as_deref().unwrap_or(self.pattern.row(i));
+        let failure = last_failure.expect("a failed solve");
+        let err = |f: Failure, order: usize| match f {
+            Failure::TooFew { needed } => MsphError::TooFewNeighbours {
+                particle: i,
+                neighbours: cols.len(),
+                needed,
+                order,
+            },
+            Failure::IllConditioned { condition } => MsphError::IllConditioned {
+                particle: i,
+                order,
+                neighbours: cols.len(),
+                condition,
+                limit: ctx.condition_limit,
+            },
+        };
+        if self.policy == IllConditioned::Error {
+            return Err(err(failure, p));
+        }
+        // FallBack: each output at the highest lower order that passes and can estimate it.
+        w.clear();
+        w.resize(nout * cols.len(), 0.0);
+        let mut lowest = p;
+        let (mut cond, mut res) = (0.0f64, 0.0f64);
+        for (k, d) in ctx.requests.iter().enumerate() {
+            let mut done = false;
+            for q in (d.degree()..p).rev() {
+                if let Ok(sv) = solve(ctx, x, h0 * g, cols, q, |m| m == k, s, w) {
+                    lowest = lowest.min(q);
+                    cond = cond.max(sv.condition);
+                    res = res.max(sv.residual);
+                    done = true;
+                    break;
+                }
+            }
+            if !done {
+                return Err(MsphError::FallBackImpossible {
+                    particle: i,
+                    output: d.to_string(),
+                    needed: d.degree(),
+                    reason: Box::new(err(failure, p)),
+                });
+            }
+        }
+        let report = ParticleReport {
+            neighbours: cols.len(),
+            order: lowest,
+            condition: cond,
+            quality: f64::NAN,
+            moment_residual: res,
+            growth: g,
+            h: h0 * g,
+            poor: false,
+        };
+        Ok((report, own))
+    }
+}

@@ -1,0 +1,665 @@
+//! MSPH operators as sparse weight matrices.
+//!
+//! [`OperatorBuilder`] solves the moment system (Eqs. 2.5-2.10, see [`crate::moments`]) at every
+//! particle for the outputs the problem asks for and nothing else, and stores each as the values
+//! of a CSR matrix on the neighbour pattern: applying an operator is a sparse mat-vec.
+//!
+//! ```
+//! use msph::prelude::*;
+//!
+//! // 41 equally spaced particles on [0, 1], h = 1.5 Delta, order 2 (MSPH).
+//! let x: Vec<f64> = (0..41).map(|i| i as f64 / 40.0).collect();
+//! let h = smoothing_lengths_1d(&x, 1.5)?;
+//! let v = volumes_1d(&x, 0.0, 1.0)?;
+//! let cloud = Cloud::new(x.iter().map(|&xi| [xi]).collect(), v, h)?;
+//! let ops = OperatorBuilder::new(&cloud, &GaussianPolynomial)
+//!     .request(Derivative::D(0))
+//!     .request(Derivative::Laplacian)
+//!     .build()?;
+//! // A quadratic is differentiated exactly, up to round-off, boundary particles included.
+//! let f: Vec<f64> = x.iter().map(|&x| 1.0 + 2.0 * x + 3.0 * x * x).collect();
+//! let fxx = ops.matrix(Derivative::Laplacian)?.mul_vec(&f);
+//! assert!(fxx.iter().all(|&v| (v - 6.0).abs() < 1e-8));
+//! # Ok::<(), msph::MsphError>(())
+//! ```
+//!
+//! With mirror planes, ask for an operator *for a field of given parity*
+//! ([`Operators::operator`]): the ghosts' weights are folded back onto their sources, and a field
+//! held at a value `b` on a plane ([`Parity::OddAbout`]) gives an affine operator `W f + c`.
+//!
+//! # Sources and targets
+//! [`OperatorBuilder::targets`] builds the same operators at arbitrary points (probes, points
+//! between particles, stress points, a plotting grid, another cloud) from the particles, which
+//! carry the field: `n_targets x n_sources` matrices, by the same moment system, kernel, mirror
+//! planes, parities and quality rules. A staggered pair in 1D, velocity on the particles and its
+//! gradient at the midpoints, with the velocity odd at `y = 0` and held at 1 on `y = 1`:
+//!
+//! ```
+//! use msph::prelude::*;
+//!
+//! let y: Vec<f64> = (0..21).map(|i| i as f64 / 20.0).collect();
+//! let h = smoothing_lengths_1d(&y, 1.5)?;
+//! let cloud = Cloud::new(y.iter().map(|&v| [v]).collect(), volumes_1d(&y, 0.0, 1.0)?, h.clone())?;
+//! // The stress points: midpoints, with the larger h of their two particles.
+//! let mid: Vec<[f64; 1]> = y.windows(2).map(|w| [0.5 * (w[0] + w[1])]).collect();
+//! let h_mid: Vec<f64> = h.windows(2).map(|w| w[0].max(w[1])).collect();
+//! let ops = OperatorBuilder::new(&cloud, &GaussianPolynomial)
+//!     .mirror(MirrorPlane::new(0, 0.0))
+//!     .mirror(MirrorPlane::new(0, 1.0))
+//!     .targets(&mid, &h_mid)
+//!     .request(Derivative::D(0))
+//!     .build()?;
+//! assert_eq!((ops.len(), ops.n_sources()), (20, 21));
+//! let dv = ops.operator(Derivative::D(0), &[Parity::Odd, Parity::OddAbout(1.0)])?;
+//! // v = y is odd at 0 and equals 1 at y = 1: its gradient, 1, is exact at every midpoint.
+//! let v_y = dv.apply(&y);
+//! assert!(v_y.iter().all(|&g| (g - 1.0).abs() < 1e-10));
+//! # Ok::<(), msph::MsphError>(())
+//! ```
+//!
+//! # Stages
+//! The support stage ([`crate::support::Support`]) can be built once and reused for several
+//! builds ([`OperatorBuilder::with_support`]); each build reports what it did per stencil
+//! ([`Operators::reports`]) and in a summary ([`Operators::summary`]): the stencils whose support
+//! the adaptive step enlarged ([`Adaptive`]), those that fell back to a lower order
+//! ([`IllConditioned::FallBack`], only for outputs a lower order can estimate), those whose
+//! quality still exceeds the limit, and the worst quality and where.
+//!
+//! ```
+//! use msph::prelude::*;
+//! use msph::validation::random_points;
+//!
+//! // 2000 uniformly random points in the unit square, volumes 1/n, h by the k-nearest rule.
+//! let p = random_points::<2>(2000, 1);
+//! let h = smoothing_lengths_knn(&p, 1.3)?;
+//! let cloud = Cloud::new(p, vec![1.0 / 2000.0; 2000], h)?;
+//! // Neighbour lists once (the default rule: at least 9 neighbours in 2D), mirror plane y = 0.
+//! let opts = SupportOptions::default().mirror(MirrorPlane::new(1, 0.0));
+//! let support = Support::new(&cloud, GaussianPolynomial.support(), &opts)?;
+//! assert!(support.mean_neighbours() >= 10.0);
+//! // Two builds on the same lists, on two threads.
+//! let grad = OperatorBuilder::new(&cloud, &GaussianPolynomial).with_support(&support)
+//!     .gradient().threads(2).build()?;
+//! let lap = OperatorBuilder::new(&cloud, &GaussianPolynomial).with_support(&support)
+//!     .request(Derivative::Laplacian).build()?;
+//! println!("{}", lap.summary());
+//! // A field even across y = 0 (zero normal derivative there): x^2 + y^2.
+//! let f: Vec<f64> = cloud.positions().iter().map(|x| x[0] * x[0] + x[1] * x[1]).collect();
+//! let l = lap.operator(Derivative::Laplacian, &[Parity::Even])?.apply(&f);
+//! assert!(l.iter().all(|&v| (v - 4.0).abs() < 1e-6));
+//! let g = grad.gradient(&[Parity::Even])?;
+//! assert_eq!(g.len(), 2);
+//! # Ok::<(), msph::MsphError>(())
+//! ```
+
+mod builder;
+mod stencil;
+
+pub use builder::OperatorBuilder;
+
+use crate::error::{MsphError, Result};
+use crate::moments::{first_index, second_index, NMAX};
+use crate::neighbours::{Ghost, MirrorPlane, Parity};
+use crate::sparse::{CsrMatrix, SparsityPattern};
+use rayon::prelude::*;
+use std::sync::Arc;
+
+/// A derivative estimate the operators can give.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Derivative {
+    /// The kernel estimate of the value, `F_1` of Eq. 2.9.
+    Value,
+    /// The first derivative along an axis.
+    D(usize),
+    /// The second derivative `d^2/dx_a dx_b` (symmetric in `a`, `b`).
+    D2(usize, usize),
+    /// The Laplacian, the trace of the Hessian (one solve, not the whole Hessian).
+    Laplacian,
+}
+
+impl Derivative {
+    /// The Taylor order needed: 0, 1 or 2.
+    pub fn degree(self) -> usize {
+        match self {
+            Self::Value => 0,
+            Self::D(_) => 1,
+            Self::D2(..) | Self::Laplacian => 2,
+        }
+    }
+
+    fn canonical(self) -> Self {
+        match self {
+            Self::D2(a, b) if a > b => Self::D2(b, a),
+            d => d,
+        }
+    }
+
+    fn check(self, dim: usize) -> Result<()> {
+        let bad = match self {
+            Self::D(a) => (a >= dim).then_some(a),
+            Self::D2(a, b) => (a.max(b) >= dim).then_some(a.max(b)),
+            _ => None,
+        };
+        bad.map_or(Ok(()), |axis| Err(MsphError::BadAxis { axis, dim }))
+    }
+
+    /// The coefficient vector `c` over the basis of [`crate::moments::multi_indices`] such that
+    /// the output is `c . F`.
+    fn coefficients(self, dim: usize) -> [f64; NMAX] {
+        let mut c = [0.0; NMAX];
+        match self.canonical() {
+            Self::Value => c[0] = 1.0,
+            Self::D(a) => c[first_index(a)] = 1.0,
+            Self::D2(a, b) => c[second_index(dim, a, b)] = 1.0,
+            Self::Laplacian => {
+                for a in 0..dim {
+                    c[second_index(dim, a, a)] = 1.0;
+                }
+            }
+        }
+        c
+    }
+}
+
+impl std::fmt::Display for Derivative {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Value => write!(f, "value"),
+            Self::D(a) => write!(f, "first derivative along axis {a}"),
+            Self::D2(a, b) => write!(f, "second derivative d2/dx{a}dx{b}"),
+            Self::Laplacian => write!(f, "Laplacian"),
+        }
+    }
+}
+
+/// What to do with a stencil whose moment matrix is singular, ill-conditioned, or short of
+/// neighbours at the requested order, once the adaptive enlargement ([`Adaptive`]) has done
+/// what it can.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum IllConditioned {
+    /// Fail with [`MsphError::IllConditioned`] or [`MsphError::TooFewNeighbours`].
+    #[default]
+    Error,
+    /// Build each output at that stencil at the highest lower Taylor order whose moment matrix
+    /// passes and that can still estimate it: a first derivative from order 1 (CSPM), the value
+    /// from order 1 or 0. An output no lower order can estimate (a second derivative or
+    /// Laplacian below order 2, a first derivative below order 1) is an error
+    /// ([`MsphError::FallBackImpossible`]), never a silent estimate. Reported per stencil
+    /// ([`ParticleReport::order`]) and counted in [`Operators::summary`].
+    FallBack,
+}
+
+/// What to do with a stencil that passes the condition test but whose quality
+/// ([`ParticleReport::quality`]) still exceeds the limit after enlargement.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum PoorQuality {
+    /// Keep the stencil of least predicted truncation bound among those tried, mark it
+    /// ([`ParticleReport::poor`]) and count it in [`Operators::summary`].
+    #[default]
+    Report,
+    /// Fail with [`MsphError::PoorStencil`].
+    Error,
+}
+
+/// The adaptive step of the support: where a stencil fails (too few neighbours, an
+/// ill-conditioned moment matrix, or a quality above the limit), its `h_i` is multiplied by
+/// `growth` and its support gathered again, up to `max_growth` times the rule's `h_i`. The rule's
+/// lists are kept everywhere else; each stencil's growth is in [`ParticleReport::growth`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
+pub struct Adaptive {
+    /// The factor per step (default 1.25).
+    pub growth: f64,
+    /// The largest total growth (default 2).
+    pub max_growth: f64,
+}
+
+impl Default for Adaptive {
+    fn default() -> Self {
+        Self {
+            growth: 1.25,
+            max_growth: 2.0,
+        }
+    }
+}
+
+impl Adaptive {
+    /// The default of a `dim`-dimensional build: off in 1D (the paper's clouds keep the
+    /// paper's h, and a failing stencil is an error that names it), [`Adaptive::default`] in 2D
+    /// and 3D.
+    pub fn default_for(dim: usize) -> Option<Self> {
+        (dim > 1).then(Self::default)
+    }
+    /// Steps of `growth` up to `max_growth`.
+    pub fn new(growth: f64, max_growth: f64) -> Self {
+        Self { growth, max_growth }
+    }
+    fn check(&self) -> Result<()> {
+        if !(self.growth.is_finite() && self.growth > 1.0) {
+            return Err(MsphError::BadParameter {
+                name: "adaptive growth",
+                value: self.growth,
+                why: "must exceed 1",
+            });
+        }
+        if !(self.max_growth.is_finite() && self.max_growth >= 1.0) {
+            return Err(MsphError::BadParameter {
+                name: "adaptive max growth",
+                value: self.max_growth,
+                why: "must be at least 1",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// What the build found at one stencil (a particle, or a target point).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
+pub struct ParticleReport {
+    /// Neighbours in its support (itself and ghosts included).
+    pub neighbours: usize,
+    /// The lowest Taylor order any output was built at here (below the requested order only
+    /// under [`IllConditioned::FallBack`]).
+    pub order: usize,
+    /// The 1-norm condition estimate of the (row-equilibrated, scaled) moment matrix solved.
+    pub condition: f64,
+    /// The truncation-bound factor `q = sum_j |h^d w_j| |xi_j|^{p+1}` over its lattice value,
+    /// the largest over the outputs (1 at the centre of a lattice with `h = 1.5 Delta`; NaN for
+    /// a fallback). It predicts the error where the condition estimate does not: a lopsided
+    /// support has a modest condition and a large `q`.
+    pub quality: f64,
+    /// `max |sum_j h^d w_j Theta_beta(xi_j) - c_beta|`: how well the weights reproduce the basis
+    /// (round-off, about `condition * 1e-16`).
+    pub moment_residual: f64,
+    /// `h` used over the rule's `h` (1 unless the adaptive step enlarged the support).
+    pub growth: f64,
+    /// The smoothing length used.
+    pub h: f64,
+    /// Whether the quality still exceeds the limit (kept under [`PoorQuality::Report`]).
+    pub poor: bool,
+}
+
+impl ParticleReport {
+    fn placeholder() -> Self {
+        Self {
+            neighbours: 0,
+            order: 0,
+            condition: 0.0,
+            quality: f64::NAN,
+            moment_residual: 0.0,
+            growth: 1.0,
+            h: 0.0,
+            poor: false,
+        }
+    }
+}
+
+/// The counts of a build a user must not miss ([`Operators::summary`]; its `Display` is one
+/// paragraph).
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub struct BuildSummary {
+    /// Stencils built (particles, or target points).
+    pub stencils: usize,
+    /// Stencils whose support the adaptive step enlarged.
+    pub enlarged: usize,
+    /// Stencils with an output at a lower order ([`IllConditioned::FallBack`]).
+    pub fell_back: usize,
+    /// Stencils whose quality still exceeds the limit ([`PoorQuality::Report`]).
+    pub poor: usize,
+    /// The worst quality and the stencil that has it.
+    pub worst_quality: (f64, usize),
+    /// The largest condition estimate and the stencil that has it.
+    pub worst_condition: (f64, usize),
+    /// The largest growth of h and the stencil that has it.
+    pub max_growth: (f64, usize),
+    /// Mean neighbours per stencil.
+    pub mean_neighbours: f64,
+    /// Wall time of the support stage (rule, ghosts, neighbour search), seconds; zero when a
+    /// [`crate::support::Support`] was given.
+    pub search_seconds: f64,
+    /// Wall time of the solves (and enlargement), seconds.
+    pub solve_seconds: f64,
+}
+
+impl BuildSummary {
+    fn from_reports(
+        r: &[ParticleReport],
+        search_seconds: f64,
+        solve_seconds: f64,
+        order: usize,
+    ) -> Self {
+        let argmax = |f: &dyn Fn(&ParticleReport) -> f64| {
+            r.iter()
+                .enumerate()
+                .map(|(i, p)| (f(p), i))
+                .filter(|(v, _)| !v.is_nan())
+                .fold(
+                    (f64::NAN, 0),
+                    |a, b| if a.0.is_nan() || b.0 > a.0 { b } else { a },
+                )
+        };
+        Self {
+            stencils: r.len(),
+            enlarged: r.iter().filter(|p| p.growth > 1.0).count(),
+            fell_back: r.iter().filter(|p| p.order < order).count(),
+            poor: r.iter().filter(|p| p.poor).count(),
+            worst_quality: argmax(&|p| p.quality),
+            worst_condition: argmax(&|p| p.condition),
+            max_growth: argmax(&|p| p.growth),
+            mean_neighbours: r.iter().map(|p| p.neighbours as f64).sum::<f64>()
+                / r.len().max(1) as f64,
+            search_seconds,
+            solve_seconds,
+        }
+    }
+}
+
+impl std::fmt::Display for BuildSummary {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} stencils, {:.1} neighbours each: {} enlarged (largest growth {:.2} at {}), {} fell back to a lower order, {} of poor quality; worst quality {:.3} at {}, worst condition {:.3e} at {}",
+            self.stencils,
+            self.mean_neighbours,
+            self.enlarged,
+            self.max_growth.0,
+            self.max_growth.1,
+            self.fell_back,
+            self.poor,
+            self.worst_quality.0,
+            self.worst_quality.1,
+            self.worst_condition.0,
+            self.worst_condition.1
+        )
+    }
+}
+
+/// The particle an error names (`usize::MAX` for errors that name none), to report the lowest.
+pub(crate) fn error_particle(e: &MsphError) -> usize {
+    match e {
+        MsphError::NonFinitePosition { particle, .. }
+        | MsphError::BadSmoothingLength { particle, .. }
+        | MsphError::BadVolume { particle, .. }
+        | MsphError::CoincidentParticles { particle, .. }
+        | MsphError::TooFewNeighbours { particle, .. }
+        | MsphError::IllConditioned { particle, .. }
+        | MsphError::PoorStencil { particle, .. }
+        | MsphError::FallBackImpossible { particle, .. }
+        | MsphError::Unservable { particle, .. } => *particle,
+        MsphError::AtTarget { target, .. } => *target,
+        _ => usize::MAX,
+    }
+}
+
+/// Operator weights on the neighbour pattern of the real particles over the extended cloud.
+#[derive(Clone, Debug)]
+pub struct Operators<const D: usize> {
+    n_rows: usize,
+    n_real: usize,
+    ghosts: Vec<Ghost>,
+    planes: Vec<MirrorPlane>,
+    pattern: Arc<SparsityPattern>,
+    weights: Vec<(Derivative, Vec<f64>)>,
+    reports: Vec<ParticleReport>,
+    order: usize,
+    summary: BuildSummary,
+}
+
+/// An operator from the real particles (the sources) to the stencils' centres (the particles
+/// themselves, or target points): `apply(f) = matrix f + offset`. The offset is zero unless a
+/// field is held at a nonzero value on a mirror plane ([`Parity::OddAbout`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Operator {
+    /// The weights, `n_rows x n_sources`.
+    pub matrix: CsrMatrix,
+    /// The affine part, one entry per row (all zero when no field value is held).
+    pub offset: Vec<f64>,
+}
+
+impl Operator {
+    /// `out = matrix f + offset`.
+    ///
+    /// # Panics
+    /// If `f` does not have one entry per source or `out` one per row (a wrong length is a
+    /// programming error in the caller's time loop, where a `Result` per product would cost
+    /// every caller a branch; [`Operators::apply_into`] is the checked form).
+    pub fn apply_into(&self, f: &[f64], out: &mut [f64]) {
+        self.matrix.mul_vec_into(f, out);
+        for (o, c) in out.iter_mut().zip(&self.offset) {
+            *o += c;
+        }
+    }
+    /// `matrix f + offset` as a new vector.
+    ///
+    /// # Panics
+    /// If `f` does not have one entry per source.
+    pub fn apply(&self, f: &[f64]) -> Vec<f64> {
+        let mut out = vec![0.0; self.matrix.nrows()];
+        self.apply_into(f, &mut out);
+        out
+    }
+}
+
+impl<const D: usize> Operators<D> {
+    /// Number of rows: the particles, or the target points of
+    /// [`OperatorBuilder::targets`].
+    pub fn len(&self) -> usize {
+        self.n_rows
+    }
+    /// Whether there are no rows.
+    pub fn is_empty(&self) -> bool {
+        self.n_rows == 0
+    }
+    /// Number of sources (real particles): the columns of [`Self::operator`].
+    pub fn n_sources(&self) -> usize {
+        self.n_real
+    }
+    /// The counts of the build: stencils enlarged, fallen back, of poor quality, the worst
+    /// quality and condition and where (print it: its `Display` is one paragraph).
+    pub fn summary(&self) -> &BuildSummary {
+        &self.summary
+    }
+    /// The Taylor order requested.
+    pub fn order(&self) -> usize {
+        self.order
+    }
+    /// The neighbour pattern: real particles by extended cloud (real then ghosts).
+    pub fn pattern(&self) -> &SparsityPattern {
+        &self.pattern
+    }
+    /// The ghosts, in the order of the extended cloud's columns after the real particles.
+    pub fn ghosts(&self) -> &[Ghost] {
+        &self.ghosts
+    }
+    /// What the build found at each stencil (particle or target).
+    pub fn reports(&self) -> &[ParticleReport] {
+        &self.reports
+    }
+    /// The outputs built.
+    pub fn derivatives(&self) -> impl Iterator<Item = Derivative> + '_ {
+        self.weights.iter().map(|(d, _)| *d)
+    }
+
+    /// The raw weights of `d` over the extended cloud, on [`Self::pattern`].
+    ///
+    /// # Errors
+    /// [`MsphError::BadParameter`] if `d` was not requested.
+    pub fn raw(&self, d: Derivative) -> Result<CsrMatrix> {
+        Ok(CsrMatrix::new(
+            self.pattern.clone(),
+            self.values(d)?.to_vec(),
+        ))
+    }
+
+    fn values(&self, d: Derivative) -> Result<&[f64]> {
+        let d = d.canonical();
+        self.weights
+            .iter()
+            .find(|(k, _)| *k == d)
+            .map(|(_, v)| v.as_slice())
+            .ok_or(MsphError::BadParameter {
+                name: "derivative not requested at build",
+                value: d.degree() as f64,
+                why: "request it from the OperatorBuilder",
+            })
+    }
+
+    /// The operator for a field whose parity across mirror plane `k` is `parity[k]`: each
+    /// ghost's weight is added to its source (times -1 for odd parity), and `2 b` times it to the
+    /// offset for [`Parity::OddAbout`]`(b)`.
+    ///
+    /// # Errors
+    /// `d` not requested, or `parity.len()` not the number of planes.
+    pub fn operator(&self, d: Derivative, parity: &[Parity]) -> Result<Operator> {
+        if parity.len() != self.planes.len() {
+            return Err(MsphError::LengthMismatch {
+                what: "parities (one per mirror plane)",
+                expected: self.planes.len(),
+                found: parity.len(),
+            });
+        }
+        let w = self.values(d)?;
+        let n = self.n_real;
+        let mut row_ptr = Vec::with_capacity(self.n_rows + 1);
+        row_ptr.push(0);
+        let mut col_idx = Vec::with_capacity(self.pattern.nnz());
+        let mut values = Vec::with_capacity(self.pattern.nnz());
+        let mut offset = vec![0.0; self.n_rows];
+        let mut folded: Vec<(usize, f64)> = Vec::new();
+        for (i, off) in offset.iter_mut().enumerate() {
+            folded.clear();
+            for k in self.pattern.row_range(i) {
+                let (c, wk) = (self.pattern.col_idx()[k], w[k]);
+                if c < n {
+                    folded.push((c, wk));
+                } else {
+                    let g = self.ghosts[c - n];
+                    match parity[g.plane] {
+                        Parity::Even => folded.push((g.source, wk)),
+                        Parity::Odd => folded.push((g.source, -wk)),
+                        Parity::OddAbout(bv) => {
+                            folded.push((g.source, -wk));
+                            *off += 2.0 * bv * wk;
+                        }
+                    }
+                }
+            }
+            folded.sort_by_key(|e| e.0);
+            for &(c, v) in folded.iter() {
+                if col_idx.len() > row_ptr[i] && *col_idx.last().expect("nonempty") == c {
+                    *values.last_mut().expect("nonempty") += v;
+                } else {
+                    col_idx.push(c);
+                    values.push(v);
+                }
+            }
+            row_ptr.push(col_idx.len());
+        }
+        let pattern = SparsityPattern::new(self.n_rows, n, row_ptr, col_idx)
+            .expect("folded rows are sorted and unique");
+        Ok(Operator {
+            matrix: CsrMatrix::new(Arc::new(pattern), values),
+            offset,
+        })
+    }
+
+    /// The weights of `d`, one per entry of [`Self::pattern`] (row `i` holds the weights of
+    /// particle `i` on its neighbours over the extended cloud), without copying them.
+    ///
+    /// # Errors
+    /// [`MsphError::BadParameter`] if `d` was not requested.
+    pub fn weights(&self, d: Derivative) -> Result<&[f64]> {
+        self.values(d)
+    }
+
+    /// `out = W f` for the output `d`, without forming a [`CsrMatrix`] (no copy of the weights),
+    /// when the operators were built without mirror planes. `f` has one entry per source, `out`
+    /// one per row.
+    ///
+    /// # Errors
+    /// `d` not requested, mirror planes present (use [`Self::operator`]), or lengths of `f` or
+    /// `out` not the number of particles.
+    pub fn apply_into(&self, d: Derivative, f: &[f64], out: &mut [f64]) -> Result<()> {
+        self.no_planes()?;
+        let w = self.values(d)?;
+        for (what, len, expected) in [
+            ("field values (one per source)", f.len(), self.n_real),
+            ("output values (one per row)", out.len(), self.n_rows),
+        ] {
+            if len != expected {
+                return Err(MsphError::LengthMismatch {
+                    what,
+                    expected,
+                    found: len,
+                });
+            }
+        }
+        let p = &*self.pattern;
+        let (row_ptr, col_idx) = (p.row_ptr(), p.col_idx());
+        const CHUNK: usize = 4096;
+        out.par_chunks_mut(CHUNK).enumerate().for_each(|(c, o)| {
+            let start = c * CHUNK;
+            for (k, oi) in o.iter_mut().enumerate() {
+                let r = row_ptr[start + k]..row_ptr[start + k + 1];
+                *oi = col_idx[r.clone()]
+                    .iter()
+                    .zip(&w[r])
+                    .map(|(&j, &wj)| wj * f[j])
+                    .sum();
+            }
+        });
+        Ok(())
+    }
+
+    /// All outputs as `n x n` matrices sharing one pattern, consuming the operators so that the
+    /// weights are moved, not copied (for operators built without mirror planes).
+    ///
+    /// # Errors
+    /// Mirror planes present (use [`Self::operator`] with parities).
+    pub fn into_matrices(self) -> Result<Vec<(Derivative, CsrMatrix)>> {
+        self.no_planes()?;
+        let pattern = self.pattern;
+        Ok(self
+            .weights
+            .into_iter()
+            .map(|(d, w)| (d, CsrMatrix::new(pattern.clone(), w)))
+            .collect())
+    }
+
+    fn no_planes(&self) -> Result<()> {
+        if self.planes.is_empty() {
+            Ok(())
+        } else {
+            Err(MsphError::LengthMismatch {
+                what: "parities (use Operators::operator with one per mirror plane)",
+                expected: self.planes.len(),
+                found: 0,
+            })
+        }
+    }
+
+    /// The gradient operators (the `D` first derivatives, requested together with
+    /// [`OperatorBuilder::gradient`]) for a field of the given parities.
+    ///
+    /// # Errors
+    /// As [`Self::operator`].
+    pub fn gradient(&self, parity: &[Parity]) -> Result<Vec<Operator>> {
+        (0..D)
+            .map(|a| self.operator(Derivative::D(a), parity))
+            .collect()
+    }
+
+    /// The `n_rows x n_sources` weight matrix of `d` when the operators were built without
+    /// mirror planes.
+    ///
+    /// # Errors
+    /// `d` not requested, or mirror planes present (use [`Self::operator`] with parities).
+    pub fn matrix(&self, d: Derivative) -> Result<CsrMatrix> {
+        self.no_planes()?;
+        let w = self.values(d)?;
+        Ok(CsrMatrix::new(self.pattern.clone(), w.to_vec()))
+    }
+}

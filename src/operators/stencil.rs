@@ -1,0 +1,251 @@
+//! One stencil: the moment system of Eq. 2.5 at one centre (a particle or a target point), its
+//! weights for the requested outputs, and its quality.
+//!
+//! Quality. For an output of degree `d` built at Taylor order `p`, the truncation error of the
+//! weights `w_j` on a smooth field is bounded by
+//! `|sum_j w_j f_j - D f| <= |f|_{p+1} / (p+1)! * sum_j |w_j| |x_j - x_c|^{p+1}`,
+//! with `|f|_{p+1}` the largest `(p+1)`-th derivative on the support. The nondimensional factor
+//! `q = h^{d - p - 1} sum_j |w_j| |x_j - x_c|^{p+1} = sum_j |h^d w_j| |xi_j|^{p+1}` is of order one
+//! on good stencils and large on poor ones (a lopsided cluster, a near-degenerate set), whatever
+//! their condition estimate; the stencil's *quality* is the largest over the outputs of `q` divided
+//! by its value on a lattice (the centre of a Cartesian lattice of spacing `Delta` with
+//! `h = 1.5 Delta`, unit volumes, the same kernel and order). The *moment residual*
+//! `max_{beta, k} |sum_j h^d w_kj Theta_beta(xi_j) - c_{k beta}|` checks the solve (exact
+//! reproduction of the basis, Eq. 2.10) to round-off.
+
+use super::Derivative;
+use crate::kernel::Kernel;
+use crate::moments::{
+    dot_prefix, kernel_row, norm1, rank1_update, system_size, taylor_row, SmallLu, NMAX,
+};
+use crate::neighbours::PairSmoothing;
+
+/// A point of the extended source cloud: position and volume side by side (one cache line per
+/// neighbour in the solves).
+#[derive(Clone, Copy)]
+pub(crate) struct Packed<const D: usize> {
+    pub(crate) x: [f64; D],
+    pub(crate) v: f64,
+}
+
+/// What every stencil of a build shares.
+pub(crate) struct Ctx<'a, K: Kernel + ?Sized, const D: usize> {
+    pub(crate) kernel: &'a K,
+    pub(crate) pair: PairSmoothing,
+    pub(crate) requests: &'a [Derivative],
+    pub(crate) packed: &'a [Packed<D>],
+    pub(crate) h: &'a [f64],
+    pub(crate) condition_limit: f64,
+    /// `q` of each request on the lattice (NaN: not measured).
+    pub(crate) reference: &'a [f64],
+}
+
+/// Per-worker buffers.
+#[derive(Default)]
+pub(crate) struct Scratch {
+    phi_v: Vec<[f64; NMAX]>,
+    theta: Vec<[f64; NMAX]>,
+    rho: Vec<f64>,
+}
+
+/// Why a stencil could not be solved at an order.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Failure {
+    /// Fewer points than unknowns.
+    TooFew { needed: usize },
+    /// Singular (a zero pivot) or condition estimate above the limit (infinite if singular).
+    IllConditioned { condition: f64 },
+}
+
+/// A solved stencil.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Solved {
+    pub(crate) condition: f64,
+    /// The largest `q / q_lattice` over the outputs solved (NaN without a reference).
+    pub(crate) quality: f64,
+    pub(crate) residual: f64,
+}
+
+/// Solves the order-`p` moment system at the centre `xc` with smoothing length `hc` over the
+/// points `cols` of the extended cloud, for the requests selected by `which`; the weights of
+/// request `k` go to `w[k * cols.len()..(k + 1) * cols.len()]` (others are left alone).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn solve<K: Kernel + ?Sized, const D: usize>(
+    ctx: &Ctx<'_, K, D>,
+    xc: &[f64; D],
+    hc: f64,
+    cols: &[usize],
+    p: usize,
+    which: impl Fn(usize) -> bool,
+    s: &mut Scratch,
+    w: &mut [f64],
+) -> Result<Solved, Failure> {
+    let n = system_size(D, p);
+    let nc = cols.len();
+    if nc < n {
+        return Err(Failure::TooFew { needed: n });
+    }
+    let inv_h = 1.0 / hc;
+    let inv_hd = inv_h.powi(D as i32);
+    // Assemble B = sum_j Phi(j) Theta(j)^T V_j in scaled coordinates, keeping Phi(j) V_j.
+    let mut b = [0.0; NMAX * NMAX];
+    s.phi_v.clear();
+    s.theta.clear();
+    s.rho.clear();
+    let mut phi = [0.0; NMAX];
+    let mut theta = [0.0; NMAX];
+    for &j in cols {
+        let pj = &ctx.packed[j];
+        let mut xi = [0.0; D];
+        for a in 0..D {
+            xi[a] = (pj.x[a] - xc[a]) * inv_h;
+        }
+        let lambda = match ctx.pair {
+            PairSmoothing::Gather => 1.0,
+            pair => hc / pair.pair(hc, ctx.h[j]),
+        };
+        kernel_row(ctx.kernel, &xi, lambda, p, &mut phi);
+        taylor_row(&xi, p, &mut theta);
+        let v = pj.v * inv_hd;
+        for q in phi[..n].iter_mut() {
+            *q *= v;
+        }
+        rank1_update(&mut b, &phi, &theta, n);
+        s.phi_v.push(phi);
+        s.theta.push(theta);
+        s.rho.push(xi.iter().map(|x| x * x).sum::<f64>().sqrt());
+    }
+    // Equilibrate rows: row scale factors also apply to Phi.
+    let mut rs = [1.0; NMAX];
+    for r in 0..n {
+        let m = (0..n).map(|c| b[r * NMAX + c].abs()).fold(0.0, f64::max);
+        if m > 0.0 && m.is_finite() {
+            rs[r] = 1.0 / m;
+            for c in 0..n {
+                b[r * NMAX + c] *= rs[r];
+            }
+        }
+    }
+    let lu = SmallLu::new(&b, n).ok_or(Failure::IllConditioned {
+        condition: f64::INFINITY,
+    })?;
+    let condition = norm1(&b, n) * lu.inverse_norm1_estimate();
+    if !(condition.is_finite() && condition <= ctx.condition_limit) {
+        return Err(Failure::IllConditioned { condition });
+    }
+    let mut quality: f64 = f64::NAN;
+    let mut residual: f64 = 0.0;
+    for (k, &d) in ctx.requests.iter().enumerate() {
+        if !which(k) {
+            continue;
+        }
+        let scale = 1.0 / hc.powi(d.degree() as i32);
+        let c = d.coefficients(D);
+        let mut z = c;
+        lu.solve_transposed(&mut z[..n]);
+        // The weights are `(z rs / h^d) . Phi(j) V_j`, in this order of operations (the one the
+        // 1D applications' results are pinned to).
+        for (r, zr) in z[..n].iter_mut().enumerate() {
+            *zr *= rs[r] * scale;
+        }
+        let unscale = hc.powi(d.degree() as i32);
+        let o = &mut w[k * nc..(k + 1) * nc];
+        let mut q = 0.0;
+        let mut moments = [0.0; NMAX];
+        for (((ow, pv), th), &rho) in o.iter_mut().zip(&s.phi_v).zip(&s.theta).zip(&s.rho) {
+            *ow = dot_prefix(&z, pv, n);
+            // The nondimensional weight h^d w_j.
+            let wn = *ow * unscale;
+            q += wn.abs() * rho.powi(p as i32 + 1);
+            for (m, t) in moments[..n].iter_mut().zip(th) {
+                *m += wn * t;
+            }
+        }
+        for (m, cb) in moments[..n].iter().zip(&c) {
+            residual = residual.max((m - cb).abs());
+        }
+        if let Some(&qref) = ctx.reference.get(k) {
+            let ratio = q / qref;
+            quality = if quality.is_nan() {
+                ratio
+            } else {
+                quality.max(ratio)
+            };
+        }
+    }
+    if !w.iter().all(|x| x.is_finite()) {
+        // Weights that overflow (volumes near the smallest normal number whose equilibration
+        // factors overflow): refuse them rather than return infinities or NaNs.
+        return Err(Failure::IllConditioned {
+            condition: f64::INFINITY,
+        });
+    }
+    Ok(Solved {
+        condition,
+        quality,
+        residual,
+    })
+}
+
+/// `q` of each request at the centre of a Cartesian lattice of unit spacing with `h = 1.5`, unit
+/// volumes, the build's kernel and order (the reference of the quality measure).
+pub(crate) fn lattice_reference<K: Kernel + ?Sized, const D: usize>(
+    kernel: &K,
+    order: usize,
+    requests: &[Derivative],
+) -> Vec<f64> {
+    let h = 1.5;
+    let r = kernel.support() * h;
+    let m = r.floor() as i64;
+    let side = (2 * m + 1) as usize;
+    let mut packed = Vec::new();
+    for k in 0..side.pow(D as u32) {
+        let mut x = [0.0; D];
+        let mut rem = k;
+        for xa in x.iter_mut() {
+            *xa = (rem % side) as f64 - m as f64;
+            rem /= side;
+        }
+        if x.iter().map(|v| v * v).sum::<f64>() <= r * r {
+            packed.push(Packed { x, v: 1.0 });
+        }
+    }
+    let cols: Vec<usize> = (0..packed.len()).collect();
+    let hs = vec![h; packed.len()];
+    let nan = vec![f64::NAN; requests.len()];
+    let ctx = Ctx {
+        kernel,
+        pair: PairSmoothing::Gather,
+        requests,
+        packed: &packed,
+        h: &hs,
+        condition_limit: f64::INFINITY,
+        reference: &[],
+    };
+    let mut w = vec![0.0; requests.len() * cols.len()];
+    let mut s = Scratch::default();
+    if solve(&ctx, &[0.0; D], h, &cols, order, |_| true, &mut s, &mut w).is_err() {
+        return nan;
+    }
+    requests
+        .iter()
+        .enumerate()
+        .map(|(k, d)| {
+            let scale = h.powi(d.degree() as i32);
+            let q: f64 = w[k * cols.len()..(k + 1) * cols.len()]
+                .iter()
+                .zip(&packed)
+                .map(|(wj, pj)| {
+                    let rho = pj.x.iter().map(|v| v * v).sum::<f64>().sqrt() / h;
+                    (wj * scale).abs() * rho.powi(order as i32 + 1)
+                })
+                .sum();
+            // A request whose lattice weights vanish identically has no scale to compare to.
+            if q > 0.0 {
+                q
+            } else {
+                f64::NAN
+            }
+        })
+        .collect()
+}
