@@ -1,15 +1,25 @@
-//! Operator-build throughput: neighbour search, order-2 build of the gradient and the Laplacian,
-//! and their application, for random clouds in 1D, 2D and 3D, under rayon pools of the given
-//! thread counts. Prints a markdown table.
+//! Operator-build throughput beside accuracy: neighbour search, order-2 build of the gradient
+//! and the Laplacian with the default support (rule, adaptive enlargement), their application,
+//! and the errors of the gradient and Laplacian of `f = sin 2x cos 3y exp(z / 2)`, on sample
+//! clouds in 1D, 2D and 3D under rayon pools of the given thread counts. Prints a markdown table,
+//! or with `--json` one JSON object per row.
 //!
 //! ```text
 //! cargo run --release --example operator_throughput -- --sizes 1e3,1e4,1e5,1e6 --dims 1,2,3
+//! cargo run --release --example operator_throughput -- --dims 2,3 --clouds random,halton,clustered,lattice,jittered --json
 //! ```
 //!
-//! The cloud: `n` points uniformly random in the unit cube (a fixed seed), volumes `1/n`, and
-//! smoothing lengths by the paper's rule in 1D (`smoothing_lengths_1d`) and the k-nearest rule in
-//! 2D and 3D (`smoothing_lengths_knn`), with the h factors given. Particles whose moment matrix is
-//! ill-conditioned fall back to a lower order (`IllConditioned::FallBack`); the table counts them.
+//! The clouds (unit box): `random` (uniform, a fixed seed) and `halton` with volumes `1/n`;
+//! `clustered` (density varying 10:1, `msph::validation::Scatter::Clustered`) with the
+//! k-nearest-neighbour volumes of `volumes_knn`; `lattice` and `jittered` (0.4 spacings) with
+//! their cell volumes, `round(n^(1/D))` points per axis. Smoothing lengths by the paper's rule in
+//! 1D (`smoothing_lengths_1d`) and the k-nearest rule in 2D and 3D (`smoothing_lengths_knn`),
+//! with the h factors given (the README's 1.5, 1.3, 1.0); the builder's default support rule
+//! then raises h where a particle has too few neighbours, and the adaptive step enlarges the
+//! stencils that still fail. The table counts both.
+//!
+//! Errors: RMS and max over all particles, and the Laplacian's RMS over the interior (farther
+//! than `R h_i` from the boundary, `R = 2` the kernel support) and over the boundary layer.
 //!
 //! The build's CPU time (user + system, all threads, 10 ms resolution) is printed next to its
 //! wall time: on a machine shared with other work the wall time of a two-thread build is
@@ -21,8 +31,8 @@
 //! weights and all temporaries are.
 
 use clap::Parser;
-use msph::neighbours::{find_neighbours, ExtendedCloud};
 use msph::prelude::*;
+use msph::validation::{unit_box, CloudKind, Scatter};
 use std::time::Instant;
 
 #[derive(Parser, Debug)]
@@ -46,6 +56,12 @@ struct Args {
     /// Repetitions of each timing (the minimum is reported).
     #[arg(long, default_value_t = 1)]
     reps: usize,
+    /// Clouds, comma-separated: random, halton, clustered, lattice, jittered.
+    #[arg(long, default_value = "random", value_delimiter = ',')]
+    clouds: Vec<String>,
+    /// One JSON object per row instead of the table.
+    #[arg(long)]
+    json: bool,
 }
 
 fn status_kib(key: &str) -> Option<u64> {
@@ -73,43 +89,104 @@ fn reset_peak() {
     let _ = std::fs::write("/proc/self/clear_refs", "5");
 }
 
+#[derive(serde::Serialize)]
 struct Row {
     dim: usize,
+    cloud: String,
+    #[serde(rename = "particles")]
     n: usize,
     threads: usize,
     neighbours: f64,
+    enlarged: usize,
     fallbacks: usize,
+    poor: usize,
+    #[serde(rename = "search_s")]
     search: f64,
+    #[serde(rename = "build_s")]
     build: f64,
+    #[serde(rename = "build_cpu_s")]
     build_cpu: f64,
+    #[serde(rename = "apply_s")]
     apply: f64,
     weight_bytes: usize,
     peak_bytes: Option<u64>,
+    gradient_rms: f64,
+    gradient_max: f64,
+    laplacian_rms: f64,
+    laplacian_max: f64,
+    laplacian_interior_rms: f64,
+    laplacian_boundary_rms: f64,
+}
+
+/// `f = sin 2x cos 3y exp(z / 2)` (the missing coordinates zero), its gradient and Laplacian.
+fn field<const D: usize>(x: &[f64; D]) -> (f64, [f64; 3], f64) {
+    let c = |a: usize| if a < D { x[a] } else { 0.0 };
+    let (sx, cx) = (2.0 * c(0)).sin_cos();
+    let (sy, cy) = (3.0 * c(1)).sin_cos();
+    let e = (c(2) / 2.0).exp();
+    let f = sx * cy * e;
+    let lap = (-4.0 - if D > 1 { 9.0 } else { 0.0 } + if D > 2 { 0.25 } else { 0.0 }) * f;
+    (f, [2.0 * cx * cy * e, -3.0 * sx * sy * e, 0.5 * f], lap)
+}
+
+/// The cloud of the given name with `n` particles (about `n` for lattices).
+fn make_cloud<const D: usize>(name: &str, n: usize, factor: f64) -> Cloud<D> {
+    let seed = 0x5EED ^ (n as u64) ^ ((D as u64) << 40);
+    let (p, v): (Vec<[f64; D]>, Vec<f64>) = match name {
+        "random" | "halton" | "clustered" => {
+            let kind = match name {
+                "random" => Scatter::Random { seed },
+                "halton" => Scatter::Halton,
+                _ => Scatter::Clustered { seed },
+            };
+            let p = kind.points::<D>(n);
+            let v = if name == "clustered" {
+                volumes_knn(&p, msph::cloud::VOLUME_NEIGHBOURS[D - 1]).expect("distinct points")
+            } else {
+                vec![1.0 / n as f64; n]
+            };
+            (p, v)
+        }
+        "lattice" | "jittered" => {
+            let m = ((n as f64).powf(1.0 / D as f64).round() as usize).max(2);
+            let kind = if name == "lattice" {
+                CloudKind::Uniform
+            } else {
+                CloudKind::Jittered {
+                    amplitude: 0.4,
+                    seed,
+                }
+            };
+            let b = unit_box::<D>(m, kind).expect("box");
+            (b.positions, b.volumes)
+        }
+        _ => panic!("unknown cloud {name}: random, halton, clustered, lattice or jittered"),
+    };
+    let h = if D == 1 {
+        let x: Vec<f64> = p.iter().map(|q| q[0]).collect();
+        smoothing_lengths_1d(&x, factor).expect("distinct points")
+    } else {
+        smoothing_lengths_knn(&p, factor).expect("distinct points")
+    };
+    Cloud::new(p, v, h).expect("valid cloud")
 }
 
 fn run<const D: usize>(
+    name: &str,
     n: usize,
     factor: f64,
     kernel: &dyn Kernel,
     args: &Args,
     rows: &mut Vec<Row>,
 ) {
-    let p: Vec<[f64; D]> =
-        msph::validation::random_points(n, 0x5EED ^ (n as u64) ^ ((D as u64) << 40));
-    let h = if D == 1 {
-        let x: Vec<f64> = p.iter().map(|q| q[0]).collect();
-        smoothing_lengths_1d(&x, factor).expect("distinct random points")
-    } else {
-        smoothing_lengths_knn(&p, factor).expect("distinct random points")
-    };
-    let cloud = Cloud::new(p, vec![1.0 / n as f64; n], h).expect("valid cloud");
-    let f: Vec<f64> = cloud
-        .positions()
-        .iter()
-        .map(|x| x.iter().map(|v| (3.0 * v).sin()).sum())
+    let cloud = make_cloud::<D>(name, n, factor);
+    let n = cloud.len();
+    let exact: Vec<(f64, [f64; 3], f64)> = cloud.positions().iter().map(field).collect();
+    let f: Vec<f64> = exact.iter().map(|e| e.0).collect();
+    let reqs: Vec<Derivative> = (0..D)
+        .map(Derivative::D)
+        .chain([Derivative::Laplacian])
         .collect();
-    let mut reqs: Vec<Derivative> = (0..D).map(Derivative::D).collect();
-    reqs.push(Derivative::Laplacian);
     for &t in &args.threads {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(t)
@@ -121,15 +198,13 @@ fn run<const D: usize>(
             let mut build_cpu = f64::INFINITY;
             let mut apply = f64::INFINITY;
             let mut peak = None;
-            let mut stats = (0.0, 0, 0);
+            let mut last = None;
             for _ in 0..args.reps {
                 let t0 = Instant::now();
-                let ext = ExtendedCloud::new(&cloud, &[], 0.0).expect("no planes");
-                let pat = find_neighbours(&ext, kernel.support(), PairSmoothing::Gather)
-                    .expect("neighbours");
+                let sup = Support::new(&cloud, kernel.support(), &SupportOptions::default())
+                    .expect("support");
                 search = search.min(t0.elapsed().as_secs_f64());
-                drop(pat);
-                drop(ext);
+                drop(sup);
 
                 let before = status_kib("VmRSS:");
                 reset_peak();
@@ -137,7 +212,6 @@ fn run<const D: usize>(
                 let t0 = Instant::now();
                 let ops = OperatorBuilder::new(&cloud, kernel)
                     .requests(reqs.iter().copied())
-                    .on_ill_conditioned(IllConditioned::FallBack)
                     .build()
                     .expect("build");
                 build = build.min(t0.elapsed().as_secs_f64());
@@ -154,26 +228,67 @@ fn run<const D: usize>(
                     ops.apply_into(d, &f, &mut out).expect("requested");
                 }
                 apply = apply.min(t0.elapsed().as_secs_f64());
-                let nnz = ops.pattern().nnz();
-                stats = (
-                    nnz as f64 / n as f64,
-                    ops.reports().iter().filter(|r| r.order < 2).count(),
-                    nnz * (8 * reqs.len()),
-                );
+                last = Some(ops);
             }
+            let ops = last.expect("at least one repetition");
+            // Errors.
+            let mut g = (0.0, 0.0f64);
+            for a in 0..D {
+                let est = ops.matrix(Derivative::D(a)).expect("built").mul_vec(&f);
+                for (e, x) in est.iter().zip(&exact) {
+                    let d = (e - x.1[a]).abs();
+                    g = (g.0 + d * d, g.1.max(d));
+                }
+            }
+            let lap = ops
+                .matrix(Derivative::Laplacian)
+                .expect("built")
+                .mul_vec(&f);
+            let (mut l, mut li, mut lb) = ((0.0, 0.0f64), (0.0, 0usize), (0.0, 0usize));
+            for (i, (e, x)) in lap.iter().zip(&exact).enumerate() {
+                let d = (e - x.2).abs();
+                l = (l.0 + d * d, l.1.max(d));
+                let p = &cloud.positions()[i];
+                let wall = p
+                    .iter()
+                    .map(|&v| v.min(1.0 - v))
+                    .fold(f64::INFINITY, f64::min);
+                if wall >= kernel.support() * ops.reports()[i].h {
+                    li = (li.0 + d * d, li.1 + 1);
+                } else {
+                    lb = (lb.0 + d * d, lb.1 + 1);
+                }
+            }
+            let s = ops.summary();
+            let nnz = ops.pattern().nnz();
             rows.push(Row {
                 dim: D,
+                cloud: name.to_string(),
                 n,
                 threads: t,
-                neighbours: stats.0,
-                fallbacks: stats.1,
+                neighbours: nnz as f64 / n as f64,
+                enlarged: s.enlarged,
+                fallbacks: s.fell_back,
+                poor: s.poor,
                 search,
                 build,
                 build_cpu,
                 apply,
-                weight_bytes: stats.2,
+                weight_bytes: nnz * 8 * reqs.len(),
                 peak_bytes: peak,
+                gradient_rms: (g.0 / (D * n) as f64).sqrt(),
+                gradient_max: g.1,
+                laplacian_rms: (l.0 / n as f64).sqrt(),
+                laplacian_max: l.1,
+                laplacian_interior_rms: (li.0 / li.1.max(1) as f64).sqrt(),
+                laplacian_boundary_rms: (lb.0 / lb.1.max(1) as f64).sqrt(),
             });
+            if args.json {
+                println!(
+                    "{}",
+                    serde_json::to_string(rows.last().expect("pushed")).expect("json")
+                );
+            }
         });
     }
 }
@@ -189,40 +304,51 @@ fn main() {
     let mut rows = Vec::new();
     for &d in &args.dims {
         let factor = args.factors[d - 1];
-        for &n in &sizes {
-            match d {
-                1 => run::<1>(n, factor, &*kernel, &args, &mut rows),
-                2 => run::<2>(n, factor, &*kernel, &args, &mut rows),
-                3 => run::<3>(n, factor, &*kernel, &args, &mut rows),
-                _ => panic!("dimension {d} is not 1, 2 or 3"),
+        for cloud in &args.clouds {
+            for &n in &sizes {
+                match d {
+                    1 => run::<1>(cloud, n, factor, &*kernel, &args, &mut rows),
+                    2 => run::<2>(cloud, n, factor, &*kernel, &args, &mut rows),
+                    3 => run::<3>(cloud, n, factor, &*kernel, &args, &mut rows),
+                    _ => panic!("dimension {d} is not 1, 2 or 3"),
+                }
             }
         }
     }
+    if args.json {
+        return;
+    }
     println!(
-        "kernel {}, order 2, outputs: gradient (D components) + Laplacian; h factors {:?}",
+        "kernel {}, order 2, outputs: gradient (D components) + Laplacian; h factors {:?}; default support",
         args.kernel, args.factors
     );
     println!();
-    println!("| D | particles | threads | neighbours/particle | fallbacks | search s | build s | build CPU s | build ns/particle | build Mparticles/s | apply s | weights+cols MB | peak MB |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("| D | cloud | particles | threads | neighbours/particle | enlarged | fallbacks | search s | build s | build CPU s | build ns/particle | apply s | peak MB | gradient RMS / max | Laplacian RMS / max | max/RMS | Laplacian interior / boundary RMS |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for r in &rows {
-        let cols = r.neighbours * r.n as f64 * 8.0;
         println!(
-            "| {} | {} | {} | {:.1} | {} | {:.3} | {:.3} | {:.2} | {:.0} | {:.2} | {:.4} | {:.0} | {} |",
+            "| {} | {} | {} | {} | {:.1} | {} | {} | {:.3} | {:.3} | {:.2} | {:.0} | {:.4} | {} | {:.2e} / {:.2e} | {:.2e} / {:.2e} | {:.1} | {:.2e} / {:.2e} |",
             r.dim,
+            r.cloud,
             r.n,
             r.threads,
             r.neighbours,
+            r.enlarged,
             r.fallbacks,
             r.search,
             r.build,
             r.build_cpu,
             r.build * 1e9 / r.n as f64,
-            r.n as f64 / r.build / 1e6,
             r.apply,
-            (r.weight_bytes as f64 + cols) / 1e6,
             r.peak_bytes
                 .map_or("n/a".to_string(), |b| format!("{:.0}", b as f64 / 1e6)),
+            r.gradient_rms,
+            r.gradient_max,
+            r.laplacian_rms,
+            r.laplacian_max,
+            r.laplacian_max / r.laplacian_rms,
+            r.laplacian_interior_rms,
+            r.laplacian_boundary_rms,
         );
     }
 }

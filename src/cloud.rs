@@ -68,6 +68,32 @@ impl<const D: usize> Cloud<D> {
         })
     }
 
+    /// A cloud from positions alone, with estimated volumes and smoothing lengths:
+    /// - 1D: the Voronoi volumes of [`volumes_1d`] on `[x_min, x_max]` and the paper's
+    ///   `h = 1.5 Delta` ([`smoothing_lengths_1d`]);
+    /// - 2D and 3D: the k-nearest-neighbour volumes of [`volumes_knn`] with
+    ///   [`VOLUME_NEIGHBOURS`] neighbours, and `h = c d_{2D}` ([`smoothing_lengths_knn`]) with
+    ///   `c = 1.3` (2D) or `1.0` (3D); the operator builder's default support rule then raises
+    ///   `h` where a particle has too few neighbours.
+    ///
+    /// # Errors
+    /// As the rules it calls: non-finite or coincident positions, too few particles.
+    pub fn from_positions(positions: Vec<[f64; D]>) -> Result<Self> {
+        let (v, h) = if D == 1 {
+            let x: Vec<f64> = positions.iter().map(|p| p[0]).collect();
+            let lo = x.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = x.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            (volumes_1d(&x, lo, hi)?, smoothing_lengths_1d(&x, 1.5)?)
+        } else {
+            let c = if D == 2 { 1.3 } else { 1.0 };
+            (
+                volumes_knn(&positions, VOLUME_NEIGHBOURS[D - 1])?,
+                smoothing_lengths_knn(&positions, c)?,
+            )
+        };
+        Self::new(positions, v, h)
+    }
+
     /// Number of particles.
     pub fn len(&self) -> usize {
         self.positions.len()
@@ -236,6 +262,43 @@ pub fn smoothing_lengths_knn<const D: usize>(positions: &[[f64; D]], c: f64) -> 
             }
         })
         .collect()
+}
+
+/// The neighbour counts `k` of the volume estimate of [`Cloud::from_positions`] in 1D, 2D and
+/// 3D (the 1D entry is unused: 1D volumes are Voronoi cells).
+pub const VOLUME_NEIGHBOURS: [usize; 3] = [2, 12, 24];
+
+/// Volumes from the k-nearest-neighbour density estimate: `V_i = omega_D d_k(i)^D / k`, the
+/// volume of the ball through the `k`-th nearest other particle shared among the `k` particles
+/// inside it (`omega_D = 2, pi, 4 pi / 3`). On a uniform Poisson cloud of density `rho`,
+/// `omega_D d_k^D rho` is Gamma(k)-distributed, so the estimate has mean `1 / rho` and a relative
+/// spread of `1 / sqrt(k)`; it follows density variations on the scale `d_k`. At the boundary of
+/// the cloud the ball is cut off and the volume overestimated (by up to 2 on a face, 4 on an
+/// edge in 3D): when the domain's volume is known, rescale so that they sum to it.
+///
+/// # Errors
+/// Non-finite positions, `k = 0`, no more than `k` particles, or a particle whose `k`-th
+/// neighbour coincides with it ([`MsphError::Unservable`], naming it).
+pub fn volumes_knn<const D: usize>(positions: &[[f64; D]], k: usize) -> Result<Vec<f64>> {
+    if k == 0 {
+        return Err(MsphError::BadParameter {
+            name: "volume neighbours k",
+            value: 0.0,
+            why: "must be at least 1",
+        });
+    }
+    for (i, p) in positions.iter().enumerate() {
+        check_position(i, p)?;
+    }
+    let omega = match D {
+        1 => 2.0,
+        2 => std::f64::consts::PI,
+        _ => 4.0 * std::f64::consts::PI / 3.0,
+    };
+    let d = crate::support::knn_distances(positions, k)?;
+    Ok(d.iter()
+        .map(|&dk| omega * dk.powi(D as i32) / k as f64)
+        .collect())
 }
 
 /// A uniform Cartesian lattice in the box `[lo, hi]^D` with `n` points per axis (ends included),

@@ -39,7 +39,7 @@ pub use error::{MsphError, Result};
 /// and leaves `std::result::Result` alone (the crate's alias is [`msph::Result`](crate::Result)).
 pub mod prelude {
     pub use crate::cloud::{
-        lattice, smoothing_lengths_1d, smoothing_lengths_knn, volumes_1d, Cloud,
+        lattice, smoothing_lengths_1d, smoothing_lengths_knn, volumes_1d, volumes_knn, Cloud,
     };
     pub use crate::error::MsphError;
     pub use crate::kernel::{

@@ -324,3 +324,85 @@ mod tests {
         assert!((fitted_order(&h, &e) - 2.0).abs() < 1e-12);
     }
 }
+
+/// Scattered sample clouds of the unit box `[0, 1)^D`, for the studies on clouds that are not
+/// lattices.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Scatter {
+    /// Independent uniformly random points ([`random_points`]).
+    Random {
+        /// The generator's seed.
+        seed: u64,
+    },
+    /// The Halton sequence in bases 2, 3, 5 (quasi-random: uniform without clusters or holes
+    /// beyond those of its construction), from its 20th point on.
+    Halton,
+    /// Random points of density `1 + 9 g(x)`, `g(x) = prod_a sin^2(2 pi x_a)` (a 10:1 variation
+    /// between the centres of `2^D` blobs and the lines between them), by rejection.
+    Clustered {
+        /// The generator's seed.
+        seed: u64,
+    },
+}
+
+impl Scatter {
+    /// `random`, `halton` or `clustered`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Random { .. } => "random",
+            Self::Halton => "halton",
+            Self::Clustered { .. } => "clustered",
+        }
+    }
+
+    /// `n` points of this kind.
+    pub fn points<const D: usize>(&self, n: usize) -> Vec<[f64; D]> {
+        match *self {
+            Self::Random { seed } => random_points(n, seed),
+            Self::Halton => halton_points(n),
+            Self::Clustered { seed } => clustered_points(n, seed),
+        }
+    }
+}
+
+/// The radical inverse of `i` in base `b`.
+fn radical_inverse(mut i: u64, b: u64) -> f64 {
+    let (mut x, mut f) = (0.0, 1.0 / b as f64);
+    while i > 0 {
+        x += (i % b) as f64 * f;
+        i /= b;
+        f /= b as f64;
+    }
+    x
+}
+
+/// The first `n` points of the Halton sequence in bases 2, 3, 5 after skipping 20.
+pub fn halton_points<const D: usize>(n: usize) -> Vec<[f64; D]> {
+    const BASES: [u64; 3] = [2, 3, 5];
+    (0..n as u64)
+        .map(|i| std::array::from_fn(|a| radical_inverse(i + 20, BASES[a % 3])))
+        .collect()
+}
+
+/// `n` points of density proportional to `1 + 9 prod_a sin^2(2 pi x_a)` in `[0, 1)^D` (see
+/// [`Scatter::Clustered`]), by rejection from the uniform points of [`random_points`].
+pub fn clustered_points<const D: usize>(n: usize, seed: u64) -> Vec<[f64; D]> {
+    let mut out = Vec::with_capacity(n);
+    let mut round = 0u64;
+    while out.len() < n {
+        let batch = random_points::<D>(4 * (n - out.len()) + 64, seed ^ (round << 48));
+        let accept = random_points::<1>(batch.len(), !seed ^ (round << 48));
+        round += 1;
+        for (p, u) in batch.into_iter().zip(accept) {
+            let g: f64 = p
+                .iter()
+                .map(|&x| (2.0 * std::f64::consts::PI * x).sin().powi(2))
+                .product();
+            if u[0] * 10.0 <= 1.0 + 9.0 * g && out.len() < n {
+                out.push(p);
+            }
+        }
+    }
+    out
+}
