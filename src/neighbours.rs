@@ -201,6 +201,19 @@ impl<const D: usize> ExtendedCloud<D> {
     pub fn smoothing_lengths(&self) -> &[f64] {
         &self.h
     }
+    /// Sets the smoothing lengths of the given real particles and of their ghosts.
+    pub(crate) fn set_smoothing_lengths(&mut self, updates: &[(usize, f64)]) {
+        let mut new_h = vec![None; self.n_real];
+        for &(i, h) in updates {
+            self.h[i] = h;
+            new_h[i] = Some(h);
+        }
+        for (g, ghost) in self.ghosts.iter().enumerate() {
+            if let Some(h) = new_h[ghost.source] {
+                self.h[self.n_real + g] = h;
+            }
+        }
+    }
     /// The ghosts; ghost `g` is particle `n_real() + g` of the extended cloud.
     pub fn ghosts(&self) -> &[Ghost] {
         &self.ghosts
@@ -281,6 +294,26 @@ pub(crate) fn gather_row<const D: usize>(
     me: Option<usize>,
     cols: &mut Vec<usize>,
 ) -> Option<(usize, f64)> {
+    gather_row_counting(tree, h, h_max, x, hc, support, pair, me, cols, 0.0).0
+}
+
+/// [`gather_row`], also counting the points other than `me` strictly within `count_r` of `x`.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub(crate) fn gather_row_counting<const D: usize>(
+    tree: &ImmutableKdTree<f64, D>,
+    h: &[f64],
+    h_max: f64,
+    x: &[f64; D],
+    hc: f64,
+    support: f64,
+    pair: PairSmoothing,
+    me: Option<usize>,
+    cols: &mut Vec<usize>,
+    count_r: f64,
+) -> (Option<(usize, f64)>, u32) {
+    let count_r2 = count_r * count_r;
+    let mut count = 0u32;
     let r = support
         * if pair == PairSmoothing::Gather {
             hc
@@ -301,6 +334,9 @@ pub(crate) fn gather_row<const D: usize>(
                     clash = Some((j, d2.sqrt()));
                 }
             }
+            if d2 < count_r2 && me != Some(j) {
+                count += 1;
+            }
             // Squared distances compared, as in the brute-force reference.
             let rij = support * pair.pair(hc, h[j]);
             if d2 <= rij * rij {
@@ -308,7 +344,7 @@ pub(crate) fn gather_row<const D: usize>(
             }
         });
     cols[start..].sort_unstable();
-    clash
+    (clash, count)
 }
 
 /// The support rows of the given centres (row `c` for centre `c`, positions `x[c]`, smoothing
@@ -326,6 +362,34 @@ pub(crate) fn search_rows<const D: usize>(
     pair: PairSmoothing,
     order: &[usize],
 ) -> Result<SparsityPattern> {
+    search_rows_counting(
+        tree,
+        cloud,
+        x,
+        hc,
+        centres_are_particles,
+        support,
+        pair,
+        order,
+        0.0,
+    )
+    .map(|(p, _)| p)
+}
+
+/// [`search_rows`], also counting for each row the points other than the centre strictly
+/// within `count_factor * hc[c]` of it.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn search_rows_counting<const D: usize>(
+    tree: &ImmutableKdTree<f64, D>,
+    cloud: &ExtendedCloud<D>,
+    x: &[[f64; D]],
+    hc: &[f64],
+    centres_are_particles: bool,
+    support: f64,
+    pair: PairSmoothing,
+    order: &[usize],
+    count_factor: f64,
+) -> Result<(SparsityPattern, Vec<u32>)> {
     let h = cloud.smoothing_lengths();
     let h_max = h.iter().copied().fold(0.0, f64::max);
     let n = x.len();
@@ -333,17 +397,30 @@ pub(crate) fn search_rows<const D: usize>(
     const CHUNK: usize = 1024;
     // Per chunk of `order`: the concatenated rows and the length of each row, or the
     // coincidence of lowest particle index found in the chunk.
-    type Chunk = std::result::Result<(Vec<usize>, Vec<u32>), (usize, MsphError)>;
+    type Chunk = std::result::Result<(Vec<usize>, Vec<u32>, Vec<u32>), (usize, MsphError)>;
     let chunks: Vec<Chunk> = order
         .par_chunks(CHUNK)
         .map(|ids| {
             let mut cols: Vec<usize> = Vec::new();
             let mut lens: Vec<u32> = Vec::with_capacity(ids.len());
+            let mut counts: Vec<u32> = Vec::with_capacity(ids.len());
             let mut failure: Option<(usize, MsphError)> = None;
             for &i in ids {
                 let start = cols.len();
                 let me = centres_are_particles.then_some(i);
-                let clash = gather_row(tree, h, h_max, &x[i], hc[i], support, pair, me, &mut cols);
+                let (clash, count) = gather_row_counting(
+                    tree,
+                    h,
+                    h_max,
+                    &x[i],
+                    hc[i],
+                    support,
+                    pair,
+                    me,
+                    &mut cols,
+                    count_factor * hc[i],
+                );
+                counts.push(count);
                 if let Some((j, d)) = clash {
                     if failure.as_ref().map_or(true, |(k, _)| i < *k) {
                         failure = Some((i, coincident(cloud, i, j, d, hc[i])));
@@ -353,7 +430,7 @@ pub(crate) fn search_rows<const D: usize>(
             }
             match failure {
                 Some(f) => Err(f),
-                None => Ok((cols, lens)),
+                None => Ok((cols, lens, counts)),
             }
         })
         .collect();
@@ -365,10 +442,12 @@ pub(crate) fn search_rows<const D: usize>(
         return Err(e.clone());
     }
     let mut row_ptr = vec![0usize; n + 1];
+    let mut counts = vec![0u32; n];
     for (ids, ch) in order.chunks(CHUNK).zip(&chunks) {
-        let (_, lens) = ch.as_ref().expect("errors returned above");
-        for (&i, &l) in ids.iter().zip(lens) {
+        let (_, lens, cs) = ch.as_ref().expect("errors returned above");
+        for ((&i, &l), &c) in ids.iter().zip(lens).zip(cs) {
             row_ptr[i + 1] = l as usize;
+            counts[i] = c;
         }
     }
     for i in 0..n {
@@ -376,7 +455,7 @@ pub(crate) fn search_rows<const D: usize>(
     }
     let mut col_idx = vec![0usize; row_ptr[n]];
     for (ids, ch) in order.chunks(CHUNK).zip(chunks) {
-        let (cols, lens) = ch.expect("errors returned above");
+        let (cols, lens, _) = ch.expect("errors returned above");
         let mut at = 0;
         for (&i, &l) in ids.iter().zip(&lens) {
             let l = l as usize;
@@ -384,8 +463,9 @@ pub(crate) fn search_rows<const D: usize>(
             at += l;
         }
     }
-    Ok(SparsityPattern::new(n, cloud.len(), row_ptr, col_idx)
-        .expect("neighbour rows are sorted, unique and in range"))
+    let pattern = SparsityPattern::new(n, cloud.len(), row_ptr, col_idx)
+        .expect("neighbour rows are sorted, unique and in range");
+    Ok((pattern, counts))
 }
 
 /// The indices `0..positions.len()` sorted along a Morton (Z-order) curve through the bounding
@@ -509,4 +589,29 @@ pub(crate) fn kth_nearest_source<const D: usize>(
             found.last().map_or(0.0, |r| r.distance.sqrt())
         })
         .collect()
+}
+
+/// `base` with the given rows replaced by new (sorted) column lists.
+pub(crate) fn splice_rows(base: &SparsityPattern, rows: &[(usize, Vec<usize>)]) -> SparsityPattern {
+    let n = base.nrows();
+    let mut slot = vec![usize::MAX; n];
+    for (k, (i, _)) in rows.iter().enumerate() {
+        slot[*i] = k;
+    }
+    let row = |i: usize| -> &[usize] {
+        if slot[i] == usize::MAX {
+            base.row(i)
+        } else {
+            &rows[slot[i]].1
+        }
+    };
+    let mut row_ptr = vec![0usize; n + 1];
+    for i in 0..n {
+        row_ptr[i + 1] = row_ptr[i] + row(i).len();
+    }
+    let mut col_idx = Vec::with_capacity(row_ptr[n]);
+    for i in 0..n {
+        col_idx.extend_from_slice(row(i));
+    }
+    SparsityPattern::new(n, base.ncols(), row_ptr, col_idx).expect("rows sorted and in range")
 }

@@ -30,11 +30,12 @@ use crate::cloud::{smoothing_lengths_1d, Cloud};
 use crate::error::{MsphError, Result};
 use crate::moments::system_size;
 use crate::neighbours::{
-    build_tree, kth_nearest_distance, search_rows, spatial_order, ExtendedCloud, MirrorPlane,
-    PairSmoothing,
+    build_tree, gather_row, kth_nearest_distance, search_rows, search_rows_counting, spatial_order,
+    splice_rows, ExtendedCloud, MirrorPlane, PairSmoothing,
 };
 use crate::sparse::SparsityPattern;
-use kiddo::ImmutableKdTree;
+use kiddo::{ImmutableKdTree, SquaredEuclidean};
+use rayon::prelude::*;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -168,7 +169,7 @@ pub(crate) fn knn_distances<const D: usize>(positions: &[[f64; D]], k: usize) ->
         });
     }
     let d = kth_nearest_distance(positions, k.max(1));
-    if let Some(i) = d.iter().position(|&x| !(x > 0.0)) {
+    if let Some(i) = d.iter().position(|&x| x.is_nan() || x <= 0.0) {
         return Err(MsphError::Unservable {
             particle: i,
             why: format!("its {k} nearest neighbours all coincide with it"),
@@ -251,32 +252,107 @@ impl<const D: usize> Support<D> {
     pub fn new(cloud: &Cloud<D>, support: f64, options: &SupportOptions) -> Result<Self> {
         let t0 = Instant::now();
         let rule = options.rule.unwrap_or(SupportRule::default_for(D, 2));
-        let h = rule.smoothing_lengths(cloud, support)?;
-        let cloud_h = if rule == SupportRule::Given {
-            std::borrow::Cow::Borrowed(cloud)
-        } else {
-            std::borrow::Cow::Owned(Cloud::new(
-                cloud.positions().to_vec(),
-                cloud.volumes().to_vec(),
-                h,
-            )?)
-        };
         let growth = options.reach_growth.max(1.0);
-        let reach = support * cloud_h.h_max() * growth;
-        let ext = ExtendedCloud::new(&cloud_h, &options.planes, reach)?;
-        let tree = build_tree(&ext)?;
         let n = cloud.len();
         let visit = spatial_order(cloud.positions());
-        let pattern = search_rows(
-            &tree,
-            &ext,
-            &ext.positions()[..n],
-            &ext.smoothing_lengths()[..n],
-            true,
-            support,
-            options.pair,
-            &visit,
-        )?;
+        // AtLeast with gather pairs: search with the given h, and raise h only at the rows that
+        // hold fewer than k other points within R h_i / margin (no k-nearest query elsewhere).
+        let quick = match rule {
+            SupportRule::AtLeast { k, margin } if options.pair == PairSmoothing::Gather => {
+                if !(margin.is_finite() && margin >= 1.0) {
+                    return Err(MsphError::BadParameter {
+                        name: "support margin",
+                        value: margin,
+                        why: "must be at least 1 (the k-th neighbour inside the support)",
+                    });
+                }
+                if n > 0 && n <= k {
+                    // The typed error of a cloud too small for k neighbours.
+                    knn_distances(cloud.positions(), k)?;
+                }
+                let reach = support * cloud.h_max() * growth;
+                let mut ext = ExtendedCloud::new(cloud, &options.planes, reach)?;
+                let tree = build_tree(&ext)?;
+                let h0 = cloud.smoothing_lengths();
+                let (pattern, counts) = search_rows_counting(
+                    &tree,
+                    &ext,
+                    &ext.positions()[..n],
+                    h0,
+                    true,
+                    support,
+                    options.pair,
+                    &visit,
+                    support / margin,
+                )?;
+                let short: Vec<usize> = (0..n).filter(|&i| (counts[i] as usize) < k).collect();
+                if short.is_empty() {
+                    Some((ext, tree, pattern))
+                } else {
+                    let raised = raise(&tree, &ext, &short, k, margin / support)?;
+                    // Without planes there are no ghosts to reach; with planes the ghosts were
+                    // made for the largest given h.
+                    let reach_ok = options.planes.is_empty()
+                        || raised.iter().all(|&(_, h)| h <= cloud.h_max());
+                    if reach_ok {
+                        ext.set_smoothing_lengths(&raised);
+                        let mut rows = Vec::with_capacity(raised.len());
+                        for &(i, h) in &raised {
+                            let mut cols = Vec::new();
+                            let x = ext.positions()[i];
+                            gather_row(
+                                &tree,
+                                ext.smoothing_lengths(),
+                                0.0,
+                                &x,
+                                h,
+                                support,
+                                PairSmoothing::Gather,
+                                None,
+                                &mut cols,
+                            );
+                            rows.push((i, cols));
+                        }
+                        let pattern = splice_rows(&pattern, &rows);
+                        Some((ext, tree, pattern))
+                    } else {
+                        // A raised h beyond the largest given one: the ghosts' reach must
+                        // grow; the full path below.
+                        None
+                    }
+                }
+            }
+            _ => None,
+        };
+        let (ext, tree, pattern) = match quick {
+            Some(t) => t,
+            None => {
+                let h = rule.smoothing_lengths(cloud, support)?;
+                let cloud_h = if rule == SupportRule::Given {
+                    std::borrow::Cow::Borrowed(cloud)
+                } else {
+                    std::borrow::Cow::Owned(Cloud::new(
+                        cloud.positions().to_vec(),
+                        cloud.volumes().to_vec(),
+                        h,
+                    )?)
+                };
+                let reach = support * cloud_h.h_max() * growth;
+                let ext = ExtendedCloud::new(&cloud_h, &options.planes, reach)?;
+                let tree = build_tree(&ext)?;
+                let pattern = search_rows(
+                    &tree,
+                    &ext,
+                    &ext.positions()[..n],
+                    &ext.smoothing_lengths()[..n],
+                    true,
+                    support,
+                    options.pair,
+                    &visit,
+                )?;
+                (ext, tree, pattern)
+            }
+        };
         Ok(Self {
             ext,
             tree: Arc::new(tree),
@@ -340,4 +416,33 @@ impl<const D: usize> Support<D> {
     pub fn mean_neighbours(&self) -> f64 {
         self.pattern.nnz() as f64 / self.pattern.nrows().max(1) as f64
     }
+}
+
+/// For the given rows: `h_i = max(h_i, scale * d_k(i))`, `d_k` over the extended cloud
+/// (ghosts count), with the typed error of a particle whose `k` nearest all coincide with it.
+fn raise<const D: usize>(
+    tree: &ImmutableKdTree<f64, D>,
+    ext: &ExtendedCloud<D>,
+    rows: &[usize],
+    k: usize,
+    scale: f64,
+) -> Result<Vec<(usize, f64)>> {
+    let kk = std::num::NonZero::new(k + 1).expect("k + 1 > 0");
+    rows.par_iter()
+        .map(|&i| {
+            let found = tree
+                .query(&ext.positions()[i])
+                .nearest_n::<SquaredEuclidean<f64>>(kk)
+                .execute();
+            let dk = found.last().map_or(0.0, |r| r.distance.sqrt());
+            if dk.is_nan() || dk <= 0.0 {
+                return Err(MsphError::Unservable {
+                    particle: i,
+                    why: format!("its {k} nearest neighbours all coincide with it"),
+                    fix: "remove coincident particles or merge their volumes",
+                });
+            }
+            Ok((i, ext.smoothing_lengths()[i].max(scale * dk)))
+        })
+        .collect()
 }

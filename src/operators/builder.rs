@@ -409,6 +409,16 @@ struct Rows<'a, 'c, K: Kernel + ?Sized, const D: usize> {
     centre_h: &'a [f64],
 }
 
+/// An acceptable but poor attempt at a stencil: (predicted bound, growth, own columns, weights,
+/// solve).
+type Attempt = (
+    f64,
+    f64,
+    Option<Vec<usize>>,
+    Vec<f64>,
+    super::stencil::Solved,
+);
+
 /// A row's result: its report, and its own columns when enlarged.
 type RowOut = (ParticleReport, Option<Vec<usize>>);
 
@@ -567,13 +577,7 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
         let mut g = 1.0;
         let mut own: Option<Vec<usize>> = None;
         // The best acceptable attempt so far: (bound, growth, columns, weights, solved).
-        let mut best: Option<(
-            f64,
-            f64,
-            Option<Vec<usize>>,
-            Vec<f64>,
-            super::stencil::Solved,
-        )> = None;
+        let mut best: Option<Attempt> = None;
         let mut last_failure = None;
         loop {
             let cols: &[usize] = own.as_deref().unwrap_or(self.pattern.row(i));
@@ -584,12 +588,22 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
                     let q = if sv.quality.is_nan() { 1.0 } else { sv.quality };
                     // The predicted truncation bound scales as q h^{p + 1 - d}.
                     let bound = q * g.powi((p + 1 - d_max.min(p + 1)) as i32);
-                    let passes = q <= self.quality_limit;
+                    if q <= self.quality_limit {
+                        // Passes: taken as it is (the weights are in `w`).
+                        let report = ParticleReport {
+                            neighbours: cols.len(),
+                            order: p,
+                            condition: sv.condition,
+                            quality: sv.quality,
+                            moment_residual: sv.residual,
+                            growth: g,
+                            h: h0 * g,
+                            poor: false,
+                        };
+                        return Ok((report, own));
+                    }
                     if best.as_ref().map_or(true, |b| bound < b.0) {
                         best = Some((bound, g, own.clone(), w.clone(), sv));
-                    }
-                    if passes {
-                        break;
                     }
                 }
                 Err(f) => last_failure = Some(f),

@@ -11,7 +11,8 @@
 //! by its value on a lattice (the centre of a Cartesian lattice of spacing `Delta` with
 //! `h = 1.5 Delta`, unit volumes, the same kernel and order). The *moment residual*
 //! `max_{beta, k} |sum_j h^d w_kj Theta_beta(xi_j) - c_{k beta}|` checks the solve (exact
-//! reproduction of the basis, Eq. 2.10) to round-off.
+//! reproduction of the basis, Eq. 2.10) to round-off; it is computed for the output of highest
+//! degree.
 
 use super::Derivative;
 use crate::kernel::Kernel;
@@ -135,10 +136,16 @@ pub(crate) fn solve<K: Kernel + ?Sized, const D: usize>(
     }
     let mut quality: f64 = f64::NAN;
     let mut residual: f64 = 0.0;
+    // The moment residual of one output, of the highest degree (its cost, n_basis products per
+    // neighbour, is that of the assembly's rank-one update row).
+    let checked = (0..ctx.requests.len())
+        .filter(|&k| which(k))
+        .max_by_key(|&k| ctx.requests[k].degree());
     for (k, &d) in ctx.requests.iter().enumerate() {
         if !which(k) {
             continue;
         }
+        let check = checked == Some(k);
         let scale = 1.0 / hc.powi(d.degree() as i32);
         let c = d.coefficients(D);
         let mut z = c;
@@ -157,12 +164,16 @@ pub(crate) fn solve<K: Kernel + ?Sized, const D: usize>(
             // The nondimensional weight h^d w_j.
             let wn = *ow * unscale;
             q += wn.abs() * rho.powi(p as i32 + 1);
-            for (m, t) in moments[..n].iter_mut().zip(th) {
-                *m += wn * t;
+            if check {
+                for (m, t) in moments[..n].iter_mut().zip(th) {
+                    *m += wn * t;
+                }
             }
         }
-        for (m, cb) in moments[..n].iter().zip(&c) {
-            residual = residual.max((m - cb).abs());
+        if check {
+            for (m, cb) in moments[..n].iter().zip(&c) {
+                residual = residual.max((m - cb).abs());
+            }
         }
         if let Some(&qref) = ctx.reference.get(k) {
             let ratio = q / qref;

@@ -17,6 +17,7 @@ mod kernels;
 mod neighbours;
 mod problems;
 mod reproduction;
+mod scatter;
 mod stencils;
 mod stress_operators;
 mod targets;

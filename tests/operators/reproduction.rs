@@ -211,3 +211,49 @@ fn condition_survey() {
     survey::<2>(12);
     survey::<3>(7);
 }
+
+/// A uniformly random or clustered (10:1) cloud of `n` points, volumes 1/n (random) or by the
+/// k-nearest-neighbour estimate (clustered), h by the k-nearest rule with factor `c`.
+fn scattered<const D: usize>(clustered: bool, n: usize, c: f64, seed: u64) -> Cloud<D> {
+    use msph::validation::Scatter;
+    let kind = if clustered {
+        Scatter::Clustered { seed }
+    } else {
+        Scatter::Random { seed }
+    };
+    let p = kind.points::<D>(n);
+    let v = if clustered {
+        volumes_knn(&p, msph::cloud::VOLUME_NEIGHBOURS[D - 1]).unwrap()
+    } else {
+        vec![1.0 / n as f64; n]
+    };
+    let h = smoothing_lengths_knn(&p, c).unwrap();
+    Cloud::new(p, v, h).unwrap()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(16))]
+
+    /// Uniformly random and clustered clouds in 2D and 3D with the default support (the rule
+    /// and the adaptive enlargement), h factor 1 to 2.5 on the k-nearest rule: every build
+    /// succeeds and reproduces quadratics at order 2 to the round-off bound of the module docs.
+    #[test]
+    fn scattered_clouds_reproduce_quadratics(
+        clustered in any::<bool>(),
+        three in any::<bool>(),
+        n in 150usize..900,
+        c01 in 0.0f64..1.0,
+        kernel in 0usize..4,
+        seed in any::<u64>(),
+    ) {
+        let c = 1.0 + 1.5 * c01;
+        let mut rng = Rng(seed);
+        if three {
+            let cloud = scattered::<3>(clustered, n, c, seed);
+            check(&cloud, KERNELS[kernel], 2, &Quadratic::<3>::random(&mut rng, 2))?;
+        } else {
+            let cloud = scattered::<2>(clustered, n, c, seed);
+            check(&cloud, KERNELS[kernel], 2, &Quadratic::<2>::random(&mut rng, 2))?;
+        }
+    }
+}

@@ -1,0 +1,227 @@
+//! Scattered clouds with the default support: the rule, the adaptive enlargement, the quality
+//! report, the reusable support stage, the typed errors of clouds that cannot be served, and
+//! what the volume estimate changes.
+
+use msph::prelude::*;
+use msph::validation::Scatter;
+
+fn field<const D: usize>(x: &[f64; D]) -> (f64, f64) {
+    let z = if D > 2 { x[2] } else { 0.0 };
+    let f = (2.0 * x[0]).sin() * (3.0 * x[1]).cos() * (z / 2.0).exp();
+    let k = -13.0 + if D > 2 { 0.25 } else { 0.0 };
+    (f, k * f)
+}
+
+/// Laplacian error (RMS, max) of `f = sin 2x cos 3y exp(z/2)`.
+fn laplacian_errors<const D: usize>(ops: &Operators<D>, cloud: &Cloud<D>) -> (f64, f64) {
+    let (f, l): (Vec<f64>, Vec<f64>) = cloud.positions().iter().map(field).unzip();
+    let est = ops.matrix(Derivative::Laplacian).unwrap().mul_vec(&f);
+    let (mut s, mut m) = (0.0, 0.0f64);
+    for (e, x) in est.iter().zip(&l) {
+        s += (e - x) * (e - x);
+        m = m.max((e - x).abs());
+    }
+    ((s / l.len() as f64).sqrt(), m)
+}
+
+fn readme_cloud<const D: usize>(kind: Scatter, n: usize) -> Cloud<D> {
+    let p = kind.points::<D>(n);
+    let h = smoothing_lengths_knn(&p, if D == 2 { 1.3 } else { 1.0 }).unwrap();
+    Cloud::new(p, vec![1.0 / n as f64; n], h).unwrap()
+}
+
+/// The README's settings on uniformly random clouds: the given h leaves clustered particles
+/// with fewer neighbours than unknowns (a typed error without the support rule); the default
+/// builds, and the Laplacian's largest error stays within 30 times its RMS (the done-when of
+/// the scattered-cloud work; measured 6 to 15 on these clouds).
+#[test]
+fn random_clouds_build_with_the_default_support() {
+    let c2 = readme_cloud::<2>(Scatter::Random { seed: 7 }, 10_000);
+    let e = OperatorBuilder::new(&c2, &GaussianPolynomial)
+        .support_rule(SupportRule::Given)
+        .adaptive(None)
+        .request(Derivative::Laplacian)
+        .build()
+        .unwrap_err();
+    assert!(matches!(e, MsphError::TooFewNeighbours { .. }), "{e}");
+    // The given h with the adaptive step alone: the short stencils are enlarged and reported.
+    let ops = OperatorBuilder::new(&c2, &GaussianPolynomial)
+        .support_rule(SupportRule::Given)
+        .request(Derivative::Laplacian)
+        .build()
+        .unwrap();
+    let s = ops.summary();
+    assert!(s.enlarged > 0 && s.max_growth.0 > 1.0, "{s}");
+    assert_eq!(ops.reports()[s.max_growth.1].growth, s.max_growth.0);
+    for (kind, name) in [
+        (Scatter::Random { seed: 7 }, "random"),
+        (Scatter::Clustered { seed: 8 }, "clustered"),
+        (Scatter::Halton, "halton"),
+    ] {
+        let c = readme_cloud::<2>(kind, 10_000);
+        let ops = OperatorBuilder::new(&c, &GaussianPolynomial)
+            .request(Derivative::Laplacian)
+            .build()
+            .unwrap();
+        let (rms, max) = laplacian_errors(&ops, &c);
+        assert!(max <= 30.0 * rms, "2D {name}: max {max:e}, RMS {rms:e}");
+        assert!(
+            ops.reports().iter().all(|r| r.neighbours >= 10),
+            "2D {name}"
+        );
+        let c = readme_cloud::<3>(kind, 8_000);
+        let ops = OperatorBuilder::new(&c, &GaussianPolynomial)
+            .request(Derivative::Laplacian)
+            .build()
+            .unwrap();
+        let (rms, max) = laplacian_errors(&ops, &c);
+        assert!(max <= 30.0 * rms, "3D {name}: max {max:e}, RMS {rms:e}");
+        assert!(
+            ops.reports().iter().all(|r| r.neighbours >= 16),
+            "3D {name}"
+        );
+    }
+}
+
+/// The quality measure is 1 at the centre of a lattice with h = 1.5 Delta, and it flags a
+/// lopsided stencil that the condition estimate passes.
+#[test]
+fn quality_flags_a_lopsided_stencil() {
+    let (p, v) = lattice::<2>(0.0, 1.0, 11);
+    let c = Cloud::new(p.clone(), v.clone(), vec![0.15; p.len()]).unwrap();
+    let ops = OperatorBuilder::new(&c, &GaussianPolynomial)
+        .support_rule(SupportRule::Given)
+        .request(Derivative::Laplacian)
+        .build()
+        .unwrap();
+    let centre = 5 * 11 + 5;
+    let q = ops.reports()[centre].quality;
+    // The same stencil as the reference, up to round-off.
+    assert!((q - 1.0).abs() < 1e-9, "{q}");
+    // A corner: one-sided, a larger truncation bound.
+    assert!(ops.reports()[0].quality > 2.0, "{:?}", ops.reports()[0]);
+    // Moment residuals at round-off.
+    assert!(ops.reports().iter().all(|r| r.moment_residual < 1e-10));
+    // Under a tight quality limit with PoorQuality::Error and no enlargement: a typed error.
+    let e = OperatorBuilder::new(&c, &GaussianPolynomial)
+        .support_rule(SupportRule::Given)
+        .adaptive(None)
+        .quality_limit(1.5)
+        .on_poor_quality(PoorQuality::Error)
+        .request(Derivative::Laplacian)
+        .build()
+        .unwrap_err();
+    assert!(
+        matches!(e, MsphError::PoorStencil { particle: 0, .. }),
+        "{e}"
+    );
+    // Reported instead: counted in the summary, the worst named.
+    let ops = OperatorBuilder::new(&c, &GaussianPolynomial)
+        .support_rule(SupportRule::Given)
+        .adaptive(None)
+        .quality_limit(1.5)
+        .request(Derivative::Laplacian)
+        .build()
+        .unwrap();
+    let s = ops.summary();
+    assert!(s.poor > 0 && ops.reports()[s.worst_quality.1].poor, "{s}");
+}
+
+/// One support stage, several builds: the same weights as builds that search on their own.
+#[test]
+fn a_support_is_reused() {
+    let c = readme_cloud::<2>(Scatter::Random { seed: 3 }, 3000);
+    let opts = SupportOptions::default().mirror(MirrorPlane::new(0, 0.0));
+    let sup = Support::new(&c, GaussianPolynomial.support(), &opts).unwrap();
+    assert_eq!(sup.pattern().nrows(), c.len());
+    assert!(sup.search_seconds() >= 0.0);
+    for d in [Derivative::Laplacian, Derivative::D(1)] {
+        let a = OperatorBuilder::new(&c, &GaussianPolynomial)
+            .with_support(&sup)
+            .request(d)
+            .build()
+            .unwrap();
+        let b = OperatorBuilder::new(&c, &GaussianPolynomial)
+            .mirror(MirrorPlane::new(0, 0.0))
+            .request(d)
+            .threads(1)
+            .build()
+            .unwrap();
+        assert_eq!(a.pattern(), b.pattern());
+        assert_eq!(a.weights(d).unwrap(), b.weights(d).unwrap());
+    }
+}
+
+/// Clouds that cannot be served, and a mirror plane inside the cloud: typed errors that name a
+/// particle and the fix.
+#[test]
+fn unservable_clouds_are_named() {
+    let c = Cloud::<2>::new(vec![[0.3, 0.3]; 50], vec![1.0; 50], vec![0.1; 50]).unwrap();
+    let e = OperatorBuilder::new(&c, &GaussianPolynomial)
+        .request(Derivative::Laplacian)
+        .build()
+        .unwrap_err();
+    assert!(
+        matches!(e, MsphError::CoincidentParticles { particle: 0, .. }),
+        "{e}"
+    );
+    assert!(e.to_string().contains("remove one of them"), "{e}");
+    let p = vec![[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0], [0.5, 0.5]];
+    let c = Cloud::<2>::new(p, vec![1.0; 5], vec![1.0; 5]).unwrap();
+    let e = OperatorBuilder::new(&c, &GaussianPolynomial)
+        .request(Derivative::Laplacian)
+        .build()
+        .unwrap_err();
+    assert!(
+        matches!(e, MsphError::Unservable { particle: 4, .. }),
+        "{e}"
+    );
+    assert!(e.to_string().contains("lower the Taylor order"), "{e}");
+    // A mirror plane through the middle of a 1D line.
+    let x: Vec<f64> = (0..11).map(|i| i as f64 / 10.0).collect();
+    let c = Cloud::new(
+        x.iter().map(|&v| [v]).collect(),
+        volumes_1d(&x, 0.0, 1.0).unwrap(),
+        smoothing_lengths_1d(&x, 1.5).unwrap(),
+    )
+    .unwrap();
+    let e = OperatorBuilder::new(&c, &GaussianPolynomial)
+        .mirror(MirrorPlane::new(0, 0.45))
+        .request(Derivative::D(0))
+        .build()
+        .unwrap_err();
+    assert!(
+        matches!(e, MsphError::MirrorInsideCloud { plane: 0, .. }),
+        "{e}"
+    );
+    assert!(e.to_string().contains("inside the cloud"), "{e}");
+}
+
+/// The k-nearest volume estimate: close to the cell volume on a lattice's interior, and what
+/// the choice of volumes changes on a clustered cloud. The moment system reproduces quadratics
+/// exactly whatever the (positive) volumes, so the choice changes only the truncation error:
+/// on a cloud whose density varies 10:1, volumes that follow the density give smaller
+/// Laplacian errors than uniform ones.
+#[test]
+fn volume_estimates_and_what_they_change() {
+    let (p, _) = lattice::<2>(0.0, 1.0, 21);
+    let v = volumes_knn(&p, 12).unwrap();
+    let dx2 = 0.05f64 * 0.05;
+    let centre = 10 * 21 + 10;
+    // d_12 = 2 Delta on a square lattice: V = pi 4 Delta^2 / 12 = 1.047 Delta^2.
+    assert!((v[centre] / dx2 - std::f64::consts::PI / 3.0).abs() < 1e-9);
+    let p = Scatter::Clustered { seed: 4 }.points::<2>(20_000);
+    let h = smoothing_lengths_knn(&p, 1.3).unwrap();
+    let knn = Cloud::from_positions(p.clone()).unwrap();
+    let uniform = Cloud::new(p.clone(), vec![1.0 / 20_000.0; 20_000], h).unwrap();
+    let err = |c: &Cloud<2>| {
+        let ops = OperatorBuilder::new(c, &GaussianPolynomial)
+            .request(Derivative::Laplacian)
+            .build()
+            .unwrap();
+        laplacian_errors(&ops, c)
+    };
+    let (a, b) = (err(&knn), err(&uniform));
+    println!("clustered 2D, Laplacian RMS / max: knn volumes {a:?}, uniform volumes {b:?}");
+    assert!(a.0 < b.0, "knn {a:?} against uniform {b:?}");
+}
