@@ -8,7 +8,8 @@
 //!
 //! The clouds are those of `examples/operator_throughput.rs` (uniform random points in the
 //! unit cube, h by the paper's rule in 1D with factor 1.5, by the k-nearest rule in 2D/3D with
-//! factors 1.3 and 1.0). Measurement times are short (10 samples, 1 s); the example gives the
+//! factors 1.3 and 1.0), built with the default support and the adaptive step in every
+//! dimension. Measurement times are short (10 samples, 1 s); the example gives the
 //! larger sizes.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
@@ -56,7 +57,7 @@ fn bench_dim<const D: usize>(c: &mut Criterion) {
                 black_box(
                     OperatorBuilder::new(cloud, &GaussianPolynomial)
                         .requests(requests(D))
-                        .on_ill_conditioned(IllConditioned::FallBack)
+                        .adaptive(Some(Adaptive::default()))
                         .build()
                         .unwrap(),
                 )
@@ -64,7 +65,7 @@ fn bench_dim<const D: usize>(c: &mut Criterion) {
         });
         let ops = OperatorBuilder::new(&cloud, &GaussianPolynomial)
             .requests(requests(D))
-            .on_ill_conditioned(IllConditioned::FallBack)
+            .adaptive(Some(Adaptive::default()))
             .build()
             .unwrap();
         let f: Vec<f64> = cloud

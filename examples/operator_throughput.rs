@@ -15,8 +15,8 @@
 //! their cell volumes, `round(n^(1/D))` points per axis. Smoothing lengths by the paper's rule in
 //! 1D (`smoothing_lengths_1d`) and the k-nearest rule in 2D and 3D (`smoothing_lengths_knn`),
 //! with the h factors given (the README's 1.5, 1.3, 1.0); the builder's default support rule
-//! then raises h where a particle has too few neighbours, and the adaptive step enlarges the
-//! stencils that still fail. The table counts both.
+//! then raises h where a particle has too few neighbours, and the adaptive step (here in 1D too)
+//! enlarges the stencils that still fail. The table counts the enlarged stencils.
 //!
 //! Errors: RMS and max over all particles, and the Laplacian's RMS over the interior (farther
 //! than `R h_i` from the boundary, `R = 2` the kernel support) and over the boundary layer.
@@ -210,8 +210,11 @@ fn run<const D: usize>(
                 reset_peak();
                 let c0 = cpu_seconds();
                 let t0 = Instant::now();
+                // The adaptive step in 1D too (the default there is off): the end particles of
+                // a random line may hold two points for three unknowns.
                 let ops = OperatorBuilder::new(&cloud, kernel)
                     .requests(reqs.iter().copied())
+                    .adaptive(Some(Adaptive::default()))
                     .build()
                     .expect("build");
                 build = build.min(t0.elapsed().as_secs_f64());

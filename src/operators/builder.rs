@@ -40,8 +40,9 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
     /// (2D) or 15 (3D) neighbours), the default adaptive enlargement ([`Adaptive::default_for`]:
     /// off in 1D, `h_i` grown by 1.25 up to 2 times where a stencil fails in 2D and 3D), a
     /// condition limit of `1e10`, a quality limit of 10 ([`Self::quality_limit`]), erroring on
-    /// stencils that are still singular, ill-conditioned or short of neighbours, and reporting
-    /// those whose quality still exceeds the limit ([`PoorQuality::Report`]).
+    /// stencils that are still singular, ill-conditioned or short of neighbours, and on those
+    /// whose quality still exceeds the limit in 2D and 3D ([`PoorQuality::default_for`]; in 1D
+    /// they are reported).
     pub fn new(cloud: &'a Cloud<D>, kernel: &'a K) -> Self {
         Self {
             cloud,
@@ -56,7 +57,7 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
             support: None,
             adaptive: Adaptive::default_for(D),
             quality_limit: 10.0,
-            poor: PoorQuality::Report,
+            poor: PoorQuality::default_for(D),
             targets: None,
             threads: None,
         }
@@ -102,7 +103,7 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
         self
     }
     /// What to do with a stencil whose quality still exceeds the limit after enlargement
-    /// (default [`PoorQuality::Report`]).
+    /// (default [`PoorQuality::default_for`] the dimension).
     pub fn on_poor_quality(mut self, p: PoorQuality) -> Self {
         self.poor = p;
         self

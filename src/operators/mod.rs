@@ -202,6 +202,21 @@ pub enum PoorQuality {
     Error,
 }
 
+impl PoorQuality {
+    /// The default of a `dim`-dimensional build: [`Self::Report`] in 1D (the paper's clouds
+    /// build as they always did, a poor stencil counted in the summary), [`Self::Error`] in 2D
+    /// and 3D, where the adaptive step has already enlarged the stencil up to its limit (no
+    /// stencil of the validation clouds, random, Halton, clustered, lattice, jittered, 1e3 to
+    /// 1e6, gets there).
+    pub fn default_for(dim: usize) -> Self {
+        if dim == 1 {
+            Self::Report
+        } else {
+            Self::Error
+        }
+    }
+}
+
 /// The adaptive step of the support: where a stencil fails (too few neighbours, an
 /// ill-conditioned moment matrix, or a quality above the limit), its `h_i` is multiplied by
 /// `growth` and its support gathered again, up to `max_growth` times the rule's `h_i`. The rule's

@@ -43,7 +43,15 @@ fn random_clouds_build_with_the_default_support() {
         .request(Derivative::Laplacian)
         .build()
         .unwrap_err();
-    assert!(matches!(e, MsphError::TooFewNeighbours { .. }), "{e}");
+    // The lowest failing particle: short of neighbours, or (passing the condition test) of a
+    // quality the default refuses in 2D.
+    assert!(
+        matches!(
+            e,
+            MsphError::TooFewNeighbours { .. } | MsphError::PoorStencil { .. }
+        ),
+        "{e}"
+    );
     // The given h with the adaptive step alone: the short stencils are enlarged and reported.
     let ops = OperatorBuilder::new(&c2, &GaussianPolynomial)
         .support_rule(SupportRule::Given)
@@ -119,6 +127,7 @@ fn quality_flags_a_lopsided_stencil() {
     let ops = OperatorBuilder::new(&c, &GaussianPolynomial)
         .support_rule(SupportRule::Given)
         .adaptive(None)
+        .on_poor_quality(PoorQuality::Report)
         .quality_limit(1.5)
         .request(Derivative::Laplacian)
         .build()
