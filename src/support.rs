@@ -11,7 +11,7 @@
 //! particle `i` sees the points within `R h_i`:
 //! - [`SupportRule::Given`]: the cloud's own smoothing lengths, unchanged.
 //! - [`SupportRule::Spacing1d`]: the paper's rule `h_i = c Delta_i` (Sec. 3.2, 1D only, see
-//!   [`smoothing_lengths_1d`](crate::cloud::smoothing_lengths_1d)).
+//!   [`smoothing_lengths_1d`]).
 //! - [`SupportRule::Radius`]: one support radius `r` for every particle, `h_i = r / R`.
 //! - [`SupportRule::NeighbourCount`]: the rule of least-squares meshless codes (GMLS,
 //!   Compadre): `R h_i = margin * d_k(i)`, `d_k(i)` the distance from `i` to its `k`-th nearest
