@@ -655,8 +655,26 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
             return Ok((report, cols));
         }
         // No order-p solve at any size: the policies.
-        let cols: &[usize] = own.as_deref().unwrap_or(self.pattern.row(i));
         let failure = last_failure.expect("a failed solve");
+        let report = self.fall_back(i, g, own.as_deref(), failure, s, w)?;
+        Ok((report, own))
+    }
+
+    /// Row `i` failed at the requested order with its support grown `g` times (its own
+    /// columns, if enlarged): the error, or under [`IllConditioned::FallBack`] each output at
+    /// the highest lower order that passes and can estimate it.
+    fn fall_back(
+        &self,
+        i: usize,
+        g: f64,
+        own: Option<&[usize]>,
+        failure: Failure,
+        s: &mut Scratch,
+        w: &mut Vec<f64>,
+    ) -> Result<ParticleReport> {
+        let ctx = self.ctx;
+        let (x, h0, p) = (&self.centres[i], self.centre_h[i], self.order);
+        let cols: &[usize] = own.unwrap_or(self.pattern.row(i));
         let err = |f: Failure, order: usize| match f {
             Failure::TooFew { needed } => MsphError::TooFewNeighbours {
                 particle: i,
@@ -675,9 +693,8 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
         if self.policy == IllConditioned::Error {
             return Err(err(failure, p));
         }
-        // FallBack: each output at the highest lower order that passes and can estimate it.
         w.clear();
-        w.resize(nout * cols.len(), 0.0);
+        w.resize(ctx.requests.len() * cols.len(), 0.0);
         let mut lowest = p;
         let (mut cond, mut res) = (0.0f64, 0.0f64);
         for (k, d) in ctx.requests.iter().enumerate() {
@@ -700,7 +717,7 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
                 });
             }
         }
-        let report = ParticleReport {
+        Ok(ParticleReport {
             neighbours: cols.len(),
             order: lowest,
             condition: cond,
@@ -709,7 +726,6 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
             growth: g,
             h: h0 * g,
             poor: false,
-        };
-        Ok((report, own))
+        })
     }
 }
