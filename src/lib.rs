@@ -8,7 +8,8 @@
 //!
 //! The pipeline, one module a stage:
 //! 1. [`cloud`]: positions, volumes `m/rho`, smoothing lengths;
-//! 2. [`neighbours`]: k-d tree neighbour lists and mirror (ghost) particles;
+//! 2. [`support`]: who the neighbours are (support rules, k-d tree lists, mirror ghosts:
+//!    [`neighbours`]), built once and reusable;
 //! 3. [`moments`]: the moment system of Eqs. 2.5-2.10 at Taylor order 0, 1 or 2;
 //! 4. [`operators`]: the requested derivatives as sparse weight matrices ([`sparse`]), and
 //!    [`derived`] ones: the energy-consistent adjoint pair, scale-selective dissipation;
@@ -38,6 +39,7 @@ pub mod neighbours;
 pub mod ode;
 pub mod operators;
 pub mod sparse;
+pub mod support;
 pub mod validation;
 pub mod vtk;
 
@@ -52,7 +54,7 @@ pub struct ReadmeDoctests;
 /// and leaves `std::result::Result` alone (the crate's alias is [`msph::Result`](crate::Result)).
 pub mod prelude {
     pub use crate::cloud::{
-        lattice, smoothing_lengths_1d, smoothing_lengths_knn, volumes_1d, Cloud,
+        lattice, smoothing_lengths_1d, smoothing_lengths_knn, volumes_1d, volumes_knn, Cloud,
     };
     pub use crate::error::MsphError;
     pub use crate::kernel::{
@@ -62,7 +64,9 @@ pub mod prelude {
     pub use crate::neighbours::{MirrorPlane, PairSmoothing, Parity};
     pub use crate::ode::{Advance, Bdf, BdfOptions, OdeError, OdeSystem, RhsError, Tolerance};
     pub use crate::operators::{
-        Derivative, IllConditioned, Operator, OperatorBuilder, Operators, ParticleReport,
+        Adaptive, BuildSummary, Derivative, IllConditioned, Operator, OperatorBuilder, Operators,
+        ParticleReport, PoorQuality,
     };
     pub use crate::sparse::{CsrMatrix, SparsityPattern};
+    pub use crate::support::{Support, SupportOptions, SupportRule};
 }

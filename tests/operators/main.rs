@@ -19,5 +19,7 @@ mod kernels;
 mod neighbours;
 mod problems;
 mod reproduction;
+mod scatter;
 mod stencils;
 mod stress_operators;
+mod targets;
