@@ -170,11 +170,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .map(|(&i, c)| -f.laplacian(&bc.positions[i]) - c)
         .collect();
     let m = BlockPreconditioner::by_name(&w, &args.precond, &a)?;
-    let opts = KrylovOptions {
-        rtol: args.rtol,
-        max_iter: 20_000,
-        ..Default::default()
-    };
+    let opts = KrylovOptions::default().rtol(args.rtol).max_iter(20_000);
     let (mut solve_s, mut solve_cpu, mut iters, mut err) = (0.0, 0.0, 0, 0.0f64);
     for _ in 0..args.solves {
         let mut xs = vec![0.0; a.len()];

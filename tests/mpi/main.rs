@@ -383,11 +383,7 @@ fn poisson_cube_agrees(w: &SimpleCommunicator) -> Outcome {
     let f = TestFunction;
     let exact: Vec<f64> = bc.positions.iter().map(|x| f.value(x)).collect();
     let kernel = QuarticSpline;
-    let opts = KrylovOptions {
-        rtol: 1e-12,
-        max_iter: 20_000,
-        ..Default::default()
-    };
+    let opts = KrylovOptions::default().rtol(1e-12).max_iter(20_000);
     // Single process.
     let lap = OperatorBuilder::new(&cloud, &kernel)
         .request(Derivative::Laplacian)
