@@ -21,7 +21,10 @@ use crate::error::MsphError;
 use crate::kernel::Kernel;
 use crate::moments::system_size;
 use crate::neighbours::{MirrorPlane, Parity};
-use crate::operators::{Derivative, IllConditioned, OperatorBuilder, Operators, ParticleReport};
+use crate::operators::{
+    Derivative, IllConditioned, OperatorBuilder, Operators, ParticleReport, PoorQuality,
+};
+use crate::support::SupportRule;
 use mpi::traits::*;
 
 /// A column of an owned row before ghosts are folded: a particle, or the mirror image of one.
@@ -112,7 +115,12 @@ impl<'a, K: Kernel + ?Sized, const D: usize> DistributedOperatorBuilder<'a, K, D
                 .pair_smoothing(halo.pair)
                 .requests(self.requests.iter().copied())
                 .condition_limit(self.condition_limit)
-                .on_ill_conditioned(IllConditioned::FallBack);
+                .on_ill_conditioned(IllConditioned::FallBack)
+                // The smoothing lengths as given, no adaptive enlargement: a halo particle's
+                // enlargement would depend on particles beyond the halo.
+                .support_rule(SupportRule::Given)
+                .adaptive(None)
+                .on_poor_quality(PoorQuality::Report);
             for &p in &self.planes {
                 b = b.mirror(p);
             }
@@ -201,6 +209,35 @@ fn to_global(e: MsphError, ids: &[usize]) -> MsphError {
             neighbours,
             condition,
             limit,
+        },
+        MsphError::PoorStencil {
+            particle,
+            output,
+            quality,
+            limit,
+            growth,
+        } => MsphError::PoorStencil {
+            particle: g(particle),
+            output,
+            quality,
+            limit,
+            growth,
+        },
+        MsphError::FallBackImpossible {
+            particle,
+            output,
+            needed,
+            reason,
+        } => MsphError::FallBackImpossible {
+            particle: g(particle),
+            output,
+            needed,
+            reason: Box::new(to_global(*reason, ids)),
+        },
+        MsphError::Unservable { particle, why, fix } => MsphError::Unservable {
+            particle: g(particle),
+            why,
+            fix,
         },
         e => e,
     }

@@ -19,8 +19,9 @@ use msph::distributed::{
 };
 use msph::krylov::{self, KrylovOptions};
 use msph::neighbours::{find_neighbours_brute_force, ExtendedCloud};
-use msph::operators::Operators;
+use msph::operators::{Operators, PoorQuality};
 use msph::prelude::*;
+use msph::support::SupportRule;
 use msph::validation::{random_points, unit_box, CloudKind, TestFunction};
 
 type Outcome = Result<(), String>;
@@ -65,6 +66,12 @@ fn scattered_case(name: &'static str, n: usize, clustered: bool) -> Case<2> {
         }
     }
     let h = smoothing_lengths_knn(&p, 2.0).expect("distinct points");
+    // The smoothing lengths are a global choice, made once before the cloud is distributed:
+    // the support stage raises h where a support holds too few points for order 2.
+    let knn = Cloud::new(p.clone(), vec![1.0 / n as f64; n], h).expect("valid cloud");
+    let h = SupportRule::default_for(2, 2)
+        .smoothing_lengths(&knn, QuarticSpline.support())
+        .expect("a servable cloud");
     Case {
         name,
         cloud: Cloud::new(p, vec![1.0 / n as f64; n], h).expect("valid cloud"),
@@ -117,7 +124,7 @@ fn both<const D: usize>(
     String,
 > {
     let kernel = QuarticSpline;
-    let mut b = OperatorBuilder::new(&case.cloud, &kernel)
+    let mut b = given(OperatorBuilder::new(&case.cloud, &kernel))
         .pair_smoothing(case.pair)
         .requests(requests(D))
         .on_ill_conditioned(IllConditioned::FallBack);
@@ -385,7 +392,7 @@ fn poisson_cube_agrees(w: &SimpleCommunicator) -> Outcome {
     let kernel = QuarticSpline;
     let opts = KrylovOptions::default().rtol(1e-12).max_iter(20_000);
     // Single process.
-    let lap = OperatorBuilder::new(&cloud, &kernel)
+    let lap = given(OperatorBuilder::new(&cloud, &kernel))
         .request(Derivative::Laplacian)
         .build()
         .and_then(|o| o.matrix(Derivative::Laplacian))
@@ -506,12 +513,13 @@ fn owned_failures_name_the_particle(w: &SimpleCommunicator) -> Outcome {
     let mut h = smoothing_lengths_knn(&b.positions, 1.3).map_err(|e| e.to_string())?;
     h[k] = 0.1;
     let cloud = Cloud::new(pos, b.volumes.clone(), h).map_err(|e| e.to_string())?;
-    let single = OperatorBuilder::new(&cloud, &QuarticSpline)
+    let single = given(OperatorBuilder::new(&cloud, &QuarticSpline))
         .request(Derivative::Laplacian)
         .build();
     let named = |e: &MsphError| match e {
         MsphError::TooFewNeighbours { particle, .. }
-        | MsphError::IllConditioned { particle, .. } => Some(*particle),
+        | MsphError::IllConditioned { particle, .. }
+        | MsphError::FallBackImpossible { particle, .. } => Some(*particle),
         _ => None,
     };
     let want = single.as_ref().err().and_then(named);
@@ -591,4 +599,14 @@ fn main() {
         drop(universe);
         std::process::exit(1);
     }
+}
+
+/// The single-process build with the distributed build's support: the smoothing lengths as
+/// given, no adaptive enlargement, poor stencils reported (`msph::distributed` module docs).
+fn given<'a, K: Kernel + ?Sized, const D: usize>(
+    b: OperatorBuilder<'a, K, D>,
+) -> OperatorBuilder<'a, K, D> {
+    b.support_rule(SupportRule::Given)
+        .adaptive(None)
+        .on_poor_quality(PoorQuality::Report)
 }
