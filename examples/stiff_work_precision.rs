@@ -2,24 +2,68 @@
 //! mescd) against steps, right-hand-side calls and wall time for `rtol = 1e-4 ... 1e-10`, with
 //! the absolute tolerances of the test set's experiments (`StiffProblem::atol`).
 //!
-//! `cargo run --release --example stiff_work_precision` (`--no-stald` turns stability limit
+//! `cargo run --release --example stiff_work_precision [-- --method radau]` (`--method bdf`, the
+//! default, or `radau` for Radau IIA of order 5; `--no-stald` turns BDF's stability limit
 //! detection off).
 
 use clap::Parser;
 use msph::ode::test_problems::StiffProblem;
-use msph::ode::{Advance, Bdf, BdfOptions, Tolerance};
+use msph::ode::{Advance, Bdf, BdfOptions, OdeError, Radau, RadauOptions, Stats, Tolerance};
 use std::time::Instant;
 
+/// The integrator.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum Method {
+    /// Variable-order BDF (orders 1-5).
+    Bdf,
+    /// Radau IIA of order 5.
+    Radau,
+}
+
 #[derive(Parser)]
-#[command(about = "Work-precision table of msph's BDF on the stiff test set (rtol 1e-4 ... 1e-10)")]
+#[command(about = "Work-precision table of msph's stiff integrators on the stiff test set (rtol 1e-4 ... 1e-10)")]
 struct Args {
+    /// The integrator.
+    #[arg(long, value_enum, default_value_t = Method::Bdf)]
+    method: Method,
     /// Turn the stability limit detection of the integrator off.
     #[arg(long)]
     no_stald: bool,
 }
 
+/// Integrates `p` to its end with `method` at `rtol` (and the test set's atol).
+fn solve(
+    p: StiffProblem,
+    method: Method,
+    rtol: f64,
+    stald: bool,
+) -> (Result<Advance, OdeError>, Stats) {
+    let atol = Tolerance::Scalar(p.atol(rtol));
+    match method {
+        Method::Bdf => {
+            let opts = BdfOptions {
+                rtol,
+                atol,
+                stability_limit_detection: stald,
+                ..Default::default()
+            };
+            let mut bdf = Bdf::new(p.system(), 0.0, &p.y0(), opts).expect("valid options");
+            let res = bdf.advance_to(p.t_end());
+            (res, bdf.stats().clone())
+        }
+        Method::Radau => {
+            let opts = RadauOptions::with_tolerances(rtol, atol);
+            let mut r = Radau::new(p.system(), 0.0, &p.y0(), opts).expect("valid options");
+            let res = r.advance_to(p.t_end());
+            (res, r.stats().clone())
+        }
+    }
+}
+
 fn main() {
-    let stald = !Args::parse().no_stald;
+    let args = Args::parse();
+    let stald = !args.no_stald;
+    println!("method {:?}", args.method);
     println!(
         "{:<6} {:>6} {:>8} {:>6} {:>7} {:>5} {:>7} {:>5} {:>5} {:>9}",
         "prob", "rtol", "scd", "mescd", "steps", "rej", "rhs", "jac", "lu", "wall_ms"
@@ -28,17 +72,9 @@ fn main() {
         let mut fit = Vec::new();
         for k in 4..=10 {
             let rtol = 10f64.powi(-k);
-            let opts = BdfOptions {
-                rtol,
-                atol: Tolerance::Scalar(p.atol(rtol)),
-                stability_limit_detection: stald,
-                ..Default::default()
-            };
             let t0 = Instant::now();
-            let mut bdf = Bdf::new(p.system(), 0.0, &p.y0(), opts).expect("valid options");
-            let res = bdf.advance_to(p.t_end());
+            let (res, s) = solve(p, args.method, rtol, stald);
             let wall = t0.elapsed().as_secs_f64() * 1e3;
-            let s = bdf.stats();
             match res {
                 Ok(Advance::Reached { y, .. }) => {
                     let mescd = p.mescd(&y, rtol);

@@ -323,12 +323,26 @@ enum Backend {
     Sparse(Box<SparseBackend>),
 }
 
+/// Time spent in an [`IterationMatrix`]: assembly plus factorisation, and solves (cheap
+/// `Instant` deltas around each call).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[non_exhaustive]
+pub struct SolveTimings {
+    /// Assembly of `M` and its LU factorisation.
+    pub factor: std::time::Duration,
+    /// Forward and back substitutions.
+    pub solve: std::time::Duration,
+    /// Number of solves.
+    pub solves: usize,
+}
+
 /// The Newton iteration matrix `M = I - γ J`: assembly from the Jacobian values and LU.
 #[derive(Clone, Debug)]
 pub struct IterationMatrix {
     n: usize,
     pattern: Option<SparsityPattern>,
     backend: Backend,
+    timings: std::cell::Cell<SolveTimings>,
 }
 
 impl IterationMatrix {
@@ -384,7 +398,13 @@ impl IterationMatrix {
             n,
             pattern: pattern.cloned(),
             backend,
+            timings: Default::default(),
         })
+    }
+
+    /// The time spent factorising and solving since this matrix was built.
+    pub fn timings(&self) -> SolveTimings {
+        self.timings.get()
     }
 
     /// The Jacobian pattern the values are laid out by (`None` = dense, row-major `n x n`).
@@ -403,6 +423,15 @@ impl IterationMatrix {
 
     /// Assembles `M = I - γ J` from the Jacobian values and factorises it.
     pub fn factor(&mut self, gamma: f64, jac: &[f64]) -> Result<(), String> {
+        let start = std::time::Instant::now();
+        let r = self.factor_untimed(gamma, jac);
+        let mut t = self.timings.get();
+        t.factor += start.elapsed();
+        self.timings.set(t);
+        r
+    }
+
+    fn factor_untimed(&mut self, gamma: f64, jac: &[f64]) -> Result<(), String> {
         let n = self.n;
         match &mut self.backend {
             Backend::Dense(lu) => {
@@ -469,11 +498,16 @@ impl IterationMatrix {
 
     /// Solves `M x = b` in place.
     pub fn solve(&self, b: &mut [f64]) {
+        let start = std::time::Instant::now();
         match &self.backend {
             Backend::Dense(lu) => lu.solve(b),
             Backend::Banded(lu) => lu.solve(b),
             Backend::Sparse(sb) => sb.lu.solve(b),
         }
+        let mut t = self.timings.get();
+        t.solve += start.elapsed();
+        t.solves += 1;
+        self.timings.set(t);
     }
 }
 

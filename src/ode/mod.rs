@@ -136,14 +136,17 @@ use crate::sparse::SparsityPattern;
 
 mod bdf;
 mod error;
+mod events;
 pub mod jacobian;
 pub mod linsolve;
+mod radau;
 pub mod test_problems;
 
 pub use bdf::{
     Advance, Bdf, BdfOptions, BdfSnapshot, BdfState, LinearSolverKind, NewtonKind, Stats, Tolerance,
 };
 pub use error::{OdeError, RhsError};
+pub use radau::{Radau, RadauOptions, RadauSnapshot, RadauState};
 
 /// Unit roundoff of `f64`.
 pub(crate) const UROUND: f64 = f64::EPSILON;

@@ -2,6 +2,7 @@
 //! the Illinois method on the Nordsieck interpolant.
 
 use super::Bdf;
+use crate::ode::events::locate_first_root;
 use crate::ode::{OdeError, OdeSystem, UROUND};
 
 impl<S: OdeSystem> Bdf<S> {
@@ -30,55 +31,13 @@ impl<S: OdeSystem> Bdf<S> {
         let mut g_new = std::mem::take(&mut self.work.g_tmp);
         let tn = self.st.t;
         self.eval_events(tn, &mut g_new)?;
-        let crossed = |gp: f64, gn: f64| (gp < 0.0 && gn >= 0.0) || (gp > 0.0 && gn <= 0.0);
-        let mut best: Option<(usize, f64, Vec<f64>, bool)> = None;
         let tol = 4.0 * UROUND * (tn.abs() + self.st.hu.abs());
-        for k in 0..ne {
-            if !crossed(self.st.g_prev[k], g_new[k]) {
-                continue;
-            }
-            let tmax = best.as_ref().map_or(tn, |b| b.1);
-            let (mut ta, mut ga) = (self.st.t_g, self.st.g_prev[k]);
-            let (mut tb, mut gb) = (tn, g_new[k]);
-            let mut gbv = g_new.clone();
-            let mut side = 0i32;
-            let mut g = Vec::new();
-            for _ in 0..200 {
-                if tb - ta <= tol || gb == 0.0 {
-                    break;
-                }
-                let mut tc = tb - gb * (tb - ta) / (gb - ga);
-                if !(tc > ta && tc < tb) {
-                    tc = 0.5 * (ta + tb);
-                }
-                // Keep away from the ends so the bracket shrinks.
-                let margin = 0.5 * tol;
-                tc = tc.clamp(ta + margin, tb - margin);
-                self.eval_events(tc, &mut g)?;
-                let gc = g[k];
-                if crossed(ga, gc) {
-                    tb = tc;
-                    gb = gc;
-                    gbv.clone_from(&g);
-                    if side == -1 {
-                        ga *= 0.5;
-                    }
-                    side = -1;
-                } else {
-                    ta = tc;
-                    ga = gc;
-                    if side == 1 {
-                        gb *= 0.5;
-                    }
-                    side = 1;
-                }
-            }
-            if tb <= tmax && best.as_ref().map_or(true, |b| tb < b.1) {
-                best = Some((k, tb, gbv, self.st.g_prev[k] < 0.0));
-            }
-        }
+        let (t_g, g_prev) = (self.st.t_g, self.st.g_prev.clone());
+        let best = locate_first_root(t_g, &g_prev, tn, &g_new, tol, &mut |t, g| {
+            self.eval_events(t, g)
+        });
         self.work.g_tmp = g_new;
-        Ok(best)
+        best
     }
 
     /// Brings the event functions' reference values `g_prev` at `t_g` up to date before a search:

@@ -24,6 +24,7 @@ mod start;
 mod state;
 mod step;
 
+pub(crate) use options::validate;
 pub use options::{BdfOptions, LinearSolverKind, NewtonKind, Tolerance};
 pub use output::Advance;
 pub use state::{BdfSnapshot, BdfState, Stats};
@@ -184,6 +185,12 @@ impl<S: OdeSystem> Bdf<S> {
     /// The linear solver in use (`None` for fixed-point iteration).
     pub fn linear_solver(&self) -> Option<LinearSolverKind> {
         self.matrix.as_ref().map(|m| m.kind())
+    }
+
+    /// Time spent factorising and solving with the iteration matrix (`None` for fixed-point
+    /// iteration); not part of a snapshot.
+    pub fn solve_timings(&self) -> Option<super::linsolve::SolveTimings> {
+        self.matrix.as_ref().map(|m| m.timings())
     }
 
     /// Sets the error weights from the current solution.

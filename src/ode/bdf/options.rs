@@ -113,7 +113,7 @@ impl Default for BdfOptions {
 }
 
 /// Checks `y0` and the options for a system of `n` unknowns; returns `atol_i` per component.
-pub(super) fn validate(n: usize, y0: &[f64], opts: &BdfOptions) -> Result<Vec<f64>, OdeError> {
+pub(crate) fn validate(n: usize, y0: &[f64], opts: &BdfOptions) -> Result<Vec<f64>, OdeError> {
     if y0.len() != n {
         return Err(OdeError::bad(format!(
             "y0 has {} components, the system {n}",

@@ -1,0 +1,294 @@
+//! The 442-particle shear band demo integrated directly to 61.5 us by each of msph's stiff
+//! integrators (BDF capped at order 2, and Radau IIA of order 5), at the demo's
+//! `rtol = atol = 1e-7`: steps, work counters, wall time with its split (model right-hand side,
+//! Jacobian, events, factorisations, solves, the rest), t_ASB and the plastic strain at `y = 0`.
+//!
+//! `cargo run --release -p shear-band --example shear_band_integrators [-- --json] [--rtol 1e-7]`
+
+use clap::Parser;
+use msph::ode::{
+    Advance, Bdf, BdfOptions, OdeError, OdeSystem, Radau, RadauOptions, RhsError, Tolerance,
+};
+use msph::sparse::SparsityPattern;
+use shear_band::model::{ShearBand, GAMMA_P, NC};
+use shear_band::run::{RunConfig, DEFAULT_PRIMARY_BETA};
+use shear_band::units;
+use std::time::{Duration, Instant};
+
+#[derive(Parser)]
+#[command(about = "The 442-particle shear band by BDF (order 2) and Radau IIA: work and results")]
+struct Args {
+    /// Relative and absolute tolerance.
+    #[arg(long, default_value_t = 1e-7)]
+    rtol: f64,
+    /// Number of particles (a layout of Eq. 3.25).
+    #[arg(long, default_value_t = 442)]
+    particles: usize,
+    /// Runs of each method (the fastest wall time is reported).
+    #[arg(long, default_value_t = 3)]
+    repeat: usize,
+    /// Print JSON instead of the table.
+    #[arg(long)]
+    json: bool,
+}
+
+/// The model, timing its right-hand side, Jacobian and event functions.
+struct Timed {
+    model: ShearBand,
+    rhs: Duration,
+    jac: Duration,
+    events: Duration,
+}
+
+impl OdeSystem for Timed {
+    fn len(&self) -> usize {
+        self.model.len()
+    }
+    fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), RhsError> {
+        let s = Instant::now();
+        let r = self.model.rhs(t, y, dydt);
+        self.rhs += s.elapsed();
+        r
+    }
+    fn jacobian_pattern(&self) -> Option<SparsityPattern> {
+        self.model.jacobian_pattern()
+    }
+    fn jacobian(&mut self, t: f64, y: &[f64], values: &mut [f64]) -> Result<bool, RhsError> {
+        let s = Instant::now();
+        let r = self.model.jacobian(t, y, values);
+        self.jac += s.elapsed();
+        r
+    }
+    fn num_events(&self) -> usize {
+        self.model.num_events()
+    }
+    fn events(&mut self, t: f64, y: &[f64], g: &mut [f64]) {
+        let s = Instant::now();
+        self.model.events(t, y, g);
+        self.events += s.elapsed();
+    }
+}
+
+/// One row of the table.
+#[derive(serde::Serialize, Clone, Debug)]
+struct Row {
+    method: String,
+    max_order: usize,
+    steps: usize,
+    rejected: usize,
+    rhs: usize,
+    jac: usize,
+    lu: usize,
+    solves: usize,
+    wall_s: f64,
+    rhs_s: f64,
+    jac_s: f64,
+    events_s: f64,
+    factor_s: f64,
+    solve_s: f64,
+    other_s: f64,
+    t_asb_us: Option<f64>,
+    gamma_p0_61_5: f64,
+}
+
+/// What a run needs from an integrator.
+trait Integrator {
+    fn advance(&mut self, t: f64) -> Result<Advance, OdeError>;
+    /// `(steps, rejected, rhs, jac, lu)`.
+    fn counts(&self) -> (usize, usize, usize, usize, usize);
+    /// `(factor, solve, solves)`.
+    fn linear(&self) -> (Duration, Duration, usize);
+    fn timed(&self) -> &Timed;
+}
+
+impl Integrator for Bdf<Timed> {
+    fn advance(&mut self, t: f64) -> Result<Advance, OdeError> {
+        self.advance_to(t)
+    }
+    fn counts(&self) -> (usize, usize, usize, usize, usize) {
+        let s = self.stats();
+        (
+            s.steps,
+            s.rejected_steps,
+            s.rhs_calls,
+            s.jac_evals,
+            s.factorizations,
+        )
+    }
+    fn linear(&self) -> (Duration, Duration, usize) {
+        let t = self.solve_timings().unwrap_or_default();
+        (t.factor, t.solve, t.solves)
+    }
+    fn timed(&self) -> &Timed {
+        self.system()
+    }
+}
+
+impl Integrator for Radau<Timed> {
+    fn advance(&mut self, t: f64) -> Result<Advance, OdeError> {
+        self.advance_to(t)
+    }
+    fn counts(&self) -> (usize, usize, usize, usize, usize) {
+        let s = self.stats();
+        (
+            s.steps,
+            s.rejected_steps,
+            s.rhs_calls,
+            s.jac_evals,
+            s.factorizations,
+        )
+    }
+    fn linear(&self) -> (Duration, Duration, usize) {
+        let t = self.solve_timings();
+        (t.factor, t.solve, t.solves)
+    }
+    fn timed(&self) -> &Timed {
+        self.system()
+    }
+}
+
+/// Integrates to `t_end_us`, locating t_ASB (the first fall of the stress rate at `y = 0`
+/// below `-10 mu` after the run's arming time, as the demo does).
+fn run<I: Integrator>(
+    method: &str,
+    max_order: usize,
+    mut integ: I,
+    config: &RunConfig,
+) -> Result<Row, OdeError> {
+    let primary = config
+        .betas
+        .iter()
+        .position(|&b| b == DEFAULT_PRIMARY_BETA)
+        .expect("the paper's thresholds hold the primary one");
+    let t_end = units::t_from_us(config.t_end_us);
+    let start = Instant::now();
+    let mut t_asb_us = None;
+    let y = loop {
+        match integ.advance(t_end)? {
+            Advance::Reached { y, .. } => break y,
+            Advance::Event {
+                index, t, rising, ..
+            } => {
+                let t_us = units::t_us(t);
+                if index == primary
+                    && !rising
+                    && t_asb_us.is_none()
+                    && t_us >= config.onset_armed_from_us
+                {
+                    t_asb_us = Some(t_us);
+                }
+            }
+        }
+    };
+    let wall = start.elapsed().as_secs_f64();
+    let (steps, rejected, rhs, jac, lu) = integ.counts();
+    let (factor, solve, solves) = integ.linear();
+    let m = integ.timed();
+    let (rhs_s, jac_s, events_s) = (
+        m.rhs.as_secs_f64(),
+        m.jac.as_secs_f64(),
+        m.events.as_secs_f64(),
+    );
+    let (factor_s, solve_s) = (factor.as_secs_f64(), solve.as_secs_f64());
+    Ok(Row {
+        method: method.into(),
+        max_order,
+        steps,
+        rejected,
+        rhs,
+        jac,
+        lu,
+        solves,
+        wall_s: wall,
+        rhs_s,
+        jac_s,
+        events_s,
+        factor_s,
+        solve_s,
+        other_s: wall - rhs_s - jac_s - events_s - factor_s - solve_s,
+        t_asb_us,
+        gamma_p0_61_5: y[GAMMA_P],
+    })
+}
+
+fn timed(config: &RunConfig) -> Result<(Timed, Vec<f64>), Box<dyn std::error::Error>> {
+    let model = config.model()?;
+    let y0 = model.initial_state(&config.initial);
+    assert_eq!(model.positions()[0], 0.0, "particle 0 sits at y = 0");
+    assert_eq!(y0.len(), NC * model.particles());
+    Ok((
+        Timed {
+            model,
+            rhs: Duration::ZERO,
+            jac: Duration::ZERO,
+            events: Duration::ZERO,
+        },
+        y0,
+    ))
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args = Args::parse();
+    let mut config = RunConfig::paper(args.particles)?;
+    config.rtol = args.rtol;
+    config.atol = args.rtol;
+    let t_stop = Some(units::t_from_us(config.t_end_us));
+    let mut rows: Vec<Row> = Vec::new();
+    let best = |rows: &mut Vec<Row>, r: Row| match rows.last_mut() {
+        Some(last) if last.method == r.method && last.max_order == r.max_order => {
+            if r.wall_s < last.wall_s {
+                *last = r;
+            }
+        }
+        _ => rows.push(r),
+    };
+    for rep in 0..args.repeat.max(1) {
+        let _ = rep;
+        let (sys, y0) = timed(&config)?;
+        let opts = BdfOptions {
+            rtol: config.rtol,
+            atol: Tolerance::Scalar(config.atol),
+            max_order: 2,
+            max_steps: config.max_steps,
+            t_stop,
+            ..BdfOptions::default()
+        };
+        let bdf = Bdf::new(sys, 0.0, &y0, opts)?;
+        best(&mut rows, run("BDF", 2, bdf, &config)?);
+    }
+    for rep in 0..args.repeat.max(1) {
+        let _ = rep;
+        let (sys, y0) = timed(&config)?;
+        let mut opts = RadauOptions::with_tolerances(config.rtol, Tolerance::Scalar(config.atol));
+        opts.max_steps = config.max_steps;
+        opts.t_stop = t_stop;
+        let radau = Radau::new(sys, 0.0, &y0, opts)?;
+        best(&mut rows, run("Radau IIA", 5, radau, &config)?);
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&rows)?);
+        return Ok(());
+    }
+    println!(
+        "{} particles, {} unknowns, rtol = atol = {:e}, to {} us (best of {} runs)",
+        args.particles,
+        NC * args.particles,
+        config.rtol,
+        config.t_end_us,
+        args.repeat.max(1)
+    );
+    println!(
+        "{:<10} {:>3} {:>6} {:>4} {:>6} {:>5} {:>5} {:>6} | {:>7} {:>6} {:>6} {:>6} {:>6} {:>6} {:>6} | {:>10} {:>9}",
+        "method", "q", "steps", "rej", "rhs", "jac", "LU", "solves", "wall_s", "rhs", "jac", "events",
+        "LU", "solve", "other", "t_ASB_us", "gp(0)"
+    );
+    for r in &rows {
+        println!(
+            "{:<10} {:>3} {:>6} {:>4} {:>6} {:>5} {:>5} {:>6} | {:>7.3} {:>6.3} {:>6.3} {:>6.3} {:>6.3} {:>6.3} {:>6.3} | {:>10} {:>9.3}",
+            r.method, r.max_order, r.steps, r.rejected, r.rhs, r.jac, r.lu, r.solves, r.wall_s,
+            r.rhs_s, r.jac_s, r.events_s, r.factor_s, r.solve_s, r.other_s,
+            r.t_asb_us.map_or("none".into(), |t| format!("{t:.5}")), r.gamma_p0_61_5
+        );
+    }
+    Ok(())
+}

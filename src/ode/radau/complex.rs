@@ -1,0 +1,109 @@
+//! The complex iteration matrix `(a + i b) I - J` of the Radau IIA simplified Newton iteration,
+//! solved as the real `2n x 2n` system
+//!
+//! `[[a I - J, -b I], [b I, a I - J]] [u; v] = [r; s]`  for  `((a + i b) I - J)(u + i v) = r + i s`
+//!
+//! with real and imaginary parts interleaved (`x_{2k} = u_k`, `x_{2k+1} = v_k`), so that a
+//! banded `J` of bandwidths `(kl, ku)` gives a banded matrix of bandwidths `(2 kl + 1, 2 ku + 1)`
+//! and a sparse one keeps its structure. It is assembled as `a` times
+//! `I - γ J2`, `γ = 1/a`, `J2 = [[J, b I], [-b I, J]]`, so the real [`IterationMatrix`] (dense,
+//! banded or sparse LU) serves it unchanged.
+
+use crate::ode::linsolve::{IterationMatrix, SolveTimings};
+use crate::ode::LinearSolverKind;
+use crate::sparse::SparsityPattern;
+
+/// `(a + i b) I - J` in interleaved real form, with its LU factors.
+#[derive(Clone, Debug)]
+pub(super) struct ComplexMatrix {
+    n: usize,
+    matrix: IterationMatrix,
+    /// For each Jacobian value, its positions in the rows `2i` and `2i + 1` of `J2`.
+    jac_to: Vec<(usize, usize)>,
+    /// For each `k`, the positions of `(2k, 2k+1)` and `(2k+1, 2k)` in `J2`.
+    coupling: Vec<(usize, usize)>,
+    /// The values of `J2`.
+    j2: Vec<f64>,
+    /// `1 / a` of the last factorisation.
+    gamma: f64,
+    /// Interleaved right-hand side / solution.
+    buf: Vec<f64>,
+}
+
+impl ComplexMatrix {
+    /// The matrix for a Jacobian of `pattern` (`None`: dense, values row-major), solved by the
+    /// resolved `kind` (not `Auto`).
+    pub(super) fn new(
+        kind: LinearSolverKind,
+        n: usize,
+        pattern: Option<&SparsityPattern>,
+    ) -> Result<Self, String> {
+        let dense;
+        let p = match pattern {
+            Some(p) => p,
+            None => {
+                dense = SparsityPattern::dense(n);
+                &dense
+            }
+        };
+        let rows = (0..2 * n).map(|r| {
+            let (i, part) = (r / 2, r % 2);
+            let mut cols: Vec<usize> = p.row(i).iter().map(|&j| 2 * j + part).collect();
+            cols.push(2 * i + 1 - part);
+            cols
+        });
+        let p2 = SparsityPattern::from_rows(2 * n, rows).ok_or("bad interleaved pattern")?;
+        let find = |i: usize, j: usize| p2.find(i, j).expect("entry of the interleaved pattern");
+        let jac_to = (0..n)
+            .flat_map(|i| p.row(i).iter().map(move |&j| (i, j)))
+            .map(|(i, j)| (find(2 * i, 2 * j), find(2 * i + 1, 2 * j + 1)))
+            .collect();
+        let coupling = (0..n)
+            .map(|k| (find(2 * k, 2 * k + 1), find(2 * k + 1, 2 * k)))
+            .collect();
+        let j2 = vec![0.0; p2.nnz()];
+        let matrix = IterationMatrix::new(kind, 2 * n, Some(&p2))?;
+        Ok(Self {
+            n,
+            matrix,
+            jac_to,
+            coupling,
+            j2,
+            gamma: 0.0,
+            buf: vec![0.0; 2 * n],
+        })
+    }
+
+    /// Assembles and factorises `(a + i b) I - J` from the Jacobian values `jac`.
+    pub(super) fn factor(&mut self, a: f64, b: f64, jac: &[f64]) -> Result<(), String> {
+        for (&(pu, pv), &v) in self.jac_to.iter().zip(jac) {
+            self.j2[pu] = v;
+            self.j2[pv] = v;
+        }
+        for &(uv, vu) in &self.coupling {
+            self.j2[uv] = b;
+            self.j2[vu] = -b;
+        }
+        self.gamma = 1.0 / a;
+        self.matrix.factor(self.gamma, &self.j2)
+    }
+
+    /// Solves `((a + i b) I - J)(u + i v) = r + i s` in place (`re = r -> u`, `im = s -> v`).
+    pub(super) fn solve(&mut self, re: &mut [f64], im: &mut [f64]) {
+        let g = self.gamma;
+        for k in 0..self.n {
+            self.buf[2 * k] = g * re[k];
+            self.buf[2 * k + 1] = g * im[k];
+        }
+        self.matrix.solve(&mut self.buf);
+        for k in 0..self.n {
+            re[k] = self.buf[2 * k];
+            im[k] = self.buf[2 * k + 1];
+        }
+    }
+
+    /// Time spent factorising and solving.
+    pub(super) fn timings(&self) -> SolveTimings {
+        self.matrix.timings()
+    }
+}

@@ -1,0 +1,332 @@
+//! The three-stage Radau IIA method of order 5 (Hairer and Wanner, *Solving Ordinary
+//! Differential Equations II*, Sec. IV.8, and their code RADAU5), beside [`Bdf`](super::Bdf)
+//! with the same interfaces: [`OdeSystem`] with its pattern and Jacobian, [`Tolerance`],
+//! events, dense output, [`Advance`] and `Clone` snapshots.
+//!
+//! # The method
+//!
+//! * **Collocation.** The stage increments `Z = (z_1, z_2, z_3)`, `z_i = Y_i - y_n`, solve
+//!   `Z = h (A ⊗ I) F(Z)`, `F_i = f(t_n + c_i h, y_n + z_i)`, with the Radau IIA nodes
+//!   `c = ((4 - √6)/10, (4 + √6)/10, 1)`; `y_{n+1} = y_n + z_3` (stiffly accurate). The method is
+//!   A-stable and L-stable, of order 5 (stage order 3): eigenvalues on the imaginary axis
+//!   (undamped waves) are integrated stably at any step size, where BDF3-5 are not.
+//! * **Simplified Newton.** With `J ≈ df/dy` fixed, the iteration for `W = (T^{-1} ⊗ I) Z`
+//!   decouples through the eigen-decomposition `A^{-1} = T Λ T^{-1}` (one real eigenvalue
+//!   `γ̂ = 1/u_1`, a complex pair `α̂ ± i β̂`) into one real system `(γ̂/h I - J) ΔW_1 = r_1` and
+//!   one complex system `((α̂ + i β̂)/h I - J)(ΔW_2 + i ΔW_3) = r_2 + i r_3` per iteration. The
+//!   complex one is solved as a real `2n x 2n` system with interleaved real and imaginary parts
+//!   (see `complex`), so a banded or sparse `J` keeps its structure and the crate's dense,
+//!   banded and sparse LU serve both. The iteration stops when `θ/(1-θ) ||ΔW|| <= κ`,
+//!   `κ = max(10 u / rtol', min(0.03, rtol'^{1/2}))`; it is abandoned (step halved) if the rate
+//!   `θ >= 0.99`, and the step is cut early if the predicted error after `max_newton_iters`
+//!   iterations would not reach `κ` (RADAU5's rules). The starting values extrapolate the last
+//!   step's collocation polynomial.
+//! * **Error estimate.** RADAU5's embedded estimate of order 3, filtered through the real
+//!   matrix: `err = (γ̂/h I - J)^{-1} (f(t_n, y_n) + (e_1 z_1 + e_2 z_2 + e_3 z_3)/h)`, measured in
+//!   the RMS norm with weights `1/(atol'_i + rtol' |y_i|)`. As in RADAU5 the user's tolerances
+//!   are mapped to `rtol' = 0.1 rtol^{2/3}`, `atol' = rtol' atol / rtol`, which makes the global
+//!   error of this order-3 estimate about `rtol` (the test set's accuracy tables show it). After
+//!   a rejected (or the first) step a large estimate is recomputed with one more `f` (Hairer's
+//!   improvement for stiff components).
+//! * **Step size.** `h_new = h fac / err^{1/4}`, `fac = 0.9 (1 + 2 N_it)/(N_newt + 2 N_it)`,
+//!   ratio in `[0.2, 8]`, with Gustafsson's predictive controller after accepted steps. The
+//!   Jacobian is re-evaluated after a step whose Newton rate exceeded `jacobian_rate`; the step
+//!   (and so the LU factors) is kept when the new ratio is in `[1, keep_step_ratio]`. A
+//!   failure halves the step (a tenth after the first step's rejection).
+//! * **Dense output** is the collocation polynomial (order 3 in the step, continuous), events are
+//!   located on it by the Illinois method, as BDF does.
+//!
+//! # Example
+//!
+//! An undamped oscillator `x' = -ω y, y' = ω x`, `ω = 1000`, over 100 periods at `rtol = 1e-6`:
+//!
+//! ```
+//! use msph::ode::{Advance, OdeSystem, Radau, RadauOptions, RhsError, Tolerance};
+//!
+//! struct Oscillator;
+//! impl OdeSystem for Oscillator {
+//!     fn len(&self) -> usize { 2 }
+//!     fn rhs(&mut self, _t: f64, y: &[f64], f: &mut [f64]) -> Result<(), RhsError> {
+//!         f[0] = -1000.0 * y[1];
+//!         f[1] = 1000.0 * y[0];
+//!         Ok(())
+//!     }
+//! }
+//! let opts = RadauOptions::with_tolerances(1e-6, Tolerance::Scalar(1e-6));
+//! let mut radau = Radau::new(Oscillator, 0.0, &[1.0, 0.0], opts).unwrap();
+//! let t = 0.2 * std::f64::consts::PI; // 100 periods
+//! let Advance::Reached { y, .. } = radau.advance_to(t).unwrap() else { unreachable!() };
+//! // The amplitude is kept: Radau IIA damps |R(i hω)| < 1 only at unresolved steps.
+//! assert!((y[0] - 1.0).abs() < 1e-4 && y[1].abs() < 1e-3);
+//! ```
+
+mod complex;
+mod options;
+mod output;
+mod state;
+mod step;
+
+pub use options::RadauOptions;
+pub use state::{RadauSnapshot, RadauState};
+
+use super::jacobian::FdJacobian;
+use super::linsolve::{IterationMatrix, SolveTimings};
+use super::{LinearSolverKind, OdeError, OdeSystem, Stats};
+use complex::ComplexMatrix;
+
+/// The Radau IIA (order 5) coefficients in RADAU5's transformed form.
+mod tableau {
+    /// `√6`.
+    const SQ6: f64 = 2.449_489_742_783_178;
+    /// The nodes `c_1, c_2` (`c_3 = 1`).
+    pub const C1: f64 = (4.0 - SQ6) / 10.0;
+    pub const C2: f64 = (4.0 + SQ6) / 10.0;
+    pub const C1M1: f64 = C1 - 1.0;
+    pub const C2M1: f64 = C2 - 1.0;
+    pub const C1MC2: f64 = C1 - C2;
+    /// The error estimate's weights `e_i` (RADAU5's `DD1..DD3`).
+    pub const DD1: f64 = -(13.0 + 7.0 * SQ6) / 3.0;
+    pub const DD2: f64 = (-13.0 + 7.0 * SQ6) / 3.0;
+    pub const DD3: f64 = -1.0 / 3.0;
+    /// `T` of `A^{-1} = T Λ T^{-1}` (RADAU5's values; `T32 = 1`, `T33 = 0`).
+    pub const T: [[f64; 3]; 3] = [
+        [
+            9.123_239_487_089_294_279_2e-2,
+            -0.141_255_295_020_954_208_43,
+            -3.002_919_410_514_742_449_2e-2,
+        ],
+        [
+            0.241_717_932_707_107_018_96,
+            0.204_129_352_293_799_931_99,
+            0.382_942_112_757_261_937_79,
+        ],
+        [0.966_048_182_615_092_936_19, 1.0, 0.0],
+    ];
+    /// `T^{-1}`.
+    pub const TI: [[f64; 3]; 3] = [
+        [
+            4.325_579_890_063_155_351_0,
+            0.339_199_251_815_809_869_54,
+            0.541_770_539_935_874_871_19,
+        ],
+        [
+            -4.178_718_591_551_904_727_3,
+            -0.327_682_820_761_062_387_08,
+            0.476_623_554_500_550_451_96,
+        ],
+        [
+            -0.502_872_634_945_786_875_95,
+            2.571_926_949_855_605_429_2,
+            -0.596_039_204_828_224_924_97,
+        ],
+    ];
+    /// The eigenvalues of `A^{-1}`: real `γ̂` and the pair `α̂ ± i β̂`.
+    pub fn eigenvalues() -> (f64, f64, f64) {
+        let (c81, c9) = (81f64.cbrt(), 9f64.cbrt());
+        let u1 = (6.0 + c81 - c9) / 30.0;
+        let alph = (12.0 - c81 + c9) / 60.0;
+        let beta = (c81 + c9) * 3f64.sqrt() / 60.0;
+        let cno = alph * alph + beta * beta;
+        (1.0 / u1, alph / cno, beta / cno)
+    }
+}
+
+/// The three-stage Radau IIA integrator of order 5 (RADAU5's strategy); see the
+/// [module documentation](self).
+pub struct Radau<S: OdeSystem> {
+    sys: S,
+    opts: RadauOptions,
+    /// `rtol'` and `atol'_i` (RADAU5's transformed tolerances).
+    rtol: f64,
+    atol: Vec<f64>,
+    /// Newton stopping tolerance `κ`.
+    fnewt: f64,
+    /// `(γ̂, α̂, β̂)`.
+    eig: (f64, f64, f64),
+    st: RadauState,
+    /// `γ̂/h I - J`, as `I - (h/γ̂) J`.
+    real: IterationMatrix,
+    /// `(α̂ + i β̂)/h I - J`.
+    complex: ComplexMatrix,
+    fd: FdJacobian,
+    work: step::Work,
+}
+
+impl<S: OdeSystem> Radau<S> {
+    /// Sets up the integration of `system` from `(t0, y0)`: queries the Jacobian pattern and
+    /// prepares the linear solvers; no right-hand side is evaluated until the first step.
+    pub fn new(system: S, t0: f64, y0: &[f64], options: RadauOptions) -> Result<Self, OdeError> {
+        let n = system.len();
+        let bdf_like = super::BdfOptions {
+            rtol: options.rtol,
+            atol: options.atol.clone(),
+            h0: options.h0,
+            h_max: options.h_max,
+            ..Default::default()
+        };
+        let atol_user = super::bdf::validate(n, y0, &bdf_like)?;
+        if !t0.is_finite() {
+            return Err(OdeError::bad("t0 is not finite"));
+        }
+        if let Some(ts) = options.t_stop {
+            if ts.is_nan() || ts < t0 {
+                return Err(OdeError::bad(format!("t_stop = {ts} is before t0 = {t0}")));
+            }
+        }
+        if options.max_newton_iters < 2 || options.max_failures == 0 {
+            return Err(OdeError::bad(
+                "max_newton_iters must be >= 2 and max_failures >= 1",
+            ));
+        }
+        if !(options.keep_step_ratio >= 1.0 && options.jacobian_rate > 0.0) {
+            return Err(OdeError::bad(
+                "keep_step_ratio must be >= 1 and jacobian_rate > 0",
+            ));
+        }
+        // RADAU5's tolerance transformation (its rtol > 0 path; rtol = 0 keeps atol as is).
+        let rtol_user = options.rtol.max(10.0 * super::UROUND);
+        let rtol = 0.1 * rtol_user.powf(2.0 / 3.0);
+        let atol: Vec<f64> = atol_user.iter().map(|a| rtol * a / rtol_user).collect();
+        let fnewt = (10.0 * super::UROUND / rtol).max(0.03f64.min(rtol.sqrt()));
+        let pattern = system.jacobian_pattern();
+        if let Some(p) = &pattern {
+            if p.nrows() != n || p.ncols() != n {
+                return Err(OdeError::bad(format!(
+                    "Jacobian pattern is {}x{}, the system has {n} unknowns",
+                    p.nrows(),
+                    p.ncols()
+                )));
+            }
+        }
+        if options.linear_solver == LinearSolverKind::Banded && pattern.is_none() && n > 0 {
+            return Err(OdeError::bad("the banded solver needs a Jacobian pattern"));
+        }
+        let real = IterationMatrix::new(options.linear_solver, n, pattern.as_ref())
+            .map_err(OdeError::bad)?;
+        let complex =
+            ComplexMatrix::new(real.kind(), n, pattern.as_ref()).map_err(OdeError::bad)?;
+        let fd = FdJacobian::new(n, pattern.as_ref());
+        let jac_len = pattern.as_ref().map_or(n * n, |p| p.nnz());
+        let mut st = RadauState::initial(t0, y0, jac_len, system.num_events());
+        st.stats.jacobian_colors = fd.num_colors();
+        Ok(Self {
+            sys: system,
+            opts: options,
+            rtol,
+            atol,
+            fnewt,
+            eig: tableau::eigenvalues(),
+            st,
+            real,
+            complex,
+            fd,
+            work: step::Work::new(n),
+        })
+    }
+
+    /// Continues from a snapshot taken by [`Self::snapshot`] of an integrator with the same
+    /// system and options: the factorisations are recomputed from the saved Jacobian and step
+    /// size, so the run continues bit for bit. A snapshot whose arrays do not fit is refused.
+    pub fn from_snapshot(
+        system: S,
+        snapshot: RadauSnapshot,
+        options: RadauOptions,
+    ) -> Result<Self, OdeError> {
+        let mut r = Self::new(system, snapshot.t, &snapshot.y, options)?;
+        let jac_len = r.st.jac.len();
+        snapshot.check_shape(r.st.n, jac_len, r.st.g_prev.len())?;
+        let factored = snapshot.h_factored;
+        r.st = snapshot;
+        if factored > 0.0 && r.st.jac_valid {
+            r.factor(factored).map_err(|m| r.linear_error(m))?;
+            // Recomputing the factors is not new work of the run.
+            r.st.stats.factorizations -= 1;
+        } else {
+            r.st.h_factored = 0.0;
+        }
+        Ok(r)
+    }
+
+    /// The integrator's state, to continue from with [`Self::from_snapshot`].
+    pub fn snapshot(&self) -> RadauSnapshot {
+        self.st.clone()
+    }
+    /// The current time (end of the last step).
+    pub fn t(&self) -> f64 {
+        self.st.t
+    }
+    /// The solution at [`Self::t`].
+    pub fn y(&self) -> &[f64] {
+        &self.st.y
+    }
+    /// The step size to be attempted next (0 before the start).
+    pub fn h(&self) -> f64 {
+        self.st.h
+    }
+    /// The step size of the last successful step (0 before the first).
+    pub fn last_step(&self) -> f64 {
+        self.st.h_old
+    }
+    /// Work counters (`factorizations` counts the pair of real and complex factorisations).
+    pub fn stats(&self) -> &Stats {
+        &self.st.stats
+    }
+    /// Time spent factorising and solving, both matrices together; not part of a snapshot.
+    pub fn solve_timings(&self) -> SolveTimings {
+        let (a, b) = (self.real.timings(), self.complex.timings());
+        let mut t = a;
+        t.factor += b.factor;
+        t.solve += b.solve;
+        t.solves += b.solves;
+        t
+    }
+    /// The system.
+    pub fn system(&self) -> &S {
+        &self.sys
+    }
+    /// The system, mutable (changing it between steps changes the problem).
+    pub fn system_mut(&mut self) -> &mut S {
+        &mut self.sys
+    }
+    /// Marks the Jacobian as out of date (call it after changing `df/dy` through
+    /// [`Self::system_mut`]).
+    pub fn invalidate_jacobian(&mut self) {
+        self.st.jac_valid = false;
+        self.st.jac_current = false;
+        self.st.h_factored = 0.0;
+    }
+    /// Gives the system back.
+    pub fn into_system(self) -> S {
+        self.sys
+    }
+    /// The options in use.
+    pub fn options(&self) -> &RadauOptions {
+        &self.opts
+    }
+    /// The linear solver in use (for both matrices).
+    pub fn linear_solver(&self) -> LinearSolverKind {
+        self.real.kind()
+    }
+
+    /// Factorises both iteration matrices for the step size `h`.
+    fn factor(&mut self, h: f64) -> Result<(), String> {
+        let (g, a, b) = self.eig;
+        self.st.h_factored = 0.0;
+        self.st.stats.factorizations += 1;
+        self.real.factor(h / g, &self.st.jac)?;
+        self.complex.factor(a / h, b / h, &self.st.jac)?;
+        self.st.h_factored = h;
+        Ok(())
+    }
+
+    /// The error for a failed factorisation.
+    fn linear_error(&self, message: String) -> OdeError {
+        OdeError::LinearSolver {
+            t: self.st.t,
+            h: self.st.h,
+            order: 5,
+            message,
+            worst: Vec::new(),
+        }
+    }
+}

@@ -1,0 +1,65 @@
+//! The options of the Radau IIA integrator.
+
+use crate::ode::{LinearSolverKind, Tolerance};
+
+/// Options of [`Radau`](super::Radau). Build with [`RadauOptions::with_tolerances`] (or
+/// `Default`) and set the other fields.
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub struct RadauOptions {
+    /// Relative tolerance (default `1e-6`).
+    pub rtol: f64,
+    /// Absolute tolerance (default `1e-9`).
+    pub atol: Tolerance,
+    /// Initial step size (default: estimated from `||y0|| / ||f(t0, y0)||`).
+    pub h0: Option<f64>,
+    /// Maximum step size (default `f64::INFINITY`).
+    pub h_max: f64,
+    /// Maximum number of steps in the life of the integrator (default 500 000).
+    pub max_steps: usize,
+    /// A time never to step past (the last step is shortened to land on it).
+    pub t_stop: Option<f64>,
+    /// The linear solver of both iteration matrices (default [`LinearSolverKind::Auto`], chosen
+    /// by the real `n x n` matrix).
+    pub linear_solver: LinearSolverKind,
+    /// Maximum simplified-Newton iterations per attempt (default 7, RADAU5's `NIT`).
+    pub max_newton_iters: usize,
+    /// The Jacobian is re-evaluated after a step whose Newton contraction rate `θ` exceeded this
+    /// (default 0.001, RADAU5's `THET`; smaller re-evaluates more often).
+    pub jacobian_rate: f64,
+    /// The step size (and the factorisations) are kept when the proposed ratio
+    /// `h_new / h` lies in `[1, keep_step_ratio]` and the Jacobian is kept (default 1.2, RADAU5's
+    /// `QUOT2`).
+    pub keep_step_ratio: f64,
+    /// Maximum failed attempts (Newton failures or error-test failures) at one step (default 20).
+    pub max_failures: usize,
+}
+
+impl Default for RadauOptions {
+    fn default() -> Self {
+        Self {
+            rtol: 1e-6,
+            atol: Tolerance::Scalar(1e-9),
+            h0: None,
+            h_max: f64::INFINITY,
+            max_steps: 500_000,
+            t_stop: None,
+            linear_solver: LinearSolverKind::Auto,
+            max_newton_iters: 7,
+            jacobian_rate: 1e-3,
+            keep_step_ratio: 1.2,
+            max_failures: 20,
+        }
+    }
+}
+
+impl RadauOptions {
+    /// The default options with these tolerances.
+    pub fn with_tolerances(rtol: f64, atol: Tolerance) -> Self {
+        Self {
+            rtol,
+            atol,
+            ..Self::default()
+        }
+    }
+}
