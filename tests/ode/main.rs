@@ -7,6 +7,7 @@ mod errors;
 mod events;
 mod jacobian;
 mod order;
+mod radau;
 mod snapshot;
 mod stability;
 mod stiff;

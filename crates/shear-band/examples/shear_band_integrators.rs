@@ -7,7 +7,7 @@
 
 use clap::Parser;
 use msph::ode::{
-    Advance, Bdf, BdfOptions, OdeError, OdeSystem, Radau, RadauOptions, RhsError, Tolerance,
+    Advance, Bdf, BdfOptions, LinearSolverKind, OdeError, OdeSystem, Radau, RadauOptions, RhsError, Tolerance,
 };
 use msph::sparse::SparsityPattern;
 use shear_band::model::{ShearBand, GAMMA_P, NC};
@@ -27,6 +27,17 @@ struct Args {
     /// Runs of each method (the fastest wall time is reported).
     #[arg(long, default_value_t = 3)]
     repeat: usize,
+    /// Radau: reuse the LU factors while the step size is within this relative change
+    /// (RADAU5: 0).
+    #[arg(long, default_value_t = 0.5)]
+    refactor_ratio: f64,
+    /// Radau: re-evaluate the Jacobian after a step whose Newton rate exceeded this (RADAU5:
+    /// 0.001).
+    #[arg(long, default_value_t = 0.3)]
+    jacobian_rate: f64,
+    /// Radau's linear solver: auto (banded here), banded or sparse. BDF uses auto.
+    #[arg(long, default_value = "sparse")]
+    solver: String,
     /// Print JSON instead of the table.
     #[arg(long)]
     json: bool,
@@ -154,7 +165,7 @@ fn run<I: Integrator>(
     max_order: usize,
     mut integ: I,
     config: &RunConfig,
-) -> Result<Row, OdeError> {
+) -> Result<(Row, I), OdeError> {
     let primary = config
         .betas
         .iter()
@@ -190,7 +201,7 @@ fn run<I: Integrator>(
         m.events.as_secs_f64(),
     );
     let (factor_s, solve_s) = (factor.as_secs_f64(), solve.as_secs_f64());
-    Ok(Row {
+    let row = Row {
         method: method.into(),
         max_order,
         steps,
@@ -208,7 +219,8 @@ fn run<I: Integrator>(
         other_s: wall - rhs_s - jac_s - events_s - factor_s - solve_s,
         t_asb_us,
         gamma_p0_61_5: y[GAMMA_P],
-    })
+    };
+    Ok((row, integ))
 }
 
 fn timed(config: &RunConfig) -> Result<(Timed, Vec<f64>), Box<dyn std::error::Error>> {
@@ -233,6 +245,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     config.rtol = args.rtol;
     config.atol = args.rtol;
     let t_stop = Some(units::t_from_us(config.t_end_us));
+    let solver = match args.solver.as_str() {
+        "auto" => LinearSolverKind::Auto,
+        "banded" => LinearSolverKind::Banded,
+        "sparse" => LinearSolverKind::SparseLu,
+        other => return Err(format!("--solver {other}: use auto, banded or sparse").into()),
+    };
     let mut rows: Vec<Row> = Vec::new();
     let best = |rows: &mut Vec<Row>, r: Row| match rows.last_mut() {
         Some(last) if last.method == r.method && last.max_order == r.max_order => {
@@ -254,7 +272,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             ..BdfOptions::default()
         };
         let bdf = Bdf::new(sys, 0.0, &y0, opts)?;
-        best(&mut rows, run("BDF", 2, bdf, &config)?);
+        best(&mut rows, run("BDF", 2, bdf, &config)?.0);
     }
     for rep in 0..args.repeat.max(1) {
         let _ = rep;
@@ -262,13 +280,28 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let mut opts = RadauOptions::with_tolerances(config.rtol, Tolerance::Scalar(config.atol));
         opts.max_steps = config.max_steps;
         opts.t_stop = t_stop;
+        opts.refactor_ratio = args.refactor_ratio;
+        opts.jacobian_rate = args.jacobian_rate;
+        opts.linear_solver = solver;
         let radau = Radau::new(sys, 0.0, &y0, opts)?;
-        best(&mut rows, run("Radau IIA", 5, radau, &config)?);
+        let (row, radau) = run("Radau IIA", 5, radau, &config)?;
+        let (re, cx) = radau.solve_timings_by_matrix();
+        if !args.json {
+            println!(
+                "Radau: real n x n matrix: LU {:.3} s, {} solves {:.3} s; complex (2n x 2n real): LU {:.3} s, {} solves {:.3} s",
+                re.factor.as_secs_f64(), re.solves, re.solve.as_secs_f64(),
+                cx.factor.as_secs_f64(), cx.solves, cx.solve.as_secs_f64()
+            );
+        }
+        best(&mut rows, row);
     }
     if args.json {
         println!("{}", serde_json::to_string_pretty(&rows)?);
         return Ok(());
     }
+    let pattern = timed(&config)?.0.model.pattern().clone();
+    let (kl, ku) = msph::ode::linsolve::bandwidths(&pattern);
+    println!("Jacobian: {} entries, bandwidths kl = {kl}, ku = {ku}", pattern.nnz());
     println!(
         "{} particles, {} unknowns, rtol = atol = {:e}, to {} us (best of {} runs)",
         args.particles,

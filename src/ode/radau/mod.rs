@@ -178,10 +178,14 @@ impl<S: OdeSystem> Radau<S> {
                 "max_newton_iters must be >= 2 and max_failures >= 1",
             ));
         }
-        if !(options.keep_step_ratio >= 1.0 && options.jacobian_rate > 0.0) {
-            return Err(OdeError::bad(
-                "keep_step_ratio must be >= 1 and jacobian_rate > 0",
-            ));
+        if !(options.keep_step_ratio >= 1.0
+            && options.jacobian_rate > 0.0
+            && (0.0..1.0).contains(&options.refactor_ratio))
+        {
+            return Err(OdeError::bad(format!(
+                "need keep_step_ratio >= 1 ({}), jacobian_rate > 0 ({}), 0 <= refactor_ratio < 1 ({})",
+                options.keep_step_ratio, options.jacobian_rate, options.refactor_ratio
+            )));
         }
         // RADAU5's tolerance transformation (its rtol > 0 path; rtol = 0 keeps atol as is).
         let rtol_user = options.rtol.max(10.0 * super::UROUND);
@@ -237,6 +241,7 @@ impl<S: OdeSystem> Radau<S> {
         snapshot.check_shape(r.st.n, jac_len, r.st.g_prev.len())?;
         let factored = snapshot.h_factored;
         r.st = snapshot;
+        r.set_ewt();
         if factored > 0.0 && r.st.jac_valid {
             r.factor(factored).map_err(|m| r.linear_error(m))?;
             // Recomputing the factors is not new work of the run.
@@ -270,6 +275,11 @@ impl<S: OdeSystem> Radau<S> {
     /// Work counters (`factorizations` counts the pair of real and complex factorisations).
     pub fn stats(&self) -> &Stats {
         &self.st.stats
+    }
+    /// Time spent factorising and solving with the real `n x n` and the complex (interleaved
+    /// `2n x 2n`) matrix, separately; not part of a snapshot.
+    pub fn solve_timings_by_matrix(&self) -> (SolveTimings, SolveTimings) {
+        (self.real.timings(), self.complex.timings())
     }
     /// Time spent factorising and solving, both matrices together; not part of a snapshot.
     pub fn solve_timings(&self) -> SolveTimings {

@@ -31,6 +31,13 @@ pub struct RadauOptions {
     /// `h_new / h` lies in `[1, keep_step_ratio]` and the Jacobian is kept (default 1.2, RADAU5's
     /// `QUOT2`).
     pub keep_step_ratio: f64,
+    /// The LU factors of step size `h_f` are reused for a step `h` while
+    /// `|h / h_f - 1| <= refactor_ratio` and the Jacobian is unchanged (default 0: refactorise
+    /// for every new step size, as RADAU5). The simplified Newton iteration stays consistent
+    /// (its residual uses the new `h`); only its contraction rate suffers, by at most about
+    /// `|1 - h_f / h|` on stiff modes and modes on the imaginary axis. Worth it where the
+    /// factorisations dominate (large banded or sparse systems).
+    pub refactor_ratio: f64,
     /// Maximum failed attempts (Newton failures or error-test failures) at one step (default 20).
     pub max_failures: usize,
 }
@@ -48,6 +55,7 @@ impl Default for RadauOptions {
             max_newton_iters: 7,
             jacobian_rate: 1e-3,
             keep_step_ratio: 1.2,
+            refactor_ratio: 0.0,
             max_failures: 20,
         }
     }

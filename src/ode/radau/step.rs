@@ -163,7 +163,8 @@ impl<S: OdeSystem> Radau<S> {
             if !self.st.jac_valid {
                 self.evaluate_jacobian()?;
             }
-            if self.st.h_factored != h {
+            let hf = self.st.h_factored;
+            if hf == 0.0 || ((h / hf) - 1.0).abs() > self.opts.refactor_ratio {
                 if let Err(m) = self.factor(h) {
                     failures += 1;
                     if failures >= 5 {
@@ -369,8 +370,8 @@ impl<S: OdeSystem> Radau<S> {
                 z2[i] = b2 + s2 * alphn - s3 * betan;
                 z3[i] = b3 + s3 * alphn + s2 * betan;
             }
-            // (γ̂/h I - J) x = r  <=>  (I - (h/γ̂) J) x = (h/γ̂) r.
-            let gr = h / g;
+            // (γ̂/h_f I - J) x = r  <=>  (I - (h_f/γ̂) J) x = (h_f/γ̂) r, with the factors of h_f.
+            let gr = self.st.h_factored / g;
             for v in z1.iter_mut() {
                 *v *= gr;
             }
@@ -424,7 +425,7 @@ impl<S: OdeSystem> Radau<S> {
     /// The embedded error estimate (RADAU5's `ESTRAD`) in the weighted RMS norm.
     fn error_estimate(&mut self, h: f64) -> f64 {
         let (g, _, _) = self.eig;
-        let gr = h / g;
+        let gr = self.st.h_factored / g;
         let (hee1, hee2, hee3) = (DD1 / h, DD2 / h, DD3 / h);
         let Work { z, e1, e2, ewt, .. } = &mut self.work;
         for i in 0..self.st.n {
