@@ -21,7 +21,9 @@ enum Method {
 }
 
 #[derive(Parser)]
-#[command(about = "Work-precision table of msph's stiff integrators on the stiff test set (rtol 1e-4 ... 1e-10)")]
+#[command(
+    about = "Work-precision table of msph's stiff integrators on the stiff test set (rtol 1e-4 ... 1e-10)"
+)]
 struct Args {
     /// The integrator.
     #[arg(long, value_enum, default_value_t = Method::Bdf)]

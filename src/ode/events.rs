@@ -7,6 +7,9 @@ use super::OdeError;
 /// A located root: `(index, t_right, g at t_right, rising)`.
 pub(crate) type Root = (usize, f64, Vec<f64>, bool);
 
+/// Evaluates all event functions at a time of the last step into the vector.
+pub(crate) type EventEval<'a> = dyn FnMut(f64, &mut Vec<f64>) -> Result<(), OdeError> + 'a;
+
 /// Finds the earliest sign change of `g` in `(t_g, tn]`, given `g_prev = g(t_g)` and
 /// `g_new = g(tn)`; `eval(t, out)` evaluates all event functions at `t` from the dense output.
 /// Each root is bracketed to `tol`; the right end of the bracket is returned.
@@ -16,7 +19,7 @@ pub(crate) fn locate_first_root(
     tn: f64,
     g_new: &[f64],
     tol: f64,
-    eval: &mut dyn FnMut(f64, &mut Vec<f64>) -> Result<(), OdeError>,
+    eval: &mut EventEval<'_>,
 ) -> Result<Option<Root>, OdeError> {
     let crossed = |gp: f64, gn: f64| (gp < 0.0 && gn >= 0.0) || (gp > 0.0 && gn <= 0.0);
     let mut best: Option<Root> = None;

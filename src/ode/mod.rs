@@ -1,4 +1,9 @@
-//! Stiff ODE integration: a variable-order, variable-step BDF method in Nordsieck form.
+//! Stiff ODE integration: a variable-order, variable-step BDF method in Nordsieck form
+//! ([`Bdf`], below), and the three-stage Radau IIA method of order 5 ([`Radau`], A- and
+//! L-stable, for problems with eigenvalues near the imaginary axis where BDF3-5 are unstable;
+//! see its own documentation). Both take an [`OdeSystem`] with its Jacobian, [`Tolerance`]s,
+//! events, dense output, [`Advance`] and `Clone` snapshots, and report [`Stats`] and the time
+//! spent factorising and solving ([`linsolve::SolveTimings`]).
 //!
 //! # The problem
 //!

@@ -4,8 +4,7 @@
 
 use msph::ode::test_problems::StiffProblem;
 use msph::ode::{
-    Advance, Bdf, BdfOptions, LinearSolverKind, OdeSystem, Radau, RadauOptions, RhsError,
-    Tolerance,
+    Advance, Bdf, BdfOptions, LinearSolverKind, OdeSystem, Radau, RadauOptions, RhsError, Tolerance,
 };
 use msph::sparse::SparsityPattern;
 
@@ -43,7 +42,13 @@ fn radau_opts(rtol: f64, atol: f64) -> RadauOptions {
 /// the step down (measured: 417 steps against Radau's 72).
 #[test]
 fn rotor_on_the_imaginary_axis() {
-    let mut r = Radau::new(Rotor { w: 1000.0 }, 0.0, &[0.0, 1.0], radau_opts(1e-5, 1e-7)).unwrap();
+    let mut r = Radau::new(
+        Rotor { w: 1000.0 },
+        0.0,
+        &[0.0, 1.0],
+        radau_opts(1e-5, 1e-7),
+    )
+    .unwrap();
     let y = loop {
         if let Advance::Reached { y, .. } = r.advance_to(50.0).unwrap() {
             break y;
@@ -73,11 +78,8 @@ fn rotor_on_the_imaginary_axis() {
 fn events_on_the_dense_output() {
     let mut r = Radau::new(Rotor { w: 10.0 }, 0.0, &[0.0, 1.0], radau_opts(1e-8, 1e-10)).unwrap();
     let mut roots = Vec::new();
-    loop {
-        match r.advance_to(10.0).unwrap() {
-            Advance::Event { t, .. } => roots.push(t),
-            Advance::Reached { .. } => break,
-        }
+    while let Advance::Event { t, .. } = r.advance_to(10.0).unwrap() {
+        roots.push(t);
     }
     assert_eq!(roots.len(), 3, "roots {roots:?}");
     for (k, t) in roots.iter().enumerate() {
@@ -146,7 +148,10 @@ impl OdeSystem for Chain {
 #[test]
 fn chain_with_each_linear_solver() {
     let chain = Chain { m: 40 };
-    let (w1, t_end) = (chain.omega1(), 2.0 * 2.0 * std::f64::consts::PI / chain.omega1());
+    let (w1, t_end) = (
+        chain.omega1(),
+        2.0 * 2.0 * std::f64::consts::PI / chain.omega1(),
+    );
     let y0: Vec<f64> = (0..80)
         .map(|r| if r % 2 == 0 { chain.mode(r / 2) } else { 0.0 })
         .collect();

@@ -7,7 +7,8 @@
 
 use clap::Parser;
 use msph::ode::{
-    Advance, Bdf, BdfOptions, LinearSolverKind, OdeError, OdeSystem, Radau, RadauOptions, RhsError, Tolerance,
+    Advance, Bdf, BdfOptions, LinearSolverKind, OdeError, OdeSystem, Radau, RadauOptions, RhsError,
+    Tolerance,
 };
 use msph::sparse::SparsityPattern;
 use shear_band::model::{ShearBand, GAMMA_P, NC};
@@ -301,7 +302,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let pattern = timed(&config)?.0.model.pattern().clone();
     let (kl, ku) = msph::ode::linsolve::bandwidths(&pattern);
-    println!("Jacobian: {} entries, bandwidths kl = {kl}, ku = {ku}", pattern.nnz());
+    println!(
+        "Jacobian: {} entries, bandwidths kl = {kl}, ku = {ku}",
+        pattern.nnz()
+    );
     println!(
         "{} particles, {} unknowns, rtol = atol = {:e}, to {} us (best of {} runs)",
         args.particles,

@@ -74,7 +74,9 @@ use super::linsolve::{IterationMatrix, SolveTimings};
 use super::{LinearSolverKind, OdeError, OdeSystem, Stats};
 use complex::ComplexMatrix;
 
-/// The Radau IIA (order 5) coefficients in RADAU5's transformed form.
+/// The Radau IIA (order 5) coefficients in RADAU5's transformed form (its 20-digit values,
+/// rounded to `f64` by the compiler).
+#[allow(clippy::excessive_precision)]
 mod tableau {
     /// `√6`.
     const SQ6: f64 = 2.449_489_742_783_178;

@@ -33,8 +33,8 @@ impl<S: OdeSystem> Radau<S> {
         let s = (t - self.st.t) / h;
         let c = &self.st.cont;
         for i in 0..n {
-            out[i] = self.st.y[i]
-                + s * (c[i] + (s - C2M1) * (c[n + i] + (s - C1M1) * c[2 * n + i]));
+            out[i] =
+                self.st.y[i] + s * (c[i] + (s - C2M1) * (c[n + i] + (s - C1M1) * c[2 * n + i]));
         }
         Ok(())
     }

@@ -4,7 +4,7 @@
 
 use super::tableau::{C1, C1M1, C1MC2, C2, C2M1, DD1, DD2, DD3, T, TI};
 use super::Radau;
-use crate::ode::{wrms, worst_components, OdeError, OdeSystem, RhsError, UROUND};
+use crate::ode::{worst_components, wrms, OdeError, OdeSystem, RhsError, UROUND};
 
 /// Safety factor of the step-size control.
 const SAFE: f64 = 0.9;
@@ -133,7 +133,7 @@ impl<S: OdeSystem> Radau<S> {
                 }
             }
             let h = self.st.h;
-            if !(h > 0.0) || h < 10.0 * UROUND * self.st.t.abs() {
+            if h.is_nan() || h <= 0.0 || h < 10.0 * UROUND * self.st.t.abs() {
                 return Err(OdeError::StepSizeUnderflow {
                     t: self.st.t,
                     h,
@@ -210,7 +210,12 @@ impl<S: OdeSystem> Radau<S> {
     }
 
     /// The error behind repeated Newton failures.
-    fn failure_error(&self, h: f64, refused: Option<RhsError>, component: Option<usize>) -> OdeError {
+    fn failure_error(
+        &self,
+        h: f64,
+        refused: Option<RhsError>,
+        component: Option<usize>,
+    ) -> OdeError {
         let (t, worst) = (self.st.t, self.worst());
         match refused {
             Some(e) => OdeError::RhsRefused {
@@ -346,11 +351,20 @@ impl<S: OdeSystem> Radau<S> {
             }
             // Stage right-hand sides into z.
             for k in 0..3 {
-                for ((yt, y), z) in self.work.ytmp.iter_mut().zip(&self.st.y).zip(&self.work.z[k]) {
+                for ((yt, y), z) in self
+                    .work
+                    .ytmp
+                    .iter_mut()
+                    .zip(&self.st.y)
+                    .zip(&self.work.z[k])
+                {
                     *yt = y + z;
                 }
                 self.st.stats.rhs_calls += 1;
-                if let Err(e) = self.sys.rhs(t + c[k] * h, &self.work.ytmp, &mut self.work.z[k]) {
+                if let Err(e) = self
+                    .sys
+                    .rhs(t + c[k] * h, &self.work.ytmp, &mut self.work.z[k])
+                {
                     return Newton::Failed(Some(e), None);
                 }
                 if let Some(i) = self.work.z[k].iter().position(|v| !v.is_finite()) {
@@ -377,7 +391,12 @@ impl<S: OdeSystem> Radau<S> {
             }
             self.real.solve(z1);
             self.complex.solve(z2, z3);
-            if z1.iter().chain(z2.iter()).chain(z3.iter()).any(|v| !v.is_finite()) {
+            if z1
+                .iter()
+                .chain(z2.iter())
+                .chain(z3.iter())
+                .any(|v| !v.is_finite())
+            {
                 return Newton::Failed(None, None);
             }
             let ew = &*ewt;
@@ -390,7 +409,11 @@ impl<S: OdeSystem> Radau<S> {
             let dyno = (sq / (3 * n).max(1) as f64).sqrt();
             if newt > 1 && newt < nit {
                 let thq = dyno / dynold;
-                self.st.theta = if newt == 2 { thq } else { (thq * thqold).sqrt() };
+                self.st.theta = if newt == 2 {
+                    thq
+                } else {
+                    (thq * thqold).sqrt()
+                };
                 thqold = thq;
                 let theta = self.st.theta;
                 if theta < 0.99 {
