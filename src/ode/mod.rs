@@ -144,7 +144,7 @@ mod error;
 mod events;
 pub mod jacobian;
 pub mod linsolve;
-mod radau;
+pub mod radau;
 pub mod test_problems;
 
 pub use bdf::{

@@ -1,7 +1,7 @@
 //! The three-stage Radau IIA method of order 5 (Hairer and Wanner, *Solving Ordinary
 //! Differential Equations II*, Sec. IV.8, and their code RADAU5), beside [`Bdf`](super::Bdf)
-//! with the same interfaces: [`OdeSystem`] with its pattern and Jacobian, [`Tolerance`],
-//! events, dense output, [`Advance`] and `Clone` snapshots.
+//! with the same interfaces: [`OdeSystem`] with its pattern and Jacobian, [`Tolerance`](super::Tolerance),
+//! events, dense output, [`Advance`](super::Advance) and `Clone` snapshots.
 //!
 //! # The method
 //!
@@ -134,7 +134,7 @@ mod tableau {
 }
 
 /// The three-stage Radau IIA integrator of order 5 (RADAU5's strategy); see the
-/// [module documentation](self).
+/// [module documentation](crate::ode::radau).
 pub struct Radau<S: OdeSystem> {
     sys: S,
     opts: RadauOptions,
