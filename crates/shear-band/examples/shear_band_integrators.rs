@@ -4,6 +4,11 @@
 //! Jacobian, events, factorisations, solves, the rest), t_ASB and the plastic strain at `y = 0`.
 //!
 //! `cargo run --release -p shear-band --example shear_band_integrators [-- --json] [--rtol 1e-7]`
+//!
+//! The table ends with the t_ASB difference between the methods, checked against 0.01 us: at
+//! rtol 1e-7 BDF2's own tolerance error in t_ASB is about 0.006 us (its t_ASB moves by +0.0056 us
+//! from rtol 1e-7 to 1e-9), Radau's about 3e-5 us (measured: 60.39875 at 1e-7, 60.39872 at
+//! 1e-9, BDF 60.39850 at 1e-9).
 
 use clap::Parser;
 use msph::ode::{
@@ -319,6 +324,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "method", "q", "steps", "rej", "rhs", "jac", "LU", "solves", "wall_s", "rhs", "jac", "events",
         "LU", "solve", "other", "t_ASB_us", "gp(0)"
     );
+    let t_asb: Vec<f64> = rows.iter().filter_map(|r| r.t_asb_us).collect();
     for r in &rows {
         println!(
             "{:<10} {:>3} {:>6} {:>4} {:>6} {:>5} {:>5} {:>6} | {:>7.3} {:>6.3} {:>6.3} {:>6.3} {:>6.3} {:>6.3} {:>6.3} | {:>10} {:>9.3}",
@@ -326,6 +332,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             r.rhs_s, r.jac_s, r.events_s, r.factor_s, r.solve_s, r.other_s,
             r.t_asb_us.map_or("none".into(), |t| format!("{t:.5}")), r.gamma_p0_61_5
         );
+    }
+    if t_asb.len() == rows.len() && rows.len() > 1 {
+        let spread = t_asb.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+            - t_asb.iter().cloned().fold(f64::INFINITY, f64::min);
+        let within = spread <= 0.01;
+        println!(
+            "t_ASB spread between the methods: {spread:.5} us ({} the 0.01 us bound)",
+            if within { "within" } else { "OUTSIDE" }
+        );
+        if !within {
+            return Err("t_ASB of the methods disagree by more than 0.01 us".into());
+        }
+    } else {
+        println!("t_ASB not found by every method");
     }
     Ok(())
 }
