@@ -233,15 +233,23 @@ impl BandedLu {
 ///
 /// The matrix is handed to faer as the CSC matrix `A^T` (same arrays as the CSR of `A`), and
 /// `A x = b` is solved as the transposed system `(A^T)^T x = b`, so no conversion is needed.
+///
+/// Real (`f64`, the default) or complex (`faer::c64`, for the complex iteration matrix of
+/// [`Radau`](super::Radau)).
 #[derive(Clone, Debug)]
-pub struct SparseLu {
+pub struct SparseLu<T: SparseScalar = f64> {
     pattern: SparsityPattern,
     symbolic: SymbolicLu<usize>,
-    lu: Option<Lu<usize, f64>>,
-    values: Vec<f64>,
+    lu: Option<Lu<usize, T>>,
+    values: Vec<T>,
 }
 
-impl SparseLu {
+/// A scalar [`SparseLu`] factorises: `f64` or `faer::c64`.
+pub trait SparseScalar: faer::traits::ComplexField + Copy + Default + std::fmt::Debug {}
+impl SparseScalar for f64 {}
+impl SparseScalar for faer::c64 {}
+
+impl<T: SparseScalar> SparseLu<T> {
     /// The symbolic analysis of a square pattern.
     pub fn new(pattern: SparsityPattern) -> Result<Self, String> {
         let n = pattern.nrows();
@@ -254,7 +262,7 @@ impl SparseLu {
             pattern,
             symbolic,
             lu: None,
-            values: vec![0.0; nnz],
+            values: vec![T::default(); nnz],
         })
     }
     /// The pattern of the matrix.
@@ -262,7 +270,7 @@ impl SparseLu {
         &self.pattern
     }
     /// The values (CSR order of [`Self::pattern`]), to be filled before [`Self::factor`].
-    pub fn values_mut(&mut self) -> &mut [f64] {
+    pub fn values_mut(&mut self) -> &mut [T] {
         &mut self.values
     }
     /// Numeric factorisation, reusing the symbolic analysis.
@@ -283,7 +291,7 @@ impl SparseLu {
         Ok(())
     }
     /// Solves `A x = b` in place.
-    pub fn solve(&self, b: &mut [f64]) {
+    pub fn solve(&self, b: &mut [T]) {
         use faer::linalg::solvers::Solve;
         let lu = self.lu.as_ref().expect("factor() before solve()");
         let n = b.len();

@@ -7,15 +7,119 @@
 //! banded `J` of bandwidths `(kl, ku)` gives a banded matrix of bandwidths `(2 kl + 1, 2 ku + 1)`
 //! and a sparse one keeps its structure. It is assembled as `a` times
 //! `I - γ J2`, `γ = 1/a`, `J2 = [[J, b I], [-b I, J]]`, so the real [`IterationMatrix`] (dense,
-//! banded or sparse LU) serves it unchanged.
+//! banded) serves it unchanged. With the sparse solver the matrix is instead factorised in
+//! complex arithmetic by faer's sparse LU (half the flops of the interleaved real form).
 
-use crate::ode::linsolve::{IterationMatrix, SolveTimings};
+use crate::ode::linsolve::{IterationMatrix, SolveTimings, SparseLu};
 use crate::ode::LinearSolverKind;
 use crate::sparse::SparsityPattern;
+use faer::c64;
+use std::time::Instant;
+
+/// `(a + i b) I - J` with its LU factors: in interleaved real form (dense and banded LU) or in
+/// complex arithmetic (sparse LU).
+#[derive(Clone, Debug)]
+pub(super) enum ComplexMatrix {
+    Interleaved(Interleaved),
+    Native(Box<Native>),
+}
+
+/// `(a + i b) I - J` as a complex sparse matrix of the pattern of `J` plus the diagonal.
+#[derive(Clone, Debug)]
+pub(super) struct Native {
+    lu: SparseLu<c64>,
+    /// Position in the matrix's values of each Jacobian entry.
+    jac_to_m: Vec<usize>,
+    /// Position of each diagonal entry.
+    diag: Vec<usize>,
+    buf: Vec<c64>,
+    timings: SolveTimings,
+}
+
+impl ComplexMatrix {
+    /// The matrix for a Jacobian of `pattern` (`None`: dense, values row-major), solved by the
+    /// resolved `kind` (not `Auto`).
+    pub(super) fn new(
+        kind: LinearSolverKind,
+        n: usize,
+        pattern: Option<&SparsityPattern>,
+    ) -> Result<Self, String> {
+        if kind != LinearSolverKind::SparseLu {
+            return Ok(Self::Interleaved(Interleaved::new(kind, n, pattern)?));
+        }
+        let p = pattern
+            .cloned()
+            .unwrap_or_else(|| SparsityPattern::dense(n));
+        let m = p.union(&SparsityPattern::identity(n));
+        let jac_to_m = (0..n)
+            .flat_map(|i| p.row(i).iter().map(move |&j| (i, j)))
+            .map(|(i, j)| m.find(i, j).expect("pattern in union"))
+            .collect();
+        let diag = (0..n)
+            .map(|i| m.find(i, i).expect("diagonal in union"))
+            .collect();
+        Ok(Self::Native(Box::new(Native {
+            lu: SparseLu::new(m)?,
+            jac_to_m,
+            diag,
+            buf: vec![c64::new(0.0, 0.0); n],
+            timings: SolveTimings::default(),
+        })))
+    }
+
+    /// Assembles and factorises `(a + i b) I - J` from the Jacobian values `jac`.
+    pub(super) fn factor(&mut self, a: f64, b: f64, jac: &[f64]) -> Result<(), String> {
+        match self {
+            Self::Interleaved(m) => m.factor(a, b, jac),
+            Self::Native(m) => {
+                let start = Instant::now();
+                let v = m.lu.values_mut();
+                v.fill(c64::new(0.0, 0.0));
+                for (&k, &j) in m.jac_to_m.iter().zip(jac) {
+                    v[k] = c64::new(-j, 0.0);
+                }
+                for &d in &m.diag {
+                    v[d] += c64::new(a, b);
+                }
+                let r = m.lu.factor();
+                m.timings.factor += start.elapsed();
+                r
+            }
+        }
+    }
+
+    /// Solves `((a + i b) I - J)(u + i v) = r + i s` in place (`re = r -> u`, `im = s -> v`).
+    pub(super) fn solve(&mut self, re: &mut [f64], im: &mut [f64]) {
+        match self {
+            Self::Interleaved(m) => m.solve(re, im),
+            Self::Native(m) => {
+                let start = Instant::now();
+                for ((x, r), i) in m.buf.iter_mut().zip(re.iter()).zip(im.iter()) {
+                    *x = c64::new(*r, *i);
+                }
+                m.lu.solve(&mut m.buf);
+                for ((x, r), i) in m.buf.iter().zip(re.iter_mut()).zip(im.iter_mut()) {
+                    *r = x.re;
+                    *i = x.im;
+                }
+                m.timings.solve += start.elapsed();
+                m.timings.solves += 1;
+            }
+        }
+    }
+
+    /// Time spent factorising and solving.
+    pub(super) fn timings(&self) -> SolveTimings {
+        match self {
+            Self::Interleaved(m) => m.matrix.timings(),
+            Self::Native(m) => m.timings,
+        }
+    }
+}
 
 /// `(a + i b) I - J` in interleaved real form, with its LU factors.
 #[derive(Clone, Debug)]
-pub(super) struct ComplexMatrix {
+pub(super) struct Interleaved {
     n: usize,
     matrix: IterationMatrix,
     /// For each Jacobian value, its positions in the rows `2i` and `2i + 1` of `J2`.
@@ -30,10 +134,8 @@ pub(super) struct ComplexMatrix {
     buf: Vec<f64>,
 }
 
-impl ComplexMatrix {
-    /// The matrix for a Jacobian of `pattern` (`None`: dense, values row-major), solved by the
-    /// resolved `kind` (not `Auto`).
-    pub(super) fn new(
+impl Interleaved {
+    fn new(
         kind: LinearSolverKind,
         n: usize,
         pattern: Option<&SparsityPattern>,
@@ -74,8 +176,7 @@ impl ComplexMatrix {
         })
     }
 
-    /// Assembles and factorises `(a + i b) I - J` from the Jacobian values `jac`.
-    pub(super) fn factor(&mut self, a: f64, b: f64, jac: &[f64]) -> Result<(), String> {
+    fn factor(&mut self, a: f64, b: f64, jac: &[f64]) -> Result<(), String> {
         for (&(pu, pv), &v) in self.jac_to.iter().zip(jac) {
             self.j2[pu] = v;
             self.j2[pv] = v;
@@ -88,8 +189,7 @@ impl ComplexMatrix {
         self.matrix.factor(self.gamma, &self.j2)
     }
 
-    /// Solves `((a + i b) I - J)(u + i v) = r + i s` in place (`re = r -> u`, `im = s -> v`).
-    pub(super) fn solve(&mut self, re: &mut [f64], im: &mut [f64]) {
+    fn solve(&mut self, re: &mut [f64], im: &mut [f64]) {
         let g = self.gamma;
         for k in 0..self.n {
             self.buf[2 * k] = g * re[k];
@@ -100,10 +200,5 @@ impl ComplexMatrix {
             re[k] = self.buf[2 * k];
             im[k] = self.buf[2 * k + 1];
         }
-    }
-
-    /// Time spent factorising and solving.
-    pub(super) fn timings(&self) -> SolveTimings {
-        self.matrix.timings()
     }
 }
