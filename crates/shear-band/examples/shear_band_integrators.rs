@@ -41,8 +41,9 @@ struct Args {
     /// 0.001).
     #[arg(long, default_value_t = 0.3)]
     jacobian_rate: f64,
-    /// Radau's linear solver: auto (banded here), banded or sparse. BDF uses auto.
-    #[arg(long, default_value = "sparse")]
+    /// Radau's linear solver: auto (here a banded real and a sparse complex LU), banded or
+    /// sparse. BDF uses auto (banded).
+    #[arg(long, default_value = "auto")]
     solver: String,
     /// Print JSON instead of the table.
     #[arg(long)]

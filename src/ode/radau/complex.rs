@@ -20,7 +20,7 @@ use std::time::Instant;
 /// complex arithmetic (sparse LU).
 #[derive(Clone, Debug)]
 pub(super) enum ComplexMatrix {
-    Interleaved(Interleaved),
+    Interleaved(Box<Interleaved>),
     Native(Box<Native>),
 }
 
@@ -45,7 +45,9 @@ impl ComplexMatrix {
         pattern: Option<&SparsityPattern>,
     ) -> Result<Self, String> {
         if kind != LinearSolverKind::SparseLu {
-            return Ok(Self::Interleaved(Interleaved::new(kind, n, pattern)?));
+            return Ok(Self::Interleaved(Box::new(Interleaved::new(
+                kind, n, pattern,
+            )?)));
         }
         let p = pattern
             .cloned()

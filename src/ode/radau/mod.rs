@@ -209,8 +209,15 @@ impl<S: OdeSystem> Radau<S> {
         }
         let real = IterationMatrix::new(options.linear_solver, n, pattern.as_ref())
             .map_err(OdeError::bad)?;
+        // With `Auto`, a banded real matrix gets a complex sparse LU: faer's complex
+        // factorisation costs about a quarter of the banded LU of the interleaved real form
+        // (measured on the 2210-unknown shear band, bandwidths 16).
+        let complex_kind = match (options.linear_solver, real.kind()) {
+            (LinearSolverKind::Auto, LinearSolverKind::Banded) => LinearSolverKind::SparseLu,
+            (_, k) => k,
+        };
         let complex =
-            ComplexMatrix::new(real.kind(), n, pattern.as_ref()).map_err(OdeError::bad)?;
+            ComplexMatrix::new(complex_kind, n, pattern.as_ref()).map_err(OdeError::bad)?;
         let fd = FdJacobian::new(n, pattern.as_ref());
         let jac_len = pattern.as_ref().map_or(n * n, |p| p.nnz());
         let mut st = RadauState::initial(t0, y0, jac_len, system.num_events());
@@ -315,7 +322,8 @@ impl<S: OdeSystem> Radau<S> {
     pub fn options(&self) -> &RadauOptions {
         &self.opts
     }
-    /// The linear solver in use (for both matrices).
+    /// The linear solver of the real matrix (the complex one uses the same, except that with
+    /// [`LinearSolverKind::Auto`] a banded real matrix goes with a complex sparse LU).
     pub fn linear_solver(&self) -> LinearSolverKind {
         self.real.kind()
     }
