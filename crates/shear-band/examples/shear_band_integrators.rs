@@ -1,5 +1,6 @@
 //! The 442-particle shear band demo integrated directly to 61.5 us by each of msph's stiff
-//! integrators (BDF capped at order 2, and Radau IIA of order 5), at the demo's
+//! integrators (BDF capped at order 2 as the demo runs it, and Radau IIA of order 5 with the
+//! factor reuse and Jacobian policy below, chosen by measurement), at the demo's
 //! `rtol = atol = 1e-7`: steps, work counters, wall time with its split (model right-hand side,
 //! Jacobian, events, factorisations, solves, the rest), t_ASB and the plastic strain at `y = 0`.
 //!
@@ -35,11 +36,11 @@ struct Args {
     repeat: usize,
     /// Radau: reuse the LU factors while the step size is within this relative change
     /// (RADAU5: 0).
-    #[arg(long, default_value_t = 0.5)]
+    #[arg(long, default_value_t = 0.2)]
     refactor_ratio: f64,
     /// Radau: re-evaluate the Jacobian after a step whose Newton rate exceeded this (RADAU5:
     /// 0.001).
-    #[arg(long, default_value_t = 0.3)]
+    #[arg(long, default_value_t = 0.01)]
     jacobian_rate: f64,
     /// Radau's linear solver: auto (here a banded real and a sparse complex LU), banded or
     /// sparse. BDF uses auto (banded).
@@ -295,7 +296,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let (re, cx) = radau.solve_timings_by_matrix();
         if !args.json {
             println!(
-                "Radau: real n x n matrix: LU {:.3} s, {} solves {:.3} s; complex (2n x 2n real): LU {:.3} s, {} solves {:.3} s",
+                "Radau: real n x n matrix: LU {:.3} s, {} solves {:.3} s; complex n x n: LU {:.3} s, {} solves {:.3} s",
                 re.factor.as_secs_f64(), re.solves, re.solve.as_secs_f64(),
                 cx.factor.as_secs_f64(), cx.solves, cx.solve.as_secs_f64()
             );
