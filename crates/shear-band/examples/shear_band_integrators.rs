@@ -42,6 +42,9 @@ struct Args {
     /// 0.001).
     #[arg(long, default_value_t = 0.01)]
     jacobian_rate: f64,
+    /// Radau: the Newton stopping tolerance (default RADAU5's, 1.5e-3 at rtol 1e-7).
+    #[arg(long)]
+    newton_tol: Option<f64>,
     /// Radau's linear solver: auto (here a banded real and a sparse complex LU), banded or
     /// sparse. BDF uses auto (banded).
     #[arg(long, default_value = "auto")]
@@ -290,6 +293,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         opts.t_stop = t_stop;
         opts.refactor_ratio = args.refactor_ratio;
         opts.jacobian_rate = args.jacobian_rate;
+        opts.newton_tol = args.newton_tol;
         opts.linear_solver = solver;
         let radau = Radau::new(sys, 0.0, &y0, opts)?;
         let (row, radau) = run("Radau IIA", 5, radau, &config)?;

@@ -193,7 +193,14 @@ impl<S: OdeSystem> Radau<S> {
         let rtol_user = options.rtol.max(10.0 * super::UROUND);
         let rtol = 0.1 * rtol_user.powf(2.0 / 3.0);
         let atol: Vec<f64> = atol_user.iter().map(|a| rtol * a / rtol_user).collect();
-        let fnewt = (10.0 * super::UROUND / rtol).max(0.03f64.min(rtol.sqrt()));
+        let fnewt = options
+            .newton_tol
+            .unwrap_or((10.0 * super::UROUND / rtol).max(0.03f64.min(rtol.sqrt())));
+        if !(fnewt > 0.0 && fnewt.is_finite()) {
+            return Err(OdeError::bad(format!(
+                "newton_tol = {fnewt} must be finite and > 0"
+            )));
+        }
         let pattern = system.jacobian_pattern();
         if let Some(p) = &pattern {
             if p.nrows() != n || p.ncols() != n {

@@ -38,6 +38,10 @@ pub struct RadauOptions {
     /// `|1 - h_f / h|` on stiff modes and modes on the imaginary axis. Worth it where the
     /// factorisations dominate (large banded or sparse systems).
     pub refactor_ratio: f64,
+    /// The Newton stopping tolerance `κ` relative to the (transformed) error tolerance
+    /// (default `None`: RADAU5's `max(10 u / rtol', min(0.03, rtol'^{1/2}))`; larger values
+    /// stop earlier, Hairer and Wanner suggest at most 0.1).
+    pub newton_tol: Option<f64>,
     /// Maximum failed attempts (Newton failures or error-test failures) at one step (default 20).
     pub max_failures: usize,
 }
@@ -56,6 +60,7 @@ impl Default for RadauOptions {
             jacobian_rate: 1e-3,
             keep_step_ratio: 1.2,
             refactor_ratio: 0.0,
+            newton_tol: None,
             max_failures: 20,
         }
     }
