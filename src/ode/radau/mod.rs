@@ -13,10 +13,14 @@
 //! * **Simplified Newton.** With `J ≈ df/dy` fixed, the iteration for `W = (T^{-1} ⊗ I) Z`
 //!   decouples through the eigen-decomposition `A^{-1} = T Λ T^{-1}` (one real eigenvalue
 //!   `γ̂ = 1/u_1`, a complex pair `α̂ ± i β̂`) into one real system `(γ̂/h I - J) ΔW_1 = r_1` and
-//!   one complex system `((α̂ + i β̂)/h I - J)(ΔW_2 + i ΔW_3) = r_2 + i r_3` per iteration. The
-//!   complex one is solved as a real `2n x 2n` system with interleaved real and imaginary parts
-//!   (see `complex`), so a banded or sparse `J` keeps its structure and the crate's dense,
-//!   banded and sparse LU serve both. The iteration stops when `θ/(1-θ) ||ΔW|| <= κ`,
+//!   one complex system `((α̂ + i β̂)/h I - J)(ΔW_2 + i ΔW_3) = r_2 + i r_3` per iteration. With
+//!   the sparse solver (and with `Auto` when the real matrix is banded) the complex one is
+//!   factorised by faer's complex sparse LU; with the dense or banded solver it is solved as a
+//!   real `2n x 2n` system with interleaved real and imaginary parts, which keeps the band
+//!   (bandwidths `2k + 1`) at about twice the flops. On the 2210-unknown shear band (bandwidths
+//!   16) a complex sparse factorisation costs 0.7 ms, the interleaved banded one 6-8 ms, the
+//!   real banded one 0.45 ms. [`RadauOptions::refactor_ratio`] lets the factors of one step
+//!   size serve nearby ones. The iteration stops when `θ/(1-θ) ||ΔW|| <= κ`,
 //!   `κ = max(10 u / rtol', min(0.03, rtol'^{1/2}))`; it is abandoned (step halved) if the rate
 //!   `θ >= 0.99`, and the step is cut early if the predicted error after `max_newton_iters`
 //!   iterations would not reach `κ` (RADAU5's rules). The starting values extrapolate the last
