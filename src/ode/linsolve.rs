@@ -233,15 +233,23 @@ impl BandedLu {
 ///
 /// The matrix is handed to faer as the CSC matrix `A^T` (same arrays as the CSR of `A`), and
 /// `A x = b` is solved as the transposed system `(A^T)^T x = b`, so no conversion is needed.
+///
+/// Real (`f64`, the default) or complex (`faer::c64`, for the complex iteration matrix of
+/// [`Radau`](super::Radau)).
 #[derive(Clone, Debug)]
-pub struct SparseLu {
+pub struct SparseLu<T: SparseScalar = f64> {
     pattern: SparsityPattern,
     symbolic: SymbolicLu<usize>,
-    lu: Option<Lu<usize, f64>>,
-    values: Vec<f64>,
+    lu: Option<Lu<usize, T>>,
+    values: Vec<T>,
 }
 
-impl SparseLu {
+/// A scalar [`SparseLu`] factorises: `f64` or `faer::c64`.
+pub trait SparseScalar: faer::traits::ComplexField + Copy + Default + std::fmt::Debug {}
+impl SparseScalar for f64 {}
+impl SparseScalar for faer::c64 {}
+
+impl<T: SparseScalar> SparseLu<T> {
     /// The symbolic analysis of a square pattern.
     pub fn new(pattern: SparsityPattern) -> Result<Self, String> {
         let n = pattern.nrows();
@@ -254,7 +262,7 @@ impl SparseLu {
             pattern,
             symbolic,
             lu: None,
-            values: vec![0.0; nnz],
+            values: vec![T::default(); nnz],
         })
     }
     /// The pattern of the matrix.
@@ -262,7 +270,7 @@ impl SparseLu {
         &self.pattern
     }
     /// The values (CSR order of [`Self::pattern`]), to be filled before [`Self::factor`].
-    pub fn values_mut(&mut self) -> &mut [f64] {
+    pub fn values_mut(&mut self) -> &mut [T] {
         &mut self.values
     }
     /// Numeric factorisation, reusing the symbolic analysis.
@@ -283,7 +291,7 @@ impl SparseLu {
         Ok(())
     }
     /// Solves `A x = b` in place.
-    pub fn solve(&self, b: &mut [f64]) {
+    pub fn solve(&self, b: &mut [T]) {
         use faer::linalg::solvers::Solve;
         let lu = self.lu.as_ref().expect("factor() before solve()");
         let n = b.len();
@@ -323,12 +331,26 @@ enum Backend {
     Sparse(Box<SparseBackend>),
 }
 
+/// Time spent in an [`IterationMatrix`]: assembly plus factorisation, and solves (cheap
+/// `Instant` deltas around each call).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[non_exhaustive]
+pub struct SolveTimings {
+    /// Assembly of `M` and its LU factorisation.
+    pub factor: std::time::Duration,
+    /// Forward and back substitutions.
+    pub solve: std::time::Duration,
+    /// Number of solves.
+    pub solves: usize,
+}
+
 /// The Newton iteration matrix `M = I - γ J`: assembly from the Jacobian values and LU.
 #[derive(Clone, Debug)]
 pub struct IterationMatrix {
     n: usize,
     pattern: Option<SparsityPattern>,
     backend: Backend,
+    timings: std::cell::Cell<SolveTimings>,
 }
 
 impl IterationMatrix {
@@ -384,7 +406,13 @@ impl IterationMatrix {
             n,
             pattern: pattern.cloned(),
             backend,
+            timings: Default::default(),
         })
+    }
+
+    /// The time spent factorising and solving since this matrix was built.
+    pub fn timings(&self) -> SolveTimings {
+        self.timings.get()
     }
 
     /// The Jacobian pattern the values are laid out by (`None` = dense, row-major `n x n`).
@@ -403,6 +431,15 @@ impl IterationMatrix {
 
     /// Assembles `M = I - γ J` from the Jacobian values and factorises it.
     pub fn factor(&mut self, gamma: f64, jac: &[f64]) -> Result<(), String> {
+        let start = std::time::Instant::now();
+        let r = self.factor_untimed(gamma, jac);
+        let mut t = self.timings.get();
+        t.factor += start.elapsed();
+        self.timings.set(t);
+        r
+    }
+
+    fn factor_untimed(&mut self, gamma: f64, jac: &[f64]) -> Result<(), String> {
         let n = self.n;
         match &mut self.backend {
             Backend::Dense(lu) => {
@@ -469,11 +506,16 @@ impl IterationMatrix {
 
     /// Solves `M x = b` in place.
     pub fn solve(&self, b: &mut [f64]) {
+        let start = std::time::Instant::now();
         match &self.backend {
             Backend::Dense(lu) => lu.solve(b),
             Backend::Banded(lu) => lu.solve(b),
             Backend::Sparse(sb) => sb.lu.solve(b),
         }
+        let mut t = self.timings.get();
+        t.solve += start.elapsed();
+        t.solves += 1;
+        self.timings.set(t);
     }
 }
 
