@@ -78,7 +78,7 @@ pub enum CheckpointError {
         differences: Vec<String>,
     },
     /// The final time asked for is before the checkpoint's time.
-    #[error("t_end = {t_end_us} us is before the checkpoint's time {checkpoint_us:.4} us ({path}): give a later --t-end to continue the run")]
+    #[error("t_end = {t_end_us} us is before the checkpoint's time {checkpoint_us:.4} us ({path}): give a later --t-end-us to continue the run")]
     EndBeforeCheckpoint {
         /// The checkpoint's path.
         path: PathBuf,
