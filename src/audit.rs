@@ -21,7 +21,7 @@
 //! number carries its residual and whether it met the tolerance ([`AuditReport`]); where only
 //! the numerical abscissa converged, `omega_W <= 0` still proves stability.
 
-use crate::error::{MsphError, Result};
+use crate::error::{check_len, MsphError, Result};
 use crate::sparse::{CsrMatrix, SparsityPattern};
 use faer::{Mat, Side};
 use std::sync::Arc;
@@ -197,18 +197,6 @@ pub fn assemble_blocks(sizes: &[usize], blocks: &[Block<'_>]) -> Result<CsrMatri
     let pattern =
         SparsityPattern::new(total, total, row_ptr, col_idx).expect("rows sorted and unique");
     Ok(CsrMatrix::new(Arc::new(pattern), values))
-}
-
-fn check_len(what: &'static str, expected: usize, found: usize) -> Result<()> {
-    if expected == found {
-        Ok(())
-    } else {
-        Err(MsphError::LengthMismatch {
-            what,
-            expected,
-            found,
-        })
-    }
 }
 
 fn weights(opts: &AuditOptions, n: usize) -> Result<Vec<f64>> {

@@ -34,7 +34,7 @@
 //! `eps h^(4q-1) (c_L / Delta^2)^(2q)`, i.e. `eps / h` times a constant of the stencil.
 //! For a wave of speed `c`, `eps = eps_0 c` with `eps_0` a dimensionless strength.
 
-use crate::error::{MsphError, Result};
+use crate::error::{check_len, MsphError, Result};
 use crate::sparse::{CsrMatrix, SparsityPattern};
 use std::sync::Arc;
 
@@ -50,18 +50,6 @@ pub enum Consistency {
     /// held point, so that `D_u 1 = 0` there (module docs).
     #[default]
     ZeroRowSum,
-}
-
-fn check_len(what: &'static str, expected: usize, found: usize) -> Result<()> {
-    if expected == found {
-        Ok(())
-    } else {
-        Err(MsphError::LengthMismatch {
-            what,
-            expected,
-            found,
-        })
-    }
 }
 
 fn check_positive(name: &'static str, values: &[f64]) -> Result<()> {

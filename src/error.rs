@@ -173,3 +173,16 @@ pub enum MsphError {
 
 /// Shorthand for results of the operator core.
 pub type Result<T> = std::result::Result<T, MsphError>;
+
+/// `Ok` if an input has the length required, else [`MsphError::LengthMismatch`] naming it.
+pub(crate) fn check_len(what: &'static str, expected: usize, found: usize) -> Result<()> {
+    if expected == found {
+        Ok(())
+    } else {
+        Err(MsphError::LengthMismatch {
+            what,
+            expected,
+            found,
+        })
+    }
+}
