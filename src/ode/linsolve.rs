@@ -15,6 +15,27 @@ use crate::sparse::SparsityPattern;
 use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 
+/// The pattern of an iteration matrix `gamma I - J` on the Jacobian's pattern (dense without
+/// one): `J`'s pattern joined with the diagonal, the position in it of each of `J`'s entries
+/// (row by row), and the position of each diagonal entry.
+pub(crate) fn iteration_pattern(
+    pattern: Option<&SparsityPattern>,
+    n: usize,
+) -> (SparsityPattern, Vec<usize>, Vec<usize>) {
+    let p = pattern
+        .cloned()
+        .unwrap_or_else(|| SparsityPattern::dense(n));
+    let m = p.union(&SparsityPattern::identity(n));
+    let jac_to_m = (0..n)
+        .flat_map(|i| p.row(i).iter().map(move |&j| (i, j)))
+        .map(|(i, j)| m.find(i, j).expect("pattern in union"))
+        .collect();
+    let diag = (0..n)
+        .map(|i| m.find(i, i).expect("diagonal in union"))
+        .collect();
+    (m, jac_to_m, diag)
+}
+
 /// Dense LU factorisation with partial pivoting, `P A = L U`, stored in place (row-major).
 #[derive(Clone, Debug)]
 pub struct DenseLu {
@@ -384,17 +405,7 @@ impl IterationMatrix {
                 Backend::Banded(BandedLu::new(n, kl, ku))
             }
             LinearSolverKind::SparseLu => {
-                let p = pattern
-                    .cloned()
-                    .unwrap_or_else(|| SparsityPattern::dense(n));
-                let m = p.union(&SparsityPattern::identity(n));
-                let jac_to_m = (0..n)
-                    .flat_map(|i| p.row(i).iter().map(move |&j| (i, j)))
-                    .map(|(i, j)| m.find(i, j).expect("pattern in union"))
-                    .collect();
-                let diag = (0..n)
-                    .map(|i| m.find(i, i).expect("diagonal in union"))
-                    .collect();
+                let (m, jac_to_m, diag) = iteration_pattern(pattern, n);
                 Backend::Sparse(Box::new(SparseBackend {
                     lu: SparseLu::new(m)?,
                     jac_to_m,

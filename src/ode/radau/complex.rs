@@ -10,7 +10,7 @@
 //! banded) serves it unchanged. With the sparse solver the matrix is instead factorised in
 //! complex arithmetic by faer's sparse LU (half the flops of the interleaved real form).
 
-use crate::ode::linsolve::{IterationMatrix, SolveTimings, SparseLu};
+use crate::ode::linsolve::{iteration_pattern, IterationMatrix, SolveTimings, SparseLu};
 use crate::ode::LinearSolverKind;
 use crate::sparse::SparsityPattern;
 use faer::c64;
@@ -49,17 +49,7 @@ impl ComplexMatrix {
                 kind, n, pattern,
             )?)));
         }
-        let p = pattern
-            .cloned()
-            .unwrap_or_else(|| SparsityPattern::dense(n));
-        let m = p.union(&SparsityPattern::identity(n));
-        let jac_to_m = (0..n)
-            .flat_map(|i| p.row(i).iter().map(move |&j| (i, j)))
-            .map(|(i, j)| m.find(i, j).expect("pattern in union"))
-            .collect();
-        let diag = (0..n)
-            .map(|i| m.find(i, i).expect("diagonal in union"))
-            .collect();
+        let (m, jac_to_m, diag) = iteration_pattern(pattern, n);
         Ok(Self::Native(Box::new(Native {
             lu: SparseLu::new(m)?,
             jac_to_m,
