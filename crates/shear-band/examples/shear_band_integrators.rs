@@ -17,7 +17,7 @@ use msph::ode::{
     Tolerance,
 };
 use msph::sparse::SparsityPattern;
-use shear_band::model::{ShearBand, GAMMA_P, NC};
+use shear_band::model::{ShearBand, GAMMA_P};
 use shear_band::run::{RunConfig, DEFAULT_PRIMARY_BETA};
 use shear_band::units;
 use std::time::{Duration, Instant};
@@ -229,7 +229,7 @@ fn run<I: Integrator>(
         solve_s,
         other_s: wall - rhs_s - jac_s - events_s - factor_s - solve_s,
         t_asb_us,
-        gamma_p0_61_5: y[GAMMA_P],
+        gamma_p0_61_5: y[config.physics.fields().at(0, GAMMA_P)],
     };
     Ok((row, integ))
 }
@@ -238,7 +238,7 @@ fn timed(config: &RunConfig) -> Result<(Timed, Vec<f64>), Box<dyn std::error::Er
     let model = config.model()?;
     let y0 = model.initial_state(&config.initial);
     assert_eq!(model.positions()[0], 0.0, "particle 0 sits at y = 0");
-    assert_eq!(y0.len(), NC * model.particles());
+    assert_eq!(y0.len(), model.unknowns());
     Ok((
         Timed {
             model,
@@ -320,7 +320,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!(
         "{} particles, {} unknowns, rtol = atol = {:e}, to {} us (best of {} runs)",
         args.particles,
-        NC * args.particles,
+        config.physics.fields().per_particle() * args.particles,
         config.rtol,
         config.t_end_us,
         args.repeat.max(1)

@@ -139,6 +139,8 @@ pub fn config_items(config: &RunConfig) -> Vec<(String, String)> {
         ),
     );
     put("material", format!("{:?}", config.material));
+    put("physics", format!("{:?}", config.physics));
+    put("scales", format!("{:?}", config.scales));
     put("method", config.method.name().to_string());
     if let Method::Msph(d) = &config.method {
         put("kernel", d.kernel.clone());

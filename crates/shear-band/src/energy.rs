@@ -53,7 +53,7 @@
 //! short waves behind the unloading front grow; the tolerance changes that by a few percent
 //! only. The residual is thus a measure of the spurious post-localisation oscillation.
 
-use super::model::{ShearBand, NC, S, THETA, V};
+use super::model::{ShearBand, S, THETA, V};
 use super::ShearBandError;
 use msph::cloud::volumes_1d;
 
@@ -83,23 +83,28 @@ pub fn quadrature_weights(model: &ShearBand) -> Result<Vec<f64>, ShearBandError>
     Ok(volumes_1d(model.positions(), 0.0, 1.0)?)
 }
 
-/// The energy of the interleaved state `u` with the quadrature `weights`.
+/// The energy of the interleaved state `u` with the quadrature `weights`. Without plasticity
+/// `theta` is not an unknown and no heat is produced: the thermal part is left at zero.
 pub fn energy(model: &ShearBand, weights: &[f64], u: &[f64]) -> Energy {
     let m = model.material();
+    let f = model.fields();
     let mut e = Energy::default();
     for (i, &w) in weights.iter().enumerate() {
-        let (v, s, theta) = (u[NC * i + V], u[NC * i + S], u[NC * i + THETA]);
+        let (v, s) = (u[f.at(i, V)], u[f.at(i, S)]);
         e.kinetic += w * 0.5 * m.rho * v * v;
         e.elastic += w * s * s / (2.0 * m.mu);
-        e.thermal += w * theta;
+        if let Some(k) = f.index(i, THETA) {
+            e.thermal += w * u[k];
+        }
     }
     e
 }
 
-/// The boundary power `s(1) v(1)` of the state `u` (the last particle sits at `y = 1`).
-pub fn boundary_power(u: &[f64]) -> f64 {
-    let last = u.len() / NC - 1;
-    u[NC * last + S] * u[NC * last + V]
+/// The boundary power `s(1) v(1)` of the state `u` of `model` (the last particle sits at
+/// `y = 1`).
+pub fn boundary_power(model: &ShearBand, u: &[f64]) -> f64 {
+    let (f, last) = (model.fields(), model.particles() - 1);
+    u[f.at(last, S)] * u[f.at(last, V)]
 }
 
 /// The running energy balance of a run (module docs). Its fields are its whole state, so a
@@ -140,7 +145,7 @@ impl EnergyLedger {
             e0: last.total(),
             weights,
             t,
-            power: boundary_power(u),
+            power: boundary_power(model, u),
             work: 0.0,
             exchanged: 0.0,
             dissipation_power,
@@ -152,7 +157,7 @@ impl EnergyLedger {
     /// Adds the state `u` at time `t` (not before the last recorded time; a repeated time adds
     /// nothing).
     pub fn record(&mut self, model: &ShearBand, t: f64, u: &[f64]) {
-        let p = boundary_power(u);
+        let p = boundary_power(model, u);
         let pd = model.dissipation_power(&self.weights, u);
         let dt = t - self.t;
         if dt > 0.0 {
@@ -197,10 +202,10 @@ pub const ENERGY_HEADER: [&str; 8] = [
 ];
 
 impl EnergyLedger {
-    /// The row of [`ENERGY_HEADER`] at the last recorded time.
-    pub fn row(&self) -> [f64; 8] {
+    /// The row of [`ENERGY_HEADER`] at the last recorded time, its time converted by `scales`.
+    pub fn row(&self, scales: &crate::scene::Scales) -> [f64; 8] {
         [
-            super::units::t_us(self.t),
+            scales.t_us(self.t),
             self.last.kinetic,
             self.last.elastic,
             self.last.thermal,
@@ -236,11 +241,11 @@ mod tests {
             "{}",
             e.kinetic
         );
-        assert!((boundary_power(&u) - u[NC * 100 + S]).abs() < 1e-15);
+        assert!((boundary_power(&model, &u) - u[model.fields().at(100, S)]).abs() < 1e-15);
         let mut ledger = EnergyLedger::new(&model, 0.0, &u).unwrap();
         ledger.record(&model, 1.0, &u);
         // Constant power P over [0, 1]: work P, residual -P (the state did not change).
-        assert!((ledger.work - boundary_power(&u)).abs() < 1e-15);
+        assert!((ledger.work - boundary_power(&model, &u)).abs() < 1e-15);
         assert!((ledger.relative_residual() + 1.0).abs() < 1e-15);
     }
 }

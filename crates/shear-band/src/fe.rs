@@ -121,7 +121,7 @@ impl ShearOperators {
         Ok(Self {
             ds: operator(n, ds, vec![0.0; n]),
             dv: operator(n, dv, dv_offset),
-            lap: operator(n, lap, vec![0.0; n]),
+            lap: Some(operator(n, lap, vec![0.0; n])),
             dissipation: None,
         })
     }
@@ -173,7 +173,7 @@ mod tests {
         }
         // theta = y^2 is even about 0; about 1 it is not, so check interior and y = 0.
         let q: Vec<f64> = y.iter().map(|&y| y * y).collect();
-        let lap = ops.lap.apply(&q);
+        let lap = ops.lap.as_ref().unwrap().apply(&q);
         for i in 0..20 {
             assert!((lap[i] - 2.0).abs() < 1e-9, "{i} {}", lap[i]);
         }

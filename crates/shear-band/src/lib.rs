@@ -35,6 +35,7 @@ pub mod layout;
 pub mod measure;
 pub mod model;
 pub mod output;
+pub mod physics;
 pub mod run;
 pub mod scene;
 pub mod scheme;

@@ -1,10 +1,10 @@
 //! Measurements on the computed solution, each with an operational definition.
 //!
-//! Times are nondimensional unless a name ends in `_us` (microseconds, [`super::units`]);
+//! Times are nondimensional unless a name ends in `_us` (microseconds, by the model's
+//! [`Scales`](crate::scene::Scales));
 //! positions are nondimensional `y` unless a name ends in `_um`.
 
 use super::model::{ShearBand, GAMMA_P, PSI, S, THETA, V};
-use super::units;
 use super::ShearBandError;
 
 /// The fields at every particle at one time.
@@ -18,14 +18,17 @@ pub struct Snapshot {
     pub v: Vec<f64>,
     /// Shear stress.
     pub s: Vec<f64>,
-    /// Temperature rise.
+    /// Temperature rise (`NaN` without plasticity, where it is not an unknown).
     pub theta: Vec<f64>,
-    /// Work-hardening variable.
+    /// Work-hardening variable (`NaN` where it is not an unknown of the model: without
+    /// strain hardening or plasticity).
     pub psi: Vec<f64>,
-    /// Plastic strain.
+    /// Plastic strain (zero without plasticity).
     pub gamma_p: Vec<f64>,
     /// Plastic strain rate `phi` (Eq. 3.17, odd flow rule).
     pub plastic_rate: Vec<f64>,
+    /// The time in microseconds (by the model's [`Scales`](crate::scene::Scales)).
+    pub t_us: f64,
 }
 
 impl Snapshot {
@@ -34,21 +37,24 @@ impl Snapshot {
     /// # Errors
     /// If the flow rule refuses the state (see [`super::Material::flow_rate`]).
     pub fn new(model: &ShearBand, t: f64, u: &[f64]) -> Result<Self, ShearBandError> {
+        let n = model.particles();
+        let field = |c: usize, absent: f64| model.field(u, c).unwrap_or_else(|| vec![absent; n]);
         Ok(Self {
             t,
             y: model.positions().to_vec(),
-            v: ShearBand::field(u, V),
-            s: ShearBand::field(u, S),
-            theta: ShearBand::field(u, THETA),
-            psi: ShearBand::field(u, PSI),
-            gamma_p: ShearBand::field(u, GAMMA_P),
+            v: field(V, f64::NAN),
+            s: field(S, f64::NAN),
+            theta: field(THETA, f64::NAN),
+            psi: field(PSI, f64::NAN),
+            gamma_p: field(GAMMA_P, 0.0),
             plastic_rate: model.plastic_rates(u)?,
+            t_us: model.scales().t_us(t),
         })
     }
 
     /// The time in microseconds.
     pub fn t_us(&self) -> f64 {
-        units::t_us(self.t)
+        self.t_us
     }
 
     /// The stress ahead of the unloading front: `s` at the particle at `y = 1` (the front has
@@ -442,6 +448,7 @@ mod tests {
             psi: vec![0.0; n],
             gamma_p: vec![0.0; n],
             plastic_rate: vec![0.0; n],
+            t_us: 0.0,
         }
     }
 

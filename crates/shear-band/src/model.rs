@@ -1,9 +1,12 @@
 //! The MSPH semi-discretisation of Eqs. 3.13-3.17 (Sec. 3.2).
 //!
 //! ## Unknowns
-//! Five per particle, interleaved: `y[5 i + c]` with `c` = [`V`], [`S`], [`THETA`], [`PSI`],
+//! Up to five per particle, interleaved: the fields [`V`], [`S`], [`THETA`], [`PSI`],
 //! [`GAMMA_P`] (velocity, shear stress, temperature rise, work-hardening variable, plastic
-//! strain). With particles sorted along `y`, the Jacobian is banded.
+//! strain) that the problem's [`Physics`] needs, placed by [`Fields`]
+//! ([`ShearBand::fields`]): five for the paper's problem, four without strain hardening
+//! (`psi` dropped), two for the elastic wave pair. With particles sorted along `y`, the
+//! Jacobian is banded.
 //!
 //! ## Equations at particle `i`
 //! - `v_i' = (D s)_i / rho`, except `v_i' = 0` at the particles at `y = 0` and `y = 1`
@@ -73,27 +76,16 @@
 //! diagonal always present.
 
 pub use super::scheme::{Dissipation, ElasticSpectrum, Scheme, DEFAULT_STRENGTH};
+use super::scene::Scales;
 use super::{FlowRate, InitialConditions, Material, ShearBandError};
-use msph::cloud::{smoothing_lengths_1d, volumes_1d, Cloud};
-use msph::derived::{affine_offset, negative_adjoint, Consistency};
-use msph::kernel::kernel_by_name;
-use msph::neighbours::{MirrorPlane, PairSmoothing, Parity};
+use msph::neighbours::PairSmoothing;
 use msph::ode::{OdeSystem, RhsError};
-use msph::operators::{Derivative, Operator, OperatorBuilder};
 use msph::sparse::{CsrMatrix, SparsityPattern};
 
-/// Component index of the velocity `v`.
-pub const V: usize = 0;
-/// Component index of the shear stress `s`.
-pub const S: usize = 1;
-/// Component index of the temperature rise `theta`.
-pub const THETA: usize = 2;
-/// Component index of the work-hardening variable `psi`.
-pub const PSI: usize = 3;
-/// Component index of the plastic strain `gamma_p`.
-pub const GAMMA_P: usize = 4;
-/// Unknowns per particle.
-pub const NC: usize = 5;
+pub use super::physics::{Face, Fields, Physics, GAMMA_P, PSI, S, THETA, V};
+
+mod operators;
+pub use operators::ShearOperators;
 
 /// The volumes of the particles on the mirror planes (module docs).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -167,93 +159,6 @@ impl Default for Discretisation {
     }
 }
 
-/// The folded MSPH operators of the problem on a layout.
-#[derive(Clone, Debug)]
-pub struct ShearOperators {
-    /// `s -> s_y`, `s` even at both planes.
-    pub ds: Operator,
-    /// `v -> v_y`, `v` odd at `y = 0`, odd about 1 at `y = 1` (affine: an offset).
-    pub dv: Operator,
-    /// `theta -> theta_yy`, `theta` even at both planes.
-    pub lap: Operator,
-    /// The dissipation of [`Scheme::Dissipative`] (`None` for the other schemes).
-    pub dissipation: Option<Dissipation>,
-}
-
-impl ShearOperators {
-    /// Builds the operators on the sorted layout `y` (checked by
-    /// [`super::layout::validate`]).
-    ///
-    /// # Errors
-    /// A bad layout, an unknown kernel, `h_factor <= 0`, or an operator build failure
-    /// (ill-conditioned moment matrix, too few neighbours).
-    pub fn new(y: &[f64], disc: &Discretisation) -> Result<Self, ShearBandError> {
-        super::layout::validate(y)?;
-        let kernel = kernel_by_name(&disc.kernel).ok_or_else(|| ShearBandError::UnknownKernel {
-            name: disc.kernel.clone(),
-        })?;
-        let h = smoothing_lengths_1d(y, disc.h_factor)?;
-        let mut vol = volumes_1d(y, 0.0, 1.0)?;
-        if disc.boundary_volume == BoundaryVolume::Mirrored {
-            let n = vol.len();
-            vol[0] *= 2.0;
-            vol[n - 1] *= 2.0;
-        }
-        let cloud = Cloud::new(y.iter().map(|&yi| [yi]).collect(), vol, h.clone())?;
-        let ops = OperatorBuilder::new(&cloud, &kernel)
-            .mirror(MirrorPlane::new(0, 0.0))
-            .mirror(MirrorPlane::new(0, 1.0))
-            .pair_smoothing(disc.pair)
-            .request(Derivative::D(0))
-            .request(Derivative::D2(0, 0))
-            .build()?;
-        let even = [Parity::Even, Parity::Even];
-        let dissipation = Dissipation::build(&ops, y, &h, disc.scheme)?;
-        let ds = ops.operator(Derivative::D(0), &even)?;
-        let dv = match disc.elastic_pair {
-            ElasticPair::Msph => {
-                ops.operator(Derivative::D(0), &[Parity::Odd, Parity::OddAbout(1.0)])?
-            }
-            ElasticPair::Adjoint | ElasticPair::AdjointConsistent => {
-                // The quadrature of [0, 1]: half cells at the planes, whatever the kernel sums use.
-                let m = volumes_1d(y, 0.0, 1.0)?;
-                let consistent = disc.elastic_pair == ElasticPair::AdjointConsistent;
-                adjoint_velocity_derivative(&ds, &m, y, consistent)?
-            }
-        };
-        Ok(Self {
-            ds,
-            dv,
-            lap: ops.operator(Derivative::D2(0, 0), &even)?,
-            dissipation,
-        })
-    }
-}
-
-/// `D_v = -M^{-1} (P D_s)^T M` restricted to the free velocities (`1..n-1`), with
-/// `M = diag(vol)` ([`msph::derived::negative_adjoint`]), and the offset
-/// `b_i = 1 - sum_j (D_v)_ij y_j` that makes the homogeneous field `v = y` (`v_0 = 0`,
-/// `v_{n-1} = 1` held) exact ([`msph::derived::affine_offset`]). With `consistent`, each row
-/// whose `D_s` stencil reaches neither plane particle also gets `-sum_j (D_v)_ij` on its
-/// diagonal, so that `D_v 1 = 0` there.
-fn adjoint_velocity_derivative(
-    ds: &Operator,
-    vol: &[f64],
-    y: &[f64],
-    consistent: bool,
-) -> Result<Operator, ShearBandError> {
-    let n = y.len();
-    let held: Vec<bool> = (0..n).map(|i| i == 0 || i == n - 1).collect();
-    let consistency = if consistent {
-        Consistency::ZeroRowSum
-    } else {
-        Consistency::None
-    };
-    let matrix = negative_adjoint(&ds.matrix, vol, &held, consistency)?;
-    let offset = affine_offset(&matrix, y, &vec![1.0; n])?;
-    Ok(Operator { matrix, offset })
-}
-
 /// Which event functions [`ShearBand`] evaluates: `g_k = ds/dt(y = 0) + beta_k mu`, one per
 /// `beta_k`, falling through zero when the stress at the band centre drops faster than `beta_k`
 /// times the elastic loading rate `mu` (nondimensional strain rate 1). See
@@ -261,13 +166,18 @@ fn adjoint_velocity_derivative(
 pub const DEFAULT_BETAS: [f64; 5] = [3.0, 10.0, 30.0, 100.0, 300.0];
 
 /// The MSPH semi-discretisation of the ASB problem: an ODE system `y' = f(y)` of
-/// `5 x particles` unknowns (module docs).
+/// [`Fields::per_particle`] `x particles` unknowns (module docs).
 #[derive(Clone, Debug)]
 pub struct ShearBand {
     y: Vec<f64>,
     material: Material,
+    physics: Physics,
+    fields: Fields,
+    scales: Scales,
     ops: ShearOperators,
     pinned: Vec<bool>,
+    /// The particle whose temperature is held (the one on `y = 1` with a held face).
+    held_theta: Option<usize>,
     pattern: SparsityPattern,
     pos_ds: Vec<usize>,
     pos_dv: Vec<usize>,
@@ -277,15 +187,17 @@ pub struct ShearBand {
     pos_qs: Vec<usize>,
     /// `eps Q_v y`, subtracted so that the dissipation acts on `v - y`.
     qv_y: Vec<f64>,
-    /// Per particle: positions of (row component, column component) in the pattern, for the
-    /// local couplings, in the order of [`LOCAL`].
-    pos_local: Vec<[usize; LOCAL.len()]>,
+    /// The indices into [`LOCAL`] of the couplings between fields that are unknowns.
+    local: Vec<usize>,
+    /// Per particle, `local.len()` positions in the pattern, in the order of `local`.
+    pos_local: Vec<usize>,
     betas: Vec<f64>,
     scratch: [Vec<f64>; 8],
     last_error: Option<ShearBandError>,
 }
 
-/// The local couplings (row component, column component) of one particle.
+/// The local couplings (row field, column field) of one particle; those between fields
+/// that are unknowns of the model enter its pattern.
 const LOCAL: [(usize, usize); 16] = [
     (V, V),
     (S, S),
@@ -306,7 +218,8 @@ const LOCAL: [(usize, usize); 16] = [
 ];
 
 impl ShearBand {
-    /// The model on the sorted layout `y` (first particle at 0, last at 1).
+    /// The model of the paper's problem (every term) on the sorted layout `y` (first
+    /// particle at 0, last at 1).
     ///
     /// # Errors
     /// Bad material parameters, bad layout, unknown kernel, or an operator build failure.
@@ -315,14 +228,31 @@ impl ShearBand {
         material: Material,
         disc: &Discretisation,
     ) -> Result<Self, ShearBandError> {
+        Self::with_physics(y, material, disc, Physics::full())
+    }
+
+    /// The model holding what `physics` needs (its fields, terms and operators) on the sorted
+    /// layout `y`.
+    ///
+    /// # Errors
+    /// As [`Self::new`], and a material that needs a term `physics` leaves out
+    /// ([`Physics::check`]).
+    pub fn with_physics(
+        y: &[f64],
+        material: Material,
+        disc: &Discretisation,
+        physics: Physics,
+    ) -> Result<Self, ShearBandError> {
         material.validate()?;
-        let ops = ShearOperators::new(y, disc)?;
-        Self::from_operators(y, material, ops)
+        physics.check(&material)?;
+        let ops = ShearOperators::for_physics(y, disc, &physics)?;
+        Self::from_parts(y, material, ops, physics)
     }
 
     /// The model on the sorted points `y` with given spatial operators: the MSPH ones of
     /// [`ShearOperators::new`], or another discretisation's, such as the finite element
-    /// reference of [`ShearOperators::finite_element`](super::fe).
+    /// reference of [`ShearOperators::finite_element`](super::fe); every term
+    /// ([`Physics::full`]).
     ///
     /// # Errors
     /// Bad material parameters, a bad layout, or operators whose size is not `y.len()`.
@@ -331,15 +261,45 @@ impl ShearBand {
         material: Material,
         ops: ShearOperators,
     ) -> Result<Self, ShearBandError> {
+        Self::from_parts(y, material, ops, Physics::full())
+    }
+
+    /// [`Self::from_operators`] holding what `physics` needs: a Laplacian in `ops` is dropped
+    /// without conduction.
+    ///
+    /// # Errors
+    /// As [`Self::from_operators`]; conduction without a Laplacian in `ops`; a material that
+    /// needs a term `physics` leaves out ([`Physics::check`]).
+    pub fn from_parts(
+        y: &[f64],
+        material: Material,
+        mut ops: ShearOperators,
+        physics: Physics,
+    ) -> Result<Self, ShearBandError> {
         material.validate()?;
+        physics.check(&material)?;
         super::layout::validate(y)?;
         let n = y.len();
+        let fields = physics.fields();
+        let conduction = physics.plasticity && physics.conduction;
+        if !conduction {
+            ops.lap = None;
+        } else if ops.lap.is_none() {
+            return Err(ShearBandError::BadParameter {
+                name: "kappa",
+                value: material.kappa,
+                why: "conduction needs the operator theta -> theta_yy, which was not built",
+            });
+        }
         let diss = ops.dissipation.as_ref().map(|d| [&d.v, &d.s]);
         let bad_diss = diss
             .iter()
             .flatten()
             .any(|q| q.nrows() != n || q.ncols() != n);
-        for op in [&ops.ds, &ops.dv, &ops.lap] {
+        for op in [Some(&ops.ds), Some(&ops.dv), ops.lap.as_ref()]
+            .into_iter()
+            .flatten()
+        {
             if bad_diss || op.matrix.nrows() != n || op.matrix.ncols() != n || op.offset.len() != n
             {
                 return Err(ShearBandError::BadParameter {
@@ -350,42 +310,57 @@ impl ShearBand {
             }
         }
         let pinned = (0..n).map(|i| i == 0 || i == n - 1).collect();
-        let mut rows: Vec<Vec<usize>> = vec![Vec::new(); NC * n];
+        let held_theta = match physics.face {
+            Face::Held(_) if fields.has(THETA) => Some(n - 1),
+            _ => None,
+        };
+        let local: Vec<usize> = (0..LOCAL.len())
+            .filter(|&k| fields.has(LOCAL[k].0) && fields.has(LOCAL[k].1))
+            .collect();
+        let nc = fields.per_particle();
+        let at = |i: usize, c: usize| fields.at(i, c);
+        let mut rows: Vec<Vec<usize>> = vec![Vec::new(); nc * n];
         for i in 0..n {
-            for &(r, c) in &LOCAL {
-                rows[NC * i + r].push(NC * i + c);
+            for &k in &local {
+                let (r, c) = LOCAL[k];
+                rows[at(i, r)].push(at(i, c));
             }
             for &j in ops.ds.matrix.pattern().row(i) {
-                rows[NC * i + V].push(NC * j + S);
+                rows[at(i, V)].push(at(j, S));
             }
             for &j in ops.dv.matrix.pattern().row(i) {
-                rows[NC * i + S].push(NC * j + V);
+                rows[at(i, S)].push(at(j, V));
             }
-            for &j in ops.lap.matrix.pattern().row(i) {
-                rows[NC * i + THETA].push(NC * j + THETA);
+            if let Some(lap) = &ops.lap {
+                for &j in lap.matrix.pattern().row(i) {
+                    rows[at(i, THETA)].push(at(j, THETA));
+                }
             }
             if let Some(d) = &ops.dissipation {
-                rows[NC * i + V].extend(d.v.pattern().row(i).iter().map(|&j| NC * j + V));
-                rows[NC * i + S].extend(d.s.pattern().row(i).iter().map(|&j| NC * j + S));
+                rows[at(i, V)].extend(d.v.pattern().row(i).iter().map(|&j| at(j, V)));
+                rows[at(i, S)].extend(d.s.pattern().row(i).iter().map(|&j| at(j, S)));
             }
         }
         for r in rows.iter_mut() {
             r.sort_unstable();
             r.dedup();
         }
-        let pattern = SparsityPattern::from_rows(NC * n, rows)
-            .expect("column indices are below 5 n by construction");
+        let pattern = SparsityPattern::from_rows(nc * n, rows)
+            .expect("column indices are below the unknowns by construction");
         let find = |r: usize, c: usize| pattern.find(r, c).expect("entry in the pattern");
         let positions = |op: &CsrMatrix, rc: usize, cc: usize| -> Vec<usize> {
             let p = op.pattern();
             (0..n)
                 .flat_map(|i| p.row(i).iter().map(move |&j| (i, j)))
-                .map(|(i, j)| find(NC * i + rc, NC * j + cc))
+                .map(|(i, j)| find(at(i, rc), at(j, cc)))
                 .collect()
         };
         let pos_ds = positions(&ops.ds.matrix, V, S);
         let pos_dv = positions(&ops.dv.matrix, S, V);
-        let pos_lap = positions(&ops.lap.matrix, THETA, THETA);
+        let pos_lap = ops
+            .lap
+            .as_ref()
+            .map_or(Vec::new(), |l| positions(&l.matrix, THETA, THETA));
         let (pos_qv, pos_qs, qv_y) = match &ops.dissipation {
             Some(d) => {
                 let c = material.wave_speed();
@@ -395,19 +370,18 @@ impl ShearBand {
             None => (Vec::new(), Vec::new(), vec![0.0; n]),
         };
         let pos_local = (0..n)
-            .map(|i| {
-                let mut a = [0; LOCAL.len()];
-                for (k, &(r, c)) in LOCAL.iter().enumerate() {
-                    a[k] = find(NC * i + r, NC * i + c);
-                }
-                a
-            })
+            .flat_map(|i| local.iter().map(move |&k| (i, LOCAL[k])))
+            .map(|(i, (r, c))| find(at(i, r), at(i, c)))
             .collect();
         Ok(Self {
             y: y.to_vec(),
             material,
+            physics,
+            fields,
+            scales: Scales::paper(),
             ops,
             pinned,
+            held_theta,
             pattern,
             pos_ds,
             pos_dv,
@@ -415,6 +389,7 @@ impl ShearBand {
             pos_qv,
             pos_qs,
             qv_y,
+            local,
             pos_local,
             betas: DEFAULT_BETAS.to_vec(),
             scratch: Default::default(),
@@ -428,6 +403,18 @@ impl ShearBand {
         self
     }
 
+    /// Replaces the scales that turn the model's variables into physical units (default
+    /// [`Scales::paper`]); they do not enter the equations.
+    pub fn with_scales(mut self, scales: Scales) -> Self {
+        self.scales = scales;
+        self
+    }
+
+    /// The scales of the model's variables (Eq. 3.12).
+    pub fn scales(&self) -> &Scales {
+        &self.scales
+    }
+
     /// The event thresholds `beta_k`.
     pub fn event_thresholds(&self) -> &[f64] {
         &self.betas
@@ -437,9 +424,17 @@ impl ShearBand {
     pub fn particles(&self) -> usize {
         self.y.len()
     }
-    /// Number of unknowns, `5 x particles`.
+    /// Number of unknowns, [`Fields::per_particle`] `x particles`.
     pub fn unknowns(&self) -> usize {
-        NC * self.y.len()
+        self.fields.per_particle() * self.y.len()
+    }
+    /// The fields and terms the model holds.
+    pub fn physics(&self) -> &Physics {
+        &self.physics
+    }
+    /// Where each field sits in the state.
+    pub fn fields(&self) -> &Fields {
+        &self.fields
     }
     /// The particle positions.
     pub fn positions(&self) -> &[f64] {
@@ -463,25 +458,34 @@ impl ShearBand {
         self.last_error.as_ref()
     }
 
-    /// The initial state of Eq. 3.19, interleaved; `gamma_p = 0`.
+    /// The initial state of Eq. 3.19, interleaved; `gamma_p = 0`. Fields that are not
+    /// unknowns are left out.
     pub fn initial_state(&self, ic: &InitialConditions) -> Vec<f64> {
         let mut u = vec![0.0; self.unknowns()];
+        let f = &self.fields;
         for (i, &yi) in self.y.iter().enumerate() {
-            u[NC * i + V] = ic.v(yi);
-            u[NC * i + S] = ic.s(&self.material, yi);
-            u[NC * i + THETA] = ic.theta(yi);
-            u[NC * i + PSI] = ic.psi;
-            u[NC * i + GAMMA_P] = 0.0;
+            let values = [
+                ic.v(yi),
+                ic.s(&self.material, yi),
+                ic.theta(yi),
+                ic.psi,
+                0.0,
+            ];
+            for (c, x) in values.into_iter().enumerate() {
+                if let Some(k) = f.index(i, c) {
+                    u[k] = x;
+                }
+            }
         }
         u
     }
 
-    /// Component `c` of every particle of the interleaved state `u`.
-    pub fn field(u: &[f64], c: usize) -> Vec<f64> {
-        u.iter().skip(c).step_by(NC).copied().collect()
+    /// Field `c` at every particle of the state `u` (`None`: not an unknown of this model).
+    pub fn field(&self, u: &[f64], c: usize) -> Option<Vec<f64>> {
+        self.fields.field(u, c)
     }
 
-    /// The plastic strain rate `phi` at every particle of state `u`.
+    /// The plastic strain rate `phi` at every particle of state `u` (zero without plasticity).
     ///
     /// # Errors
     /// As [`Material::flow_rate`].
@@ -491,10 +495,21 @@ impl ShearBand {
             .collect()
     }
 
+    /// The flow rate at particle `i` of state `u`: zero without plasticity; without hardening
+    /// `psi` does not enter (`n = 0`), and `psi = 0` is passed.
     #[inline]
     fn flow(&self, i: usize, u: &[f64]) -> Result<FlowRate, ShearBandError> {
-        self.material
-            .flow_rate(i, u[NC * i + S], u[NC * i + THETA], u[NC * i + PSI])
+        let f = &self.fields;
+        match f.index(i, THETA) {
+            None => Ok(FlowRate {
+                hardening: 1.0,
+                ..FlowRate::default()
+            }),
+            Some(t) => {
+                let psi = f.index(i, PSI).map_or(0.0, |k| u[k]);
+                self.material.flow_rate(i, u[f.at(i, S)], u[t], psi)
+            }
+        }
     }
 
     /// `dudt = f(u)`.
@@ -503,6 +518,8 @@ impl ShearBand {
     /// The first particle (lowest index) whose flow rule refuses its state.
     pub fn rhs_into(&mut self, u: &[f64], dudt: &mut [f64]) -> Result<(), ShearBandError> {
         let n = self.particles();
+        let fl = self.fields;
+        let nc = fl.per_particle();
         let [v, s, th, sy, vy, thyy, qv, qs] = &mut self.scratch;
         for buf in [
             &mut *v, &mut *s, &mut *th, &mut *sy, &mut *vy, &mut *thyy, &mut *qv, &mut *qs,
@@ -510,13 +527,17 @@ impl ShearBand {
             buf.resize(n, 0.0);
         }
         for i in 0..n {
-            v[i] = u[NC * i + V];
-            s[i] = u[NC * i + S];
-            th[i] = u[NC * i + THETA];
+            v[i] = u[fl.at(i, V)];
+            s[i] = u[fl.at(i, S)];
         }
         self.ops.ds.apply_into(s, sy);
         self.ops.dv.apply_into(v, vy);
-        self.ops.lap.apply_into(th, thyy);
+        if let Some(lap) = &self.ops.lap {
+            for (i, t) in th.iter_mut().enumerate() {
+                *t = u[fl.at(i, THETA)];
+            }
+            lap.apply_into(th, thyy);
+        }
         let m = &self.material;
         if let Some(d) = &self.ops.dissipation {
             let c = m.wave_speed();
@@ -529,19 +550,39 @@ impl ShearBand {
         } else {
             qv.iter_mut().chain(qs.iter_mut()).for_each(|x| *x = 0.0);
         }
+        let conduction = self.ops.lap.is_some();
+        let off = |c: usize| fl.offset(c);
+        let (o_theta, o_psi, o_gp) = (off(THETA), off(PSI), off(GAMMA_P));
         for i in 0..n {
-            let f = m.flow_rate(i, s[i], th[i], u[NC * i + PSI])?;
-            let work = s[i] * f.phi;
-            let o = &mut dudt[NC * i..NC * i + NC];
+            let o = &mut dudt[nc * i..nc * i + nc];
             o[V] = if self.pinned[i] {
                 0.0
             } else {
                 sy[i] / m.rho + qv[i]
             };
+            let Some(ot) = o_theta else {
+                // The elastic wave pair.
+                o[S] = m.mu * vy[i] + qs[i];
+                continue;
+            };
+            let theta = u[nc * i + ot];
+            let psi = o_psi.map_or(0.0, |k| u[nc * i + k]);
+            let f = m.flow_rate(i, s[i], theta, psi)?;
+            let work = s[i] * f.phi;
             o[S] = m.mu * (vy[i] - f.phi) + qs[i];
-            o[THETA] = m.kappa * thyy[i] + work;
-            o[PSI] = work / f.hardening;
-            o[GAMMA_P] = f.phi;
+            o[ot] = if self.held_theta == Some(i) {
+                0.0
+            } else if conduction {
+                m.kappa * thyy[i] + work
+            } else {
+                work
+            };
+            if let Some(k) = o_psi {
+                o[k] = work / f.hardening;
+            }
+            if let Some(k) = o_gp {
+                o[k] = f.phi;
+            }
         }
         Ok(())
     }
@@ -567,8 +608,10 @@ impl ShearBand {
         for (&p, &w) in self.pos_dv.iter().zip(self.ops.dv.matrix.values()) {
             values[p] += m.mu * w;
         }
-        for (&p, &w) in self.pos_lap.iter().zip(self.ops.lap.matrix.values()) {
-            values[p] += m.kappa * w;
+        if let Some(lap) = &self.ops.lap {
+            for (&p, &w) in self.pos_lap.iter().zip(lap.matrix.values()) {
+                values[p] += m.kappa * w;
+            }
         }
         if let Some(d) = &self.ops.dissipation {
             let c = m.wave_speed();
@@ -582,40 +625,65 @@ impl ShearBand {
                 values[p] += c * w;
             }
         }
-        for i in 0..n {
-            let f = self.flow(i, u)?;
-            let s = u[NC * i + S];
-            let psi = u[NC * i + PSI];
-            let pos = &self.pos_local[i];
-            // d(s phi)/d(s, theta, psi)
-            let w_s = f.phi + s * f.d_s;
-            let w_t = s * f.d_theta;
-            let w_p = s * f.d_psi;
-            let hinv = 1.0 / f.hardening;
-            let dh_over_h = m.n / (m.psi0 + psi);
-            let local = [
-                0.0,
-                -m.mu * f.d_s,
-                -m.mu * f.d_theta,
-                -m.mu * f.d_psi,
-                w_s,
-                w_t,
-                w_p,
-                w_s * hinv,
-                w_t * hinv,
-                (w_p - s * f.phi * dh_over_h) * hinv,
-                f.d_s,
-                f.d_theta,
-                f.d_psi,
-                0.0,
-                0.0,
-                0.0,
-            ];
-            for (k, &val) in local.iter().enumerate() {
-                values[pos[k]] += val;
+        if self.fields.has(THETA) {
+            let nl = self.local.len();
+            for i in 0..n {
+                let all = self.local_jacobian(i, u)?;
+                let pos = &self.pos_local[nl * i..nl * (i + 1)];
+                for (&k, &p) in self.local.iter().zip(pos) {
+                    values[p] += all[k];
+                }
             }
         }
+        if let Some(i) = self.held_theta {
+            let r = self.pattern.row_range(self.fields.at(i, THETA));
+            values[r].iter_mut().for_each(|x| *x = 0.0);
+        }
         Ok(())
+    }
+
+    /// The local couplings of particle `i` at `u`, in the order of [`LOCAL`] (those with a
+    /// field that is not an unknown are not used).
+    fn local_jacobian(&self, i: usize, u: &[f64]) -> Result<[f64; 16], ShearBandError> {
+        let m = &self.material;
+        let f = self.flow(i, u)?;
+        let s = u[self.fields.at(i, S)];
+        let psi = self.fields.index(i, PSI).map_or(0.0, |k| u[k]);
+        // d(s phi)/d(s, theta, psi)
+        let w_s = f.phi + s * f.d_s;
+        let w_t = s * f.d_theta;
+        let w_p = s * f.d_psi;
+        let hinv = 1.0 / f.hardening;
+        let dh_over_h = m.n / (m.psi0 + psi);
+        Ok([
+            0.0,
+            -m.mu * f.d_s,
+            -m.mu * f.d_theta,
+            -m.mu * f.d_psi,
+            w_s,
+            w_t,
+            w_p,
+            w_s * hinv,
+            w_t * hinv,
+            (w_p - s * f.phi * dh_over_h) * hinv,
+            f.d_s,
+            f.d_theta,
+            f.d_psi,
+            0.0,
+            0.0,
+            0.0,
+        ])
+    }
+
+    /// `v_y` at particle `i` of state `u`, `(D v)_i`.
+    fn velocity_gradient(&self, i: usize, u: &[f64]) -> f64 {
+        let dv = &self.ops.dv;
+        let (cols, w) = dv.matrix.row(i);
+        cols.iter()
+            .zip(w)
+            .map(|(&j, &w)| w * u[self.fields.at(j, V)])
+            .sum::<f64>()
+            + dv.offset[i]
     }
 
     /// `ds/dt` at every particle, `mu ((D v)_i - phi_i)` (Eq. 3.16), divided by `mu`: the
@@ -624,17 +692,10 @@ impl ShearBand {
     /// # Errors
     /// As [`Material::flow_rate`].
     pub fn stress_rates_over_mu(&self, u: &[f64]) -> Result<Vec<f64>, ShearBandError> {
-        let dv = &self.ops.dv;
         (0..self.particles())
             .map(|i| {
-                let (cols, w) = dv.matrix.row(i);
-                let vy: f64 = cols
-                    .iter()
-                    .zip(w)
-                    .map(|(&j, &w)| w * u[NC * j + V])
-                    .sum::<f64>()
-                    + dv.offset[i];
-                Ok(vy - self.flow(i, u)?.phi + self.stress_dissipation(i, u) / self.material.mu)
+                Ok(self.velocity_gradient(i, u) - self.flow(i, u)?.phi
+                    + self.stress_dissipation(i, u) / self.material.mu)
             })
             .collect()
     }
@@ -643,7 +704,11 @@ impl ShearBand {
     fn stress_dissipation(&self, i: usize, u: &[f64]) -> f64 {
         self.ops.dissipation.as_ref().map_or(0.0, |d| {
             let (cols, w) = d.s.row(i);
-            let qs: f64 = cols.iter().zip(w).map(|(&j, &w)| w * u[NC * j + S]).sum();
+            let qs: f64 = cols
+                .iter()
+                .zip(w)
+                .map(|(&j, &w)| w * u[self.fields.at(j, S)])
+                .sum();
             self.material.wave_speed() * qs
         })
     }
@@ -658,8 +723,8 @@ impl ShearBand {
         };
         let (n, m) = (self.particles(), &self.material);
         let c = m.wave_speed();
-        let v = Self::field(u, V);
-        let s = Self::field(u, S);
+        let v = self.fields.field(u, V).expect("v is always an unknown");
+        let s = self.fields.field(u, S).expect("s is always an unknown");
         let (qv, qs) = (d.v.mul_vec(&v), d.s.mul_vec(&s));
         (0..n)
             .map(|i| {
@@ -678,14 +743,10 @@ impl ShearBand {
     /// # Errors
     /// As [`Material::flow_rate`] at particle 0.
     pub fn stress_rate_at_origin(&self, u: &[f64]) -> Result<f64, ShearBandError> {
-        let (cols, w) = self.ops.dv.matrix.row(0);
-        let vy: f64 = cols
-            .iter()
-            .zip(w)
-            .map(|(&j, &w)| w * u[NC * j + V])
-            .sum::<f64>()
-            + self.ops.dv.offset[0];
-        Ok(self.material.mu * (vy - self.flow(0, u)?.phi) + self.stress_dissipation(0, u))
+        Ok(
+            self.material.mu * (self.velocity_gradient(0, u) - self.flow(0, u)?.phi)
+                + self.stress_dissipation(0, u),
+        )
     }
 
     /// The event functions `g_k = ds/dt(y = 0) + beta_k mu` (see [`DEFAULT_BETAS`]). On a
@@ -700,14 +761,21 @@ impl ShearBand {
     pub(crate) fn set_last_error(&mut self, e: ShearBandError) {
         self.last_error = Some(e);
     }
+
+    /// The index of a refusal's component in the state (the particle's temperature, or its
+    /// stress for an overflow).
+    fn refused_component(&self, e: &ShearBandError) -> Option<usize> {
+        match e {
+            ShearBandError::FlowStressVanished { particle, .. } => {
+                self.fields.index(*particle, THETA)
+            }
+            ShearBandError::FlowRateOverflow { particle, .. } => self.fields.index(*particle, S),
+            _ => None,
+        }
+    }
 }
 
-fn refusal(e: ShearBandError) -> RhsError {
-    let component = match &e {
-        ShearBandError::FlowStressVanished { particle, .. } => Some(NC * particle + THETA),
-        ShearBandError::FlowRateOverflow { particle, .. } => Some(NC * particle + S),
-        _ => None,
-    };
+fn refusal(e: ShearBandError, component: Option<usize>) -> RhsError {
     let mut r = RhsError::from_source(e);
     r.component = component;
     r
@@ -719,8 +787,9 @@ impl OdeSystem for ShearBand {
     }
     fn rhs(&mut self, _t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), RhsError> {
         self.rhs_into(y, dydt).map_err(|e| {
+            let c = self.refused_component(&e);
             self.set_last_error(e.clone());
-            refusal(e)
+            refusal(e, c)
         })
     }
     fn jacobian_pattern(&self) -> Option<SparsityPattern> {
@@ -730,8 +799,9 @@ impl OdeSystem for ShearBand {
         match self.jacobian_values(y, values) {
             Ok(()) => Ok(true),
             Err(e) => {
+                let c = self.refused_component(&e);
                 self.set_last_error(e.clone());
-                Err(refusal(e))
+                Err(refusal(e, c))
             }
         }
     }

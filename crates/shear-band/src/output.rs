@@ -2,7 +2,7 @@
 //! stopped or fails leaves everything up to its last output time on disk.
 
 use super::measure::Snapshot;
-use super::units;
+use super::scene::Scales;
 use super::ShearBandError;
 use std::fs::File;
 use std::io::{BufWriter, Seek, SeekFrom, Write};
@@ -125,8 +125,9 @@ pub const SNAPSHOT_HEADER: [&str; 9] = [
     "theta_c",
 ];
 
-/// The history row at `y = 0` of a snapshot (columns [`HISTORY_HEADER`]).
-pub fn history_row(s: &Snapshot) -> [f64; 7] {
+/// The history row at `y = 0` of a snapshot (columns [`HISTORY_HEADER`]; `theta_c` by
+/// `scales`).
+pub fn history_row(s: &Snapshot, scales: &Scales) -> [f64; 7] {
     [
         s.t_us(),
         s.s[0],
@@ -134,7 +135,7 @@ pub fn history_row(s: &Snapshot) -> [f64; 7] {
         s.gamma_p[0],
         s.plastic_rate[0],
         s.psi[0],
-        s.theta[0] * units::C_PER_THETA,
+        s.theta[0] * scales.k_per_theta(),
     ]
 }
 
@@ -143,24 +144,29 @@ pub fn snapshot_file_name(t_us: f64) -> String {
     format!("snapshot_{t_us:06.2}us.csv")
 }
 
-/// Writes a snapshot to `dir/`[`snapshot_file_name`] (columns [`SNAPSHOT_HEADER`]).
+/// Writes a snapshot to `dir/`[`snapshot_file_name`] (columns [`SNAPSHOT_HEADER`]; `y_um`
+/// and `theta_c` by `scales`).
 ///
 /// # Errors
 /// [`ShearBandError::Io`].
-pub fn write_snapshot(dir: &Path, s: &Snapshot) -> Result<PathBuf, ShearBandError> {
+pub fn write_snapshot(
+    dir: &Path,
+    s: &Snapshot,
+    scales: &Scales,
+) -> Result<PathBuf, ShearBandError> {
     let path = dir.join(snapshot_file_name(s.t_us()));
     let mut w = CsvWriter::create(&path, &SNAPSHOT_HEADER)?;
     for i in 0..s.y.len() {
         w.row(&[
             s.y[i],
-            s.y[i] * units::UM_PER_Y,
+            s.y[i] * scales.um_per_y(),
             s.v[i],
             s.s[i],
             s.theta[i],
             s.psi[i],
             s.gamma_p[i],
             s.plastic_rate[i],
-            s.theta[i] * units::C_PER_THETA,
+            s.theta[i] * scales.k_per_theta(),
         ])?;
     }
     Ok(path)

@@ -284,6 +284,7 @@ mod tests {
             psi: vec![0.0; n],
             gamma_p: vec![0.0; n],
             plastic_rate: vec![0.0; n],
+            t_us,
         }
     }
 

@@ -9,7 +9,7 @@
 
 use shear_band::measure::Snapshot;
 use shear_band::run::RunSummary;
-use shear_band::units;
+use shear_band::scene::Scales;
 
 /// The margin added on each side of a fitted value range, as a fraction of the range.
 pub const PAD: f64 = 0.04;
@@ -222,6 +222,7 @@ fn shade(k: usize, n: usize) -> f64 {
 
 fn profiles(
     snaps: &[&Snapshot],
+    scales: &Scales,
     y_max: f64,
     field: impl Fn(&Snapshot, usize) -> f64,
 ) -> Vec<Curve> {
@@ -233,7 +234,7 @@ fn profiles(
             shade: shade(k, snaps.len()),
             points: (0..s.y.len())
                 .filter(|&i| s.y[i] <= y_max)
-                .map(|i| (s.y[i] * units::UM_PER_Y, field(s, i)))
+                .map(|i| (s.y[i] * scales.um_per_y(), field(s, i)))
                 .collect(),
         })
         .collect()
@@ -260,19 +261,28 @@ fn legend(curves: &[Curve]) -> Vec<(String, f64)> {
 /// than the band's thermal width, about 13 um at 442 particles).
 pub const BAND_WINDOW_UM: f64 = 30.0;
 
-/// The figures of a run: Figs. 2(b), 2(c-d), 3(a), 3(b) and 6 of the paper.
+/// The snapshots the late figures show: the last 11 (the paper's every 0.1 us from 60.5 to
+/// 61.5 us).
+const LATE: usize = 11;
+
+/// The figures of a run: Figs. 2(b), 2(c-d), 3(a), 3(b) and 6 of the paper, in the run's
+/// physical units ([`RunSummary::scales`]). The late figures show the last [`LATE`]
+/// snapshots; the early ones the snapshots before those, and the first and fourth late ones
+/// (for the paper's run: 0, 20, 40, 60.5 and 60.8 us); the zoomed histories run from 0.1 us
+/// before the first late snapshot to 0.6 us after it.
 pub fn figures(s: &RunSummary) -> Vec<Figure> {
-    let late: Vec<&Snapshot> = s.snapshots.iter().filter(|x| x.t_us() >= 60.45).collect();
+    let sc = s.scales;
+    let first_late = s.snapshots.len().saturating_sub(LATE);
+    let late: Vec<&Snapshot> = s.snapshots[first_late..].iter().collect();
     let early: Vec<&Snapshot> = s
         .snapshots
         .iter()
-        .filter(|x| {
-            let t = x.t_us();
-            [0.0, 20.0, 40.0, 60.5, 60.8]
-                .iter()
-                .any(|&w| (t - w).abs() < 1e-6)
-        })
+        .enumerate()
+        .filter(|&(k, _)| k < first_late || k == first_late || k == first_late + 3)
+        .map(|(_, x)| x)
         .collect();
+    let t0 = late.first().map_or(0.0, |x| x.t_us());
+    let zoom = (t0 - 0.1, t0 + 0.6);
     let t_end = s.history.last().map_or(0.0, |r| r[0]);
     let y_um = "y (um)";
     let s_k0 = "s / k0 (shear stress over the yield stress)";
@@ -285,11 +295,13 @@ pub fn figures(s: &RunSummary) -> Vec<Figure> {
         panels: vec![left, right],
         legend,
     };
-    let stress_c = profiles(&late, 1.0, |x, i| x.s[i]);
-    let velocity_d = profiles(&late, 1.0, |x, i| x.v[i] * units::M_S_PER_V);
+    let stress_c = profiles(&late, &sc, 1.0, |x, i| x.s[i]);
+    let velocity_d = profiles(&late, &sc, 1.0, |x, i| x.v[i] * sc.velocity_m_s());
     let late_legend = legend(&stress_c);
-    let theta_early = profiles(&early, 1.0, |x, i| x.theta[i] * units::C_PER_THETA);
-    let theta_near = profiles(&early, 0.01, |x, i| x.theta[i] * units::C_PER_THETA);
+    let theta_early = profiles(&early, &sc, 1.0, |x, i| x.theta[i] * sc.k_per_theta());
+    let theta_near = profiles(&early, &sc, 0.01, |x, i| x.theta[i] * sc.k_per_theta());
+    let zoom_title = format!("{:.1} to {:.1} us", zoom.0, zoom.1);
+    let near_title = format!("near y = 0 (y < {:.1} um)", 0.01 * sc.um_per_y());
     let early_legend = legend(&theta_early);
     let mut out = vec![
         two(
@@ -302,10 +314,10 @@ pub fn figures(s: &RunSummary) -> Vec<Figure> {
                 None,
             ),
             Panel::new(
-                "60.4 to 61.1 us",
+                &zoom_title,
                 "t (us)",
                 s_k0,
-                history(s, 1, 1.0, 60.4, 61.1),
+                history(s, 1, 1.0, zoom.0, zoom.1),
                 None,
             ),
             Vec::new(),
@@ -331,7 +343,7 @@ pub fn figures(s: &RunSummary) -> Vec<Figure> {
                 theta_early,
                 None,
             ),
-            Panel::new("near y = 0 (y < 25.8 um)", y_um, theta_c, theta_near, None),
+            Panel::new(&near_title, y_um, theta_c, theta_near, None),
             early_legend,
         ),
         two(
@@ -340,20 +352,20 @@ pub fn figures(s: &RunSummary) -> Vec<Figure> {
                 "Fig. 3(b): temperature rise at y = 0",
                 "t (us)",
                 theta_c,
-                history(s, 2, units::C_PER_THETA, 0.0, t_end),
+                history(s, 2, sc.k_per_theta(), 0.0, t_end),
                 None,
             ),
             Panel::new(
-                "60.4 to 61.1 us",
+                &zoom_title,
                 "t (us)",
                 theta_c,
-                history(s, 2, units::C_PER_THETA, 60.4, 61.1),
+                history(s, 2, sc.k_per_theta(), zoom.0, zoom.1),
                 None,
             ),
             Vec::new(),
         ),
     ];
-    out.push(fig6(&late, late_legend));
+    out.push(fig6(&late, &sc, late_legend));
     out
 }
 
@@ -361,36 +373,36 @@ pub fn figures(s: &RunSummary) -> Vec<Figure> {
 /// temperature over [`BAND_WINDOW_UM`], `psi`, the plastic strain rate and the plastic
 /// strain zoomed to their own width ([`band_extent`]: 2 % of the peak rise, times 1.5, at
 /// least 20 particle spacings at `y = 0`).
-fn fig6(late: &[&Snapshot], legend: Vec<(String, f64)>) -> Figure {
-    let window = BAND_WINDOW_UM / units::UM_PER_Y;
-    type Field = fn(&Snapshot, usize) -> f64;
+fn fig6(late: &[&Snapshot], sc: &Scales, legend: Vec<(String, f64)>) -> Figure {
+    let window = BAND_WINDOW_UM / sc.um_per_y();
+    type Field = fn(&Snapshot, usize, &Scales) -> f64;
     let fields: [(&str, &str, Field, bool); 6] = [
         (
             "(a) particle velocity",
             "v (m/s)",
-            |x, i| x.v[i] * units::M_S_PER_V,
+            |x, i, sc| x.v[i] * sc.velocity_m_s(),
             false,
         ),
-        ("(b) work-hardening parameter", "psi", |x, i| x.psi[i], true),
+        ("(b) work-hardening parameter", "psi", |x, i, _| x.psi[i], true),
         (
             "(c) plastic strain rate",
             "plastic strain rate (1/s)",
-            |x, i| x.plastic_rate[i] * units::STRAIN_RATE,
+            |x, i, sc| sc.per_s(x.plastic_rate[i]),
             true,
         ),
-        ("(d) plastic strain", "gamma_p", |x, i| x.gamma_p[i], true),
-        ("(e) shear stress", "s / k0", |x, i| x.s[i], false),
+        ("(d) plastic strain", "gamma_p", |x, i, _| x.gamma_p[i], true),
+        ("(e) shear stress", "s / k0", |x, i, _| x.s[i], false),
         (
             "(f) temperature rise",
             "theta (C)",
-            |x, i| x.theta[i] * units::C_PER_THETA,
+            |x, i, sc| x.theta[i] * sc.k_per_theta(),
             false,
         ),
     ];
     let panels = fields
         .into_iter()
         .map(|(title, y_label, f, zoom)| {
-            let curves = profiles(late, window, f);
+            let curves = profiles(late, sc, window, |x, i| f(x, i, sc));
             let spacing = curves
                 .first()
                 .and_then(|c| Some(c.points.get(1)?.0 - c.points.first()?.0))

@@ -119,7 +119,7 @@ fn checks(cli: &Cli, config: &RunConfig) {
         } else {
             format!(
                 "UNSTABLE: a mode grows by {:.3e} over the run (try --elastic-pair adjoint)",
-                e.growth_over(shear_band::units::t_from_us(config.t_end_us))
+                e.growth_over(config.scales.t_from_us(config.t_end_us))
             )
         };
         eprintln!(

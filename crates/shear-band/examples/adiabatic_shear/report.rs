@@ -53,6 +53,11 @@ pub fn json(config: &RunConfig, s: &RunSummary) -> serde_json::Value {
     });
     // Added after the macro, whose recursion limit one more key would pass.
     v["scheme"] = d.scheme.name().into();
+    v["unknowns_per_particle"] = s.unknowns_per_particle.into();
+    v["fields"] = s.fields.clone().into();
+    v["operators"] = s.operators.clone().into();
+    v["strain_rate_per_s"] = s.scales.strain_rate_per_s.into();
+    v["half_height_m"] = s.scales.length_m.into();
     for (key, t_us) in [("61_0", 61.0), ("61_5", 61.5)] {
         let snap = s.snapshots.iter().find(|x| (x.t_us() - t_us).abs() < 1e-6);
         v[format!("odd_even_rms_{key}")] = snap.map(|x| odd_even_rms(x, CORE_Y)).into();

@@ -4,7 +4,8 @@
 
 use crate::fe::fe_mesh;
 use crate::layout::paper_layout;
-use crate::model::{Discretisation, ShearBand, ShearOperators, DEFAULT_BETAS};
+use crate::model::{Discretisation, Physics, ShearBand, ShearOperators, DEFAULT_BETAS};
+use crate::scene::Scales;
 use crate::{InitialConditions, Material, ShearBandError};
 use std::path::PathBuf;
 
@@ -53,6 +54,11 @@ pub struct RunConfig {
     pub material: Material,
     /// The spatial discretisation on [`Self::layout`].
     pub method: Method,
+    /// The fields and terms the model holds (default [`Physics::full`]; a scene's run holds
+    /// only what it needs).
+    pub physics: Physics,
+    /// The scales of the outputs' physical units (default [`Scales::paper`]).
+    pub scales: Scales,
     /// The initial conditions (Eq. 3.19 by default).
     pub initial: InitialConditions,
     /// Relative tolerance of the integrator.
@@ -115,6 +121,8 @@ impl RunConfig {
             layout: paper_layout(particles)?,
             material: Material::paper(),
             method: Method::Msph(Discretisation::default()),
+            physics: Physics::full(),
+            scales: Scales::paper(),
             initial: InitialConditions::default(),
             rtol: 1e-7,
             atol: 1e-7,
@@ -167,11 +175,14 @@ impl RunConfig {
     /// Bad material parameters, layout or kernel, or an operator build failure.
     pub fn model(&self) -> Result<ShearBand, ShearBandError> {
         let ops = match &self.method {
-            Method::Msph(d) => ShearOperators::new(&self.layout, d)?,
+            Method::Msph(d) => ShearOperators::for_physics(&self.layout, d, &self.physics)?,
             Method::FiniteElement => ShearOperators::finite_element(&self.layout)?,
         };
-        Ok(ShearBand::from_operators(&self.layout, self.material, ops)?
-            .with_event_thresholds(&self.betas))
+        Ok(
+            ShearBand::from_parts(&self.layout, self.material, ops, self.physics)?
+                .with_event_thresholds(&self.betas)
+                .with_scales(self.scales),
+        )
     }
 
     /// Checks the parameters a run needs beyond the model's: the tolerances, the final time,

@@ -38,7 +38,7 @@ use crate::checkpoint::{self, RunState};
 use crate::energy::EnergyLedger;
 use crate::measure::{t_asb, FrontArrivals, Snapshot};
 use crate::model::ShearBand;
-use crate::{units, ShearBandError};
+use crate::ShearBandError;
 use msph::ode::{Advance, Bdf, BdfOptions, OdeError, OdeSystem, Tolerance};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -261,10 +261,11 @@ impl Session {
         t_us: f64,
         is_snapshot: bool,
     ) -> Result<Result<Snapshot, String>, ShearBandError> {
-        let t = units::t_from_us(t_us);
+        let scales = *self.bdf.system().scales();
+        let t = scales.t_from_us(t_us);
         let onsets = &mut self.collected.onsets;
         let u = match solution_at(&mut self.bdf, t, &mut |i, te, rising, steps| {
-            onsets.event(i, te, rising, steps)
+            onsets.event(i, scales.t_us(te), rising, steps)
         }) {
             Ok(u) => u,
             Err(e) => {

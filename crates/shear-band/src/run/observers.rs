@@ -9,7 +9,7 @@ use crate::energy::{EnergyLedger, ENERGY_HEADER};
 use crate::measure::{FrontArrivals, Onset, Snapshot};
 use crate::model::ShearBand;
 use crate::output::{history_row, write_snapshot, CsvWriter, HISTORY_HEADER};
-use crate::{units, ShearBandError};
+use crate::ShearBandError;
 use std::path::{Path, PathBuf};
 
 /// One output time of a run, as the observers see it.
@@ -124,7 +124,7 @@ impl HistoryLog {
 
 impl Observer for HistoryLog {
     fn observe(&mut self, out: &Output<'_>) -> Result<(), ShearBandError> {
-        let row = history_row(out.snapshot);
+        let row = history_row(out.snapshot, out.model.scales());
         if let Some(w) = self.csv.as_mut() {
             w.row(&row)?;
         }
@@ -168,7 +168,7 @@ impl Observer for EnergyLog {
     fn observe(&mut self, out: &Output<'_>) -> Result<(), ShearBandError> {
         self.ledger.record(out.model, out.t, out.u);
         if let Some(w) = self.csv.as_mut() {
-            w.row(&self.ledger.row())?;
+            w.row(&self.ledger.row(out.model.scales()))?;
         }
         Ok(())
     }
@@ -210,7 +210,7 @@ impl Observer for SnapshotLog {
     fn observe(&mut self, out: &Output<'_>) -> Result<(), ShearBandError> {
         if out.is_snapshot {
             if let Some(dir) = &self.dir {
-                write_snapshot(dir, out.snapshot)?;
+                write_snapshot(dir, out.snapshot, out.model.scales())?;
             }
             self.states.push((out.t, out.u.to_vec()));
         }
@@ -251,9 +251,8 @@ impl OnsetLog {
         }
     }
 
-    /// The event `index` at nondimensional time `t`, `rising` or falling, after `steps` steps.
-    pub fn event(&mut self, index: usize, t: f64, rising: bool, steps: usize) {
-        let t_us = units::t_us(t);
+    /// The event `index` at `t_us` microseconds, `rising` or falling, after `steps` steps.
+    pub fn event(&mut self, index: usize, t_us: f64, rising: bool, steps: usize) {
         if let Some(o) = self.onsets.get_mut(index) {
             if !rising && o.t_us.is_none() && t_us >= self.armed_from_us {
                 o.t_us = Some(t_us);

@@ -4,7 +4,7 @@
 
 use super::{Method, RunConfig};
 use crate::model::{ElasticSpectrum, ShearOperators};
-use crate::{units, Material, ShearBandError};
+use crate::{Material, ShearBandError};
 use msph::cloud::smoothing_lengths_1d;
 use msph::kernel::kernel_by_name;
 
@@ -137,7 +137,7 @@ pub fn preflight(config: &RunConfig, audit: bool) -> Result<Vec<Warning>, ShearB
         if !spectrum.is_stable() {
             warnings.push(Warning::GrowingMode {
                 spectrum,
-                growth: spectrum.growth_over(units::t_from_us(config.t_end_us)),
+                growth: spectrum.growth_over(config.scales.t_from_us(config.t_end_us)),
             });
         }
     }

@@ -11,7 +11,8 @@ use crate::measure::{
 };
 use crate::model::ShearBand;
 use crate::output::CsvWriter;
-use crate::{units, ShearBandError};
+use crate::scene::Scales;
+use crate::ShearBandError;
 use msph::ode::Stats;
 use std::path::Path;
 
@@ -56,6 +57,14 @@ pub struct Work {
 pub struct RunSummary {
     /// Number of particles.
     pub particles: usize,
+    /// The unknowns per particle the model holds ([`crate::model::Fields`]).
+    pub unknowns_per_particle: usize,
+    /// The names of the unknowns, in their order within a particle.
+    pub fields: Vec<&'static str>,
+    /// The operators the model built ([`crate::model::ShearOperators::names`]).
+    pub operators: Vec<&'static str>,
+    /// The scales of the physical units the summary and the run's files are written in.
+    pub scales: Scales,
     /// `t_ASB` at the primary threshold, us ([`crate::measure::t_asb`]).
     pub t_asb_us: Option<f64>,
     /// Every threshold's onset, for the sensitivity of `t_ASB`.
@@ -172,6 +181,7 @@ pub(super) fn summarize(
             .find(|s: &&Snapshot| (s.t_us() - t_us).abs() < 1e-6)
     };
     let material = model.material();
+    let scales = model.scales();
     // Without a band there is no unloading front: no wave speed, no jumps.
     let t_asb_us = t_asb(&onsets, config.primary_beta);
     let banded = t_asb_us.is_some();
@@ -196,17 +206,17 @@ pub(super) fn summarize(
         })
         .collect();
     if let (Some(dir), true) = (&config.out_dir, banded) {
-        write_arrivals(dir, y, &arrivals)?;
+        write_arrivals(dir, y, &arrivals, scales)?;
     }
     let width = |f: &dyn Fn(&Snapshot) -> Option<f64>| {
         at(BAND_WIDTH_AT_US)
             .and_then(f)
-            .map(|y| 2.0 * y * units::UM_PER_Y)
+            .map(|y| 2.0 * y * scales.um_per_y())
     };
     let (peak_plastic_strain, peak_temperature_c, t_reached_us, odd_even_v) = match &last {
         Some(s) => (
             s.gamma_p.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-            s.theta.iter().copied().fold(f64::NEG_INFINITY, f64::max) * units::C_PER_THETA,
+            s.theta.iter().copied().fold(f64::NEG_INFINITY, f64::max) * scales.k_per_theta(),
             s.t_us(),
             s.odd_even_amplitude(CORE_Y),
         ),
@@ -215,6 +225,10 @@ pub(super) fn summarize(
     let energy = collected.energy.ledger;
     Ok(RunSummary {
         particles: config.layout.len(),
+        unknowns_per_particle: model.fields().per_particle(),
+        fields: model.fields().names(),
+        operators: model.operators().names(),
+        scales: *scales,
         t_asb_us,
         work: work(stats, &onsets, config.primary_beta),
         onsets,
@@ -248,7 +262,12 @@ pub(super) fn summarize(
 /// Writes `front_arrivals.csv`: per particle `y`, `y_um` and the front's arrival time in us for
 /// each threshold (empty where it has not arrived or was already below the level when
 /// recording began).
-fn write_arrivals(dir: &Path, y: &[f64], arrivals: &FrontArrivals) -> Result<(), ShearBandError> {
+fn write_arrivals(
+    dir: &Path,
+    y: &[f64],
+    arrivals: &FrontArrivals,
+    scales: &Scales,
+) -> Result<(), ShearBandError> {
     let names: Vec<String> = arrivals
         .betas
         .iter()
@@ -258,10 +277,10 @@ fn write_arrivals(dir: &Path, y: &[f64], arrivals: &FrontArrivals) -> Result<(),
     header.extend(names.iter().map(String::as_str));
     let mut w = CsvWriter::create(&dir.join(ARRIVALS_FILE), &header)?;
     for (i, &yi) in y.iter().enumerate() {
-        let mut row = vec![yi, yi * units::UM_PER_Y];
+        let mut row = vec![yi, yi * scales.um_per_y()];
         row.extend(arrivals.arrivals.iter().map(|a| {
             if a[i].is_finite() {
-                units::t_us(a[i])
+                scales.t_us(a[i])
             } else {
                 f64::NAN
             }

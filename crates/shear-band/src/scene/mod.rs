@@ -154,6 +154,10 @@ pub struct MaterialScene {
     /// Thermal softening coefficient `a`, 1/K.
     #[arg(long)]
     pub softening_a_per_k: Option<f64>,
+    /// Plastic flow (Eq. 3.11); `false` leaves the elastic wave pair alone (no heat, no
+    /// plastic strain: 2 unknowns per particle).
+    #[arg(long)]
+    pub plasticity: Option<bool>,
 }
 
 /// The loading and the geometry.
@@ -324,6 +328,10 @@ pub struct NumericsScene {
     /// The onset threshold `beta` that defines `t_ASB` (one of 3, 10, 30, 100, 300).
     #[arg(long)]
     pub beta: Option<f64>,
+    /// Keep every field and term, also those the scene does not need (conduction with zero
+    /// conductivity, `psi` with `n = 0`): the full model, to time the reduced one against.
+    #[arg(long)]
+    pub all_terms: Option<bool>,
 }
 
 /// What a run writes.
@@ -385,7 +393,7 @@ macro_rules! overlay_fields {
 
 /// The paper's physical constants (module docs): Eq. 3.22 in SI units for a steel density of
 /// 7860 kg/m^3 at 500 1/s and H = 2.58 mm.
-mod paper {
+pub(crate) mod paper {
     pub const DENSITY: f64 = 7860.0;
     pub const YIELD_STRESS: f64 = 332_989_460.285_132_4;
     pub const SHEAR_MODULUS: f64 = 80_017_367_306.517_32;
@@ -412,6 +420,7 @@ impl Scene {
                 hardening_psi0: Some(0.017),
                 softening: Some(SofteningLaw::Affine),
                 softening_a_per_k: Some(paper::SOFTENING_A),
+                plasticity: Some(true),
             },
             loading: LoadingScene {
                 strain_rate_per_s: Some(paper::STRAIN_RATE),
@@ -441,6 +450,7 @@ impl Scene {
                 atol: Some(1e-7),
                 max_order: Some(2),
                 beta: Some(10.0),
+                all_terms: Some(false),
             },
             output: OutputScene {
                 out: Some(PathBuf::from("out/adiabatic_shear")),
@@ -476,6 +486,7 @@ impl Scene {
                     hardening_psi0,
                     softening,
                     softening_a_per_k,
+                    plasticity,
                 }
             ),
             loading: overlay_fields!(
@@ -517,6 +528,7 @@ impl Scene {
                     atol,
                     max_order,
                     beta,
+                    all_terms,
                 }
             ),
             output: overlay_fields!(

@@ -15,7 +15,35 @@ pub struct Scales {
     pub stress_pa: f64,
 }
 
+impl Default for Scales {
+    fn default() -> Self {
+        Self::paper()
+    }
+}
+
 impl Scales {
+    /// The paper's scales (Sec. 3.2): `H = 2.58 mm`, 500 1/s, 89.6 K and the yield stress of
+    /// [`Scene::paper`] (333 MPa).
+    pub fn paper() -> Self {
+        Self {
+            length_m: super::paper::HALF_HEIGHT,
+            strain_rate_per_s: super::paper::STRAIN_RATE,
+            temperature_k: crate::units::C_PER_THETA,
+            stress_pa: super::paper::YIELD_STRESS,
+        }
+    }
+    /// Micrometres per unit of `y`.
+    pub fn um_per_y(&self) -> f64 {
+        self.length_m * 1e6
+    }
+    /// Kelvin (degrees C of temperature rise) per unit of `theta`.
+    pub fn k_per_theta(&self) -> f64 {
+        self.temperature_k
+    }
+    /// The plastic strain rate in 1/s of a nondimensional one.
+    pub fn per_s(&self, rate: f64) -> f64 {
+        rate * self.strain_rate_per_s
+    }
     /// Microseconds of a nondimensional time.
     pub fn t_us(&self, t: f64) -> f64 {
         t / self.strain_rate_per_s * 1e6
@@ -43,6 +71,10 @@ pub struct Problem {
     pub perturbation: (PerturbationShape, f64),
     /// The thermal condition at `y = 1`.
     pub thermal_face: ThermalFace,
+    /// The fields and terms the problem needs ([`crate::model::Physics`]): conduction if the
+    /// conductivity is positive, `psi` if `n > 0`, plastic flow unless switched off; every
+    /// term with `numerics.all_terms`.
+    pub physics: crate::model::Physics,
     /// The scales of Eq. 3.12.
     pub scales: Scales,
     /// The final time, microseconds.
@@ -167,11 +199,23 @@ impl Scene {
             });
         }
         let thermal_face = l.thermal_face.unwrap_or(ThermalFace::Insulated);
+        let face = match thermal_face {
+            ThermalFace::Insulated => crate::model::Face::Insulated,
+            ThermalFace::Held => crate::model::Face::Held(initial.theta(1.0)),
+        };
+        let mut physics = crate::model::Physics::of(&material).with_face(face);
+        if m.plasticity == Some(false) {
+            physics = crate::model::Physics::elastic().with_face(face);
+        }
+        if s.numerics.all_terms == Some(true) {
+            physics = physics.all_terms();
+        }
         let problem = Problem {
             material,
             initial,
             perturbation: (shape, width),
             thermal_face,
+            physics,
             scales,
             t_end_us,
         };

@@ -1,6 +1,6 @@
 //! The run a resolved scene describes.
 
-use super::resolve::{positive, Scales};
+use super::resolve::positive;
 use super::*;
 
 impl Scene {
@@ -20,7 +20,6 @@ impl Scene {
                     .into(),
             });
         }
-        check_paper_scales(&problem.scales)?;
         let particles = nu.particles.unwrap_or(442);
         let layout = match nu.layout.unwrap_or(LayoutChoice::Paper) {
             LayoutChoice::Paper => {
@@ -57,6 +56,8 @@ impl Scene {
         let mut config = RunConfig::paper(442).expect("Eq. 3.25 has 442");
         config.layout = layout;
         config.material = problem.material;
+        config.physics = problem.physics;
+        config.scales = problem.scales;
         config.initial = problem.initial;
         config.rtol = rtol;
         config.atol = atol;
@@ -106,48 +107,6 @@ impl Scene {
         };
         Ok(config)
     }
-}
-
-/// Refuses scales other than the paper's: the run's outputs (CSV, figures, summary) are written
-/// in the paper's units (`crate::units`: 500 1/s, H = 2.58 mm, 89.6 K per unit of
-/// temperature), so a scene that changes the strain rate, the height, or the temperature unit
-/// `k0 / (rho c)` would be reported in the wrong units. Materials that keep `k0 / (rho c)` (any
-/// shear modulus, conductivity, flow-rule constant or softening coefficient) are free.
-fn check_paper_scales(s: &Scales) -> Result<(), SceneError> {
-    let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs();
-    let checks = [
-        (
-            "loading.strain_rate_per_s",
-            s.strain_rate_per_s,
-            crate::units::STRAIN_RATE,
-            "1/s",
-        ),
-        (
-            "loading.half_height_m",
-            s.length_m,
-            crate::units::UM_PER_Y * 1e-6,
-            "m",
-        ),
-        (
-            "material.yield_stress_pa / (density_kg_m3 specific_heat_j_kg_k)",
-            s.temperature_k,
-            crate::units::C_PER_THETA,
-            "K",
-        ),
-    ];
-    for (key, value, paper, unit) in checks {
-        if !close(value, paper) {
-            return Err(SceneError::BadValue {
-                key: "loading",
-                value: format!("{key} = {value} {unit}"),
-                fix: format!(
-                    "the run reports in the paper's units, which need {paper} {unit} here; \
-                     scale the other constants instead (Eq. 3.12)"
-                ),
-            });
-        }
-    }
-    Ok(())
 }
 
 /// The positions of a layout file, one a line, checked against `particles` where it is given.

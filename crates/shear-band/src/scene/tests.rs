@@ -67,10 +67,11 @@ fn a_resolved_scene_round_trips_through_toml() {
     assert_eq!(back, resolved);
     assert_eq!(back.resolve().unwrap().1, p);
     assert!(text.contains("strain_rate_per_s = 1000.0"), "{text}");
-    // The groups follow the rate (Eq. 3.12), but the run refuses to report in wrong units.
+    // The groups follow the rate (Eq. 3.12), and the run reports in the scene's units.
     assert!((p.material.rho / crate::Material::paper().rho - 4.0).abs() < 1e-12);
-    let e = resolved.run_config(&p).unwrap_err();
-    assert!(e.to_string().contains("strain_rate_per_s = 1000"), "{e}");
+    let c = resolved.run_config(&p).unwrap();
+    assert_eq!(c.scales.strain_rate_per_s, 1000.0);
+    assert!((c.scales.t_us(1.0) - 1000.0).abs() < 1e-9);
 }
 
 #[test]
@@ -108,4 +109,26 @@ fn layout_and_particle_count_must_fit() {
         .unwrap_err()
         .to_string()
         .contains("layout_file"));
+}
+
+/// The physics follows the scene: zero conductivity drops conduction, `n = 0` drops `psi`,
+/// `plasticity = false` leaves the elastic pair, `all_terms` keeps everything.
+#[test]
+fn the_scene_decides_the_fields_and_terms() {
+    let per = |s: Scene| {
+        let (_, p) = s.resolve().unwrap();
+        (p.physics.conduction, p.physics.fields().per_particle())
+    };
+    assert_eq!(per(Scene::default()), (true, 5));
+    let mut s = Scene::default();
+    s.material.conductivity_w_m_k = Some(0.0);
+    assert_eq!(per(s.clone()), (false, 5));
+    s.numerics.all_terms = Some(true);
+    assert_eq!(per(s), (true, 5));
+    let mut s = Scene::default();
+    s.material.hardening_exponent_n = Some(0.0);
+    assert_eq!(per(s), (true, 4));
+    let mut s = Scene::default();
+    s.material.plasticity = Some(false);
+    assert_eq!(per(s).1, 2);
 }

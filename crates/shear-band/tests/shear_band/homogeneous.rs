@@ -7,12 +7,12 @@
 
 use msph::ode::{Bdf, BdfOptions, Tolerance};
 use shear_band::layout::paper_layout;
-use shear_band::model::{Discretisation, ShearBand, NC, S, THETA};
+use shear_band::model::{Discretisation, ShearBand, S, THETA};
 use shear_band::run::solution_at;
 use shear_band::{units, InitialConditions, Material};
 
-fn spread(u: &[f64], c: usize) -> f64 {
-    let f = ShearBand::field(u, c);
+fn spread(model: &ShearBand, u: &[f64], c: usize) -> f64 {
+    let f = model.field(u, c).unwrap();
     let lo = f.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = f.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     hi - lo
@@ -29,7 +29,8 @@ fn no_perturbation_stays_homogeneous() {
     let model = ShearBand::new(&y, Material::paper(), &Discretisation::default()).unwrap();
     let u0 = model.initial_state(&InitialConditions::homogeneous());
     let theta0 = u0[THETA];
-    assert_eq!(spread(&u0, THETA), 0.0);
+    assert_eq!(spread(&model, &u0, THETA), 0.0);
+    let theta_100 = model.fields().at(100, THETA);
     let opts = BdfOptions {
         rtol: 1e-7,
         atol: Tolerance::Scalar(1e-7),
@@ -41,10 +42,10 @@ fn no_perturbation_stays_homogeneous() {
     for k in 1..=30 {
         let t = units::t_from_us(k as f64);
         let u = solution_at(&mut bdf, t, &mut |_, _, _, _| {}).unwrap();
-        worst.0 = worst.0.max(spread(&u, THETA));
-        worst.1 = worst.1.max(spread(&u, S));
+        worst.0 = worst.0.max(spread(bdf.system(), &u, THETA));
+        worst.1 = worst.1.max(spread(bdf.system(), &u, S));
         if k == 30 {
-            assert!(u[NC * 100 + THETA] > theta0 + 0.01, "theta did not rise");
+            assert!(u[theta_100] > theta0 + 0.01, "theta did not rise");
         }
     }
     eprintln!(

@@ -2,7 +2,9 @@
 
 use msph::neighbours::PairSmoothing;
 use shear_band::layout::GradedLayout;
-use shear_band::model::{Discretisation, Scheme, ShearBand, GAMMA_P, NC, PSI, S, THETA, V};
+use shear_band::model::{
+    Discretisation, Face, Physics, Scheme, ShearBand, S, THETA,
+};
 use shear_band::{InitialConditions, Material, ShearBandError};
 
 /// A small graded layout like Eq. 3.25 (fine, graded by 1.05, coarse), closed at y = 1.
@@ -23,16 +25,23 @@ fn small_layout() -> Vec<f64> {
 /// a particle deforming elastically (|s| < Y) and one at negative stress (the odd flow rule).
 fn perturbed_state(model: &ShearBand) -> Vec<f64> {
     let mut u = model.initial_state(&InitialConditions::default());
+    let f = *model.fields();
+    let change = [
+        |x: f64, y: f64| x + 0.3 * (7.0 * y).sin(),
+        |x: f64, y: f64| x * (1.0 + 0.004 * (5.0 * y).cos()),
+        |x: f64, y: f64| x + 0.2 * y * y,
+        |x: f64, y: f64| x + 0.05 * y,
+        |_: f64, y: f64| 0.1 * y,
+    ];
     for (i, &y) in model.positions().iter().enumerate() {
-        let w = (7.0 * y).sin();
-        u[NC * i + V] += 0.3 * w;
-        u[NC * i + S] *= 1.0 + 0.004 * (5.0 * y).cos();
-        u[NC * i + THETA] += 0.2 * y * y;
-        u[NC * i + PSI] += 0.05 * y;
-        u[NC * i + GAMMA_P] = 0.1 * y;
+        for (c, g) in change.iter().enumerate() {
+            if let Some(k) = f.index(i, c) {
+                u[k] = g(u[k], y);
+            }
+        }
     }
-    u[NC * 5 + S] *= 0.9; // elastic
-    u[NC * 12 + S] *= -1.002; // plastic at negative stress
+    u[f.at(5, S)] *= 0.9; // elastic
+    u[f.at(12, S)] *= -1.002; // plastic at negative stress
     u
 }
 
@@ -45,24 +54,44 @@ fn rhs(model: &mut ShearBand, u: &[f64]) -> Vec<f64> {
 /// Every column by central differences with step `1e-7 max(|u_j|, 1e-2)`. Truncation error
 /// `O(step^2 f''')`: the flow rule has `1/m = 40`, so relative to the entry it is about
 /// `(40 x 1e-7)^2 ~ 1e-11`; round-off is `eps |f| / step ~ 1e-9` relative to the row scale.
-/// Tolerance: `1e-6` times (the entry plus the largest entry of its row).
+/// Tolerance: `1e-6` times (the entry plus the largest entry of its row). Checked for the
+/// full model and for each reduced one (no conduction, no hardening, the elastic pair, a
+/// held face), whose patterns hold only their own fields.
 #[test]
 fn analytic_jacobian_matches_finite_differences() {
     let strong = Scheme::Dissipative {
         strength: 1e-2,
         order: 4,
     };
-    for (pair, scheme) in [
-        (PairSmoothing::Gather, Scheme::Collocated),
-        (PairSmoothing::Mean, Scheme::Collocated),
-        (PairSmoothing::Mean, strong),
+    let paper = Material::paper();
+    let adiabatic = Material {
+        kappa: 0.0,
+        ..paper
+    };
+    let soft = Material { n: 0.0, ..paper };
+    let full = Physics::full();
+    let held = full.with_face(Face::Held(0.1003));
+    for (pair, scheme, material, physics, per_particle) in [
+        (PairSmoothing::Gather, Scheme::Collocated, paper, full, 5),
+        (PairSmoothing::Mean, Scheme::Collocated, paper, full, 5),
+        (PairSmoothing::Mean, strong, paper, full, 5),
+        (PairSmoothing::Mean, strong, adiabatic, Physics::of(&adiabatic), 5),
+        (PairSmoothing::Mean, strong, soft, Physics::of(&soft), 4),
+        (PairSmoothing::Mean, strong, paper, Physics::elastic(), 2),
+        (PairSmoothing::Mean, Scheme::Collocated, paper, held, 5),
     ] {
         let disc = Discretisation {
             pair,
             scheme,
             ..Discretisation::default()
         };
-        let mut model = ShearBand::new(&small_layout(), Material::paper(), &disc).unwrap();
+        let mut model =
+            ShearBand::with_physics(&small_layout(), material, &disc, physics).unwrap();
+        assert_eq!(model.fields().per_particle(), per_particle);
+        assert_eq!(
+            model.operators().lap.is_some(),
+            physics.plasticity && physics.conduction && material.kappa > 0.0
+        );
         let u = perturbed_state(&model);
         let n = u.len();
         let pattern = model.pattern().clone();
@@ -129,7 +158,8 @@ fn pattern_is_banded() {
         })
         .max()
         .unwrap();
-    assert!(band < NC * 2 * reach + NC, "{band} vs reach {reach}");
+    let nc = model.fields().per_particle();
+    assert!(band < nc * 2 * reach + nc, "{band} vs reach {reach}");
 }
 
 /// A vanishing flow stress is a typed error naming the particle, not a NaN.
@@ -142,14 +172,15 @@ fn vanishing_flow_stress_names_the_particle() {
     )
     .unwrap();
     let mut u = model.initial_state(&InitialConditions::default());
-    u[NC * 7 + THETA] = 1.0 / 0.4973 + 1e-3;
+    let k = model.fields().at(7, THETA);
+    u[k] = 1.0 / 0.4973 + 1e-3;
     let mut f = vec![0.0; u.len()];
     match model.rhs_into(&u, &mut f) {
         Err(ShearBandError::FlowStressVanished { particle, .. }) => assert_eq!(particle, 7),
         other => panic!("expected FlowStressVanished, got {other:?}"),
     }
     // Just below 1/a the flow stress is tiny but positive: the rate overflows, typed too.
-    u[NC * 7 + THETA] = 1.0 / 0.4973 - 1e-9;
+    u[k] = 1.0 / 0.4973 - 1e-9;
     assert!(matches!(
         model.rhs_into(&u, &mut f),
         Err(ShearBandError::FlowRateOverflow { particle: 7, .. })

@@ -5,7 +5,7 @@
 use msph::audit::AuditOptions;
 use shear_band::energy::quadrature_weights;
 use shear_band::layout::paper_layout;
-use shear_band::model::{Discretisation, Scheme, ShearBand, ShearOperators, NC, S, V};
+use shear_band::model::{Discretisation, Scheme, ShearBand, ShearOperators, S, V};
 use shear_band::run::{run, RunConfig, CORE_Y};
 use shear_band::scheme::odd_even_rms;
 use shear_band::{InitialConditions, Material};
@@ -33,8 +33,8 @@ fn dissipation_only_removes_energy() {
                 .wrapping_mul(6364136223846793005)
                 .wrapping_add(1442695040888963407);
             let r = (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
-            u[NC * i + V] += r * 10f64.powi(k - 2);
-            u[NC * i + S] += 0.1 * r * (7.0 * y[i]).sin();
+            u[model.fields().at(i, V)] += r * 10f64.powi(k - 2);
+            u[model.fields().at(i, S)] += 0.1 * r * (7.0 * y[i]).sin();
         }
         let p = model.dissipation_power(&w, &u);
         assert!(p < 0.0, "a rough state must lose energy: {p:e}");
