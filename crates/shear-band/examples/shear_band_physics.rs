@@ -50,11 +50,12 @@ fn median(mut x: Vec<f64>) -> f64 {
     x[x.len() / 2]
 }
 
-/// Median seconds per call of `f` over `calls` calls, in 5 batches.
+/// Median seconds per call of `f` over `calls` calls, in 5 batches after one batch not
+/// counted (warm-up).
 fn per_call(calls: usize, mut f: impl FnMut()) -> f64 {
     let batch = (calls / 5).max(1);
     median(
-        (0..5)
+        (0..6)
             .map(|_| {
                 let t = Instant::now();
                 for _ in 0..batch {
@@ -62,6 +63,7 @@ fn per_call(calls: usize, mut f: impl FnMut()) -> f64 {
                 }
                 t.elapsed().as_secs_f64() / batch as f64
             })
+            .skip(1)
             .collect(),
     )
 }

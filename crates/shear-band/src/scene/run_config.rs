@@ -63,6 +63,16 @@ impl Scene {
         config.atol = atol;
         config.max_order = max_order;
         config.t_end_us = problem.t_end_us;
+        // The run's own time marks (history intervals, where the fine history starts, when
+        // onsets are armed) are the paper's at 500 1/s: at another strain rate they are kept
+        // at the same nominal strain (for the paper's scene the factor is exactly 1).
+        let k = crate::units::STRAIN_RATE / problem.scales.strain_rate_per_s;
+        if k != 1.0 {
+            config.history_interval_us *= k;
+            config.fine_history_from_us *= k;
+            config.fine_history_interval_us *= k;
+            config.onset_armed_from_us *= k;
+        }
         config.primary_beta = nu.beta.unwrap_or(config.primary_beta);
         if let Some(t) = &self.output.snapshot_times_us {
             config.snapshot_times_us = t.clone();
