@@ -30,6 +30,10 @@
 //! `P_d` ([`ShearBand::dissipation_power`]) is integrated the same way
 //! ([`EnergyLedger::dissipated`]) and enters the balance: `R = E - E(0) - W - int P_d dt`.
 //!
+//! With a held face (`loading.thermal_face = "held"`, [`crate::model::Face::Held`]) heat
+//! leaves the slab through `y = 1` (`kappa theta_y(1) < 0`), which this balance does not book:
+//! its residual then includes that heat and is no check of the discretisation.
+//!
 //! The residual is reported relative to the energy exchanged with the boundary,
 //! `int_0^t |P| dt'` ([`EnergyLedger::relative_residual`]).
 //!

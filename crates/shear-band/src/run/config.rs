@@ -176,7 +176,16 @@ impl RunConfig {
     pub fn model(&self) -> Result<ShearBand, ShearBandError> {
         let ops = match &self.method {
             Method::Msph(d) => ShearOperators::for_physics(&self.layout, d, &self.physics)?,
-            Method::FiniteElement => ShearOperators::finite_element(&self.layout)?,
+            Method::FiniteElement => {
+                if self.physics.face != crate::model::Face::Insulated {
+                    return Err(ShearBandError::BadParameter {
+                        name: "thermal face",
+                        value: f64::NAN,
+                        why: "the finite element reference has the insulated face of Eq. 3.21 only",
+                    });
+                }
+                ShearOperators::finite_element(&self.layout)?
+            }
         };
         Ok(
             ShearBand::from_parts(&self.layout, self.material, ops, self.physics)?

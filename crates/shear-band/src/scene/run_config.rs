@@ -12,14 +12,6 @@ impl Scene {
     /// `layout_file`), a tolerance or order out of range, an unreadable layout file.
     pub fn run_config(&self, problem: &Problem) -> Result<RunConfig, SceneError> {
         let nu = &self.numerics;
-        if problem.thermal_face == ThermalFace::Held {
-            return Err(SceneError::BadValue {
-                key: "loading.thermal_face",
-                value: "held".into(),
-                fix: "the MSPH model has the insulated face of Eq. 3.21 only; use \"insulated\""
-                    .into(),
-            });
-        }
         let particles = nu.particles.unwrap_or(442);
         let layout = match nu.layout.unwrap_or(LayoutChoice::Paper) {
             LayoutChoice::Paper => {

@@ -52,5 +52,51 @@ fn every_scene_runs_in_a_short_form() {
         config.out_dir = None;
         let summary = shear_band::run::run(&config, &mut |_| {}).unwrap();
         assert!((summary.t_reached_us - 1.0).abs() < 1e-9, "{shown}");
+        // What the model holds follows the scene (the demo's JSON reports these two).
+        let stem = path.file_stem().unwrap().to_str().unwrap();
+        let conduction = summary.operators.contains(&"theta_yy");
+        let expected = match stem {
+            "adiabatic" => (5, false),
+            "no-hardening" => (4, true),
+            _ => (5, true),
+        };
+        assert_eq!(
+            (summary.unknowns_per_particle, conduction),
+            expected,
+            "{shown}: {:?}",
+            summary.operators
+        );
     }
+}
+
+/// A scene run under another name: `scenes/<name>.toml` to `t_end_us` with a snapshot there.
+fn short_run(name: &str, t_end_us: f64) -> shear_band::run::RunSummary {
+    let path = format!("scenes/{name}.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut scene = Scene::from_toml(&text, &path).unwrap();
+    scene.loading.t_end_us = Some(t_end_us);
+    scene.output.snapshot_times_us = Some(vec![t_end_us]);
+    scene.output.out = None;
+    let (resolved, problem) = scene.resolve().unwrap();
+    let mut config = resolved.run_config(&problem).unwrap();
+    config.out_dir = None;
+    shear_band::run::run(&config, &mut |_| {}).unwrap()
+}
+
+/// The held face keeps the temperature of the particle at `y = H` at its initial value
+/// exactly (its rate is zero), while its neighbours heat; the insulated face lets it heat
+/// like them (within 1e-4 relative: the plastic heating is nearly uniform there at 5 us,
+/// the elastic transient of the start not quite; measured 3e-6). The face is held
+/// at the initial `theta(H)`: 0.1003 of Eq. 3.19 (the perturbation vanishes at `y = H`).
+#[test]
+fn the_held_face_keeps_its_temperature() {
+    let held = short_run("held-face", 5.0);
+    let th = &held.snapshots.last().unwrap().theta;
+    let n = th.len();
+    assert_eq!(th[n - 1], 0.1003);
+    assert!(th[n - 2] > 0.1003 + 1e-4, "{}", th[n - 2]);
+    let insulated = short_run("paper-442", 5.0);
+    let ti = &insulated.snapshots.last().unwrap().theta;
+    assert!((ti[n - 1] - ti[n - 2]).abs() < 1e-4 * ti[n - 1], "{} {}", ti[n - 1], ti[n - 2]);
+    assert!(ti[n - 1] > 0.1003 + 1e-4);
 }
