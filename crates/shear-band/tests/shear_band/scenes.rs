@@ -58,6 +58,7 @@ fn every_scene_runs_in_a_short_form() {
         let expected = match stem {
             "adiabatic" => (5, false),
             "no-hardening" => (4, true),
+            "elastic" => (2, false),
             _ => (5, true),
         };
         assert_eq!(
