@@ -85,9 +85,10 @@ fn kernels(c: &RunConfig, calls: usize) -> Result<Row, Box<dyn std::error::Error
     let mut f = vec![0.0; u.len()];
     let mut values = vec![0.0; model.pattern().nnz()];
     let rhs_us = 1e6 * per_call(calls, || model.rhs(0.0, &u, &mut f).unwrap());
-    let jac_us = 1e6 * per_call(calls / 4, || {
-        model.jacobian(0.0, &u, &mut values).unwrap();
-    });
+    let jac_us = 1e6
+        * per_call(calls / 4, || {
+            model.jacobian(0.0, &u, &mut values).unwrap();
+        });
     Ok(Row {
         unknowns: model.fields().per_particle(),
         nnz: model.pattern().nnz(),

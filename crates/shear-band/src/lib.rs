@@ -6,7 +6,9 @@
 //!   thermal softening ([`ThermalSoftening`]), the initial conditions (Eq. 3.19), units
 //!   ([`units`]) and the errors ([`ShearBandError`]);
 //! - [`layout`]: the particle layouts of Eq. 3.25 and user layouts;
-//! - [`model`]: the MSPH semi-discretisation, a system of ODEs with a banded analytic Jacobian;
+//! - [`physics`]: which fields and terms a problem needs, and where each field sits in the state;
+//! - [`model`]: the MSPH semi-discretisation, a system of ODEs with a banded analytic Jacobian,
+//!   holding only what its [`physics::Physics`] needs;
 //! - [`measure`]: t_ASB, the unloading wave, the band width and the peaks;
 //! - [`output`]: CSV writers that flush row by row;
 //! - [`energy`]: the energy balance (boundary work against kinetic + elastic + thermal);
@@ -44,8 +46,9 @@ pub mod study;
 use msph::error::MsphError;
 use thiserror::Error;
 
-/// Conversions from the nondimensional variables of Eq. 3.12 (average strain rate 500 1/s,
-/// `H = 2.58 mm`, so that 60.55 us is `t = 0.030275`) to physical units.
+/// Conversions from the nondimensional variables of Eq. 3.12 to physical units at the paper's
+/// scales (average strain rate 500 1/s, `H = 2.58 mm`, so that 60.55 us is `t = 0.030275`).
+/// A run reports in its own scene's scales ([`scene::Scales`], carried by the model).
 pub mod units {
     /// The average strain rate, 1/s.
     pub const STRAIN_RATE: f64 = 500.0;

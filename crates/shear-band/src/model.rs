@@ -75,8 +75,8 @@
 //! operators' patterns placed in the interleaved layout plus the local 5x5 couplings, the
 //! diagonal always present.
 
-pub use super::scheme::{Dissipation, ElasticSpectrum, Scheme, DEFAULT_STRENGTH};
 use super::scene::Scales;
+pub use super::scheme::{Dissipation, ElasticSpectrum, Scheme, DEFAULT_STRENGTH};
 use super::{FlowRate, InitialConditions, Material, ShearBandError};
 use msph::neighbours::PairSmoothing;
 use msph::ode::{OdeSystem, RhsError};

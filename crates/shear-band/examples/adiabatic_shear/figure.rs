@@ -278,7 +278,7 @@ pub fn figures(s: &RunSummary) -> Vec<Figure> {
         .snapshots
         .iter()
         .enumerate()
-        .filter(|&(k, _)| k < first_late || k == first_late || k == first_late + 3)
+        .filter(|&(k, _)| k <= first_late || k == first_late + 3)
         .map(|(_, x)| x)
         .collect();
     let t0 = late.first().map_or(0.0, |x| x.t_us());
@@ -383,14 +383,24 @@ fn fig6(late: &[&Snapshot], sc: &Scales, legend: Vec<(String, f64)>) -> Figure {
             |x, i, sc| x.v[i] * sc.velocity_m_s(),
             false,
         ),
-        ("(b) work-hardening parameter", "psi", |x, i, _| x.psi[i], true),
+        (
+            "(b) work-hardening parameter",
+            "psi",
+            |x, i, _| x.psi[i],
+            true,
+        ),
         (
             "(c) plastic strain rate",
             "plastic strain rate (1/s)",
             |x, i, sc| sc.per_s(x.plastic_rate[i]),
             true,
         ),
-        ("(d) plastic strain", "gamma_p", |x, i, _| x.gamma_p[i], true),
+        (
+            "(d) plastic strain",
+            "gamma_p",
+            |x, i, _| x.gamma_p[i],
+            true,
+        ),
         ("(e) shear stress", "s / k0", |x, i, _| x.s[i], false),
         (
             "(f) temperature rise",

@@ -139,4 +139,3 @@ fn adjoint_velocity_derivative(
     let offset = affine_offset(&matrix, y, &vec![1.0; n])?;
     Ok(Operator { matrix, offset })
 }
-

@@ -2,9 +2,7 @@
 
 use msph::neighbours::PairSmoothing;
 use shear_band::layout::GradedLayout;
-use shear_band::model::{
-    Discretisation, Face, Physics, Scheme, ShearBand, S, THETA,
-};
+use shear_band::model::{Discretisation, Face, Physics, Scheme, ShearBand, S, THETA};
 use shear_band::{InitialConditions, Material, ShearBandError};
 
 /// A small graded layout like Eq. 3.25 (fine, graded by 1.05, coarse), closed at y = 1.
@@ -75,7 +73,13 @@ fn analytic_jacobian_matches_finite_differences() {
         (PairSmoothing::Gather, Scheme::Collocated, paper, full, 5),
         (PairSmoothing::Mean, Scheme::Collocated, paper, full, 5),
         (PairSmoothing::Mean, strong, paper, full, 5),
-        (PairSmoothing::Mean, strong, adiabatic, Physics::of(&adiabatic), 5),
+        (
+            PairSmoothing::Mean,
+            strong,
+            adiabatic,
+            Physics::of(&adiabatic),
+            5,
+        ),
         (PairSmoothing::Mean, strong, soft, Physics::of(&soft), 4),
         (PairSmoothing::Mean, strong, paper, Physics::elastic(), 2),
         (PairSmoothing::Mean, Scheme::Collocated, paper, held, 5),
@@ -85,8 +89,7 @@ fn analytic_jacobian_matches_finite_differences() {
             scheme,
             ..Discretisation::default()
         };
-        let mut model =
-            ShearBand::with_physics(&small_layout(), material, &disc, physics).unwrap();
+        let mut model = ShearBand::with_physics(&small_layout(), material, &disc, physics).unwrap();
         assert_eq!(model.fields().per_particle(), per_particle);
         assert_eq!(
             model.operators().lap.is_some(),

@@ -98,6 +98,11 @@ fn the_held_face_keeps_its_temperature() {
     assert!(th[n - 2] > 0.1003 + 1e-4, "{}", th[n - 2]);
     let insulated = short_run("paper-442", 5.0);
     let ti = &insulated.snapshots.last().unwrap().theta;
-    assert!((ti[n - 1] - ti[n - 2]).abs() < 1e-4 * ti[n - 1], "{} {}", ti[n - 1], ti[n - 2]);
+    assert!(
+        (ti[n - 1] - ti[n - 2]).abs() < 1e-4 * ti[n - 1],
+        "{} {}",
+        ti[n - 1],
+        ti[n - 2]
+    );
     assert!(ti[n - 1] > 0.1003 + 1e-4);
 }
