@@ -17,8 +17,8 @@
 //! - `gamma_p_i' = phi_i`,
 //!
 //! with `phi_i = phi(s_i, Y(theta_i, psi_i))` the odd flow rule of the [parent
-//! module](super). Only `s_y`, `v_y` and `theta_yy` are MSPH estimates ([`Derivative::D`]`(0)`
-//! and [`Derivative::D2`]`(0, 0)` at Taylor order 2, Eq. 2.12); the local terms use the
+//! module](super). Only `s_y`, `v_y` and `theta_yy` are MSPH estimates ([`Derivative::D`](msph::operators::Derivative::D)`(0)`
+//! and [`Derivative::D2`](msph::operators::Derivative::D2)`(0, 0)` at Taylor order 2, Eq. 2.12); the local terms use the
 //! particle values (the paper does not say which; only the derivatives need MSPH estimates).
 //!
 //! ## Symmetry and boundary conditions
@@ -29,7 +29,7 @@
 //! folded onto their sources by [`msph::operators::Operators::operator`].
 //!
 //! ## Volumes
-//! `V_j` are the 1D Voronoi cells ([`volumes_1d`]); the particles on the planes `y = 0` and
+//! `V_j` are the 1D Voronoi cells ([`volumes_1d`](msph::cloud::volumes_1d)); the particles on the planes `y = 0` and
 //! `y = 1` have no ghost of their own, so with [`BoundaryVolume::Mirrored`] (default) they get
 //! the full cell, their half cell plus its mirror image, which makes the extended cloud a
 //! Voronoi partition of the line. [`BoundaryVolume::Half`] keeps the half cells.
@@ -100,7 +100,7 @@ pub enum BoundaryVolume {
 /// How the equations are discretised.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Discretisation {
-    /// The kernel by name ([`kernel_by_name`]); default `gaussian` (Eq. 2.15).
+    /// The kernel by name ([`kernel_by_name`](msph::kernel::kernel_by_name)); default `gaussian` (Eq. 2.15).
     pub kernel: String,
     /// `c` in `h = c Delta` (Sec. 3.2); default 1.5.
     pub h_factor: f64,

@@ -99,12 +99,14 @@ impl Physics {
         Self { face, ..self }
     }
 
-    /// The same with every term on, keeping the face: for timing a reduced model against the
-    /// full one.
+    /// The same with conduction and hardening on whatever the material needs, keeping the
+    /// face and the choice of plasticity (which changes the problem, not only its cost): for
+    /// timing a reduced model against the full one.
     pub fn all_terms(self) -> Self {
         Self {
-            face: self.face,
-            ..Self::full()
+            conduction: true,
+            hardening: true,
+            ..self
         }
     }
 

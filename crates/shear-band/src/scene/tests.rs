@@ -130,5 +130,9 @@ fn the_scene_decides_the_fields_and_terms() {
     assert_eq!(per(s), (true, 4));
     let mut s = Scene::default();
     s.material.plasticity = Some(false);
+    assert_eq!(per(s.clone()).1, 2);
+    // Every term of the elastic problem is still the elastic pair: all_terms changes the cost,
+    // never the problem.
+    s.numerics.all_terms = Some(true);
     assert_eq!(per(s).1, 2);
 }
