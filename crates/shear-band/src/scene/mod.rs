@@ -20,6 +20,17 @@
 //! constants those values imply with a steel density of 7860 kg/m^3 (`k0 = 333 MPa`,
 //! `mu = 80.0 GPa`, `c = 473 J/(kg K)`, `kappa = 49.2 W/(m K)`), written to 17 digits so that
 //! the groups come back to round-off.
+//!
+//! Any other scales are served too: the run reports in the scene's own units ([`Scales`],
+//! carried by the model into the CSV files, the summary and the figures), and its time marks
+//! (history intervals, the arming of the onset events) keep their nominal strain.
+//!
+//! ## What the model holds
+//! The resolved [`Problem::physics`] ([`crate::model::Physics`]) follows the scene: a
+//! conductivity of 0 drops conduction (no `theta_yy` is built), `hardening_exponent_n = 0`
+//! drops `psi` from the unknowns, `plasticity = false` leaves the elastic wave pair, and
+//! `thermal_face = "held"` holds `theta(H)` at its initial value. `numerics.all_terms = true`
+//! keeps conduction and `psi` whatever the material needs (the full model, for timing).
 
 use crate::model::{BoundaryVolume, ElasticPair};
 use crate::run::RunConfig;
