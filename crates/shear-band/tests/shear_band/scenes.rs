@@ -106,3 +106,22 @@ fn the_held_face_keeps_its_temperature() {
     );
     assert!(ti[n - 1] > 0.1003 + 1e-4);
 }
+
+/// A checkpoint records what the model holds: resuming a reduced run with every term on (or
+/// at another strain rate) is refused, naming the item.
+#[test]
+fn a_checkpoint_names_the_physics_and_the_scales() {
+    let config = |all: bool, rate: f64| {
+        let path = "scenes/no-hardening.toml";
+        let mut s = Scene::from_toml(&std::fs::read_to_string(path).unwrap(), path).unwrap();
+        s.numerics.all_terms = Some(all);
+        s.loading.strain_rate_per_s = Some(rate);
+        let (r, p) = s.resolve().unwrap();
+        shear_band::checkpoint::config_items(&r.run_config(&p).unwrap())
+    };
+    let reduced = config(false, 500.0);
+    let d = shear_band::checkpoint::differences(&reduced, &config(true, 500.0));
+    assert!(d.len() == 1 && d[0].starts_with("physics:"), "{d:?}");
+    let d = shear_band::checkpoint::differences(&reduced, &config(false, 1000.0));
+    assert!(d.iter().any(|x| x.starts_with("scales:")), "{d:?}");
+}
