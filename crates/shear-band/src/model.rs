@@ -554,6 +554,7 @@ impl ShearBand {
         let off = |c: usize| fl.offset(c);
         let (o_theta, o_psi, o_gp) = (off(THETA), off(PSI), off(GAMMA_P));
         for i in 0..n {
+            // `v` and `s` are always a particle's first two unknowns ([`Fields`]).
             let o = &mut dudt[nc * i..nc * i + nc];
             o[V] = if self.pinned[i] {
                 0.0

@@ -140,7 +140,8 @@ impl Physics {
 }
 
 /// Where each field sits in the interleaved state: particle `i`'s field `c` is
-/// `u[i * per_particle + offset(c)]`, the fields in the order of their ids.
+/// `u[i * per_particle + offset(c)]`, the fields in the order of their ids (so `v` and `s`,
+/// always unknowns, are at offsets 0 and 1).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Fields {
     offsets: [Option<usize>; FIELD_IDS],
