@@ -406,6 +406,7 @@ fn render(state: &RunState) -> String {
     let e = &state.energy;
     w.f64s("energy_weights", &e.weights);
     w.f64s("energy_dissipation", &[e.dissipation_power, e.dissipated]);
+    w.f64s("energy_face", &[e.face_power, e.face_heat]);
     w.f64s(
         "energy_scalars",
         &[
@@ -645,7 +646,14 @@ pub fn load(dir: &Path, config: &RunConfig) -> Result<RunState, CheckpointError>
         r.fixed(r.f64s("energy_scalars")?, "energy_scalars")?;
     let [dissipation_power, dissipated] =
         r.fixed(r.f64s("energy_dissipation")?, "energy_dissipation")?;
+    // Checkpoints written before the item was saved had no held face: zero.
+    let [face_power, face_heat] = match r.items.contains_key("energy_face") {
+        true => r.fixed(r.f64s("energy_face")?, "energy_face")?,
+        false => [0.0, 0.0],
+    };
     let energy = EnergyLedger {
+        face_power,
+        face_heat,
         weights: r.f64s("energy_weights")?,
         dissipation_power,
         dissipated,

@@ -31,8 +31,12 @@
 //! ([`EnergyLedger::dissipated`]) and enters the balance: `R = E - E(0) - W - int P_d dt`.
 //!
 //! With a held face (`loading.thermal_face = "held"`, [`crate::model::Face::Held`]) heat
-//! leaves the slab through `y = 1` (`kappa theta_y(1) < 0`), which this balance does not book:
-//! its residual then includes that heat and is no check of the discretisation.
+//! leaves the slab through `y = 1` (`kappa theta_y(1) < 0`): its power `P_q`
+//! ([`ShearBand::face_heat_power`]: what conduction takes from the particles off the face plus
+//! the plastic work the held particle does not keep) is integrated the same way
+//! ([`EnergyLedger::face_heat`]) and enters the balance, `R = E - E(0) - W - int P_d dt -
+//! int P_q dt`. The thermal part of the residual then no longer checks conduction (it is booked
+//! as the discretisation gives it); the rest of the balance is checked as before.
 //!
 //! The residual is reported relative to the energy exchanged with the boundary,
 //! `int_0^t |P| dt'` ([`EnergyLedger::relative_residual`]).
@@ -132,6 +136,12 @@ pub struct EnergyLedger {
     /// `int P_d dt` so far (trapezoidal rule): the energy the dissipation of
     /// [`crate::model::Scheme::Dissipative`] has removed (negative), zero for the other schemes.
     pub dissipated: f64,
+    /// The heat power through a held face at the last recorded time
+    /// ([`ShearBand::face_heat_power`]; zero for an insulated face).
+    pub face_power: f64,
+    /// `int P_q dt` so far (trapezoidal rule): the heat that has left through a held face
+    /// (negative), zero for an insulated one.
+    pub face_heat: f64,
     /// The energy at the last recorded time.
     pub last: Energy,
 }
@@ -145,7 +155,10 @@ impl EnergyLedger {
         let weights = quadrature_weights(model)?;
         let last = energy(model, &weights, u);
         let dissipation_power = model.dissipation_power(&weights, u);
+        let face_power = model.face_heat_power(&weights, u);
         Ok(Self {
+            face_power,
+            face_heat: 0.0,
             e0: last.total(),
             weights,
             t,
@@ -163,22 +176,26 @@ impl EnergyLedger {
     pub fn record(&mut self, model: &ShearBand, t: f64, u: &[f64]) {
         let p = boundary_power(model, u);
         let pd = model.dissipation_power(&self.weights, u);
+        let pq = model.face_heat_power(&self.weights, u);
         let dt = t - self.t;
         if dt > 0.0 {
             self.work += 0.5 * dt * (self.power + p);
             self.exchanged += 0.5 * dt * (self.power.abs() + p.abs());
             self.dissipated += 0.5 * dt * (self.dissipation_power + pd);
+            self.face_heat += 0.5 * dt * (self.face_power + pq);
         }
         self.t = t;
         self.power = p;
         self.dissipation_power = pd;
+        self.face_power = pq;
         self.last = energy(model, &self.weights, u);
     }
 
-    /// `E(t) - E(0) - int_0^t s(1) v(1) dt' - int_0^t P_d dt'` at the last recorded time
-    /// (`P_d` the dissipation's power, zero without dissipation).
+    /// `E(t) - E(0) - int_0^t s(1) v(1) dt' - int_0^t P_d dt' - int_0^t P_q dt'` at the last
+    /// recorded time (`P_d` the dissipation's power, zero without dissipation; `P_q` the heat
+    /// power through a held face, zero for an insulated one).
     pub fn residual(&self) -> f64 {
-        self.last.total() - self.e0 - self.work - self.dissipated
+        self.last.total() - self.e0 - self.work - self.dissipated - self.face_heat
     }
 
     /// [`Self::residual`] over the energy exchanged `int |s(1) v(1)| dt` (`NaN` before any

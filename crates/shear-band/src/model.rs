@@ -652,6 +652,31 @@ impl ShearBand {
             .sum()
     }
 
+    /// The heat power through a held face at `y = 1` ([`Face::Held`]) with the quadrature
+    /// `weights` `w`: what conduction takes from the particles off the face plus the plastic
+    /// work the face particle `h` does not keep (its temperature is held),
+    /// `sum_{i != h} w_i kappa (L theta)_i - w_h s_h phi_h`, the discrete `kappa theta_y(1)`
+    /// (negative: heat leaves). Zero with an insulated face or without conduction and heat;
+    /// `NaN` on a state the flow rule refuses.
+    pub fn face_heat_power(&self, weights: &[f64], u: &[f64]) -> f64 {
+        let Some(h) = self.held_theta else {
+            return 0.0;
+        };
+        let f = &self.fields;
+        let conduction = self.ops.lap.as_ref().map_or(0.0, |lap| {
+            let theta = f.field(u, THETA).expect("a held face holds theta");
+            let l = lap.apply(&theta);
+            (0..self.particles())
+                .filter(|&i| i != h)
+                .map(|i| weights[i] * self.material.kappa * l[i])
+                .sum()
+        });
+        match self.flow(h, u) {
+            Ok(r) => conduction - weights[h] * u[f.at(h, S)] * r.phi,
+            Err(_) => f64::NAN,
+        }
+    }
+
     /// `ds/dt` at the particle at `y = 0`, `mu ((D v)_0 - phi_0)`.
     ///
     /// # Errors

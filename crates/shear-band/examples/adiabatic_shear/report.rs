@@ -59,9 +59,9 @@ pub fn json(config: &RunConfig, s: &RunSummary) -> serde_json::Value {
     v["strain_rate_per_s"] = s.scales.strain_rate_per_s.into();
     v["thermal_face"] = match config.physics.face {
         shear_band::model::Face::Insulated => "insulated".into(),
-        // The balance does not book the heat through a held face (crate::energy).
         shear_band::model::Face::Held(theta) => format!("held at theta = {theta}").into(),
     };
+    v["face_heat"] = s.energy.face_heat.into();
     v["half_height_m"] = s.scales.length_m.into();
     for (key, t_us) in [("61_0", 61.0), ("61_5", 61.5)] {
         let snap = s.snapshots.iter().find(|x| (x.t_us() - t_us).abs() < 1e-6);
