@@ -11,6 +11,7 @@
 //!   local spacing.
 
 use crate::error::{MsphError, Result};
+use crate::monomorphic::check_dimension;
 
 /// A cloud of particles in `D` dimensions.
 #[derive(Clone, Debug, PartialEq)]
@@ -25,8 +26,10 @@ impl<const D: usize> Cloud<D> {
     ///
     /// # Errors
     /// [`MsphError::LengthMismatch`], [`MsphError::NonFinitePosition`],
-    /// [`MsphError::BadVolume`] or [`MsphError::BadSmoothingLength`], naming the particle.
+    /// [`MsphError::BadVolume`] or [`MsphError::BadSmoothingLength`], naming the particle;
+    /// [`MsphError::BadParameter`] for a dimension other than 1, 2 or 3.
     pub fn new(positions: Vec<[f64; D]>, volumes: Vec<f64>, h: Vec<f64>) -> Result<Self> {
+        check_dimension(D)?;
         let n = positions.len();
         if volumes.len() != n {
             return Err(MsphError::LengthMismatch {
@@ -235,6 +238,7 @@ pub fn smoothing_lengths_knn<const D: usize>(positions: &[[f64; D]], c: f64) -> 
             why: "must be a positive finite number",
         });
     }
+    check_dimension(D)?;
     let k = 2 * D;
     if positions.len() < k + 1 {
         return Err(MsphError::LengthMismatch {
@@ -287,6 +291,7 @@ pub fn volumes_knn<const D: usize>(positions: &[[f64; D]], k: usize) -> Result<V
             why: "must be at least 1",
         });
     }
+    check_dimension(D)?;
     for (i, p) in positions.iter().enumerate() {
         check_position(i, p)?;
     }

@@ -105,6 +105,26 @@ pub trait KernelExt: Kernel {
 
 impl<K: Kernel + ?Sized> KernelExt for K {}
 
+/// A kernel seen as `&dyn Kernel`: implemented for every sized [`Kernel`] and for `dyn Kernel`
+/// itself. The operator builder runs one compiled copy of its pipeline for every kernel
+/// (`crate::monomorphic`), and this is how it reaches that copy from a generic `K`.
+pub trait AsDynKernel {
+    /// `self` as a trait object.
+    fn as_dyn(&self) -> &dyn Kernel;
+}
+
+impl<K: Kernel> AsDynKernel for K {
+    fn as_dyn(&self) -> &dyn Kernel {
+        self
+    }
+}
+
+impl AsDynKernel for dyn Kernel + '_ {
+    fn as_dyn(&self) -> &dyn Kernel {
+        self
+    }
+}
+
 fn norm<const D: usize>(x: &[f64; D]) -> f64 {
     x.iter().map(|v| v * v).sum::<f64>().sqrt()
 }

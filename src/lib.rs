@@ -35,6 +35,7 @@ pub mod error;
 pub mod kernel;
 pub mod krylov;
 pub mod moments;
+mod monomorphic;
 pub mod neighbours;
 pub mod ode;
 pub mod operators;

@@ -13,6 +13,7 @@
 
 use crate::cloud::Cloud;
 use crate::error::{MsphError, Result};
+use crate::monomorphic::{cast_points, cast_ref, dispatch};
 use crate::sparse::SparsityPattern;
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use rayon::prelude::*;
@@ -237,6 +238,33 @@ impl<const D: usize> ExtendedCloud<D> {
 /// [`MsphError::CoincidentParticles`] when a neighbour lies within `1e-14 h_i` of particle `i`
 /// (the lowest such `i` is reported).
 pub fn find_neighbours<const D: usize>(
+    cloud: &ExtendedCloud<D>,
+    support: f64,
+    pair: PairSmoothing,
+) -> Result<SparsityPattern> {
+    dispatch!(
+        D,
+        neighbours_1d,
+        neighbours_2d,
+        neighbours_3d,
+        (cast_ref(cloud), support, pair)
+    )
+}
+
+// `find_neighbours` compiled once per dimension (`crate::monomorphic`).
+fn neighbours_1d(c: &ExtendedCloud<1>, r: f64, p: PairSmoothing) -> Result<SparsityPattern> {
+    find_neighbours_concrete(c, r, p)
+}
+
+fn neighbours_2d(c: &ExtendedCloud<2>, r: f64, p: PairSmoothing) -> Result<SparsityPattern> {
+    find_neighbours_concrete(c, r, p)
+}
+
+fn neighbours_3d(c: &ExtendedCloud<3>, r: f64, p: PairSmoothing) -> Result<SparsityPattern> {
+    find_neighbours_concrete(c, r, p)
+}
+
+fn find_neighbours_concrete<const D: usize>(
     cloud: &ExtendedCloud<D>,
     support: f64,
     pair: PairSmoothing,
@@ -552,8 +580,30 @@ pub fn find_neighbours_brute_force<const D: usize>(
     SparsityPattern::from_rows(cloud.len(), rows).expect("indices are in range")
 }
 
-/// The distance from each point to its `k`-th nearest *other* point.
+/// The distance from each point to its `k`-th nearest *other* point, compiled once per
+/// dimension (`crate::monomorphic`; the callers have checked that `D` is 1, 2 or 3).
 pub(crate) fn kth_nearest_distance<const D: usize>(positions: &[[f64; D]], k: usize) -> Vec<f64> {
+    match D {
+        1 => kth_nearest_1d(cast_points(positions), k),
+        2 => kth_nearest_2d(cast_points(positions), k),
+        3 => kth_nearest_3d(cast_points(positions), k),
+        d => unreachable!("kth_nearest_distance in {d} dimensions"),
+    }
+}
+
+fn kth_nearest_1d(x: &[[f64; 1]], k: usize) -> Vec<f64> {
+    kth_nearest_concrete(x, k)
+}
+
+fn kth_nearest_2d(x: &[[f64; 2]], k: usize) -> Vec<f64> {
+    kth_nearest_concrete(x, k)
+}
+
+fn kth_nearest_3d(x: &[[f64; 3]], k: usize) -> Vec<f64> {
+    kth_nearest_concrete(x, k)
+}
+
+fn kth_nearest_concrete<const D: usize>(positions: &[[f64; D]], k: usize) -> Vec<f64> {
     let tree: ImmutableKdTree<f64, D> =
         ImmutableKdTree::new_from_slice(positions).expect("fewer than u32::MAX points");
     let kk = std::num::NonZero::new(k + 1).expect("k + 1 > 0");

@@ -29,6 +29,7 @@
 use crate::cloud::{smoothing_lengths_1d, Cloud};
 use crate::error::{MsphError, Result};
 use crate::moments::system_size;
+use crate::monomorphic::{cast_ref, dispatch};
 use crate::neighbours::{
     build_tree, gather_row, kth_nearest_distance, search_rows, search_rows_counting, spatial_order,
     splice_rows, ExtendedCloud, MirrorPlane, PairSmoothing,
@@ -250,6 +251,21 @@ impl<const D: usize> Support<D> {
     /// As [`SupportRule::smoothing_lengths`], [`ExtendedCloud::new`] (including a mirror plane
     /// inside the cloud) and [`crate::neighbours::find_neighbours`] (coincident particles).
     pub fn new(cloud: &Cloud<D>, support: f64, options: &SupportOptions) -> Result<Self> {
+        dispatch!(
+            D,
+            new_1d,
+            new_2d,
+            new_3d,
+            (cast_ref(cloud), support, options)
+        )
+    }
+
+    /// [`Self::new`] at the concrete dimension (compiled once here: `crate::monomorphic`).
+    pub(crate) fn new_concrete(
+        cloud: &Cloud<D>,
+        support: f64,
+        options: &SupportOptions,
+    ) -> Result<Self> {
         let t0 = Instant::now();
         let rule = options.rule.unwrap_or(SupportRule::default_for(D, 2));
         let growth = options.reach_growth.max(1.0);
@@ -445,4 +461,17 @@ fn raise<const D: usize>(
             Ok((i, ext.smoothing_lengths()[i].max(scale * dk)))
         })
         .collect()
+}
+
+// `Support::new` compiled once per dimension (`crate::monomorphic`).
+fn new_1d(c: &Cloud<1>, r: f64, o: &SupportOptions) -> Result<Support<1>> {
+    Support::new_concrete(c, r, o)
+}
+
+fn new_2d(c: &Cloud<2>, r: f64, o: &SupportOptions) -> Result<Support<2>> {
+    Support::new_concrete(c, r, o)
+}
+
+fn new_3d(c: &Cloud<3>, r: f64, o: &SupportOptions) -> Result<Support<3>> {
+    Support::new_concrete(c, r, o)
 }

@@ -18,7 +18,7 @@
 use super::matrix::GlobalRows;
 use super::{agree, DistMatrix, DistributedCloud, Result};
 use crate::error::MsphError;
-use crate::kernel::Kernel;
+use crate::kernel::{AsDynKernel, Kernel};
 use crate::moments::system_size;
 use crate::neighbours::{MirrorPlane, Parity};
 use crate::operators::{
@@ -100,7 +100,10 @@ impl<'a, K: Kernel + ?Sized, const D: usize> DistributedOperatorBuilder<'a, K, D
     /// [`MsphError::TooFewNeighbours`], or [`MsphError::IllConditioned`] with the condition
     /// estimate `NaN`: the local build continued at a lower order and the failing estimate is
     /// not kept); [`MsphError::BadParameter`] if the kernel's support exceeds the halo's.
-    pub fn build<C: Communicator>(self, comm: &C) -> Result<DistributedOperators<D>> {
+    pub fn build<C: Communicator>(self, comm: &C) -> Result<DistributedOperators<D>>
+    where
+        K: AsDynKernel,
+    {
         let halo = self.cloud.halo();
         let ids = self.cloud.global_ids();
         let built = if self.kernel.support() > halo.support {

@@ -1,13 +1,15 @@
 //! [`OperatorBuilder`]: the options of a build and the parallel loop over stencils.
 
+use super::dispatch::{build_1d, build_2d, build_3d};
 use super::stencil::{lattice_reference, solve, Ctx, Failure, Packed, Scratch};
 use super::{
     Adaptive, BuildSummary, Derivative, IllConditioned, Operators, ParticleReport, PoorQuality,
 };
 use crate::cloud::Cloud;
 use crate::error::{MsphError, Result};
-use crate::kernel::Kernel;
+use crate::kernel::{AsDynKernel, Kernel};
 use crate::moments::system_size;
+use crate::monomorphic::dispatch;
 use crate::neighbours::{gather_row, search_rows, spatial_order, MirrorPlane, PairSmoothing};
 use crate::sparse::SparsityPattern;
 use crate::support::{Support, SupportOptions, SupportRule};
@@ -17,21 +19,21 @@ use std::time::Instant;
 
 /// Configures and builds [`Operators`].
 pub struct OperatorBuilder<'a, K: Kernel + ?Sized, const D: usize> {
-    cloud: &'a Cloud<D>,
-    kernel: &'a K,
-    order: usize,
-    planes: Vec<MirrorPlane>,
-    pair: PairSmoothing,
-    requests: Vec<Derivative>,
-    policy: IllConditioned,
-    condition_limit: f64,
-    rule: Option<SupportRule>,
-    support: Option<&'a Support<D>>,
-    adaptive: Option<Adaptive>,
-    quality_limit: f64,
-    poor: PoorQuality,
-    targets: Option<(&'a [[f64; D]], &'a [f64])>,
-    threads: Option<usize>,
+    pub(super) cloud: &'a Cloud<D>,
+    pub(super) kernel: &'a K,
+    pub(super) order: usize,
+    pub(super) planes: Vec<MirrorPlane>,
+    pub(super) pair: PairSmoothing,
+    pub(super) requests: Vec<Derivative>,
+    pub(super) policy: IllConditioned,
+    pub(super) condition_limit: f64,
+    pub(super) rule: Option<SupportRule>,
+    pub(super) support: Option<&'a Support<D>>,
+    pub(super) adaptive: Option<Adaptive>,
+    pub(super) quality_limit: f64,
+    pub(super) poor: PoorQuality,
+    pub(super) targets: Option<(&'a [[f64; D]], &'a [f64])>,
+    pub(super) threads: Option<usize>,
 }
 
 impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
@@ -219,7 +221,18 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
     /// ill-conditioned, a fallback that cannot estimate an output, or under
     /// [`PoorQuality::Error`] a poor stencil. Errors at target points are
     /// [`MsphError::AtTarget`].
-    pub fn build(self) -> Result<Operators<D>> {
+    ///
+    /// The pipeline runs as one copy compiled in this crate for each dimension, with the
+    /// kernel behind `&dyn Kernel` (see [`AsDynKernel`]).
+    pub fn build(self) -> Result<Operators<D>>
+    where
+        K: AsDynKernel,
+    {
+        dispatch!(D, build_1d, build_2d, build_3d, (self.erased().at_dim()))
+    }
+
+    /// [`Self::build`] at the concrete dimension and kernel type.
+    pub(super) fn build_concrete(self) -> Result<Operators<D>> {
         self.check()?;
         match self.threads {
             Some(t) => rayon::ThreadPoolBuilder::new()
@@ -258,7 +271,7 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
                     pair: self.pair,
                     reach_growth: growth,
                 };
-                owned = Support::new(self.cloud, support, &opts)?;
+                owned = Support::new_concrete(self.cloud, support, &opts)?;
                 &owned
             }
         };

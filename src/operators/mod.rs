@@ -93,6 +93,7 @@
 //! ```
 
 mod builder;
+mod dispatch;
 mod stencil;
 
 pub use builder::OperatorBuilder;

@@ -150,7 +150,7 @@ pub fn eta_max(y: &[f64], s: &[f64], y_ref: &[f64], s_ref: &[f64]) -> f64 {
     y_ref
         .iter()
         .zip(s_ref)
-        .filter(|(_, &sr)| sr != 0.0)
+        .filter(|&(_, &sr)| sr != 0.0)
         .map(|(&yr, &sr)| ((interpolate_linear(y, s, yr) - sr) / sr).abs())
         .fold(0.0, f64::max)
 }

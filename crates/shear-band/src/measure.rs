@@ -310,7 +310,7 @@ impl FrontArrivals {
         let points: Vec<(f64, f64)> = y
             .iter()
             .zip(t)
-            .filter(|(&yi, &ti)| ti.is_finite() && yi >= y_range.0 && yi <= y_range.1)
+            .filter(|&(&yi, &ti)| ti.is_finite() && yi >= y_range.0 && yi <= y_range.1)
             .map(|(&yi, &ti)| (ti, yi))
             .collect();
         if points.len() < 3 {

@@ -5,14 +5,14 @@ use super::Bdf;
 use crate::ode::events::locate_first_root;
 use crate::ode::{OdeError, OdeSystem, UROUND};
 
-impl<S: OdeSystem> Bdf<S> {
+impl Bdf<dyn OdeSystem + '_> {
     /// Evaluates the event functions at `t` in the last step into `out`.
     pub(super) fn eval_events(&mut self, t: f64, out: &mut Vec<f64>) -> Result<(), OdeError> {
         let mut y = vec![0.0; self.st.n];
         if t == self.st.t {
             y.copy_from_slice(&self.st.zn[0]);
         } else {
-            self.interpolate(t, &mut y)?;
+            self.interpolate_dyn(t, &mut y)?;
         }
         self.st.stats.event_evals += 1;
         out.resize(self.st.g_prev.len(), 0.0);

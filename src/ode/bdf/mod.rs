@@ -34,8 +34,7 @@ use super::linsolve::IterationMatrix;
 use super::{OdeError, OdeSystem};
 
 /// Variable-order, variable-step BDF integrator (orders 1-5, Nordsieck form, CVODE's strategy).
-pub struct Bdf<S: OdeSystem> {
-    sys: S,
+pub struct Bdf<S: OdeSystem + ?Sized> {
     opts: BdfOptions,
     /// `atol_i` per component.
     atol: Vec<f64>,
@@ -46,6 +45,8 @@ pub struct Bdf<S: OdeSystem> {
     /// The finite-difference Jacobian's colouring (`None` for fixed-point iteration).
     fd: Option<FdJacobian>,
     work: Work,
+    /// Last, so that `Bdf<S>` coerces to `Bdf<dyn OdeSystem>` ([`Bdf::erased_mut`]).
+    sys: S,
 }
 
 /// Scratch vectors, overwritten before they are read within a step (not part of the state).
@@ -132,6 +133,53 @@ impl<S: OdeSystem> Bdf<S> {
         Ok((Some(m), Some(fd), nv))
     }
 
+    /// Gives the system back.
+    pub fn into_system(self) -> S {
+        self.sys
+    }
+
+    /// The integrator with its system behind `dyn OdeSystem`. The stepping code is written for
+    /// that one type, so it is compiled once, in this crate, for every system (`Bdf<S>` only
+    /// forwards to it): a system call through `dyn` costs one indirect call per right-hand side
+    /// or Jacobian evaluation.
+    fn erased_mut(&mut self) -> &mut Bdf<dyn OdeSystem + '_> {
+        self
+    }
+
+    /// As [`Self::erased_mut`], shared.
+    fn erased(&self) -> &Bdf<dyn OdeSystem + '_> {
+        self
+    }
+
+    /// Initialises the Nordsieck history from known derivatives: `derivs[k]` is `y^(k+1)(t0)`,
+    /// so `z_j = h^j derivs[j-1] / j!` for `j = 1..=min(order, derivs.len())`. Only before the
+    /// first step. With it, a run at a fixed order starts at full accuracy (order tests).
+    pub fn set_history_derivatives(&mut self, derivs: &[Vec<f64>]) -> Result<(), OdeError> {
+        self.erased_mut().set_history_derivatives_dyn(derivs)
+    }
+
+    /// Takes one internal step (does not locate events; [`Self::advance_to`] does).
+    pub fn step(&mut self) -> Result<(), OdeError> {
+        self.erased_mut().step_dyn()
+    }
+
+    /// Evaluates the Nordsieck polynomial of the last step at `t` in `[t() - h_last, t()]`.
+    pub fn interpolate(&self, t: f64, out: &mut [f64]) -> Result<(), OdeError> {
+        self.erased().interpolate_dyn(t, out)
+    }
+
+    /// Steps until `t() >= t_out` (or `t_stop`) and returns the interpolated solution at `t_out`
+    /// (at `t_stop` if that comes first: then `Reached { t: t_stop, .. }`), or the first event
+    /// before it. Steps are never shortened for output times, only to land on `t_stop`. After an
+    /// event, the next call continues from it without reporting it again. `t_out` may lie
+    /// anywhere at or after the start of the last step (output times inside a step already taken
+    /// are interpolated without stepping); it is an error before that.
+    pub fn advance_to(&mut self, t_out: f64) -> Result<Advance, OdeError> {
+        self.erased_mut().advance_to_dyn(t_out)
+    }
+}
+
+impl<S: OdeSystem + ?Sized> Bdf<S> {
     /// The current time (end of the last step).
     pub fn t(&self) -> f64 {
         self.st.t
@@ -173,10 +221,6 @@ impl<S: OdeSystem> Bdf<S> {
     pub fn invalidate_jacobian(&mut self) {
         self.st.jac_valid = false;
         self.st.factored = false;
-    }
-    /// Gives the system back.
-    pub fn into_system(self) -> S {
-        self.sys
     }
     /// The options in use.
     pub fn options(&self) -> &BdfOptions {

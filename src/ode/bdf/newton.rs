@@ -56,10 +56,10 @@ enum ConvFail {
     Other,
 }
 
-impl<S: OdeSystem> Bdf<S> {
+impl Bdf<dyn OdeSystem + '_> {
     /// Evaluates the rhs into `out`, checking for non-finite values.
     pub(super) fn eval_rhs(
-        sys: &mut S,
+        sys: &mut dyn OdeSystem,
         stats: &mut Stats,
         t: f64,
         y: &[f64],

@@ -28,9 +28,9 @@ pub enum Advance {
     },
 }
 
-impl<S: OdeSystem> Bdf<S> {
-    /// Evaluates the Nordsieck polynomial of the last step at `t` in `[t() - h_last, t()]`.
-    pub fn interpolate(&self, t: f64, out: &mut [f64]) -> Result<(), OdeError> {
+impl Bdf<dyn OdeSystem + '_> {
+    /// [`Bdf::interpolate`] (compiled once: see [`Bdf::erased_mut`]).
+    pub(super) fn interpolate_dyn(&self, t: f64, out: &mut [f64]) -> Result<(), OdeError> {
         if out.len() != self.st.n {
             return Err(OdeError::bad(format!(
                 "output has {} components, the system {}",
@@ -60,13 +60,8 @@ impl<S: OdeSystem> Bdf<S> {
         Ok(())
     }
 
-    /// Steps until `t() >= t_out` (or `t_stop`) and returns the interpolated solution at `t_out`
-    /// (at `t_stop` if that comes first: then `Reached { t: t_stop, .. }`), or the first event
-    /// before it. Steps are never shortened for output times, only to land on `t_stop`. After an
-    /// event, the next call continues from it without reporting it again. `t_out` may lie
-    /// anywhere at or after the start of the last step (output times inside a step already taken
-    /// are interpolated without stepping); it is an error before that.
-    pub fn advance_to(&mut self, t_out: f64) -> Result<Advance, OdeError> {
+    /// [`Bdf::advance_to`] (compiled once: see [`Bdf::erased_mut`]).
+    pub(super) fn advance_to_dyn(&mut self, t_out: f64) -> Result<Advance, OdeError> {
         if !t_out.is_finite() {
             return Err(OdeError::bad("t_out is not finite"));
         }
@@ -90,7 +85,7 @@ impl<S: OdeSystem> Bdf<S> {
                     self.st.g_prev = g;
                     self.st.t_g = t;
                     let mut y = vec![0.0; self.st.n];
-                    self.interpolate(t, &mut y)?;
+                    self.interpolate_dyn(t, &mut y)?;
                     return Ok(Advance::Event {
                         index,
                         t,
@@ -99,7 +94,7 @@ impl<S: OdeSystem> Bdf<S> {
                     });
                 }
                 let mut y = vec![0.0; self.st.n];
-                self.interpolate(t_end, &mut y)?;
+                self.interpolate_dyn(t_end, &mut y)?;
                 return Ok(Advance::Reached { t: t_end, y });
             } else if !self.st.g_prev.is_empty() && self.st.t > self.st.t_g {
                 let g = self.work.g_tmp.clone();
@@ -108,7 +103,7 @@ impl<S: OdeSystem> Bdf<S> {
             }
             if self.st.t >= t_end {
                 let mut y = vec![0.0; self.st.n];
-                self.interpolate(t_end, &mut y)?;
+                self.interpolate_dyn(t_end, &mut y)?;
                 return Ok(Advance::Reached { t: t_end, y });
             }
             self.step_inner()?;

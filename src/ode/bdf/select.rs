@@ -17,7 +17,7 @@ const BIAS3: f64 = 10.0;
 /// Smallest step ratio worth a change (CVODE's `THRESH`).
 const THRESH: f64 = 1.5;
 
-impl<S: OdeSystem> Bdf<S> {
+impl Bdf<dyn OdeSystem + '_> {
     /// Chooses the step size and order for the next step from the accepted step's error
     /// estimate `dsm` (and, every `q + 1` steps, the estimates at orders `q - 1` and `q + 1`;
     /// CVODE's `cvPrepareNextStep`, `cvSetEta`, `cvChooseEta`).

@@ -12,7 +12,7 @@ const STALD_RRCUT: f64 = 1.0;
 /// Smallest rotation per step (radians) of an oscillatory mode.
 const STALD_MIN_ANGLE: f64 = 0.45;
 
-impl<S: OdeSystem> Bdf<S> {
+impl Bdf<dyn OdeSystem + '_> {
     /// Stability limit detection (see the module documentation). At orders `q >= 3` it keeps
     /// the last four vectors `z_q`; once `q + 5` steps have been taken at a constant step size and
     /// order, it fits the two-term recurrence `z_q(n+1) = a z_q(n) + b z_q(n-1)` (weighted least

@@ -8,7 +8,7 @@ use crate::ode::{wrms, OdeError, OdeSystem, UROUND};
 /// Bound on the relative change of any component over the initial step (`cvUpperBoundH0`).
 const HUB_FACTOR: f64 = 0.1;
 
-impl<S: OdeSystem> Bdf<S> {
+impl Bdf<dyn OdeSystem + '_> {
     /// Initial step and `z_1` (CVODE's `cvHin` with the upper bound of `cvUpperBoundH0`).
     pub(super) fn ensure_started(&mut self, t_out: Option<f64>) -> Result<(), OdeError> {
         if self.st.started {
@@ -136,10 +136,11 @@ impl<S: OdeSystem> Bdf<S> {
         (0.5 * hnew).clamp(hlb.max(f64::MIN_POSITIVE), hub)
     }
 
-    /// Initialises the Nordsieck history from known derivatives: `derivs[k]` is `y^(k+1)(t0)`,
-    /// so `z_j = h^j derivs[j-1] / j!` for `j = 1..=min(order, derivs.len())`. Only before the
-    /// first step. With it, a run at a fixed order starts at full accuracy (order tests).
-    pub fn set_history_derivatives(&mut self, derivs: &[Vec<f64>]) -> Result<(), OdeError> {
+    /// [`Bdf::set_history_derivatives`] (compiled once: see [`Bdf::erased_mut`]).
+    pub(super) fn set_history_derivatives_dyn(
+        &mut self,
+        derivs: &[Vec<f64>],
+    ) -> Result<(), OdeError> {
         if self.st.nst > 0 {
             return Err(OdeError::bad(
                 "set_history_derivatives only before the first step",

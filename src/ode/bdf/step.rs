@@ -46,9 +46,9 @@ struct Attempts {
     last_failure: Option<Failure>,
 }
 
-impl<S: OdeSystem> Bdf<S> {
-    /// Takes one internal step (does not locate events; [`Self::advance_to`] does).
-    pub fn step(&mut self) -> Result<(), OdeError> {
+impl Bdf<dyn OdeSystem + '_> {
+    /// [`Bdf::step`] (compiled once: see [`Bdf::erased_mut`]).
+    pub(super) fn step_dyn(&mut self) -> Result<(), OdeError> {
         self.ensure_started(None)?;
         self.step_inner()
     }

@@ -113,7 +113,8 @@ fn checks(cli: &Cli, config: &RunConfig) {
     }
     if cli.check_spectrum {
         let model = config.model().unwrap_or_else(|e| fail(e));
-        let e = shear_band::run::fast_elastic_spectrum(model.operators(), model.material());
+        let e = shear_band::run::fast_elastic_spectrum(model.operators(), model.material())
+            .unwrap_or_else(|e| fail(e));
         let verdict = if e.is_stable() {
             "stable".to_string()
         } else {

@@ -5,8 +5,11 @@
 use super::{Method, RunConfig};
 use crate::model::{ElasticSpectrum, ShearOperators};
 use crate::{units, Material, ShearBandError};
+use msph::audit::eigenvalues;
 use msph::cloud::smoothing_lengths_1d;
 use msph::kernel::kernel_by_name;
+use msph::sparse::{CsrMatrix, SparsityPattern};
+use std::sync::Arc;
 
 /// A warning from [`preflight`].
 #[derive(Clone, Debug, PartialEq)]
@@ -62,32 +65,50 @@ impl std::fmt::Display for Warning {
 /// the eigenvalues of `A` are the square roots `+-sqrt(mu_k)` of those of `B C`. The spectral
 /// abscissa is `max |Re sqrt(mu_k)|`, the radius `sqrt(max |mu_k|)`. About 8 times fewer flops
 /// (0.3 s at 442 particles); `tests/shear_band/preflight.rs` checks it against the full solve.
+/// The eigenvalues come from [`msph::audit::eigenvalues`].
 /// It is the spectrum of the elastic pair alone: a dissipative scheme's hyperviscosity is left
 /// out, so the check speaks for the pair the dissipation is added to.
-pub fn fast_elastic_spectrum(ops: &ShearOperators, material: &Material) -> ElasticSpectrum {
+pub fn fast_elastic_spectrum(
+    ops: &ShearOperators,
+    material: &Material,
+) -> Result<ElasticSpectrum, ShearBandError> {
     let n = ops.ds.matrix.nrows();
-    let mut b = nalgebra::DMatrix::<f64>::zeros(n, n);
-    for i in 1..n.saturating_sub(1) {
-        let (c, w) = ops.ds.matrix.row(i);
-        for (&j, &w) in c.iter().zip(w) {
-            b[(i, j)] = w / material.rho;
-        }
-    }
-    let mut c = nalgebra::DMatrix::<f64>::zeros(n, n);
+    // B C row by row (B's rows 0 and n - 1 are zero: the held velocities), accumulated densely.
+    let mut acc = vec![0.0; n];
+    let mut seen = vec![usize::MAX; n];
+    let mut rows = Vec::with_capacity(n);
+    let mut values = Vec::new();
     for i in 0..n {
-        let (cols, w) = ops.dv.matrix.row(i);
-        for (&j, &w) in cols.iter().zip(w) {
-            c[(i, j)] = material.mu * w;
+        let mut cols = Vec::new();
+        if i > 0 && i + 1 < n {
+            let (bc, bw) = ops.ds.matrix.row(i);
+            for (&k, &b) in bc.iter().zip(bw) {
+                let (cc, cw) = ops.dv.matrix.row(k);
+                for (&j, &c) in cc.iter().zip(cw) {
+                    if seen[j] != i {
+                        seen[j] = i;
+                        cols.push(j);
+                    }
+                    acc[j] += b / material.rho * material.mu * c;
+                }
+            }
         }
+        cols.sort_unstable();
+        values.extend(cols.iter().map(|&j| std::mem::take(&mut acc[j])));
+        rows.push(cols);
     }
-    let ev = (b * c).complex_eigenvalues();
-    ElasticSpectrum {
+    let pattern = SparsityPattern::from_rows(n, rows).expect("sorted rows within 0..n");
+    let bc = CsrMatrix::new(Arc::new(pattern), values);
+    let ev = eigenvalues(&bc).map_err(ShearBandError::Operators)?;
+    // lambda = +-sqrt(mu_k): |Re sqrt(z)| = sqrt((|z| + Re z) / 2).
+    let modulus = |&(re, im): &(f64, f64)| re.hypot(im);
+    Ok(ElasticSpectrum {
         max_re: ev
             .iter()
-            .map(|z| z.sqrt().re.abs())
+            .map(|z| (0.5 * (modulus(z) + z.0)).max(0.0).sqrt())
             .fold(f64::NEG_INFINITY, f64::max),
-        radius: ev.iter().map(|z| z.norm()).fold(0.0, f64::max).sqrt(),
-    }
+        radius: ev.iter().map(modulus).fold(0.0, f64::max).sqrt(),
+    })
 }
 
 /// The largest support radius (in units of the slab half-height) [`support_check`] accepts:
@@ -133,7 +154,7 @@ pub fn preflight(config: &RunConfig, audit: bool) -> Result<Vec<Warning>, ShearB
     let mut warnings: Vec<Warning> = support_check(config)?.into_iter().collect();
     if audit && matches!(config.method, Method::Msph(_)) && warnings.is_empty() {
         let model = config.model()?;
-        let spectrum = fast_elastic_spectrum(model.operators(), model.material());
+        let spectrum = fast_elastic_spectrum(model.operators(), model.material())?;
         if !spectrum.is_stable() {
             warnings.push(Warning::GrowingMode {
                 spectrum,

@@ -9,13 +9,15 @@
 //! (A + A^T) / 2 (a, b)`, whose largest value over unit vectors (the numerical abscissa) bounds
 //! the transient growth.
 
+use msph::audit::{audit, AuditMode, AuditOptions};
 use msph::cloud::volumes_1d;
-use nalgebra::DMatrix;
+use msph::sparse::{CsrMatrix, SparsityPattern};
 use shear_band::layout::paper_layout;
 use shear_band::model::{Discretisation, ElasticPair, ShearOperators};
 use shear_band::run::{run, RunConfig};
 use shear_band::Material;
 use std::f64::consts::PI;
+use std::sync::Arc;
 
 fn operators(pair: ElasticPair) -> (Vec<f64>, ShearOperators) {
     let y = paper_layout(442).unwrap();
@@ -28,35 +30,60 @@ fn operators(pair: ElasticPair) -> (Vec<f64>, ShearOperators) {
 }
 
 /// `A` in the energy coordinates (module docs); the held velocities at `y = 0, 1` drop out.
-fn energy_matrix(y: &[f64], ops: &ShearOperators) -> DMatrix<f64> {
+fn energy_matrix(y: &[f64], ops: &ShearOperators) -> CsrMatrix {
     let n = y.len();
     let m = Material::paper();
     let vol = volumes_1d(y, 0.0, 1.0).unwrap();
-    let mut a = DMatrix::<f64>::zeros(2 * n, 2 * n);
+    let mut rows: Vec<Vec<(usize, f64)>> = vec![Vec::new(); 2 * n];
     for i in 1..n - 1 {
         let (c, w) = ops.ds.matrix.row(i);
         for (&j, &w) in c.iter().zip(w) {
-            a[(i, n + j)] = (vol[i] / m.rho).sqrt() * w * (m.mu / vol[j]).sqrt();
+            rows[i].push((n + j, (vol[i] / m.rho).sqrt() * w * (m.mu / vol[j]).sqrt()));
         }
     }
     for i in 0..n {
         let (c, w) = ops.dv.matrix.row(i);
         for (&j, &w) in c.iter().zip(w) {
             if j != 0 && j != n - 1 {
-                a[(n + i, j)] = (vol[i] * m.mu).sqrt() * w / (m.rho * vol[j]).sqrt();
+                rows[n + i].push((j, (vol[i] * m.mu).sqrt() * w / (m.rho * vol[j]).sqrt()));
             }
         }
     }
-    a
+    for r in &mut rows {
+        r.sort_by_key(|e| e.0);
+    }
+    let values = rows.iter().flatten().map(|e| e.1).collect();
+    let cols = rows.iter().map(|r| r.iter().map(|e| e.0).collect());
+    CsrMatrix::new(
+        Arc::new(SparsityPattern::from_rows(2 * n, cols).unwrap()),
+        values,
+    )
 }
 
-fn numerical_abscissa(a: &DMatrix<f64>) -> f64 {
-    let sym = (a + a.transpose()) * 0.5;
-    sym.symmetric_eigen()
-        .eigenvalues
-        .iter()
-        .copied()
-        .fold(f64::NEG_INFINITY, f64::max)
+/// `|A + A^T|_F / |A|_F`.
+fn skew_defect(a: &CsrMatrix) -> f64 {
+    let (mut sym, mut all) = (0.0, 0.0);
+    for i in 0..a.nrows() {
+        let (c, w) = a.row(i);
+        for (&j, &v) in c.iter().zip(w) {
+            all += v * v;
+            sym += (v + a.get(j, i)).powi(2);
+        }
+        // Entries of A^T where A has none: (A + A^T)_ij = A_ji.
+        for j in 0..a.nrows() {
+            if !c.contains(&j) {
+                sym += a.get(j, i).powi(2);
+            }
+        }
+    }
+    (sym / all).sqrt()
+}
+
+/// The numerical abscissa `lambda_max((A + A^T) / 2)` (msph's audit, dense: exact to round-off).
+fn numerical_abscissa(a: &CsrMatrix) -> f64 {
+    let mut opts = AuditOptions::default();
+    opts.mode = AuditMode::Dense;
+    audit(a, &opts).unwrap().numerical_abscissa
 }
 
 /// [`ElasticPair::Adjoint`] is skew-adjoint in the energy inner product: `|A + A^T| <= 1e-13
@@ -75,7 +102,7 @@ fn adjoint_pair_conserves_the_elastic_energy() {
     ] {
         let (y, ops) = operators(pair);
         let a = energy_matrix(&y, &ops);
-        let skew_defect = (&a + a.transpose()).norm() / a.norm();
+        let skew_defect = skew_defect(&a);
         let w = numerical_abscissa(&a);
         eprintln!("{pair:?}: |A + A^T| / |A| = {skew_defect:.3e}, numerical abscissa {w:.3e}");
         if pair == ElasticPair::Adjoint {

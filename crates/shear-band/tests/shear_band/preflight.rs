@@ -35,7 +35,10 @@ fn reduced_spectrum_agrees_with_the_full_one() {
     ];
     for d in cases {
         let ops = ShearOperators::new(&y, &d).unwrap();
-        let (full, fast) = (ops.elastic_spectrum(&m), fast_elastic_spectrum(&ops, &m));
+        let (full, fast) = (
+            ops.elastic_spectrum(&m),
+            fast_elastic_spectrum(&ops, &m).unwrap(),
+        );
         eprintln!("{} {:?}: full {full:?}, reduced {fast:?}", d.kernel, d.pair);
         assert!((full.radius - fast.radius).abs() < 1e-10 * full.radius);
         assert_eq!(full.is_stable(), fast.is_stable());
