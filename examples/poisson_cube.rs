@@ -30,6 +30,7 @@ use common::dirichlet::restrict;
 use common::Norms;
 use msph::krylov::{bicgstab, gmres, Identity, Ilu0, Jacobi, KrylovOptions, Preconditioner};
 use msph::prelude::{kernel_by_name, Derivative, OperatorBuilder};
+use msph::sparse::CsrMatrix;
 use msph::validation::{fitted_order, unit_box, CloudKind, TestFunction};
 use serde_json::{json, Value as Json};
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -225,32 +226,14 @@ fn run(
         "operator_build_peak_bytes": mem_json(build_peak), "operator_bytes": build_kept,
     });
     let mut u_out = None;
-    // Sparse LU.
     let predicted_lu = last_lu.map(|(m0, t0)| t0 * (m as f64 / m0 as f64).powi(2));
     let lu_ok = bc.len() <= args.lu_max && predicted_lu.map_or(true, |p| p <= args.lu_budget);
     if lu_ok {
-        let base = mem_start();
-        let t = Instant::now();
-        let a = sys.matrix.to_faer();
-        let lu = a.sp_lu().map_err(|e| format!("sparse LU: {e:?}"))?;
-        let factor_s = t.elapsed().as_secs_f64();
-        let mut x = rhs.clone();
-        let t = Instant::now();
-        {
-            use faer::linalg::solvers::Solve;
-            lu.solve_in_place(faer::ColMut::from_slice_mut(&mut x));
-        }
-        let solve_s = t.elapsed().as_secs_f64();
-        let peak = mem_peak(&base);
-        drop(lu);
-        drop(a);
+        let (lu_row, x, seconds) = solve_lu(&sys.matrix, &rhs)?;
         let u = scatter(&x);
-        let e = errors(&u, &exact, &bc.volumes);
-        *last_lu = Some((m, factor_s + solve_s));
-        row["lu"] = json!({
-            "factor_seconds": factor_s, "solve_seconds": solve_s, "peak_memory_bytes": mem_json(peak),
-            "error": e.json(),
-        });
+        *last_lu = Some((m, seconds));
+        row["lu"] = lu_row;
+        row["lu"]["error"] = errors(&u, &exact, &bc.volumes).json();
         u_out = Some(u);
     } else {
         row["lu"] = json!({
@@ -259,66 +242,113 @@ fn run(
         });
     }
     if bc.len() >= args.krylov_min {
-        let base = mem_start();
-        let t = Instant::now();
-        let prec: Box<dyn Preconditioner> = match args.precond.as_str() {
-            "ilu0" => Box::new(Ilu0::new(&sys.matrix)?),
-            "jacobi" => Box::new(Jacobi::new(&sys.matrix)?),
-            "none" => Box::new(Identity),
-            p => return Err(format!("unknown preconditioner {p}").into()),
-        };
-        let setup_s = t.elapsed().as_secs_f64();
-        let opts = KrylovOptions::default()
-            .rtol(args.rtol)
-            .restart(args.restart)
-            .max_iter(20_000);
-        let mut x = vec![0.0; m];
-        let t = Instant::now();
-        let stats = match args.method.as_str() {
-            "bicgstab" => bicgstab(&sys.matrix, &rhs, &mut x, prec.as_ref(), &opts)?,
-            "gmres" => gmres(&sys.matrix, &rhs, &mut x, prec.as_ref(), &opts)?,
-            other => return Err(format!("unknown method {other}").into()),
-        };
-        let solve_s = t.elapsed().as_secs_f64();
-        let peak = mem_peak(&base);
+        let (mut k_row, x) = solve_krylov(&sys.matrix, &rhs, args)?;
         let u = scatter(&x);
-        let e = errors(&u, &exact, &bc.volumes);
-        let diff_lu = u_out.as_ref().map(|ul: &Vec<f64>| {
+        k_row["error"] = errors(&u, &exact, &bc.volumes).json();
+        k_row["max_difference_from_lu"] = json!(u_out.as_ref().map(|ul: &Vec<f64>| {
             ul.iter()
                 .zip(&u)
                 .map(|(a, b)| (a - b).abs())
                 .fold(0.0, f64::max)
-        });
-        row["krylov"] = json!({
-            "method": args.method, "preconditioner": args.precond, "rtol": args.rtol,
-            "setup_seconds": setup_s, "solve_seconds": solve_s, "iterations": stats.iterations,
-            "matvecs": stats.matvecs, "restarts": stats.restarts,
-            "relative_residual": stats.residual_norm / stats.rhs_norm,
-            "peak_memory_bytes": mem_json(peak), "error": e.json(),
-            "max_difference_from_lu": diff_lu,
-        });
+        }));
+        row["krylov"] = k_row;
         u_out = Some(u);
     }
     if let (Some(dir), Some(u)) = (&args.vtk_dir, &u_out) {
         if bc.len() <= 100_000 {
-            std::fs::create_dir_all(dir)?;
-            let err: Vec<f64> = u.iter().zip(&exact).map(|(a, b)| a - b).collect();
-            let path = dir.join(format!("poisson_cube_{}_{}.vtk", case.kind.name(), case.n));
-            msph::vtk::write_points_file(
-                &path,
-                &format!(
-                    "MSPH Poisson cube, {} cloud, {}^3 particles",
-                    case.kind.name(),
-                    case.n
-                ),
-                &bc.positions,
-                &[("u", u), ("exact", &exact), ("error", &err)],
-            )?;
-            row["vtk"] = json!(path.display().to_string());
+            row["vtk"] = json!(write_vtk(dir, case, &bc.positions, u, &exact)?);
         }
     }
     row["wall_seconds"] = json!(t_all.elapsed().as_secs_f64());
     Ok(row)
+}
+
+/// The sparse LU solve of `a x = rhs`: its JSON row (times, peak memory), the solution and the
+/// factor-plus-solve seconds.
+fn solve_lu(
+    a: &CsrMatrix,
+    rhs: &[f64],
+) -> Result<(Json, Vec<f64>, f64), Box<dyn std::error::Error>> {
+    let base = mem_start();
+    let t = Instant::now();
+    let a = a.to_faer();
+    let lu = a.sp_lu().map_err(|e| format!("sparse LU: {e:?}"))?;
+    let factor_s = t.elapsed().as_secs_f64();
+    let mut x = rhs.to_vec();
+    let t = Instant::now();
+    {
+        use faer::linalg::solvers::Solve;
+        lu.solve_in_place(faer::ColMut::from_slice_mut(&mut x));
+    }
+    let solve_s = t.elapsed().as_secs_f64();
+    let peak = mem_peak(&base);
+    let row = json!({
+        "factor_seconds": factor_s, "solve_seconds": solve_s, "peak_memory_bytes": mem_json(peak),
+    });
+    Ok((row, x, factor_s + solve_s))
+}
+
+/// The preconditioned Krylov solve of `a x = rhs` chosen by `--method` and `--precond`: its
+/// JSON row (times, iterations, residual, peak memory) and the solution.
+fn solve_krylov(
+    a: &CsrMatrix,
+    rhs: &[f64],
+    args: &Args,
+) -> Result<(Json, Vec<f64>), Box<dyn std::error::Error>> {
+    let base = mem_start();
+    let t = Instant::now();
+    let prec: Box<dyn Preconditioner> = match args.precond.as_str() {
+        "ilu0" => Box::new(Ilu0::new(a)?),
+        "jacobi" => Box::new(Jacobi::new(a)?),
+        "none" => Box::new(Identity),
+        p => return Err(format!("unknown preconditioner {p}").into()),
+    };
+    let setup_s = t.elapsed().as_secs_f64();
+    let opts = KrylovOptions::default()
+        .rtol(args.rtol)
+        .restart(args.restart)
+        .max_iter(20_000);
+    let mut x = vec![0.0; rhs.len()];
+    let t = Instant::now();
+    let stats = match args.method.as_str() {
+        "bicgstab" => bicgstab(a, rhs, &mut x, prec.as_ref(), &opts)?,
+        "gmres" => gmres(a, rhs, &mut x, prec.as_ref(), &opts)?,
+        other => return Err(format!("unknown method {other}").into()),
+    };
+    let solve_s = t.elapsed().as_secs_f64();
+    let peak = mem_peak(&base);
+    let row = json!({
+        "method": args.method, "preconditioner": args.precond, "rtol": args.rtol,
+        "setup_seconds": setup_s, "solve_seconds": solve_s, "iterations": stats.iterations,
+        "matvecs": stats.matvecs, "restarts": stats.restarts,
+        "relative_residual": stats.residual_norm / stats.rhs_norm,
+        "peak_memory_bytes": mem_json(peak),
+    });
+    Ok((row, x))
+}
+
+/// Writes the solution, the exact field and the error as a VTK file in `dir`; returns its path.
+fn write_vtk(
+    dir: &std::path::Path,
+    case: &Case,
+    positions: &[[f64; 3]],
+    u: &[f64],
+    exact: &[f64],
+) -> Result<String, Box<dyn std::error::Error>> {
+    std::fs::create_dir_all(dir)?;
+    let err: Vec<f64> = u.iter().zip(exact).map(|(a, b)| a - b).collect();
+    let path = dir.join(format!("poisson_cube_{}_{}.vtk", case.kind.name(), case.n));
+    msph::vtk::write_points_file(
+        &path,
+        &format!(
+            "MSPH Poisson cube, {} cloud, {}^3 particles",
+            case.kind.name(),
+            case.n
+        ),
+        positions,
+        &[("u", u), ("exact", exact), ("error", &err)],
+    )?;
+    Ok(path.display().to_string())
 }
 
 fn main() -> std::process::ExitCode {

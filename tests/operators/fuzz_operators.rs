@@ -73,9 +73,31 @@ fn kernel(k: usize) -> Box<dyn Kernel> {
     }
 }
 
-/// One case in `D` dimensions from `seed`; panics (fails) on a violated property.
-fn case<const D: usize>(seed: u64) {
-    let mut r = Rng(seed | 1);
+/// A drawn cloud: positions, smoothing lengths, volumes, and the scales they were drawn at.
+struct DrawnCloud<const D: usize> {
+    pos: Vec<[f64; D]>,
+    h: Vec<f64>,
+    vol: Vec<f64>,
+    scale: f64,
+    offset: f64,
+    /// The chance of a special value in the options drawn after the cloud.
+    inject: f64,
+}
+
+/// What a case asks of the builder.
+struct DrawnOptions {
+    order: usize,
+    kernel_index: usize,
+    planes: Vec<MirrorPlane>,
+    requests: Vec<Derivative>,
+    policy: IllConditioned,
+    limit: f64,
+    parities: Vec<Parity>,
+}
+
+/// The cloud of a case: mostly uniform points at a random scale and offset, some duplicates
+/// and near duplicates, and now and then a special value in a position, `h` or volume.
+fn draw_cloud<const D: usize>(r: &mut Rng) -> DrawnCloud<D> {
     let n = 1 + r.below(48);
     let scale = 10f64.powi(r.below(25) as i32 - 12);
     let offset = if r.chance(0.3) {
@@ -128,11 +150,23 @@ fn case<const D: usize>(seed: u64) {
             }
         })
         .collect();
-    // Mostly valid parameters, so that most cases reach the moment solves; invalid ones
-    // (order 3, axes >= D, requests above the order, limits <= 1) a few percent each.
+    DrawnCloud {
+        pos,
+        h,
+        vol,
+        scale,
+        offset,
+        inject,
+    }
+}
+
+/// The builder's options of a case: mostly valid parameters, so that most cases reach the
+/// moment solves; invalid ones (order 3, axes >= D, requests above the order, limits <= 1) a
+/// few percent each.
+fn draw_options<const D: usize>(r: &mut Rng, cloud: &DrawnCloud<D>) -> DrawnOptions {
+    let (inject, offset, scale) = (cloud.inject, cloud.offset, cloud.scale);
     let order = if r.chance(0.05) { 3 } else { r.below(3) };
     let kernel_index = r.below(4);
-    let k = kernel(kernel_index);
     let mut planes = Vec::new();
     for _ in 0..r.below(3) {
         let axis = if r.chance(0.05) { D } else { r.below(D) };
@@ -172,49 +206,80 @@ fn case<const D: usize>(seed: u64) {
             _ => Parity::OddAbout(r.unit() * 10.0 - 5.0),
         })
         .collect();
+    DrawnOptions {
+        order,
+        kernel_index,
+        planes,
+        requests,
+        policy,
+        limit,
+        parities,
+    }
+}
+
+/// Builds the case's operators; a refused cloud or build is fine, a non-finite condition
+/// estimate, weight or folded operator is not (`what` describes the case in the panic).
+fn check_case<const D: usize>(cloud: &DrawnCloud<D>, o: &DrawnOptions, what: &str) {
+    let c = match Cloud::new(cloud.pos.clone(), cloud.vol.clone(), cloud.h.clone()) {
+        Ok(c) => c,
+        Err(_) => return,
+    };
+    CLOUDS.fetch_add(1, Ordering::Relaxed);
+    let k = kernel(o.kernel_index);
+    let mut b = OperatorBuilder::new(&c, k.as_ref())
+        .order(o.order)
+        .on_ill_conditioned(o.policy)
+        .condition_limit(o.limit)
+        .requests(o.requests.iter().copied());
+    for &p in &o.planes {
+        b = b.mirror(p);
+    }
+    let ops = match b.build() {
+        Ok(o) => o,
+        Err(_) => return,
+    };
+    BUILT.fetch_add(1, Ordering::Relaxed);
+    for rep in ops.reports() {
+        assert!(rep.condition.is_finite(), "{what}: condition {rep:?}");
+    }
+    for d in ops.derivatives().collect::<Vec<_>>() {
+        let w = ops.raw(d).unwrap();
+        assert!(
+            w.values().iter().all(|v| v.is_finite()),
+            "{what}: non-finite weight of {d}: {:?}, reports {:?}, h {:?}, positions {:?}",
+            w.values(),
+            ops.reports(),
+            cloud.h,
+            cloud.pos
+        );
+        let op = ops.operator(d, &o.parities).unwrap();
+        assert!(
+            op.matrix.values().iter().all(|v| v.is_finite())
+                && op.offset.iter().all(|v| v.is_finite()),
+            "{what}: non-finite folded operator of {d}"
+        );
+    }
+}
+
+/// One case in `D` dimensions from `seed`; panics (fails) on a violated property.
+fn case<const D: usize>(seed: u64) {
+    let mut r = Rng(seed | 1);
+    let cloud = draw_cloud::<D>(&mut r);
+    let o = draw_options(&mut r, &cloud);
     let what = format!(
-        "seed {seed}: D {D}, n {n}, scale {scale:e}, offset {offset:e}, order {order}, planes {planes:?}, requests {requests:?}, policy {policy:?}, limit {limit:e}, kernel {kernel_index}, volumes {vol:?}"
+        "seed {seed}: D {D}, n {}, scale {:e}, offset {:e}, order {}, planes {:?}, requests {:?}, policy {:?}, limit {:e}, kernel {}, volumes {:?}",
+        cloud.pos.len(),
+        cloud.scale,
+        cloud.offset,
+        o.order,
+        o.planes,
+        o.requests,
+        o.policy,
+        o.limit,
+        o.kernel_index,
+        cloud.vol
     );
-    let result = catch_unwind(AssertUnwindSafe(|| {
-        let cloud = match Cloud::new(pos.clone(), vol.clone(), h.clone()) {
-            Ok(c) => c,
-            Err(_) => return,
-        };
-        CLOUDS.fetch_add(1, Ordering::Relaxed);
-        let mut b = OperatorBuilder::new(&cloud, k.as_ref())
-            .order(order)
-            .on_ill_conditioned(policy)
-            .condition_limit(limit)
-            .requests(requests.iter().copied());
-        for &p in &planes {
-            b = b.mirror(p);
-        }
-        let ops = match b.build() {
-            Ok(o) => o,
-            Err(_) => return,
-        };
-        BUILT.fetch_add(1, Ordering::Relaxed);
-        for rep in ops.reports() {
-            assert!(rep.condition.is_finite(), "{what}: condition {rep:?}");
-        }
-        for d in ops.derivatives().collect::<Vec<_>>() {
-            let w = ops.raw(d).unwrap();
-            assert!(
-                w.values().iter().all(|v| v.is_finite()),
-                "{what}: non-finite weight of {d}: {:?}, reports {:?}, h {:?}, positions {:?}",
-                w.values(),
-                ops.reports(),
-                h,
-                pos
-            );
-            let op = ops.operator(d, &parities).unwrap();
-            assert!(
-                op.matrix.values().iter().all(|v| v.is_finite())
-                    && op.offset.iter().all(|v| v.is_finite()),
-                "{what}: non-finite folded operator of {d}"
-            );
-        }
-    }));
+    let result = catch_unwind(AssertUnwindSafe(|| check_case(&cloud, &o, &what)));
     let total = CASES.fetch_add(1, Ordering::Relaxed) + 1;
     if total % 4096 == 0 {
         eprintln!(

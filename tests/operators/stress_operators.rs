@@ -42,6 +42,82 @@ fn reflect<const D: usize>(p: &[f64; D], plane: &MirrorPlane) -> [f64; D] {
     q
 }
 
+/// Every derivative of degree at most `order` in `D` dimensions.
+fn requests_up_to(order: usize, dim: usize) -> Vec<Derivative> {
+    let mut requests = vec![Derivative::Value];
+    if order >= 1 {
+        requests.extend((0..dim).map(Derivative::D));
+    }
+    if order >= 2 {
+        requests.push(Derivative::Laplacian);
+        for a in 0..dim {
+            for b in a..dim {
+                requests.push(Derivative::D2(a, b));
+            }
+        }
+    }
+    requests
+}
+
+/// A quadratic in coordinates relative to the cloud's first particle and its extent `l`,
+/// truncated to degree `deg`: order p reproduces degree p exactly.
+struct Quadratic<const D: usize> {
+    x0: [f64; D],
+    l: f64,
+}
+
+const A1: [f64; 3] = [0.7, -1.3, 0.4];
+const A2: [[f64; 3]; 3] = [[3.0, 0.5, -0.25], [0.5, -2.0, 0.75], [-0.25, 0.75, 1.5]];
+
+impl<const D: usize> Quadratic<D> {
+    fn for_cloud(cloud: &Cloud<D>) -> Self {
+        let x0 = cloud.positions()[0];
+        let mut ext_len = 0.0f64;
+        for p in cloud.positions() {
+            for a in 0..D {
+                ext_len = ext_len.max((p[a] - x0[a]).abs());
+            }
+        }
+        let l = if ext_len > 0.0 { ext_len } else { 1.0 };
+        Self { x0, l }
+    }
+
+    fn u(&self, p: &[f64; D]) -> [f64; D] {
+        let mut u = [0.0; D];
+        for a in 0..D {
+            u[a] = (p[a] - self.x0[a]) / self.l;
+        }
+        u
+    }
+
+    fn value(&self, deg: usize, p: &[f64; D]) -> f64 {
+        let u = self.u(p);
+        let mut v = 1.0;
+        for a in 0..D {
+            if deg >= 1 {
+                v += A1[a] * u[a];
+            }
+            for b in 0..D {
+                if deg >= 2 {
+                    v += 0.5 * A2[a][b] * u[a] * u[b];
+                }
+            }
+        }
+        v
+    }
+
+    fn exact(&self, deg: usize, d: Derivative, p: &[f64; D]) -> f64 {
+        let (u, l) = (self.u(p), self.l);
+        let q = if deg >= 2 { 1.0 } else { 0.0 };
+        match d {
+            Derivative::Value => self.value(deg, p),
+            Derivative::D(a) => (A1[a] + q * (0..D).map(|b| A2[a][b] * u[b]).sum::<f64>()) / l,
+            Derivative::D2(a, b) => q * A2[a][b] / (l * l),
+            Derivative::Laplacian => q * (0..D).map(|a| A2[a][a]).sum::<f64>() / (l * l),
+        }
+    }
+}
+
 /// Builds the operators for `cloud` (order 2 unless `order` says otherwise) with the given
 /// planes, checks every weight finite and the quadratic reproduction of every derivative of
 /// degree <= order; panics (fails the test) on a non-finite weight or an error above the bound.
@@ -53,18 +129,7 @@ fn check<const D: usize>(
     planes: &[MirrorPlane],
     policy: IllConditioned,
 ) -> Outcome {
-    let mut requests = vec![Derivative::Value];
-    if order >= 1 {
-        requests.extend((0..D).map(Derivative::D));
-    }
-    if order >= 2 {
-        requests.push(Derivative::Laplacian);
-        for a in 0..D {
-            for b in a..D {
-                requests.push(Derivative::D2(a, b));
-            }
-        }
-    }
+    let requests = requests_up_to(order, D);
     let built = catch_unwind(AssertUnwindSafe(|| {
         // The given h, not enlarged: these cases stress the moment system itself.
         let mut b = OperatorBuilder::new(cloud, kernel)
@@ -91,52 +156,9 @@ fn check<const D: usize>(
     for &Ghost { source, plane } in ops.ghosts() {
         ext.push(reflect(&cloud.positions()[source], &planes[plane]));
     }
-    // A quadratic in coordinates relative to the cloud's first particle and its extent.
-    let x0 = cloud.positions()[0];
-    let mut ext_len = 0.0f64;
-    for p in cloud.positions() {
-        for a in 0..D {
-            ext_len = ext_len.max((p[a] - x0[a]).abs());
-        }
-    }
-    let l = if ext_len > 0.0 { ext_len } else { 1.0 };
-    let a1 = [0.7, -1.3, 0.4];
-    let a2 = [[3.0, 0.5, -0.25], [0.5, -2.0, 0.75], [-0.25, 0.75, 1.5]];
-    let u = |p: &[f64; D]| -> [f64; D] {
-        let mut u = [0.0; D];
-        for a in 0..D {
-            u[a] = (p[a] - x0[a]) / l;
-        }
-        u
-    };
-    // The polynomial truncated to degree `deg`: order p reproduces degree p exactly.
-    let f = |deg: usize, p: &[f64; D]| -> f64 {
-        let u = u(p);
-        let mut v = 1.0;
-        for a in 0..D {
-            if deg >= 1 {
-                v += a1[a] * u[a];
-            }
-            for b in 0..D {
-                if deg >= 2 {
-                    v += 0.5 * a2[a][b] * u[a] * u[b];
-                }
-            }
-        }
-        v
-    };
-    let exact = |deg: usize, d: Derivative, p: &[f64; D]| -> f64 {
-        let u = u(p);
-        let q = if deg >= 2 { 1.0 } else { 0.0 };
-        match d {
-            Derivative::Value => f(deg, p),
-            Derivative::D(a) => (a1[a] + q * (0..D).map(|b| a2[a][b] * u[b]).sum::<f64>()) / l,
-            Derivative::D2(a, b) => q * a2[a][b] / (l * l),
-            Derivative::Laplacian => q * (0..D).map(|a| a2[a][a]).sum::<f64>() / (l * l),
-        }
-    };
+    let poly = Quadratic::for_cloud(cloud);
     let fv: Vec<Vec<f64>> = (0..=2)
-        .map(|deg| ext.iter().map(|p| f(deg, p)).collect())
+        .map(|deg| ext.iter().map(|p| poly.value(deg, p)).collect())
         .collect();
     let h = cloud.smoothing_lengths();
     let reports = ops.reports();
@@ -166,7 +188,7 @@ fn check<const D: usize>(
             }
             let row = w.pattern().row(i);
             let fmax = row.iter().map(|&j| fv[deg][j].abs()).fold(0.0, f64::max);
-            let e = (est[deg][i] - exact(deg, d, &cloud.positions()[i])).abs()
+            let e = (est[deg][i] - poly.exact(deg, d, &cloud.positions()[i])).abs()
                 * h[i].powi(d.degree() as i32)
                 / fmax;
             assert!(e.is_finite(), "{name}: {d} at particle {i}: error {e}");
