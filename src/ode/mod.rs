@@ -142,6 +142,7 @@ use crate::sparse::SparsityPattern;
 mod bdf;
 mod error;
 mod events;
+mod integrator;
 pub mod jacobian;
 pub mod linsolve;
 pub mod radau;
@@ -151,6 +152,7 @@ pub use bdf::{
     Advance, Bdf, BdfOptions, BdfSnapshot, BdfState, LinearSolverKind, NewtonKind, Stats, Tolerance,
 };
 pub use error::{OdeError, RhsError};
+pub use integrator::Integrator;
 pub use radau::{Radau, RadauOptions, RadauSnapshot, RadauState};
 
 /// Unit roundoff of `f64`.

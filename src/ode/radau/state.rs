@@ -9,10 +9,11 @@ use crate::ode::{OdeError, Stats};
 /// memory, the event history and the counters. The names follow Hairer's RADAU5.
 /// [`Radau::snapshot`](super::Radau::snapshot) returns it and
 /// [`Radau::from_snapshot`](super::Radau::from_snapshot) continues from it bit for bit (the
-/// factorisations are recomputed from the saved Jacobian and step size).
+/// factorisations are recomputed from the saved Jacobian and step size). Like
+/// [`BdfState`](crate::ode::BdfState) it is plain data with public fields, so that an
+/// application can store it in its own format (a shear band checkpoint does) and build it back.
 #[derive(Clone, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[non_exhaustive]
 pub struct RadauState {
     /// Number of unknowns.
     pub n: usize,

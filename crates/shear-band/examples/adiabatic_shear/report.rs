@@ -53,6 +53,7 @@ pub fn json(config: &RunConfig, s: &RunSummary) -> serde_json::Value {
     });
     // Added after the macro, whose recursion limit one more key would pass.
     v["scheme"] = d.scheme.name().into();
+    v["integrator"] = config.integrator.name().into();
     for (key, t_us) in [("61_0", 61.0), ("61_5", 61.5)] {
         let snap = s.snapshots.iter().find(|x| (x.t_us() - t_us).abs() < 1e-6);
         v[format!("odd_even_rms_{key}")] = snap.map(|x| odd_even_rms(x, CORE_Y)).into();

@@ -2,6 +2,7 @@
 //! times, the onset thresholds ([`RunConfig`]), and the output times generated as the run goes
 //! ([`OutputTimes`]).
 
+use super::TimeIntegrator;
 use crate::fe::fe_mesh;
 use crate::layout::paper_layout;
 use crate::model::{Discretisation, ShearBand, ShearOperators, DEFAULT_BETAS};
@@ -82,7 +83,9 @@ pub struct RunConfig {
     pub out_dir: Option<PathBuf>,
     /// The integrator's step budget.
     pub max_steps: usize,
-    /// The largest BDF order (default 2; see [`RunConfig::paper`]).
+    /// The time integrator (default BDF, the paper's run; see [`TimeIntegrator`]).
+    pub integrator: TimeIntegrator,
+    /// The largest BDF order (default 2; see [`RunConfig::paper`]); not used by Radau.
     pub max_order: usize,
     /// End the run at the first output time this long (us) after `t_ASB` (`None`, the
     /// default: run to [`Self::t_end_us`]). For studies of `t_ASB` alone, where the
@@ -128,6 +131,7 @@ impl RunConfig {
             onset_armed_from_us: 10.0,
             out_dir: None,
             max_steps: 2_000_000,
+            integrator: TimeIntegrator::Bdf,
             max_order: 2,
             stop_after_asb_us: None,
         })

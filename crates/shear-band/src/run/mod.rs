@@ -1,4 +1,4 @@
-//! A whole run: the model integrated by [`Bdf`] to a final time, each output time handed to
+//! A whole run: the model integrated by BDF or Radau IIA ([`TimeIntegrator`]) to a final time, each output time handed to
 //! the [`Observer`]s (time history at `y = 0`, energy balance, front arrivals,
 //! snapshots; each writes its CSV file as the run goes), the onset events located, checkpoints
 //! written on a clock and on request, and the [`RunSummary`] computed at the end from
@@ -13,6 +13,7 @@
 //! to that time in one go.
 
 mod config;
+mod integrator;
 mod observers;
 mod outdir;
 mod preflight;
@@ -21,6 +22,10 @@ mod summary;
 
 pub use config::{
     paper_snapshot_times_us, Method, OutputTimes, RunConfig, DEFAULT_PRIMARY_BETA, FE_NODES,
+};
+pub use integrator::{
+    bdf_options, radau_options, IntegratorSnapshot, RunIntegrator, TimeIntegrator,
+    RADAU_JACOBIAN_RATE, RADAU_REFACTOR_RATIO,
 };
 pub use observers::{
     ArrivalLog, EnergyLog, History, HistoryLog, Observer, OnsetLog, Output, SnapshotLog,
@@ -37,27 +42,26 @@ pub use summary::{
 use crate::checkpoint::{self, RunState};
 use crate::energy::EnergyLedger;
 use crate::measure::{t_asb, FrontArrivals, Snapshot};
-use crate::model::ShearBand;
 use crate::{units, ShearBandError};
-use msph::ode::{Advance, Bdf, BdfOptions, OdeError, OdeSystem, Tolerance};
+use msph::ode::{Advance, Integrator, OdeError};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 use summary::{summarize, Collected, Ending};
 
-/// The solution at `t`, advancing `bdf` as needed; every event located on the way is passed
-/// to `on_event(index, t, rising, steps so far)`.
+/// The solution at `t`, advancing `integ` (BDF or Radau) as needed; every event located on the
+/// way is passed to `on_event(index, t, rising, steps so far)`.
 ///
-/// An output time inside the last step is interpolated: [`Bdf::advance_to`] refuses times
+/// An output time inside the last step is interpolated: [`Integrator::advance_to`] refuses times
 /// behind the point up to which it has searched for events (an event in the rest of that step
 /// is still located by the next call). At `t = t0` before the first step the initial state is
 /// returned.
 ///
 /// # Errors
 /// The integrator's.
-pub fn solution_at<S: OdeSystem>(
-    bdf: &mut Bdf<S>,
+pub fn solution_at<I: Integrator + ?Sized>(
+    bdf: &mut I,
     t: f64,
     on_event: &mut dyn FnMut(usize, f64, bool, usize),
 ) -> Result<Vec<f64>, OdeError> {
@@ -163,7 +167,7 @@ pub fn run(
 
 /// A run in progress: the integrator, the observers, the checkpoint clock.
 struct Session {
-    bdf: Bdf<ShearBand>,
+    integ: RunIntegrator,
     collected: Collected,
     last_output_us: f64,
     checkpoint_dir: Option<PathBuf>,
@@ -197,13 +201,6 @@ impl Session {
             })?;
         }
         let model = config.model()?;
-        let options = BdfOptions {
-            rtol: config.rtol,
-            atol: Tolerance::Scalar(config.atol),
-            max_steps: config.max_steps,
-            max_order: config.max_order,
-            ..BdfOptions::default()
-        };
         let integration = |e: OdeError| ShearBandError::Integration(e.to_string());
         let dir = config.out_dir.as_deref();
         let snapshots = |states, last| SnapshotLog {
@@ -215,9 +212,9 @@ impl Session {
             arrivals,
             armed_from_us: config.onset_armed_from_us,
         };
-        let (bdf, collected, last_output_us) = match resumed {
+        let (integ, collected, last_output_us) = match resumed {
             Some(st) => {
-                let bdf = Bdf::from_snapshot(model, st.bdf, options).map_err(integration)?;
+                let integ = RunIntegrator::from_snapshot(config, model, st.integrator)?;
                 let collected = Collected {
                     onsets: OnsetLog {
                         onsets: st.onsets,
@@ -228,7 +225,7 @@ impl Session {
                     arrivals: arrivals(st.arrivals),
                     snapshots: snapshots(st.snapshot_states, st.last_state),
                 };
-                (bdf, collected, st.last_output_us)
+                (integ, collected, st.last_output_us)
             }
             None => {
                 let u0 = model.initial_state(&config.initial);
@@ -240,12 +237,12 @@ impl Session {
                     arrivals: arrivals(FrontArrivals::new(&config.betas, config.layout.len())),
                     snapshots: snapshots(Vec::new(), None),
                 };
-                let bdf = Bdf::new(model, 0.0, &u0, options).map_err(integration)?;
-                (bdf, collected, f64::NEG_INFINITY)
+                let integ = RunIntegrator::new(config, model, &u0).map_err(integration)?;
+                (integ, collected, f64::NEG_INFINITY)
             }
         };
         Ok(Self {
-            bdf,
+            integ,
             collected,
             last_output_us,
             checkpoint_dir,
@@ -263,13 +260,14 @@ impl Session {
     ) -> Result<Result<Snapshot, String>, ShearBandError> {
         let t = units::t_from_us(t_us);
         let onsets = &mut self.collected.onsets;
-        let u = match solution_at(&mut self.bdf, t, &mut |i, te, rising, steps| {
+        let u = match solution_at(self.integ.get_mut(), t, &mut |i, te, rising, steps| {
             onsets.event(i, te, rising, steps)
         }) {
             Ok(u) => u,
             Err(e) => {
                 let detail = self
-                    .bdf
+                    .integ
+                    .get()
                     .system()
                     .last_error()
                     .map(|e| format!("; last refusal: {e}"))
@@ -277,7 +275,7 @@ impl Session {
                 return Ok(Err(format!("{e}{detail}")));
             }
         };
-        let model = self.bdf.system();
+        let model = self.integ.get().system();
         let snapshot = Snapshot::new(model, t, &u)?;
         let out = Output {
             model,
@@ -318,7 +316,7 @@ impl Session {
             last_state: c.snapshots.last.clone(),
             energy: c.energy.ledger.clone(),
             arrivals: c.arrivals.arrivals.clone(),
-            bdf: self.bdf.snapshot(),
+            integrator: self.integ.snapshot(),
         };
         checkpoint::save(dir, &st)?;
         self.checkpoints_written += 1;
@@ -351,7 +349,7 @@ impl Session {
 /// Memory does not grow with the final time: the output times are generated as the run goes
 /// ([`OutputTimes`]) and the history kept in memory is bounded ([`History`]).
 ///
-/// A resumed run restores the integrator bit for bit ([`Bdf::from_snapshot`]) and the run's
+/// A resumed run restores the integrator bit for bit ([`RunIntegrator::from_snapshot`]) and the run's
 /// state exactly (see [`crate::checkpoint`]), so it gives the same results, to the last bit,
 /// as the uninterrupted run with the same configuration, also when resumed to a later end
 /// time than the first run's (module docs). Its [`RunSummary::wall_s`] and the progress calls
@@ -384,7 +382,7 @@ pub fn run_controlled(
             t_us,
             t_end_us: config.t_end_us,
             s0: snapshot.s[0],
-            steps: session.bdf.stats().steps,
+            steps: session.integ.get().stats().steps,
             wall_s: start.elapsed().as_secs_f64(),
         });
         if control.stop_requested() {
@@ -412,10 +410,10 @@ pub fn run_controlled(
         checkpoints_written: session.checkpoints_written,
         wall_s: start.elapsed().as_secs_f64(),
     };
-    let stats = session.bdf.stats().clone();
+    let stats = session.integ.get().stats().clone();
     summarize(
         config,
-        session.bdf.system(),
+        session.integ.get().system(),
         &stats,
         session.collected,
         ending,

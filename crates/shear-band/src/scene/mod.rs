@@ -278,6 +278,16 @@ pub enum SchemeChoice {
     Dissipative,
 }
 
+/// The time integrator ([`crate::run::TimeIntegrator`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum IntegratorChoice {
+    /// BDF up to `max_order`.
+    Bdf,
+    /// Radau IIA of order 5.
+    Radau,
+}
+
 /// The numerics: layout, kernel, smoothing length, derivative pair, integrator.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, Args)]
 #[serde(deny_unknown_fields)]
@@ -318,7 +328,11 @@ pub struct NumericsScene {
     /// Absolute tolerance of the integrator.
     #[arg(long, allow_negative_numbers = true)]
     pub atol: Option<f64>,
-    /// The largest BDF order (1 to 5).
+    /// The time integrator (default radau; `bdf` with `scheme = "collocated"` is the paper's
+    /// run).
+    #[arg(long, value_enum)]
+    pub integrator: Option<IntegratorChoice>,
+    /// The largest BDF order (1 to 5; BDF only).
     #[arg(long)]
     pub max_order: Option<usize>,
     /// The onset threshold `beta` that defines `t_ASB` (one of 3, 10, 30, 100, 300).
@@ -439,6 +453,7 @@ impl Scene {
                 dissipation: Some(crate::scheme::DEFAULT_STRENGTH),
                 rtol: Some(1e-7),
                 atol: Some(1e-7),
+                integrator: Some(IntegratorChoice::Radau),
                 max_order: Some(2),
                 beta: Some(10.0),
             },
@@ -515,6 +530,7 @@ impl Scene {
                     dissipation,
                     rtol,
                     atol,
+                    integrator,
                     max_order,
                     beta,
                 }

@@ -61,6 +61,10 @@ impl Scene {
         config.rtol = rtol;
         config.atol = atol;
         config.max_order = max_order;
+        config.integrator = match nu.integrator.unwrap_or(IntegratorChoice::Radau) {
+            IntegratorChoice::Bdf => crate::run::TimeIntegrator::Bdf,
+            IntegratorChoice::Radau => crate::run::TimeIntegrator::Radau,
+        };
         config.t_end_us = problem.t_end_us;
         config.primary_beta = nu.beta.unwrap_or(config.primary_beta);
         if let Some(t) = &self.output.snapshot_times_us {

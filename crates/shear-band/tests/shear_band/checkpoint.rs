@@ -7,14 +7,19 @@
 //! at beta = 10), so the checkpoints hold onsets found and not yet found.
 
 use shear_band::checkpoint::{self, CheckpointError};
-use shear_band::run::{run_controlled, RunConfig, RunControl, RunSummary};
+use shear_band::run::{run_controlled, RunConfig, RunControl, RunSummary, TimeIntegrator};
 use shear_band::ShearBandError;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 fn config(dir: &str) -> RunConfig {
+    config_with(dir, TimeIntegrator::Bdf)
+}
+
+fn config_with(dir: &str, integrator: TimeIntegrator) -> RunConfig {
     let mut c = RunConfig::paper(198).unwrap();
+    c.integrator = integrator;
     c.t_end_us = 60.5;
     c.snapshot_times_us = vec![0.0, 20.0, 40.0, 60.4, 60.5];
     let out =
@@ -43,15 +48,27 @@ fn same_bits(a: &[f64], b: &[f64]) -> bool {
 /// Stopped at 30 us and at 60.4 us (after the beta = 10 onset, before the steeper ones) and
 /// resumed each time: the history, the energy balance, the onsets, the front's arrivals, the
 /// snapshots, the integrator's counters and the CSV files are bit-identical to the
-/// uninterrupted run's.
+/// uninterrupted run's. BDF.
 #[test]
 fn stopped_and_resumed_run_is_bit_identical() {
-    let a_cfg = config("a");
+    stopped_and_resumed(TimeIntegrator::Bdf);
+}
+
+/// The same with Radau IIA: its state (collocation polynomial, Jacobian, the step size its
+/// factors were computed for, controller memory) is restored bit for bit.
+#[test]
+fn stopped_and_resumed_radau_run_is_bit_identical() {
+    stopped_and_resumed(TimeIntegrator::Radau);
+}
+
+fn stopped_and_resumed(integrator: TimeIntegrator) {
+    let name = integrator.name();
+    let a_cfg = config_with(&format!("a-{name}"), integrator);
     let a = run_controlled(&a_cfg, &RunControl::default(), &mut |_| {}).unwrap();
     assert!(a.failure.is_none() && !a.stopped);
     assert!(a.t_asb_us.is_some(), "the band initiates before 60.5 us");
 
-    let b_cfg = config("b");
+    let b_cfg = config_with(&format!("b-{name}"), integrator);
     let b1 = run_until(&b_cfg, false, Some(30.0));
     assert!(
         b1.stopped && b1.t_reached_us >= 29.99 && b1.t_reached_us < 30.2,
@@ -248,6 +265,84 @@ fn resume_errors_name_the_option_in_microseconds() {
     assert!(
         msg.contains("t_end = 1 us") && msg.contains("2.0000 us"),
         "{msg}"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// `text` (a version-4 BDF checkpoint) as version 3 wrote it: no `integrator` item, no
+/// `integrator` configuration item, and its own checksum.
+fn as_version(text: &str, version: usize) -> String {
+    let (mut names, mut values, mut rest) = (Vec::new(), Vec::new(), Vec::new());
+    for l in text.lines().skip(1) {
+        let t: Vec<&str> = l.split(' ').collect();
+        if l.starts_with("config_name_") {
+            names.push(t[2]);
+        } else if l.starts_with("config_value_") {
+            values.push(t[2]);
+        } else if !(l.starts_with("configuration ")
+            || l.starts_with("integrator ")
+            || l.starts_with("crc32 "))
+        {
+            rest.push(l);
+        }
+    }
+    let mut body = format!("msph-shear-band-checkpoint {version}\n");
+    let pairs: Vec<_> = names
+        .iter()
+        .zip(&values)
+        .filter(|(n, _)| **n != "integrator")
+        .collect();
+    body.push_str(&format!("configuration 1 {}\n", pairs.len()));
+    for (k, (n, v)) in pairs.iter().enumerate() {
+        body.push_str(&format!("config_name_{k} 1 {n}\nconfig_value_{k} 1 {v}\n"));
+    }
+    for l in rest {
+        body.push_str(l);
+        body.push('\n');
+    }
+    let crc = crc32fast::hash(body.as_bytes());
+    format!("{body}crc32 1 {crc:08x}\n")
+}
+
+/// A checkpoint of version 3 (before Radau: no `integrator` items) is still resumed, as a BDF
+/// run's, to the same result as the version-4 one; an unknown version is refused with
+/// [`CheckpointError::UnsupportedVersion`]; a BDF checkpoint resumed by a Radau run is refused
+/// naming the option.
+#[test]
+fn older_versions_and_other_integrators() {
+    let mut c = config("versions");
+    c.t_end_us = 2.0;
+    run_until(&c, false, None);
+    let dir = c.out_dir.clone().unwrap();
+    let path = checkpoint::path(&dir);
+    let text = std::fs::read_to_string(&path).unwrap();
+    let v4 = checkpoint::load(&dir, &c).unwrap();
+    std::fs::write(&path, as_version(&text, 3)).unwrap();
+    let v3 = checkpoint::load(&dir, &c).unwrap();
+    // The same state (compared by Debug: the front arrivals not yet seen are NaN); the
+    // configuration's items only in another order.
+    let sorted = |mut s: checkpoint::RunState| {
+        s.configuration.sort();
+        format!("{s:?}")
+    };
+    assert!(
+        sorted(v3) == sorted(v4),
+        "a version-3 checkpoint reads as the same state"
+    );
+    std::fs::write(&path, as_version(&text, 2)).unwrap();
+    let e = checkpoint::load(&dir, &c).unwrap_err();
+    assert!(
+        matches!(e, CheckpointError::UnsupportedVersion { found: 2, .. }),
+        "{e}"
+    );
+    std::fs::write(&path, &text).unwrap();
+    let mut radau = c.clone();
+    radau.integrator = TimeIntegrator::Radau;
+    let e = checkpoint::load(&dir, &radau).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("other options: integrator: checkpoint bdf, this run radau"),
+        "{e}"
     );
     let _ = std::fs::remove_dir_all(dir);
 }

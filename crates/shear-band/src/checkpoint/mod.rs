@@ -1,12 +1,15 @@
-//! Checkpoints of a run: the integrator's whole state ([`BdfSnapshot`]) and the run's own
+//! Checkpoints of a run: the integrator's whole state ([`IntegratorSnapshot`]: BDF's or
+//! Radau's) and the run's own
 //! (the last output time processed, the onsets located, the time history kept in memory, the
 //! states at the snapshot times, the energy balance, the front's arrivals, how far the CSV
 //! files had been written), so that [`crate::run::run_controlled`] can continue a stopped or
 //! killed run.
 //!
-//! ## Format (version 3)
+//! ## Format (version 4)
 //! A text file, one item a line: `key count v1 v2 ...`. The first line is
-//! `msph-shear-band-checkpoint 3`. Every `f64` is written as the 16 hexadecimal digits of its
+//! `msph-shear-band-checkpoint 4`. Version 4 added the `integrator` item (`bdf` or `radau`)
+//! and Radau's state (`radau_*` items); a version-3 checkpoint (BDF only, no `integrator`
+//! configuration item) is still read, as a BDF run's. Every `f64` is written as the 16 hexadecimal digits of its
 //! IEEE 754 bits, so the restored state is bit-identical to the saved one (a decimal format
 //! would need 17 significant digits and a correctly rounding parser for the same guarantee);
 //! integers in decimal; the configuration items as text with `%`, space and line breaks
@@ -26,15 +29,18 @@
 
 use crate::energy::{Energy, EnergyLedger};
 use crate::measure::{FrontArrivals, Onset};
-use crate::run::{History, Method, RunConfig};
-use msph::ode::{BdfSnapshot, Stats};
+use crate::run::{History, IntegratorSnapshot, Method, RunConfig};
 use std::collections::HashMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 
-/// The format version written and read.
-pub const VERSION: usize = 3;
+mod integrator;
+
+/// The format version written (and the newest read).
+pub const VERSION: usize = 4;
+/// The oldest format version read.
+pub const OLDEST_VERSION: usize = 3;
 /// The checkpoint's file name in the output directory.
 pub const FILE_NAME: &str = "checkpoint.txt";
 const MAGIC: &str = "msph-shear-band-checkpoint";
@@ -68,6 +74,18 @@ pub enum CheckpointError {
         path: PathBuf,
         /// What is wrong.
         why: String,
+    },
+    /// Written in a format version this build does not read.
+    #[error("{path}: checkpoint format version {found}, this build reads versions {oldest} to {newest}; start afresh with --replace")]
+    UnsupportedVersion {
+        /// The checkpoint's path.
+        path: PathBuf,
+        /// The version the file states.
+        found: usize,
+        /// The oldest version read.
+        oldest: usize,
+        /// The version written.
+        newest: usize,
     },
     /// Written by another configuration.
     #[error("{path} was written with other options: {}; resume with the same options, or start afresh with --replace", differences.join("; "))]
@@ -113,13 +131,13 @@ pub struct RunState {
     /// The front's arrivals recorded so far.
     pub arrivals: FrontArrivals,
     /// The integrator.
-    pub bdf: BdfSnapshot,
+    pub integrator: IntegratorSnapshot,
 }
 
 /// A configuration item by item, as `(name, value)`: the names are the command line's
 /// options where there is one (`particles`/`layout`, `kernel`, `h-factor`, `pair`,
 /// `boundary-volume`, `elastic-pair`, `material` for the softening law and `a`, `rtol`, `atol`,
-/// `max-order`, `beta`), otherwise [`RunConfig`]'s fields. The final time and the output
+/// `integrator`, `max-order`, `beta`), otherwise [`RunConfig`]'s fields. The final time and the output
 /// directory are left out.
 pub fn config_items(config: &RunConfig) -> Vec<(String, String)> {
     let mut items: Vec<(String, String)> = Vec::new();
@@ -175,6 +193,7 @@ pub fn config_items(config: &RunConfig) -> Vec<(String, String)> {
         format!("{:?}", config.onset_armed_from_us),
     );
     put("max_steps", format!("{}", config.max_steps));
+    put("integrator", config.integrator.name().to_string());
     put("max-order", format!("{}", config.max_order));
     put(
         "stop_after_asb_us",
@@ -296,54 +315,6 @@ impl Writer {
     }
 }
 
-fn write_bdf(w: &mut Writer, b: &BdfSnapshot) {
-    w.usizes(
-        "bdf_ints",
-        &[
-            b.n, b.qmax, b.q, b.qprime, b.qwait, b.nst, b.nscon, b.nstlp, b.nstlj,
-        ],
-    );
-    w.f64s(
-        "bdf_scalars",
-        &[
-            b.t,
-            b.h,
-            b.hprime,
-            b.hu,
-            b.eta,
-            b.etamax,
-            b.saved_tq5,
-            b.gamma,
-            b.gammap,
-            b.gamrat,
-            b.rl1,
-            b.crate_,
-            b.acnrm,
-            b.t_g,
-        ],
-    );
-    w.usizes(
-        "bdf_flags",
-        &[
-            usize::from(b.jac_valid),
-            usize::from(b.factored),
-            usize::from(b.started),
-            usize::from(b.events_initialized),
-        ],
-    );
-    w.f64s("bdf_zn", &b.zn.concat());
-    w.f64s("bdf_tau", &b.tau);
-    w.f64s("bdf_tq", &b.tq);
-    w.f64s("bdf_l", &b.l);
-    w.f64s("bdf_jac", &b.jac);
-    w.f64s("bdf_ewt", &b.ewt);
-    w.f64s("bdf_acor", &b.acor);
-    w.f64s("bdf_stald", &b.stald);
-    w.f64s("bdf_g_prev", &b.g_prev);
-    w.bool("bdf_jcur", b.jcur);
-    w.usizes("bdf_stats", &stats_counts(&b.stats));
-}
-
 /// The checkpoint's text, checksum line included.
 fn render(state: &RunState) -> String {
     let mut w = Writer(format!("{MAGIC} {VERSION}\n"));
@@ -417,7 +388,7 @@ fn render(state: &RunState) -> String {
             e.last.thermal,
         ],
     );
-    write_bdf(&mut w, &state.bdf);
+    integrator::write_integrator(&mut w, &state.integrator);
     w.0.push_str("end 0\n");
     let crc = crc32fast::hash(w.0.as_bytes());
     w.0.push_str(&format!("crc32 1 {crc:08x}\n"));
@@ -447,6 +418,8 @@ pub fn save(dir: &Path, state: &RunState) -> Result<PathBuf, crate::ShearBandErr
 struct Reader<'a> {
     items: HashMap<String, Vec<String>>,
     path: &'a Path,
+    /// The format version.
+    version: usize,
 }
 
 impl Reader<'_> {
@@ -544,10 +517,13 @@ fn parse<'a>(text: &str, path: &'a Path) -> Result<Reader<'a>, CheckpointError> 
         .next()
         .and_then(|v| v.parse().ok())
         .ok_or_else(|| bad("no version"))?;
-    if version != VERSION {
-        return Err(bad(&format!(
-            "format version {version}, this build reads {VERSION}"
-        )));
+    if !(OLDEST_VERSION..=VERSION).contains(&version) {
+        return Err(CheckpointError::UnsupportedVersion {
+            path: path.to_path_buf(),
+            found: version,
+            oldest: OLDEST_VERSION,
+            newest: VERSION,
+        });
     }
     let mut items = HashMap::new();
     let mut ended = false;
@@ -574,7 +550,11 @@ fn parse<'a>(text: &str, path: &'a Path) -> Result<Reader<'a>, CheckpointError> 
     if !ended {
         return Err(bad("truncated (no end line)"));
     }
-    Ok(Reader { items, path })
+    Ok(Reader {
+        items,
+        path,
+        version,
+    })
 }
 
 /// Reads the checkpoint in `dir` and checks that `config` wrote it (its final time may differ).
@@ -596,6 +576,10 @@ pub fn load(dir: &Path, config: &RunConfig) -> Result<RunState, CheckpointError>
             r.text(&format!("config_name_{k}"))?,
             r.text(&format!("config_value_{k}"))?,
         ));
+    }
+    if r.version < 4 && !configuration.iter().any(|(k, _)| k == "integrator") {
+        // Version 3 had BDF only.
+        configuration.push(("integrator".into(), "bdf".into()));
     }
     let diff = differences(&configuration, &config_items(config));
     if !diff.is_empty() {
@@ -658,7 +642,7 @@ pub fn load(dir: &Path, config: &RunConfig) -> Result<RunState, CheckpointError>
             thermal,
         },
     };
-    let bdf = read_bdf(&r)?;
+    let integrator = integrator::read_integrator(&r, r.version)?;
     let front_betas = r.f64s("front_betas")?;
     let flat = r.f64s("front_arrivals")?;
     let per = if front_betas.is_empty() {
@@ -694,110 +678,6 @@ pub fn load(dir: &Path, config: &RunConfig) -> Result<RunState, CheckpointError>
         last_state,
         energy,
         arrivals,
-        bdf,
+        integrator,
     })
-}
-
-fn read_bdf(r: &Reader<'_>) -> Result<BdfSnapshot, CheckpointError> {
-    let [n, qmax, q, qprime, qwait, nst, nscon, nstlp, nstlj] =
-        r.fixed(r.usizes("bdf_ints")?, "bdf_ints")?;
-    let [bt, h, hprime, hu, eta, etamax, saved_tq5, gamma, gammap, gamrat, rl1, crate_, acnrm, t_g] =
-        r.fixed(r.f64s("bdf_scalars")?, "bdf_scalars")?;
-    let [jac_valid, factored, started, events_initialized] =
-        r.fixed(r.usizes("bdf_flags")?, "bdf_flags")?;
-    Ok(BdfSnapshot {
-        n,
-        qmax,
-        t: bt,
-        h,
-        hprime,
-        hu,
-        eta,
-        etamax,
-        q,
-        qprime,
-        qwait,
-        zn: nordsieck_rows(r, r.f64s("bdf_zn")?, n)?,
-        tau: r.f64s("bdf_tau")?,
-        tq: r.fixed(r.f64s("bdf_tq")?, "bdf_tq")?,
-        l: r.f64s("bdf_l")?,
-        saved_tq5,
-        gamma,
-        gammap,
-        gamrat,
-        rl1,
-        crate_,
-        acnrm,
-        nst,
-        nscon,
-        nstlp,
-        nstlj,
-        jac: r.f64s("bdf_jac")?,
-        jac_valid: jac_valid == 1,
-        factored: factored == 1,
-        ewt: r.f64s("bdf_ewt")?,
-        acor: r.f64s("bdf_acor")?,
-        started: started == 1,
-        stald: r.f64s("bdf_stald")?,
-        t_g,
-        g_prev: r.f64s("bdf_g_prev")?,
-        events_initialized: events_initialized == 1,
-        // Checkpoints written before the item was saved continue with a stale Jacobian flag.
-        jcur: r.items.contains_key("bdf_jcur") && r.usize("bdf_jcur")? == 1,
-        stats: stats_from_counts(r, r.usizes("bdf_stats")?)?,
-    })
-}
-
-/// The integrator's counters in the order of the `bdf_stats` item.
-fn stats_counts(s: &Stats) -> Vec<usize> {
-    let mut v = vec![
-        s.steps,
-        s.rejected_steps,
-        s.rhs_calls,
-        s.rhs_calls_jacobian,
-        s.jac_evals,
-        s.factorizations,
-        s.newton_iters,
-        s.newton_conv_failures,
-    ];
-    v.extend_from_slice(&s.order_counts);
-    v.extend([
-        s.stability_order_reductions,
-        s.event_evals,
-        s.jacobian_colors,
-    ]);
-    v
-}
-
-/// The counters from a `bdf_stats` item ([`stats_counts`]'s order).
-fn stats_from_counts(r: &Reader<'_>, v: Vec<usize>) -> Result<Stats, CheckpointError> {
-    let [steps, rejected, rhs, rhs_jac, jac, fact, iters, conv, o0, o1, o2, o3, o4, o5, stald, events, colors] =
-        r.fixed(v, "bdf_stats")?;
-    let mut s = Stats::default();
-    (s.steps, s.rejected_steps, s.rhs_calls, s.rhs_calls_jacobian) =
-        (steps, rejected, rhs, rhs_jac);
-    (s.jac_evals, s.factorizations, s.newton_iters) = (jac, fact, iters);
-    s.newton_conv_failures = conv;
-    s.order_counts = [o0, o1, o2, o3, o4, o5];
-    (
-        s.stability_order_reductions,
-        s.event_evals,
-        s.jacobian_colors,
-    ) = (stald, events, colors);
-    Ok(s)
-}
-
-/// The Nordsieck rows of `n` values each from the flat `bdf_zn` item.
-fn nordsieck_rows(
-    r: &Reader<'_>,
-    flat: Vec<f64>,
-    n: usize,
-) -> Result<Vec<Vec<f64>>, CheckpointError> {
-    if n == 0 || flat.len() % n != 0 {
-        return Err(r.bad(format!(
-            "bdf_zn: {} values are not whole rows of {n}",
-            flat.len()
-        )));
-    }
-    Ok(flat.chunks(n).map(<[f64]>::to_vec).collect())
 }

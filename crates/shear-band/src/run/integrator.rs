@@ -1,0 +1,159 @@
+//! The time integrator of a run: BDF (capped at [`RunConfig::max_order`]) or Radau IIA of
+//! order 5 ([`TimeIntegrator`]), behind one type ([`RunIntegrator`]) the driver steps, and
+//! the state a checkpoint keeps of either ([`IntegratorSnapshot`]).
+
+use super::RunConfig;
+use crate::model::ShearBand;
+use crate::ShearBandError;
+use msph::ode::{
+    Bdf, BdfOptions, BdfSnapshot, Integrator, OdeError, Radau, RadauOptions, RadauSnapshot,
+    Tolerance,
+};
+
+/// Which stiff integrator a run uses.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum TimeIntegrator {
+    /// Variable-order BDF (`msph::ode::Bdf`) up to [`RunConfig::max_order`]. The paper's run
+    /// ([`RunConfig::paper`]): the elastic pair's eigenvalues on the imaginary axis cap the
+    /// usable order at 2, which sets the step count.
+    #[default]
+    Bdf,
+    /// Radau IIA of order 5 (`msph::ode::Radau`): A-stable, so the imaginary-axis modes allow
+    /// order 5 with steps set by accuracy; with [`RADAU_REFACTOR_RATIO`] and
+    /// [`RADAU_JACOBIAN_RATE`]. [`RunConfig::max_order`] does not apply.
+    Radau,
+}
+
+impl TimeIntegrator {
+    /// The name used by the scene and the command line: `bdf` or `radau`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Bdf => "bdf",
+            Self::Radau => "radau",
+        }
+    }
+}
+
+/// Radau's LU factors of step size `h_f` serve a step `h` while `|h / h_f - 1| <= 0.2`
+/// ([`RadauOptions::refactor_ratio`]; RADAU5 refactorises at every new step size). Chosen by
+/// measurement (`shear_band_integrators`): on the 442-particle run the factorisations are a
+/// third of the time, and the Newton iteration's slower contraction costs less than it saves.
+pub const RADAU_REFACTOR_RATIO: f64 = 0.2;
+
+/// Radau re-evaluates the Jacobian after a step whose Newton contraction rate exceeded 0.01
+/// ([`RadauOptions::jacobian_rate`]; RADAU5: 0.001), chosen with [`RADAU_REFACTOR_RATIO`].
+pub const RADAU_JACOBIAN_RATE: f64 = 0.01;
+
+/// The integrator of a run, either method.
+pub enum RunIntegrator {
+    /// BDF.
+    Bdf(Bdf<ShearBand>),
+    /// Radau IIA.
+    Radau(Radau<ShearBand>),
+}
+
+/// The integrator's whole state in a checkpoint.
+#[derive(Clone, Debug, PartialEq)]
+pub enum IntegratorSnapshot {
+    /// [`Bdf::snapshot`].
+    Bdf(BdfSnapshot),
+    /// [`Radau::snapshot`].
+    Radau(RadauSnapshot),
+}
+
+impl IntegratorSnapshot {
+    /// The method that wrote it.
+    pub fn method(&self) -> TimeIntegrator {
+        match self {
+            Self::Bdf(_) => TimeIntegrator::Bdf,
+            Self::Radau(_) => TimeIntegrator::Radau,
+        }
+    }
+}
+
+/// BDF's options for `config`.
+pub fn bdf_options(config: &RunConfig) -> BdfOptions {
+    BdfOptions {
+        rtol: config.rtol,
+        atol: Tolerance::Scalar(config.atol),
+        max_steps: config.max_steps,
+        max_order: config.max_order,
+        ..BdfOptions::default()
+    }
+}
+
+/// Radau's options for `config`.
+pub fn radau_options(config: &RunConfig) -> RadauOptions {
+    let mut o = RadauOptions::with_tolerances(config.rtol, Tolerance::Scalar(config.atol));
+    o.max_steps = config.max_steps;
+    o.refactor_ratio = RADAU_REFACTOR_RATIO;
+    o.jacobian_rate = RADAU_JACOBIAN_RATE;
+    o
+}
+
+impl RunIntegrator {
+    /// `config`'s integrator started at `(0, u0)`.
+    ///
+    /// # Errors
+    /// The integrator's refusal of the options or the initial state.
+    pub fn new(config: &RunConfig, model: ShearBand, u0: &[f64]) -> Result<Self, OdeError> {
+        Ok(match config.integrator {
+            TimeIntegrator::Bdf => Self::Bdf(Bdf::new(model, 0.0, u0, bdf_options(config))?),
+            TimeIntegrator::Radau => {
+                Self::Radau(Radau::new(model, 0.0, u0, radau_options(config))?)
+            }
+        })
+    }
+
+    /// `config`'s integrator continued from `snapshot` bit for bit.
+    ///
+    /// # Errors
+    /// [`ShearBandError::Integration`]: a snapshot of the other method than `config`'s, or
+    /// one that does not fit the model.
+    pub fn from_snapshot(
+        config: &RunConfig,
+        model: ShearBand,
+        snapshot: IntegratorSnapshot,
+    ) -> Result<Self, ShearBandError> {
+        let restored = match snapshot {
+            IntegratorSnapshot::Bdf(s) if config.integrator == TimeIntegrator::Bdf => {
+                Bdf::from_snapshot(model, s, bdf_options(config)).map(Self::Bdf)
+            }
+            IntegratorSnapshot::Radau(s) if config.integrator == TimeIntegrator::Radau => {
+                Radau::from_snapshot(model, s, radau_options(config)).map(Self::Radau)
+            }
+            other => {
+                return Err(ShearBandError::Integration(format!(
+                    "the checkpoint holds a {} state, the run integrates with {}",
+                    other.method().name(),
+                    config.integrator.name()
+                )))
+            }
+        };
+        restored.map_err(|e| ShearBandError::Integration(e.to_string()))
+    }
+
+    /// The state to continue from.
+    pub fn snapshot(&self) -> IntegratorSnapshot {
+        match self {
+            Self::Bdf(b) => IntegratorSnapshot::Bdf(b.snapshot()),
+            Self::Radau(r) => IntegratorSnapshot::Radau(r.snapshot()),
+        }
+    }
+
+    /// The integrator as the common interface.
+    pub fn get(&self) -> &dyn Integrator<System = ShearBand> {
+        match self {
+            Self::Bdf(b) => b,
+            Self::Radau(r) => r,
+        }
+    }
+
+    /// The integrator as the common interface, mutable.
+    pub fn get_mut(&mut self) -> &mut dyn Integrator<System = ShearBand> {
+        match self {
+            Self::Bdf(b) => b,
+            Self::Radau(r) => r,
+        }
+    }
+}
