@@ -198,16 +198,20 @@ impl BandedLu {
             }
             let inv = 1.0 / self.ab[col];
             self.dinv[k] = inv;
-            for i in 1..=km {
-                self.ab[col + i] *= inv;
+            for x in &mut self.ab[col + 1..=col + km] {
+                *x *= inv;
             }
+            // The multipliers lie before every later column's entries (column j's row k is
+            // (j - k)(ldab - 1) >= km places after the diagonal), so one split gives both.
+            let split = col + 1 + km;
+            let (lo, hi) = self.ab.split_at_mut(split);
+            let l = &lo[col + 1..];
             for j in k + 1..=ju {
-                let kj = self.idx(k, j);
-                let akj = self.ab[kj];
+                let kj = j * ldab + kv + k - j - split;
+                let akj = hi[kj];
                 if akj != 0.0 {
-                    for i in 1..=km {
-                        let l = self.ab[col + i];
-                        self.ab[kj + i] -= l * akj;
+                    for (x, li) in hi[kj + 1..=kj + km].iter_mut().zip(l) {
+                        *x -= li * akj;
                     }
                 }
             }

@@ -49,6 +49,9 @@ struct Args {
     /// sparse. BDF uses auto (banded).
     #[arg(long, default_value = "auto")]
     solver: String,
+    /// Radau only (for tuning its options).
+    #[arg(long)]
+    radau_only: bool,
     /// Print JSON instead of the table.
     #[arg(long)]
     json: bool,
@@ -271,8 +274,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
         _ => rows.push(r),
     };
-    for rep in 0..args.repeat.max(1) {
-        let _ = rep;
+    for _ in 0..if args.radau_only { 0 } else { args.repeat.max(1) } {
         let (sys, y0) = timed(&config)?;
         let opts = BdfOptions {
             rtol: config.rtol,
@@ -285,8 +287,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let bdf = Bdf::new(sys, 0.0, &y0, opts)?;
         best(&mut rows, run("BDF", 2, bdf, &config)?.0);
     }
-    for rep in 0..args.repeat.max(1) {
-        let _ = rep;
+    for _ in 0..args.repeat.max(1) {
         let (sys, y0) = timed(&config)?;
         let mut opts = RadauOptions::with_tolerances(config.rtol, Tolerance::Scalar(config.atol));
         opts.max_steps = config.max_steps;
