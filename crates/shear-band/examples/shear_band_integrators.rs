@@ -1,6 +1,6 @@
-//! The 442-particle shear band demo integrated directly to 61.5 us by each of msph's stiff
-//! integrators (BDF capped at order 2 as the demo runs it, and Radau IIA of order 5 with the
-//! factor reuse and Jacobian policy below, chosen by measurement), at the demo's
+//! The 442-particle shear band demo (dissipative scheme) integrated directly to 61.5 us by each
+//! of msph's stiff integrators (BDF capped at order 2, and Radau IIA of order 5 with the run
+//! driver's factor reuse and Jacobian policy, chosen by measurement), at the demo's
 //! `rtol = atol = 1e-7`: steps, work counters, wall time with its split (model right-hand side,
 //! Jacobian, events, factorisations, solves, the rest), t_ASB and the plastic strain at `y = 0`.
 //!
@@ -35,12 +35,12 @@ struct Args {
     #[arg(long, default_value_t = 3)]
     repeat: usize,
     /// Radau: reuse the LU factors while the step size is within this relative change
-    /// (RADAU5: 0).
-    #[arg(long, default_value_t = 0.2)]
+    /// (RADAU5: 0; the run driver's value by default).
+    #[arg(long, default_value_t = shear_band::run::RADAU_REFACTOR_RATIO)]
     refactor_ratio: f64,
     /// Radau: re-evaluate the Jacobian after a step whose Newton rate exceeded this (RADAU5:
-    /// 0.001).
-    #[arg(long, default_value_t = 0.01)]
+    /// 0.001; the run driver's value by default).
+    #[arg(long, default_value_t = shear_band::run::RADAU_JACOBIAN_RATE)]
     jacobian_rate: f64,
     /// Radau: the Newton stopping tolerance (default RADAU5's, 1.5e-3 at rtol 1e-7).
     #[arg(long)]
@@ -274,7 +274,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
         _ => rows.push(r),
     };
-    for _ in 0..if args.radau_only { 0 } else { args.repeat.max(1) } {
+    for _ in 0..if args.radau_only {
+        0
+    } else {
+        args.repeat.max(1)
+    } {
         let (sys, y0) = timed(&config)?;
         let opts = BdfOptions {
             rtol: config.rtol,
@@ -332,6 +336,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "LU", "solve", "other", "t_ASB_us", "gp(0)"
     );
     let t_asb: Vec<f64> = rows.iter().filter_map(|r| r.t_asb_us).collect();
+    for r in &rows {
+        let met = |ok: bool| if ok { "met" } else { "NOT met" };
+        println!(
+            "{}: {} steps (target at most 3000: {}), {:.3} s wall (target at most 0.25 s: {})",
+            r.method,
+            r.steps,
+            met(r.steps <= 3000),
+            r.wall_s,
+            met(r.wall_s <= 0.25)
+        );
+    }
     for r in &rows {
         println!(
             "{:<10} {:>3} {:>6} {:>4} {:>6} {:>5} {:>5} {:>6} | {:>7.3} {:>6.3} {:>6.3} {:>6.3} {:>6.3} {:>6.3} {:>6.3} | {:>10} {:>9.3}",

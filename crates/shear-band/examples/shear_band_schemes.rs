@@ -52,7 +52,7 @@ struct Cli {
     /// The time integrator: bdf or radau.
     #[arg(long, default_value = "radau")]
     integrator: String,
-    /// Also measure eta_0 over 0-60 us against the FE reference (p = 5).
+    /// Also measure eta_0 over 0-60 us against the FE reference (p = 5, rtol 1e-9).
     #[arg(long)]
     eta: bool,
     /// Skip the dense audit (large layouts).
@@ -62,7 +62,11 @@ struct Cli {
     #[arg(long)]
     table: bool,
     /// The layouts of `--table`: paper particle counts, or `rN` for the 442 layout refined to N.
-    #[arg(long, value_delimiter = ',', default_value = "198,267,354,442,r1000,r2000")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "198,267,354,442,r1000,r2000"
+    )]
     layouts: Vec<String>,
 }
 
@@ -171,9 +175,11 @@ fn rate_peaks(h: &[[f64; 7]]) -> (f64, Option<f64>, Vec<(f64, f64)>) {
     (t_peak, h.get(k).map(|r| r[4]), peaks)
 }
 
-/// The FE reference's snapshots to 60 us (p = 5), for eta_0.
+/// The FE reference's snapshots to 60 us (p = 5, rtol = atol = 1e-9, as the study's), for
+/// eta_0.
 fn fe_reference() -> Vec<Snapshot> {
     let mut fe = RunConfig::fe(5.0).expect("fe");
+    (fe.rtol, fe.atol) = (1e-9, 1e-9);
     fe.snapshot_times_us = eta_times_us()
         .into_iter()
         .filter(|&t| t <= 60.0 + 1e-9)

@@ -26,8 +26,8 @@ pub(super) fn read_integrator(
         r.text("integrator")?
     };
     match method.as_str() {
-        "bdf" => Ok(IntegratorSnapshot::Bdf(read_bdf(r)?)),
-        "radau" => Ok(IntegratorSnapshot::Radau(read_radau(r)?)),
+        "bdf" => Ok(IntegratorSnapshot::Bdf(Box::new(read_bdf(r)?))),
+        "radau" => Ok(IntegratorSnapshot::Radau(Box::new(read_radau(r)?))),
         other => Err(r.bad(format!("integrator {other:?}: expected bdf or radau"))),
     }
 }

@@ -55,10 +55,10 @@ pub enum RunIntegrator {
 /// The integrator's whole state in a checkpoint.
 #[derive(Clone, Debug, PartialEq)]
 pub enum IntegratorSnapshot {
-    /// [`Bdf::snapshot`].
-    Bdf(BdfSnapshot),
+    /// [`Bdf::snapshot`] (both boxed: the states differ in size by hundreds of bytes).
+    Bdf(Box<BdfSnapshot>),
     /// [`Radau::snapshot`].
-    Radau(RadauSnapshot),
+    Radau(Box<RadauSnapshot>),
 }
 
 impl IntegratorSnapshot {
@@ -117,10 +117,10 @@ impl RunIntegrator {
     ) -> Result<Self, ShearBandError> {
         let restored = match snapshot {
             IntegratorSnapshot::Bdf(s) if config.integrator == TimeIntegrator::Bdf => {
-                Bdf::from_snapshot(model, s, bdf_options(config)).map(Self::Bdf)
+                Bdf::from_snapshot(model, *s, bdf_options(config)).map(Self::Bdf)
             }
             IntegratorSnapshot::Radau(s) if config.integrator == TimeIntegrator::Radau => {
-                Radau::from_snapshot(model, s, radau_options(config)).map(Self::Radau)
+                Radau::from_snapshot(model, *s, radau_options(config)).map(Self::Radau)
             }
             other => {
                 return Err(ShearBandError::Integration(format!(
@@ -136,8 +136,8 @@ impl RunIntegrator {
     /// The state to continue from.
     pub fn snapshot(&self) -> IntegratorSnapshot {
         match self {
-            Self::Bdf(b) => IntegratorSnapshot::Bdf(b.snapshot()),
-            Self::Radau(r) => IntegratorSnapshot::Radau(r.snapshot()),
+            Self::Bdf(b) => IntegratorSnapshot::Bdf(Box::new(b.snapshot())),
+            Self::Radau(r) => IntegratorSnapshot::Radau(Box::new(r.snapshot())),
         }
     }
 
