@@ -49,6 +49,10 @@ struct Args {
     /// sparse. BDF uses auto (banded).
     #[arg(long, default_value = "auto")]
     solver: String,
+    /// Radau: eliminate the unknowns whose Jacobian row and column hold at most this many
+    /// entries (psi and gamma_p: 4; 0: off; the run driver's value by default).
+    #[arg(long, default_value_t = shear_band::run::RADAU_CONDENSE_MAX_ENTRIES)]
+    condense: usize,
     /// Radau only (for tuning its options).
     #[arg(long)]
     radau_only: bool,
@@ -300,13 +304,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         opts.jacobian_rate = args.jacobian_rate;
         opts.newton_tol = args.newton_tol;
         opts.linear_solver = solver;
+        opts.condense_max_entries = args.condense;
         let radau = Radau::new(sys, 0.0, &y0, opts)?;
         let (row, radau) = run("Radau IIA", 5, radau, &config)?;
         let (re, cx) = radau.solve_timings_by_matrix();
         if !args.json {
             println!(
-                "Radau: real n x n matrix: LU {:.3} s, {} solves {:.3} s; complex n x n: LU {:.3} s, {} solves {:.3} s",
-                re.factor.as_secs_f64(), re.solves, re.solve.as_secs_f64(),
+                "Radau: {} unknowns condensed; real matrix: LU {:.3} s, {} solves {:.3} s; complex matrix: LU {:.3} s, {} solves {:.3} s",
+                radau.condensed_unknowns(), re.factor.as_secs_f64(), re.solves, re.solve.as_secs_f64(),
                 cx.factor.as_secs_f64(), cx.solves, cx.solve.as_secs_f64()
             );
         }

@@ -100,6 +100,43 @@ impl ComplexMatrix {
         }
     }
 
+    /// Assembles and factorises `(a + i b) I - J` from complex Jacobian values `jac` (the
+    /// condensed `J_eff`); the complex sparse LU only.
+    pub(super) fn factor_complex(&mut self, a: f64, b: f64, jac: &[c64]) -> Result<(), String> {
+        let Self::Native(m) = self else {
+            return Err("complex Jacobian values need the complex sparse LU".into());
+        };
+        let start = Instant::now();
+        let v = m.lu.values_mut();
+        v.fill(c64::new(0.0, 0.0));
+        for (&k, &j) in m.jac_to_m.iter().zip(jac) {
+            v[k] = -j;
+        }
+        for &d in &m.diag {
+            v[d] += c64::new(a, b);
+        }
+        let r = m.lu.factor();
+        m.timings.factor += start.elapsed();
+        r
+    }
+
+    /// Solves in complex arithmetic in place (the complex sparse LU only; see
+    /// [`Self::factor_complex`]).
+    pub(super) fn solve_complex(&mut self, x: &mut [c64]) {
+        let Self::Native(m) = self else {
+            unreachable!("condensation is set up with the complex sparse LU only")
+        };
+        let start = Instant::now();
+        m.lu.solve(x);
+        m.timings.solve += start.elapsed();
+        m.timings.solves += 1;
+    }
+
+    /// Whether the matrix is factorised in complex arithmetic.
+    pub(super) fn is_native(&self) -> bool {
+        matches!(self, Self::Native(_))
+    }
+
     /// Time spent factorising and solving.
     pub(super) fn timings(&self) -> SolveTimings {
         match self {

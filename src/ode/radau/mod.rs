@@ -65,6 +65,7 @@
 //! ```
 
 mod complex;
+mod condense;
 mod options;
 mod output;
 mod state;
@@ -77,6 +78,8 @@ use super::jacobian::FdJacobian;
 use super::linsolve::{IterationMatrix, SolveTimings};
 use super::{LinearSolverKind, OdeError, OdeSystem, Stats};
 use complex::ComplexMatrix;
+use condense::{Condensed, Partition};
+use faer::c64;
 
 /// The Radau IIA (order 5) coefficients in RADAU5's transformed form (its 20-digit values,
 /// rounded to `f64` by the compiler).
@@ -154,6 +157,11 @@ pub struct Radau<S: OdeSystem> {
     real: IterationMatrix,
     /// `(α̂ + i β̂)/h I - J`.
     complex: ComplexMatrix,
+    /// With [`RadauOptions::condense_max_entries`]: the local unknowns eliminated, `real` and
+    /// `complex` then hold the Schur complements on the kept ones.
+    cond: Option<Box<Condensation>>,
+    /// The Jacobian's pattern (`None`: dense).
+    jac_pattern: Option<crate::sparse::SparsityPattern>,
     fd: FdJacobian,
     work: step::Work,
 }
@@ -218,8 +226,20 @@ impl<S: OdeSystem> Radau<S> {
         if options.linear_solver == LinearSolverKind::Banded && pattern.is_none() && n > 0 {
             return Err(OdeError::bad("the banded solver needs a Jacobian pattern"));
         }
-        let real = IterationMatrix::new(options.linear_solver, n, pattern.as_ref())
-            .map_err(OdeError::bad)?;
+        let part = match (&pattern, options.linear_solver) {
+            (
+                Some(p),
+                LinearSolverKind::Auto | LinearSolverKind::Banded | LinearSolverKind::SparseLu,
+            ) => Partition::detect(p, options.condense_max_entries),
+            _ => None,
+        };
+        let s_pattern = part.as_ref().map(|p| p.s_pattern.clone());
+        let (m, m_pattern) = match &s_pattern {
+            Some(sp) => (sp.nrows(), Some(sp)),
+            None => (n, pattern.as_ref()),
+        };
+        let real =
+            IterationMatrix::new(options.linear_solver, m, m_pattern).map_err(OdeError::bad)?;
         // With `Auto`, a banded real matrix gets a complex sparse LU: faer's complex
         // factorisation costs about a quarter of the banded LU of the interleaved real form
         // (measured on the 2210-unknown shear band, bandwidths 16).
@@ -227,8 +247,14 @@ impl<S: OdeSystem> Radau<S> {
             (LinearSolverKind::Auto, LinearSolverKind::Banded) => LinearSolverKind::SparseLu,
             (_, k) => k,
         };
-        let complex =
-            ComplexMatrix::new(complex_kind, n, pattern.as_ref()).map_err(OdeError::bad)?;
+        let complex_kind = if part.is_some() {
+            LinearSolverKind::SparseLu
+        } else {
+            complex_kind
+        };
+        let complex = ComplexMatrix::new(complex_kind, m, m_pattern).map_err(OdeError::bad)?;
+        debug_assert!(part.is_none() || complex.is_native());
+        let cond = part.map(|p| Box::new(Condensation::new(p)));
         let fd = FdJacobian::new(n, pattern.as_ref());
         let jac_len = pattern.as_ref().map_or(n * n, |p| p.nnz());
         let mut st = RadauState::initial(t0, y0, jac_len, system.num_events());
@@ -243,6 +269,8 @@ impl<S: OdeSystem> Radau<S> {
             st,
             real,
             complex,
+            cond,
+            jac_pattern: pattern,
             fd,
             work: step::Work::new(n),
         })
@@ -344,10 +372,74 @@ impl<S: OdeSystem> Radau<S> {
         let (g, a, b) = self.eig;
         self.st.h_factored = 0.0;
         self.st.stats.factorizations += 1;
-        self.real.factor(h / g, &self.st.jac)?;
-        self.complex.factor(a / h, b / h, &self.st.jac)?;
+        match &mut self.cond {
+            None => {
+                self.real.factor(h / g, &self.st.jac)?;
+                self.complex.factor(a / h, b / h, &self.st.jac)?;
+            }
+            Some(c) => {
+                let Condensation {
+                    part,
+                    real,
+                    real_eff,
+                    complex,
+                    complex_eff,
+                    ..
+                } = &mut **c;
+                real.factor(part, 1.0, h / g, &self.st.jac, real_eff)?;
+                self.real.factor(h / g, real_eff)?;
+                complex.factor(part, c64::new(a / h, b / h), 1.0, &self.st.jac, complex_eff)?;
+                self.complex.factor_complex(a / h, b / h, complex_eff)?;
+            }
+        }
         self.st.h_factored = h;
         Ok(())
+    }
+
+    /// Solves `(γ̂/h_f I - J) x = r` in the scaled form `(I - (h_f/γ̂) J) x = (h_f/γ̂) r`
+    /// (`b` holds the scaled right-hand side).
+    fn solve_real(real: &IterationMatrix, cond: &mut Option<Box<Condensation>>, b: &mut [f64]) {
+        match cond {
+            None => real.solve(b),
+            Some(c) => {
+                let Condensation { part, real: r, .. } = &mut **c;
+                r.solve(part, b, |bg| real.solve(bg));
+            }
+        }
+    }
+
+    /// Solves `((α̂ + i β̂)/h_f I - J)(u + i v) = r + i s` in place.
+    fn solve_complex(
+        complex: &mut ComplexMatrix,
+        cond: &mut Option<Box<Condensation>>,
+        re: &mut [f64],
+        im: &mut [f64],
+    ) {
+        match cond {
+            None => complex.solve(re, im),
+            Some(c) => {
+                let Condensation {
+                    part,
+                    complex: cx,
+                    buf,
+                    ..
+                } = &mut **c;
+                for ((x, r), i) in buf.iter_mut().zip(re.iter()).zip(im.iter()) {
+                    *x = c64::new(*r, *i);
+                }
+                cx.solve(part, buf, |bg| complex.solve_complex(bg));
+                for ((x, r), i) in buf.iter().zip(re.iter_mut()).zip(im.iter_mut()) {
+                    *r = x.re;
+                    *i = x.im;
+                }
+            }
+        }
+    }
+
+    /// How many unknowns the Newton systems eliminate locally
+    /// ([`RadauOptions::condense_max_entries`]; 0: none).
+    pub fn condensed_unknowns(&self) -> usize {
+        self.cond.as_ref().map_or(0, |c| c.part.eliminated())
     }
 
     /// The error for a failed factorisation.
@@ -358,6 +450,32 @@ impl<S: OdeSystem> Radau<S> {
             order: 5,
             message,
             worst: Vec::new(),
+        }
+    }
+}
+
+/// The condensation of the local unknowns ([`condense`]) for both iteration matrices.
+struct Condensation {
+    part: Partition,
+    real: Condensed<f64>,
+    real_eff: Vec<f64>,
+    complex: Condensed<c64>,
+    complex_eff: Vec<c64>,
+    /// The complex right-hand side of the full system.
+    buf: Vec<c64>,
+}
+
+impl Condensation {
+    fn new(part: Partition) -> Self {
+        let nnz = part.s_pattern.nnz();
+        let n = part.kept.len() + part.eliminated();
+        Self {
+            real: Condensed::new(&part),
+            real_eff: vec![0.0; nnz],
+            complex: Condensed::new(&part),
+            complex_eff: vec![c64::new(0.0, 0.0); nnz],
+            buf: vec![c64::new(0.0, 0.0); n],
+            part,
         }
     }
 }

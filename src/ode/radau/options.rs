@@ -44,6 +44,14 @@ pub struct RadauOptions {
     pub newton_tol: Option<f64>,
     /// Maximum failed attempts (Newton failures or error-test failures) at one step (default 20).
     pub max_failures: usize,
+    /// Static condensation of local unknowns (default 0: off): the unknowns whose row and
+    /// column of the Jacobian pattern each hold at most this many entries are eliminated
+    /// exactly, block by block, from both Newton systems, so that only the Schur complement on
+    /// the others is factorised (module `condense`; in a particle model, internal variables
+    /// that only their own particle's equations see). The solution changes by round-off only.
+    /// Applied with a Jacobian pattern and the banded or sparse real solver (the complex
+    /// system then by the complex sparse LU); otherwise ignored.
+    pub condense_max_entries: usize,
 }
 
 impl Default for RadauOptions {
@@ -62,6 +70,7 @@ impl Default for RadauOptions {
             refactor_ratio: 0.0,
             newton_tol: None,
             max_failures: 20,
+            condense_max_entries: 0,
         }
     }
 }

@@ -284,7 +284,7 @@ impl<S: OdeSystem> Radau<S> {
         }
         if let Some(k) = self.st.jac.iter().position(|v| !v.is_finite()) {
             let n = self.st.n;
-            let (row, column) = match self.real.pattern() {
+            let (row, column) = match &self.jac_pattern {
                 Some(p) => (p.row_ptr().partition_point(|&r| r <= k) - 1, p.col_idx()[k]),
                 None => (k / n, k % n),
             };
@@ -389,8 +389,8 @@ impl<S: OdeSystem> Radau<S> {
             for v in z1.iter_mut() {
                 *v *= gr;
             }
-            self.real.solve(z1);
-            self.complex.solve(z2, z3);
+            Self::solve_real(&self.real, &mut self.cond, z1);
+            Self::solve_complex(&mut self.complex, &mut self.cond, z2, z3);
             if z1
                 .iter()
                 .chain(z2.iter())
@@ -455,7 +455,7 @@ impl<S: OdeSystem> Radau<S> {
             e2[i] = hee1 * z[0][i] + hee2 * z[1][i] + hee3 * z[2][i];
             e1[i] = gr * (e2[i] + self.st.f0[i]);
         }
-        self.real.solve(e1);
+        Self::solve_real(&self.real, &mut self.cond, e1);
         let mut err = wrms(e1, ewt).max(1e-10);
         if err >= 1.0 && (self.st.first || self.st.reject) {
             let Work {
@@ -471,7 +471,7 @@ impl<S: OdeSystem> Radau<S> {
             for (a, b) in e1.iter_mut().zip(e2.iter()) {
                 *a = gr * (*a + b);
             }
-            self.real.solve(e1);
+            Self::solve_real(&self.real, &mut self.cond, e1);
             err = wrms(e1, ewt).max(1e-10);
         }
         err

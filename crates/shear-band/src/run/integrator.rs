@@ -44,6 +44,12 @@ pub const RADAU_REFACTOR_RATIO: f64 = 0.2;
 /// ([`RadauOptions::jacobian_rate`]; RADAU5: 0.001), chosen with [`RADAU_REFACTOR_RATIO`].
 pub const RADAU_JACOBIAN_RATE: f64 = 0.01;
 
+/// Radau eliminates the unknowns whose Jacobian row and column hold at most 4 entries
+/// ([`RadauOptions::condense_max_entries`]): psi and gamma_p, which only their own particle's
+/// equations see, so its Newton systems are solved on `v`, `s` and `theta` alone (3 of the 5
+/// unknowns per particle). Set to 0 in [`radau_options`]'s result to solve the full systems.
+pub const RADAU_CONDENSE_MAX_ENTRIES: usize = 4;
+
 /// The integrator of a run, either method.
 pub enum RunIntegrator {
     /// BDF.
@@ -88,6 +94,7 @@ pub fn radau_options(config: &RunConfig) -> RadauOptions {
     o.max_steps = config.max_steps;
     o.refactor_ratio = RADAU_REFACTOR_RATIO;
     o.jacobian_rate = RADAU_JACOBIAN_RATE;
+    o.condense_max_entries = RADAU_CONDENSE_MAX_ENTRIES;
     o
 }
 

@@ -25,7 +25,7 @@ pub use config::{
 };
 pub use integrator::{
     bdf_options, radau_options, IntegratorSnapshot, RunIntegrator, TimeIntegrator,
-    RADAU_JACOBIAN_RATE, RADAU_REFACTOR_RATIO,
+    RADAU_CONDENSE_MAX_ENTRIES, RADAU_JACOBIAN_RATE, RADAU_REFACTOR_RATIO,
 };
 pub use observers::{
     ArrivalLog, EnergyLog, History, HistoryLog, Observer, OnsetLog, Output, SnapshotLog,

@@ -1,0 +1,385 @@
+//! Static condensation of local unknowns in the Newton systems of Radau IIA.
+//!
+//! Unknowns whose row and column of the Jacobian pattern each hold at most
+//! [`RadauOptions::condense_max_entries`](super::RadauOptions::condense_max_entries) entries
+//! (in a particle model: internal variables that only their own particle's equations see,
+//! such as a hardening variable or an accumulated plastic strain) are grouped into blocks by
+//! their mutual couplings (blocks of at most [`MAX_BLOCK`] unknowns; larger groups are kept)
+//! and eliminated exactly. With the partition into kept unknowns `G` and local blocks `L`, the
+//! iteration matrix `M = σ I - κ J` (real: `σ = 1`, `κ = γ`; complex: `σ = α + i β`, `κ = 1`)
+//! is solved through its Schur complement
+//!
+//! `S = M_GG - M_GL M_LL^{-1} M_LG = σ I - κ J_eff`,  `J_eff = J_GG + κ J_GL M_LL^{-1} J_LG`,
+//!
+//! with `M_LL` block diagonal (each block inverted densely), so only the smaller `S` is
+//! factorised: `y_L = M_LL^{-1} b_L`, `S x_G = b_G - M_GL y_L`, `x_L = M_LL^{-1}(b_L - M_LG x_G)`.
+//! The solution is the same as the full solve's up to round-off; only the cost changes (the
+//! fill of `S` is the pattern of `J_GG` joined with `J_GL J_LG`, no wider when the local blocks
+//! couple to their own particle only).
+
+use crate::sparse::SparsityPattern;
+use faer::c64;
+use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub, SubAssign};
+
+/// The largest local block eliminated.
+pub(super) const MAX_BLOCK: usize = 8;
+
+/// A scalar of the condensation: `f64` (the real matrix) or `c64` (the complex one).
+pub(super) trait Scalar:
+    Copy
+    + Default
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + AddAssign
+    + SubAssign
+{
+    fn real(x: f64) -> Self;
+    fn modulus(self) -> f64;
+}
+
+impl Scalar for f64 {
+    fn real(x: f64) -> Self {
+        x
+    }
+    fn modulus(self) -> f64 {
+        self.abs()
+    }
+}
+
+impl Scalar for c64 {
+    fn real(x: f64) -> Self {
+        c64::new(x, 0.0)
+    }
+    fn modulus(self) -> f64 {
+        self.re.hypot(self.im)
+    }
+}
+
+/// The partition of the unknowns and the positions of the Jacobian's entries in its parts.
+#[derive(Clone, Debug)]
+pub(super) struct Partition {
+    /// The kept unknowns `G`, in order (index in `S` -> unknown).
+    pub(super) kept: Vec<usize>,
+    /// The local blocks (unknowns).
+    blocks: Vec<Vec<usize>>,
+    /// The pattern of `S` (on `G`).
+    pub(super) s_pattern: SparsityPattern,
+    /// `(Jacobian entry, position in S)` of the `G x G` entries.
+    gg: Vec<(usize, usize)>,
+    /// Per block: `(Jacobian entry, local row, local column)` of its `L x L` entries.
+    ll: Vec<Vec<(usize, usize, usize)>>,
+    /// Per block: `(Jacobian entry, row in G, local column)` of the entries in its columns.
+    gl: Vec<Vec<(usize, usize, usize)>>,
+    /// Per block: `(Jacobian entry, local row, column in G)` of the entries in its rows.
+    lg: Vec<Vec<(usize, usize, usize)>>,
+    /// Per block: the position in `S` of `(gl[a].row, lg[b].col)` at `a * lg.len() + b`.
+    fill: Vec<Vec<usize>>,
+}
+
+impl Partition {
+    /// The partition of the `n` unknowns of a Jacobian of `pattern`, eliminating the unknowns
+    /// whose row and column hold at most `max_entries` entries (module docs); `None` when
+    /// none qualifies.
+    pub(super) fn detect(pattern: &SparsityPattern, max_entries: usize) -> Option<Self> {
+        let n = pattern.nrows();
+        if max_entries == 0 || n == 0 {
+            return None;
+        }
+        let mut cols: Vec<Vec<usize>> = vec![Vec::new(); n];
+        for i in 0..n {
+            for &j in pattern.row(i) {
+                cols[j].push(i);
+            }
+        }
+        let mut local: Vec<bool> = (0..n)
+            .map(|j| pattern.row(j).len() <= max_entries && cols[j].len() <= max_entries)
+            .collect();
+        // Blocks: connected components of the local unknowns through their mutual entries.
+        let mut block_of = vec![usize::MAX; n];
+        let mut blocks: Vec<Vec<usize>> = Vec::new();
+        for start in 0..n {
+            if !local[start] || block_of[start] != usize::MAX {
+                continue;
+            }
+            let id = blocks.len();
+            let mut members = vec![start];
+            block_of[start] = id;
+            let mut k = 0;
+            while k < members.len() {
+                let i = members[k];
+                k += 1;
+                // Neighbours through row i and through column i.
+                for &j in pattern.row(i).iter().chain(&cols[i]) {
+                    if local[j] && block_of[j] == usize::MAX {
+                        block_of[j] = id;
+                        members.push(j);
+                    }
+                }
+            }
+            blocks.push(members);
+        }
+        // Groups too large to invert densely stay in G.
+        for b in &blocks {
+            if b.len() > MAX_BLOCK {
+                for &j in b {
+                    local[j] = false;
+                }
+            }
+        }
+        blocks.retain(|b| b.len() <= MAX_BLOCK);
+        if blocks.is_empty() {
+            return None;
+        }
+        for b in &mut blocks {
+            b.sort_unstable();
+        }
+        let kept: Vec<usize> = (0..n).filter(|&j| !local[j]).collect();
+        let mut g_of = vec![usize::MAX; n];
+        for (g, &j) in kept.iter().enumerate() {
+            g_of[j] = g;
+        }
+        let mut block_of = vec![(usize::MAX, 0usize); n];
+        for (id, b) in blocks.iter().enumerate() {
+            for (l, &j) in b.iter().enumerate() {
+                block_of[j] = (id, l);
+            }
+        }
+        let nb = blocks.len();
+        let (mut ll, mut gl, mut lg) = (
+            vec![Vec::new(); nb],
+            vec![Vec::new(); nb],
+            vec![Vec::new(); nb],
+        );
+        let mut rows_g: Vec<Vec<usize>> = vec![Vec::new(); kept.len()];
+        let mut gg_entries = Vec::new();
+        for i in 0..n {
+            for (k, &j) in pattern.row_range(i).zip(pattern.row(i)) {
+                match (local[i], local[j]) {
+                    (false, false) => {
+                        rows_g[g_of[i]].push(g_of[j]);
+                        gg_entries.push((k, g_of[i], g_of[j]));
+                    }
+                    (true, true) => {
+                        let (b, r) = block_of[i];
+                        let (bj, c) = block_of[j];
+                        debug_assert_eq!(b, bj, "entries between local unknowns lie in a block");
+                        ll[b].push((k, r, c));
+                    }
+                    (false, true) => {
+                        let (b, c) = block_of[j];
+                        gl[b].push((k, g_of[i], c));
+                    }
+                    (true, false) => {
+                        let (b, r) = block_of[i];
+                        lg[b].push((k, r, g_of[j]));
+                    }
+                }
+            }
+        }
+        for b in 0..nb {
+            for &(_, r, _) in &gl[b] {
+                for &(_, _, c) in &lg[b] {
+                    rows_g[r].push(c);
+                }
+            }
+        }
+        let s_pattern = SparsityPattern::from_rows(
+            kept.len(),
+            rows_g.into_iter().map(|mut r| {
+                r.sort_unstable();
+                r.dedup();
+                r
+            }),
+        )?;
+        let at = |r: usize, c: usize| s_pattern.find(r, c).expect("entry of S's pattern");
+        let gg = gg_entries.iter().map(|&(k, r, c)| (k, at(r, c))).collect();
+        let fill = (0..nb)
+            .map(|b| {
+                gl[b]
+                    .iter()
+                    .flat_map(|&(_, r, _)| lg[b].iter().map(move |&(_, _, c)| (r, c)))
+                    .map(|(r, c)| at(r, c))
+                    .collect()
+            })
+            .collect();
+        Some(Self {
+            kept,
+            blocks,
+            s_pattern,
+            gg,
+            ll,
+            gl,
+            lg,
+            fill,
+        })
+    }
+
+    /// Number of eliminated unknowns.
+    pub(super) fn eliminated(&self) -> usize {
+        self.blocks.iter().map(Vec::len).sum()
+    }
+}
+
+/// The numeric part: the inverted local blocks and `κ J` on the coupling entries, for one
+/// factorisation of `σ I - κ J`.
+#[derive(Clone, Debug)]
+pub(super) struct Condensed<T: Scalar> {
+    /// Per block: `M_BB^{-1}`, row-major.
+    inv: Vec<Vec<T>>,
+    /// `κ J` on the entries of `gl` and `lg`, block by block.
+    kgl: Vec<Vec<f64>>,
+    klg: Vec<Vec<f64>>,
+    /// Scratch: `b_G`.
+    bg: Vec<T>,
+}
+
+impl<T: Scalar> Condensed<T> {
+    pub(super) fn new(p: &Partition) -> Self {
+        Self {
+            inv: p
+                .blocks
+                .iter()
+                .map(|b| vec![T::default(); b.len() * b.len()])
+                .collect(),
+            kgl: p.gl.iter().map(|e| vec![0.0; e.len()]).collect(),
+            klg: p.lg.iter().map(|e| vec![0.0; e.len()]).collect(),
+            bg: vec![T::default(); p.kept.len()],
+        }
+    }
+
+    /// Inverts the local blocks of `σ I - κ J` and writes `J_eff` (module docs) in the order of
+    /// [`Partition::s_pattern`] into `j_eff`.
+    pub(super) fn factor(
+        &mut self,
+        p: &Partition,
+        sigma: T,
+        kappa: f64,
+        jac: &[f64],
+        j_eff: &mut [T],
+    ) -> Result<(), String> {
+        j_eff.fill(T::default());
+        for &(k, s) in &p.gg {
+            j_eff[s] += T::real(jac[k]);
+        }
+        for (b, block) in p.blocks.iter().enumerate() {
+            let m = block.len();
+            let a = &mut self.inv[b];
+            a.fill(T::default());
+            for l in 0..m {
+                a[l * m + l] = sigma;
+            }
+            for &(k, r, c) in &p.ll[b] {
+                a[r * m + c] -= T::real(kappa * jac[k]);
+            }
+            invert(a, m).map_err(|l| {
+                format!(
+                    "singular local block (unknown {}) of the condensed iteration matrix",
+                    block[l]
+                )
+            })?;
+            for (v, &(k, _, _)) in self.kgl[b].iter_mut().zip(&p.gl[b]) {
+                *v = kappa * jac[k];
+            }
+            for (v, &(k, _, _)) in self.klg[b].iter_mut().zip(&p.lg[b]) {
+                *v = kappa * jac[k];
+            }
+            // J_eff += κ J_GL M_BB^{-1} J_LG = (κ J_GL) M_BB^{-1} (κ J_LG) / κ.
+            let nlg = p.lg[b].len();
+            for (ia, &(_, _, ca)) in p.gl[b].iter().enumerate() {
+                for (ib, &(_, rb, _)) in p.lg[b].iter().enumerate() {
+                    let v = a[ca * m + rb] * T::real(self.kgl[b][ia] * self.klg[b][ib] / kappa);
+                    j_eff[p.fill[b][ia * nlg + ib]] += v;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Solves `M x = b` in place, with `solve_s` solving `S x_G = b_G` in place.
+    pub(super) fn solve(&mut self, p: &Partition, b: &mut [T], solve_s: impl FnOnce(&mut [T])) {
+        for (g, &j) in p.kept.iter().enumerate() {
+            self.bg[g] = b[j];
+        }
+        // b_G - M_GL M_LL^{-1} b_L, with M_GL = -κ J_GL.
+        for (bi, block) in p.blocks.iter().enumerate() {
+            let y = self.apply_inverse(bi, block, b);
+            for (&(_, r, c), &kj) in p.gl[bi].iter().zip(&self.kgl[bi]) {
+                self.bg[r] += T::real(kj) * y[c];
+            }
+        }
+        solve_s(&mut self.bg);
+        for (g, &j) in p.kept.iter().enumerate() {
+            b[j] = self.bg[g];
+        }
+        // x_L = M_LL^{-1} (b_L - M_LG x_G), with M_LG = -κ J_LG.
+        for (bi, block) in p.blocks.iter().enumerate() {
+            for (&(_, r, c), &kj) in p.lg[bi].iter().zip(&self.klg[bi]) {
+                b[block[r]] += T::real(kj) * self.bg[c];
+            }
+            let y = self.apply_inverse(bi, block, b);
+            for (&j, &v) in block.iter().zip(&y) {
+                b[j] = v;
+            }
+        }
+    }
+
+    /// `M_BB^{-1} b_B` of block `bi`.
+    fn apply_inverse(&self, bi: usize, block: &[usize], b: &[T]) -> [T; MAX_BLOCK] {
+        let m = block.len();
+        let a = &self.inv[bi];
+        let mut y = [T::default(); MAX_BLOCK];
+        for (r, yr) in y.iter_mut().enumerate().take(m) {
+            let row = &a[r * m..(r + 1) * m];
+            let mut s = T::default();
+            for (&arc, &j) in row.iter().zip(block) {
+                s += arc * b[j];
+            }
+            *yr = s;
+        }
+        y
+    }
+}
+
+/// Inverts the `m x m` row-major `a` in place (Gauss-Jordan with partial pivoting); fails
+/// with the column of a zero pivot.
+fn invert<T: Scalar>(a: &mut [T], m: usize) -> Result<(), usize> {
+    let mut inv = vec![T::default(); m * m];
+    for l in 0..m {
+        inv[l * m + l] = T::real(1.0);
+    }
+    for c in 0..m {
+        let p = (c..m)
+            .max_by(|&x, &y| a[x * m + c].modulus().total_cmp(&a[y * m + c].modulus()))
+            .expect("a row");
+        let piv = a[p * m + c];
+        if piv.modulus() == 0.0 || !piv.modulus().is_finite() {
+            return Err(c);
+        }
+        if p != c {
+            for k in 0..m {
+                a.swap(p * m + k, c * m + k);
+                inv.swap(p * m + k, c * m + k);
+            }
+        }
+        let d = T::real(1.0) / piv;
+        for k in 0..m {
+            a[c * m + k] = a[c * m + k] * d;
+            inv[c * m + k] = inv[c * m + k] * d;
+        }
+        for r in 0..m {
+            if r != c {
+                let f = a[r * m + c];
+                for k in 0..m {
+                    let (ack, ick) = (a[c * m + k], inv[c * m + k]);
+                    a[r * m + k] -= f * ack;
+                    inv[r * m + k] -= f * ick;
+                }
+            }
+        }
+    }
+    a.copy_from_slice(&inv);
+    Ok(())
+}
