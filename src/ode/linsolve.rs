@@ -120,20 +120,59 @@ impl DenseLu {
     }
 }
 
+/// A scalar of [`BandedLu`] (and of Radau's condensation): `f64` or `faer::c64`, with the
+/// modulus that partial pivoting compares.
+pub trait LuScalar:
+    Copy
+    + Default
+    + PartialEq
+    + std::fmt::Debug
+    + std::ops::Add<Output = Self>
+    + std::ops::Sub<Output = Self>
+    + std::ops::Mul<Output = Self>
+    + std::ops::Div<Output = Self>
+    + std::ops::Neg<Output = Self>
+    + std::ops::AddAssign
+    + std::ops::SubAssign
+{
+    /// The real number `x`.
+    fn real(x: f64) -> Self;
+    /// `|self|`.
+    fn modulus(self) -> f64;
+}
+
+impl LuScalar for f64 {
+    fn real(x: f64) -> Self {
+        x
+    }
+    fn modulus(self) -> f64 {
+        self.abs()
+    }
+}
+
+impl LuScalar for faer::c64 {
+    fn real(x: f64) -> Self {
+        faer::c64::new(x, 0.0)
+    }
+    fn modulus(self) -> f64 {
+        self.re.hypot(self.im)
+    }
+}
+
 /// Banded LU with partial pivoting (LAPACK `dgbtrf` layout): entry `(i, j)` with
 /// `j - ku - kl <= i <= j + kl` is stored at `j * ldab + (kl + ku + i - j)`, `ldab = 2 kl + ku + 1`.
 #[derive(Clone, Debug)]
-pub struct BandedLu {
+pub struct BandedLu<T: LuScalar = f64> {
     n: usize,
     kl: usize,
     ku: usize,
     ldab: usize,
-    ab: Vec<f64>,
+    ab: Vec<T>,
     piv: Vec<usize>,
-    dinv: Vec<f64>,
+    dinv: Vec<T>,
 }
 
-impl BandedLu {
+impl<T: LuScalar> BandedLu<T> {
     /// Storage for an `n x n` matrix with `kl` sub- and `ku` super-diagonals.
     pub fn new(n: usize, kl: usize, ku: usize) -> Self {
         let ldab = 2 * kl + ku + 1;
@@ -142,9 +181,9 @@ impl BandedLu {
             kl,
             ku,
             ldab,
-            ab: vec![0.0; ldab * n],
+            ab: vec![T::default(); ldab * n],
             piv: vec![0; n],
-            dinv: vec![0.0; n],
+            dinv: vec![T::default(); n],
         }
     }
     /// Lower and upper bandwidths.
@@ -157,11 +196,11 @@ impl BandedLu {
     }
     /// Sets every stored entry to zero.
     pub fn clear(&mut self) {
-        self.ab.fill(0.0);
+        self.ab.fill(T::default());
     }
     /// Adds `v` to entry `(i, j)`, which must lie within the band.
     #[inline]
-    pub fn add(&mut self, i: usize, j: usize, v: f64) {
+    pub fn add(&mut self, i: usize, j: usize, v: T) {
         debug_assert!(i <= j + self.kl && j <= i + self.ku);
         let k = self.idx(i, j);
         self.ab[k] += v;
@@ -176,9 +215,9 @@ impl BandedLu {
             // Column k holds rows k..=k+km at offsets kv..=kv+km.
             let col = k * ldab + kv;
             let mut p = 0;
-            let mut amax = self.ab[col].abs();
+            let mut amax = self.ab[col].modulus();
             for i in 1..=km {
-                let v = self.ab[col + i].abs();
+                let v = self.ab[col + i].modulus();
                 if v > amax {
                     amax = v;
                     p = i;
@@ -196,10 +235,10 @@ impl BandedLu {
                     self.ab.swap(a, b);
                 }
             }
-            let inv = 1.0 / self.ab[col];
+            let inv = T::real(1.0) / self.ab[col];
             self.dinv[k] = inv;
             for x in &mut self.ab[col + 1..=col + km] {
-                *x *= inv;
+                *x = *x * inv;
             }
             // The multipliers lie before every later column's entries (column j's row k is
             // (j - k)(ldab - 1) >= km places after the diagonal), so one split gives both.
@@ -209,8 +248,8 @@ impl BandedLu {
             for j in k + 1..=ju {
                 let kj = j * ldab + kv + k - j - split;
                 let akj = hi[kj];
-                if akj != 0.0 {
-                    for (x, li) in hi[kj + 1..=kj + km].iter_mut().zip(l) {
+                if akj != T::default() {
+                    for (x, &li) in hi[kj + 1..=kj + km].iter_mut().zip(l) {
                         *x -= li * akj;
                     }
                 }
@@ -219,7 +258,7 @@ impl BandedLu {
         Ok(())
     }
     /// Solves `A x = b` in place with the factors.
-    pub fn solve(&self, b: &mut [f64]) {
+    pub fn solve(&self, b: &mut [T]) {
         let (n, kl, ku, ldab) = (self.n, self.kl, self.ku, self.ldab);
         assert_eq!(b.len(), n);
         let kv = kl + ku;
@@ -232,8 +271,8 @@ impl BandedLu {
             let km = kl.min(n - 1 - k);
             let (head, tail) = b.split_at_mut(k + 1);
             let bk = head[k];
-            if bk != 0.0 {
-                for (x, l) in tail[..km].iter_mut().zip(&col[kv + 1..kv + 1 + km]) {
+            if bk != T::default() {
+                for (x, &l) in tail[..km].iter_mut().zip(&col[kv + 1..kv + 1 + km]) {
                     *x -= l * bk;
                 }
             }
@@ -243,10 +282,10 @@ impl BandedLu {
             let (head, tail) = b.split_at_mut(k);
             let bk = tail[0] * self.dinv[k];
             tail[0] = bk;
-            if bk != 0.0 {
+            if bk != T::default() {
                 let m = kv.min(k);
                 let start = head.len() - m;
-                for (x, u) in head[start..].iter_mut().zip(&col[kv - m..kv]) {
+                for (x, &u) in head[start..].iter_mut().zip(&col[kv - m..kv]) {
                     *x -= u * bk;
                 }
             }

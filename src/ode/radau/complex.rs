@@ -10,7 +10,9 @@
 //! banded) serves it unchanged. With the sparse solver the matrix is instead factorised in
 //! complex arithmetic by faer's sparse LU (half the flops of the interleaved real form).
 
-use crate::ode::linsolve::{iteration_pattern, IterationMatrix, SolveTimings, SparseLu};
+use crate::ode::linsolve::{
+    bandwidths, iteration_pattern, BandedLu, IterationMatrix, SolveTimings, SparseLu,
+};
 use crate::ode::LinearSolverKind;
 use crate::sparse::SparsityPattern;
 use faer::c64;
@@ -22,6 +24,37 @@ use std::time::Instant;
 pub(super) enum ComplexMatrix {
     Interleaved(Box<Interleaved>),
     Native(Box<Native>),
+    Banded(Box<NativeBanded>),
+}
+
+/// `(a + i b) I - J` as a complex banded matrix (the bandwidths of `J`), factorised by the
+/// banded LU in complex arithmetic.
+#[derive(Clone, Debug)]
+pub(super) struct NativeBanded {
+    lu: BandedLu<c64>,
+    pattern: SparsityPattern,
+    buf: Vec<c64>,
+    timings: SolveTimings,
+}
+
+impl NativeBanded {
+    fn assemble(&mut self, a: f64, b: f64, entry: impl Fn(usize) -> c64) -> Result<(), String> {
+        let start = Instant::now();
+        self.lu.clear();
+        let p = &self.pattern;
+        for i in 0..p.nrows() {
+            for (k, &j) in p.row_range(i).zip(p.row(i)) {
+                self.lu.add(i, j, -entry(k));
+            }
+            self.lu.add(i, i, c64::new(a, b));
+        }
+        let r = self
+            .lu
+            .factor()
+            .map_err(|k| format!("zero pivot in column {k} of the complex banded matrix"));
+        self.timings.factor += start.elapsed();
+        r
+    }
 }
 
 /// `(a + i b) I - J` as a complex sparse matrix of the pattern of `J` plus the diagonal.
@@ -59,10 +92,23 @@ impl ComplexMatrix {
         })))
     }
 
+    /// `(a + i b) I - J` for a Jacobian of `pattern` in complex banded storage.
+    pub(super) fn banded(pattern: &SparsityPattern) -> Self {
+        let (kl, ku) = bandwidths(pattern);
+        let n = pattern.nrows();
+        Self::Banded(Box::new(NativeBanded {
+            lu: BandedLu::new(n, kl, ku),
+            pattern: pattern.clone(),
+            buf: vec![c64::new(0.0, 0.0); n],
+            timings: SolveTimings::default(),
+        }))
+    }
+
     /// Assembles and factorises `(a + i b) I - J` from the Jacobian values `jac`.
     pub(super) fn factor(&mut self, a: f64, b: f64, jac: &[f64]) -> Result<(), String> {
         match self {
             Self::Interleaved(m) => m.factor(a, b, jac),
+            Self::Banded(m) => m.assemble(a, b, |k| c64::new(jac[k], 0.0)),
             Self::Native(m) => {
                 let start = Instant::now();
                 let v = m.lu.values_mut();
@@ -84,6 +130,19 @@ impl ComplexMatrix {
     pub(super) fn solve(&mut self, re: &mut [f64], im: &mut [f64]) {
         match self {
             Self::Interleaved(m) => m.solve(re, im),
+            Self::Banded(m) => {
+                let start = Instant::now();
+                for ((x, r), i) in m.buf.iter_mut().zip(re.iter()).zip(im.iter()) {
+                    *x = c64::new(*r, *i);
+                }
+                m.lu.solve(&mut m.buf);
+                for ((x, r), i) in m.buf.iter().zip(re.iter_mut()).zip(im.iter_mut()) {
+                    *r = x.re;
+                    *i = x.im;
+                }
+                m.timings.solve += start.elapsed();
+                m.timings.solves += 1;
+            }
             Self::Native(m) => {
                 let start = Instant::now();
                 for ((x, r), i) in m.buf.iter_mut().zip(re.iter()).zip(im.iter()) {
@@ -103,8 +162,12 @@ impl ComplexMatrix {
     /// Assembles and factorises `(a + i b) I - J` from complex Jacobian values `jac` (the
     /// condensed `J_eff`); the complex sparse LU only.
     pub(super) fn factor_complex(&mut self, a: f64, b: f64, jac: &[c64]) -> Result<(), String> {
-        let Self::Native(m) = self else {
-            return Err("complex Jacobian values need the complex sparse LU".into());
+        let m = match self {
+            Self::Native(m) => m,
+            Self::Banded(m) => return m.assemble(a, b, |k| jac[k]),
+            Self::Interleaved(_) => {
+                return Err("complex Jacobian values need a complex factorisation".into())
+            }
         };
         let start = Instant::now();
         let v = m.lu.values_mut();
@@ -123,18 +186,27 @@ impl ComplexMatrix {
     /// Solves in complex arithmetic in place (the complex sparse LU only; see
     /// [`Self::factor_complex`]).
     pub(super) fn solve_complex(&mut self, x: &mut [c64]) {
-        let Self::Native(m) = self else {
-            unreachable!("condensation is set up with the complex sparse LU only")
-        };
         let start = Instant::now();
-        m.lu.solve(x);
-        m.timings.solve += start.elapsed();
-        m.timings.solves += 1;
+        let t = match self {
+            Self::Native(m) => {
+                m.lu.solve(x);
+                &mut m.timings
+            }
+            Self::Banded(m) => {
+                m.lu.solve(x);
+                &mut m.timings
+            }
+            Self::Interleaved(_) => {
+                unreachable!("condensation is set up with a complex factorisation only")
+            }
+        };
+        t.solve += start.elapsed();
+        t.solves += 1;
     }
 
     /// Whether the matrix is factorised in complex arithmetic.
     pub(super) fn is_native(&self) -> bool {
-        matches!(self, Self::Native(_))
+        !matches!(self, Self::Interleaved(_))
     }
 
     /// Time spent factorising and solving.
@@ -142,6 +214,7 @@ impl ComplexMatrix {
         match self {
             Self::Interleaved(m) => m.matrix.timings(),
             Self::Native(m) => m.timings,
+            Self::Banded(m) => m.timings,
         }
     }
 }

@@ -17,46 +17,11 @@
 //! fill of `S` is the pattern of `J_GG` joined with `J_GL J_LG`, no wider when the local blocks
 //! couple to their own particle only).
 
+pub(super) use crate::ode::linsolve::LuScalar as Scalar;
 use crate::sparse::SparsityPattern;
-use faer::c64;
-use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub, SubAssign};
 
 /// The largest local block eliminated.
 pub(super) const MAX_BLOCK: usize = 8;
-
-/// A scalar of the condensation: `f64` (the real matrix) or `c64` (the complex one).
-pub(super) trait Scalar:
-    Copy
-    + Default
-    + Add<Output = Self>
-    + Sub<Output = Self>
-    + Mul<Output = Self>
-    + Div<Output = Self>
-    + Neg<Output = Self>
-    + AddAssign
-    + SubAssign
-{
-    fn real(x: f64) -> Self;
-    fn modulus(self) -> f64;
-}
-
-impl Scalar for f64 {
-    fn real(x: f64) -> Self {
-        x
-    }
-    fn modulus(self) -> f64 {
-        self.abs()
-    }
-}
-
-impl Scalar for c64 {
-    fn real(x: f64) -> Self {
-        c64::new(x, 0.0)
-    }
-    fn modulus(self) -> f64 {
-        self.re.hypot(self.im)
-    }
-}
 
 /// The partition of the unknowns and the positions of the Jacobian's entries in its parts.
 #[derive(Clone, Debug)]
@@ -346,7 +311,8 @@ impl<T: Scalar> Condensed<T> {
 /// Inverts the `m x m` row-major `a` in place (Gauss-Jordan with partial pivoting); fails
 /// with the column of a zero pivot.
 fn invert<T: Scalar>(a: &mut [T], m: usize) -> Result<(), usize> {
-    let mut inv = vec![T::default(); m * m];
+    let mut inv = [T::default(); MAX_BLOCK * MAX_BLOCK];
+    let inv = &mut inv[..m * m];
     for l in 0..m {
         inv[l * m + l] = T::real(1.0);
     }
@@ -380,6 +346,6 @@ fn invert<T: Scalar>(a: &mut [T], m: usize) -> Result<(), usize> {
             }
         }
     }
-    a.copy_from_slice(&inv);
+    a.copy_from_slice(inv);
     Ok(())
 }

@@ -247,12 +247,15 @@ impl<S: OdeSystem> Radau<S> {
             (LinearSolverKind::Auto, LinearSolverKind::Banded) => LinearSolverKind::SparseLu,
             (_, k) => k,
         };
-        let complex_kind = if part.is_some() {
-            LinearSolverKind::SparseLu
-        } else {
-            complex_kind
-        };
-        let complex = ComplexMatrix::new(complex_kind, m, m_pattern).map_err(OdeError::bad)?;
+        // Condensed: the Schur complement is complex, so it is factorised in complex
+        // arithmetic, by the banded LU where the real one is banded (on the shear band's
+        // condensed bandwidths, 18, a quarter of faer's complex sparse LU's time).
+        let complex = match (&s_pattern, real.kind()) {
+            (Some(sp), LinearSolverKind::Banded) => Ok(ComplexMatrix::banded(sp)),
+            (Some(_), _) => ComplexMatrix::new(LinearSolverKind::SparseLu, m, m_pattern),
+            (None, _) => ComplexMatrix::new(complex_kind, m, m_pattern),
+        }
+        .map_err(OdeError::bad)?;
         debug_assert!(part.is_none() || complex.is_native());
         let cond = part.map(|p| Box::new(Condensation::new(p)));
         let fd = FdJacobian::new(n, pattern.as_ref());
