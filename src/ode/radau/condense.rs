@@ -53,54 +53,7 @@ impl Partition {
         if max_entries == 0 || n == 0 {
             return None;
         }
-        let mut cols: Vec<Vec<usize>> = vec![Vec::new(); n];
-        for i in 0..n {
-            for &j in pattern.row(i) {
-                cols[j].push(i);
-            }
-        }
-        let mut local: Vec<bool> = (0..n)
-            .map(|j| pattern.row(j).len() <= max_entries && cols[j].len() <= max_entries)
-            .collect();
-        // Blocks: connected components of the local unknowns through their mutual entries.
-        let mut block_of = vec![usize::MAX; n];
-        let mut blocks: Vec<Vec<usize>> = Vec::new();
-        for start in 0..n {
-            if !local[start] || block_of[start] != usize::MAX {
-                continue;
-            }
-            let id = blocks.len();
-            let mut members = vec![start];
-            block_of[start] = id;
-            let mut k = 0;
-            while k < members.len() {
-                let i = members[k];
-                k += 1;
-                // Neighbours through row i and through column i.
-                for &j in pattern.row(i).iter().chain(&cols[i]) {
-                    if local[j] && block_of[j] == usize::MAX {
-                        block_of[j] = id;
-                        members.push(j);
-                    }
-                }
-            }
-            blocks.push(members);
-        }
-        // Groups too large to invert densely stay in G.
-        for b in &blocks {
-            if b.len() > MAX_BLOCK {
-                for &j in b {
-                    local[j] = false;
-                }
-            }
-        }
-        blocks.retain(|b| b.len() <= MAX_BLOCK);
-        if blocks.is_empty() {
-            return None;
-        }
-        for b in &mut blocks {
-            b.sort_unstable();
-        }
+        let (local, blocks) = local_blocks(pattern, max_entries)?;
         let kept: Vec<usize> = (0..n).filter(|&j| !local[j]).collect();
         let mut g_of = vec![usize::MAX; n];
         for (g, &j) in kept.iter().enumerate() {
@@ -186,6 +139,65 @@ impl Partition {
     pub(super) fn eliminated(&self) -> usize {
         self.blocks.iter().map(Vec::len).sum()
     }
+}
+
+/// Which unknowns are local (row and column of at most `max_entries` entries) and their
+/// blocks, the connected components of their mutual couplings of at most [`MAX_BLOCK`]
+/// unknowns (larger groups are kept); `None` when there is no block.
+fn local_blocks(
+    pattern: &SparsityPattern,
+    max_entries: usize,
+) -> Option<(Vec<bool>, Vec<Vec<usize>>)> {
+    let n = pattern.nrows();
+    let mut cols: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for i in 0..n {
+        for &j in pattern.row(i) {
+            cols[j].push(i);
+        }
+    }
+    let mut local: Vec<bool> = (0..n)
+        .map(|j| pattern.row(j).len() <= max_entries && cols[j].len() <= max_entries)
+        .collect();
+    // Blocks: connected components of the local unknowns through their mutual entries.
+    let mut block_of = vec![usize::MAX; n];
+    let mut blocks: Vec<Vec<usize>> = Vec::new();
+    for start in 0..n {
+        if !local[start] || block_of[start] != usize::MAX {
+            continue;
+        }
+        let id = blocks.len();
+        let mut members = vec![start];
+        block_of[start] = id;
+        let mut k = 0;
+        while k < members.len() {
+            let i = members[k];
+            k += 1;
+            // Neighbours through row i and through column i.
+            for &j in pattern.row(i).iter().chain(&cols[i]) {
+                if local[j] && block_of[j] == usize::MAX {
+                    block_of[j] = id;
+                    members.push(j);
+                }
+            }
+        }
+        blocks.push(members);
+    }
+    // Groups too large to invert densely stay in G.
+    for b in &blocks {
+        if b.len() > MAX_BLOCK {
+            for &j in b {
+                local[j] = false;
+            }
+        }
+    }
+    blocks.retain(|b| b.len() <= MAX_BLOCK);
+    if blocks.is_empty() {
+        return None;
+    }
+    for b in &mut blocks {
+        b.sort_unstable();
+    }
+    Some((local, blocks))
 }
 
 /// The numeric part: the inverted local blocks and `κ J` on the coupling entries, for one

@@ -36,8 +36,8 @@ impl TimeIntegrator {
 
 /// Radau's LU factors of step size `h_f` serve a step `h` while `|h / h_f - 1| <= 0.2`
 /// ([`RadauOptions::refactor_ratio`]; RADAU5 refactorises at every new step size). Chosen by
-/// measurement (`shear_band_integrators`): on the 442-particle run the factorisations are a
-/// third of the time, and the Newton iteration's slower contraction costs less than it saves.
+/// measurement (`shear_band_integrators --refactor-ratio`): on the 442-particle run the
+/// Newton iteration's slower contraction costs less than the factorisations it saves.
 pub const RADAU_REFACTOR_RATIO: f64 = 0.2;
 
 /// Radau re-evaluates the Jacobian after a step whose Newton contraction rate exceeded 0.01
