@@ -5,7 +5,7 @@
 //! what the observers collected.
 //!
 //! The spatial discretisation is [`RunConfig::method`]: MSPH ([`RunConfig::paper`]) or the
-//! finite element reference ([`RunConfig::fe`]), both the same [`ShearBand`] model.
+//! finite element reference ([`RunConfig::fe`]), both the same [`ShearBand`](crate::model::ShearBand) model.
 //!
 //! The integrator is never stopped at the final time: output times are interpolated inside
 //! its steps, so that the sequence of steps does not depend on the final time, and a run
