@@ -63,6 +63,7 @@ pub fn json(config: &RunConfig, s: &RunSummary) -> serde_json::Value {
     };
     v["face_heat"] = s.energy.face_heat.into();
     v["half_height_m"] = s.scales.length_m.into();
+    v["integrator"] = config.integrator.name().into();
     for (key, t_us) in [("61_0", 61.0), ("61_5", 61.5)] {
         let snap = s.snapshots.iter().find(|x| (x.t_us() - t_us).abs() < 1e-6);
         v[format!("odd_even_rms_{key}")] = snap.map(|x| odd_even_rms(x, CORE_Y)).into();

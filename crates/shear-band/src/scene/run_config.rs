@@ -54,6 +54,10 @@ impl Scene {
         config.rtol = rtol;
         config.atol = atol;
         config.max_order = max_order;
+        config.integrator = match nu.integrator.unwrap_or(IntegratorChoice::Radau) {
+            IntegratorChoice::Bdf => crate::run::TimeIntegrator::Bdf,
+            IntegratorChoice::Radau => crate::run::TimeIntegrator::Radau,
+        };
         config.t_end_us = problem.t_end_us;
         // The run's own time marks (history intervals, where the fine history starts, when
         // onsets are armed) are the paper's at 500 1/s: at another strain rate they are kept
