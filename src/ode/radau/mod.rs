@@ -76,7 +76,7 @@ pub use state::{RadauSnapshot, RadauState};
 
 use super::jacobian::FdJacobian;
 use super::linsolve::{IterationMatrix, SolveTimings};
-use super::{LinearSolverKind, OdeError, OdeSystem, Stats};
+use super::{Advance, LinearSolverKind, OdeError, OdeSystem, Stats};
 use complex::ComplexMatrix;
 use condense::{Condensed, Partition};
 use faer::c64;
@@ -142,8 +142,7 @@ mod tableau {
 
 /// The three-stage Radau IIA integrator of order 5 (RADAU5's strategy); see the
 /// [module documentation](crate::ode::radau).
-pub struct Radau<S: OdeSystem> {
-    sys: S,
+pub struct Radau<S: OdeSystem + ?Sized> {
     opts: RadauOptions,
     /// `rtol'` and `atol'_i` (RADAU5's transformed tolerances).
     rtol: f64,
@@ -164,6 +163,8 @@ pub struct Radau<S: OdeSystem> {
     jac_pattern: Option<crate::sparse::SparsityPattern>,
     fd: FdJacobian,
     work: step::Work,
+    /// Last, so that `Radau<S>` coerces to `Radau<dyn OdeSystem>` ([`Radau::erased_mut`]).
+    sys: S,
 }
 
 impl<S: OdeSystem> Radau<S> {
@@ -307,6 +308,45 @@ impl<S: OdeSystem> Radau<S> {
     pub fn snapshot(&self) -> RadauSnapshot {
         self.st.clone()
     }
+    /// Gives the system back.
+    pub fn into_system(self) -> S {
+        self.sys
+    }
+
+    /// The integrator with its system behind `dyn OdeSystem`: the stepping code is written for
+    /// that one type, so it is compiled once, in this crate, for every system (as
+    /// [`Bdf`](crate::ode::Bdf)'s).
+    fn erased_mut(&mut self) -> &mut Radau<dyn OdeSystem + '_> {
+        self
+    }
+
+    /// As [`Self::erased_mut`], shared.
+    fn erased(&self) -> &Radau<dyn OdeSystem + '_> {
+        self
+    }
+
+    /// Evaluates the collocation polynomial of the last step at `t` in `[t() - h_last, t()]`
+    /// (RADAU5's `CONTR5`; of order 3, exact at the nodes).
+    pub fn interpolate(&self, t: f64, out: &mut [f64]) -> Result<(), OdeError> {
+        self.erased().interpolate_dyn(t, out)
+    }
+
+    /// Steps until `t() >= t_out` (or `t_stop`) and returns the interpolated solution at `t_out`
+    /// (at `t_stop` if that comes first), or the first event before it; as
+    /// [`Bdf::advance_to`](crate::ode::Bdf::advance_to): steps are never shortened for output
+    /// times, only to land on `t_stop`, and after an event the next call continues from it.
+    pub fn advance_to(&mut self, t_out: f64) -> Result<Advance, OdeError> {
+        self.erased_mut().advance_to_dyn(t_out)
+    }
+
+    /// Takes one step and returns the time reached (events are not searched; the next
+    /// [`Self::advance_to`] searches the last step only).
+    pub fn step(&mut self) -> Result<f64, OdeError> {
+        self.erased_mut().step_dyn()
+    }
+}
+
+impl<S: OdeSystem + ?Sized> Radau<S> {
     /// The current time (end of the last step).
     pub fn t(&self) -> f64 {
         self.st.t
@@ -355,10 +395,6 @@ impl<S: OdeSystem> Radau<S> {
         self.st.jac_valid = false;
         self.st.jac_current = false;
         self.st.h_factored = 0.0;
-    }
-    /// Gives the system back.
-    pub fn into_system(self) -> S {
-        self.sys
     }
     /// The options in use.
     pub fn options(&self) -> &RadauOptions {

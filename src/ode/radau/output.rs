@@ -6,10 +6,9 @@ use super::Radau;
 use crate::ode::events::locate_first_root;
 use crate::ode::{Advance, OdeError, OdeSystem, UROUND};
 
-impl<S: OdeSystem> Radau<S> {
-    /// Evaluates the collocation polynomial of the last step at `t` in `[t() - h_last, t()]`
-    /// (RADAU5's `CONTR5`; of order 3, exact at the nodes).
-    pub fn interpolate(&self, t: f64, out: &mut [f64]) -> Result<(), OdeError> {
+impl Radau<dyn OdeSystem + '_> {
+    /// [`Radau::interpolate`] (compiled once: see [`Radau::erased_mut`]).
+    pub(super) fn interpolate_dyn(&self, t: f64, out: &mut [f64]) -> Result<(), OdeError> {
         let n = self.st.n;
         if out.len() != n {
             return Err(OdeError::bad(format!(
@@ -45,7 +44,7 @@ impl<S: OdeSystem> Radau<S> {
         if t == self.st.t {
             y.copy_from_slice(&self.st.y);
         } else {
-            self.interpolate(t, &mut y)?;
+            self.interpolate_dyn(t, &mut y)?;
         }
         self.st.stats.event_evals += 1;
         out.resize(self.st.g_prev.len(), 0.0);
@@ -53,11 +52,8 @@ impl<S: OdeSystem> Radau<S> {
         Ok(())
     }
 
-    /// Steps until `t() >= t_out` (or `t_stop`) and returns the interpolated solution at `t_out`
-    /// (at `t_stop` if that comes first), or the first event before it; as
-    /// [`Bdf::advance_to`](crate::ode::Bdf::advance_to): steps are never shortened for output
-    /// times, only to land on `t_stop`, and after an event the next call continues from it.
-    pub fn advance_to(&mut self, t_out: f64) -> Result<Advance, OdeError> {
+    /// [`Radau::advance_to`] (compiled once: see [`Radau::erased_mut`]).
+    pub(super) fn advance_to_dyn(&mut self, t_out: f64) -> Result<Advance, OdeError> {
         if !t_out.is_finite() {
             return Err(OdeError::bad("t_out is not finite"));
         }
@@ -93,7 +89,7 @@ impl<S: OdeSystem> Radau<S> {
                         self.st.g_prev = g;
                         self.st.t_g = t;
                         let mut y = vec![0.0; self.st.n];
-                        self.interpolate(t, &mut y)?;
+                        self.interpolate_dyn(t, &mut y)?;
                         return Ok(Advance::Event {
                             index,
                             t,
@@ -103,7 +99,7 @@ impl<S: OdeSystem> Radau<S> {
                     }
                     Some(_) => {
                         let mut y = vec![0.0; self.st.n];
-                        self.interpolate(t_end, &mut y)?;
+                        self.interpolate_dyn(t_end, &mut y)?;
                         return Ok(Advance::Reached { t: t_end, y });
                     }
                     None => {
@@ -114,16 +110,15 @@ impl<S: OdeSystem> Radau<S> {
             }
             if self.st.t >= t_end {
                 let mut y = vec![0.0; self.st.n];
-                self.interpolate(t_end, &mut y)?;
+                self.interpolate_dyn(t_end, &mut y)?;
                 return Ok(Advance::Reached { t: t_end, y });
             }
             self.step_inner()?;
         }
     }
 
-    /// Takes one step and returns the time reached (events are not searched; the next
-    /// [`Self::advance_to`] searches the last step only).
-    pub fn step(&mut self) -> Result<f64, OdeError> {
+    /// [`Radau::step`] (compiled once: see [`Radau::erased_mut`]).
+    pub(super) fn step_dyn(&mut self) -> Result<f64, OdeError> {
         self.ensure_started(None)?;
         self.step_inner()?;
         if self.st.events_initialized && self.st.t_g < self.st.t - self.st.h_old {

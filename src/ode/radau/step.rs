@@ -51,14 +51,16 @@ enum Newton {
     Failed(Option<RhsError>, Option<usize>),
 }
 
-impl<S: OdeSystem> Radau<S> {
+impl<S: OdeSystem + ?Sized> Radau<S> {
     /// Sets the error weights from the current solution.
     pub(super) fn set_ewt(&mut self) {
         for ((w, y), a) in self.work.ewt.iter_mut().zip(&self.st.y).zip(&self.atol) {
             *w = 1.0 / (a + self.rtol * y.abs());
         }
     }
+}
 
+impl Radau<dyn OdeSystem + '_> {
     /// Evaluates `f(t, y)` at the start and chooses the first step (`h0`, or
     /// `0.01 ||y|| / ||f||` in the error weights' norm, at most `1e-3` of the span to `t_out`).
     pub(super) fn ensure_started(&mut self, t_out: Option<f64>) -> Result<(), OdeError> {
