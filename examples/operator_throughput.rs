@@ -31,6 +31,7 @@
 //! weights and all temporaries are.
 
 use clap::Parser;
+use msph::operators::MomentSystem;
 use msph::prelude::*;
 use msph::validation::{unit_box, CloudKind, Scatter};
 use std::time::Instant;
@@ -62,6 +63,30 @@ struct Args {
     /// One JSON object per row instead of the table.
     #[arg(long)]
     json: bool,
+    /// The moment system: `default` (the builder's), `kernel` (Eq. 2.5 everywhere),
+    /// `least-squares` (everywhere), or `boundary-fit` (a fit one order higher where the first moment
+    /// exceeds `--first-moment`).
+    #[arg(long, default_value = "default")]
+    system: String,
+    /// The first-moment threshold of `--system boundary-fit`.
+    #[arg(long, default_value_t = MomentSystem::TRUNCATED)]
+    first_moment: f64,
+}
+
+impl Args {
+    fn system(&self, dim: usize) -> MomentSystem {
+        match self.system.as_str() {
+            "default" => MomentSystem::default_for(dim),
+            "kernel" => MomentSystem::Kernel,
+            "least-squares" => MomentSystem::LeastSquares,
+            "boundary-fit" => MomentSystem::BoundaryFit {
+                first_moment: self.first_moment,
+            },
+            s => {
+                panic!("unknown moment system {s}: default, kernel, least-squares or boundary-fit")
+            }
+        }
+    }
 }
 
 fn status_kib(key: &str) -> Option<u64> {
@@ -98,6 +123,7 @@ struct Row {
     threads: usize,
     neighbours: f64,
     enlarged: usize,
+    least_squares: usize,
     fallbacks: usize,
     poor: usize,
     #[serde(rename = "search_s")]
@@ -116,6 +142,9 @@ struct Row {
     laplacian_max: f64,
     laplacian_interior_rms: f64,
     laplacian_boundary_rms: f64,
+    laplacian_boundary_max: f64,
+    /// Where the Laplacian's largest error is: the particle's distance to the boundary over h.
+    laplacian_argmax_wall_h: f64,
 }
 
 /// `f = sin 2x cos 3y exp(z / 2)` (the missing coordinates zero), its gradient and Laplacian.
@@ -215,6 +244,7 @@ fn run<const D: usize>(
                 let ops = OperatorBuilder::new(&cloud, kernel)
                     .requests(reqs.iter().copied())
                     .adaptive(Some(Adaptive::default()))
+                    .moment_system(args.system(D))
                     .build()
                     .expect("build");
                 build = build.min(t0.elapsed().as_secs_f64());
@@ -248,18 +278,23 @@ fn run<const D: usize>(
                 .expect("built")
                 .mul_vec(&f);
             let (mut l, mut li, mut lb) = ((0.0, 0.0f64), (0.0, 0usize), (0.0, 0usize));
+            let (mut lb_max, mut argmax_wall) = (0.0f64, f64::NAN);
             for (i, (e, x)) in lap.iter().zip(&exact).enumerate() {
                 let d = (e - x.2).abs();
-                l = (l.0 + d * d, l.1.max(d));
                 let p = &cloud.positions()[i];
                 let wall = p
                     .iter()
                     .map(|&v| v.min(1.0 - v))
                     .fold(f64::INFINITY, f64::min);
+                if d > l.1 {
+                    argmax_wall = wall / ops.reports()[i].h;
+                }
+                l = (l.0 + d * d, l.1.max(d));
                 if wall >= kernel.support() * ops.reports()[i].h {
                     li = (li.0 + d * d, li.1 + 1);
                 } else {
                     lb = (lb.0 + d * d, lb.1 + 1);
+                    lb_max = lb_max.max(d);
                 }
             }
             let s = ops.summary();
@@ -271,6 +306,7 @@ fn run<const D: usize>(
                 threads: t,
                 neighbours: nnz as f64 / n as f64,
                 enlarged: s.enlarged,
+                least_squares: s.least_squares,
                 fallbacks: s.fell_back,
                 poor: s.poor,
                 search,
@@ -285,6 +321,8 @@ fn run<const D: usize>(
                 laplacian_max: l.1,
                 laplacian_interior_rms: (li.0 / li.1.max(1) as f64).sqrt(),
                 laplacian_boundary_rms: (lb.0 / lb.1.max(1) as f64).sqrt(),
+                laplacian_boundary_max: lb_max,
+                laplacian_argmax_wall_h: argmax_wall,
             });
             if args.json {
                 println!(
@@ -322,21 +360,22 @@ fn main() {
         return;
     }
     println!(
-        "kernel {}, order 2, outputs: gradient (D components) + Laplacian; h factors {:?}; default support",
-        args.kernel, args.factors
+        "kernel {}, order 2, outputs: gradient (D components) + Laplacian; h factors {:?}; default support; moment system {}",
+        args.kernel, args.factors, args.system
     );
     println!();
-    println!("| D | cloud | particles | threads | neighbours/particle | enlarged | fallbacks | search s | build s | build CPU s | build ns/particle | apply s | peak MB | gradient RMS / max | Laplacian RMS / max | max/RMS | Laplacian interior / boundary RMS |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("| D | cloud | particles | threads | neighbours/particle | enlarged | least squares | fallbacks | search s | build s | build CPU s | build ns/particle | apply s | peak MB | gradient RMS / max | Laplacian RMS / max | max/RMS | Laplacian interior / boundary RMS |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for r in &rows {
         println!(
-            "| {} | {} | {} | {} | {:.1} | {} | {} | {:.3} | {:.3} | {:.2} | {:.0} | {:.4} | {} | {:.2e} / {:.2e} | {:.2e} / {:.2e} | {:.1} | {:.2e} / {:.2e} |",
+            "| {} | {} | {} | {} | {:.1} | {} | {} | {} | {:.3} | {:.3} | {:.2} | {:.0} | {:.4} | {} | {:.2e} / {:.2e} | {:.2e} / {:.2e} | {:.1} | {:.2e} / {:.2e} |",
             r.dim,
             r.cloud,
             r.n,
             r.threads,
             r.neighbours,
             r.enlarged,
+            r.least_squares,
             r.fallbacks,
             r.search,
             r.build,

@@ -2,7 +2,8 @@
 
 use super::stencil::{lattice_reference, solve, Ctx, Failure, Packed, Scratch};
 use super::{
-    Adaptive, BuildSummary, Derivative, IllConditioned, Operators, ParticleReport, PoorQuality,
+    Adaptive, BuildSummary, Derivative, IllConditioned, MomentSystem, Operators, ParticleReport,
+    PoorQuality,
 };
 use crate::cloud::Cloud;
 use crate::error::{MsphError, Result};
@@ -32,6 +33,7 @@ pub struct OperatorBuilder<'a, K: Kernel + ?Sized, const D: usize> {
     poor: PoorQuality,
     targets: Option<(&'a [[f64; D]], &'a [f64])>,
     threads: Option<usize>,
+    system: MomentSystem,
 }
 
 impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
@@ -60,7 +62,16 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
             poor: PoorQuality::default_for(D),
             targets: None,
             threads: None,
+            system: MomentSystem::default_for(D),
         }
+    }
+    /// The moment system of the stencils (default [`MomentSystem::default_for`] the dimension:
+    /// Eq. 2.5 in 1D, least squares where the support is truncated in 2D and 3D). How many
+    /// stencils were solved by least squares is in [`Operators::summary`], which ones in
+    /// [`ParticleReport::least_squares`].
+    pub fn moment_system(mut self, system: MomentSystem) -> Self {
+        self.system = system;
+        self
     }
     /// The Taylor order: 0 (SPH, Shepard-normalised value), 1 (CSPM), 2 (MSPH).
     pub fn order(mut self, order: usize) -> Self {
@@ -179,6 +190,7 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
         if let Some(a) = self.adaptive {
             a.check()?;
         }
+        self.system.check()?;
         for &d in &self.requests {
             d.check(D)?;
             if d.degree() > self.order {
@@ -301,6 +313,7 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
             h: ext.smoothing_lengths(),
             condition_limit: self.condition_limit,
             reference: &reference,
+            system: self.system,
         };
         let h_max = ext.smoothing_lengths().iter().copied().fold(0.0, f64::max);
         let rows = Rows {
@@ -332,6 +345,7 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
             search_seconds,
             t0.elapsed().as_secs_f64() - search_seconds,
             self.order,
+            self.system,
         );
         Ok(Operators {
             n_rows: centres.len(),
@@ -590,6 +604,9 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
                     // The predicted truncation bound scales as q h^{p + 1 - d}.
                     let bound = q * g.powi((p + 1 - d_max.min(p + 1)) as i32);
                     if q <= self.quality_limit {
+                        if let Some(out) = self.boundary_fit(i, g, sv.first_moment, w)? {
+                            return Ok(out);
+                        }
                         // Passes: taken as it is (the weights are in `w`).
                         let report = ParticleReport {
                             neighbours: cols.len(),
@@ -600,6 +617,8 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
                             growth: g,
                             h: h0 * g,
                             poor: false,
+                            first_moment: sv.first_moment,
+                            least_squares: sv.least_squares,
                         };
                         return Ok((report, own));
                     }
@@ -642,6 +661,11 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
                 });
             }
             *w = wb;
+            if !poor {
+                if let Some(out) = self.boundary_fit(i, g, sv.first_moment, w)? {
+                    return Ok(out);
+                }
+            }
             let report = ParticleReport {
                 neighbours: cols_len,
                 order: p,
@@ -651,6 +675,8 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
                 growth: g,
                 h: h0 * g,
                 poor,
+                first_moment: sv.first_moment,
+                least_squares: sv.least_squares,
             };
             return Ok((report, cols));
         }
@@ -658,6 +684,69 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
         let failure = last_failure.expect("a failed solve");
         let report = self.fall_back(i, g, own.as_deref(), failure, s, w)?;
         Ok((report, own))
+    }
+
+    /// The boundary fit at row `i`, whose order-`p` stencil passed with the support grown `g`
+    /// times and has the first moment `m`: `None` unless the build asks for it
+    /// ([`MomentSystem::BoundaryFit`]) and `m` exceeds its threshold, or when no fit passes
+    /// within the adaptive step's growth; else the report and the row's own columns, with the
+    /// weights in `w`.
+    fn boundary_fit(&self, i: usize, g: f64, m: f64, w: &mut Vec<f64>) -> Result<Option<RowOut>> {
+        let ctx = self.ctx;
+        let p = self.order;
+        match ctx.system.fit_threshold() {
+            Some(t) if m > t && (1..super::fit::FIT_ORDER_MAX).contains(&p) => {}
+            _ => return Ok(None),
+        }
+        let (x, h0) = (&self.centres[i], self.centre_h[i]);
+        let (step, max) = self
+            .adaptive
+            .map_or((2.0, 1.0), |a| (a.growth, a.max_growth));
+        let mut gf = g;
+        let mut cols = Vec::new();
+        let mut wf = Vec::new();
+        while gf <= max * (1.0 + 1e-12) || gf == g {
+            if gf == 1.0 {
+                cols.clear();
+                cols.extend_from_slice(self.pattern.row(i));
+            } else {
+                cols.clear();
+                gather_row(
+                    self.tree,
+                    ctx.h,
+                    self.h_max,
+                    x,
+                    h0 * gf,
+                    self.support,
+                    ctx.pair,
+                    None,
+                    &mut cols,
+                );
+            }
+            wf.clear();
+            wf.resize(ctx.requests.len() * cols.len(), 0.0);
+            if let Ok(sv) = super::fit::solve_fit(ctx, x, h0 * gf, &cols, p + 1, p, &mut wf) {
+                if !(sv.quality > self.quality_limit) {
+                    std::mem::swap(w, &mut wf);
+                    let report = ParticleReport {
+                        neighbours: cols.len(),
+                        order: p + 1,
+                        condition: sv.condition,
+                        quality: sv.quality,
+                        moment_residual: sv.residual,
+                        growth: gf,
+                        h: h0 * gf,
+                        poor: false,
+                        first_moment: m,
+                        least_squares: true,
+                    };
+                    let own = (gf != 1.0).then_some(cols);
+                    return Ok(Some((report, own)));
+                }
+            }
+            gf *= step;
+        }
+        Ok(None)
     }
 
     /// Row `i` failed at the requested order with its support grown `g` times (its own
@@ -697,6 +786,7 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
         w.resize(ctx.requests.len() * cols.len(), 0.0);
         let mut lowest = p;
         let (mut cond, mut res) = (0.0f64, 0.0f64);
+        let mut ls = false;
         for (k, d) in ctx.requests.iter().enumerate() {
             let mut done = false;
             for q in (d.degree()..p).rev() {
@@ -704,6 +794,7 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
                     lowest = lowest.min(q);
                     cond = cond.max(sv.condition);
                     res = res.max(sv.residual);
+                    ls |= sv.least_squares;
                     done = true;
                     break;
                 }
@@ -726,6 +817,8 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
             growth: g,
             h: h0 * g,
             poor: false,
+            first_moment: f64::NAN,
+            least_squares: ls,
         })
     }
 }

@@ -93,6 +93,7 @@
 //! ```
 
 mod builder;
+mod fit;
 mod stencil;
 
 pub use builder::OperatorBuilder;
@@ -189,6 +190,79 @@ pub enum IllConditioned {
     FallBack,
 }
 
+/// The moment system a stencil solves: the paper's (Eq. 2.5), its weighted least-squares (GMLS)
+/// form, or Eq. 2.5 in the interior with a least-squares fit one order higher where a boundary
+/// truncates the support.
+///
+/// The least-squares form replaces the kernel's derivatives as test functions by the kernel
+/// times the Taylor monomials, `Phi_alpha(j) = W_ij Theta_alpha(j)`: `F` then minimises
+/// `sum_j W_ij V_j (f_j - Theta(j) . F)^2`. Both reproduce the basis exactly (Eq. 2.10) at the
+/// same cost.
+///
+/// Where a support is truncated is told by its normalised first moment
+/// `m_i = |sum_j W_ij V_j (x_j - x_i)| / (h_i sum_j W_ij V_j)`, the kernel-weighted centroid of
+/// the support in units of `h_i` ([`ParticleReport::first_moment`]): 0 at an interior lattice
+/// particle, about 0.55 for the Gaussian kernel on a flat wall, up to about 0.25 in the interior
+/// of a uniformly random cloud. There a second derivative at order `p` is a one-sided difference
+/// with an error `O(h^{p-1})`, one order below a lattice interior's, whatever the weights on
+/// those points; the boundary fit ([`Self::BoundaryFit`]) solves the least-squares fit of order
+/// `p + 1` there, enlarging the support by the adaptive step's factors until the fit has at
+/// least 1.5 times as many points as unknowns and passes the condition and quality limits.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum MomentSystem {
+    /// Eq. 2.5 at every stencil (the paper's MSPH).
+    Kernel,
+    /// The least-squares form of order `p` at every stencil.
+    LeastSquares,
+    /// Eq. 2.5 where the first moment is at most `first_moment`; the least-squares fit of order
+    /// `p + 1` (for `p = 1, 2`) where it exceeds it. A stencil where no such fit passes within
+    /// the adaptive step's limit keeps Eq. 2.5 and is counted in
+    /// [`BuildSummary::unfitted`].
+    BoundaryFit {
+        /// The threshold on [`ParticleReport::first_moment`].
+        first_moment: f64,
+    },
+}
+
+impl MomentSystem {
+    /// The default first-moment threshold of [`Self::BoundaryFit`]: 0.3, above the interior of
+    /// every validation cloud (random clouds reach about 0.25) and below a particle on a flat
+    /// wall (0.55).
+    pub const TRUNCATED: f64 = 0.3;
+
+    /// The default of a `dim`-dimensional build: [`Self::Kernel`] in 1D (the paper's scheme and
+    /// its numbers), the boundary fit with the threshold [`Self::TRUNCATED`] in 2D and 3D.
+    pub fn default_for(dim: usize) -> Self {
+        if dim == 1 {
+            Self::Kernel
+        } else {
+            Self::BoundaryFit {
+                first_moment: Self::TRUNCATED,
+            }
+        }
+    }
+
+    /// The first-moment threshold of the boundary fit, if any.
+    fn fit_threshold(&self) -> Option<f64> {
+        match *self {
+            Self::BoundaryFit { first_moment } => Some(first_moment),
+            _ => None,
+        }
+    }
+
+    fn check(&self) -> Result<()> {
+        match self.fit_threshold() {
+            Some(t) if !(t >= 0.0) => Err(MsphError::BadParameter {
+                name: "first-moment threshold",
+                value: t,
+                why: "must be a number at least 0 (a centroid offset in units of h)",
+            }),
+            _ => Ok(()),
+        }
+    }
+}
+
 /// What to do with a stencil that passes the condition test but whose quality
 /// ([`ParticleReport::quality`]) still exceeds the limit after enlargement.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -276,7 +350,7 @@ pub struct ParticleReport {
     /// Neighbours in its support (itself and ghosts included).
     pub neighbours: usize,
     /// The lowest Taylor order any output was built at here (below the requested order only
-    /// under [`IllConditioned::FallBack`]).
+    /// under [`IllConditioned::FallBack`], above it where the boundary fit was solved).
     pub order: usize,
     /// The 1-norm condition estimate of the (row-equilibrated, scaled) moment matrix solved.
     pub condition: f64,
@@ -294,6 +368,11 @@ pub struct ParticleReport {
     pub h: f64,
     /// Whether the quality still exceeds the limit (kept under [`PoorQuality::Report`]).
     pub poor: bool,
+    /// The normalised first moment of the support ([`MomentSystem`]; NaN for a fallback).
+    pub first_moment: f64,
+    /// Whether the least-squares form of the moment system, or the boundary fit, was solved
+    /// ([`MomentSystem`]).
+    pub least_squares: bool,
 }
 
 impl ParticleReport {
@@ -307,6 +386,8 @@ impl ParticleReport {
             growth: 1.0,
             h: 0.0,
             poor: false,
+            first_moment: f64::NAN,
+            least_squares: false,
         }
     }
 }
@@ -324,6 +405,14 @@ pub struct BuildSummary {
     pub fell_back: usize,
     /// Stencils whose quality still exceeds the limit ([`PoorQuality::Report`]).
     pub poor: usize,
+    /// Stencils solved by the least-squares form of the moment system or the boundary fit
+    /// ([`MomentSystem`]).
+    pub least_squares: usize,
+    /// Stencils whose first moment exceeds the boundary fit's threshold but where no fit
+    /// passed: they keep Eq. 2.5 ([`MomentSystem::BoundaryFit`]).
+    pub unfitted: usize,
+    /// The moment system asked for.
+    pub system: MomentSystem,
     /// The worst quality and the stencil that has it.
     pub worst_quality: (f64, usize),
     /// The largest condition estimate and the stencil that has it.
@@ -345,6 +434,7 @@ impl BuildSummary {
         search_seconds: f64,
         solve_seconds: f64,
         order: usize,
+        system: MomentSystem,
     ) -> Self {
         let argmax = |f: &dyn Fn(&ParticleReport) -> f64| {
             r.iter()
@@ -361,6 +451,13 @@ impl BuildSummary {
             enlarged: r.iter().filter(|p| p.growth > 1.0).count(),
             fell_back: r.iter().filter(|p| p.order < order).count(),
             poor: r.iter().filter(|p| p.poor).count(),
+            least_squares: r.iter().filter(|p| p.least_squares).count(),
+            unfitted: system.fit_threshold().map_or(0, |t| {
+                r.iter()
+                    .filter(|p| p.first_moment > t && !p.least_squares)
+                    .count()
+            }),
+            system,
             worst_quality: argmax(&|p| p.quality),
             worst_condition: argmax(&|p| p.condition),
             max_growth: argmax(&|p| p.growth),
@@ -376,9 +473,12 @@ impl std::fmt::Display for BuildSummary {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "{} stencils, {:.1} neighbours each: {} enlarged (largest growth {:.2} at {}), {} fell back to a lower order, {} of poor quality; worst quality {:.3} at {}, worst condition {:.3e} at {}",
+            "{} stencils, {:.1} neighbours each: {} by least squares ({:?}; {} truncated left unfitted), {} enlarged (largest growth {:.2} at {}), {} fell back to a lower order, {} of poor quality; worst quality {:.3} at {}, worst condition {:.3e} at {}",
             self.stencils,
             self.mean_neighbours,
+            self.least_squares,
+            self.system,
+            self.unfitted,
             self.enlarged,
             self.max_growth.0,
             self.max_growth.1,

@@ -13,8 +13,18 @@
 //! `max_{beta, k} |sum_j h^d w_kj Theta_beta(xi_j) - c_{k beta}|` checks the solve (exact
 //! reproduction of the basis, Eq. 2.10) to round-off; it is computed for the output of highest
 //! degree.
+//!
+//! Moment system. The paper's system (Eq. 2.5) tests the Taylor expansion with the kernel and its
+//! derivatives, `Phi_alpha = d^alpha W`. Its least-squares form ([`MomentSystem::LeastSquares`],
+//! GMLS) tests it with the kernel times the monomials, `Phi_alpha = W Theta_alpha`: `B` is then
+//! the Gram matrix of the basis in the kernel-weighted inner product, and `F` minimises
+//! `sum_j W_j V_j (f_j - Theta(j) . F)^2`. Both reproduce the basis exactly (Eq. 2.10). The
+//! *first moment*
+//! `m = |sum_j W_j V_j xi_j| / sum_j W_j V_j` (the kernel-weighted centroid of the support, in
+//! units of h) measures that lopsidedness: zero at an interior lattice point, about 0.56 for a
+//! Gaussian at a flat wall.
 
-use super::Derivative;
+use super::{Derivative, MomentSystem};
 use crate::kernel::Kernel;
 use crate::moments::{
     dot_prefix, kernel_row, norm1, rank1_update, system_size, taylor_row, SmallLu, NMAX,
@@ -39,6 +49,8 @@ pub(crate) struct Ctx<'a, K: Kernel + ?Sized, const D: usize> {
     pub(crate) condition_limit: f64,
     /// `q` of each request on the lattice (NaN: not measured).
     pub(crate) reference: &'a [f64],
+    /// The moment system of each stencil.
+    pub(crate) system: MomentSystem,
 }
 
 /// Per-worker buffers.
@@ -65,11 +77,16 @@ pub(crate) struct Solved {
     /// The largest `q / q_lattice` over the outputs solved (NaN without a reference).
     pub(crate) quality: f64,
     pub(crate) residual: f64,
+    /// The normalised first moment of the support (see the module's documentation).
+    pub(crate) first_moment: f64,
+    /// Whether the least-squares system was solved.
+    pub(crate) least_squares: bool,
 }
 
 /// Solves the order-`p` moment system at the centre `xc` with smoothing length `hc` over the
 /// points `cols` of the extended cloud, for the requests selected by `which`; the weights of
-/// request `k` go to `w[k * cols.len()..(k + 1) * cols.len()]` (others are left alone).
+/// request `k` go to `w[k * cols.len()..(k + 1) * cols.len()]` (others are left alone). The
+/// system is the paper's or its least-squares form as `ctx.system` selects for this support.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn solve<K: Kernel + ?Sized, const D: usize>(
     ctx: &Ctx<'_, K, D>,
@@ -95,6 +112,8 @@ pub(crate) fn solve<K: Kernel + ?Sized, const D: usize>(
     s.rho.clear();
     let mut phi = [0.0; NMAX];
     let mut theta = [0.0; NMAX];
+    // The zeroth and first kernel moments, for the first-moment criterion.
+    let (mut m0, mut m1) = (0.0, [0.0; D]);
     for &j in cols {
         let pj = &ctx.packed[j];
         let mut xi = [0.0; D];
@@ -111,10 +130,31 @@ pub(crate) fn solve<K: Kernel + ?Sized, const D: usize>(
         for q in phi[..n].iter_mut() {
             *q *= v;
         }
+        m0 += phi[0];
+        for (m, x) in m1.iter_mut().zip(&xi) {
+            *m += phi[0] * x;
+        }
         rank1_update(&mut b, &phi, &theta, n);
         s.phi_v.push(phi);
         s.theta.push(theta);
         s.rho.push(xi.iter().map(|x| x * x).sum::<f64>().sqrt());
+    }
+    let first_moment = m1.iter().map(|m| m * m).sum::<f64>().sqrt() / m0;
+    let least_squares = match ctx.system {
+        MomentSystem::LeastSquares => true,
+        _ => false,
+    };
+    if least_squares && p > 0 {
+        // Phi_alpha(j) V_j = W_j V_j Theta_alpha(j): from the kernel values already in hand
+        // (Phi_0 = W, Theta_0 = 1, so column 0 is unchanged).
+        b = [0.0; NMAX * NMAX];
+        for (pv, th) in s.phi_v.iter_mut().zip(&s.theta) {
+            let wv = pv[0];
+            for (q, t) in pv[..n].iter_mut().zip(th) {
+                *q = wv * t;
+            }
+            rank1_update(&mut b, pv, th, n);
+        }
     }
     // Equilibrate rows: row scale factors also apply to Phi.
     let mut rs = [1.0; NMAX];
@@ -195,6 +235,8 @@ pub(crate) fn solve<K: Kernel + ?Sized, const D: usize>(
         condition,
         quality,
         residual,
+        first_moment,
+        least_squares,
     })
 }
 
@@ -232,6 +274,7 @@ pub(crate) fn lattice_reference<K: Kernel + ?Sized, const D: usize>(
         h: &hs,
         condition_limit: f64::INFINITY,
         reference: &[],
+        system: MomentSystem::Kernel,
     };
     let mut w = vec![0.0; requests.len() * cols.len()];
     let mut s = Scratch::default();

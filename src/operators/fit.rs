@@ -1,0 +1,331 @@
+//! The boundary fit: a weighted least-squares (GMLS) fit one order above the build's, at the
+//! stencils whose support a boundary truncates ([`super::MomentSystem::BoundaryFit`]).
+//!
+//! Why one order more. With an order-`p` basis, a second derivative at a particle on a wall is
+//! a one-sided difference, whose truncation error is `O(h^{p - 1})`: on a lattice at order 2 the
+//! wall's three levels `0, Delta, 2 Delta` fix the normal second derivative to
+//! `(f_0 - 2 f_1 + f_2) / Delta^2 = f'' + Delta f''' + ...`, whatever the weights (the
+//! reproduction conditions determine it), while the interior of a lattice is `O(h^2)` by
+//! symmetry. No choice of weights on those points does better; a fit of order `p + 1` on a
+//! support reaching one level further is `O(h^p)` there (`f'' + 11/12 Delta^2 f'''' + ...` in 1D).
+//!
+//! The fit minimises `sum_j W_j V_j (f_j - Theta(j) . F)^2` over the monomials
+//! `Theta_beta = xi^beta / beta!`, `|beta| <= p + 1`, in the scaled coordinates
+//! `xi = (x_j - x_c) / h` of the stencil: the normal equations `B F = T` with
+//! `B = sum_j W_j V_j Theta(j) Theta(j)^T` (Eq. 2.5 with the test functions `W Theta_alpha`),
+//! solved once per stencil by LU with partial pivoting on the row-equilibrated `B`, with the
+//! same 1-norm condition estimate and limit as Eq. 2.5's.
+
+use super::stencil::{Ctx, Failure, Solved};
+use super::Derivative;
+use crate::kernel::Kernel;
+use crate::neighbours::PairSmoothing;
+
+/// The highest order of the fit.
+pub(crate) const FIT_ORDER_MAX: usize = 3;
+
+/// The multi-indices `|beta| <= order` (`order <= 3`) in `dim` dimensions, by degree, those of
+/// degree at most 2 in the order of [`crate::moments::multi_indices`].
+pub(crate) fn monomials(dim: usize, order: usize) -> Vec<[u8; 3]> {
+    let mut out = crate::moments::multi_indices(dim, order.min(2));
+    if order >= 3 {
+        for a in 0..dim {
+            for b in a..dim {
+                for c in b..dim {
+                    let mut m = [0u8; 3];
+                    m[a] += 1;
+                    m[b] += 1;
+                    m[c] += 1;
+                    out.push(m);
+                }
+            }
+        }
+    }
+    out
+}
+
+/// `xi^beta / beta!` for each multi-index of `basis`.
+fn theta_row<const D: usize>(xi: &[f64; D], basis: &[[u8; 3]], out: &mut Vec<f64>) {
+    out.clear();
+    for m in basis {
+        let mut v = 1.0;
+        for a in 0..D {
+            for k in 1..=m[a] {
+                v *= xi[a] / f64::from(k);
+            }
+        }
+        out.push(v);
+    }
+}
+
+/// The coefficients `c` with output `= c . F` over `basis`.
+fn coefficients(d: Derivative, dim: usize, basis: &[[u8; 3]]) -> Vec<f64> {
+    let mut c = vec![0.0; basis.len()];
+    let mut set = |m: [u8; 3]| {
+        let k = basis.iter().position(|b| *b == m).expect("in the basis");
+        c[k] += 1.0;
+    };
+    let unit = |a: usize| {
+        let mut m = [0u8; 3];
+        m[a] = 1;
+        m
+    };
+    match d {
+        Derivative::Value => set([0; 3]),
+        Derivative::D(a) => set(unit(a)),
+        Derivative::D2(a, b) => {
+            let mut m = unit(a);
+            m[b] += 1;
+            set(m)
+        }
+        Derivative::Laplacian => {
+            for a in 0..dim {
+                let mut m = [0u8; 3];
+                m[a] = 2;
+                set(m)
+            }
+        }
+    }
+    c
+}
+
+/// Dense LU with partial pivoting of an `n x n` row-major matrix, for the fit's systems (up to
+/// 20 unknowns; the order-2 systems of Eq. 2.5 use the unrolled [`crate::moments`] one).
+struct DenseLu {
+    n: usize,
+    a: Vec<f64>,
+    piv: Vec<usize>,
+}
+
+impl DenseLu {
+    fn new(mut a: Vec<f64>, n: usize) -> Option<Self> {
+        let mut piv = vec![0; n];
+        for k in 0..n {
+            let (mut p, mut best) = (k, a[k * n + k].abs());
+            for r in k + 1..n {
+                if a[r * n + k].abs() > best {
+                    best = a[r * n + k].abs();
+                    p = r;
+                }
+            }
+            if best == 0.0 || !best.is_finite() {
+                return None;
+            }
+            piv[k] = p;
+            if p != k {
+                for c in 0..n {
+                    a.swap(k * n + c, p * n + c);
+                }
+            }
+            let inv = 1.0 / a[k * n + k];
+            for r in k + 1..n {
+                let l = a[r * n + k] * inv;
+                a[r * n + k] = l;
+                for c in k + 1..n {
+                    a[r * n + c] -= l * a[k * n + c];
+                }
+            }
+        }
+        Some(Self { n, a, piv })
+    }
+
+    fn solve(&self, x: &mut [f64]) {
+        let (n, a) = (self.n, &self.a);
+        for k in 0..n {
+            x.swap(k, self.piv[k]);
+        }
+        for r in 1..n {
+            let s: f64 = (0..r).map(|c| a[r * n + c] * x[c]).sum();
+            x[r] -= s;
+        }
+        for r in (0..n).rev() {
+            let s: f64 = (r + 1..n).map(|c| a[r * n + c] * x[c]).sum();
+            x[r] = (x[r] - s) / a[r * n + r];
+        }
+    }
+
+    fn solve_transposed(&self, x: &mut [f64]) {
+        let (n, a) = (self.n, &self.a);
+        for r in 0..n {
+            let s: f64 = (0..r).map(|c| a[c * n + r] * x[c]).sum();
+            x[r] = (x[r] - s) / a[r * n + r];
+        }
+        for r in (0..n).rev() {
+            let s: f64 = (r + 1..n).map(|c| a[c * n + r] * x[c]).sum();
+            x[r] -= s;
+        }
+        for k in (0..n).rev() {
+            x.swap(k, self.piv[k]);
+        }
+    }
+
+    /// Hager's estimate of `||B^{-1}||_1` with Higham's alternating-vector safeguard (as the
+    /// order-2 solver's).
+    fn inverse_norm1_estimate(&self) -> f64 {
+        let n = self.n;
+        let mut x = vec![1.0 / n as f64; n];
+        let mut est = 0.0;
+        for iter in 0..5 {
+            let mut y = x.clone();
+            self.solve(&mut y);
+            let e: f64 = y.iter().map(|v| v.abs()).sum();
+            if iter > 0 && e <= est {
+                break;
+            }
+            est = e;
+            let mut z: Vec<f64> = y
+                .iter()
+                .map(|&v| if v >= 0.0 { 1.0 } else { -1.0 })
+                .collect();
+            self.solve_transposed(&mut z);
+            let (j, zmax) = z.iter().enumerate().fold((0, 0.0f64), |b, (k, v)| {
+                if v.abs() > b.1 {
+                    (k, v.abs())
+                } else {
+                    b
+                }
+            });
+            let ztx: f64 = z.iter().zip(&x).map(|(a, b)| a * b).sum();
+            if iter > 0 && zmax <= ztx {
+                break;
+            }
+            x = vec![0.0; n];
+            x[j] = 1.0;
+        }
+        let mut b: Vec<f64> = (0..n)
+            .map(|k| {
+                let s = if k % 2 == 0 { 1.0 } else { -1.0 };
+                s * (1.0 + k as f64 / (n as f64 - 1.0).max(1.0))
+            })
+            .collect();
+        self.solve(&mut b);
+        let alt = 2.0 * b.iter().map(|v| v.abs()).sum::<f64>() / (3.0 * n as f64);
+        est.max(alt)
+    }
+}
+
+/// Solves the least-squares fit of `order` at the centre `xc` with smoothing length `hc` over
+/// the points `cols`, for every request; the weights of request `k` go to
+/// `w[k * cols.len()..(k + 1) * cols.len()]`. The quality is measured as Eq. 2.5's, against the
+/// same lattice reference (the bound `q` with exponent `p + 1` of the build's order `p`, still a
+/// bound for weights that reproduce one order more), and the moment residual over the fit's
+/// whole basis. At least `1.5` times as many points as unknowns are required.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn solve_fit<K: Kernel + ?Sized, const D: usize>(
+    ctx: &Ctx<'_, K, D>,
+    xc: &[f64; D],
+    hc: f64,
+    cols: &[usize],
+    order: usize,
+    p: usize,
+    w: &mut [f64],
+) -> Result<Solved, Failure> {
+    let basis = monomials(D, order);
+    let n = basis.len();
+    let nc = cols.len();
+    let needed = (3 * n).div_ceil(2);
+    if nc < needed {
+        return Err(Failure::TooFew { needed });
+    }
+    let inv_h = 1.0 / hc;
+    let inv_hd = inv_h.powi(D as i32);
+    let mut rows: Vec<f64> = Vec::with_capacity(nc * n);
+    let mut wv = Vec::with_capacity(nc);
+    let mut rho = Vec::with_capacity(nc);
+    let mut th = Vec::with_capacity(n);
+    let mut b = vec![0.0; n * n];
+    let (mut m0, mut m1) = (0.0, [0.0; D]);
+    for &j in cols {
+        let pj = &ctx.packed[j];
+        let mut xi = [0.0; D];
+        for a in 0..D {
+            xi[a] = (pj.x[a] - xc[a]) * inv_h;
+        }
+        let lambda = match ctx.pair {
+            PairSmoothing::Gather => 1.0,
+            pair => hc / pair.pair(hc, ctx.h[j]),
+        };
+        let r = xi.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let wj = lambda.powi(D as i32) * ctx.kernel.w(lambda * r) * pj.v * inv_hd;
+        theta_row(&xi, &basis, &mut th);
+        for r in 0..n {
+            let pr = wj * th[r];
+            for c in 0..n {
+                b[r * n + c] += pr * th[c];
+            }
+        }
+        m0 += wj;
+        for (m, x) in m1.iter_mut().zip(&xi) {
+            *m += wj * x;
+        }
+        rows.extend_from_slice(&th);
+        wv.push(wj);
+        rho.push(r);
+    }
+    let mut rs = vec![1.0; n];
+    for r in 0..n {
+        let m = (0..n).map(|c| b[r * n + c].abs()).fold(0.0, f64::max);
+        if m > 0.0 && m.is_finite() {
+            rs[r] = 1.0 / m;
+            for c in 0..n {
+                b[r * n + c] *= rs[r];
+            }
+        }
+    }
+    let norm1 = (0..n)
+        .map(|c| (0..n).map(|r| b[r * n + c].abs()).sum::<f64>())
+        .fold(0.0, f64::max);
+    let lu = DenseLu::new(b, n).ok_or(Failure::IllConditioned {
+        condition: f64::INFINITY,
+    })?;
+    let condition = norm1 * lu.inverse_norm1_estimate();
+    if !(condition.is_finite() && condition <= ctx.condition_limit) {
+        return Err(Failure::IllConditioned { condition });
+    }
+    let (mut quality, mut residual) = (f64::NAN, 0.0f64);
+    for (k, &d) in ctx.requests.iter().enumerate() {
+        let c = coefficients(d, D, &basis);
+        let mut z = c.clone();
+        lu.solve_transposed(&mut z);
+        let scale = 1.0 / hc.powi(d.degree() as i32);
+        for (zr, s) in z.iter_mut().zip(&rs) {
+            *zr *= s * scale;
+        }
+        let unscale = hc.powi(d.degree() as i32);
+        let o = &mut w[k * nc..(k + 1) * nc];
+        let mut q = 0.0;
+        let mut moments = vec![0.0; n];
+        for (jj, ow) in o.iter_mut().enumerate() {
+            let t = &rows[jj * n..(jj + 1) * n];
+            *ow = wv[jj] * z.iter().zip(t).map(|(a, b)| a * b).sum::<f64>();
+            let wn = *ow * unscale;
+            q += wn.abs() * rho[jj].powi(p as i32 + 1);
+            for (m, tb) in moments.iter_mut().zip(t) {
+                *m += wn * tb;
+            }
+        }
+        for (m, cb) in moments.iter().zip(&c) {
+            residual = residual.max((m - cb).abs());
+        }
+        if let Some(&qref) = ctx.reference.get(k) {
+            let ratio = q / qref;
+            quality = if quality.is_nan() {
+                ratio
+            } else {
+                quality.max(ratio)
+            };
+        }
+    }
+    if !w.iter().all(|x| x.is_finite()) {
+        return Err(Failure::IllConditioned {
+            condition: f64::INFINITY,
+        });
+    }
+    Ok(Solved {
+        condition,
+        quality,
+        residual,
+        first_moment: m1.iter().map(|m| m * m).sum::<f64>().sqrt() / m0,
+        least_squares: true,
+    })
+}
