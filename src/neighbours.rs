@@ -591,27 +591,66 @@ pub(crate) fn kth_nearest_source<const D: usize>(
         .collect()
 }
 
-/// `base` with the given rows replaced by new (sorted) column lists.
-pub(crate) fn splice_rows(base: &SparsityPattern, rows: &[(usize, Vec<usize>)]) -> SparsityPattern {
-    let n = base.nrows();
+/// Replaces rows of CSR arrays in place. `row_ptr` (the old layout, updated to the new one)
+/// describes every array of `arrays`; `replaced` lists `(row, new length)` by increasing row, and
+/// `fill(k, a, dst)` writes the new entries of the `k`-th replaced row into `dst`, its range of
+/// array `a`. Where every new row start lies at or after the old one (rows that only grow, as
+/// an enlarged support's do) each array is grown and its rows moved back to front: no second
+/// copy of the arrays is made. Otherwise each array is rebuilt in turn (one extra array at a
+/// time).
+pub(crate) fn splice_in_place<T: Copy + Default>(
+    row_ptr: &mut [usize],
+    arrays: &mut [&mut Vec<T>],
+    replaced: &[(usize, usize)],
+    mut fill: impl FnMut(usize, usize, &mut [T]),
+) {
+    let n = row_ptr.len() - 1;
+    let old = row_ptr.to_vec();
     let mut slot = vec![usize::MAX; n];
-    for (k, (i, _)) in rows.iter().enumerate() {
-        slot[*i] = k;
+    for (k, &(i, _)) in replaced.iter().enumerate() {
+        slot[i] = k;
     }
-    let row = |i: usize| -> &[usize] {
-        if slot[i] == usize::MAX {
-            base.row(i)
+    for i in 0..n {
+        let len = if slot[i] == usize::MAX {
+            old[i + 1] - old[i]
         } else {
-            &rows[slot[i]].1
+            replaced[slot[i]].1
+        };
+        row_ptr[i + 1] = row_ptr[i] + len;
+    }
+    let growing = (0..=n).all(|i| row_ptr[i] >= old[i]);
+    for (a, arr) in arrays.iter_mut().enumerate() {
+        if growing {
+            arr.resize(row_ptr[n], T::default());
+            for i in (0..n).rev() {
+                let dst = row_ptr[i]..row_ptr[i + 1];
+                if slot[i] == usize::MAX {
+                    arr.copy_within(old[i]..old[i + 1], dst.start);
+                } else {
+                    fill(slot[i], a, &mut arr[dst]);
+                }
+            }
+        } else {
+            let mut new = vec![T::default(); row_ptr[n]];
+            for i in 0..n {
+                let dst = &mut new[row_ptr[i]..row_ptr[i + 1]];
+                if slot[i] == usize::MAX {
+                    dst.copy_from_slice(&arr[old[i]..old[i + 1]]);
+                } else {
+                    fill(slot[i], a, dst);
+                }
+            }
+            **arr = new;
         }
-    };
-    let mut row_ptr = vec![0usize; n + 1];
-    for i in 0..n {
-        row_ptr[i + 1] = row_ptr[i] + row(i).len();
     }
-    let mut col_idx = Vec::with_capacity(row_ptr[n]);
-    for i in 0..n {
-        col_idx.extend_from_slice(row(i));
-    }
-    SparsityPattern::new(n, base.ncols(), row_ptr, col_idx).expect("rows sorted and in range")
+}
+
+/// `base` with the given rows (sorted by row, each with sorted columns) replaced, in place.
+pub(crate) fn splice_rows(base: SparsityPattern, rows: &[(usize, Vec<usize>)]) -> SparsityPattern {
+    let (nrows, ncols, mut row_ptr, mut col_idx) = base.into_parts();
+    let replaced: Vec<(usize, usize)> = rows.iter().map(|(i, c)| (*i, c.len())).collect();
+    splice_in_place(&mut row_ptr, &mut [&mut col_idx], &replaced, |k, _, dst| {
+        dst.copy_from_slice(&rows[k].1)
+    });
+    SparsityPattern::new(nrows, ncols, row_ptr, col_idx).expect("rows sorted and in range")
 }

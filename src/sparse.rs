@@ -19,6 +19,11 @@ pub struct SparsityPattern {
 }
 
 impl SparsityPattern {
+    /// The parts `(nrows, ncols, row_ptr, col_idx)`, moved out (to edit a pattern in place).
+    pub(crate) fn into_parts(self) -> (usize, usize, Vec<usize>, Vec<usize>) {
+        (self.nrows, self.ncols, self.row_ptr, self.col_idx)
+    }
+
     /// Builds a pattern from its parts, checking that `row_ptr` is monotone with
     /// `row_ptr[nrows] == col_idx.len()`, and that each row's columns are sorted, unique and
     /// less than `ncols`. Returns `None` if any of these fails.

@@ -313,7 +313,7 @@ impl<const D: usize> Support<D> {
                             );
                             rows.push((i, cols));
                         }
-                        let pattern = splice_rows(&pattern, &rows);
+                        let pattern = splice_rows(pattern, &rows);
                         Some((ext, tree, pattern))
                     } else {
                         // A raised h beyond the largest given one: the ghosts' reach must
@@ -381,6 +381,14 @@ impl<const D: usize> Support<D> {
     }
     pub(crate) fn pattern_arc(&self) -> &Arc<SparsityPattern> {
         &self.pattern
+    }
+    /// Moves the neighbour lists out (a build that owns its support edits them in place),
+    /// leaving rows without neighbours.
+    pub(crate) fn take_pattern(&mut self) -> Arc<SparsityPattern> {
+        let n = self.pattern.nrows();
+        let empty = SparsityPattern::new(n, self.pattern.ncols(), vec![0; n + 1], Vec::new())
+            .expect("empty rows");
+        std::mem::replace(&mut self.pattern, Arc::new(empty))
     }
     pub(crate) fn tree(&self) -> &ImmutableKdTree<f64, D> {
         &self.tree

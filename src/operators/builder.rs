@@ -9,7 +9,9 @@ use crate::cloud::Cloud;
 use crate::error::{MsphError, Result};
 use crate::kernel::Kernel;
 use crate::moments::system_size;
-use crate::neighbours::{gather_row, search_rows, spatial_order, MirrorPlane, PairSmoothing};
+use crate::neighbours::{
+    gather_row, search_rows, spatial_order, splice_in_place, MirrorPlane, PairSmoothing,
+};
 use crate::sparse::SparsityPattern;
 use crate::support::{Support, SupportOptions, SupportRule};
 use rayon::prelude::*;
@@ -251,28 +253,34 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
         let t0 = Instant::now();
         let support = self.kernel.support();
         let growth = self.adaptive.map_or(1.0, |a| a.max_growth);
-        let owned;
+        let mut owned = None;
+        // A support built here gives its neighbour lists away, so that enlarged rows are
+        // spliced into them in place.
+        let mut own_pattern = None;
+        if let Some(s) = self.support {
+            if s.kernel_support() != support {
+                return Err(MsphError::BadParameter {
+                    name: "support kernel radius",
+                    value: s.kernel_support(),
+                    why: "the Support was gathered for a kernel of another support radius",
+                });
+            }
+        } else {
+            let opts = SupportOptions {
+                rule: Some(self.rule.unwrap_or(SupportRule::default_for(D, self.order))),
+                planes: self.planes.clone(),
+                pair: self.pair,
+                reach_growth: growth,
+            };
+            let mut s = Support::new(self.cloud, support, &opts)?;
+            if self.targets.is_none() {
+                own_pattern = Some(s.take_pattern());
+            }
+            owned = Some(s);
+        }
         let sup: &Support<D> = match self.support {
-            Some(s) => {
-                if s.kernel_support() != support {
-                    return Err(MsphError::BadParameter {
-                        name: "support kernel radius",
-                        value: s.kernel_support(),
-                        why: "the Support was gathered for a kernel of another support radius",
-                    });
-                }
-                s
-            }
-            None => {
-                let opts = SupportOptions {
-                    rule: Some(self.rule.unwrap_or(SupportRule::default_for(D, self.order))),
-                    planes: self.planes.clone(),
-                    pair: self.pair,
-                    reach_growth: growth,
-                };
-                owned = Support::new(self.cloud, support, &opts)?;
-                &owned
-            }
+            Some(s) => s,
+            None => owned.as_ref().expect("built above"),
         };
         let ext = sup.extended();
         let pair = sup.pair();
@@ -285,7 +293,7 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
         let (pattern, centres, centre_h, visit): (Arc<SparsityPattern>, _, Vec<f64>, Vec<usize>) =
             match self.targets {
                 None => (
-                    sup.pattern_arc().clone(),
+                    own_pattern.unwrap_or_else(|| sup.pattern_arc().clone()),
                     &ext.positions()[..ext.n_real()],
                     sup.smoothing_lengths().to_vec(),
                     sup.visit_order().to_vec(),
@@ -330,16 +338,23 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
             centres,
             centre_h: &centre_h,
         };
-        let (pattern, weights, reports) = rows.run(&visit).map_err(|e| {
-            if self.targets.is_some() {
-                MsphError::AtTarget {
-                    target: super::error_particle(&e),
-                    source: Box::new(e),
+        let run = rows.run(&visit);
+        drop(rows);
+        let (pattern, weights, reports) = run
+            .map(|(v, r, own)| {
+                let (p, v) = merge(pattern, v, own);
+                (p, v, r)
+            })
+            .map_err(|e| {
+                if self.targets.is_some() {
+                    MsphError::AtTarget {
+                        target: super::error_particle(&e),
+                        source: Box::new(e),
+                    }
+                } else {
+                    e
                 }
-            } else {
-                e
-            }
-        })?;
+            })?;
         let summary = BuildSummary::from_reports(
             &reports,
             search_seconds,
@@ -458,8 +473,40 @@ impl<T> Disjoint<T> {
         unsafe { std::slice::from_raw_parts_mut(self.0.add(r.start), r.len()) }
     }
 }
-/// The pattern, the weights per output and the reports of a build.
-type Built = (Arc<SparsityPattern>, Vec<Vec<f64>>, Vec<ParticleReport>);
+/// The weights per output on the given pattern, the reports, and the enlarged rows (row, own
+/// columns, weights of every output) of a build.
+type Built = (Vec<Vec<f64>>, Vec<ParticleReport>, Vec<OwnRow>);
+
+/// An enlarged row: its index, columns and the weights of every output, output after output.
+type OwnRow = (usize, Vec<usize>, Vec<f64>);
+
+/// The pattern and weights of a build with its enlarged rows spliced in, in place where the
+/// pattern is not shared (a support built by the build) and the rows only grow.
+fn merge(
+    base: Arc<SparsityPattern>,
+    mut values: Vec<Vec<f64>>,
+    own_rows: Vec<OwnRow>,
+) -> (Arc<SparsityPattern>, Vec<Vec<f64>>) {
+    if own_rows.is_empty() {
+        return (base, values);
+    }
+    let base = Arc::try_unwrap(base).unwrap_or_else(|shared| (*shared).clone());
+    let (nrows, ncols, mut row_ptr, mut col_idx) = base.into_parts();
+    let replaced: Vec<(usize, usize)> = own_rows.iter().map(|(i, c, _)| (*i, c.len())).collect();
+    let old_ptr = row_ptr.clone();
+    splice_in_place(&mut row_ptr, &mut [&mut col_idx], &replaced, |k, _, dst| {
+        dst.copy_from_slice(&own_rows[k].1)
+    });
+    let mut arrays: Vec<&mut Vec<f64>> = values.iter_mut().collect();
+    let mut ptr = old_ptr;
+    splice_in_place(&mut ptr, &mut arrays, &replaced, |k, a, dst| {
+        let l = dst.len();
+        dst.copy_from_slice(&own_rows[k].2[a * l..(a + 1) * l])
+    });
+    let pattern =
+        SparsityPattern::new(nrows, ncols, row_ptr, col_idx).expect("rows sorted and in range");
+    (Arc::new(pattern), values)
+}
 
 impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
     fn run(&self, visit: &[usize]) -> Result<Built> {
@@ -524,60 +571,12 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
         {
             return Err(e.clone());
         }
-        let own_rows: Vec<(usize, Vec<usize>, Vec<f64>)> = blocks
+        let mut own_rows: Vec<OwnRow> = blocks
             .into_iter()
             .flat_map(|b| b.expect("errors returned above"))
             .collect();
-        if own_rows.is_empty() {
-            return Ok((base.clone(), values, reports));
-        }
-        // Merge: the enlarged rows replace theirs in a new pattern.
-        let mut slot = vec![usize::MAX; nrows];
-        for (k, (i, _, _)) in own_rows.iter().enumerate() {
-            slot[*i] = k;
-        }
-        let len = |i: usize| {
-            if slot[i] == usize::MAX {
-                base.row(i).len()
-            } else {
-                own_rows[slot[i]].1.len()
-            }
-        };
-        let mut row_ptr = vec![0usize; nrows + 1];
-        for i in 0..nrows {
-            row_ptr[i + 1] = row_ptr[i] + len(i);
-        }
-        let mut col_idx = vec![0usize; row_ptr[nrows]];
-        for i in 0..nrows {
-            let dst = &mut col_idx[row_ptr[i]..row_ptr[i + 1]];
-            if slot[i] == usize::MAX {
-                dst.copy_from_slice(base.row(i));
-            } else {
-                dst.copy_from_slice(&own_rows[slot[i]].1);
-            }
-        }
-        let pattern = Arc::new(
-            SparsityPattern::new(nrows, base.ncols(), row_ptr, col_idx)
-                .expect("rows sorted and in range"),
-        );
-        let merged = values
-            .into_iter()
-            .enumerate()
-            .map(|(k, old)| {
-                let mut v = vec![0.0; pattern.nnz()];
-                for i in 0..nrows {
-                    let dst = &mut v[pattern.row_range(i)];
-                    if slot[i] == usize::MAX {
-                        dst.copy_from_slice(&old[base.row_range(i)]);
-                    } else {
-                        let l = dst.len();
-                        dst.copy_from_slice(&own_rows[slot[i]].2[k * l..(k + 1) * l]);
-                    }
-                }
-                v
-            })
-            .collect();
-        Ok((pattern, merged, reports))
+        own_rows.sort_unstable_by_key(|r| r.0);
+        Ok((values, reports, own_rows))
     }
 
     /// Row `i`: solve, enlarge while it fails (and the adaptive step allows), then apply the
@@ -702,10 +701,18 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
         let (step, max) = self
             .adaptive
             .map_or((2.0, 1.0), |a| (a.growth, a.max_growth));
+        // The first growth whose support should hold the points the fit needs (the count
+        // scales as the growth to the power D), to skip gathers that cannot pass.
+        let (_, needed) = super::fit::fit_size(D, p + 1);
+        let count = self.pattern.row(i).len().max(1) as f64;
         let mut gf = g;
+        while count * gf.powi(D as i32) < needed as f64 && gf * step <= max * (1.0 + 1e-12) {
+            gf *= step;
+        }
+        let g_first = gf;
         let mut cols = Vec::new();
         let mut wf = Vec::new();
-        while gf <= max * (1.0 + 1e-12) || gf == g {
+        while gf <= max * (1.0 + 1e-12) || gf == g_first {
             if gf == 1.0 {
                 cols.clear();
                 cols.extend_from_slice(self.pattern.row(i));
@@ -730,7 +737,8 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
                     std::mem::swap(w, &mut wf);
                     let report = ParticleReport {
                         neighbours: cols.len(),
-                        order: p + 1,
+                        // The build's order, reproduced (one more is too).
+                        order: p,
                         condition: sv.condition,
                         quality: sv.quality,
                         moment_residual: sv.residual,

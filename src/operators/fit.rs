@@ -44,14 +44,19 @@ pub(crate) fn monomials(dim: usize, order: usize) -> Vec<[u8; 3]> {
     out
 }
 
-/// `xi^beta / beta!` for each multi-index of `basis`.
-fn theta_row<const D: usize>(xi: &[f64; D], basis: &[[u8; 3]], out: &mut Vec<f64>) {
+/// `xi^beta / beta!` for each multi-index of `basis` (`inv_fact[k] = 1 / beta_k!`).
+fn theta_row<const D: usize>(
+    xi: &[f64; D],
+    basis: &[[u8; 3]],
+    inv_fact: &[f64],
+    out: &mut Vec<f64>,
+) {
     out.clear();
-    for m in basis {
-        let mut v = 1.0;
+    for (m, f) in basis.iter().zip(inv_fact) {
+        let mut v = *f;
         for a in 0..D {
-            for k in 1..=m[a] {
-                v *= xi[a] / f64::from(k);
+            for _ in 0..m[a] {
+                v *= xi[a];
             }
         }
         out.push(v);
@@ -204,6 +209,12 @@ impl DenseLu {
     }
 }
 
+/// The number of unknowns of the fit of `order` in `dim` dimensions, and the points it needs.
+pub(crate) fn fit_size(dim: usize, order: usize) -> (usize, usize) {
+    let n = monomials(dim, order).len();
+    (n, (3 * n).div_ceil(2))
+}
+
 /// Solves the least-squares fit of `order` at the centre `xc` with smoothing length `hc` over
 /// the points `cols`, for every request; the weights of request `k` go to
 /// `w[k * cols.len()..(k + 1) * cols.len()]`. The quality is measured as Eq. 2.5's, against the
@@ -221,9 +232,17 @@ pub(crate) fn solve_fit<K: Kernel + ?Sized, const D: usize>(
     w: &mut [f64],
 ) -> Result<Solved, Failure> {
     let basis = monomials(D, order);
-    let n = basis.len();
+    let inv_fact: Vec<f64> = basis
+        .iter()
+        .map(|m| {
+            m.iter()
+                .map(|&k| (1..=k).map(f64::from).product::<f64>())
+                .product::<f64>()
+                .recip()
+        })
+        .collect();
+    let (n, needed) = fit_size(D, order);
     let nc = cols.len();
-    let needed = (3 * n).div_ceil(2);
     if nc < needed {
         return Err(Failure::TooFew { needed });
     }
@@ -247,10 +266,11 @@ pub(crate) fn solve_fit<K: Kernel + ?Sized, const D: usize>(
         };
         let r = xi.iter().map(|x| x * x).sum::<f64>().sqrt();
         let wj = lambda.powi(D as i32) * ctx.kernel.w(lambda * r) * pj.v * inv_hd;
-        theta_row(&xi, &basis, &mut th);
+        theta_row(&xi, &basis, &inv_fact, &mut th);
+        // B is symmetric: its upper triangle here, the lower one copied after the loop.
         for r in 0..n {
             let pr = wj * th[r];
-            for c in 0..n {
+            for c in r..n {
                 b[r * n + c] += pr * th[c];
             }
         }
@@ -261,6 +281,11 @@ pub(crate) fn solve_fit<K: Kernel + ?Sized, const D: usize>(
         rows.extend_from_slice(&th);
         wv.push(wj);
         rho.push(r);
+    }
+    for r in 0..n {
+        for c in 0..r {
+            b[r * n + c] = b[c * n + r];
+        }
     }
     let mut rs = vec![1.0; n];
     for r in 0..n {

@@ -350,7 +350,8 @@ pub struct ParticleReport {
     /// Neighbours in its support (itself and ghosts included).
     pub neighbours: usize,
     /// The lowest Taylor order any output was built at here (below the requested order only
-    /// under [`IllConditioned::FallBack`], above it where the boundary fit was solved).
+    /// under [`IllConditioned::FallBack`]; the boundary fit of [`MomentSystem::BoundaryFit`]
+    /// counts as the requested order, which it reproduces and one more).
     pub order: usize,
     /// The 1-norm condition estimate of the (row-equilibrated, scaled) moment matrix solved.
     pub condition: f64,

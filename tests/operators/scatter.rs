@@ -234,3 +234,63 @@ fn volume_estimates_and_what_they_change() {
     println!("clustered 2D, Laplacian RMS / max: knn volumes {a:?}, uniform volumes {b:?}");
     assert!(a.0 < b.0, "knn {a:?} against uniform {b:?}");
 }
+
+/// The boundary fit (the 2D/3D default): at the particles whose support a wall truncates (first
+/// moment above the threshold), a least-squares fit one order higher. On a lattice it leaves the
+/// interior bit for bit as Eq. 2.5, reproduces cubics exactly at the fitted particles (round-off:
+/// condition ~1e5 times 1e-16, over h^2 ~ 1e-3, with margin), and cuts the boundary-layer
+/// Laplacian error of a smooth field at least in half (measured 4.5 times here, 6 at 1e5).
+#[test]
+fn the_boundary_fit_halves_the_boundary_layer_error() {
+    use msph::operators::MomentSystem;
+    use msph::validation::{unit_box, CloudKind};
+    let b = unit_box::<2>(40, CloudKind::Uniform).unwrap();
+    let h = smoothing_lengths_knn(&b.positions, 1.3).unwrap();
+    let c = Cloud::new(b.positions.clone(), b.volumes.clone(), h).unwrap();
+    let build = |s: MomentSystem| {
+        OperatorBuilder::new(&c, &GaussianPolynomial)
+            .request(Derivative::Laplacian)
+            .moment_system(s)
+            .build()
+            .unwrap()
+    };
+    let paper = build(MomentSystem::Kernel);
+    let fit = OperatorBuilder::new(&c, &GaussianPolynomial)
+        .request(Derivative::Laplacian)
+        .build()
+        .unwrap();
+    let s = fit.summary();
+    assert!(s.least_squares > 0 && s.unfitted == 0, "{s}");
+    assert_eq!(s.system, MomentSystem::default_for(2));
+    let (f, l): (Vec<f64>, Vec<f64>) = c.positions().iter().map(field).unzip();
+    let cubic: Vec<f64> = c
+        .positions()
+        .iter()
+        .map(|x| x[0].powi(3) - 2.0 * x[0] * x[1] * x[1] + x[1].powi(3))
+        .collect();
+    let lp = paper.matrix(Derivative::Laplacian).unwrap();
+    let lf = fit.matrix(Derivative::Laplacian).unwrap();
+    let (ep, ef, ec) = (lp.mul_vec(&f), lf.mul_vec(&f), lf.mul_vec(&cubic));
+    let (mut sp, mut sf, mut nb) = (0.0, 0.0, 0);
+    for (i, r) in fit.reports().iter().enumerate() {
+        let x = c.positions()[i];
+        if r.least_squares {
+            assert!(r.first_moment > MomentSystem::TRUNCATED && r.order == 2);
+            // The cubic's Laplacian: 6x - 4x + 6y.
+            let exact = 2.0 * x[0] + 6.0 * x[1];
+            assert!((ec[i] - exact).abs() < 1e-6, "{i}: {} vs {exact}", ec[i]);
+        } else {
+            assert_eq!(lf.row(i), lp.row(i), "{i}: Eq. 2.5 kept");
+        }
+        if b.boundary_distance()[i] < 2.0 * r.h {
+            sp += (ep[i] - l[i]).powi(2);
+            sf += (ef[i] - l[i]).powi(2);
+            nb += 1;
+        }
+    }
+    let (rp, rf) = ((sp / nb as f64).sqrt(), (sf / nb as f64).sqrt());
+    assert!(
+        rf <= 0.5 * rp,
+        "boundary-layer RMS {rf:.3e} against Eq. 2.5's {rp:.3e}"
+    );
+}

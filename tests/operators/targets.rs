@@ -212,8 +212,11 @@ fn quadratics_are_exact_at_targets_in_3d_with_mirrors() {
 #[test]
 fn targets_at_the_particles_reproduce_the_square_operators() {
     // Targets placed on the particles, with their smoothing lengths, give the particles' rows.
+    // Eq. 2.5 everywhere: the boundary fit chooses by the first moment at the rule's h, which a
+    // target given the fit's enlarged h does not see.
     let c = random_cloud::<2>(800, 21);
     let sq = OperatorBuilder::new(&c, &GaussianPolynomial)
+        .moment_system(msph::operators::MomentSystem::Kernel)
         .request(Derivative::Laplacian)
         .build()
         .unwrap();
@@ -221,6 +224,7 @@ fn targets_at_the_particles_reproduce_the_square_operators() {
     let rect = OperatorBuilder::new(&c, &GaussianPolynomial)
         .targets(c.positions(), &h)
         .adaptive(None)
+        .moment_system(msph::operators::MomentSystem::Kernel)
         .request(Derivative::Laplacian)
         .build()
         .unwrap();
