@@ -16,7 +16,10 @@
 //! 1D (`smoothing_lengths_1d`) and the k-nearest rule in 2D and 3D (`smoothing_lengths_knn`),
 //! with the h factors given (the README's 1.5, 1.3, 1.0); the builder's default support rule
 //! then raises h where a particle has too few neighbours, and the adaptive step (here in 1D too)
-//! enlarges the stencils that still fail. The table counts the enlarged stencils.
+//! enlarges the stencils that still fail. The table counts the enlarged stencils, and those
+//! solved by least squares: with the default moment system in 2D and 3D
+//! (`MomentSystem::BoundaryFit`) the stencils whose support a wall truncates get a least-squares
+//! fit one order higher; `--system kernel` gives the paper's Eq. 2.5 everywhere.
 //!
 //! Errors: RMS and max over all particles, and the Laplacian's RMS over the interior (farther
 //! than `R h_i` from the boundary, `R = 2` the kernel support) and over the boundary layer.

@@ -1,5 +1,6 @@
 //! [`OperatorBuilder`]: the options of a build and the parallel loop over stencils.
 
+use super::assemble::{merge, Disjoint, OwnRow};
 use super::stencil::{lattice_reference, solve, Ctx, Failure, Packed, Scratch};
 use super::{
     Adaptive, BuildSummary, Derivative, IllConditioned, MomentSystem, Operators, ParticleReport,
@@ -9,9 +10,7 @@ use crate::cloud::Cloud;
 use crate::error::{MsphError, Result};
 use crate::kernel::Kernel;
 use crate::moments::system_size;
-use crate::neighbours::{
-    gather_row, search_rows, spatial_order, splice_in_place, MirrorPlane, PairSmoothing,
-};
+use crate::neighbours::{gather_row, search_rows, spatial_order, MirrorPlane, PairSmoothing};
 use crate::sparse::SparsityPattern;
 use crate::support::{Support, SupportOptions, SupportRule};
 use rayon::prelude::*;
@@ -338,8 +337,8 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
             centres,
             centre_h: &centre_h,
         };
+        // `rows` borrows the pattern; its last use is here, so the pattern can move on.
         let run = rows.run(&visit);
-        drop(rows);
         let (pattern, weights, reports) = run
             .map(|(v, r, own)| {
                 let (p, v) = merge(pattern, v, own);
@@ -452,61 +451,9 @@ type Attempt = (
 /// A row's result: its report, and its own columns when enlarged.
 type RowOut = (ParticleReport, Option<Vec<usize>>);
 
-/// A raw pointer to an array that parallel workers fill at disjoint positions.
-#[derive(Clone, Copy)]
-struct Disjoint<T>(*mut T);
-
-// SAFETY: the pointer is only dereferenced through `range`, whose callers guarantee that no
-// two threads touch the same elements.
-unsafe impl<T: Send> Send for Disjoint<T> {}
-unsafe impl<T: Send> Sync for Disjoint<T> {}
-
-impl<T> Disjoint<T> {
-    /// The elements `r` of the array as a mutable slice.
-    ///
-    /// # Safety
-    /// `r` lies within the array, the array outlives the slice, and no other reference to these
-    /// elements exists while the slice lives.
-    #[allow(clippy::mut_from_ref)]
-    unsafe fn range(&self, r: std::ops::Range<usize>) -> &mut [T] {
-        // SAFETY: guaranteed by the caller.
-        unsafe { std::slice::from_raw_parts_mut(self.0.add(r.start), r.len()) }
-    }
-}
 /// The weights per output on the given pattern, the reports, and the enlarged rows (row, own
 /// columns, weights of every output) of a build.
 type Built = (Vec<Vec<f64>>, Vec<ParticleReport>, Vec<OwnRow>);
-
-/// An enlarged row: its index, columns and the weights of every output, output after output.
-type OwnRow = (usize, Vec<usize>, Vec<f64>);
-
-/// The pattern and weights of a build with its enlarged rows spliced in, in place where the
-/// pattern is not shared (a support built by the build) and the rows only grow.
-fn merge(
-    base: Arc<SparsityPattern>,
-    mut values: Vec<Vec<f64>>,
-    own_rows: Vec<OwnRow>,
-) -> (Arc<SparsityPattern>, Vec<Vec<f64>>) {
-    if own_rows.is_empty() {
-        return (base, values);
-    }
-    let base = Arc::try_unwrap(base).unwrap_or_else(|shared| (*shared).clone());
-    let (nrows, ncols, mut row_ptr, mut col_idx) = base.into_parts();
-    let replaced: Vec<(usize, usize)> = own_rows.iter().map(|(i, c, _)| (*i, c.len())).collect();
-    let old_ptr = row_ptr.clone();
-    splice_in_place(&mut row_ptr, &mut [&mut col_idx], &replaced, |k, _, dst| {
-        dst.copy_from_slice(&own_rows[k].1)
-    });
-    let mut arrays: Vec<&mut Vec<f64>> = values.iter_mut().collect();
-    let mut ptr = old_ptr;
-    splice_in_place(&mut ptr, &mut arrays, &replaced, |k, a, dst| {
-        let l = dst.len();
-        dst.copy_from_slice(&own_rows[k].2[a * l..(a + 1) * l])
-    });
-    let pattern =
-        SparsityPattern::new(nrows, ncols, row_ptr, col_idx).expect("rows sorted and in range");
-    (Arc::new(pattern), values)
-}
 
 impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
     fn run(&self, visit: &[usize]) -> Result<Built> {
@@ -733,7 +680,7 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
             wf.clear();
             wf.resize(ctx.requests.len() * cols.len(), 0.0);
             if let Ok(sv) = super::fit::solve_fit(ctx, x, h0 * gf, &cols, p + 1, p, &mut wf) {
-                if !(sv.quality > self.quality_limit) {
+                if sv.quality.is_nan() || sv.quality <= self.quality_limit {
                     std::mem::swap(w, &mut wf);
                     let report = ParticleReport {
                         neighbours: cols.len(),

@@ -215,23 +215,24 @@ pub(crate) fn fit_size(dim: usize, order: usize) -> (usize, usize) {
     (n, (3 * n).div_ceil(2))
 }
 
-/// Solves the least-squares fit of `order` at the centre `xc` with smoothing length `hc` over
-/// the points `cols`, for every request; the weights of request `k` go to
-/// `w[k * cols.len()..(k + 1) * cols.len()]`. The quality is measured as Eq. 2.5's, against the
-/// same lattice reference (the bound `q` with exponent `p + 1` of the build's order `p`, still a
-/// bound for weights that reproduce one order more), and the moment residual over the fit's
-/// whole basis. At least `1.5` times as many points as unknowns are required.
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn solve_fit<K: Kernel + ?Sized, const D: usize>(
+/// The normal equations of the fit over `cols`: `B` (full, symmetric), the monomial rows
+/// `Theta(j)` one after the other, the weights `W_j V_j`, the scaled distances `|xi_j|`, and the
+/// first moment of the support.
+struct Assembled {
+    b: Vec<f64>,
+    rows: Vec<f64>,
+    wv: Vec<f64>,
+    rho: Vec<f64>,
+    first_moment: f64,
+}
+
+fn assemble<K: Kernel + ?Sized, const D: usize>(
     ctx: &Ctx<'_, K, D>,
     xc: &[f64; D],
     hc: f64,
     cols: &[usize],
-    order: usize,
-    p: usize,
-    w: &mut [f64],
-) -> Result<Solved, Failure> {
-    let basis = monomials(D, order);
+    basis: &[[u8; 3]],
+) -> Assembled {
     let inv_fact: Vec<f64> = basis
         .iter()
         .map(|m| {
@@ -241,11 +242,7 @@ pub(crate) fn solve_fit<K: Kernel + ?Sized, const D: usize>(
                 .recip()
         })
         .collect();
-    let (n, needed) = fit_size(D, order);
-    let nc = cols.len();
-    if nc < needed {
-        return Err(Failure::TooFew { needed });
-    }
+    let (n, nc) = (basis.len(), cols.len());
     let inv_h = 1.0 / hc;
     let inv_hd = inv_h.powi(D as i32);
     let mut rows: Vec<f64> = Vec::with_capacity(nc * n);
@@ -266,7 +263,7 @@ pub(crate) fn solve_fit<K: Kernel + ?Sized, const D: usize>(
         };
         let r = xi.iter().map(|x| x * x).sum::<f64>().sqrt();
         let wj = lambda.powi(D as i32) * ctx.kernel.w(lambda * r) * pj.v * inv_hd;
-        theta_row(&xi, &basis, &inv_fact, &mut th);
+        theta_row(&xi, basis, &inv_fact, &mut th);
         // B is symmetric: its upper triangle here, the lower one copied after the loop.
         for r in 0..n {
             let pr = wj * th[r];
@@ -287,6 +284,44 @@ pub(crate) fn solve_fit<K: Kernel + ?Sized, const D: usize>(
             b[r * n + c] = b[c * n + r];
         }
     }
+    for r in 0..n {
+        for c in 0..r {
+            b[r * n + c] = b[c * n + r];
+        }
+    }
+    Assembled {
+        b,
+        rows,
+        wv,
+        rho,
+        first_moment: m1.iter().map(|m| m * m).sum::<f64>().sqrt() / m0,
+    }
+}
+
+/// Solves the least-squares fit of `order` at the centre `xc` with smoothing length `hc` over
+/// the points `cols`, for every request; the weights of request `k` go to
+/// `w[k * cols.len()..(k + 1) * cols.len()]`. The quality is measured as Eq. 2.5's, against the
+/// same lattice reference (the bound `q` with exponent `p + 1` of the build's order `p`, still a
+/// bound for weights that reproduce one order more), and the moment residual over the fit's
+/// whole basis. At least `1.5` times as many points as unknowns are required.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn solve_fit<K: Kernel + ?Sized, const D: usize>(
+    ctx: &Ctx<'_, K, D>,
+    xc: &[f64; D],
+    hc: f64,
+    cols: &[usize],
+    order: usize,
+    p: usize,
+    w: &mut [f64],
+) -> Result<Solved, Failure> {
+    let basis = monomials(D, order);
+    let (n, needed) = fit_size(D, order);
+    let nc = cols.len();
+    if nc < needed {
+        return Err(Failure::TooFew { needed });
+    }
+    let asm = assemble(ctx, xc, hc, cols, &basis);
+    let (mut b, rows, wv, rho) = (asm.b, asm.rows, asm.wv, asm.rho);
     let mut rs = vec![1.0; n];
     for r in 0..n {
         let m = (0..n).map(|c| b[r * n + c].abs()).fold(0.0, f64::max);
@@ -350,7 +385,7 @@ pub(crate) fn solve_fit<K: Kernel + ?Sized, const D: usize>(
         condition,
         quality,
         residual,
-        first_moment: m1.iter().map(|m| m * m).sum::<f64>().sqrt() / m0,
+        first_moment: asm.first_moment,
         least_squares: true,
     })
 }

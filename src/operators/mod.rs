@@ -92,6 +92,7 @@
 //! # Ok::<(), msph::MsphError>(())
 //! ```
 
+mod assemble;
 mod builder;
 mod fit;
 mod stencil;
@@ -253,7 +254,7 @@ impl MomentSystem {
 
     fn check(&self) -> Result<()> {
         match self.fit_threshold() {
-            Some(t) if !(t >= 0.0) => Err(MsphError::BadParameter {
+            Some(t) if t.is_nan() || t < 0.0 => Err(MsphError::BadParameter {
                 name: "first-moment threshold",
                 value: t,
                 why: "must be a number at least 0 (a centroid offset in units of h)",

@@ -140,10 +140,7 @@ pub(crate) fn solve<K: Kernel + ?Sized, const D: usize>(
         s.rho.push(xi.iter().map(|x| x * x).sum::<f64>().sqrt());
     }
     let first_moment = m1.iter().map(|m| m * m).sum::<f64>().sqrt() / m0;
-    let least_squares = match ctx.system {
-        MomentSystem::LeastSquares => true,
-        _ => false,
-    };
+    let least_squares = matches!(ctx.system, MomentSystem::LeastSquares);
     if least_squares && p > 0 {
         // Phi_alpha(j) V_j = W_j V_j Theta_alpha(j): from the kernel values already in hand
         // (Phi_0 = W, Theta_0 = 1, so column 0 is unchanged).
