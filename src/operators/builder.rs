@@ -45,7 +45,9 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
     /// condition limit of `1e10`, a quality limit of 10 ([`Self::quality_limit`]), erroring on
     /// stencils that are still singular, ill-conditioned or short of neighbours, and on those
     /// whose quality still exceeds the limit in 2D and 3D ([`PoorQuality::default_for`]; in 1D
-    /// they are reported).
+    /// they are reported), and the default moment system ([`MomentSystem::default_for`]: the
+    /// paper's Eq. 2.5 in 1D; in 2D and 3D Eq. 2.5 with a least-squares fit one order higher
+    /// where a boundary truncates the support).
     pub fn new(cloud: &'a Cloud<D>, kernel: &'a K) -> Self {
         Self {
             cloud,

@@ -209,6 +209,38 @@ pub enum IllConditioned {
 /// those points; the boundary fit ([`Self::BoundaryFit`]) solves the least-squares fit of order
 /// `p + 1` there, enlarging the support by the adaptive step's factors until the fit has at
 /// least 1.5 times as many points as unknowns and passes the condition and quality limits.
+///
+/// ```
+/// use msph::operators::MomentSystem;
+/// use msph::prelude::*;
+/// use msph::validation::{unit_box, CloudKind};
+///
+/// let b = unit_box::<2>(30, CloudKind::Uniform)?;
+/// let h = smoothing_lengths_knn(&b.positions, 1.3)?;
+/// let cloud = Cloud::new(b.positions, b.volumes, h)?;
+/// // The 2D default: the wall particles (first moment above 0.3) get the cubic fit.
+/// let ops = OperatorBuilder::new(&cloud, &GaussianPolynomial)
+///     .request(Derivative::Laplacian)
+///     .build()?;
+/// let s = ops.summary();
+/// assert_eq!(s.system, MomentSystem::default_for(2));
+/// assert_eq!((s.least_squares, s.unfitted), (4 * 29, 0));
+/// // A cubic's Laplacian is exact at the fitted particles, a quadratic's everywhere.
+/// let f: Vec<f64> = cloud.positions().iter().map(|x| x[0] * x[0] * x[0] + x[1] * x[1]).collect();
+/// let l = ops.matrix(Derivative::Laplacian)?.mul_vec(&f);
+/// for (i, r) in ops.reports().iter().enumerate() {
+///     if r.least_squares {
+///         assert!((l[i] - (6.0 * cloud.positions()[i][0] + 2.0)).abs() < 1e-6);
+///     }
+/// }
+/// // The paper's Eq. 2.5 everywhere.
+/// let paper = OperatorBuilder::new(&cloud, &GaussianPolynomial)
+///     .moment_system(MomentSystem::Kernel)
+///     .request(Derivative::Laplacian)
+///     .build()?;
+/// assert_eq!(paper.summary().least_squares, 0);
+/// # Ok::<(), msph::MsphError>(())
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[non_exhaustive]
 pub enum MomentSystem {
