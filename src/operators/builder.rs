@@ -1,9 +1,11 @@
 //! [`OperatorBuilder`]: the options of a build and the parallel loop over stencils.
 
+use super::assemble::{merge, Disjoint, OwnRow};
 use super::dispatch::{build_1d, build_2d, build_3d};
 use super::stencil::{lattice_reference, solve, Ctx, Failure, Packed, Scratch};
 use super::{
-    Adaptive, BuildSummary, Derivative, IllConditioned, Operators, ParticleReport, PoorQuality,
+    Adaptive, BuildSummary, Derivative, IllConditioned, MomentSystem, Operators, ParticleReport,
+    PoorQuality,
 };
 use crate::cloud::Cloud;
 use crate::error::{MsphError, Result};
@@ -34,6 +36,7 @@ pub struct OperatorBuilder<'a, K: Kernel + ?Sized, const D: usize> {
     pub(super) poor: PoorQuality,
     pub(super) targets: Option<(&'a [[f64; D]], &'a [f64])>,
     pub(super) threads: Option<usize>,
+    pub(super) system: MomentSystem,
 }
 
 impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
@@ -44,7 +47,9 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
     /// condition limit of `1e10`, a quality limit of 10 ([`Self::quality_limit`]), erroring on
     /// stencils that are still singular, ill-conditioned or short of neighbours, and on those
     /// whose quality still exceeds the limit in 2D and 3D ([`PoorQuality::default_for`]; in 1D
-    /// they are reported).
+    /// they are reported), and the default moment system ([`MomentSystem::default_for`]: the
+    /// paper's Eq. 2.5 in 1D; in 2D and 3D Eq. 2.5 with a least-squares fit one order higher
+    /// where a boundary truncates the support).
     pub fn new(cloud: &'a Cloud<D>, kernel: &'a K) -> Self {
         Self {
             cloud,
@@ -62,7 +67,16 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
             poor: PoorQuality::default_for(D),
             targets: None,
             threads: None,
+            system: MomentSystem::default_for(D),
         }
+    }
+    /// The moment system of the stencils (default [`MomentSystem::default_for`] the dimension:
+    /// Eq. 2.5 in 1D, least squares where the support is truncated in 2D and 3D). How many
+    /// stencils were solved by least squares is in [`Operators::summary`], which ones in
+    /// [`ParticleReport::least_squares`].
+    pub fn moment_system(mut self, system: MomentSystem) -> Self {
+        self.system = system;
+        self
     }
     /// The Taylor order: 0 (SPH, Shepard-normalised value), 1 (CSPM), 2 (MSPH).
     pub fn order(mut self, order: usize) -> Self {
@@ -181,6 +195,7 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
         if let Some(a) = self.adaptive {
             a.check()?;
         }
+        self.system.check()?;
         for &d in &self.requests {
             d.check(D)?;
             if d.degree() > self.order {
@@ -252,28 +267,34 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
         let t0 = Instant::now();
         let support = self.kernel.support();
         let growth = self.adaptive.map_or(1.0, |a| a.max_growth);
-        let owned;
+        let mut owned = None;
+        // A support built here gives its neighbour lists away, so that enlarged rows are
+        // spliced into them in place.
+        let mut own_pattern = None;
+        if let Some(s) = self.support {
+            if s.kernel_support() != support {
+                return Err(MsphError::BadParameter {
+                    name: "support kernel radius",
+                    value: s.kernel_support(),
+                    why: "the Support was gathered for a kernel of another support radius",
+                });
+            }
+        } else {
+            let opts = SupportOptions {
+                rule: Some(self.rule.unwrap_or(SupportRule::default_for(D, self.order))),
+                planes: self.planes.clone(),
+                pair: self.pair,
+                reach_growth: growth,
+            };
+            let mut s = Support::new_concrete(self.cloud, support, &opts)?;
+            if self.targets.is_none() {
+                own_pattern = Some(s.take_pattern());
+            }
+            owned = Some(s);
+        }
         let sup: &Support<D> = match self.support {
-            Some(s) => {
-                if s.kernel_support() != support {
-                    return Err(MsphError::BadParameter {
-                        name: "support kernel radius",
-                        value: s.kernel_support(),
-                        why: "the Support was gathered for a kernel of another support radius",
-                    });
-                }
-                s
-            }
-            None => {
-                let opts = SupportOptions {
-                    rule: Some(self.rule.unwrap_or(SupportRule::default_for(D, self.order))),
-                    planes: self.planes.clone(),
-                    pair: self.pair,
-                    reach_growth: growth,
-                };
-                owned = Support::new_concrete(self.cloud, support, &opts)?;
-                &owned
-            }
+            Some(s) => s,
+            None => owned.as_ref().expect("built above"),
         };
         let ext = sup.extended();
         let pair = sup.pair();
@@ -286,7 +307,7 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
         let (pattern, centres, centre_h, visit): (Arc<SparsityPattern>, _, Vec<f64>, Vec<usize>) =
             match self.targets {
                 None => (
-                    sup.pattern_arc().clone(),
+                    own_pattern.unwrap_or_else(|| sup.pattern_arc().clone()),
                     &ext.positions()[..ext.n_real()],
                     sup.smoothing_lengths().to_vec(),
                     sup.visit_order().to_vec(),
@@ -314,6 +335,7 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
             h: ext.smoothing_lengths(),
             condition_limit: self.condition_limit,
             reference: &reference,
+            system: self.system,
         };
         let h_max = ext.smoothing_lengths().iter().copied().fold(0.0, f64::max);
         let rows = Rows {
@@ -330,21 +352,29 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
             centres,
             centre_h: &centre_h,
         };
-        let (pattern, weights, reports) = rows.run(&visit).map_err(|e| {
-            if self.targets.is_some() {
-                MsphError::AtTarget {
-                    target: super::error_particle(&e),
-                    source: Box::new(e),
+        // `rows` borrows the pattern; its last use is here, so the pattern can move on.
+        let run = rows.run(&visit);
+        let (pattern, weights, reports) = run
+            .map(|(v, r, own)| {
+                let (p, v) = merge(pattern, v, own);
+                (p, v, r)
+            })
+            .map_err(|e| {
+                if self.targets.is_some() {
+                    MsphError::AtTarget {
+                        target: super::error_particle(&e),
+                        source: Box::new(e),
+                    }
+                } else {
+                    e
                 }
-            } else {
-                e
-            }
-        })?;
+            })?;
         let summary = BuildSummary::from_reports(
             &reports,
             search_seconds,
             t0.elapsed().as_secs_f64() - search_seconds,
             self.order,
+            self.system,
         );
         Ok(Operators {
             n_rows: centres.len(),
@@ -436,29 +466,9 @@ type Attempt = (
 /// A row's result: its report, and its own columns when enlarged.
 type RowOut = (ParticleReport, Option<Vec<usize>>);
 
-/// A raw pointer to an array that parallel workers fill at disjoint positions.
-#[derive(Clone, Copy)]
-struct Disjoint<T>(*mut T);
-
-// SAFETY: the pointer is only dereferenced through `range`, whose callers guarantee that no
-// two threads touch the same elements.
-unsafe impl<T: Send> Send for Disjoint<T> {}
-unsafe impl<T: Send> Sync for Disjoint<T> {}
-
-impl<T> Disjoint<T> {
-    /// The elements `r` of the array as a mutable slice.
-    ///
-    /// # Safety
-    /// `r` lies within the array, the array outlives the slice, and no other reference to these
-    /// elements exists while the slice lives.
-    #[allow(clippy::mut_from_ref)]
-    unsafe fn range(&self, r: std::ops::Range<usize>) -> &mut [T] {
-        // SAFETY: guaranteed by the caller.
-        unsafe { std::slice::from_raw_parts_mut(self.0.add(r.start), r.len()) }
-    }
-}
-/// The pattern, the weights per output and the reports of a build.
-type Built = (Arc<SparsityPattern>, Vec<Vec<f64>>, Vec<ParticleReport>);
+/// The weights per output on the given pattern, the reports, and the enlarged rows (row, own
+/// columns, weights of every output) of a build.
+type Built = (Vec<Vec<f64>>, Vec<ParticleReport>, Vec<OwnRow>);
 
 impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
     fn run(&self, visit: &[usize]) -> Result<Built> {
@@ -523,60 +533,12 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
         {
             return Err(e.clone());
         }
-        let own_rows: Vec<(usize, Vec<usize>, Vec<f64>)> = blocks
+        let mut own_rows: Vec<OwnRow> = blocks
             .into_iter()
             .flat_map(|b| b.expect("errors returned above"))
             .collect();
-        if own_rows.is_empty() {
-            return Ok((base.clone(), values, reports));
-        }
-        // Merge: the enlarged rows replace theirs in a new pattern.
-        let mut slot = vec![usize::MAX; nrows];
-        for (k, (i, _, _)) in own_rows.iter().enumerate() {
-            slot[*i] = k;
-        }
-        let len = |i: usize| {
-            if slot[i] == usize::MAX {
-                base.row(i).len()
-            } else {
-                own_rows[slot[i]].1.len()
-            }
-        };
-        let mut row_ptr = vec![0usize; nrows + 1];
-        for i in 0..nrows {
-            row_ptr[i + 1] = row_ptr[i] + len(i);
-        }
-        let mut col_idx = vec![0usize; row_ptr[nrows]];
-        for i in 0..nrows {
-            let dst = &mut col_idx[row_ptr[i]..row_ptr[i + 1]];
-            if slot[i] == usize::MAX {
-                dst.copy_from_slice(base.row(i));
-            } else {
-                dst.copy_from_slice(&own_rows[slot[i]].1);
-            }
-        }
-        let pattern = Arc::new(
-            SparsityPattern::new(nrows, base.ncols(), row_ptr, col_idx)
-                .expect("rows sorted and in range"),
-        );
-        let merged = values
-            .into_iter()
-            .enumerate()
-            .map(|(k, old)| {
-                let mut v = vec![0.0; pattern.nnz()];
-                for i in 0..nrows {
-                    let dst = &mut v[pattern.row_range(i)];
-                    if slot[i] == usize::MAX {
-                        dst.copy_from_slice(&old[base.row_range(i)]);
-                    } else {
-                        let l = dst.len();
-                        dst.copy_from_slice(&own_rows[slot[i]].2[k * l..(k + 1) * l]);
-                    }
-                }
-                v
-            })
-            .collect();
-        Ok((pattern, merged, reports))
+        own_rows.sort_unstable_by_key(|r| r.0);
+        Ok((values, reports, own_rows))
     }
 
     /// Row `i`: solve, enlarge while it fails (and the adaptive step allows), then apply the
@@ -603,6 +565,9 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
                     // The predicted truncation bound scales as q h^{p + 1 - d}.
                     let bound = q * g.powi((p + 1 - d_max.min(p + 1)) as i32);
                     if q <= self.quality_limit {
+                        if let Some(out) = self.boundary_fit(i, g, sv.first_moment, w)? {
+                            return Ok(out);
+                        }
                         // Passes: taken as it is (the weights are in `w`).
                         let report = ParticleReport {
                             neighbours: cols.len(),
@@ -613,6 +578,8 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
                             growth: g,
                             h: h0 * g,
                             poor: false,
+                            first_moment: sv.first_moment,
+                            least_squares: sv.least_squares,
                         };
                         return Ok((report, own));
                     }
@@ -655,6 +622,11 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
                 });
             }
             *w = wb;
+            if !poor {
+                if let Some(out) = self.boundary_fit(i, g, sv.first_moment, w)? {
+                    return Ok(out);
+                }
+            }
             let report = ParticleReport {
                 neighbours: cols_len,
                 order: p,
@@ -664,6 +636,8 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
                 growth: g,
                 h: h0 * g,
                 poor,
+                first_moment: sv.first_moment,
+                least_squares: sv.least_squares,
             };
             return Ok((report, cols));
         }
@@ -671,6 +645,78 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
         let failure = last_failure.expect("a failed solve");
         let report = self.fall_back(i, g, own.as_deref(), failure, s, w)?;
         Ok((report, own))
+    }
+
+    /// The boundary fit at row `i`, whose order-`p` stencil passed with the support grown `g`
+    /// times and has the first moment `m`: `None` unless the build asks for it
+    /// ([`MomentSystem::BoundaryFit`]) and `m` exceeds its threshold, or when no fit passes
+    /// within the adaptive step's growth; else the report and the row's own columns, with the
+    /// weights in `w`.
+    fn boundary_fit(&self, i: usize, g: f64, m: f64, w: &mut Vec<f64>) -> Result<Option<RowOut>> {
+        let ctx = self.ctx;
+        let p = self.order;
+        match ctx.system.fit_threshold() {
+            Some(t) if m > t && (1..super::fit::FIT_ORDER_MAX).contains(&p) => {}
+            _ => return Ok(None),
+        }
+        let (x, h0) = (&self.centres[i], self.centre_h[i]);
+        let (step, max) = self
+            .adaptive
+            .map_or((2.0, 1.0), |a| (a.growth, a.max_growth));
+        // The first growth whose support should hold the points the fit needs (the count
+        // scales as the growth to the power D), to skip gathers that cannot pass.
+        let (_, needed) = super::fit::fit_size(D, p + 1);
+        let count = self.pattern.row(i).len().max(1) as f64;
+        let mut gf = g;
+        while count * gf.powi(D as i32) < needed as f64 && gf * step <= max * (1.0 + 1e-12) {
+            gf *= step;
+        }
+        let g_first = gf;
+        let mut cols = Vec::new();
+        let mut wf = Vec::new();
+        while gf <= max * (1.0 + 1e-12) || gf == g_first {
+            if gf == 1.0 {
+                cols.clear();
+                cols.extend_from_slice(self.pattern.row(i));
+            } else {
+                cols.clear();
+                gather_row(
+                    self.tree,
+                    ctx.h,
+                    self.h_max,
+                    x,
+                    h0 * gf,
+                    self.support,
+                    ctx.pair,
+                    None,
+                    &mut cols,
+                );
+            }
+            wf.clear();
+            wf.resize(ctx.requests.len() * cols.len(), 0.0);
+            if let Ok(sv) = super::fit::solve_fit(ctx, x, h0 * gf, &cols, p + 1, p, &mut wf) {
+                if sv.quality.is_nan() || sv.quality <= self.quality_limit {
+                    std::mem::swap(w, &mut wf);
+                    let report = ParticleReport {
+                        neighbours: cols.len(),
+                        // The build's order, reproduced (one more is too).
+                        order: p,
+                        condition: sv.condition,
+                        quality: sv.quality,
+                        moment_residual: sv.residual,
+                        growth: gf,
+                        h: h0 * gf,
+                        poor: false,
+                        first_moment: m,
+                        least_squares: true,
+                    };
+                    let own = (gf != 1.0).then_some(cols);
+                    return Ok(Some((report, own)));
+                }
+            }
+            gf *= step;
+        }
+        Ok(None)
     }
 
     /// Row `i` failed at the requested order with its support grown `g` times (its own
@@ -710,6 +756,7 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
         w.resize(ctx.requests.len() * cols.len(), 0.0);
         let mut lowest = p;
         let (mut cond, mut res) = (0.0f64, 0.0f64);
+        let mut ls = false;
         for (k, d) in ctx.requests.iter().enumerate() {
             let mut done = false;
             for q in (d.degree()..p).rev() {
@@ -717,6 +764,7 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
                     lowest = lowest.min(q);
                     cond = cond.max(sv.condition);
                     res = res.max(sv.residual);
+                    ls |= sv.least_squares;
                     done = true;
                     break;
                 }
@@ -739,6 +787,8 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
             growth: g,
             h: h0 * g,
             poor: false,
+            first_moment: f64::NAN,
+            least_squares: ls,
         })
     }
 }

@@ -39,6 +39,7 @@ impl<'a, K: Kernel + AsDynKernel + ?Sized, const D: usize> OperatorBuilder<'a, K
             poor,
             targets,
             threads,
+            system,
         } = self;
         OperatorBuilder {
             cloud,
@@ -56,6 +57,7 @@ impl<'a, K: Kernel + AsDynKernel + ?Sized, const D: usize> OperatorBuilder<'a, K
             poor,
             targets,
             threads,
+            system,
         }
     }
 }
@@ -79,6 +81,7 @@ impl<'a, const D: usize> OperatorBuilder<'a, dyn Kernel + 'a, D> {
             poor,
             targets,
             threads,
+            system,
         } = self;
         OperatorBuilder {
             cloud: cast_ref(cloud),
@@ -96,6 +99,7 @@ impl<'a, const D: usize> OperatorBuilder<'a, dyn Kernel + 'a, D> {
             poor,
             targets: targets.map(|(x, h)| (cast_points::<D, E>(x), h)),
             threads,
+            system,
         }
     }
 }

@@ -92,8 +92,10 @@
 //! # Ok::<(), msph::MsphError>(())
 //! ```
 
+mod assemble;
 mod builder;
 mod dispatch;
+mod fit;
 mod stencil;
 
 pub use builder::OperatorBuilder;
@@ -190,6 +192,111 @@ pub enum IllConditioned {
     FallBack,
 }
 
+/// The moment system a stencil solves: the paper's (Eq. 2.5), its weighted least-squares (GMLS)
+/// form, or Eq. 2.5 in the interior with a least-squares fit one order higher where a boundary
+/// truncates the support.
+///
+/// The least-squares form replaces the kernel's derivatives as test functions by the kernel
+/// times the Taylor monomials, `Phi_alpha(j) = W_ij Theta_alpha(j)`: `F` then minimises
+/// `sum_j W_ij V_j (f_j - Theta(j) . F)^2`. Both reproduce the basis exactly (Eq. 2.10) at the
+/// same cost.
+///
+/// Where a support is truncated is told by its normalised first moment
+/// `m_i = |sum_j W_ij V_j (x_j - x_i)| / (h_i sum_j W_ij V_j)`, the kernel-weighted centroid of
+/// the support in units of `h_i` ([`ParticleReport::first_moment`]): 0 at an interior lattice
+/// particle, about 0.55 for the Gaussian kernel on a flat wall, up to about 0.25 in the interior
+/// of a uniformly random cloud. There a second derivative at order `p` is a one-sided difference
+/// with an error `O(h^{p-1})`, one order below a lattice interior's, whatever the weights on
+/// those points; the boundary fit ([`Self::BoundaryFit`]) solves the least-squares fit of order
+/// `p + 1` there, enlarging the support by the adaptive step's factors until the fit has at
+/// least 1.5 times as many points as unknowns and passes the condition and quality limits.
+///
+/// ```
+/// use msph::operators::MomentSystem;
+/// use msph::prelude::*;
+/// use msph::validation::{unit_box, CloudKind};
+///
+/// let b = unit_box::<2>(30, CloudKind::Uniform)?;
+/// let h = smoothing_lengths_knn(&b.positions, 1.3)?;
+/// let cloud = Cloud::new(b.positions, b.volumes, h)?;
+/// // The 2D default: the wall particles (first moment above 0.3) get the cubic fit.
+/// let ops = OperatorBuilder::new(&cloud, &GaussianPolynomial)
+///     .request(Derivative::Laplacian)
+///     .build()?;
+/// let s = ops.summary();
+/// assert_eq!(s.system, MomentSystem::default_for(2));
+/// assert_eq!((s.least_squares, s.unfitted), (4 * 29, 0));
+/// // A cubic's Laplacian is exact at the fitted particles, a quadratic's everywhere.
+/// let f: Vec<f64> = cloud.positions().iter().map(|x| x[0] * x[0] * x[0] + x[1] * x[1]).collect();
+/// let l = ops.matrix(Derivative::Laplacian)?.mul_vec(&f);
+/// for (i, r) in ops.reports().iter().enumerate() {
+///     if r.least_squares {
+///         assert!((l[i] - (6.0 * cloud.positions()[i][0] + 2.0)).abs() < 1e-6);
+///     }
+/// }
+/// // The paper's Eq. 2.5 everywhere.
+/// let paper = OperatorBuilder::new(&cloud, &GaussianPolynomial)
+///     .moment_system(MomentSystem::Kernel)
+///     .request(Derivative::Laplacian)
+///     .build()?;
+/// assert_eq!(paper.summary().least_squares, 0);
+/// # Ok::<(), msph::MsphError>(())
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum MomentSystem {
+    /// Eq. 2.5 at every stencil (the paper's MSPH).
+    Kernel,
+    /// The least-squares form of order `p` at every stencil.
+    LeastSquares,
+    /// Eq. 2.5 where the first moment is at most `first_moment`; the least-squares fit of order
+    /// `p + 1` (for `p = 1, 2`) where it exceeds it. A stencil where no such fit passes within
+    /// the adaptive step's limit keeps Eq. 2.5 and is counted in
+    /// [`BuildSummary::unfitted`].
+    BoundaryFit {
+        /// The threshold on [`ParticleReport::first_moment`].
+        first_moment: f64,
+    },
+}
+
+impl MomentSystem {
+    /// The default first-moment threshold of [`Self::BoundaryFit`]: 0.3, above the interior of
+    /// every validation cloud (random clouds reach about 0.25) and below a particle on a flat
+    /// wall (0.55).
+    pub const TRUNCATED: f64 = 0.3;
+
+    /// The default of a `dim`-dimensional build: [`Self::Kernel`] in 1D (the paper's scheme and
+    /// its numbers), the boundary fit with the threshold [`Self::TRUNCATED`] in 2D and 3D.
+    pub fn default_for(dim: usize) -> Self {
+        if dim == 1 {
+            Self::Kernel
+        } else {
+            Self::BoundaryFit {
+                first_moment: Self::TRUNCATED,
+            }
+        }
+    }
+
+    /// The first-moment threshold of the boundary fit, if any.
+    fn fit_threshold(&self) -> Option<f64> {
+        match *self {
+            Self::BoundaryFit { first_moment } => Some(first_moment),
+            _ => None,
+        }
+    }
+
+    fn check(&self) -> Result<()> {
+        match self.fit_threshold() {
+            Some(t) if t.is_nan() || t < 0.0 => Err(MsphError::BadParameter {
+                name: "first-moment threshold",
+                value: t,
+                why: "must be a number at least 0 (a centroid offset in units of h)",
+            }),
+            _ => Ok(()),
+        }
+    }
+}
+
 /// What to do with a stencil that passes the condition test but whose quality
 /// ([`ParticleReport::quality`]) still exceeds the limit after enlargement.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -277,7 +384,8 @@ pub struct ParticleReport {
     /// Neighbours in its support (itself and ghosts included).
     pub neighbours: usize,
     /// The lowest Taylor order any output was built at here (below the requested order only
-    /// under [`IllConditioned::FallBack`]).
+    /// under [`IllConditioned::FallBack`]; the boundary fit of [`MomentSystem::BoundaryFit`]
+    /// counts as the requested order, which it reproduces and one more).
     pub order: usize,
     /// The 1-norm condition estimate of the (row-equilibrated, scaled) moment matrix solved.
     pub condition: f64,
@@ -295,6 +403,11 @@ pub struct ParticleReport {
     pub h: f64,
     /// Whether the quality still exceeds the limit (kept under [`PoorQuality::Report`]).
     pub poor: bool,
+    /// The normalised first moment of the support ([`MomentSystem`]; NaN for a fallback).
+    pub first_moment: f64,
+    /// Whether the least-squares form of the moment system, or the boundary fit, was solved
+    /// ([`MomentSystem`]).
+    pub least_squares: bool,
 }
 
 impl ParticleReport {
@@ -308,6 +421,8 @@ impl ParticleReport {
             growth: 1.0,
             h: 0.0,
             poor: false,
+            first_moment: f64::NAN,
+            least_squares: false,
         }
     }
 }
@@ -325,6 +440,14 @@ pub struct BuildSummary {
     pub fell_back: usize,
     /// Stencils whose quality still exceeds the limit ([`PoorQuality::Report`]).
     pub poor: usize,
+    /// Stencils solved by the least-squares form of the moment system or the boundary fit
+    /// ([`MomentSystem`]).
+    pub least_squares: usize,
+    /// Stencils whose first moment exceeds the boundary fit's threshold but where no fit
+    /// passed: they keep Eq. 2.5 ([`MomentSystem::BoundaryFit`]).
+    pub unfitted: usize,
+    /// The moment system asked for.
+    pub system: MomentSystem,
     /// The worst quality and the stencil that has it.
     pub worst_quality: (f64, usize),
     /// The largest condition estimate and the stencil that has it.
@@ -346,6 +469,7 @@ impl BuildSummary {
         search_seconds: f64,
         solve_seconds: f64,
         order: usize,
+        system: MomentSystem,
     ) -> Self {
         let argmax = |f: &dyn Fn(&ParticleReport) -> f64| {
             r.iter()
@@ -362,6 +486,13 @@ impl BuildSummary {
             enlarged: r.iter().filter(|p| p.growth > 1.0).count(),
             fell_back: r.iter().filter(|p| p.order < order).count(),
             poor: r.iter().filter(|p| p.poor).count(),
+            least_squares: r.iter().filter(|p| p.least_squares).count(),
+            unfitted: system.fit_threshold().map_or(0, |t| {
+                r.iter()
+                    .filter(|p| p.first_moment > t && !p.least_squares)
+                    .count()
+            }),
+            system,
             worst_quality: argmax(&|p| p.quality),
             worst_condition: argmax(&|p| p.condition),
             max_growth: argmax(&|p| p.growth),
@@ -377,9 +508,12 @@ impl std::fmt::Display for BuildSummary {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "{} stencils, {:.1} neighbours each: {} enlarged (largest growth {:.2} at {}), {} fell back to a lower order, {} of poor quality; worst quality {:.3} at {}, worst condition {:.3e} at {}",
+            "{} stencils, {:.1} neighbours each: {} by least squares ({:?}; {} truncated left unfitted), {} enlarged (largest growth {:.2} at {}), {} fell back to a lower order, {} of poor quality; worst quality {:.3} at {}, worst condition {:.3e} at {}",
             self.stencils,
             self.mean_neighbours,
+            self.least_squares,
+            self.system,
+            self.unfitted,
             self.enlarged,
             self.max_growth.0,
             self.max_growth.1,
