@@ -36,33 +36,36 @@
 //!
 //! `--quick` runs FE `p = 3, 4, 5` and MSPH 198 only (reference FE `p = 5` at `1e-9`), no
 //! sensitivities.
+//!
+//! ## Over MPI ranks
+//! With the `mpi` feature, `--distributed` under `mpirun` spreads the runs of the grid, the
+//! sensitivities and the a-sweep over the ranks (one run per rank at a time, run `k` on rank
+//! `k mod p`; every rank also runs the FE reference, which every row is measured against) and
+//! rank 0 prints and writes the same tables as a single-process run: the same rows in the same
+//! order with the same numbers bit for bit, the wall times aside (each row is made by the one
+//! function `shear_band::study::grid::grid_row`; `tests/mpi` checks the tables agree).
+//!
+//! ```text
+//! cargo build --release -p shear-band --features mpi --example shear_band_study
+//! RAYON_NUM_THREADS=1 mpirun -np 4 target/release/examples/shear_band_study --distributed
+//! ```
 
-use clap::{Parser, ValueEnum};
+use clap::Parser;
 use plotters::prelude::*;
-use serde::{Deserialize, Serialize};
-use shear_band::layout::{paper_layout, refined};
-use shear_band::measure::Snapshot;
-use shear_band::model::ElasticPair;
-use shear_band::run::{run, RunConfig, RunSummary};
-use shear_band::study::{eta0, eta_times_us, fit_alpha, Parameter, ETA_FINE_FROM_US, ETA_T_END_US};
+use shear_band::run::{run, RunConfig};
+use shear_band::study::grid::{grid, grid_row, grid_table, opt, reference_run, sci, Only, Row};
+use shear_band::study::ranks::Ranks;
+use shear_band::study::{fit_alpha, Parameter};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-mod grid;
 mod plots;
 mod sensitivity;
 mod sweep;
 
-use grid::*;
 use plots::*;
 use sensitivity::*;
 use sweep::*;
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub(crate) enum Only {
-    Fe,
-    Msph,
-}
 
 #[derive(Parser, Debug)]
 #[command(about = "Speed/accuracy study of the adiabatic shear band (MSPH against FE)")]
@@ -93,6 +96,10 @@ pub(crate) struct Cli {
     /// (e.g. of `--only fe` and `--only msph`).
     #[arg(long, num_args = 1..)]
     pub(crate) plot_from: Vec<PathBuf>,
+    /// Spread the runs over the MPI ranks (under `mpirun`; needs the `mpi` feature); rank 0
+    /// prints and writes the tables.
+    #[arg(long)]
+    pub(crate) distributed: bool,
 }
 
 pub(crate) fn fail(msg: impl std::fmt::Display) -> ! {
@@ -104,66 +111,69 @@ fn main() {
     let cli = Cli::parse();
     if !cli.plot_from.is_empty() {
         plot_from(&cli);
-        return;
+    } else if cli.distributed {
+        distributed(&cli);
+    } else {
+        study(&cli, Ranks::Serial);
     }
-    std::fs::create_dir_all(&cli.out).unwrap_or_else(|e| fail(e));
-    let rows_path = cli.out.join("rows.jsonl");
-    let mut rows_file = std::fs::File::create(&rows_path)
-        .unwrap_or_else(|e| fail(format!("{}: {e}", rows_path.display())));
-    let start = std::time::Instant::now();
-    let reference_spec = Spec::Fe { p: 5.0, rtol: 1e-9 };
-    let reference_cfg = config(&reference_spec, cli.max_order);
-    let reference = run_quiet(&reference_cfg);
-    if let Some(f) = &reference.failure {
-        fail(format!("the FE reference failed: {f}"));
-    }
-    let mut rows = vec![row(
-        &reference_spec,
-        &reference_cfg,
-        &reference,
-        &reference.snapshots,
-    )];
-    let mut emit = |r: &Row| {
-        let line = serde_json::to_string(r).expect("a row serialises");
-        if let Err(e) = writeln!(rows_file, "{line}") {
-            eprintln!("warning: {}: {e}", rows_path.display());
-        }
-        if cli.json {
-            println!("{line}");
-        } else {
-            eprintln!(
-                "{} {} {}: t_ASB {} eta0 {} wall {:.1} s",
-                r.method,
-                r.particles
-                    .map_or(format!("p={}", r.p.unwrap_or(0.0)), |n| n.to_string()),
-                r.kernel.as_deref().unwrap_or(""),
-                opt(r.t_asb_us, 4),
-                sci(r.eta0),
-                r.wall_s
-            );
-        }
+}
+
+#[cfg(feature = "mpi")]
+fn distributed(cli: &Cli) {
+    let universe = mpi::initialize().unwrap_or_else(|| fail("MPI was already initialised"));
+    study(cli, Ranks::Mpi(&universe.world()));
+}
+
+#[cfg(not(feature = "mpi"))]
+fn distributed(_: &Cli) {
+    fail(
+        "--distributed needs the mpi feature: cargo build --release -p shear-band --features mpi \
+         --example shear_band_study, then mpirun -np <ranks> target/release/examples/shear_band_study --distributed",
+    )
+}
+
+/// The progress line of a finished row (stderr).
+fn progress(ranks: &Ranks, r: &Row) {
+    let on = if ranks.size() > 1 {
+        format!("[rank {}] ", ranks.rank())
+    } else {
+        String::new()
     };
-    emit(&rows[0]);
-    for spec in grid(&cli) {
-        let c = config(&spec, cli.max_order);
-        let s = run_quiet(&c);
-        let r = row(&spec, &c, &s, &reference.snapshots);
-        emit(&r);
-        rows.push(r);
-    }
-    if !cli.json {
+    eprintln!(
+        "{on}{} {} {}: t_ASB {} eta0 {} wall {:.1} s",
+        r.method,
+        r.particles
+            .map_or(format!("p={}", r.p.unwrap_or(0.0)), |n| n.to_string()),
+        r.kernel.as_deref().unwrap_or(""),
+        opt(r.t_asb_us, 4),
+        sci(r.eta0),
+        r.wall_s
+    );
+}
+
+/// The whole study on `ranks`: the grid, the sensitivities, the a-sweep; rank 0 writes.
+fn study(cli: &Cli, ranks: Ranks) {
+    let root = ranks.is_root();
+    let start = std::time::Instant::now();
+    let rows = grid_rows(cli, &ranks);
+    if root && !cli.json {
         println!(
             "# Shear band study: eta_0 against FE p = 5 at rtol = atol = 1e-9 (first row), max BDF order {}\n",
             cli.max_order
                 .map_or("MSPH 2, FE 3".to_string(), |k| k.to_string())
         );
-        print_grid(&rows);
+        for line in grid_table(&rows) {
+            println!("{line}");
+        }
     }
     if !cli.quick && !cli.no_sensitivities {
-        sensitivities(&cli);
+        sensitivities(cli, &ranks);
     }
     if cli.sweep_a {
-        sweep_a(&cli);
+        sweep_a(cli, &ranks);
+    }
+    if !root {
+        return;
     }
     if let Err(e) = plots(&cli.out, &rows) {
         eprintln!("warning: plot not written: {e}");
@@ -174,4 +184,59 @@ fn main() {
     } else {
         println!("\nwhole study: {total:.1} s wall");
     }
+}
+
+/// The grid's rows, the reference first, on every rank; rank 0 writes `rows.jsonl` (as the
+/// rows come in a single process, after the gather over ranks) and, with `--json`, prints them.
+fn grid_rows(cli: &Cli, ranks: &Ranks) -> Vec<Row> {
+    let root = ranks.is_root();
+    let rows_path = cli.out.join("rows.jsonl");
+    let mut rows_file = root.then(|| {
+        std::fs::create_dir_all(&cli.out).unwrap_or_else(|e| fail(e));
+        std::fs::File::create(&rows_path)
+            .unwrap_or_else(|e| fail(format!("{}: {e}", rows_path.display())))
+    });
+    let mut record = |r: &Row| {
+        let line = serde_json::to_string(r).expect("a row serialises");
+        if let Some(f) = rows_file.as_mut() {
+            if let Err(e) = writeln!(f, "{line}") {
+                eprintln!("warning: {}: {e}", rows_path.display());
+            }
+        }
+        if root && cli.json {
+            println!("{line}");
+        }
+    };
+    // Every rank runs the reference: each row is measured against its snapshots.
+    let (reference_row, reference) = reference_run(cli.max_order).unwrap_or_else(|e| fail(e));
+    if let Some(f) = &reference.failure {
+        fail(format!("the FE reference failed: {f}"));
+    }
+    if root && !cli.json {
+        progress(ranks, &reference_row);
+    }
+    record(&reference_row);
+    let specs = grid(cli.only, cli.quick);
+    let serial = ranks.size() == 1;
+    let results = ranks.map(specs.len(), |k| {
+        let r = grid_row(&specs[k], cli.max_order, &reference.snapshots).map_err(|e| e.to_string());
+        if let Ok(r) = &r {
+            if !cli.json {
+                progress(ranks, r);
+            }
+            if serial {
+                record(r);
+            }
+        }
+        r
+    });
+    let mut rows = vec![reference_row];
+    for (k, r) in results.into_iter().enumerate() {
+        let r = r.unwrap_or_else(|e| fail(format!("grid entry {k} ({:?}): {e}", specs[k])));
+        if !serial {
+            record(&r);
+        }
+        rows.push(r);
+    }
+    rows
 }

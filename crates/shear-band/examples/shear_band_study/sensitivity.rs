@@ -28,24 +28,43 @@ pub(crate) fn t_asb_config(
     c
 }
 
-pub(crate) fn sensitivities(cli: &Cli) {
+/// `t_ASB` of `c`, or why it could not run.
+pub(crate) fn t_asb(c: &RunConfig) -> Result<Option<f64>, String> {
+    run(c, &mut |_| {})
+        .map(|s| s.t_asb_us)
+        .map_err(|e| e.to_string())
+}
+
+/// The sensitivities' runs: the base (job 0), then each parameter at `-delta` and `+delta`.
+pub(crate) fn sensitivities(cli: &Cli, ranks: &Ranks) {
     let base_cfg = t_asb_config(1e-7, cli.max_order, 100.0, false);
-    let base = run_quiet(&base_cfg).t_asb_us;
+    let t = ranks.map(1 + 2 * Parameter::ALL.len(), |k| {
+        let mut c = base_cfg.clone();
+        if k > 0 {
+            let p = Parameter::ALL[(k - 1) / 2];
+            let delta = if k % 2 == 1 { -1.0 } else { 1.0 } * p.half_unit();
+            c.material = p.perturbed(&c.material, delta);
+        }
+        t_asb(&c)
+    });
+    let t: Vec<Option<f64>> = t
+        .into_iter()
+        .map(|r| r.unwrap_or_else(|e| fail(e)))
+        .collect();
+    if !ranks.is_root() {
+        return;
+    }
+    let base = t[0];
     if !cli.json {
         println!("\n## Sensitivity of t_ASB to the printed digits (FE p = 5, rtol 1e-7)\n");
         println!("base t_ASB = {} us\n", opt(base, 4));
         println!("| parameter | printed | +-delta | t_ASB(-delta) | t_ASB(+delta) | half spread (us) | dt_ASB/dparam (us) |");
         println!("|---|---|---|---|---|---|---|");
     }
-    for p in Parameter::ALL {
+    for (i, p) in Parameter::ALL.into_iter().enumerate() {
         let d = p.half_unit();
         let value = p.value(&base_cfg.material);
-        let t = |delta: f64| {
-            let mut c = base_cfg.clone();
-            c.material = p.perturbed(&c.material, delta);
-            run_quiet(&c).t_asb_us
-        };
-        let (lo, hi) = (t(-d), t(d));
+        let (lo, hi) = (t[1 + 2 * i], t[2 + 2 * i]);
         let slope = lo.zip(hi).map(|(l, h)| (h - l) / (2.0 * d));
         let spread = lo.zip(hi).map(|(l, h)| 0.5 * (h - l).abs());
         if cli.json {

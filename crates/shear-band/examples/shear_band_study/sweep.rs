@@ -10,8 +10,8 @@ pub(crate) const SWEEP_A: [f64; 11] = [
 /// How far the sweep looks for a band, us (Eq. 3.28 puts a = 0.1 at about 990 us).
 pub(crate) const SWEEP_T_END_US: f64 = 3200.0;
 
-pub(crate) fn sweep_a(cli: &Cli) {
-    if !cli.json {
+pub(crate) fn sweep_a(cli: &Cli, ranks: &Ranks) {
+    if ranks.is_root() && !cli.json {
         println!(
             "\n## Sweep of the thermal softening a (rtol 1e-7; FE p = 5 and MSPH 442 particles; searched to {SWEEP_T_END_US} us)\n"
         );
@@ -21,26 +21,37 @@ pub(crate) fn sweep_a(cli: &Cli) {
         println!("|---|---|---|---|---|---|");
     }
     let paper = |a: f64| 10f64.powf(3.4 * (-1.27 * a).exp());
+    // Job 2 i + k: a = SWEEP_A[i], FE (k = 0) or MSPH (k = 1).
+    let runs = ranks.map(2 * SWEEP_A.len(), |j| {
+        let (a, msph) = (SWEEP_A[j / 2], j % 2 == 1);
+        let mut c = t_asb_config(1e-7, cli.max_order, SWEEP_T_END_US, msph);
+        c.material = Parameter::A.perturbed(&c.material, a - c.material.softening.a());
+        run(&c, &mut |_| {})
+            .map(|s| (s.t_asb_us, s.wall_s, (s.work.steps, s.failure)))
+            .map_err(|e| e.to_string())
+    });
+    if !ranks.is_root() {
+        return;
+    }
     let mut points = [Vec::new(), Vec::new()];
-    for a in SWEEP_A {
+    for (i, a) in SWEEP_A.into_iter().enumerate() {
         let mut t = [None, None];
         let mut wall = [0.0, 0.0];
         for (k, msph) in [false, true].into_iter().enumerate() {
-            let mut c = t_asb_config(1e-7, cli.max_order, SWEEP_T_END_US, msph);
-            c.material = Parameter::A.perturbed(&c.material, a - c.material.softening.a());
-            let s = run_quiet(&c);
-            t[k] = s.t_asb_us;
-            wall[k] = s.wall_s;
-            if let Some(ta) = s.t_asb_us {
+            let (t_asb_us, wall_s, (steps, failure)) =
+                runs[2 * i + k].clone().unwrap_or_else(|e| fail(e));
+            t[k] = t_asb_us;
+            wall[k] = wall_s;
+            if let Some(ta) = t_asb_us {
                 points[k].push((a, ta));
             }
             if cli.json {
                 println!(
                     "{}",
-                    serde_json::json!({"kind": "sweep_a", "method": c.method.name(),
+                    serde_json::json!({"kind": "sweep_a", "method": if msph { "msph" } else { "fe" },
                         "p": (!msph).then_some(5.0), "particles": msph.then_some(442),
-                        "a": a, "t_asb_us": s.t_asb_us, "searched_to_us": SWEEP_T_END_US,
-                        "wall_s": s.wall_s, "steps": s.work.steps, "failure": s.failure})
+                        "a": a, "t_asb_us": t_asb_us, "searched_to_us": SWEEP_T_END_US,
+                        "wall_s": wall_s, "steps": steps, "failure": failure})
                 );
             }
         }

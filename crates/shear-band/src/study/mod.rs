@@ -18,6 +18,9 @@
 //! up to 60 us (before the band) is robust; [`eta0`] takes the end of the window as an argument
 //! so both can be reported.
 
+pub mod grid;
+pub mod ranks;
+
 use super::measure::Snapshot;
 use super::{Material, Softening};
 use thiserror::Error;
