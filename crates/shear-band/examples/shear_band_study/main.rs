@@ -43,7 +43,7 @@
 //! `k mod p`; every rank also runs the FE reference, which every row is measured against) and
 //! rank 0 prints and writes the same tables as a single-process run: the same rows in the same
 //! order with the same numbers bit for bit, the wall times aside (each row is made by the one
-//! function `shear_band::study::grid::grid_row`; `tests/mpi` checks the tables agree).
+//! function `shear_band::study::grid::grid_row`; `tests/mpi_study` checks the tables agree).
 //!
 //! ```text
 //! cargo build --release -p shear-band --features mpi --example shear_band_study

@@ -2,7 +2,7 @@
 //! rank runs this program; `.ci/run` runs it on 2 ranks):
 //!
 //! ```text
-//! cargo test --release -p shear-band --features mpi --test mpi --no-run
+//! cargo test --release -p shear-band --features mpi --test mpi_study --no-run
 //! RAYON_NUM_THREADS=1 mpirun -np 2 <the test binary>
 //! ```
 //!
