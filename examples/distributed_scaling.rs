@@ -28,11 +28,12 @@
 use clap::Parser;
 use mpi::traits::*;
 use msph::distributed::{
-    bicgstab, BlockPreconditioner, DistMatrix, DistributedCloud, DistributedOperatorBuilder, Halo,
+    bicgstab, BlockPreconditioner, DistMatrix, DistributedCloud, DistributedOperatorBuilder,
+    DistributedOperators, GlobalRows, Halo,
 };
 use msph::krylov::KrylovOptions;
 use msph::prelude::{Derivative, QuarticSpline};
-use msph::validation::{unit_box, CloudKind, TestFunction};
+use msph::validation::{unit_box, BoxCloud, CloudKind, TestFunction};
 use std::time::Instant;
 
 #[derive(Parser)]
@@ -99,13 +100,13 @@ fn total<C: Communicator>(w: &C, x: u64) -> u64 {
     s
 }
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let args = Args::parse();
-    let universe = mpi::initialize().ok_or("MPI initialises once")?;
-    let w = universe.world();
-    let p = w.size() as usize;
+type Res<T> = Result<T, Box<dyn std::error::Error>>;
+
+/// The test cloud: `--per-axis` particles an axis, times the cube root of the ranks with
+/// `--weak`.
+fn test_cloud(args: &Args, ranks: usize) -> Res<BoxCloud<3>> {
     let n = if args.weak {
-        (args.per_axis as f64 * (p as f64).cbrt()).round() as usize
+        (args.per_axis as f64 * (ranks as f64).cbrt()).round() as usize
     } else {
         args.per_axis
     };
@@ -117,7 +118,82 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         },
         k => return Err(format!("unknown cloud kind {k}: uniform or jittered").into()),
     };
-    let bc = unit_box::<3>(n, kind)?;
+    Ok(unit_box::<3>(n, kind)?)
+}
+
+/// The slowest rank's wall time and the CPU time summed over the ranks of one mat-vec, over
+/// `--matvecs` mat-vecs of the Laplacian applied to the exact solution.
+fn time_matvecs<C: Communicator>(w: &C, args: &Args, lap: &DistMatrix, x: &[f64]) -> (f64, f64) {
+    let mut y = vec![0.0; lap.len()];
+    let mut work = Vec::new();
+    lap.apply_with(w, x, &mut y, &mut work);
+    w.barrier();
+    let (t, c) = (Instant::now(), cpu_seconds());
+    for _ in 0..args.matvecs {
+        lap.apply_with(w, x, &mut y, &mut work);
+    }
+    let per = args.matvecs.max(1) as f64;
+    (
+        slowest(w, t.elapsed().as_secs_f64()) / per,
+        sum_f64(w, cpu_seconds() - c) / per,
+    )
+}
+
+/// The Dirichlet solve's measurements (the last of `--solves`).
+#[derive(Default)]
+struct Solve {
+    wall_s: f64,
+    cpu_s: f64,
+    iterations: usize,
+    max_error: f64,
+}
+
+/// The Dirichlet system of the Poisson problem on the cube (boundary particles eliminated),
+/// solved `--solves` times by BiCGSTAB.
+fn time_solves<C: Communicator>(
+    w: &C,
+    args: &Args,
+    bc: &BoxCloud<3>,
+    ops: &DistributedOperators<3>,
+    rows: &GlobalRows,
+    exact: &[f64],
+) -> Res<Solve> {
+    let f = TestFunction;
+    let (a_rows, coupling) = rows.restrict(|j| bc.on_boundary[j], |j| exact[j], -1.0);
+    let a = DistMatrix::new(w, a_rows, |j| ops.owner_of(j))?;
+    let b: Vec<f64> = a
+        .rows()
+        .iter()
+        .zip(&coupling)
+        .map(|(&i, c)| -f.laplacian(&bc.positions[i]) - c)
+        .collect();
+    let m = BlockPreconditioner::by_name(w, &args.precond, &a)?;
+    let opts = KrylovOptions::default().rtol(args.rtol).max_iter(20_000);
+    let mut out = Solve::default();
+    for _ in 0..args.solves {
+        let mut xs = vec![0.0; a.len()];
+        w.barrier();
+        let (t, c) = (Instant::now(), cpu_seconds());
+        let s = bicgstab(w, &a, &b, &mut xs, &m, &opts)?;
+        out.wall_s = slowest(w, t.elapsed().as_secs_f64());
+        out.cpu_s = sum_f64(w, cpu_seconds() - c);
+        out.iterations = s.iterations;
+        let e = a
+            .rows()
+            .iter()
+            .zip(&xs)
+            .fold(0.0f64, |d, (&i, v)| d.max((v - exact[i]).abs()));
+        out.max_error = slowest(w, e);
+    }
+    Ok(out)
+}
+
+fn main() -> Res<()> {
+    let args = Args::parse();
+    let universe = mpi::initialize().ok_or("MPI initialises once")?;
+    let w = universe.world();
+    let p = w.size() as usize;
+    let bc = test_cloud(&args, p)?;
     let cloud = bc.cloud(1.3)?;
     let kernel = QuarticSpline;
     w.barrier();
@@ -135,12 +211,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let f = TestFunction;
     let exact: Vec<f64> = bc.positions.iter().map(|x| f.value(x)).collect();
     let (rows, _) = ops.rows(Derivative::Laplacian, &[])?;
-    let copy = rows.clone();
     let t = Instant::now();
-    let lap = DistMatrix::new(&w, copy, |j| ops.owner_of(j))?;
+    let lap = DistMatrix::new(&w, rows.clone(), |j| ops.owner_of(j))?;
     let assemble_s = slowest(&w, t.elapsed().as_secs_f64());
     // The partition's surface: owned particles with a column owned elsewhere.
-    let n_own = lap.len();
     let layer = (0..rows.len())
         .filter(|&k| {
             rows.row(k)
@@ -150,43 +224,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         })
         .count() as u64;
     let x: Vec<f64> = lap.rows().iter().map(|&g| exact[g]).collect();
-    let mut y = vec![0.0; n_own];
-    let mut work = Vec::new();
-    lap.apply_with(&w, &x, &mut y, &mut work);
-    w.barrier();
-    let (t, c) = (Instant::now(), cpu_seconds());
-    for _ in 0..args.matvecs {
-        lap.apply_with(&w, &x, &mut y, &mut work);
-    }
-    let matvec_s = slowest(&w, t.elapsed().as_secs_f64()) / args.matvecs.max(1) as f64;
-    let matvec_cpu = sum_f64(&w, cpu_seconds() - c) / args.matvecs.max(1) as f64;
-    // The Dirichlet system and its solve.
-    let (a_rows, coupling) = rows.restrict(|j| bc.on_boundary[j], |j| exact[j], -1.0);
-    let a = DistMatrix::new(&w, a_rows, |j| ops.owner_of(j))?;
-    let b: Vec<f64> = a
-        .rows()
-        .iter()
-        .zip(&coupling)
-        .map(|(&i, c)| -f.laplacian(&bc.positions[i]) - c)
-        .collect();
-    let m = BlockPreconditioner::by_name(&w, &args.precond, &a)?;
-    let opts = KrylovOptions::default().rtol(args.rtol).max_iter(20_000);
-    let (mut solve_s, mut solve_cpu, mut iters, mut err) = (0.0, 0.0, 0, 0.0f64);
-    for _ in 0..args.solves {
-        let mut xs = vec![0.0; a.len()];
-        w.barrier();
-        let (t, c) = (Instant::now(), cpu_seconds());
-        let s = bicgstab(&w, &a, &b, &mut xs, &m, &opts)?;
-        solve_s = slowest(&w, t.elapsed().as_secs_f64());
-        solve_cpu = sum_f64(&w, cpu_seconds() - c);
-        iters = s.iterations;
-        let e = a
-            .rows()
-            .iter()
-            .zip(&xs)
-            .fold(0.0f64, |d, (&i, v)| d.max((v - exact[i]).abs()));
-        err = slowest(&w, e);
-    }
+    let (matvec_s, matvec_cpu) = time_matvecs(&w, &args, &lap, &x);
+    let solve = time_solves(&w, &args, &bc, &ops, &rows, &exact)?;
     let ex = lap.exchange();
     let used = total(&w, ex.received() as u64);
     let halo = total(&w, st.halo as u64);
@@ -221,12 +260,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             build_s,
             assemble_s,
             1e3 * matvec_s,
-            solve_s,
-            iters,
-            err,
+            solve.wall_s,
+            solve.iterations,
+            solve.max_error,
             build_cpu,
             1e3 * matvec_cpu,
-            solve_cpu
+            solve.cpu_s
         );
     }
     Ok(())
