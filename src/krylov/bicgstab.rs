@@ -65,7 +65,9 @@ enum Outcome {
     /// The true residual norm met the tolerance.
     Converged(f64),
     /// Restart from the true residual, recomputing it first unless `r` already holds it.
-    Restart { recompute: bool },
+    Restart {
+        recompute: bool,
+    },
 }
 
 fn breakdown(iteration: usize, quantity: &'static str, value: f64) -> KrylovError {

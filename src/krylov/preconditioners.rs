@@ -156,4 +156,3 @@ impl Preconditioner for Ilu0 {
         }
     }
 }
-
