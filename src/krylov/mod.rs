@@ -87,7 +87,8 @@ pub trait KrylovSpace {
     }
 }
 
-/// A [`CsrMatrix`] in one process: [`par_mul_vec`] and the serial inner product [`dot`].
+/// A [`CsrMatrix`] in one process: [`par_mul_vec`] and the inner product summed serially in
+/// index order (so that neither depends on the thread count).
 #[derive(Clone, Copy, Debug)]
 pub struct CsrSpace<'a>(pub &'a CsrMatrix);
 

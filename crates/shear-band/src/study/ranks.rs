@@ -2,7 +2,7 @@
 //! feature), with one job function for both: [`Ranks::map`] runs jobs `0..n` and returns
 //! their results in job order, whatever the ranks.
 //!
-//! Over ranks, job `k` runs on rank `k mod p` ([`msph::distributed::map_gather`]: one run per
+//! Over ranks, job `k` runs on rank `k mod p` (`msph::distributed::map_gather`: one run per
 //! rank at a time) and its result travels as bytes ([`Wire`]: every `f64` by its bits, so a
 //! gathered table is bit for bit the one the ranks computed).
 
