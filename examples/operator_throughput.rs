@@ -203,6 +203,136 @@ fn make_cloud<const D: usize>(name: &str, n: usize, factor: f64) -> Cloud<D> {
     Cloud::new(p, v, h).expect("valid cloud")
 }
 
+/// The best-of-`reps` times of one cloud's support search, operator build (wall and CPU),
+/// peak memory of the build and apply, with the operators of the last repetition.
+struct Timed<const D: usize> {
+    search: f64,
+    build: f64,
+    build_cpu: f64,
+    apply: f64,
+    peak: Option<u64>,
+    ops: Operators<D>,
+}
+
+fn timed_builds<const D: usize>(
+    cloud: &Cloud<D>,
+    kernel: &dyn Kernel,
+    reqs: &[Derivative],
+    f: &[f64],
+    args: &Args,
+) -> Timed<D> {
+    let (mut search, mut build, mut build_cpu, mut apply) =
+        (f64::INFINITY, f64::INFINITY, f64::INFINITY, f64::INFINITY);
+    let mut peak = None;
+    let mut last = None;
+    for _ in 0..args.reps {
+        let t0 = Instant::now();
+        let sup =
+            Support::new(cloud, kernel.support(), &SupportOptions::default()).expect("support");
+        search = search.min(t0.elapsed().as_secs_f64());
+        drop(sup);
+
+        let before = status_kib("VmRSS:");
+        reset_peak();
+        let c0 = cpu_seconds();
+        let t0 = Instant::now();
+        // The adaptive step in 1D too (the default there is off): the end particles of a random
+        // line may hold two points for three unknowns.
+        let ops = OperatorBuilder::new(cloud, kernel)
+            .requests(reqs.iter().copied())
+            .adaptive(Some(Adaptive::default()))
+            .moment_system(args.system(D))
+            .build()
+            .expect("build");
+        build = build.min(t0.elapsed().as_secs_f64());
+        if let (Some(a), Some(b)) = (c0, cpu_seconds()) {
+            build_cpu = build_cpu.min(b - a);
+        }
+        let after = status_kib("VmHWM:");
+        if let (Some(b), Some(a)) = (before, after) {
+            peak = Some(a.saturating_sub(b) * 1024);
+        }
+        let mut out = vec![0.0; cloud.len()];
+        let t0 = Instant::now();
+        for &d in reqs {
+            ops.apply_into(d, f, &mut out).expect("requested");
+        }
+        apply = apply.min(t0.elapsed().as_secs_f64());
+        last = Some(ops);
+    }
+    Timed {
+        search,
+        build,
+        build_cpu,
+        apply,
+        peak,
+        ops: last.expect("at least one repetition"),
+    }
+}
+
+/// The gradient's and the Laplacian's errors against the exact field: RMS and max, the
+/// Laplacian's also in the interior (at least one support radius from the walls) and in the
+/// boundary layer, and where its maximum sits (distance to the wall over h).
+struct Errors {
+    gradient_rms: f64,
+    gradient_max: f64,
+    laplacian_rms: f64,
+    laplacian_max: f64,
+    interior_rms: f64,
+    boundary_rms: f64,
+    boundary_max: f64,
+    argmax_wall_h: f64,
+}
+
+fn errors<const D: usize>(
+    cloud: &Cloud<D>,
+    ops: &Operators<D>,
+    exact: &[(f64, [f64; 3], f64)],
+    f: &[f64],
+    kernel: &dyn Kernel,
+) -> Errors {
+    let n = cloud.len();
+    let mut g = (0.0, 0.0f64);
+    for a in 0..D {
+        let est = ops.matrix(Derivative::D(a)).expect("built").mul_vec(f);
+        for (e, x) in est.iter().zip(exact) {
+            let d = (e - x.1[a]).abs();
+            g = (g.0 + d * d, g.1.max(d));
+        }
+    }
+    let lap = ops.matrix(Derivative::Laplacian).expect("built").mul_vec(f);
+    let (mut l, mut li, mut lb) = ((0.0, 0.0f64), (0.0, 0usize), (0.0, 0usize));
+    let (mut lb_max, mut argmax_wall) = (0.0f64, f64::NAN);
+    for (i, (e, x)) in lap.iter().zip(exact).enumerate() {
+        let d = (e - x.2).abs();
+        let p = &cloud.positions()[i];
+        let wall = p
+            .iter()
+            .map(|&v| v.min(1.0 - v))
+            .fold(f64::INFINITY, f64::min);
+        if d > l.1 {
+            argmax_wall = wall / ops.reports()[i].h;
+        }
+        l = (l.0 + d * d, l.1.max(d));
+        if wall >= kernel.support() * ops.reports()[i].h {
+            li = (li.0 + d * d, li.1 + 1);
+        } else {
+            lb = (lb.0 + d * d, lb.1 + 1);
+            lb_max = lb_max.max(d);
+        }
+    }
+    Errors {
+        gradient_rms: (g.0 / (D * n) as f64).sqrt(),
+        gradient_max: g.1,
+        laplacian_rms: (l.0 / n as f64).sqrt(),
+        laplacian_max: l.1,
+        interior_rms: (li.0 / li.1.max(1) as f64).sqrt(),
+        boundary_rms: (lb.0 / lb.1.max(1) as f64).sqrt(),
+        boundary_max: lb_max,
+        argmax_wall_h: argmax_wall,
+    }
+}
+
 fn run<const D: usize>(
     name: &str,
     n: usize,
@@ -225,83 +355,10 @@ fn run<const D: usize>(
             .build()
             .expect("thread pool");
         pool.install(|| {
-            let mut search = f64::INFINITY;
-            let mut build = f64::INFINITY;
-            let mut build_cpu = f64::INFINITY;
-            let mut apply = f64::INFINITY;
-            let mut peak = None;
-            let mut last = None;
-            for _ in 0..args.reps {
-                let t0 = Instant::now();
-                let sup = Support::new(&cloud, kernel.support(), &SupportOptions::default())
-                    .expect("support");
-                search = search.min(t0.elapsed().as_secs_f64());
-                drop(sup);
-
-                let before = status_kib("VmRSS:");
-                reset_peak();
-                let c0 = cpu_seconds();
-                let t0 = Instant::now();
-                // The adaptive step in 1D too (the default there is off): the end particles of
-                // a random line may hold two points for three unknowns.
-                let ops = OperatorBuilder::new(&cloud, kernel)
-                    .requests(reqs.iter().copied())
-                    .adaptive(Some(Adaptive::default()))
-                    .moment_system(args.system(D))
-                    .build()
-                    .expect("build");
-                build = build.min(t0.elapsed().as_secs_f64());
-                if let (Some(a), Some(b)) = (c0, cpu_seconds()) {
-                    build_cpu = build_cpu.min(b - a);
-                }
-                let after = status_kib("VmHWM:");
-                if let (Some(b), Some(a)) = (before, after) {
-                    peak = Some(a.saturating_sub(b) * 1024);
-                }
-                let mut out = vec![0.0; n];
-                let t0 = Instant::now();
-                for &d in &reqs {
-                    ops.apply_into(d, &f, &mut out).expect("requested");
-                }
-                apply = apply.min(t0.elapsed().as_secs_f64());
-                last = Some(ops);
-            }
-            let ops = last.expect("at least one repetition");
-            // Errors.
-            let mut g = (0.0, 0.0f64);
-            for a in 0..D {
-                let est = ops.matrix(Derivative::D(a)).expect("built").mul_vec(&f);
-                for (e, x) in est.iter().zip(&exact) {
-                    let d = (e - x.1[a]).abs();
-                    g = (g.0 + d * d, g.1.max(d));
-                }
-            }
-            let lap = ops
-                .matrix(Derivative::Laplacian)
-                .expect("built")
-                .mul_vec(&f);
-            let (mut l, mut li, mut lb) = ((0.0, 0.0f64), (0.0, 0usize), (0.0, 0usize));
-            let (mut lb_max, mut argmax_wall) = (0.0f64, f64::NAN);
-            for (i, (e, x)) in lap.iter().zip(&exact).enumerate() {
-                let d = (e - x.2).abs();
-                let p = &cloud.positions()[i];
-                let wall = p
-                    .iter()
-                    .map(|&v| v.min(1.0 - v))
-                    .fold(f64::INFINITY, f64::min);
-                if d > l.1 {
-                    argmax_wall = wall / ops.reports()[i].h;
-                }
-                l = (l.0 + d * d, l.1.max(d));
-                if wall >= kernel.support() * ops.reports()[i].h {
-                    li = (li.0 + d * d, li.1 + 1);
-                } else {
-                    lb = (lb.0 + d * d, lb.1 + 1);
-                    lb_max = lb_max.max(d);
-                }
-            }
-            let s = ops.summary();
-            let nnz = ops.pattern().nnz();
+            let tm = timed_builds(&cloud, kernel, &reqs, &f, args);
+            let e = errors(&cloud, &tm.ops, &exact, &f, kernel);
+            let s = tm.ops.summary();
+            let nnz = tm.ops.pattern().nnz();
             rows.push(Row {
                 dim: D,
                 cloud: name.to_string(),
@@ -312,20 +369,20 @@ fn run<const D: usize>(
                 least_squares: s.least_squares,
                 fallbacks: s.fell_back,
                 poor: s.poor,
-                search,
-                build,
-                build_cpu,
-                apply,
+                search: tm.search,
+                build: tm.build,
+                build_cpu: tm.build_cpu,
+                apply: tm.apply,
                 weight_bytes: nnz * 8 * reqs.len(),
-                peak_bytes: peak,
-                gradient_rms: (g.0 / (D * n) as f64).sqrt(),
-                gradient_max: g.1,
-                laplacian_rms: (l.0 / n as f64).sqrt(),
-                laplacian_max: l.1,
-                laplacian_interior_rms: (li.0 / li.1.max(1) as f64).sqrt(),
-                laplacian_boundary_rms: (lb.0 / lb.1.max(1) as f64).sqrt(),
-                laplacian_boundary_max: lb_max,
-                laplacian_argmax_wall_h: argmax_wall,
+                peak_bytes: tm.peak,
+                gradient_rms: e.gradient_rms,
+                gradient_max: e.gradient_max,
+                laplacian_rms: e.laplacian_rms,
+                laplacian_max: e.laplacian_max,
+                laplacian_interior_rms: e.interior_rms,
+                laplacian_boundary_rms: e.boundary_rms,
+                laplacian_boundary_max: e.boundary_max,
+                laplacian_argmax_wall_h: e.argmax_wall_h,
             });
             if args.json {
                 println!(
