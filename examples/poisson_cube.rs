@@ -227,7 +227,7 @@ fn run(
     });
     let mut u_out = None;
     let predicted_lu = last_lu.map(|(m0, t0)| t0 * (m as f64 / m0 as f64).powi(2));
-    let lu_ok = bc.len() <= args.lu_max && predicted_lu.map_or(true, |p| p <= args.lu_budget);
+    let lu_ok = bc.len() <= args.lu_max && predicted_lu.is_none_or(|p| p <= args.lu_budget);
     if lu_ok {
         let (lu_row, x, seconds) = solve_lu(&sys.matrix, &rhs)?;
         let u = scatter(&x);
@@ -254,10 +254,10 @@ fn run(
         row["krylov"] = k_row;
         u_out = Some(u);
     }
-    if let (Some(dir), Some(u)) = (&args.vtk_dir, &u_out) {
-        if bc.len() <= 100_000 {
-            row["vtk"] = json!(write_vtk(dir, case, &bc.positions, u, &exact)?);
-        }
+    if let (Some(dir), Some(u)) = (&args.vtk_dir, &u_out)
+        && bc.len() <= 100_000
+    {
+        row["vtk"] = json!(write_vtk(dir, case, &bc.positions, u, &exact)?);
     }
     row["wall_seconds"] = json!(t_all.elapsed().as_secs_f64());
     Ok(row)

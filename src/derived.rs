@@ -271,7 +271,7 @@ pub fn hyperviscosity(
     eps: f64,
 ) -> Result<CsrMatrix> {
     let n = lap.nrows();
-    if order == 0 || order % 4 != 0 {
+    if order == 0 || !order.is_multiple_of(4) {
         return Err(MsphError::BadParameter {
             name: "hyperviscosity order",
             value: order as f64,

@@ -356,11 +356,12 @@ pub(crate) fn gather_row_counting<const D: usize>(
         .visit(|item| {
             let j = item.item as usize;
             let d2 = item.distance;
-            if let Some(i) = me {
-                if j != i && d2 <= (1e-14 * hc) * (1e-14 * hc) && clash.map_or(true, |(k, _)| j < k)
-                {
-                    clash = Some((j, d2.sqrt()));
-                }
+            if let Some(i) = me
+                && j != i
+                && d2 <= (1e-14 * hc) * (1e-14 * hc)
+                && clash.is_none_or(|(k, _)| j < k)
+            {
+                clash = Some((j, d2.sqrt()));
             }
             if d2 < count_r2 && me != Some(j) {
                 count += 1;
@@ -449,10 +450,10 @@ pub(crate) fn search_rows_counting<const D: usize>(
                     count_factor * hc[i],
                 );
                 counts.push(count);
-                if let Some((j, d)) = clash {
-                    if failure.as_ref().map_or(true, |(k, _)| i < *k) {
-                        failure = Some((i, coincident(cloud, i, j, d, hc[i])));
-                    }
+                if let Some((j, d)) = clash
+                    && failure.as_ref().is_none_or(|(k, _)| i < *k)
+                {
+                    failure = Some((i, coincident(cloud, i, j, d, hc[i])));
                 }
                 lens.push((cols.len() - start) as u32);
             }

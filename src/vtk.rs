@@ -270,10 +270,10 @@ pub fn read_points<R: Read>(input: R) -> Result<VtkPoints, VtkError> {
                     .ok_or_else(|| l.err("expected a field name"))?
                     .to_string();
                 let _ty = t.next();
-                if let Some(nc) = t.next() {
-                    if nc != "1" {
-                        return Err(l.err("only one-component scalars are read"));
-                    }
+                if let Some(nc) = t.next()
+                    && nc != "1"
+                {
+                    return Err(l.err("only one-component scalars are read"));
                 }
                 let lt = l.next_line()?;
                 if !lt.starts_with("LOOKUP_TABLE") {

@@ -304,11 +304,11 @@ pub fn analyse(setup: &BarSetup, run: &BarRun) -> BarAnalysis {
                 x3.push(d);
             }
         }
-        if (1.2 - 1e-9..=1.5 + 1e-9).contains(&ct) {
-            if let Some(a) = front_from_left(x, s, -1.5 * s0) {
-                tr.push(*t);
-                xr.push(a);
-            }
+        if (1.2 - 1e-9..=1.5 + 1e-9).contains(&ct)
+            && let Some(a) = front_from_left(x, s, -1.5 * s0)
+        {
+            tr.push(*t);
+            xr.push(a);
         }
     }
     let (_, _, s_inc) = at(0.8 * l);

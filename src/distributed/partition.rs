@@ -201,7 +201,7 @@ impl<const D: usize> Particles<D> {
         let from: Vec<usize> = counts
             .iter()
             .enumerate()
-            .flat_map(|(r, &c)| std::iter::repeat(r).take(c / (D + 3)))
+            .flat_map(|(r, &c)| std::iter::repeat_n(r, c / (D + 3)))
             .collect();
         (Self::unpack(&flat), from)
     }

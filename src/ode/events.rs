@@ -63,7 +63,7 @@ pub(crate) fn locate_first_root(
                 side = 1;
             }
         }
-        if tb <= tmax && best.as_ref().map_or(true, |b| tb < b.1) {
+        if tb <= tmax && best.as_ref().is_none_or(|b| tb < b.1) {
             best = Some((k, tb, gbv, g_prev[k] < 0.0));
         }
     }

@@ -515,7 +515,7 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
                             own_rows.push((i, cols, w.clone()));
                         }
                         Err(e) => {
-                            if failure.as_ref().map_or(true, |f| {
+                            if failure.as_ref().is_none_or(|f| {
                                 super::error_particle(&e) < super::error_particle(f)
                             }) {
                                 failure = Some(e);
@@ -583,7 +583,7 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
                         };
                         return Ok((report, own));
                     }
-                    if best.as_ref().map_or(true, |b| bound < b.0) {
+                    if best.as_ref().is_none_or(|b| bound < b.0) {
                         best = Some((bound, g, own.clone(), w.clone(), sv));
                     }
                 }
@@ -622,10 +622,8 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
                 });
             }
             *w = wb;
-            if !poor {
-                if let Some(out) = self.boundary_fit(i, g, sv.first_moment, w)? {
-                    return Ok(out);
-                }
+            if !poor && let Some(out) = self.boundary_fit(i, g, sv.first_moment, w)? {
+                return Ok(out);
             }
             let report = ParticleReport {
                 neighbours: cols_len,
@@ -694,25 +692,25 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
             }
             wf.clear();
             wf.resize(ctx.requests.len() * cols.len(), 0.0);
-            if let Ok(sv) = super::fit::solve_fit(ctx, x, h0 * gf, &cols, p + 1, p, &mut wf) {
-                if sv.quality.is_nan() || sv.quality <= self.quality_limit {
-                    std::mem::swap(w, &mut wf);
-                    let report = ParticleReport {
-                        neighbours: cols.len(),
-                        // The build's order, reproduced (one more is too).
-                        order: p,
-                        condition: sv.condition,
-                        quality: sv.quality,
-                        moment_residual: sv.residual,
-                        growth: gf,
-                        h: h0 * gf,
-                        poor: false,
-                        first_moment: m,
-                        least_squares: true,
-                    };
-                    let own = (gf != 1.0).then_some(cols);
-                    return Ok(Some((report, own)));
-                }
+            if let Ok(sv) = super::fit::solve_fit(ctx, x, h0 * gf, &cols, p + 1, p, &mut wf)
+                && (sv.quality.is_nan() || sv.quality <= self.quality_limit)
+            {
+                std::mem::swap(w, &mut wf);
+                let report = ParticleReport {
+                    neighbours: cols.len(),
+                    // The build's order, reproduced (one more is too).
+                    order: p,
+                    condition: sv.condition,
+                    quality: sv.quality,
+                    moment_residual: sv.residual,
+                    growth: gf,
+                    h: h0 * gf,
+                    poor: false,
+                    first_moment: m,
+                    least_squares: true,
+                };
+                let own = (gf != 1.0).then_some(cols);
+                return Ok(Some((report, own)));
             }
             gf *= step;
         }

@@ -281,7 +281,7 @@ fn case<const D: usize>(seed: u64) {
     );
     let result = catch_unwind(AssertUnwindSafe(|| check_case(&cloud, &o, &what)));
     let total = CASES.fetch_add(1, Ordering::Relaxed) + 1;
-    if total % 4096 == 0 {
+    if total.is_multiple_of(4096) {
         eprintln!(
             "{total} cases: {} clouds, {} built",
             CLOUDS.load(Ordering::Relaxed),

@@ -71,10 +71,10 @@ impl<S: OdeSystem> Bdf<S> {
         if !t0.is_finite() {
             return Err(OdeError::bad("t0 is not finite"));
         }
-        if let Some(ts) = options.t_stop {
-            if ts.is_nan() || ts < t0 {
-                return Err(OdeError::bad(format!("t_stop = {ts} is before t0 = {t0}")));
-            }
+        if let Some(ts) = options.t_stop
+            && (ts.is_nan() || ts < t0)
+        {
+            return Err(OdeError::bad(format!("t_stop = {ts} is before t0 = {t0}")));
         }
         let qmax = options.fixed_order.unwrap_or(options.max_order);
         let q = options.fixed_order.unwrap_or(1);
@@ -114,14 +114,14 @@ impl<S: OdeSystem> Bdf<S> {
             return Ok((None, None, 0));
         }
         let pattern = system.jacobian_pattern();
-        if let Some(p) = &pattern {
-            if p.nrows() != n || p.ncols() != n {
-                return Err(OdeError::bad(format!(
-                    "Jacobian pattern is {}x{}, the system has {n} unknowns",
-                    p.nrows(),
-                    p.ncols()
-                )));
-            }
+        if let Some(p) = &pattern
+            && (p.nrows() != n || p.ncols() != n)
+        {
+            return Err(OdeError::bad(format!(
+                "Jacobian pattern is {}x{}, the system has {n} unknowns",
+                p.nrows(),
+                p.ncols()
+            )));
         }
         if options.linear_solver == LinearSolverKind::Banded && pattern.is_none() && n > 0 {
             return Err(OdeError::bad("the banded solver needs a Jacobian pattern"));

@@ -151,22 +151,22 @@ pub(crate) fn validate(n: usize, y0: &[f64], opts: &BdfOptions) -> Result<Vec<f6
             opts.max_order
         )));
     }
-    if let Some(q) = opts.fixed_order {
-        if !(1..=5).contains(&q) {
-            return Err(OdeError::bad(format!("fixed_order = {q} must be in 1..=5")));
-        }
+    if let Some(q) = opts.fixed_order
+        && !(1..=5).contains(&q)
+    {
+        return Err(OdeError::bad(format!("fixed_order = {q} must be in 1..=5")));
     }
-    if let Some(h) = opts.fixed_step {
-        if !(h > 0.0 && h.is_finite()) {
-            return Err(OdeError::bad(format!(
-                "fixed_step = {h} must be finite and > 0"
-            )));
-        }
+    if let Some(h) = opts.fixed_step
+        && !(h > 0.0 && h.is_finite())
+    {
+        return Err(OdeError::bad(format!(
+            "fixed_step = {h} must be finite and > 0"
+        )));
     }
-    if let Some(h) = opts.h0 {
-        if !(h > 0.0 && h.is_finite()) {
-            return Err(OdeError::bad(format!("h0 = {h} must be finite and > 0")));
-        }
+    if let Some(h) = opts.h0
+        && !(h > 0.0 && h.is_finite())
+    {
+        return Err(OdeError::bad(format!("h0 = {h} must be finite and > 0")));
     }
     if opts.h_max.is_nan()
         || opts.h_min.is_nan()

@@ -42,10 +42,11 @@ impl Bdf<dyn OdeSystem + '_> {
             self.initial_step(t0, &y0, &f0, tend)
         };
         h = h.min(self.opts.h_max);
-        if let Some(ts) = self.opts.t_stop {
-            if ts > t0 && t0 + h > ts {
-                h = ts - t0;
-            }
+        if let Some(ts) = self.opts.t_stop
+            && ts > t0
+            && t0 + h > ts
+        {
+            h = ts - t0;
         }
         if h.is_nan() || h <= 0.0 {
             return Err(OdeError::bad("zero initial step: t_stop equals t0"));

@@ -227,7 +227,7 @@ impl BdfState {
                 self.q, self.qprime
             ));
         }
-        if self.stald.len() % n.max(1) != 0 {
+        if !self.stald.len().is_multiple_of(n.max(1)) {
             return bad(format!(
                 "stability history of {} values is not whole vectors of {n}",
                 self.stald.len()

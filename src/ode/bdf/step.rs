@@ -64,12 +64,12 @@ impl Bdf<dyn OdeSystem + '_> {
                 worst: self.st.worst(),
             });
         }
-        if let Some(ts) = self.opts.t_stop {
-            if self.st.t >= ts {
-                return Err(OdeError::bad(format!(
-                    "the integrator is at t_stop = {ts}: cannot step past it"
-                )));
-            }
+        if let Some(ts) = self.opts.t_stop
+            && self.st.t >= ts
+        {
+            return Err(OdeError::bad(format!(
+                "the integrator is at t_stop = {ts}: cannot step past it"
+            )));
         }
         let fixed = self.opts.fixed_step.is_some();
         if self.st.nst > 0 && !fixed {
@@ -141,10 +141,8 @@ impl Bdf<dyn OdeSystem + '_> {
             }
             first_attempt = false;
             self.st.predict();
-            if lands_on_stop {
-                if let Some(ts) = self.opts.t_stop {
-                    self.st.t = ts;
-                }
+            if lands_on_stop && let Some(ts) = self.opts.t_stop {
+                self.st.t = ts;
             }
             self.st.set_coeffs();
             if let Err(f) = self.nls(a.nflag) {

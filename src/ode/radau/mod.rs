@@ -183,10 +183,10 @@ impl<S: OdeSystem> Radau<S> {
         if !t0.is_finite() {
             return Err(OdeError::bad("t0 is not finite"));
         }
-        if let Some(ts) = options.t_stop {
-            if ts.is_nan() || ts < t0 {
-                return Err(OdeError::bad(format!("t_stop = {ts} is before t0 = {t0}")));
-            }
+        if let Some(ts) = options.t_stop
+            && (ts.is_nan() || ts < t0)
+        {
+            return Err(OdeError::bad(format!("t_stop = {ts} is before t0 = {t0}")));
         }
         if options.max_newton_iters < 2 || options.max_failures == 0 {
             return Err(OdeError::bad(
@@ -215,14 +215,14 @@ impl<S: OdeSystem> Radau<S> {
             )));
         }
         let pattern = system.jacobian_pattern();
-        if let Some(p) = &pattern {
-            if p.nrows() != n || p.ncols() != n {
-                return Err(OdeError::bad(format!(
-                    "Jacobian pattern is {}x{}, the system has {n} unknowns",
-                    p.nrows(),
-                    p.ncols()
-                )));
-            }
+        if let Some(p) = &pattern
+            && (p.nrows() != n || p.ncols() != n)
+        {
+            return Err(OdeError::bad(format!(
+                "Jacobian pattern is {}x{}, the system has {n} unknowns",
+                p.nrows(),
+                p.ncols()
+            )));
         }
         if options.linear_solver == LinearSolverKind::Banded && pattern.is_none() && n > 0 {
             return Err(OdeError::bad("the banded solver needs a Jacobian pattern"));

@@ -129,10 +129,10 @@ impl Radau<dyn OdeSystem + '_> {
                     worst: Vec::new(),
                 });
             }
-            if let Some(ts) = self.opts.t_stop {
-                if self.st.t + 1.0001 * self.st.h >= ts {
-                    self.st.h = ts - self.st.t;
-                }
+            if let Some(ts) = self.opts.t_stop
+                && self.st.t + 1.0001 * self.st.h >= ts
+            {
+                self.st.h = ts - self.st.t;
             }
             let h = self.st.h;
             if h.is_nan() || h <= 0.0 || h < 10.0 * UROUND * self.st.t.abs() {
@@ -166,15 +166,15 @@ impl Radau<dyn OdeSystem + '_> {
                 self.evaluate_jacobian()?;
             }
             let hf = self.st.h_factored;
-            if hf == 0.0 || ((h / hf) - 1.0).abs() > self.opts.refactor_ratio {
-                if let Err(m) = self.factor(h) {
-                    failures += 1;
-                    if failures >= 5 {
-                        return Err(self.linear_error(m));
-                    }
-                    self.retry(0.5);
-                    continue;
+            if (hf == 0.0 || ((h / hf) - 1.0).abs() > self.opts.refactor_ratio)
+                && let Err(m) = self.factor(h)
+            {
+                failures += 1;
+                if failures >= 5 {
+                    return Err(self.linear_error(m));
                 }
+                self.retry(0.5);
+                continue;
             }
             match self.newton(h) {
                 Newton::Converged(newt) => {

@@ -86,10 +86,10 @@ fn main() {
             resume_command()
         );
     }
-    if resolved.plots {
-        if let Err(e) = plots::all(&out, &summary) {
-            eprintln!("warning: figures not written: {e}");
-        }
+    if resolved.plots
+        && let Err(e) = plots::all(&out, &summary)
+    {
+        eprintln!("warning: figures not written: {e}");
     }
     if cli.json {
         println!("{}", report::json(&config, &summary));

@@ -198,10 +198,10 @@ fn grid_rows(cli: &Cli, ranks: &Ranks) -> Vec<Row> {
     });
     let mut record = |r: &Row| {
         let line = serde_json::to_string(r).expect("a row serialises");
-        if let Some(f) = rows_file.as_mut() {
-            if let Err(e) = writeln!(f, "{line}") {
-                eprintln!("warning: {}: {e}", rows_path.display());
-            }
+        if let Some(f) = rows_file.as_mut()
+            && let Err(e) = writeln!(f, "{line}")
+        {
+            eprintln!("warning: {}: {e}", rows_path.display());
         }
         if root && cli.json {
             println!("{line}");

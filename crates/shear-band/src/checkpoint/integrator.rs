@@ -241,7 +241,7 @@ fn nordsieck_rows(
     flat: Vec<f64>,
     n: usize,
 ) -> Result<Vec<Vec<f64>>, CheckpointError> {
-    if n == 0 || flat.len() % n != 0 {
+    if n == 0 || !flat.len().is_multiple_of(n) {
         return Err(r.bad(format!(
             "bdf_zn: {} values are not whole rows of {n}",
             flat.len()

@@ -395,10 +395,10 @@ pub fn run_controlled(
             session.save(config)?;
         }
         let asb = t_asb(&session.collected.onsets.onsets, config.primary_beta);
-        if let (Some(margin), Some(t_asb)) = (config.stop_after_asb_us, asb) {
-            if t_us >= t_asb + margin {
-                break;
-            }
+        if let (Some(margin), Some(t_asb)) = (config.stop_after_asb_us, asb)
+            && t_us >= t_asb + margin
+        {
+            break;
         }
     }
     if failure.is_none() && !stopped && control.checkpoints() {

@@ -67,7 +67,7 @@ impl History {
 
     /// Offers a row.
     pub fn push(&mut self, row: [f64; 7]) {
-        if self.seen % self.stride == 0 {
+        if self.seen.is_multiple_of(self.stride) {
             if self.rows.len() == Self::CAPACITY {
                 let mut k = 0;
                 self.rows.retain(|_| {
@@ -76,7 +76,7 @@ impl History {
                 });
                 self.stride *= 2;
             }
-            if self.seen % self.stride == 0 {
+            if self.seen.is_multiple_of(self.stride) {
                 self.rows.push(row);
             }
         }
@@ -253,11 +253,13 @@ impl OnsetLog {
 
     /// The event `index` at `t_us` microseconds, `rising` or falling, after `steps` steps.
     pub fn event(&mut self, index: usize, t_us: f64, rising: bool, steps: usize) {
-        if let Some(o) = self.onsets.get_mut(index) {
-            if !rising && o.t_us.is_none() && t_us >= self.armed_from_us {
-                o.t_us = Some(t_us);
-                o.steps = Some(steps);
-            }
+        if let Some(o) = self.onsets.get_mut(index)
+            && !rising
+            && o.t_us.is_none()
+            && t_us >= self.armed_from_us
+        {
+            o.t_us = Some(t_us);
+            o.steps = Some(steps);
         }
     }
 }
