@@ -86,7 +86,9 @@ pub use super::physics::{Face, Fields, Physics, GAMMA_P, PSI, S, THETA, V};
 
 mod jacobian;
 mod operators;
+mod pattern;
 pub use operators::ShearOperators;
+use pattern::{jacobian_pattern, local_couplings, local_positions, operator_positions};
 
 /// The volumes of the particles on the mirror planes (module docs).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -282,80 +284,16 @@ impl ShearBand {
         super::layout::validate(y)?;
         let n = y.len();
         let fields = physics.fields();
-        let conduction = physics.plasticity && physics.conduction;
-        if !conduction {
-            ops.lap = None;
-        } else if ops.lap.is_none() {
-            return Err(ShearBandError::BadParameter {
-                name: "kappa",
-                value: material.kappa,
-                why: "conduction needs the operator theta -> theta_yy, which was not built",
-            });
-        }
-        let diss = ops.dissipation.as_ref().map(|d| [&d.v, &d.s]);
-        let bad_diss = diss
-            .iter()
-            .flatten()
-            .any(|q| q.nrows() != n || q.ncols() != n);
-        for op in [Some(&ops.ds), Some(&ops.dv), ops.lap.as_ref()]
-            .into_iter()
-            .flatten()
-        {
-            if bad_diss || op.matrix.nrows() != n || op.matrix.ncols() != n || op.offset.len() != n
-            {
-                return Err(ShearBandError::BadParameter {
-                    name: "operator size",
-                    value: op.matrix.nrows() as f64,
-                    why: "each operator must be n x n with n offsets, n the number of points",
-                });
-            }
-        }
+        check_operators(&mut ops, &material, &physics, n)?;
         let pinned = (0..n).map(|i| i == 0 || i == n - 1).collect();
         let held_theta = match physics.face {
             Face::Held(_) if fields.has(THETA) => Some(n - 1),
             _ => None,
         };
-        let local: Vec<usize> = (0..LOCAL.len())
-            .filter(|&k| fields.has(LOCAL[k].0) && fields.has(LOCAL[k].1))
-            .collect();
-        let nc = fields.per_particle();
-        let at = |i: usize, c: usize| fields.at(i, c);
-        let mut rows: Vec<Vec<usize>> = vec![Vec::new(); nc * n];
-        for i in 0..n {
-            for &k in &local {
-                let (r, c) = LOCAL[k];
-                rows[at(i, r)].push(at(i, c));
-            }
-            for &j in ops.ds.matrix.pattern().row(i) {
-                rows[at(i, V)].push(at(j, S));
-            }
-            for &j in ops.dv.matrix.pattern().row(i) {
-                rows[at(i, S)].push(at(j, V));
-            }
-            if let Some(lap) = &ops.lap {
-                for &j in lap.matrix.pattern().row(i) {
-                    rows[at(i, THETA)].push(at(j, THETA));
-                }
-            }
-            if let Some(d) = &ops.dissipation {
-                rows[at(i, V)].extend(d.v.pattern().row(i).iter().map(|&j| at(j, V)));
-                rows[at(i, S)].extend(d.s.pattern().row(i).iter().map(|&j| at(j, S)));
-            }
-        }
-        for r in rows.iter_mut() {
-            r.sort_unstable();
-            r.dedup();
-        }
-        let pattern = SparsityPattern::from_rows(nc * n, rows)
-            .expect("column indices are below the unknowns by construction");
-        let find = |r: usize, c: usize| pattern.find(r, c).expect("entry in the pattern");
-        let positions = |op: &CsrMatrix, rc: usize, cc: usize| -> Vec<usize> {
-            let p = op.pattern();
-            (0..n)
-                .flat_map(|i| p.row(i).iter().map(move |&j| (i, j)))
-                .map(|(i, j)| find(at(i, rc), at(j, cc)))
-                .collect()
-        };
+        let local = local_couplings(fields);
+        let pattern = jacobian_pattern(&ops, fields, &local, n);
+        let positions =
+            |op: &CsrMatrix, rc: usize, cc: usize| operator_positions(&pattern, fields, op, rc, cc);
         let pos_ds = positions(&ops.ds.matrix, V, S);
         let pos_dv = positions(&ops.dv.matrix, S, V);
         let pos_lap = ops
@@ -370,10 +308,7 @@ impl ShearBand {
             }
             None => (Vec::new(), Vec::new(), vec![0.0; n]),
         };
-        let pos_local = (0..n)
-            .flat_map(|i| local.iter().map(move |&k| (i, LOCAL[k])))
-            .map(|(i, (r, c))| find(at(i, r), at(i, c)))
-            .collect();
+        let pos_local = local_positions(&pattern, fields, &local, n);
         Ok(Self {
             y: y.to_vec(),
             material,
@@ -750,4 +685,48 @@ impl OdeSystem for ShearBand {
     fn events(&mut self, _t: f64, y: &[f64], g: &mut [f64]) {
         self.event_values(y, g);
     }
+}
+
+/// Fits the operators to the physics and checks their sizes (for [`ShearBand::from_parts`]):
+/// the Laplacian is dropped without conduction and required with it; `D_s`, `D_v`, the
+/// Laplacian and the dissipation's `Q_v`, `Q_s` must be `n x n` (the operators with `n`
+/// offsets), `n` the number of points.
+///
+/// # Errors
+/// [`ShearBandError::BadParameter`] `kappa` for conduction without a Laplacian, `operator
+/// size` for an operator of another size.
+fn check_operators(
+    ops: &mut ShearOperators,
+    material: &Material,
+    physics: &Physics,
+    n: usize,
+) -> Result<(), ShearBandError> {
+    let conduction = physics.plasticity && physics.conduction;
+    if !conduction {
+        ops.lap = None;
+    } else if ops.lap.is_none() {
+        return Err(ShearBandError::BadParameter {
+            name: "kappa",
+            value: material.kappa,
+            why: "conduction needs the operator theta -> theta_yy, which was not built",
+        });
+    }
+    let diss = ops.dissipation.as_ref().map(|d| [&d.v, &d.s]);
+    let bad_diss = diss
+        .iter()
+        .flatten()
+        .any(|q| q.nrows() != n || q.ncols() != n);
+    for op in [Some(&ops.ds), Some(&ops.dv), ops.lap.as_ref()]
+        .into_iter()
+        .flatten()
+    {
+        if bad_diss || op.matrix.nrows() != n || op.matrix.ncols() != n || op.offset.len() != n {
+            return Err(ShearBandError::BadParameter {
+                name: "operator size",
+                value: op.matrix.nrows() as f64,
+                why: "each operator must be n x n with n offsets, n the number of points",
+            });
+        }
+    }
+    Ok(())
 }

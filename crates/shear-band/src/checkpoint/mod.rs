@@ -573,102 +573,14 @@ pub fn load(dir: &Path, config: &RunConfig) -> Result<RunState, CheckpointError>
         why: e.to_string(),
     })?;
     let r = parse(&text, &p)?;
-    let mut configuration = Vec::new();
-    for k in 0..r.usize("configuration")? {
-        configuration.push((
-            r.text(&format!("config_name_{k}"))?,
-            r.text(&format!("config_value_{k}"))?,
-        ));
-    }
-    if r.version < 4 && !configuration.iter().any(|(k, _)| k == "integrator") {
-        // Version 3 had BDF only.
-        configuration.push(("integrator".into(), "bdf".into()));
-    }
-    let diff = differences(&configuration, &config_items(config));
-    if !diff.is_empty() {
-        return Err(CheckpointError::OtherConfiguration {
-            path: p,
-            differences: diff,
-        });
-    }
-    let betas = r.f64s("onset_beta")?;
-    let ts = r.f64s("onset_t_us")?;
-    let steps = r.usizes("onset_steps")?;
-    if ts.len() != betas.len() || steps.len() != betas.len() {
-        return Err(r.bad("onsets of different lengths"));
-    }
-    let onsets = betas
-        .iter()
-        .zip(&ts)
-        .zip(&steps)
-        .map(|((&beta, &t), &s)| Onset {
-            beta,
-            t_us: (!t.is_nan()).then_some(t),
-            steps: s.checked_sub(1),
-        })
-        .collect();
-    let [stride, seen] = r.fixed(r.usizes("history_counts")?, "history_counts")?;
-    let history = History {
-        rows: r.rows::<7>("history")?,
-        stride,
-        seen,
-    };
+    let configuration = read_configuration(&r, config)?;
+    let onsets = read_onsets(&r)?;
+    let history = read_history(&r)?;
     let [history_csv_bytes, energy_csv_bytes] = r.fixed(r.usizes("csv_bytes")?, "csv_bytes")?;
-    let mut snapshot_states = Vec::new();
-    for k in 0..r.usize("snapshots")? {
-        snapshot_states.push((
-            r.f64(&format!("snapshot_t_{k}"))?,
-            r.f64s(&format!("snapshot_u_{k}"))?,
-        ));
-    }
-    let last_state = if r.usize("has_last")? == 1 {
-        Some((r.f64("last_t")?, r.f64s("last_u")?))
-    } else {
-        None
-    };
-    let [e0, t, power, work, exchanged, kinetic, elastic, thermal] =
-        r.fixed(r.f64s("energy_scalars")?, "energy_scalars")?;
-    let [dissipation_power, dissipated] =
-        r.fixed(r.f64s("energy_dissipation")?, "energy_dissipation")?;
-    // Checkpoints written before the item was saved had no held face: zero.
-    let [face_power, face_heat] = match r.items.contains_key("energy_face") {
-        true => r.fixed(r.f64s("energy_face")?, "energy_face")?,
-        false => [0.0, 0.0],
-    };
-    let energy = EnergyLedger {
-        face_power,
-        face_heat,
-        weights: r.f64s("energy_weights")?,
-        dissipation_power,
-        dissipated,
-        e0,
-        t,
-        power,
-        work,
-        exchanged,
-        last: Energy {
-            kinetic,
-            elastic,
-            thermal,
-        },
-    };
+    let (snapshot_states, last_state) = read_states(&r)?;
+    let energy = read_energy(&r)?;
     let integrator = integrator::read_integrator(&r, r.version)?;
-    let front_betas = r.f64s("front_betas")?;
-    let flat = r.f64s("front_arrivals")?;
-    let per = if front_betas.is_empty() {
-        0
-    } else {
-        flat.len() / front_betas.len()
-    };
-    if per * front_betas.len() != flat.len() {
-        return Err(r.bad("front_arrivals: not one row per threshold"));
-    }
-    let arrivals = FrontArrivals {
-        arrivals: flat.chunks(per.max(1)).map(<[f64]>::to_vec).collect(),
-        betas: front_betas,
-        last_t: r.f64("front_last_t")?,
-        last_rates: r.f64s("front_last_rates")?,
-    };
+    let arrivals = read_arrivals(&r)?;
     let last_output_us = r.f64("last_output_us")?;
     if config.t_end_us < last_output_us - 1e-9 {
         return Err(CheckpointError::EndBeforeCheckpoint {
@@ -689,5 +601,153 @@ pub fn load(dir: &Path, config: &RunConfig) -> Result<RunState, CheckpointError>
         energy,
         arrivals,
         integrator,
+    })
+}
+
+/// The configuration items the checkpoint records ([`config_items`]; a version-3 checkpoint
+/// gets `integrator bdf`), checked against `config`'s.
+///
+/// # Errors
+/// [`CheckpointError::Malformed`] for a missing or unreadable item,
+/// [`CheckpointError::OtherConfiguration`] naming the items that differ.
+fn read_configuration(
+    r: &Reader<'_>,
+    config: &RunConfig,
+) -> Result<Vec<(String, String)>, CheckpointError> {
+    let mut configuration = Vec::new();
+    for k in 0..r.usize("configuration")? {
+        configuration.push((
+            r.text(&format!("config_name_{k}"))?,
+            r.text(&format!("config_value_{k}"))?,
+        ));
+    }
+    if r.version < 4 && !configuration.iter().any(|(k, _)| k == "integrator") {
+        // Version 3 had BDF only.
+        configuration.push(("integrator".into(), "bdf".into()));
+    }
+    let diff = differences(&configuration, &config_items(config));
+    if !diff.is_empty() {
+        return Err(CheckpointError::OtherConfiguration {
+            path: r.path.to_path_buf(),
+            differences: diff,
+        });
+    }
+    Ok(configuration)
+}
+
+/// The onsets located so far (a NaN time is an onset not yet found; a step count is stored
+/// plus one, 0 for none).
+///
+/// # Errors
+/// [`CheckpointError::Malformed`]: a missing item, or items of different lengths.
+fn read_onsets(r: &Reader<'_>) -> Result<Vec<Onset>, CheckpointError> {
+    let betas = r.f64s("onset_beta")?;
+    let ts = r.f64s("onset_t_us")?;
+    let steps = r.usizes("onset_steps")?;
+    if ts.len() != betas.len() || steps.len() != betas.len() {
+        return Err(r.bad("onsets of different lengths"));
+    }
+    Ok(betas
+        .iter()
+        .zip(&ts)
+        .zip(&steps)
+        .map(|((&beta, &t), &s)| Onset {
+            beta,
+            t_us: (!t.is_nan()).then_some(t),
+            steps: s.checked_sub(1),
+        })
+        .collect())
+}
+
+/// The time history kept in memory: its rows of 7 and its counters.
+///
+/// # Errors
+/// [`CheckpointError::Malformed`]: a missing item, or not rows of 7.
+fn read_history(r: &Reader<'_>) -> Result<History, CheckpointError> {
+    let [stride, seen] = r.fixed(r.usizes("history_counts")?, "history_counts")?;
+    Ok(History {
+        rows: r.rows::<7>("history")?,
+        stride,
+        seen,
+    })
+}
+
+/// A time and an interleaved state.
+type TimedState = (f64, Vec<f64>);
+
+/// The snapshot states taken so far and the state of the last output, if any.
+///
+/// # Errors
+/// [`CheckpointError::Malformed`] for a missing or unreadable item.
+fn read_states(r: &Reader<'_>) -> Result<(Vec<TimedState>, Option<TimedState>), CheckpointError> {
+    let mut snapshot_states = Vec::new();
+    for k in 0..r.usize("snapshots")? {
+        snapshot_states.push((
+            r.f64(&format!("snapshot_t_{k}"))?,
+            r.f64s(&format!("snapshot_u_{k}"))?,
+        ));
+    }
+    let last_state = if r.usize("has_last")? == 1 {
+        Some((r.f64("last_t")?, r.f64s("last_u")?))
+    } else {
+        None
+    };
+    Ok((snapshot_states, last_state))
+}
+
+/// The energy balance. A checkpoint without the held face's item (written before it was
+/// saved) had no held face: its power and heat are zero.
+///
+/// # Errors
+/// [`CheckpointError::Malformed`]: a missing item, or one with another number of values.
+fn read_energy(r: &Reader<'_>) -> Result<EnergyLedger, CheckpointError> {
+    let [e0, t, power, work, exchanged, kinetic, elastic, thermal] =
+        r.fixed(r.f64s("energy_scalars")?, "energy_scalars")?;
+    let [dissipation_power, dissipated] =
+        r.fixed(r.f64s("energy_dissipation")?, "energy_dissipation")?;
+    let [face_power, face_heat] = match r.items.contains_key("energy_face") {
+        true => r.fixed(r.f64s("energy_face")?, "energy_face")?,
+        false => [0.0, 0.0],
+    };
+    Ok(EnergyLedger {
+        face_power,
+        face_heat,
+        weights: r.f64s("energy_weights")?,
+        dissipation_power,
+        dissipated,
+        e0,
+        t,
+        power,
+        work,
+        exchanged,
+        last: Energy {
+            kinetic,
+            elastic,
+            thermal,
+        },
+    })
+}
+
+/// The front's arrivals: one row of arrival times per threshold.
+///
+/// # Errors
+/// [`CheckpointError::Malformed`]: a missing item, or arrivals that are not one row per
+/// threshold.
+fn read_arrivals(r: &Reader<'_>) -> Result<FrontArrivals, CheckpointError> {
+    let front_betas = r.f64s("front_betas")?;
+    let flat = r.f64s("front_arrivals")?;
+    let per = if front_betas.is_empty() {
+        0
+    } else {
+        flat.len() / front_betas.len()
+    };
+    if per * front_betas.len() != flat.len() {
+        return Err(r.bad("front_arrivals: not one row per threshold"));
+    }
+    Ok(FrontArrivals {
+        arrivals: flat.chunks(per.max(1)).map(<[f64]>::to_vec).collect(),
+        betas: front_betas,
+        last_t: r.f64("front_last_t")?,
+        last_rates: r.f64s("front_last_rates")?,
     })
 }
