@@ -266,32 +266,7 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
     fn build_here(self) -> Result<Operators<D>> {
         let t0 = Instant::now();
         let support = self.kernel.support();
-        let growth = self.adaptive.map_or(1.0, |a| a.max_growth);
-        let mut owned = None;
-        // A support built here gives its neighbour lists away, so that enlarged rows are
-        // spliced into them in place.
-        let mut own_pattern = None;
-        if let Some(s) = self.support {
-            if s.kernel_support() != support {
-                return Err(MsphError::BadParameter {
-                    name: "support kernel radius",
-                    value: s.kernel_support(),
-                    why: "the Support was gathered for a kernel of another support radius",
-                });
-            }
-        } else {
-            let opts = SupportOptions {
-                rule: Some(self.rule.unwrap_or(SupportRule::default_for(D, self.order))),
-                planes: self.planes.clone(),
-                pair: self.pair,
-                reach_growth: growth,
-            };
-            let mut s = Support::new_concrete(self.cloud, support, &opts)?;
-            if self.targets.is_none() {
-                own_pattern = Some(s.take_pattern());
-            }
-            owned = Some(s);
-        }
+        let (owned, own_pattern) = self.own_support(support)?;
         let sup: &Support<D> = match self.support {
             Some(s) => s,
             None => owned.as_ref().expect("built above"),
@@ -387,6 +362,35 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
             order: self.order,
             summary,
         })
+    }
+
+    /// The support stage of a build: checks a given [`Support`] against the kernel's radius
+    /// `support`, or gathers one (`None` when one was given). A support built here for the
+    /// particles' own rows gives its neighbour lists away (the second value), so that enlarged
+    /// rows are spliced into them in place.
+    fn own_support(
+        &self,
+        support: f64,
+    ) -> Result<(Option<Support<D>>, Option<Arc<SparsityPattern>>)> {
+        if let Some(s) = self.support {
+            if s.kernel_support() != support {
+                return Err(MsphError::BadParameter {
+                    name: "support kernel radius",
+                    value: s.kernel_support(),
+                    why: "the Support was gathered for a kernel of another support radius",
+                });
+            }
+            return Ok((None, None));
+        }
+        let opts = SupportOptions {
+            rule: Some(self.rule.unwrap_or(SupportRule::default_for(D, self.order))),
+            planes: self.planes.clone(),
+            pair: self.pair,
+            reach_growth: self.adaptive.map_or(1.0, |a| a.max_growth),
+        };
+        let mut s = Support::new_concrete(self.cloud, support, &opts)?;
+        let own_pattern = self.targets.is_none().then(|| s.take_pattern());
+        Ok((Some(s), own_pattern))
     }
 
     /// The targets' smoothing lengths after the support rule.

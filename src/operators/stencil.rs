@@ -87,6 +87,9 @@ pub(crate) struct Solved {
 /// points `cols` of the extended cloud, for the requests selected by `which`; the weights of
 /// request `k` go to `w[k * cols.len()..(k + 1) * cols.len()]` (others are left alone). The
 /// system is the paper's or its least-squares form as `ctx.system` selects for this support.
+///
+/// The stages: [`assemble`] the moment matrix, [`equilibrate`] its rows, factor it and test its
+/// condition, then [`output_weights`] for each selected request.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn solve<K: Kernel + ?Sized, const D: usize>(
     ctx: &Ctx<'_, K, D>,
@@ -103,9 +106,73 @@ pub(crate) fn solve<K: Kernel + ?Sized, const D: usize>(
     if nc < n {
         return Err(Failure::TooFew { needed: n });
     }
+    let least_squares = matches!(ctx.system, MomentSystem::LeastSquares);
+    let (mut b, first_moment) = assemble(ctx, xc, hc, cols, p, least_squares, s);
+    let rs = equilibrate(&mut b, n);
+    let lu = SmallLu::new(&b, n).ok_or(Failure::IllConditioned {
+        condition: f64::INFINITY,
+    })?;
+    let condition = norm1(&b, n) * lu.inverse_norm1_estimate();
+    if !(condition.is_finite() && condition <= ctx.condition_limit) {
+        return Err(Failure::IllConditioned { condition });
+    }
+    let mut quality: f64 = f64::NAN;
+    let mut residual: f64 = 0.0;
+    // The moment residual of one output, of the highest degree (its cost, n_basis products per
+    // neighbour, is that of the assembly's rank-one update row).
+    let checked = (0..ctx.requests.len())
+        .filter(|&k| which(k))
+        .max_by_key(|&k| ctx.requests[k].degree());
+    for (k, &d) in ctx.requests.iter().enumerate() {
+        if !which(k) {
+            continue;
+        }
+        let o = &mut w[k * nc..(k + 1) * nc];
+        let (q, r) = output_weights(&lu, &rs, hc, d, D, p, s, checked == Some(k), o);
+        if let Some(r) = r {
+            residual = residual.max(r);
+        }
+        if let Some(&qref) = ctx.reference.get(k) {
+            let ratio = q / qref;
+            quality = if quality.is_nan() {
+                ratio
+            } else {
+                quality.max(ratio)
+            };
+        }
+    }
+    if !w.iter().all(|x| x.is_finite()) {
+        // Weights that overflow (volumes near the smallest normal number whose equilibration
+        // factors overflow): refuse them rather than return infinities or NaNs.
+        return Err(Failure::IllConditioned {
+            condition: f64::INFINITY,
+        });
+    }
+    Ok(Solved {
+        condition,
+        quality,
+        residual,
+        first_moment,
+        least_squares,
+    })
+}
+
+/// Assembles the moment matrix `B = sum_j Phi(j) Theta(j)^T V_j` (Eq. 2.5, or its least-squares
+/// form when `least_squares` and `p > 0`) in coordinates scaled by `hc`, keeping `Phi(j) V_j`,
+/// `Theta(j)` and `|xi_j|` of every point in `s`. Returns `B` (row-major, stride [`NMAX`]) and
+/// the normalised first moment of the support.
+fn assemble<K: Kernel + ?Sized, const D: usize>(
+    ctx: &Ctx<'_, K, D>,
+    xc: &[f64; D],
+    hc: f64,
+    cols: &[usize],
+    p: usize,
+    least_squares: bool,
+    s: &mut Scratch,
+) -> ([f64; NMAX * NMAX], f64) {
+    let n = system_size(D, p);
     let inv_h = 1.0 / hc;
     let inv_hd = inv_h.powi(D as i32);
-    // Assemble B = sum_j Phi(j) Theta(j)^T V_j in scaled coordinates, keeping Phi(j) V_j.
     let mut b = [0.0; NMAX * NMAX];
     s.phi_v.clear();
     s.theta.clear();
@@ -140,7 +207,6 @@ pub(crate) fn solve<K: Kernel + ?Sized, const D: usize>(
         s.rho.push(xi.iter().map(|x| x * x).sum::<f64>().sqrt());
     }
     let first_moment = m1.iter().map(|m| m * m).sum::<f64>().sqrt() / m0;
-    let least_squares = matches!(ctx.system, MomentSystem::LeastSquares);
     if least_squares && p > 0 {
         // Phi_alpha(j) V_j = W_j V_j Theta_alpha(j): from the kernel values already in hand
         // (Phi_0 = W, Theta_0 = 1, so column 0 is unchanged).
@@ -153,7 +219,12 @@ pub(crate) fn solve<K: Kernel + ?Sized, const D: usize>(
             rank1_update(&mut b, pv, th, n);
         }
     }
-    // Equilibrate rows: row scale factors also apply to Phi.
+    (b, first_moment)
+}
+
+/// Equilibrates the rows of the `n x n` matrix `b` (each divided by its largest magnitude, where
+/// that is positive and finite) and returns the row scale factors, which also apply to `Phi`.
+fn equilibrate(b: &mut [f64; NMAX * NMAX], n: usize) -> [f64; NMAX] {
     let mut rs = [1.0; NMAX];
     for r in 0..n {
         let m = (0..n).map(|c| b[r * NMAX + c].abs()).fold(0.0, f64::max);
@@ -164,77 +235,56 @@ pub(crate) fn solve<K: Kernel + ?Sized, const D: usize>(
             }
         }
     }
-    let lu = SmallLu::new(&b, n).ok_or(Failure::IllConditioned {
-        condition: f64::INFINITY,
-    })?;
-    let condition = norm1(&b, n) * lu.inverse_norm1_estimate();
-    if !(condition.is_finite() && condition <= ctx.condition_limit) {
-        return Err(Failure::IllConditioned { condition });
+    rs
+}
+
+/// The weights of one output `d` into `o` (one per point of the support, in `s`'s order), from
+/// the factored, equilibrated moment matrix `lu` with row scales `rs`, at order `p` in dimension
+/// `dim`. Returns the truncation-bound factor `q = sum_j |h^d w_j| |xi_j|^{p+1}` and, when
+/// `check`, the moment residual `max_beta |sum_j h^d w_j Theta_beta(xi_j) - c_beta|`.
+#[allow(clippy::too_many_arguments)]
+fn output_weights(
+    lu: &SmallLu,
+    rs: &[f64; NMAX],
+    hc: f64,
+    d: Derivative,
+    dim: usize,
+    p: usize,
+    s: &Scratch,
+    check: bool,
+    o: &mut [f64],
+) -> (f64, Option<f64>) {
+    let n = system_size(dim, p);
+    let scale = 1.0 / hc.powi(d.degree() as i32);
+    let c = d.coefficients(dim);
+    let mut z = c;
+    lu.solve_transposed(&mut z[..n]);
+    // The weights are `(z rs / h^d) . Phi(j) V_j`, in this order of operations (the one the
+    // 1D applications' results are pinned to).
+    for (r, zr) in z[..n].iter_mut().enumerate() {
+        *zr *= rs[r] * scale;
     }
-    let mut quality: f64 = f64::NAN;
-    let mut residual: f64 = 0.0;
-    // The moment residual of one output, of the highest degree (its cost, n_basis products per
-    // neighbour, is that of the assembly's rank-one update row).
-    let checked = (0..ctx.requests.len())
-        .filter(|&k| which(k))
-        .max_by_key(|&k| ctx.requests[k].degree());
-    for (k, &d) in ctx.requests.iter().enumerate() {
-        if !which(k) {
-            continue;
-        }
-        let check = checked == Some(k);
-        let scale = 1.0 / hc.powi(d.degree() as i32);
-        let c = d.coefficients(D);
-        let mut z = c;
-        lu.solve_transposed(&mut z[..n]);
-        // The weights are `(z rs / h^d) . Phi(j) V_j`, in this order of operations (the one the
-        // 1D applications' results are pinned to).
-        for (r, zr) in z[..n].iter_mut().enumerate() {
-            *zr *= rs[r] * scale;
-        }
-        let unscale = hc.powi(d.degree() as i32);
-        let o = &mut w[k * nc..(k + 1) * nc];
-        let mut q = 0.0;
-        let mut moments = [0.0; NMAX];
-        for (((ow, pv), th), &rho) in o.iter_mut().zip(&s.phi_v).zip(&s.theta).zip(&s.rho) {
-            *ow = dot_prefix(&z, pv, n);
-            // The nondimensional weight h^d w_j.
-            let wn = *ow * unscale;
-            q += wn.abs() * rho.powi(p as i32 + 1);
-            if check {
-                for (m, t) in moments[..n].iter_mut().zip(th) {
-                    *m += wn * t;
-                }
-            }
-        }
+    let unscale = hc.powi(d.degree() as i32);
+    let mut q = 0.0;
+    let mut moments = [0.0; NMAX];
+    for (((ow, pv), th), &rho) in o.iter_mut().zip(&s.phi_v).zip(&s.theta).zip(&s.rho) {
+        *ow = dot_prefix(&z, pv, n);
+        // The nondimensional weight h^d w_j.
+        let wn = *ow * unscale;
+        q += wn.abs() * rho.powi(p as i32 + 1);
         if check {
-            for (m, cb) in moments[..n].iter().zip(&c) {
-                residual = residual.max((m - cb).abs());
+            for (m, t) in moments[..n].iter_mut().zip(th) {
+                *m += wn * t;
             }
         }
-        if let Some(&qref) = ctx.reference.get(k) {
-            let ratio = q / qref;
-            quality = if quality.is_nan() {
-                ratio
-            } else {
-                quality.max(ratio)
-            };
-        }
     }
-    if !w.iter().all(|x| x.is_finite()) {
-        // Weights that overflow (volumes near the smallest normal number whose equilibration
-        // factors overflow): refuse them rather than return infinities or NaNs.
-        return Err(Failure::IllConditioned {
-            condition: f64::INFINITY,
-        });
-    }
-    Ok(Solved {
-        condition,
-        quality,
-        residual,
-        first_moment,
-        least_squares,
-    })
+    let residual = check.then(|| {
+        moments[..n]
+            .iter()
+            .zip(&c)
+            .fold(0.0, |r: f64, (m, cb)| r.max((m - cb).abs()))
+    });
+    (q, residual)
 }
 
 /// `q` of each request at the centre of a Cartesian lattice of unit spacing with `h = 1.5`, unit

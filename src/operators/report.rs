@@ -1,0 +1,156 @@
+//! What a build reports: [`ParticleReport`] per stencil and the [`BuildSummary`] of the counts a
+//! user must not miss.
+
+use super::MomentSystem;
+#[cfg(doc)]
+use super::{IllConditioned, Operators, PoorQuality};
+
+/// What the build found at one stencil (a particle, or a target point).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
+pub struct ParticleReport {
+    /// Neighbours in its support (itself and ghosts included).
+    pub neighbours: usize,
+    /// The lowest Taylor order any output was built at here (below the requested order only
+    /// under [`IllConditioned::FallBack`]; the boundary fit of [`MomentSystem::BoundaryFit`]
+    /// counts as the requested order, which it reproduces and one more).
+    pub order: usize,
+    /// The 1-norm condition estimate of the (row-equilibrated, scaled) moment matrix solved.
+    pub condition: f64,
+    /// The truncation-bound factor `q = sum_j |h^d w_j| |xi_j|^{p+1}` over its lattice value,
+    /// the largest over the outputs (1 at the centre of a lattice with `h = 1.5 Delta`; NaN for
+    /// a fallback). It predicts the error where the condition estimate does not: a lopsided
+    /// support has a modest condition and a large `q`.
+    pub quality: f64,
+    /// `max |sum_j h^d w_j Theta_beta(xi_j) - c_beta|`: how well the weights reproduce the basis
+    /// (round-off, about `condition * 1e-16`).
+    pub moment_residual: f64,
+    /// `h` used over the rule's `h` (1 unless the adaptive step enlarged the support).
+    pub growth: f64,
+    /// The smoothing length used.
+    pub h: f64,
+    /// Whether the quality still exceeds the limit (kept under [`PoorQuality::Report`]).
+    pub poor: bool,
+    /// The normalised first moment of the support ([`MomentSystem`]; NaN for a fallback).
+    pub first_moment: f64,
+    /// Whether the least-squares form of the moment system, or the boundary fit, was solved
+    /// ([`MomentSystem`]).
+    pub least_squares: bool,
+}
+
+impl ParticleReport {
+    pub(super) fn placeholder() -> Self {
+        Self {
+            neighbours: 0,
+            order: 0,
+            condition: 0.0,
+            quality: f64::NAN,
+            moment_residual: 0.0,
+            growth: 1.0,
+            h: 0.0,
+            poor: false,
+            first_moment: f64::NAN,
+            least_squares: false,
+        }
+    }
+}
+
+/// The counts of a build a user must not miss ([`Operators::summary`]; its `Display` is one
+/// paragraph).
+#[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
+pub struct BuildSummary {
+    /// Stencils built (particles, or target points).
+    pub stencils: usize,
+    /// Stencils whose support the adaptive step enlarged.
+    pub enlarged: usize,
+    /// Stencils with an output at a lower order ([`IllConditioned::FallBack`]).
+    pub fell_back: usize,
+    /// Stencils whose quality still exceeds the limit ([`PoorQuality::Report`]).
+    pub poor: usize,
+    /// Stencils solved by the least-squares form of the moment system or the boundary fit
+    /// ([`MomentSystem`]).
+    pub least_squares: usize,
+    /// Stencils whose first moment exceeds the boundary fit's threshold but where no fit
+    /// passed: they keep Eq. 2.5 ([`MomentSystem::BoundaryFit`]).
+    pub unfitted: usize,
+    /// The moment system asked for.
+    pub system: MomentSystem,
+    /// The worst quality and the stencil that has it.
+    pub worst_quality: (f64, usize),
+    /// The largest condition estimate and the stencil that has it.
+    pub worst_condition: (f64, usize),
+    /// The largest growth of h and the stencil that has it.
+    pub max_growth: (f64, usize),
+    /// Mean neighbours per stencil.
+    pub mean_neighbours: f64,
+    /// Wall time of the support stage (rule, ghosts, neighbour search), seconds; zero when a
+    /// [`crate::support::Support`] was given.
+    pub search_seconds: f64,
+    /// Wall time of the solves (and enlargement), seconds.
+    pub solve_seconds: f64,
+}
+
+impl BuildSummary {
+    pub(super) fn from_reports(
+        r: &[ParticleReport],
+        search_seconds: f64,
+        solve_seconds: f64,
+        order: usize,
+        system: MomentSystem,
+    ) -> Self {
+        let argmax = |f: &dyn Fn(&ParticleReport) -> f64| {
+            r.iter()
+                .enumerate()
+                .map(|(i, p)| (f(p), i))
+                .filter(|(v, _)| !v.is_nan())
+                .fold(
+                    (f64::NAN, 0),
+                    |a, b| if a.0.is_nan() || b.0 > a.0 { b } else { a },
+                )
+        };
+        Self {
+            stencils: r.len(),
+            enlarged: r.iter().filter(|p| p.growth > 1.0).count(),
+            fell_back: r.iter().filter(|p| p.order < order).count(),
+            poor: r.iter().filter(|p| p.poor).count(),
+            least_squares: r.iter().filter(|p| p.least_squares).count(),
+            unfitted: system.fit_threshold().map_or(0, |t| {
+                r.iter()
+                    .filter(|p| p.first_moment > t && !p.least_squares)
+                    .count()
+            }),
+            system,
+            worst_quality: argmax(&|p| p.quality),
+            worst_condition: argmax(&|p| p.condition),
+            max_growth: argmax(&|p| p.growth),
+            mean_neighbours: r.iter().map(|p| p.neighbours as f64).sum::<f64>()
+                / r.len().max(1) as f64,
+            search_seconds,
+            solve_seconds,
+        }
+    }
+}
+
+impl std::fmt::Display for BuildSummary {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} stencils, {:.1} neighbours each: {} by least squares ({:?}; {} truncated left unfitted), {} enlarged (largest growth {:.2} at {}), {} fell back to a lower order, {} of poor quality; worst quality {:.3} at {}, worst condition {:.3e} at {}",
+            self.stencils,
+            self.mean_neighbours,
+            self.least_squares,
+            self.system,
+            self.unfitted,
+            self.enlarged,
+            self.max_growth.0,
+            self.max_growth.1,
+            self.fell_back,
+            self.poor,
+            self.worst_quality.0,
+            self.worst_quality.1,
+            self.worst_condition.0,
+            self.worst_condition.1
+        )
+    }
+}
