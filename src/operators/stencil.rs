@@ -89,7 +89,10 @@ pub(crate) struct Solved {
 /// system is the paper's or its least-squares form as `ctx.system` selects for this support.
 ///
 /// The stages: [`assemble`] the moment matrix, [`equilibrate`] its rows, factor it and test its
-/// condition, then [`output_weights`] for each selected request.
+/// condition, then [`output_weights`] for each selected request. The stages are inlined into
+/// this function so that its compiled arithmetic stays that of one body: out of line, the
+/// lattice reference (a solve at a constant `h`, folded by the compiler) moved in its last bit,
+/// and with it every stencil's quality.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn solve<K: Kernel + ?Sized, const D: usize>(
     ctx: &Ctx<'_, K, D>,
@@ -161,6 +164,7 @@ pub(crate) fn solve<K: Kernel + ?Sized, const D: usize>(
 /// form when `least_squares` and `p > 0`) in coordinates scaled by `hc`, keeping `Phi(j) V_j`,
 /// `Theta(j)` and `|xi_j|` of every point in `s`. Returns `B` (row-major, stride [`NMAX`]) and
 /// the normalised first moment of the support.
+#[inline(always)]
 fn assemble<K: Kernel + ?Sized, const D: usize>(
     ctx: &Ctx<'_, K, D>,
     xc: &[f64; D],
@@ -224,6 +228,7 @@ fn assemble<K: Kernel + ?Sized, const D: usize>(
 
 /// Equilibrates the rows of the `n x n` matrix `b` (each divided by its largest magnitude, where
 /// that is positive and finite) and returns the row scale factors, which also apply to `Phi`.
+#[inline(always)]
 fn equilibrate(b: &mut [f64; NMAX * NMAX], n: usize) -> [f64; NMAX] {
     let mut rs = [1.0; NMAX];
     for r in 0..n {
@@ -243,6 +248,7 @@ fn equilibrate(b: &mut [f64; NMAX * NMAX], n: usize) -> [f64; NMAX] {
 /// `dim`. Returns the truncation-bound factor `q = sum_j |h^d w_j| |xi_j|^{p+1}` and, when
 /// `check`, the moment residual `max_beta |sum_j h^d w_j Theta_beta(xi_j) - c_beta|`.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn output_weights(
     lu: &SmallLu,
     rs: &[f64; NMAX],
