@@ -1,7 +1,7 @@
 //! The three-stage Radau IIA method of order 5 (Hairer and Wanner, *Solving Ordinary
 //! Differential Equations II*, Sec. IV.8, and their code RADAU5), beside [`Bdf`](super::Bdf)
 //! with the same interfaces: [`OdeSystem`] with its pattern and Jacobian, [`Tolerance`](super::Tolerance),
-//! events, dense output, [`Advance`](super::Advance) and `Clone` snapshots.
+//! events, dense output, [`Advance`] and `Clone` snapshots.
 //!
 //! # The method
 //!
