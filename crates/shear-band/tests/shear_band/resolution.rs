@@ -6,13 +6,14 @@
 //! alternates between ~9 and ~21 at 61.5 us, odd-even amplitude 8.4) and the plastic strain at
 //! the centre reaches 350 at 61.5 us. On the 442 layout refined to 2000 and 4000 particles
 //! (core spacings 4.4e-6 and 2.2e-6) the layer is smooth and the plastic strain at the centre
-//! settles at 266 and 256 (2000 particles at rtol 1e-8 and 1e-9: 264.6, 264.3). The finite
+//! settles at 266 and 256 with BDF 2 (2000 particles at rtol 1e-8 and 1e-9: 264.6, 264.3), 264.3
+//! and 254.5 with Radau IIA, which the test uses. The finite
 //! element value on the p = 5 mesh is not as well settled: 220 to 262 over rtol 1e-7 to 1e-10
 //! and BDF orders 2 to 5 (its centre elements are 3e-12 long).
 
 use shear_band::layout::refined;
 use shear_band::model::Scheme;
-use shear_band::run::{run, RunConfig};
+use shear_band::run::{run, RunConfig, TimeIntegrator};
 
 /// `(odd-even amplitude of v in the core, peak plastic strain)` at 61.5 us on the 442 layout
 /// refined to `n` particles.
@@ -20,6 +21,8 @@ fn refined_run(n: usize) -> (f64, f64) {
     let mut config = RunConfig::paper(442).unwrap();
     config.layout = refined(&config.layout, n).unwrap();
     config.discretisation_mut().unwrap().scheme = Scheme::Collocated;
+    // Radau IIA: about 15 times fewer steps than BDF 2 here, the same resolved layer.
+    config.integrator = TimeIntegrator::Radau;
     let s = run(&config, &mut |_| {}).unwrap();
     assert!(s.failure.is_none(), "{:?}", s.failure);
     assert!((s.t_reached_us - 61.5).abs() < 1e-6);
