@@ -16,7 +16,7 @@
 //! solved once per stencil by LU with partial pivoting on the row-equilibrated `B`, with the
 //! same 1-norm condition estimate and limit as Eq. 2.5's.
 
-use super::stencil::{Ctx, Failure, Solved};
+use super::stencil::{refuse_non_finite, worst_quality, Ctx, Failure, Solved};
 use super::Derivative;
 use crate::kernel::Kernel;
 use crate::neighbours::PairSmoothing;
@@ -367,20 +367,9 @@ pub(crate) fn solve_fit<K: Kernel + ?Sized, const D: usize>(
         for (m, cb) in moments.iter().zip(&c) {
             residual = residual.max((m - cb).abs());
         }
-        if let Some(&qref) = ctx.reference.get(k) {
-            let ratio = q / qref;
-            quality = if quality.is_nan() {
-                ratio
-            } else {
-                quality.max(ratio)
-            };
-        }
+        quality = worst_quality(quality, q, ctx.reference.get(k));
     }
-    if !w.iter().all(|x| x.is_finite()) {
-        return Err(Failure::IllConditioned {
-            condition: f64::INFINITY,
-        });
-    }
+    refuse_non_finite(w)?;
     Ok(Solved {
         condition,
         quality,

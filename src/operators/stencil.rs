@@ -135,22 +135,9 @@ pub(crate) fn solve<K: Kernel + ?Sized, const D: usize>(
         if let Some(r) = r {
             residual = residual.max(r);
         }
-        if let Some(&qref) = ctx.reference.get(k) {
-            let ratio = q / qref;
-            quality = if quality.is_nan() {
-                ratio
-            } else {
-                quality.max(ratio)
-            };
-        }
+        quality = worst_quality(quality, q, ctx.reference.get(k));
     }
-    if !w.iter().all(|x| x.is_finite()) {
-        // Weights that overflow (volumes near the smallest normal number whose equilibration
-        // factors overflow): refuse them rather than return infinities or NaNs.
-        return Err(Failure::IllConditioned {
-            condition: f64::INFINITY,
-        });
-    }
+    refuse_non_finite(w)?;
     Ok(Solved {
         condition,
         quality,
@@ -158,6 +145,28 @@ pub(crate) fn solve<K: Kernel + ?Sized, const D: usize>(
         first_moment,
         least_squares,
     })
+}
+
+/// The stencil's quality so far with output `k`'s `q` folded in: the worst ratio to the
+/// output's lattice reference (`NaN` until an output with a reference is seen).
+pub(super) fn worst_quality(quality: f64, q: f64, reference: Option<&f64>) -> f64 {
+    match reference {
+        Some(&qref) if quality.is_nan() => q / qref,
+        Some(&qref) => quality.max(q / qref),
+        None => quality,
+    }
+}
+
+/// Refuses weights that overflow (volumes near the smallest normal number, whose equilibration
+/// factors overflow) rather than return infinities or NaNs.
+pub(super) fn refuse_non_finite(w: &[f64]) -> Result<(), Failure> {
+    if w.iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(Failure::IllConditioned {
+            condition: f64::INFINITY,
+        })
+    }
 }
 
 /// Assembles the moment matrix `B = sum_j Phi(j) Theta(j)^T V_j` (Eq. 2.5, or its least-squares
