@@ -102,36 +102,137 @@ pub fn negative_adjoint(
     check_len("adjoint: masses (one per point)", n, mass.len())?;
     check_len("adjoint: held flags (one per point)", n, held.len())?;
     check_positive("adjoint: mass", mass)?;
-    let mut rows: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
-    for j in (0..n).filter(|&j| !held[j]) {
-        let (cols, w) = ds.row(j);
-        for (&i, &wji) in cols.iter().zip(w) {
-            rows[i].push((j, -wji * mass[j] / mass[i]));
-        }
-    }
-    let mut row_ptr = Vec::with_capacity(n + 1);
-    row_ptr.push(0);
-    let mut col_idx = Vec::new();
-    let mut values = Vec::new();
-    for (i, row) in rows.iter_mut().enumerate() {
-        row.sort_by_key(|e| e.0);
-        let clear = !ds.pattern().row(i).iter().any(|&j| held[j]);
-        if consistency == Consistency::ZeroRowSum && clear {
-            let d: f64 = row.iter().map(|e| e.1).sum();
-            match row.binary_search_by_key(&i, |e| e.0) {
-                Ok(k) => row[k].1 -= d,
-                Err(k) => row.insert(k, (i, -d)),
+    let mut rows = transposed_rows(ds, mass, mass, held);
+    if consistency == Consistency::ZeroRowSum {
+        for (i, row) in rows.iter_mut().enumerate() {
+            if !ds.pattern().row(i).iter().any(|&j| held[j]) {
+                let d: f64 = row.iter().map(|e| e.1).sum();
+                add_to(row, i, -d);
             }
         }
-        for &(j, w) in row.iter() {
-            col_idx.push(j);
-            values.push(w);
-        }
-        row_ptr.push(col_idx.len());
     }
-    let pattern = SparsityPattern::new(n, n, row_ptr, col_idx)
-        .expect("transposed rows are sorted and unique");
-    Ok(CsrMatrix::new(Arc::new(pattern), values))
+    Ok(from_sorted_rows(n, rows))
+}
+
+/// The negative adjoint of a rectangular derivative between two point sets: `ds` maps a field
+/// on the *sources* (its columns, cells `source_mass`) to its derivative on the *targets* (its
+/// rows, cells `target_mass`), as [`crate::operators::OperatorBuilder::targets`] builds it;
+/// the result maps a field on the targets back to the sources,
+///
+/// `D_u = -M_s^{-1} (P D_s)^T M_t`, i.e. `M_s D_u = -(M_t P D_s)^T`,
+///
+/// `P` the targets that are not `held` (row `j` of `ds` contributes `-w_ji m_t,j / m_s,i` to
+/// entry `(i, j)` only if `held[j]` is false). A staggered pair (`u` on the targets, `s` on the
+/// sources, `u' = D_s s`, `s' = D_u u`) then conserves `<u, u>_{M_t} + <s, s>_{M_s}` exactly:
+/// the summation-by-parts rule of the module docs between two sets. With
+/// `source_mass == target_mass` and `ds` square this is [`negative_adjoint`] with
+/// [`Consistency::None`].
+///
+/// `interpolation` (sources x targets, each non-empty row summing to one: values on the targets
+/// interpolated to the sources) restores consistency as [`Consistency::ZeroRowSum`] does for a
+/// square pair: each row `i` that has an interpolation row and lost no entry to a held target
+/// gets `-d_i I_i`, `d_i = sum_j (D_u)_ij`, so that `D_u 1 = 0` there (the correction is the
+/// row sum times the interpolated field, the rectangular form of the square case's diagonal).
+/// Leave a row of `interpolation` empty where a constant is not a field of the problem (next to
+/// a mirror plane where the field is odd). `None`: the plain adjoint.
+///
+/// # Errors
+/// Masses or held flags of the wrong length, masses that are not positive, or an
+/// interpolation of another shape.
+///
+/// # Example
+/// ```
+/// use msph::derived::negative_adjoint_between;
+/// use msph::sparse::{CsrMatrix, SparsityPattern};
+/// use std::sync::Arc;
+/// // Sources s at 0, 1, 2 (cells 0.5, 1, 0.5), targets u at the midpoints 0.5, 1.5 (cells 1):
+/// // the staggered difference (s_{j+1} - s_j) / 1.
+/// let p = Arc::new(SparsityPattern::from_rows(3, vec![vec![0, 1], vec![1, 2]]).unwrap());
+/// let ds = CsrMatrix::new(p, vec![-1.0, 1.0, -1.0, 1.0]);
+/// let du = negative_adjoint_between(&ds, &[0.5, 1.0, 0.5], &[1.0, 1.0], &[false, false], None)
+///     .unwrap();
+/// assert_eq!((du.nrows(), du.ncols()), (3, 2));
+/// // At the middle source: (u_1 - u_0) / 1, the staggered difference back.
+/// assert_eq!((du.get(1, 0), du.get(1, 1)), (-1.0, 1.0));
+/// ```
+pub fn negative_adjoint_between(
+    ds: &CsrMatrix,
+    source_mass: &[f64],
+    target_mass: &[f64],
+    held: &[bool],
+    interpolation: Option<&CsrMatrix>,
+) -> Result<CsrMatrix> {
+    let (nt, ns) = (ds.nrows(), ds.ncols());
+    check_len(
+        "adjoint: source masses (one per column)",
+        ns,
+        source_mass.len(),
+    )?;
+    check_len(
+        "adjoint: target masses (one per row)",
+        nt,
+        target_mass.len(),
+    )?;
+    check_len("adjoint: held flags (one per target)", nt, held.len())?;
+    check_positive("adjoint: source mass", source_mass)?;
+    check_positive("adjoint: target mass", target_mass)?;
+    let mut rows = transposed_rows(ds, source_mass, target_mass, held);
+    if let Some(interp) = interpolation {
+        check_len(
+            "adjoint: interpolation rows (one per source)",
+            ns,
+            interp.nrows(),
+        )?;
+        check_len(
+            "adjoint: interpolation columns (one per target)",
+            nt,
+            interp.ncols(),
+        )?;
+        // The sources that lost an entry to a held target.
+        let mut touched = vec![false; ns];
+        for j in (0..nt).filter(|&j| held[j]) {
+            for &i in ds.pattern().row(j) {
+                touched[i] = true;
+            }
+        }
+        for (i, row) in rows.iter_mut().enumerate().filter(|(i, _)| !touched[*i]) {
+            let d: f64 = row.iter().map(|e| e.1).sum();
+            let (cols, w) = interp.row(i);
+            for (&k, &wk) in cols.iter().zip(w) {
+                add_to(row, k, -d * wk);
+            }
+        }
+    }
+    Ok(from_sorted_rows(nt, rows))
+}
+
+/// The rows of `-M_s^{-1} (P D)^T M_t` (module docs), each sorted by column: row `i` (a column
+/// of `d`) holds `(j, -d_ji m_t,j / m_s,i)` for the rows `j` of `d` that are not held.
+fn transposed_rows(
+    d: &CsrMatrix,
+    source_mass: &[f64],
+    target_mass: &[f64],
+    held: &[bool],
+) -> Vec<Vec<(usize, f64)>> {
+    let mut rows: Vec<Vec<(usize, f64)>> = vec![Vec::new(); d.ncols()];
+    for j in (0..d.nrows()).filter(|&j| !held[j]) {
+        let (cols, w) = d.row(j);
+        for (&i, &wji) in cols.iter().zip(w) {
+            rows[i].push((j, -wji * target_mass[j] / source_mass[i]));
+        }
+    }
+    for row in rows.iter_mut() {
+        row.sort_by_key(|e| e.0);
+    }
+    rows
+}
+
+/// Adds `x` to entry `col` of the sorted row `row`, inserting it if absent.
+fn add_to(row: &mut Vec<(usize, f64)>, col: usize, x: f64) {
+    match row.binary_search_by_key(&col, |e| e.0) {
+        Ok(k) => row[k].1 += x,
+        Err(k) => row.insert(k, (col, x)),
+    }
 }
 
 /// The offset `b = g' - A g` that makes the affine operator `f -> A f + b` exact on the field
@@ -332,4 +433,93 @@ pub fn dissipation_rate(q: &CsrMatrix, mass: &[f64], f: &[f64]) -> Result<f64> {
         .zip(mass)
         .map(|((a, b), m)| a * b * m)
         .sum())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn csr(ncols: usize, rows: Vec<Vec<(usize, f64)>>) -> CsrMatrix {
+        from_sorted_rows(ncols, rows)
+    }
+
+    /// A staggered pair on a graded line: sources (s) at `x`, targets (u) at the midpoints and
+    /// at the last source (held). Summation by parts `M_s D_u = -(M_t P D_s)^T` holds entry by
+    /// entry to round-off (1e-15 relative: one product and one quotient per entry); with the
+    /// interpolation the corrected rows differentiate a constant to round-off, the others keep
+    /// the plain adjoint; with equal masses and the identity the square call is reproduced.
+    #[test]
+    fn rectangular_adjoint_is_summation_by_parts() {
+        let x = [0.0, 0.1, 0.25, 0.45, 0.7, 1.0];
+        let mut z: Vec<f64> = x.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
+        z.push(1.0);
+        let (ns, nt) = (x.len(), z.len());
+        // Two-point staggered differences, one-sided at the held target.
+        let mut rows = Vec::new();
+        for j in 0..nt - 1 {
+            let d = 1.0 / (x[j + 1] - x[j]);
+            rows.push(vec![(j, -d), (j + 1, d)]);
+        }
+        rows.push(vec![(ns - 2, -2.0), (ns - 1, 2.0)]);
+        let ds = csr(ns, rows);
+        let ms: Vec<f64> = (0..ns).map(|i| 0.1 + 0.05 * i as f64).collect();
+        let mt: Vec<f64> = (0..nt).map(|j| 0.2 - 0.01 * j as f64).collect();
+        let mut held = vec![false; nt];
+        held[nt - 1] = true;
+        let du = negative_adjoint_between(&ds, &ms, &mt, &held, None).unwrap();
+        assert_eq!((du.nrows(), du.ncols()), (ns, nt));
+        for i in 0..ns {
+            for j in 0..nt {
+                let want = if held[j] { 0.0 } else { -ds.get(j, i) * mt[j] };
+                let got = ms[i] * du.get(i, j);
+                assert!(
+                    (got - want).abs() <= 1e-15 * want.abs().max(1.0),
+                    "({i}, {j})"
+                );
+            }
+        }
+        // Linear interpolation of the targets to the sources 1..=3 (4 lost an entry to the
+        // held target; 0 has no interpolation row).
+        let interp = csr(
+            nt,
+            (0..ns)
+                .map(|i| match i {
+                    1..=3 => {
+                        let w = (x[i] - z[i - 1]) / (z[i] - z[i - 1]);
+                        vec![(i - 1, 1.0 - w), (i, w)]
+                    }
+                    _ => vec![],
+                })
+                .collect(),
+        );
+        let dc = negative_adjoint_between(&ds, &ms, &mt, &held, Some(&interp)).unwrap();
+        let ones = dc.mul_vec(&vec![1.0; nt]);
+        let plain = du.mul_vec(&vec![1.0; nt]);
+        for i in 0..ns {
+            if (1..=3).contains(&i) {
+                assert!(ones[i].abs() < 1e-12 * plain[i].abs().max(1.0), "row {i}");
+            } else {
+                assert_eq!(ones[i], plain[i], "row {i} is left alone");
+            }
+        }
+        // The square call: the same masses, the identity as interpolation.
+        let sq = csr(
+            4,
+            vec![
+                vec![(0, -1.0), (1, 1.0)],
+                vec![(0, -0.5), (2, 0.5)],
+                vec![(1, -0.5), (3, 0.5)],
+                vec![(2, -1.0), (3, 1.0)],
+            ],
+        );
+        let m = [0.5, 1.0, 1.5, 0.5];
+        let h4 = [true, false, false, false];
+        let eye = csr(4, (0..4).map(|i| vec![(i, 1.0)]).collect());
+        let a = negative_adjoint(&sq, &m, &h4, Consistency::ZeroRowSum).unwrap();
+        let b = negative_adjoint_between(&sq, &m, &m, &h4, Some(&eye)).unwrap();
+        assert_eq!(a.values(), b.values());
+        assert_eq!(a.pattern().row(3), b.pattern().row(3));
+        assert!(negative_adjoint_between(&ds, &ms[1..], &mt, &held, None).is_err());
+        assert!(negative_adjoint_between(&ds, &ms, &mt, &held[1..], None).is_err());
+    }
 }

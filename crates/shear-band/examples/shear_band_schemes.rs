@@ -4,6 +4,8 @@
 //!
 //! ```text
 //! cargo run --release -p shear-band --example shear_band_schemes -- --scheme dissipative
+//! cargo run --release -p shear-band --example shear_band_schemes -- --scheme staggered \
+//!     --elastic-pair msph
 //! cargo run --release -p shear-band --example shear_band_schemes -- --refined 4000
 //! cargo run --release -p shear-band --example shear_band_schemes -- --table --eta \
 //!     --layouts 198,267,354,442,r1000,r2000,r4000
@@ -13,11 +15,12 @@
 
 use clap::Parser;
 use msph::audit::{
-    angle_deg, eigenvalues, largest_bdf_order, AuditOptions, BDF_STABILITY_ANGLE_DEG,
+    angle_deg, audit as audit_matrix, eigenvalues, largest_bdf_order, AuditMode, AuditOptions,
+    BDF_STABILITY_ANGLE_DEG,
 };
 use shear_band::layout::{paper_layout, refined};
 use shear_band::measure::Snapshot;
-use shear_band::model::{Scheme, ShearBand, ShearOperators};
+use shear_band::model::{ElasticPair, Scheme, ShearBand};
 use shear_band::run::{run, RunConfig, RunSummary, TimeIntegrator, CORE_Y};
 use shear_band::scheme::odd_even_rms;
 use shear_band::study::{eta0, eta_times_us};
@@ -31,12 +34,19 @@ struct Cli {
     /// The 442 layout refined to this many particles instead ([`refined`]).
     #[arg(long)]
     refined: Option<usize>,
-    /// collocated or dissipative.
+    /// collocated, dissipative or staggered.
     #[arg(long, default_value = "collocated")]
     scheme: String,
+    /// The elastic pair: adjoint-consistent, adjoint or msph (for the staggered scheme: the
+    /// rectangular MSPH v_y, or the negative adjoint of s_y between the two sets).
+    #[arg(long, default_value = "adjoint-consistent")]
+    elastic_pair: String,
     /// The dissipation's strength eps_0.
     #[arg(long, default_value_t = shear_band::model::DEFAULT_STRENGTH)]
     strength: f64,
+    /// The staggered scheme's c in h = c Delta.
+    #[arg(long, default_value_t = shear_band::scheme::STAGGERED_H_FACTOR)]
+    staggered_h: f64,
     /// The dissipation's order (4, 8, ...).
     #[arg(long, default_value_t = 4)]
     order: usize,
@@ -58,9 +68,17 @@ struct Cli {
     /// Skip the dense audit (large layouts).
     #[arg(long)]
     no_audit: bool,
-    /// Run every layout of `--layouts` with both schemes and print a Markdown table.
+    /// Run every layout of `--layouts` with every scheme of `--schemes` and print a Markdown
+    /// table.
     #[arg(long)]
     table: bool,
+    /// The schemes of `--table` (`staggered:msph` etc. for another elastic pair).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "collocated,dissipative,staggered"
+    )]
+    schemes: Vec<String>,
     /// The layouts of `--table`: paper particle counts, or `rN` for the 442 layout refined to N.
     #[arg(
         long,
@@ -86,9 +104,19 @@ fn config(cli: &Cli) -> RunConfig {
             strength: cli.strength,
             order: cli.order,
         },
-        other => panic!("unknown scheme {other}"),
+        "staggered" => Scheme::Staggered {
+            h_factor: cli.staggered_h,
+        },
+        other => panic!("unknown scheme {other}: collocated, dissipative or staggered"),
     };
-    config.discretisation_mut().expect("MSPH").scheme = scheme;
+    let d = config.discretisation_mut().expect("MSPH");
+    d.scheme = scheme;
+    d.elastic_pair = match cli.elastic_pair.as_str() {
+        "adjoint-consistent" => ElasticPair::AdjointConsistent,
+        "adjoint" => ElasticPair::Adjoint,
+        "msph" => ElasticPair::Msph,
+        other => panic!("unknown elastic pair {other}: adjoint-consistent, adjoint or msph"),
+    };
     config.integrator = match cli.integrator.as_str() {
         "bdf" => TimeIntegrator::Bdf,
         "radau" => TimeIntegrator::Radau,
@@ -118,12 +146,23 @@ fn config(cli: &Cli) -> RunConfig {
 /// The stability audit of the linearised elastic part, and where its eigenvalues lie against
 /// the BDF sectors (|lambda| >= 1e4, about 1 / step over most of the run).
 fn audit(model: &ShearBand) -> serde_json::Value {
-    let w = ShearOperators::elastic_energy_weights(model.positions(), model.material())
+    let w = model
+        .operators()
+        .energy_weights(model.positions(), model.material())
         .expect("weights");
     let a = model
         .operators()
-        .elastic_audit(model.material(), AuditOptions::with_weights(w))
+        .elastic_audit(
+            model.material(),
+            AuditOptions::with_weights(w).mode(AuditMode::Dense),
+        )
         .expect("audit");
+    // The same spectrum in the energy coordinates, where the dense solve is accurate.
+    let scaled = model
+        .operators()
+        .elastic_operator_in_energy_coordinates(model.positions(), model.material())
+        .expect("weights");
+    let e = audit_matrix(&scaled, &AuditOptions::default().mode(AuditMode::Dense)).expect("audit");
     let eigs = eigenvalues(&model.operators().elastic_operator(model.material())).expect("evd");
     let big: Vec<_> = eigs
         .iter()
@@ -137,6 +176,9 @@ fn audit(model: &ShearBand) -> serde_json::Value {
     let outside = |a: f64| big.iter().filter(|&&(r, i)| angle_deg(r, i) > a).count();
     serde_json::json!({
         "spectral_abscissa": a.spectral_abscissa,
+        "spectral_abscissa_energy": e.spectral_abscissa,
+        "numerical_abscissa_energy": e.numerical_abscissa,
+        "converged": a.converged,
         "numerical_abscissa": a.numerical_abscissa,
         "radius": a.spectral_radius,
         "largest_bdf_order": largest_bdf_order(&eigs, 1e4),
@@ -202,6 +244,7 @@ fn measure(cli: &Cli, fe: Option<&[Snapshot]>) -> serde_json::Value {
     let e = &summary.energy;
     serde_json::json!({
         "scheme": config.method.discretisation().expect("MSPH").scheme.name(),
+        "elastic_pair": cli.elastic_pair,
         "integrator": config.integrator.name(),
         "strength": cli.strength,
         "order": cli.order,
@@ -240,19 +283,24 @@ fn sci(v: &serde_json::Value) -> String {
     v.as_f64().map_or("-".into(), |x| format!("{x:.2e}"))
 }
 
-/// The Markdown table of every layout of `cli.layouts` with both schemes, a row per run.
+/// The Markdown table of every layout of `cli.layouts` with every scheme of `cli.schemes`, a
+/// row per run.
 fn table(cli: &Cli) {
     let fe = cli.eta.then(fe_reference);
     println!(
         "| layout | scheme | odd-even 61.0 / 61.5 | gamma_p(0) 61.0 / 61.5 | t peak rate (us) | \
-         t_ASB (us) | eta_0 | energy residual (rel.) | dissipated / exchanged | BDF order | \
+         t_ASB (us) | wave speed | band width (um) | eta_0 | energy residual (rel.) | \
+         dissipated / exchanged | spectral (energy coords.) / numerical abscissa | BDF order | \
          steps | wall (s) |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for layout in &cli.layouts {
-        for scheme in ["collocated", "dissipative"] {
+        for scheme in &cli.schemes {
             let mut c = cli.clone();
-            c.scheme = scheme.into();
+            let (name, pair) = scheme
+                .split_once(':')
+                .unwrap_or((scheme, &cli.elastic_pair));
+            (c.scheme, c.elastic_pair) = (name.into(), pair.into());
             match layout.strip_prefix('r') {
                 Some(n) => c.refined = Some(n.parse().expect("rN: a particle count")),
                 None => c.particles = layout.parse().expect("a particle count"),
@@ -263,16 +311,20 @@ fn table(cli: &Cli) {
             let ratio = j["energy_dissipated"].as_f64().unwrap_or(0.0)
                 / j["energy_exchanged"].as_f64().unwrap_or(f64::NAN);
             println!(
-                "| {layout} | {scheme} | {} / {} | {} / {} | {} | {} | {} | {} | {:.1e} | {} | {} | {} |",
+                "| {layout} | {scheme} | {} / {} | {} / {} | {} | {} | {} | {} | {} | {} | {:.1e} | {} / {} | {} | {} | {} |",
                 cell(&j["odd_even_rms_61_0"], 3),
                 cell(&j["odd_even_rms_61_5"], 3),
                 cell(&j["gamma_p0_61_0"], 1),
                 cell(&j["gamma_p0_61_5"], 1),
                 cell(&j["t_peak_rate_us"], 3),
                 cell(&j["t_asb_us"], 4),
+                cell(&j["wave_speed"], 1),
+                cell(&j["band_width_um"], 1),
                 sci(&j["eta0_0_60"]),
                 sci(&j["energy_residual_rel"]),
                 ratio,
+                sci(&j["audit"]["spectral_abscissa_energy"]),
+                sci(&j["audit"]["numerical_abscissa"]),
                 j["audit"]["largest_bdf_order"]
                     .as_u64()
                     .map_or("-".into(), |q| q.to_string()),

@@ -18,7 +18,10 @@
 //! ## Quadrature
 //! - In space: the particles' 1D Voronoi cells in `[0, 1]` ([`msph::cloud::volumes_1d`], half
 //!   cells at the ends, summing to 1) as quadrature weights, whatever the boundary volumes the
-//!   operators use.
+//!   operators use. With the staggered scheme ([`super::model::Scheme::Staggered`]) the kinetic
+//!   energy is summed over the velocity points with their own cells `M_v`
+//!   ([`ShearBand::velocity_cells`]), the stored energies over the particles with theirs, `M_s`:
+//!   the quadrature in which its adjoint pair conserves the elastic energy.
 //! - In time: the boundary power `P = s(1) v(1)` by the trapezoidal rule on the times at which
 //!   [`EnergyLedger::record`] is called (the run's output times). Its error is
 //!   `-(T dt^2 / 12) P''`: with the run's output intervals (0.1 us, 0.002 us from 60 us) it is
@@ -91,15 +94,17 @@ pub fn quadrature_weights(model: &ShearBand) -> Result<Vec<f64>, ShearBandError>
     Ok(volumes_1d(model.positions(), 0.0, 1.0)?)
 }
 
-/// The energy of the interleaved state `u` with the quadrature `weights`. Without plasticity
-/// `theta` is not an unknown and no heat is produced: the thermal part is left at zero.
+/// The energy of the interleaved state `u` with the quadrature `weights` of the particles
+/// (stress, temperature) and the velocity's own cells ([`ShearBand::velocity_cells`]: the
+/// same cells unless the scheme is staggered). Without plasticity `theta` is not an unknown and
+/// no heat is produced: the thermal part is left at zero.
 pub fn energy(model: &ShearBand, weights: &[f64], u: &[f64]) -> Energy {
     let m = model.material();
     let f = model.fields();
     let mut e = Energy::default();
-    for (i, &w) in weights.iter().enumerate() {
+    for ((i, &w), &wv) in weights.iter().enumerate().zip(model.velocity_cells()) {
         let (v, s) = (u[f.at(i, V)], u[f.at(i, S)]);
-        e.kinetic += w * 0.5 * m.rho * v * v;
+        e.kinetic += wv * 0.5 * m.rho * v * v;
         e.elastic += w * s * s / (2.0 * m.mu);
         if let Some(k) = f.index(i, THETA) {
             e.thermal += w * u[k];
@@ -108,8 +113,8 @@ pub fn energy(model: &ShearBand, weights: &[f64], u: &[f64]) -> Energy {
     e
 }
 
-/// The boundary power `s(1) v(1)` of the state `u` of `model` (the last particle sits at
-/// `y = 1`).
+/// The boundary power `s(1) v(1)` of the state `u` of `model` (the last particle and the last
+/// velocity position sit at `y = 1`).
 pub fn boundary_power(model: &ShearBand, u: &[f64]) -> f64 {
     let (f, last) = (model.fields(), model.particles() - 1);
     u[f.at(last, S)] * u[f.at(last, V)]

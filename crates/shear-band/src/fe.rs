@@ -123,6 +123,7 @@ impl ShearOperators {
             dv: operator(n, dv, dv_offset),
             lap: Some(operator(n, lap, vec![0.0; n])),
             dissipation: None,
+            staggering: None,
         })
     }
 }

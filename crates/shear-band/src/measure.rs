@@ -12,9 +12,12 @@ use super::ShearBandError;
 pub struct Snapshot {
     /// Nondimensional time.
     pub t: f64,
-    /// Particle positions `y`.
+    /// Particle positions `y`: where every field but `v` sits.
     pub y: Vec<f64>,
-    /// Velocity.
+    /// The velocity's positions ([`ShearBand::velocity_positions`]: `y`, except with the
+    /// staggered scheme).
+    pub y_v: Vec<f64>,
+    /// Velocity, at `y_v`.
     pub v: Vec<f64>,
     /// Shear stress.
     pub s: Vec<f64>,
@@ -42,6 +45,7 @@ impl Snapshot {
         Ok(Self {
             t,
             y: model.positions().to_vec(),
+            y_v: model.velocity_positions().to_vec(),
             v: field(V, f64::NAN),
             s: field(S, f64::NAN),
             theta: field(THETA, f64::NAN),
@@ -93,15 +97,27 @@ impl Snapshot {
         })
     }
 
+    /// The velocity at the particles: `v` itself where it sits on them, else interpolated
+    /// linearly from its own positions `y_v` ([`crate::fe::interpolate_linear`]).
+    pub fn velocity_on_particles(&self) -> Vec<f64> {
+        if self.y_v == self.y {
+            return self.v.clone();
+        }
+        self.y
+            .iter()
+            .map(|&y| super::fe::interpolate_linear(&self.y_v, &self.v, y))
+            .collect()
+    }
+
     /// The amplitude of the odd-even (checkerboard) component of `v` over the interior
-    /// particles with `y <= y_max`: the largest `|v_(i-1) - 2 v_i + v_(i+1)| / 4` there. A pure
+    /// velocity positions with `y_v <= y_max`: the largest `|v_(i-1) - 2 v_i + v_(i+1)| / 4` there. A pure
     /// mode `v_i = c + (-1)^i A` gives `A`; a smooth profile gives `|v''| Delta^2 / 4`. On a
     /// uniform spacing the mode is invisible to every antisymmetric first-derivative stencil
     /// (`s_y`, `v_y`), so nothing in the elastic operator damps it (see the README).
     pub fn odd_even_amplitude(&self, y_max: f64) -> f64 {
         let n = self.v.len();
         (1..n.saturating_sub(1))
-            .take_while(|&i| self.y[i] <= y_max)
+            .take_while(|&i| self.y_v[i] <= y_max)
             .map(|i| (self.v[i - 1] - 2.0 * self.v[i] + self.v[i + 1]).abs() / 4.0)
             .fold(0.0, f64::max)
     }
@@ -390,23 +406,26 @@ pub fn gauge_jumps(
         return None;
     }
     let med = |f: &dyn Fn(usize) -> f64| median(idx.iter().map(|&i| f(i)).collect());
+    // The velocity where the gauges (particles) are.
+    let (vb, va) = (
+        before.velocity_on_particles(),
+        after.velocity_on_particles(),
+    );
     Some(GaugeJumps {
         delta_s: med(&|i| before.s[i] - after.s[i]),
-        delta_v: med(&|i| after.v[i] - before.v[i]),
-        delta_w_minus: med(&|i| {
-            (after.s[i] + rho_c * after.v[i]) - (before.s[i] + rho_c * before.v[i])
-        }),
+        delta_v: med(&|i| va[i] - vb[i]),
+        delta_w_minus: med(&|i| (after.s[i] + rho_c * va[i]) - (before.s[i] + rho_c * vb[i])),
         delta_w_minus_predicted: med(&|i| {
             let y_star = before.y[i] + c * (after.t - before.t);
             let y_last = *before.y.last().unwrap_or(&1.0);
             let arriving = if y_star <= y_last {
-                before.interpolate(y_star, |k| before.s[k] + rho_c * before.v[k])
+                before.interpolate(y_star, |k| before.s[k] + rho_c * vb[k])
             } else {
-                let v1 = *before.v.last().unwrap_or(&f64::NAN);
-                before.interpolate(2.0 * y_last - y_star, |k| before.s[k] - rho_c * before.v[k])
+                let v1 = *vb.last().unwrap_or(&f64::NAN);
+                before.interpolate(2.0 * y_last - y_star, |k| before.s[k] - rho_c * vb[k])
                     + 2.0 * rho_c * v1
             };
-            arriving - (before.s[i] + rho_c * before.v[i])
+            arriving - (before.s[i] + rho_c * vb[i])
         }),
         gauges: idx.len(),
     })
@@ -442,6 +461,7 @@ mod tests {
         Snapshot {
             t: 0.0,
             v: y.clone(),
+            y_v: y.clone(),
             y,
             s,
             theta,

@@ -173,6 +173,10 @@ pub const DEFAULT_BETAS: [f64; 5] = [3.0, 10.0, 30.0, 100.0, 300.0];
 #[derive(Clone, Debug)]
 pub struct ShearBand {
     y: Vec<f64>,
+    /// The velocity's positions: the particles, or the staggered scheme's velocity points.
+    y_v: Vec<f64>,
+    /// The velocity's quadrature cells in `[0, 1]`.
+    cells_v: Vec<f64>,
     material: Material,
     physics: Physics,
     fields: Fields,
@@ -285,7 +289,16 @@ impl ShearBand {
         let n = y.len();
         let fields = physics.fields();
         check_operators(&mut ops, &material, &physics, n)?;
-        let pinned = (0..n).map(|i| i == 0 || i == n - 1).collect();
+        // The held velocities: the particles on both planes, or the staggered scheme's point
+        // on y = 1 (its velocity at y = 0 is the mirror image's, not a point).
+        let (pinned, y_v, cells_v) = match &ops.staggering {
+            None => (
+                (0..n).map(|i| i == 0 || i == n - 1).collect(),
+                y.to_vec(),
+                msph::cloud::volumes_1d(y, 0.0, 1.0)?,
+            ),
+            Some(st) => (st.held(), st.positions.clone(), st.cells.clone()),
+        };
         let held_theta = match physics.face {
             Face::Held(_) if fields.has(THETA) => Some(n - 1),
             _ => None,
@@ -311,6 +324,8 @@ impl ShearBand {
         let pos_local = local_positions(&pattern, fields, &local, n);
         Ok(Self {
             y: y.to_vec(),
+            y_v,
+            cells_v,
             material,
             physics,
             fields,
@@ -372,9 +387,25 @@ impl ShearBand {
     pub fn fields(&self) -> &Fields {
         &self.fields
     }
-    /// The particle positions.
+    /// The particle positions: where `s`, `theta`, `psi` and `gamma_p` sit (and `v`, except
+    /// with [`Scheme::Staggered`]).
     pub fn positions(&self) -> &[f64] {
         &self.y
+    }
+    /// The velocity's positions: particle `i`'s `v` is the velocity at `velocity_positions()[i]`
+    /// (the particles, except with [`Scheme::Staggered`]: its velocity points).
+    pub fn velocity_positions(&self) -> &[f64] {
+        &self.y_v
+    }
+    /// The velocity's quadrature cells in `[0, 1]` (half cells on the planes): the weights of
+    /// the kinetic energy.
+    pub fn velocity_cells(&self) -> &[f64] {
+        &self.cells_v
+    }
+    /// Whether the velocity at `i` is held (the loaded face; with the collocated schemes also
+    /// the particle at `y = 0`): its rate is zero.
+    pub fn velocity_held(&self, i: usize) -> bool {
+        self.pinned[i]
     }
     /// The material.
     pub fn material(&self) -> &Material {
@@ -399,9 +430,9 @@ impl ShearBand {
     pub fn initial_state(&self, ic: &InitialConditions) -> Vec<f64> {
         let mut u = vec![0.0; self.unknowns()];
         let f = &self.fields;
-        for (i, &yi) in self.y.iter().enumerate() {
+        for (i, (&yi, &zi)) in self.y.iter().zip(&self.y_v).enumerate() {
             let values = [
-                ic.v(yi),
+                ic.v(zi),
                 ic.s(&self.material, yi),
                 ic.theta(yi),
                 ic.psi,
@@ -710,6 +741,15 @@ fn check_operators(
             value: material.kappa,
             why: "conduction needs the operator theta -> theta_yy, which was not built",
         });
+    }
+    if let Some(st) = &ops.staggering {
+        if st.positions.len() != n || st.cells.len() != n {
+            return Err(ShearBandError::BadParameter {
+                name: "velocity points",
+                value: st.positions.len() as f64,
+                why: "the staggered scheme needs one velocity point per particle",
+            });
+        }
     }
     let diss = ops.dissipation.as_ref().map(|d| [&d.v, &d.s]);
     let bad_diss = diss

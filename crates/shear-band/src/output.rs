@@ -112,8 +112,12 @@ pub const HISTORY_HEADER: [&str; 7] = [
     "theta_c",
 ];
 
-/// The columns of a spatial snapshot.
-pub const SNAPSHOT_HEADER: [&str; 9] = [
+/// The columns of a spatial snapshot: row `i` is particle `i` (`y`, `y_um`) with its fields,
+/// and its velocity `v`, which sits at `y_v` (`y_v_um`): the particle itself, except with the
+/// staggered scheme, where it is the velocity point `i` (between particles `i` and `i + 1`;
+/// the last at `y = 1`). The two position columns of `v` come last so that the older
+/// columns keep their places.
+pub const SNAPSHOT_HEADER: [&str; 11] = [
     "y",
     "y_um",
     "v",
@@ -123,6 +127,8 @@ pub const SNAPSHOT_HEADER: [&str; 9] = [
     "gamma_p",
     "plastic_strain_rate",
     "theta_c",
+    "y_v",
+    "y_v_um",
 ];
 
 /// The history row at `y = 0` of a snapshot (columns [`HISTORY_HEADER`]; `theta_c` by
@@ -167,6 +173,8 @@ pub fn write_snapshot(
             s.gamma_p[i],
             s.plastic_rate[i],
             s.theta[i] * scales.k_per_theta(),
+            s.y_v[i],
+            s.y_v[i] * scales.um_per_y(),
         ])?;
     }
     Ok(path)

@@ -87,6 +87,22 @@ pub enum Scheme {
         /// The order `2p` (4, 8, ...).
         order: usize,
     },
+    /// Stress points: `s`, `theta`, `psi`, `gamma_p` on the particles, the velocity on the
+    /// points between them ([`Staggering`]), each first derivative taken from one set to the
+    /// other by a rectangular MSPH operator ([`msph::operators::OperatorBuilder::targets`]);
+    /// `v_y` by [`Discretisation::elastic_pair`](super::model::Discretisation::elastic_pair)
+    /// (the rectangular MSPH operator, or the negative adjoint of `s_y` between the two sets'
+    /// cells). Nothing added: the odd-even mode of the collocated pair is not in its null
+    /// space (module docs, "Stress points").
+    Staggered {
+        /// `c` in `h = c Delta` of the scheme's operators: the two rectangular first
+        /// derivatives (each point set's own spacing, [`crate::model::Staggering::new`]) and
+        /// `theta_yy`; it replaces
+        /// [`Discretisation::h_factor`](super::model::Discretisation::h_factor), which the
+        /// scheme does not use. Default [`STAGGERED_H_FACTOR`] (module docs, "Stress points":
+        /// at the collocated schemes' 1.5 the band wanders off the centre).
+        h_factor: f64,
+    },
 }
 
 impl Default for Scheme {
@@ -105,17 +121,30 @@ impl Scheme {
         }
     }
 
-    /// A short name: `collocated` or `dissipative`.
+    /// The staggered scheme with the smoothing length measured best (module docs, "Stress
+    /// points").
+    pub fn staggered() -> Self {
+        Self::Staggered {
+            h_factor: STAGGERED_H_FACTOR,
+        }
+    }
+
+    /// A short name: `collocated`, `dissipative` or `staggered`.
     pub fn name(&self) -> &'static str {
         match self {
             Self::Collocated => "collocated",
             Self::Dissipative { .. } => "dissipative",
+            Self::Staggered { .. } => "staggered",
         }
     }
 }
 
 /// The default strength `eps_0` of [`Scheme::dissipative`] (module docs, "Schemes").
 pub const DEFAULT_STRENGTH: f64 = 7e-4;
+
+/// The default `c` in `h = c Delta` of [`Scheme::staggered`]'s first derivatives (module
+/// docs, "Stress points").
+pub const STAGGERED_H_FACTOR: f64 = 1.0;
 
 /// The hyperviscosity operators of [`Scheme::Dissipative`], strength `eps_0` folded in, without
 /// the wave speed `sqrt(mu / rho)` (the model multiplies by it).
@@ -142,7 +171,7 @@ impl Dissipation {
     ) -> Result<Option<Self>, ShearBandError> {
         let even = [Parity::Even, Parity::Even];
         Ok(match scheme {
-            Scheme::Collocated => None,
+            Scheme::Collocated | Scheme::Staggered { .. } => None,
             Scheme::Dissipative { strength, order } => {
                 let m = volumes_1d(y, 0.0, 1.0)?;
                 let odd = [Parity::Odd, Parity::Odd];
@@ -203,7 +232,7 @@ impl ShearOperators {
     /// With [`Scheme::Dissipative`] the dissipation blocks are included.
     pub fn elastic_operator(&self, material: &Material) -> CsrMatrix {
         let n = self.ds.matrix.nrows();
-        let ds_free = zero_rows(&self.ds.matrix, &[0, n - 1]);
+        let ds_free = zero_rows(&self.ds.matrix, &self.held_velocities());
         let c = material.wave_speed();
         let diss = self
             .dissipation
@@ -240,8 +269,39 @@ impl ShearOperators {
         assemble_blocks(&[n, n], &blocks).expect("square blocks of one size")
     }
 
+    /// The held velocities: the particles on both planes, or with [`Scheme::Staggered`] the
+    /// velocity point on `y = 1`.
+    pub fn held_velocities(&self) -> Vec<usize> {
+        let n = self.ds.matrix.nrows();
+        match &self.staggering {
+            None => vec![0, n - 1],
+            Some(_) => vec![n - 1],
+        }
+    }
+
+    /// The energy weights of the elastic energy over `(v, s)` on the layout `y` of these
+    /// operators: [`Self::elastic_energy_weights`], with the velocity points' cells `M_v` for
+    /// `v` when the scheme is staggered (`sum M_v rho v^2 / 2 + sum M_s s^2 / (2 mu)`).
+    ///
+    /// # Errors
+    /// A layout `y` that is not sorted in `[0, 1]`.
+    pub fn energy_weights(
+        &self,
+        y: &[f64],
+        material: &Material,
+    ) -> Result<Vec<f64>, ShearBandError> {
+        let mut w = Self::elastic_energy_weights(y, material)?;
+        if let Some(st) = &self.staggering {
+            for (wi, &m) in w.iter_mut().zip(&st.cells) {
+                *wi = m * material.rho;
+            }
+        }
+        Ok(w)
+    }
+
     /// The energy weights of the elastic energy `sum V_i (rho v_i^2 + s_i^2 / mu) / 2` over
-    /// `(v, s)`, with `V` the cells of `[0, 1]` (half cells at the planes).
+    /// `(v, s)`, with `V` the cells of `[0, 1]` (half cells at the planes), `v` and `s`
+    /// collocated (see [`Self::energy_weights`] for the staggered scheme).
     ///
     /// # Errors
     /// A layout `y` that is not sorted in `[0, 1]`.
@@ -256,8 +316,35 @@ impl ShearOperators {
             .collect())
     }
 
+    /// [`Self::elastic_operator`] in the energy coordinates, `W^{1/2} A W^{-1/2}` with `W` the
+    /// energy weights of [`Self::energy_weights`] on the layout `y`: the same eigenvalues, and
+    /// the energy norm becomes the Euclidean one. For an energy-conserving pair it is
+    /// skew-symmetric, so a dense eigenvalue solve of it is accurate to `eps |A|`, while one of
+    /// `A` itself carries the conditioning of `W^{1/2}` (cells from `1e-6` to `1e-2`, `rho` and
+    /// `1 / mu` apart by orders of magnitude): on the refined layouts that round-off shows as
+    /// a spurious spectral abscissa of `~1e-2` of the radius.
+    ///
+    /// # Errors
+    /// A layout `y` that is not sorted in `[0, 1]`.
+    pub fn elastic_operator_in_energy_coordinates(
+        &self,
+        y: &[f64],
+        material: &Material,
+    ) -> Result<CsrMatrix, ShearBandError> {
+        let w = self.energy_weights(y, material)?;
+        let mut a = self.elastic_operator(material);
+        for i in 0..a.nrows() {
+            let range = a.pattern().row_range(i);
+            let cols = a.pattern().row(i).to_vec();
+            for (v, &j) in a.values_mut()[range].iter_mut().zip(&cols) {
+                *v *= (w[i] / w[j]).sqrt();
+            }
+        }
+        Ok(a)
+    }
+
     /// The stability audit ([`msph::audit`]) of [`Self::elastic_operator`] with `opts` (give
-    /// [`Self::elastic_energy_weights`] for the numerical abscissa in the energy norm).
+    /// [`Self::energy_weights`] for the numerical abscissa in the energy norm).
     ///
     /// # Errors
     /// Bad weights in `opts`, or a dense eigenvalue solve that failed.
@@ -280,12 +367,13 @@ pub(crate) fn zero_rows(a: &CsrMatrix, rows: &[usize]) -> CsrMatrix {
     out
 }
 
-/// The RMS over the interior particles with `y <= y_max` of the odd-even component
+/// The RMS over the interior velocity points (the particles, or the staggered scheme's
+/// velocity points) with `y <= y_max` of the odd-even component
 /// `(v[i-1] - 2 v[i] + v[i+1]) / 4` of the velocity (a pure mode `c + (-1)^i A` gives `A`; a
 /// smooth profile `|v''| Delta^2 / 4`): the measure of the module docs' table, with
 /// [`super::run::CORE_Y`] as `y_max`. `NaN` if no interior particle lies there.
 pub fn odd_even_rms(snapshot: &super::measure::Snapshot, y_max: f64) -> f64 {
-    let (y, v) = (&snapshot.y, &snapshot.v);
+    let (y, v) = (&snapshot.y_v, &snapshot.v);
     let d: Vec<f64> = (1..v.len().saturating_sub(1))
         .take_while(|&i| y[i] <= y_max)
         .map(|i| (v[i - 1] - 2.0 * v[i] + v[i + 1]) / 4.0)

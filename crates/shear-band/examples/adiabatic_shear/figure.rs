@@ -220,22 +220,37 @@ fn shade(k: usize, n: usize) -> f64 {
     }
 }
 
+/// Where a field of a snapshot sits: the particles, or the velocity's own positions (the
+/// staggered scheme's velocity points).
+#[derive(Clone, Copy)]
+enum At {
+    Particles,
+    Velocity,
+}
+
 fn profiles(
     snaps: &[&Snapshot],
     scales: &Scales,
     y_max: f64,
+    at: At,
     field: impl Fn(&Snapshot, usize) -> f64,
 ) -> Vec<Curve> {
     snaps
         .iter()
         .enumerate()
-        .map(|(k, s)| Curve {
-            label: format!("{:.1} us", s.t_us()),
-            shade: shade(k, snaps.len()),
-            points: (0..s.y.len())
-                .filter(|&i| s.y[i] <= y_max)
-                .map(|i| (s.y[i] * scales.um_per_y(), field(s, i)))
-                .collect(),
+        .map(|(k, s)| {
+            let y = match at {
+                At::Particles => &s.y,
+                At::Velocity => &s.y_v,
+            };
+            Curve {
+                label: format!("{:.1} us", s.t_us()),
+                shade: shade(k, snaps.len()),
+                points: (0..y.len())
+                    .filter(|&i| y[i] <= y_max)
+                    .map(|i| (y[i] * scales.um_per_y(), field(s, i)))
+                    .collect(),
+            }
         })
         .collect()
 }
@@ -295,11 +310,17 @@ pub fn figures(s: &RunSummary) -> Vec<Figure> {
         panels: vec![left, right],
         legend,
     };
-    let stress_c = profiles(&late, &sc, 1.0, |x, i| x.s[i]);
-    let velocity_d = profiles(&late, &sc, 1.0, |x, i| x.v[i] * sc.velocity_m_s());
+    let stress_c = profiles(&late, &sc, 1.0, At::Particles, |x, i| x.s[i]);
+    let velocity_d = profiles(&late, &sc, 1.0, At::Velocity, |x, i| {
+        x.v[i] * sc.velocity_m_s()
+    });
     let late_legend = legend(&stress_c);
-    let theta_early = profiles(&early, &sc, 1.0, |x, i| x.theta[i] * sc.k_per_theta());
-    let theta_near = profiles(&early, &sc, 0.01, |x, i| x.theta[i] * sc.k_per_theta());
+    let theta_early = profiles(&early, &sc, 1.0, At::Particles, |x, i| {
+        x.theta[i] * sc.k_per_theta()
+    });
+    let theta_near = profiles(&early, &sc, 0.01, At::Particles, |x, i| {
+        x.theta[i] * sc.k_per_theta()
+    });
     let zoom_title = format!("{:.1} to {:.1} us", zoom.0, zoom.1);
     let near_title = format!("near y = 0 (y < {:.1} um)", 0.01 * sc.um_per_y());
     let early_legend = legend(&theta_early);
@@ -376,43 +397,55 @@ pub fn figures(s: &RunSummary) -> Vec<Figure> {
 fn fig6(late: &[&Snapshot], sc: &Scales, legend: Vec<(String, f64)>) -> Figure {
     let window = BAND_WINDOW_UM / sc.um_per_y();
     type Field = fn(&Snapshot, usize, &Scales) -> f64;
-    let fields: [(&str, &str, Field, bool); 6] = [
+    // (title, axis, field, zoomed to its own width, where it sits)
+    let fields: [(&str, &str, Field, bool, At); 6] = [
         (
             "(a) particle velocity",
             "v (m/s)",
             |x, i, sc| x.v[i] * sc.velocity_m_s(),
             false,
+            At::Velocity,
         ),
         (
             "(b) work-hardening parameter",
             "psi",
             |x, i, _| x.psi[i],
             true,
+            At::Particles,
         ),
         (
             "(c) plastic strain rate",
             "plastic strain rate (1/s)",
             |x, i, sc| sc.per_s(x.plastic_rate[i]),
             true,
+            At::Particles,
         ),
         (
             "(d) plastic strain",
             "gamma_p",
             |x, i, _| x.gamma_p[i],
             true,
+            At::Particles,
         ),
-        ("(e) shear stress", "s / k0", |x, i, _| x.s[i], false),
+        (
+            "(e) shear stress",
+            "s / k0",
+            |x, i, _| x.s[i],
+            false,
+            At::Particles,
+        ),
         (
             "(f) temperature rise",
             "theta (C)",
             |x, i, sc| x.theta[i] * sc.k_per_theta(),
             false,
+            At::Particles,
         ),
     ];
     let panels = fields
         .into_iter()
-        .map(|(title, y_label, f, zoom)| {
-            let curves = profiles(late, sc, window, |x, i| f(x, i, sc));
+        .map(|(title, y_label, f, zoom, at)| {
+            let curves = profiles(late, sc, window, at, |x, i| f(x, i, sc));
             let spacing = curves
                 .first()
                 .and_then(|c| Some(c.points.get(1)?.0 - c.points.first()?.0))

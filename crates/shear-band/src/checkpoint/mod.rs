@@ -136,7 +136,7 @@ pub struct RunState {
 
 /// A configuration item by item, as `(name, value)`: the names are the command line's
 /// options where there is one (`particles`/`layout`, `kernel`, `h-factor`, `pair`,
-/// `boundary-volume`, `elastic-pair`, `material` for the softening law and `a`, `rtol`, `atol`,
+/// `boundary-volume`, `elastic-pair`, `scheme`, `material` for the softening law and `a`, `rtol`, `atol`,
 /// `integrator`, `max-order`, `beta`), otherwise [`RunConfig`]'s fields. The final time and the output
 /// directory are left out.
 pub fn config_items(config: &RunConfig) -> Vec<(String, String)> {
@@ -166,6 +166,7 @@ pub fn config_items(config: &RunConfig) -> Vec<(String, String)> {
         put("pair", format!("{:?}", d.pair));
         put("boundary-volume", format!("{:?}", d.boundary_volume));
         put("elastic-pair", format!("{:?}", d.elastic_pair));
+        put("scheme", d.scheme.name().to_string());
         // Whatever else the discretisation holds.
         put("discretisation", format!("{d:?}"));
     }
@@ -241,6 +242,7 @@ pub fn differences(then: &[(String, String)], now: &[(String, String)]) -> Vec<S
                     "pair",
                     "boundary-volume",
                     "elastic-pair",
+                    "scheme",
                 ]
                 .iter()
                 .all(|p| find(then, p) == find(now, p))
@@ -625,7 +627,15 @@ fn read_configuration(
         // Version 3 had BDF only.
         configuration.push(("integrator".into(), "bdf".into()));
     }
-    let diff = differences(&configuration, &config_items(config));
+    let now = config_items(config);
+    if !configuration.iter().any(|(k, _)| k == "scheme") {
+        // Written before the item existed: the scheme is part of the `discretisation` item,
+        // which is still compared.
+        if let Some(item) = now.iter().find(|(k, _)| k == "scheme") {
+            configuration.push(item.clone());
+        }
+    }
+    let diff = differences(&configuration, &now);
     if !diff.is_empty() {
         return Err(CheckpointError::OtherConfiguration {
             path: r.path.to_path_buf(),

@@ -19,7 +19,7 @@ impl ShearBand {
             values[p] = ds[k] / m.rho;
         }
         // Pinned velocity rows are zero.
-        for i in [0, n - 1] {
+        for i in (0..n).filter(|&i| self.pinned[i]) {
             for k in self.ops.ds.matrix.pattern().row_range(i) {
                 values[self.pos_ds[k]] = 0.0;
             }

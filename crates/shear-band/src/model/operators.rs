@@ -1,13 +1,17 @@
 //! The MSPH operators of the model ([`ShearOperators`]): `s_y`, `v_y` by the elastic pair,
-//! `theta_yy` where the problem conducts heat, and the dissipative scheme's hyperviscosity.
+//! `theta_yy` where the problem conducts heat, and the dissipative scheme's hyperviscosity;
+//! for the staggered scheme `s_y` and `v_y` between the particles and the velocity points
+//! ([`Staggering`]).
 
 use super::{BoundaryVolume, Discretisation, Dissipation, ElasticPair, Face, Physics, Scheme};
 use crate::ShearBandError;
 use msph::cloud::{smoothing_lengths_1d, volumes_1d, Cloud};
-use msph::derived::{affine_offset, negative_adjoint, Consistency};
-use msph::kernel::kernel_by_name;
+use msph::derived::{affine_offset, negative_adjoint, negative_adjoint_between, Consistency};
+use msph::kernel::{kernel_by_name, Kernel};
 use msph::neighbours::{MirrorPlane, Parity};
 use msph::operators::{Derivative, Operator, OperatorBuilder};
+use msph::sparse::{CsrMatrix, SparsityPattern};
+use std::sync::Arc;
 
 /// The folded MSPH operators of the problem on a layout.
 #[derive(Clone, Debug)]
@@ -21,6 +25,56 @@ pub struct ShearOperators {
     pub lap: Option<Operator>,
     /// The dissipation of [`Scheme::Dissipative`] (`None` for the other schemes).
     pub dissipation: Option<Dissipation>,
+    /// The velocity points of [`Scheme::Staggered`] (`None`: the velocity sits on the
+    /// particles). With them `ds` maps `s` on the particles to `s_y` on the velocity points
+    /// (row `i`: velocity point `i`) and `dv` maps `v` on the velocity points to `v_y` on the
+    /// particles.
+    pub staggering: Option<Staggering>,
+}
+
+/// The velocity points of the staggered scheme ([`Scheme::Staggered`], module docs of
+/// [`crate::scheme`], "Stress points"): `z_i = (y_i + y_{i+1}) / 2` for `i < n - 1`, and
+/// `z_{n-1} = 1`, the loaded face, where the velocity is held.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Staggering {
+    /// The velocity points `z`, sorted, one per particle.
+    pub positions: Vec<f64>,
+    /// Their cells in `[0, 1]` (the quadrature `M_v` of the kinetic energy: `z_0`'s cell starts
+    /// at the plane `y = 0`, `z_{n-1}` has the half cell at `y = 1`).
+    pub cells: Vec<f64>,
+    /// Their smoothing lengths as sources of `v_y` and targets of `s_y`.
+    pub h: Vec<f64>,
+}
+
+impl Staggering {
+    /// The velocity points of the sorted layout `y` (checked by [`crate::layout::validate`])
+    /// with `h = h_factor Delta`: [`smoothing_lengths_1d`] of the points themselves (the larger
+    /// distance to the two adjacent velocity points), except at `z_{n-1} = 1`, which is squeezed
+    /// between `z_{n-2}` and its mirror image at half the spacing and takes the particle's
+    /// smoothing length there instead.
+    ///
+    /// # Errors
+    /// A bad layout or `h_factor <= 0`.
+    pub fn new(y: &[f64], h_factor: f64) -> Result<Self, ShearBandError> {
+        crate::layout::validate(y)?;
+        let n = y.len();
+        let mut positions: Vec<f64> = y.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
+        positions.push(1.0);
+        let mut h = smoothing_lengths_1d(&positions, h_factor)?;
+        h[n - 1] = smoothing_lengths_1d(y, h_factor)?[n - 1];
+        let cells = volumes_1d(&positions, 0.0, 1.0)?;
+        Ok(Self {
+            positions,
+            cells,
+            h,
+        })
+    }
+
+    /// The held velocity points: the last, on `y = 1`.
+    pub fn held(&self) -> Vec<bool> {
+        let n = self.positions.len();
+        (0..n).map(|i| i == n - 1).collect()
+    }
 }
 
 impl ShearOperators {
@@ -58,8 +112,11 @@ impl ShearOperators {
             vol[n - 1] *= 2.0;
         }
         let conduction = physics.plasticity && physics.conduction;
-        let second = conduction || disc.scheme != Scheme::Collocated;
         let cloud = Cloud::new(y.iter().map(|&yi| [yi]).collect(), vol, h.clone())?;
+        if let Scheme::Staggered { h_factor } = disc.scheme {
+            return staggered(&cloud, y, disc, h_factor, physics, &*kernel);
+        }
+        let second = conduction || disc.scheme != Scheme::Collocated;
         let mut builder = OperatorBuilder::new(&cloud, &kernel)
             .mirror(MirrorPlane::new(0, 0.0))
             .mirror(MirrorPlane::new(0, 1.0))
@@ -97,15 +154,22 @@ impl ShearOperators {
             dv,
             lap,
             dissipation,
+            staggering: None,
         })
     }
 
-    /// The names of the operators built, in the order they are applied: `s_y`, `v_y`,
+    /// The names of the operators built, in the order they are applied: `s_y`, `v_y` (staggered: between the two sets),
     /// `theta_yy` (conduction), and for the dissipative scheme the two second derivatives it
     /// is built from, `v_yy` (odd parities, for `Q_v`) and `s_yy` (even, for `Q_s`), then
     /// `Q_v` and `Q_s` (only the last two are kept).
     pub fn names(&self) -> Vec<&'static str> {
-        let mut names = vec!["s_y", "v_y"];
+        let mut names = match self.staggering {
+            None => vec!["s_y", "v_y"],
+            Some(_) => vec![
+                "s_y (particles -> velocity points)",
+                "v_y (velocity points -> particles)",
+            ],
+        };
         if self.lap.is_some() {
             names.push("theta_yy");
         }
@@ -138,4 +202,144 @@ fn adjoint_velocity_derivative(
     let matrix = negative_adjoint(&ds.matrix, vol, &held, consistency)?;
     let offset = affine_offset(&matrix, y, &vec![1.0; n])?;
     Ok(Operator { matrix, offset })
+}
+
+/// The theta Laplacian of `physics` on the particles' `ops` (`None` without conduction).
+fn laplacian(
+    ops: Option<&msph::operators::Operators<1>>,
+    physics: &Physics,
+) -> Result<Option<Operator>, ShearBandError> {
+    let Some(ops) = ops else {
+        return Ok(None);
+    };
+    let face = match physics.face {
+        Face::Insulated => Parity::Even,
+        Face::Held(theta) => Parity::OddAbout(theta),
+    };
+    Ok(Some(
+        ops.operator(Derivative::D2(0, 0), &[Parity::Even, face])?,
+    ))
+}
+
+/// The operators of [`Scheme::Staggered`] on the particles' `cloud` (module docs of
+/// [`crate::scheme`], "Stress points"): `s_y` from the particles to the velocity points (`s`
+/// even at both planes); `v_y` from the velocity points to the particles, by the rectangular
+/// MSPH operator (`v` odd at `y = 0`, odd about 1 at `y = 1`) or the negative adjoint of `s_y`
+/// between the two sets' cells; `theta_yy` on the particles as for the other schemes. All three
+/// with `h = h_factor Delta` (the scheme's, not [`Discretisation::h_factor`]).
+fn staggered(
+    cloud: &Cloud<1>,
+    y: &[f64],
+    disc: &Discretisation,
+    h_factor: f64,
+    physics: &Physics,
+    kernel: &(dyn Kernel + '_),
+) -> Result<ShearOperators, ShearBandError> {
+    let n = y.len();
+    let st = Staggering::new(y, h_factor)?;
+    let h_y = smoothing_lengths_1d(y, h_factor)?;
+    // The particles with the scheme's smoothing length (the same cells): the sources of s_y
+    // and the cloud of theta_yy.
+    let sources = Cloud::new(
+        y.iter().map(|&x| [x]).collect(),
+        cloud.volumes().to_vec(),
+        h_y.clone(),
+    )?;
+    let conduction = physics.plasticity && physics.conduction;
+    let on_particles = if conduction {
+        Some(
+            planes(OperatorBuilder::new(&sources, kernel), disc)
+                .request(Derivative::D2(0, 0))
+                .build()?,
+        )
+    } else {
+        None
+    };
+    let lap = laplacian(on_particles.as_ref(), physics)?;
+    let z: Vec<[f64; 1]> = st.positions.iter().map(|&x| [x]).collect();
+    let to_z = planes(OperatorBuilder::new(&sources, kernel), disc)
+        .targets(&z, &st.h)
+        .request(Derivative::D(0))
+        .build()?;
+    let even = [Parity::Even, Parity::Even];
+    let ds = to_z.operator(Derivative::D(0), &even)?;
+    let dv = match disc.elastic_pair {
+        ElasticPair::Msph => {
+            let mut vol_v = st.cells.clone();
+            if disc.boundary_volume == BoundaryVolume::Mirrored {
+                vol_v[n - 1] *= 2.0;
+            }
+            let cloud_v = Cloud::new(z.clone(), vol_v, st.h.clone())?;
+            let yt: Vec<[f64; 1]> = y.iter().map(|&x| [x]).collect();
+            planes(OperatorBuilder::new(&cloud_v, kernel), disc)
+                .targets(&yt, &h_y)
+                .request(Derivative::D(0))
+                .build()?
+                .operator(Derivative::D(0), &[Parity::Odd, Parity::OddAbout(1.0)])?
+        }
+        ElasticPair::Adjoint | ElasticPair::AdjointConsistent => {
+            let m_s = volumes_1d(y, 0.0, 1.0)?;
+            let interp = if disc.elastic_pair == ElasticPair::AdjointConsistent {
+                // The rows of s_y that reach across y = 0 (they change with the parity there):
+                // v is odd at y = 0, so a constant is not a velocity field next to it.
+                let odd0 = to_z.operator(Derivative::D(0), &[Parity::Odd, Parity::Even])?;
+                let near0: Vec<bool> = (0..n)
+                    .map(|j| ds.matrix.row(j) != odd0.matrix.row(j))
+                    .collect();
+                Some(interpolation(&ds.matrix, y, &st.positions, &near0))
+            } else {
+                None
+            };
+            let matrix =
+                negative_adjoint_between(&ds.matrix, &m_s, &st.cells, &st.held(), interp.as_ref())?;
+            let offset = affine_offset(&matrix, &st.positions, &vec![1.0; n])?;
+            Operator { matrix, offset }
+        }
+    };
+    Ok(ShearOperators {
+        ds,
+        dv,
+        lap,
+        dissipation: None,
+        staggering: Some(st),
+    })
+}
+
+/// The builder with the slab's mirror planes and the pair rule of `disc`.
+fn planes<'a>(
+    b: OperatorBuilder<'a, dyn Kernel + 'a, 1>,
+    disc: &Discretisation,
+) -> OperatorBuilder<'a, dyn Kernel + 'a, 1> {
+    b.mirror(MirrorPlane::new(0, 0.0))
+        .mirror(MirrorPlane::new(0, 1.0))
+        .pair_smoothing(disc.pair)
+}
+
+/// The linear interpolation of the velocity points `z` to the particles `y` (particle `i`
+/// lies between `z_{i-1}` and `z_i`) for the consistency correction of
+/// [`negative_adjoint_between`], with empty rows for the particles on the planes and for those
+/// reached by a row of `ds` marked in `near0` (next to `y = 0`, where `v` is odd).
+fn interpolation(ds: &CsrMatrix, y: &[f64], z: &[f64], near0: &[bool]) -> CsrMatrix {
+    let n = y.len();
+    let mut skip = vec![false; n];
+    skip[0] = true;
+    skip[n - 1] = true;
+    for j in (0..n).filter(|&j| near0[j]) {
+        for &i in ds.pattern().row(j) {
+            skip[i] = true;
+        }
+    }
+    let mut rows = Vec::with_capacity(n);
+    let mut values = Vec::new();
+    for i in 0..n {
+        if skip[i] {
+            rows.push(Vec::new());
+            continue;
+        }
+        let w = (y[i] - z[i - 1]) / (z[i] - z[i - 1]);
+        rows.push(vec![i - 1, i]);
+        values.extend([1.0 - w, w]);
+    }
+    let pattern = SparsityPattern::from_rows(n, rows).expect("two sorted columns a row");
+    CsrMatrix::new(Arc::new(pattern), values)
 }

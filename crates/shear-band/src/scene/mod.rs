@@ -291,6 +291,19 @@ pub enum SchemeChoice {
     Collocated,
     /// The collocated pair with the order-4 hyperviscosity of strength `dissipation`.
     Dissipative,
+    /// Stress points: the velocity between the particles ([`crate::model::Scheme::Staggered`]).
+    Staggered,
+}
+
+impl SchemeChoice {
+    /// The choice of a scheme (the scene's default is [`crate::model::Scheme::default`]'s).
+    pub fn of(scheme: &crate::model::Scheme) -> Self {
+        match scheme {
+            crate::model::Scheme::Collocated => Self::Collocated,
+            crate::model::Scheme::Dissipative { .. } => Self::Dissipative,
+            crate::model::Scheme::Staggered { .. } => Self::Staggered,
+        }
+    }
 }
 
 /// The time integrator ([`crate::run::TimeIntegrator`]).
@@ -337,6 +350,10 @@ pub struct NumericsScene {
     /// The dissipative scheme's dimensionless strength `eps_0`.
     #[arg(long)]
     pub dissipation: Option<f64>,
+    /// The staggered scheme's `c` in `h = c Delta` of its operators (`s_y`, `v_y`,
+    /// `theta_yy`; it replaces `h_factor` for that scheme).
+    #[arg(long)]
+    pub staggered_h_factor: Option<f64>,
     /// Relative tolerance of the integrator.
     #[arg(long, allow_negative_numbers = true)]
     pub rtol: Option<f64>,
@@ -469,8 +486,9 @@ impl Scene {
                 pair: Some(PairChoice::Mean),
                 elastic_pair: Some(ElasticPairChoice::AdjointConsistent),
                 boundary_volume: Some(BoundaryVolumeChoice::Mirrored),
-                scheme: Some(SchemeChoice::Dissipative),
+                scheme: Some(SchemeChoice::of(&crate::model::Scheme::default())),
                 dissipation: Some(crate::scheme::DEFAULT_STRENGTH),
+                staggered_h_factor: Some(crate::scheme::STAGGERED_H_FACTOR),
                 rtol: Some(1e-7),
                 atol: Some(1e-7),
                 integrator: Some(IntegratorChoice::Radau),
@@ -550,6 +568,7 @@ impl Scene {
                     boundary_volume,
                     scheme,
                     dissipation,
+                    staggered_h_factor,
                     rtol,
                     atol,
                     integrator,

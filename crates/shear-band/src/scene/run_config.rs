@@ -95,8 +95,14 @@ impl Scene {
             ElasticPairChoice::Adjoint => ElasticPair::Adjoint,
             ElasticPairChoice::Msph => ElasticPair::Msph,
         };
-        d.scheme = match nu.scheme.unwrap_or(SchemeChoice::Dissipative) {
+        d.scheme = match nu
+            .scheme
+            .unwrap_or(SchemeChoice::of(&crate::model::Scheme::default()))
+        {
             SchemeChoice::Collocated => crate::model::Scheme::Collocated,
+            SchemeChoice::Staggered => crate::model::Scheme::Staggered {
+                h_factor: positive("numerics.staggered_h_factor", nu.staggered_h_factor)?,
+            },
             SchemeChoice::Dissipative => {
                 let strength = positive("numerics.dissipation", nu.dissipation)?;
                 match crate::model::Scheme::dissipative() {

@@ -281,6 +281,7 @@ mod tests {
         Snapshot {
             t: super::super::units::t_from_us(t_us),
             v: y.clone(),
+            y_v: y.clone(),
             y,
             s,
             theta: vec![0.0; n],

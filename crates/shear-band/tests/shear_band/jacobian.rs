@@ -54,7 +54,8 @@ fn rhs(model: &mut ShearBand, u: &[f64]) -> Vec<f64> {
 /// `(40 x 1e-7)^2 ~ 1e-11`; round-off is `eps |f| / step ~ 1e-9` relative to the row scale.
 /// Tolerance: `1e-6` times (the entry plus the largest entry of its row). Checked for the
 /// full model and for each reduced one (no conduction, no hardening, the elastic pair, a
-/// held face), whose patterns hold only their own fields.
+/// held face), whose patterns hold only their own fields, and for the staggered scheme (its
+/// velocity held at `y = 1` only).
 #[test]
 fn analytic_jacobian_matches_finite_differences() {
     let strong = Scheme::Dissipative {
@@ -83,6 +84,8 @@ fn analytic_jacobian_matches_finite_differences() {
         (PairSmoothing::Mean, strong, soft, Physics::of(&soft), 4),
         (PairSmoothing::Mean, strong, paper, Physics::elastic(), 2),
         (PairSmoothing::Mean, Scheme::Collocated, paper, held, 5),
+        (PairSmoothing::Mean, Scheme::staggered(), paper, full, 5),
+        (PairSmoothing::Mean, Scheme::staggered(), paper, held, 5),
     ] {
         let disc = Discretisation {
             pair,

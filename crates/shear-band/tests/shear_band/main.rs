@@ -20,4 +20,5 @@ mod resolution;
 mod scenes;
 mod schemes;
 mod spectrum;
+mod staggered;
 mod study;
