@@ -229,10 +229,10 @@ fn small_layout() -> Vec<f64> {
 fn a_staggered_scene_parses_and_runs() {
     let text = "[numerics]\nscheme = \"staggered\"\nstaggered_h_factor = 1.25\n\
                 [loading]\nt_end_us = 2.0\n[output]\nsnapshot_times_us = [2.0]\n";
-    let mut scene = Scene::from_toml(text, "staggered.toml").unwrap();
-    scene.output.out = None;
+    let scene = Scene::from_toml(text, "staggered.toml").unwrap();
     let (resolved, problem) = scene.resolve().unwrap();
     let mut config = resolved.run_config(&problem).unwrap();
+    config.out_dir = None;
     assert_eq!(
         config.method.discretisation().unwrap().scheme,
         Scheme::Staggered { h_factor: 1.25 }
