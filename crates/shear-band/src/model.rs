@@ -67,7 +67,10 @@
 //!
 //! ## Schemes
 //! What is done about the odd-even velocity mode after the collapse, and what it measures:
-//! [`super::scheme`].
+//! [`super::scheme`]. With [`Scheme::Staggered`] particle `i`'s velocity unknown is the
+//! velocity at the point `z_i` between particles `i` and `i + 1` (the last at `y = 1`,
+//! [`ShearBand::velocity_positions`]), `D s` maps the particles' stresses to those points and
+//! `D v` the points' velocities to the particles; only the velocity at `y = 1` is held.
 //!
 //! ## Jacobian
 //! The operators are linear and the local terms are closed-form, so the Jacobian is analytic
@@ -87,7 +90,7 @@ pub use super::physics::{Face, Fields, Physics, GAMMA_P, PSI, S, THETA, V};
 mod jacobian;
 mod operators;
 mod pattern;
-pub use operators::ShearOperators;
+pub use operators::{ShearOperators, Staggering};
 use pattern::{jacobian_pattern, local_couplings, local_positions, operator_positions};
 
 /// The volumes of the particles on the mirror planes (module docs).
@@ -742,14 +745,16 @@ fn check_operators(
             why: "conduction needs the operator theta -> theta_yy, which was not built",
         });
     }
-    if let Some(st) = &ops.staggering {
-        if st.positions.len() != n || st.cells.len() != n {
-            return Err(ShearBandError::BadParameter {
-                name: "velocity points",
-                value: st.positions.len() as f64,
-                why: "the staggered scheme needs one velocity point per particle",
-            });
-        }
+    if let Some(st) = ops
+        .staggering
+        .as_ref()
+        .filter(|st| st.positions.len() != n || st.cells.len() != n)
+    {
+        return Err(ShearBandError::BadParameter {
+            name: "velocity points",
+            value: st.positions.len() as f64,
+            why: "the staggered scheme needs one velocity point per particle",
+        });
     }
     let diss = ops.dissipation.as_ref().map(|d| [&d.v, &d.s]);
     let bad_diss = diss

@@ -56,6 +56,94 @@
 //! 1e-2 and still 34 with `eps_0` = 1 ([`msph::audit::largest_bdf_order`]: 2 in every case);
 //! the run at `max_order` 5 takes 11 666 steps against 8329 at order 2.
 //!
+//! ## Stress points
+//! [`Scheme::Staggered`] is the SPH cure of the paper's refs. 10-11: the stress and the other
+//! constitutive fields (`s`, `theta`, `psi`, `gamma_p`) on one set of points, the velocity on
+//! another between them, each first derivative taken from one set to the other by a rectangular
+//! MSPH operator ([`msph::operators::OperatorBuilder::targets`], same kernel, mirrors and
+//! parities). The issue that asked for it puts the velocity on the particles and the stress
+//! between; this is the same staggering with the roles of the two sets swapped, chosen so that
+//! the constitutive state and everything measured at `y = 0` (`gamma_p(0)`, `theta(0)`, the
+//! criterion `ds/dt(0)`, the events, the history, the FE comparison) stay on a point at `y = 0`:
+//! - the `n` particles `y_0 = 0 < ... < y_{n-1} = 1` carry `s`, `theta`, `psi`, `gamma_p`;
+//! - the `n` velocity points ([`crate::model::Staggering`]) are `z_i = (y_i + y_{i+1}) / 2`
+//!   (free) and `z_{n-1} = 1`, the loaded face, held at `v = 1`; `v(0) = 0` needs no point
+//!   (the mirror plane with `v` odd gives it). Particle `i`'s "v" in the interleaved state is the
+//!   velocity at `z_i` ([`crate::model::ShearBand::velocity_positions`]), so the state layout,
+//!   the banded Jacobian, the checkpoints and the output rows are those of the other schemes;
+//!   snapshots carry `y_v` and the CSV its columns `y_v`, `y_v_um`;
+//! - `s_y` at the velocity points: MSPH from the particles (`s` even at both planes);
+//! - `v_y` at the particles by [`Discretisation::elastic_pair`](super::model::Discretisation::elastic_pair):
+//!   [`ElasticPair::Msph`](super::model::ElasticPair::Msph), the rectangular MSPH operator from
+//!   the velocity points (`v` odd at 0, odd about 1 at 1); [`ElasticPair::Adjoint`](super::model::ElasticPair::Adjoint),
+//!   `-M_s^{-1} (P D_s)^T M_v` ([`msph::derived::negative_adjoint_between`]; `M_s`, `M_v` the
+//!   two sets' cells in `[0, 1]`, `P` the free velocity points) plus the offset that makes
+//!   `v = y` exact; [`ElasticPair::AdjointConsistent`](super::model::ElasticPair::AdjointConsistent)
+//!   (default) plus the row-sum term that makes `v_y` of a constant vanish, spread over the two
+//!   velocity points around each particle (linear interpolation), in the rows that reach neither
+//!   the held point nor across `y = 0` (where `v` is odd and a constant is not a velocity field);
+//! - `theta_yy` on the particles (the collocated second derivative); no dissipation.
+//!
+//! The kinetic energy is summed over the velocity points with `M_v`, the stored energies over
+//! the particles with `M_s` ([`crate::energy`]); in that norm the adjoint pair is skew to
+//! round-off (numerical abscissa 6e-8 against a radius of 1e8 on the 442 layout, energy residual
+//! 6e-8 of the energy exchanged to 61.5 us).
+//!
+//! **Smoothing length.** Each point set takes [`msph::cloud::smoothing_lengths_1d`] of its own
+//! positions, `h = c Delta` (the velocity point on `y = 1`, squeezed between `z_{n-2}` and its
+//! mirror image, takes the particle's `h` there), with the scheme's own `c`
+//! ([`STAGGERED_H_FACTOR`] = 1.0), for `theta_yy` too. The collocated schemes' `c` = 1.5 does not
+//! work here: the staggered pair at `c` = 1.5 barely sees the grid scale. On the uniform core
+//! `D_v D_s (-1)^i = -(kappa Delta)^2 (-1)^i / Delta^2` with `(kappa Delta)^2` = 0.064 at
+//! `c` = 1.5, 0.54 at 1.25, 2.5 at 1.0, 3.96 at 0.8 (the two-point staggered difference: 4), and
+//! the 442 run at `c` = 1.5 ends with `gamma_p(0)` 37.6 / 384 at 61.0 / 61.5 us and odd-even RMS
+//! 2.0 / 1.4. With the pair at `c` = 1.0 and `theta_yy` at 1.25 or 1.5 the band leaves the
+//! centre: the plastic flow at particle 0 stops and moves to particle 1, then 2 (`gamma_p(0)`
+//! 176 / 240 and 263 / 263). The sweep on the 442 layout (`cargo run --release --example
+//! adiabatic_shear -- --scheme staggered --staggered-h-factor <c>`, `theta_yy` at the same `c`):
+//!
+//! | `c` | odd-even RMS 61.0 / 61.5 | `gamma_p(0)` 61.0 / 61.5 | t_ASB (us) | steps |
+//! |---|---|---|---|---|
+//! | 0.8 | 0.015 / 0.020 | 120.6 / 311.4 | 60.4138 | 1475 |
+//! | 1.0 (default) | 0.278 / 0.336 | 127.2 / 244.1 | 60.4103 | 1219 |
+//! | 1.25 | 0.418 / 0.305 | 119.5 / 324.1 | 60.4043 | 1756 |
+//! | 1.5 | 2.02 / 1.38 | 37.6 / 384.4 | 60.3980 | 4674 |
+//!
+//! `c` = 1.0 is the one that puts `gamma_p(0)` within 5 % of the 4000-particle run (122.7 /
+//! 254.5) at both times.
+//!
+//! **Measured** (442 particles, Radau IIA, rtol = atol = 1e-7, to 61.5 us; `cargo run
+//! --release -p shear-band --example shear_band_schemes -- --table --eta --layouts 442 --schemes
+//! collocated,dissipative,staggered,staggered:msph,staggered:adjoint`; the per-layout table is
+//! in the crate's `docs/study/STUDY.md`):
+//!
+//! | scheme | odd-even RMS 61.0 / 61.5 | `gamma_p(0)` 61.0 / 61.5 | `t_peak` (us) | t_ASB (us) | eta_0 | energy residual | steps |
+//! |---|---|---|---|---|---|---|---|
+//! | collocated | 2.950 / 6.143 | 155.1 / 348.0 | rising at 61.5 | 60.3989 | 1.13e-3 | 4.1e-4 | 360 |
+//! | dissipative (default) | 0.365 / 0.172 | 111.7 / 264.8 | 60.923 | 60.3989 | 1.13e-3 | 3.7e-4 | 534 |
+//! | staggered, adjoint-consistent | 0.278 / 0.336 | 127.2 / 244.1 | 61.072 | 60.4103 | 6.2e-4 | 1.8e-4 | 1219 |
+//! | staggered, MSPH `v_y` | 0.273 / 0.312 | 125.8 / 240.5 | 61.064 | 60.4104 | 6.2e-4 | 1.8e-4 | 1208 |
+//! | staggered, adjoint | 0.273 / 0.315 | 122.8 / 235.2 | 61.065 | 60.4217 | 1.8e-4 | 6e-8 | 1253 |
+//!
+//! Against the targets (4000-particle run 122.7 / 254.5, peak rate at 60.929 us; converged
+//! t_ASB 60.4153 us): the staggered scheme meets `gamma_p(0)` at both times (+3.6 %, -4.1 %;
+//! dissipative -9.0 %, +4.0 %), t_ASB (-0.005 us; dissipative -0.016) and eta_0 (6.2e-4 against
+//! 1.13e-3: the velocity points and `h = Delta` change the discretisation before the band too),
+//! with no growing mode and the energy residual 1.8e-4. It misses two:
+//! - the odd-even RMS at 61.5 us (0.336 against 0.3). There is no alternating mode: the RMS over
+//!   the core velocity points from the fifth on is 4.7e-5 at 61.0 and 3.5e-4 at 61.5 us; the
+//!   whole value comes from the first four, where the band's velocity jump (about 15, over one
+//!   or two intervals of the 442 layout, which does not resolve the band) makes the second
+//!   difference large;
+//! - the time of the peak rate at `y = 0`: the rate is a plateau of 1.31-1.41e6 from 60.70 to
+//!   61.12 us with several local maxima (the refined runs peak at 1.28-1.35e6; the dissipative
+//!   scheme's peak is 7.1e5), the largest at 61.072 us, 0.14 us after the 4000 run's.
+//!
+//! Under refinement it converges faster than the collocated schemes: on r2000 `gamma_p(0)`
+//! 123.3 / 256.0 and the peak at 60.924 us (collocated 126.1 / 264.3, dissipative 124.9 / 259.1).
+//! The staggered pair sees the odd-even mode (the test `staggered_pair_sees_the_odd_even_mode`),
+//! and its elastic part has no growing mode on 198-442 and r1000 (`docs/study/STUDY.md`).
+//!
 use super::model::ShearOperators;
 use super::{Material, ShearBandError};
 use msph::audit::{assemble_blocks, audit, AuditMode, AuditOptions, AuditReport, Block};
@@ -88,7 +176,7 @@ pub enum Scheme {
         order: usize,
     },
     /// Stress points: `s`, `theta`, `psi`, `gamma_p` on the particles, the velocity on the
-    /// points between them ([`Staggering`]), each first derivative taken from one set to the
+    /// points between them ([`crate::model::Staggering`]), each first derivative taken from one set to the
     /// other by a rectangular MSPH operator ([`msph::operators::OperatorBuilder::targets`]);
     /// `v_y` by [`Discretisation::elastic_pair`](super::model::Discretisation::elastic_pair)
     /// (the rectangular MSPH operator, or the negative adjoint of `s_y` between the two sets'
