@@ -73,14 +73,15 @@ pub fn fast_elastic_spectrum(
     material: &Material,
 ) -> Result<ElasticSpectrum, ShearBandError> {
     let n = ops.ds.matrix.nrows();
-    // B C row by row (B's rows 0 and n - 1 are zero: the held velocities), accumulated densely.
+    // B C row by row (B's rows of the held velocities are zero), accumulated densely.
     let mut acc = vec![0.0; n];
     let mut seen = vec![usize::MAX; n];
     let mut rows = Vec::with_capacity(n);
     let mut values = Vec::new();
+    let held = ops.held_velocities();
     for i in 0..n {
         let mut cols = Vec::new();
-        if i > 0 && i + 1 < n {
+        if !held.contains(&i) {
             let (bc, bw) = ops.ds.matrix.row(i);
             for (&k, &b) in bc.iter().zip(bw) {
                 let (cc, cw) = ops.dv.matrix.row(k);

@@ -7,8 +7,8 @@ use shear_band::run::{fast_elastic_spectrum, preflight, RunConfig, Warning};
 use shear_band::Material;
 
 /// The reduced `n x n` problem against the full `2n x 2n` one on the 442-particle layout,
-/// stable (default) and unstable (exponential kernel with the default pair; MSPH pair with the
-/// gather rule): the radius to 1e-10 relative (both dense solves, round-off of a radius of
+/// stable (default; the staggered pair) and unstable (exponential kernel with the default pair;
+/// MSPH pair with the gather rule): the radius to 1e-10 relative (both dense solves, round-off of a radius of
 /// ~1e8), the verdict the same, the abscissa of an unstable case within 1 % (a well separated
 /// eigenvalue; the stable cases' abscissae are round-off and only their verdict is compared).
 #[test]
@@ -25,6 +25,11 @@ fn reduced_spectrum_agrees_with_the_full_one() {
         collocated.clone(),
         Discretisation {
             kernel: "exponential".into(),
+            ..collocated.clone()
+        },
+        // Velocity held at y = 1 only.
+        Discretisation {
+            scheme: shear_band::model::Scheme::staggered(),
             ..collocated.clone()
         },
         Discretisation {
