@@ -1,7 +1,7 @@
 //! Operators derived from the moment-built ones ([`crate::operators`]): the energy-consistent
 //! adjoint of a first derivative, and scale-selective dissipation.
 //!
-//! Both act on CSR weight matrices over one point set with a diagonal mass (quadrature)
+//! Both act on CSR weight matrices over a point set (or two) with a diagonal mass (quadrature)
 //! `M = diag(m)`, the inner product `<f, g>_M = sum_i m_i f_i g_i` in which a semi-discrete
 //! energy is measured.
 //!
@@ -19,6 +19,12 @@
 //! order of the grading's jumps at the price of a diagonal, local non-skew part.
 //! [`affine_offset`] gives the offset that makes a known field (the held boundary values'
 //! continuation, e.g. a homogeneous solution) exact.
+//!
+//! Between two point sets (a staggered pair: `s` on the sources, `u` on the targets, `D_s`
+//! rectangular as [`crate::operators::OperatorBuilder::targets`] builds it),
+//! [`negative_adjoint_between`] gives `D_u = -M_s^{-1} (P D_s)^T M_t` with each set's own cells,
+//! and the same conservation of `<u, u>_{M_t} + <s, s>_{M_s}`; its consistency correction
+//! spreads each row sum over an interpolation of the targets to the sources.
 //!
 //! ## Scale-selective dissipation
 //! [`hyperviscosity`] builds `Q = -eps M^{-1} (L^q)^T M H^(4q-1) L^q` from a moment-built
