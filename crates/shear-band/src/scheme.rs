@@ -105,12 +105,22 @@
 //! | `c` | odd-even RMS 61.0 / 61.5 | `gamma_p(0)` 61.0 / 61.5 | t_ASB (us) | steps |
 //! |---|---|---|---|---|
 //! | 0.8 | 0.015 / 0.020 | 120.6 / 311.4 | 60.4138 | 1475 |
+//! | 0.9 | 0.196 / 0.002 | 119.7 / 229.4 | 60.4110 | 1381 |
 //! | 1.0 (default) | 0.278 / 0.336 | 127.2 / 244.1 | 60.4103 | 1219 |
+//! | 1.1 | 0.041 / 0.086 | 165.9 / 283.9 | 60.4077 | 1091 |
 //! | 1.25 | 0.418 / 0.305 | 119.5 / 324.1 | 60.4043 | 1756 |
 //! | 1.5 | 2.02 / 1.38 | 37.6 / 384.4 | 60.3980 | 4674 |
 //!
-//! `c` = 1.0 is the one that puts `gamma_p(0)` within 5 % of the 4000-particle run (122.7 /
-//! 254.5) at both times.
+//! `c` = 1.0 is the one of this sweep that puts `gamma_p(0)` within 5 % of the 4000-particle run
+//! (122.7 / 254.5) at both times. The sweep also shows how little the 442 layout resolves after
+//! the collapse: between `c` = 0.8 and 1.25 `gamma_p(0)` scatters from -2 % to +35 % at 61.0 us
+//! and from -10 % to +27 % at 61.5 us, not monotonically, because the band is one or two
+//! particle intervals wide and the plastic flow moves between the particles next to the centre
+//! (at `c` = 1.0 it has left particle 0 for particle 1 by 61.0 us and for particle 2 by
+//! 61.5 us); t_ASB, set before the collapse, moves by 0.01 us only. On the 442 layout refined to
+//! 1000 particles `c` = 0.9 / 1.0 / 1.1 give 126.8 / 266.6, 126.7 / 266.2, 127.5 / 272.2. rtol 1e-8 gives 127.4 /
+//! 244.6 (2036 steps) and BDF order 2 127.8 / 244.5 (18244 steps): the numbers are the
+//! semi-discretisation's, not the integrator's.
 //!
 //! **Measured** (442 particles, Radau IIA, rtol = atol = 1e-7, to 61.5 us; `cargo run
 //! --release -p shear-band --example shear_band_schemes -- --table --eta --layouts 442 --schemes

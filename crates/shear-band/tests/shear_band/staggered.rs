@@ -282,3 +282,35 @@ fn a_checkpoint_of_another_scheme_is_refused() {
     assert!(checkpoint::load(&dir, &c).is_ok());
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// Through the collapse on the 198 layout (to 61.5 us, about 370 steps): the staggered run
+/// ends without failure, its energy balance closes to 1e-3 of the energy exchanged (measured
+/// 5.5e-4; nothing is dissipated), the odd-even RMS of `v` over the core velocity points is at
+/// most 0.1 at 61.0 and 61.5 us (measured 0.059 / 0.051; the collocated scheme's is 30 there),
+/// and the plastic strain at the centre has grown past 100 by 61.0 us (measured 117).
+#[test]
+fn staggered_run_through_the_collapse() {
+    let mut config = RunConfig::paper(198).unwrap();
+    config.discretisation_mut().unwrap().scheme = Scheme::staggered();
+    config.integrator = shear_band::run::TimeIntegrator::Radau;
+    config.snapshot_times_us = vec![61.0, 61.5];
+    let s = run(&config, &mut |_| {}).unwrap();
+    assert!(s.failure.is_none(), "{:?}", s.failure);
+    let e = &s.energy;
+    assert!(
+        e.relative_residual().abs() <= 1e-3,
+        "{}",
+        e.relative_residual()
+    );
+    assert_eq!(e.dissipated, 0.0);
+    for snap in &s.snapshots {
+        let rms = shear_band::scheme::odd_even_rms(snap, shear_band::run::CORE_Y);
+        eprintln!(
+            "{:.1} us: odd-even RMS {rms}, gamma_p(0) {}",
+            snap.t_us(),
+            snap.gamma_p[0]
+        );
+        assert!(rms <= 0.1, "{rms}");
+    }
+    assert!(s.snapshots[0].gamma_p[0] > 100.0);
+}
