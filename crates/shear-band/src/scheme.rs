@@ -86,7 +86,7 @@
 //!
 //! The kinetic energy is summed over the velocity points with `M_v`, the stored energies over
 //! the particles with `M_s` ([`crate::energy`]); in that norm the adjoint pair is skew to
-//! round-off (numerical abscissa 6e-8 against a radius of 1e8 on the 442 layout, energy residual
+//! round-off (numerical abscissa 5e-8 against a radius of 2e8 on the 442 layout, energy residual
 //! 6e-8 of the energy exchanged to 61.5 us).
 //!
 //! **Smoothing length.** Each point set takes [`msph::cloud::smoothing_lengths_1d`] of its own
