@@ -67,7 +67,10 @@
 //!
 //! ## Schemes
 //! What is done about the odd-even velocity mode after the collapse, and what it measures:
-//! [`super::scheme`].
+//! [`super::scheme`]. With [`Scheme::Staggered`] particle `i`'s velocity unknown is the
+//! velocity at the point `z_i` between particles `i` and `i + 1` (the last at `y = 1`,
+//! [`ShearBand::velocity_positions`]), `D s` maps the particles' stresses to those points and
+//! `D v` the points' velocities to the particles; only the velocity at `y = 1` is held.
 //!
 //! ## Jacobian
 //! The operators are linear and the local terms are closed-form, so the Jacobian is analytic
@@ -87,7 +90,7 @@ pub use super::physics::{Face, Fields, Physics, GAMMA_P, PSI, S, THETA, V};
 mod jacobian;
 mod operators;
 mod pattern;
-pub use operators::ShearOperators;
+pub use operators::{ShearOperators, Staggering};
 use pattern::{jacobian_pattern, local_couplings, local_positions, operator_positions};
 
 /// The volumes of the particles on the mirror planes (module docs).
@@ -173,6 +176,10 @@ pub const DEFAULT_BETAS: [f64; 5] = [3.0, 10.0, 30.0, 100.0, 300.0];
 #[derive(Clone, Debug)]
 pub struct ShearBand {
     y: Vec<f64>,
+    /// The velocity's positions: the particles, or the staggered scheme's velocity points.
+    y_v: Vec<f64>,
+    /// The velocity's quadrature cells in `[0, 1]`.
+    cells_v: Vec<f64>,
     material: Material,
     physics: Physics,
     fields: Fields,
@@ -285,7 +292,16 @@ impl ShearBand {
         let n = y.len();
         let fields = physics.fields();
         check_operators(&mut ops, &material, &physics, n)?;
-        let pinned = (0..n).map(|i| i == 0 || i == n - 1).collect();
+        // The held velocities: the particles on both planes, or the staggered scheme's point
+        // on y = 1 (its velocity at y = 0 is the mirror image's, not a point).
+        let (pinned, y_v, cells_v) = match &ops.staggering {
+            None => (
+                (0..n).map(|i| i == 0 || i == n - 1).collect(),
+                y.to_vec(),
+                msph::cloud::volumes_1d(y, 0.0, 1.0)?,
+            ),
+            Some(st) => (st.held(), st.positions.clone(), st.cells.clone()),
+        };
         let held_theta = match physics.face {
             Face::Held(_) if fields.has(THETA) => Some(n - 1),
             _ => None,
@@ -311,6 +327,8 @@ impl ShearBand {
         let pos_local = local_positions(&pattern, fields, &local, n);
         Ok(Self {
             y: y.to_vec(),
+            y_v,
+            cells_v,
             material,
             physics,
             fields,
@@ -372,9 +390,25 @@ impl ShearBand {
     pub fn fields(&self) -> &Fields {
         &self.fields
     }
-    /// The particle positions.
+    /// The particle positions: where `s`, `theta`, `psi` and `gamma_p` sit (and `v`, except
+    /// with [`Scheme::Staggered`]).
     pub fn positions(&self) -> &[f64] {
         &self.y
+    }
+    /// The velocity's positions: particle `i`'s `v` is the velocity at `velocity_positions()[i]`
+    /// (the particles, except with [`Scheme::Staggered`]: its velocity points).
+    pub fn velocity_positions(&self) -> &[f64] {
+        &self.y_v
+    }
+    /// The velocity's quadrature cells in `[0, 1]` (half cells on the planes): the weights of
+    /// the kinetic energy.
+    pub fn velocity_cells(&self) -> &[f64] {
+        &self.cells_v
+    }
+    /// Whether the velocity at `i` is held (the loaded face; with the collocated schemes also
+    /// the particle at `y = 0`): its rate is zero.
+    pub fn velocity_held(&self, i: usize) -> bool {
+        self.pinned[i]
     }
     /// The material.
     pub fn material(&self) -> &Material {
@@ -399,9 +433,9 @@ impl ShearBand {
     pub fn initial_state(&self, ic: &InitialConditions) -> Vec<f64> {
         let mut u = vec![0.0; self.unknowns()];
         let f = &self.fields;
-        for (i, &yi) in self.y.iter().enumerate() {
+        for (i, (&yi, &zi)) in self.y.iter().zip(&self.y_v).enumerate() {
             let values = [
-                ic.v(yi),
+                ic.v(zi),
                 ic.s(&self.material, yi),
                 ic.theta(yi),
                 ic.psi,
@@ -709,6 +743,17 @@ fn check_operators(
             name: "kappa",
             value: material.kappa,
             why: "conduction needs the operator theta -> theta_yy, which was not built",
+        });
+    }
+    if let Some(st) = ops
+        .staggering
+        .as_ref()
+        .filter(|st| st.positions.len() != n || st.cells.len() != n)
+    {
+        return Err(ShearBandError::BadParameter {
+            name: "velocity points",
+            value: st.positions.len() as f64,
+            why: "the staggered scheme needs one velocity point per particle",
         });
     }
     let diss = ops.dissipation.as_ref().map(|d| [&d.v, &d.s]);

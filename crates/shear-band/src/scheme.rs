@@ -56,6 +56,104 @@
 //! 1e-2 and still 34 with `eps_0` = 1 ([`msph::audit::largest_bdf_order`]: 2 in every case);
 //! the run at `max_order` 5 takes 11 666 steps against 8329 at order 2.
 //!
+//! ## Stress points
+//! [`Scheme::Staggered`] is the SPH cure of the paper's refs. 10-11: the stress and the other
+//! constitutive fields (`s`, `theta`, `psi`, `gamma_p`) on one set of points, the velocity on
+//! another between them, each first derivative taken from one set to the other by a rectangular
+//! MSPH operator ([`msph::operators::OperatorBuilder::targets`], same kernel, mirrors and
+//! parities). The issue that asked for it puts the velocity on the particles and the stress
+//! between; this is the same staggering with the roles of the two sets swapped, chosen so that
+//! the constitutive state and everything measured at `y = 0` (`gamma_p(0)`, `theta(0)`, the
+//! criterion `ds/dt(0)`, the events, the history, the FE comparison) stay on a point at `y = 0`:
+//! - the `n` particles `y_0 = 0 < ... < y_{n-1} = 1` carry `s`, `theta`, `psi`, `gamma_p`;
+//! - the `n` velocity points ([`crate::model::Staggering`]) are `z_i = (y_i + y_{i+1}) / 2`
+//!   (free) and `z_{n-1} = 1`, the loaded face, held at `v = 1`; `v(0) = 0` needs no point
+//!   (the mirror plane with `v` odd gives it). Particle `i`'s "v" in the interleaved state is the
+//!   velocity at `z_i` ([`crate::model::ShearBand::velocity_positions`]), so the state layout,
+//!   the banded Jacobian, the checkpoints and the output rows are those of the other schemes;
+//!   snapshots carry `y_v` and the CSV its columns `y_v`, `y_v_um`;
+//! - `s_y` at the velocity points: MSPH from the particles (`s` even at both planes);
+//! - `v_y` at the particles by [`Discretisation::elastic_pair`](super::model::Discretisation::elastic_pair):
+//!   [`ElasticPair::Msph`](super::model::ElasticPair::Msph), the rectangular MSPH operator from
+//!   the velocity points (`v` odd at 0, odd about 1 at 1); [`ElasticPair::Adjoint`](super::model::ElasticPair::Adjoint),
+//!   `-M_s^{-1} (P D_s)^T M_v` ([`msph::derived::negative_adjoint_between`]; `M_s`, `M_v` the
+//!   two sets' cells in `[0, 1]`, `P` the free velocity points) plus the offset that makes
+//!   `v = y` exact; [`ElasticPair::AdjointConsistent`](super::model::ElasticPair::AdjointConsistent)
+//!   (default) plus the row-sum term that makes `v_y` of a constant vanish, spread over the two
+//!   velocity points around each particle (linear interpolation), in the rows that reach neither
+//!   the held point nor across `y = 0` (where `v` is odd and a constant is not a velocity field);
+//! - `theta_yy` on the particles (the collocated second derivative); no dissipation.
+//!
+//! The kinetic energy is summed over the velocity points with `M_v`, the stored energies over
+//! the particles with `M_s` ([`crate::energy`]); in that norm the adjoint pair is skew to
+//! round-off (numerical abscissa 5e-8 against a radius of 2e8 on the 442 layout, energy residual
+//! 6e-8 of the energy exchanged to 61.5 us).
+//!
+//! **Smoothing length.** Each point set takes [`msph::cloud::smoothing_lengths_1d`] of its own
+//! positions, `h = c Delta` (the velocity point on `y = 1`, squeezed between `z_{n-2}` and its
+//! mirror image, takes the particle's `h` there), with the scheme's own `c`
+//! ([`STAGGERED_H_FACTOR`] = 1.0), for `theta_yy` too. The collocated schemes' `c` = 1.5 does not
+//! work here: the staggered pair at `c` = 1.5 barely sees the grid scale. On the uniform core
+//! `D_v D_s (-1)^i = -(kappa Delta)^2 (-1)^i / Delta^2` with `(kappa Delta)^2` = 0.064 at
+//! `c` = 1.5, 0.54 at 1.25, 2.5 at 1.0, 3.96 at 0.8 (the two-point staggered difference: 4), and
+//! the 442 run at `c` = 1.5 ends with `gamma_p(0)` 37.6 / 384 at 61.0 / 61.5 us and odd-even RMS
+//! 2.0 / 1.4. With the pair at `c` = 1.0 and `theta_yy` at 1.25 or 1.5 the band leaves the
+//! centre: the plastic flow at particle 0 stops and moves to particle 1, then 2 (`gamma_p(0)`
+//! 176 / 240 and 263 / 263). The sweep on the 442 layout (`cargo run --release --example
+//! adiabatic_shear -- --scheme staggered --staggered-h-factor <c>`, `theta_yy` at the same `c`):
+//!
+//! | `c` | odd-even RMS 61.0 / 61.5 | `gamma_p(0)` 61.0 / 61.5 | t_ASB (us) | steps |
+//! |---|---|---|---|---|
+//! | 0.8 | 0.015 / 0.020 | 120.6 / 311.4 | 60.4138 | 1475 |
+//! | 0.9 | 0.196 / 0.002 | 119.7 / 229.4 | 60.4110 | 1381 |
+//! | 1.0 (default) | 0.278 / 0.336 | 127.2 / 244.1 | 60.4103 | 1219 |
+//! | 1.1 | 0.041 / 0.086 | 165.9 / 283.9 | 60.4077 | 1091 |
+//! | 1.25 | 0.418 / 0.305 | 119.5 / 324.1 | 60.4043 | 1756 |
+//! | 1.5 | 2.02 / 1.38 | 37.6 / 384.4 | 60.3980 | 4674 |
+//!
+//! `c` = 1.0 is the one of this sweep that puts `gamma_p(0)` within 5 % of the 4000-particle run
+//! (122.7 / 254.5) at both times. The sweep also shows how little the 442 layout resolves after
+//! the collapse: between `c` = 0.8 and 1.25 `gamma_p(0)` scatters from -2 % to +35 % at 61.0 us
+//! and from -10 % to +27 % at 61.5 us, not monotonically, because the band is one or two
+//! particle intervals wide and the plastic flow moves between the particles next to the centre
+//! (at `c` = 1.0 it has left particle 0 for particle 1 by 61.0 us and for particle 2 by
+//! 61.5 us); t_ASB, set before the collapse, moves by 0.01 us only. On the 442 layout refined to
+//! 1000 particles `c` = 0.9 / 1.0 / 1.1 give 126.8 / 266.6, 126.7 / 266.2, 127.5 / 272.2. rtol 1e-8 gives 127.4 /
+//! 244.6 (2036 steps) and BDF order 2 127.8 / 244.5 (18244 steps): the numbers are the
+//! semi-discretisation's, not the integrator's.
+//!
+//! **Measured** (442 particles, Radau IIA, rtol = atol = 1e-7, to 61.5 us; `cargo run
+//! --release -p shear-band --example shear_band_schemes -- --table --eta --layouts 442 --schemes
+//! collocated,dissipative,staggered,staggered:msph,staggered:adjoint`; the per-layout table is
+//! in the crate's `docs/study/STUDY.md`):
+//!
+//! | scheme | odd-even RMS 61.0 / 61.5 | `gamma_p(0)` 61.0 / 61.5 | `t_peak` (us) | t_ASB (us) | eta_0 | energy residual | steps |
+//! |---|---|---|---|---|---|---|---|
+//! | collocated | 2.950 / 6.143 | 155.1 / 348.0 | rising at 61.5 | 60.3989 | 1.13e-3 | 4.1e-4 | 360 |
+//! | dissipative (default) | 0.365 / 0.172 | 111.7 / 264.8 | 60.923 | 60.3989 | 1.13e-3 | 3.7e-4 | 534 |
+//! | staggered, adjoint-consistent | 0.278 / 0.336 | 127.2 / 244.1 | 61.072 | 60.4103 | 6.2e-4 | 1.8e-4 | 1219 |
+//! | staggered, MSPH `v_y` | 0.273 / 0.312 | 125.8 / 240.5 | 61.064 | 60.4104 | 6.2e-4 | 1.8e-4 | 1208 |
+//! | staggered, adjoint | 0.273 / 0.315 | 122.8 / 235.2 | 61.065 | 60.4217 | 1.8e-4 | 6e-8 | 1253 |
+//!
+//! Against the targets (4000-particle run 122.7 / 254.5, peak rate at 60.929 us; converged
+//! t_ASB 60.4153 us): the staggered scheme meets `gamma_p(0)` at both times (+3.6 %, -4.1 %;
+//! dissipative -9.0 %, +4.0 %), t_ASB (-0.005 us; dissipative -0.016) and eta_0 (6.2e-4 against
+//! 1.13e-3: the velocity points and `h = Delta` change the discretisation before the band too),
+//! with no growing mode and the energy residual 1.8e-4. It misses two:
+//! - the odd-even RMS at 61.5 us (0.336 against 0.3). There is no alternating mode: the RMS over
+//!   the core velocity points from the fifth on is 4.7e-5 at 61.0 and 3.5e-4 at 61.5 us; the
+//!   whole value comes from the first four, where the band's velocity jump (about 15, over one
+//!   or two intervals of the 442 layout, which does not resolve the band) makes the second
+//!   difference large;
+//! - the time of the peak rate at `y = 0`: the rate is a plateau of 1.31-1.41e6 from 60.70 to
+//!   61.12 us with several local maxima (the refined runs peak at 1.28-1.35e6; the dissipative
+//!   scheme's peak is 7.1e5), the largest at 61.072 us, 0.14 us after the 4000 run's.
+//!
+//! Under refinement it converges faster than the collocated schemes: on r2000 `gamma_p(0)`
+//! 123.3 / 256.0 and the peak at 60.924 us (collocated 126.1 / 264.3, dissipative 124.9 / 259.1).
+//! The staggered pair sees the odd-even mode (the test `staggered_pair_sees_the_odd_even_mode`),
+//! and its elastic part has no growing mode on 198-442 and r1000 (`docs/study/STUDY.md`).
+//!
 use super::model::ShearOperators;
 use super::{Material, ShearBandError};
 use msph::audit::{assemble_blocks, audit, AuditMode, AuditOptions, AuditReport, Block};
@@ -87,6 +185,22 @@ pub enum Scheme {
         /// The order `2p` (4, 8, ...).
         order: usize,
     },
+    /// Stress points: `s`, `theta`, `psi`, `gamma_p` on the particles, the velocity on the
+    /// points between them ([`crate::model::Staggering`]), each first derivative taken from one set to the
+    /// other by a rectangular MSPH operator ([`msph::operators::OperatorBuilder::targets`]);
+    /// `v_y` by [`Discretisation::elastic_pair`](super::model::Discretisation::elastic_pair)
+    /// (the rectangular MSPH operator, or the negative adjoint of `s_y` between the two sets'
+    /// cells). Nothing added: the odd-even mode of the collocated pair is not in its null
+    /// space (module docs, "Stress points").
+    Staggered {
+        /// `c` in `h = c Delta` of the scheme's operators: the two rectangular first
+        /// derivatives (each point set's own spacing, [`crate::model::Staggering::new`]) and
+        /// `theta_yy`; it replaces
+        /// [`Discretisation::h_factor`](super::model::Discretisation::h_factor), which the
+        /// scheme does not use. Default [`STAGGERED_H_FACTOR`] (module docs, "Stress points":
+        /// at the collocated schemes' 1.5 the band wanders off the centre).
+        h_factor: f64,
+    },
 }
 
 impl Default for Scheme {
@@ -105,17 +219,30 @@ impl Scheme {
         }
     }
 
-    /// A short name: `collocated` or `dissipative`.
+    /// The staggered scheme with the smoothing length measured best (module docs, "Stress
+    /// points").
+    pub fn staggered() -> Self {
+        Self::Staggered {
+            h_factor: STAGGERED_H_FACTOR,
+        }
+    }
+
+    /// A short name: `collocated`, `dissipative` or `staggered`.
     pub fn name(&self) -> &'static str {
         match self {
             Self::Collocated => "collocated",
             Self::Dissipative { .. } => "dissipative",
+            Self::Staggered { .. } => "staggered",
         }
     }
 }
 
 /// The default strength `eps_0` of [`Scheme::dissipative`] (module docs, "Schemes").
 pub const DEFAULT_STRENGTH: f64 = 7e-4;
+
+/// The default `c` in `h = c Delta` of [`Scheme::staggered`]'s first derivatives (module
+/// docs, "Stress points").
+pub const STAGGERED_H_FACTOR: f64 = 1.0;
 
 /// The hyperviscosity operators of [`Scheme::Dissipative`], strength `eps_0` folded in, without
 /// the wave speed `sqrt(mu / rho)` (the model multiplies by it).
@@ -142,7 +269,7 @@ impl Dissipation {
     ) -> Result<Option<Self>, ShearBandError> {
         let even = [Parity::Even, Parity::Even];
         Ok(match scheme {
-            Scheme::Collocated => None,
+            Scheme::Collocated | Scheme::Staggered { .. } => None,
             Scheme::Dissipative { strength, order } => {
                 let m = volumes_1d(y, 0.0, 1.0)?;
                 let odd = [Parity::Odd, Parity::Odd];
@@ -203,7 +330,7 @@ impl ShearOperators {
     /// With [`Scheme::Dissipative`] the dissipation blocks are included.
     pub fn elastic_operator(&self, material: &Material) -> CsrMatrix {
         let n = self.ds.matrix.nrows();
-        let ds_free = zero_rows(&self.ds.matrix, &[0, n - 1]);
+        let ds_free = zero_rows(&self.ds.matrix, &self.held_velocities());
         let c = material.wave_speed();
         let diss = self
             .dissipation
@@ -240,8 +367,39 @@ impl ShearOperators {
         assemble_blocks(&[n, n], &blocks).expect("square blocks of one size")
     }
 
+    /// The held velocities: the particles on both planes, or with [`Scheme::Staggered`] the
+    /// velocity point on `y = 1`.
+    pub fn held_velocities(&self) -> Vec<usize> {
+        let n = self.ds.matrix.nrows();
+        match &self.staggering {
+            None => vec![0, n - 1],
+            Some(_) => vec![n - 1],
+        }
+    }
+
+    /// The energy weights of the elastic energy over `(v, s)` on the layout `y` of these
+    /// operators: [`Self::elastic_energy_weights`], with the velocity points' cells `M_v` for
+    /// `v` when the scheme is staggered (`sum M_v rho v^2 / 2 + sum M_s s^2 / (2 mu)`).
+    ///
+    /// # Errors
+    /// A layout `y` that is not sorted in `[0, 1]`.
+    pub fn energy_weights(
+        &self,
+        y: &[f64],
+        material: &Material,
+    ) -> Result<Vec<f64>, ShearBandError> {
+        let mut w = Self::elastic_energy_weights(y, material)?;
+        if let Some(st) = &self.staggering {
+            for (wi, &m) in w.iter_mut().zip(&st.cells) {
+                *wi = m * material.rho;
+            }
+        }
+        Ok(w)
+    }
+
     /// The energy weights of the elastic energy `sum V_i (rho v_i^2 + s_i^2 / mu) / 2` over
-    /// `(v, s)`, with `V` the cells of `[0, 1]` (half cells at the planes).
+    /// `(v, s)`, with `V` the cells of `[0, 1]` (half cells at the planes), `v` and `s`
+    /// collocated (see [`Self::energy_weights`] for the staggered scheme).
     ///
     /// # Errors
     /// A layout `y` that is not sorted in `[0, 1]`.
@@ -256,8 +414,35 @@ impl ShearOperators {
             .collect())
     }
 
+    /// [`Self::elastic_operator`] in the energy coordinates, `W^{1/2} A W^{-1/2}` with `W` the
+    /// energy weights of [`Self::energy_weights`] on the layout `y`: the same eigenvalues, and
+    /// the energy norm becomes the Euclidean one. For an energy-conserving pair it is
+    /// skew-symmetric, so a dense eigenvalue solve of it is accurate to `eps |A|`, while one of
+    /// `A` itself carries the conditioning of `W^{1/2}` (cells from `1e-6` to `1e-2`, `rho` and
+    /// `1 / mu` apart by orders of magnitude): on the refined layouts that round-off shows as
+    /// a spurious spectral abscissa of `~1e-2` of the radius.
+    ///
+    /// # Errors
+    /// A layout `y` that is not sorted in `[0, 1]`.
+    pub fn elastic_operator_in_energy_coordinates(
+        &self,
+        y: &[f64],
+        material: &Material,
+    ) -> Result<CsrMatrix, ShearBandError> {
+        let w = self.energy_weights(y, material)?;
+        let mut a = self.elastic_operator(material);
+        for i in 0..a.nrows() {
+            let range = a.pattern().row_range(i);
+            let cols = a.pattern().row(i).to_vec();
+            for (v, &j) in a.values_mut()[range].iter_mut().zip(&cols) {
+                *v *= (w[i] / w[j]).sqrt();
+            }
+        }
+        Ok(a)
+    }
+
     /// The stability audit ([`msph::audit`]) of [`Self::elastic_operator`] with `opts` (give
-    /// [`Self::elastic_energy_weights`] for the numerical abscissa in the energy norm).
+    /// [`Self::energy_weights`] for the numerical abscissa in the energy norm).
     ///
     /// # Errors
     /// Bad weights in `opts`, or a dense eigenvalue solve that failed.
@@ -280,12 +465,13 @@ pub(crate) fn zero_rows(a: &CsrMatrix, rows: &[usize]) -> CsrMatrix {
     out
 }
 
-/// The RMS over the interior particles with `y <= y_max` of the odd-even component
+/// The RMS over the interior velocity points (the particles, or the staggered scheme's
+/// velocity points) with `y <= y_max` of the odd-even component
 /// `(v[i-1] - 2 v[i] + v[i+1]) / 4` of the velocity (a pure mode `c + (-1)^i A` gives `A`; a
 /// smooth profile `|v''| Delta^2 / 4`): the measure of the module docs' table, with
 /// [`super::run::CORE_Y`] as `y_max`. `NaN` if no interior particle lies there.
 pub fn odd_even_rms(snapshot: &super::measure::Snapshot, y_max: f64) -> f64 {
-    let (y, v) = (&snapshot.y, &snapshot.v);
+    let (y, v) = (&snapshot.y_v, &snapshot.v);
     let d: Vec<f64> = (1..v.len().saturating_sub(1))
         .take_while(|&i| y[i] <= y_max)
         .map(|i| (v[i - 1] - 2.0 * v[i] + v[i + 1]) / 4.0)
