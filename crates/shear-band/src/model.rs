@@ -117,7 +117,8 @@ pub struct Discretisation {
     /// How `v_y` is built (module docs); default [`ElasticPair::AdjointConsistent`].
     pub elastic_pair: ElasticPair,
     /// The cure of the odd-even mode, if any (module docs, "Schemes"); default
-    /// [`Scheme::dissipative`].
+    /// [`Scheme::staggered`] (it does not use [`Self::h_factor`]: its own `h_factor` is in the
+    /// scheme).
     pub scheme: Scheme,
 }
 

@@ -4,7 +4,8 @@
 //!
 //! [`Discretisation::scheme`](super::model::Discretisation::scheme) chooses what is done about the odd-even velocity mode of the
 //! collocated pair ([`Scheme`]). [`Scheme::Collocated`] is the paper's (nothing added);
-//! [`Scheme::Dissipative`] (default) adds the order-4 hyperviscosity of
+//! [`Scheme::Staggered`] (the default, "Stress points" below) moves the velocity between the
+//! particles; [`Scheme::Dissipative`] (the default before it) adds the order-4 hyperviscosity of
 //! [`msph::derived::hyperviscosity`] to the velocity and stress equations,
 //! `eps Q = -eps M^-1 L^T M H^3 L` with `eps = eps_0 sqrt(mu / rho)`, `L` the MSPH Laplacian
 //! (odd parities for `v - y`, even for `s`), `H` the smoothing lengths, `M` the cells of
@@ -22,7 +23,7 @@
 //! | `eps_0` = 1e-2 | 0.083 / 0.075 | 90.4 / 175.6 | 60.753 | 60.3928 | 5872 |
 //! | `eps_0` = 3e-3 | 0.120 / 0.106 | 108.9 / 213.3 | 60.815 | 60.3930 | 5756 |
 //! | `eps_0` = 1e-3 | 0.161 / 0.160 | 124.7 / 205.0 | 61.089 | 60.3929 | 6780 |
-//! | `eps_0` = 7e-4 (default) | 0.363 / 0.170 | 113.6 / 266.3 | 60.917 | 60.3932 | 8329 |
+//! | `eps_0` = 7e-4 (the scheme's default) | 0.363 / 0.170 | 113.6 / 266.3 | 60.917 | 60.3932 | 8329 |
 //! | `eps_0` = 5e-4 | 0.390 / 0.177 | 114.6 / 277.3 | 60.917 | 60.3929 | 9419 |
 //! | `eps_0` = 3e-4 | 0.409 / 0.355 | 129.1 / 274.6 | 60.892 | 60.3929 | 13365 |
 //! | `eps_0` = 1e-4 | 0.654 / 0.480 | 122.5 / 304.1 | 61.048 | 60.3941 | 16922 |
@@ -38,9 +39,9 @@
 //! numbers are the semi-discretisation's. The rate at `y = 0` of the refined runs has two peaks
 //! of nearly equal height (2000 particles: 1.30e6 at 60.908 and 1.35e6 at 61.346 us; 4000:
 //! 1.28e6 at 60.926 and 1.24e6 at 61.408 us), so which one is the largest flips with the
-//! layout; the default's largest, 7.1e5 at 60.916 us, matches the first in time but not in
+//! layout; the dissipative scheme's largest, 7.1e5 at 60.916 us, matches the first in time but not in
 //! height, and it has no second peak above half of it before 61.5 us. Refined to 4000
-//! particles the default gives 124.2 / 255.1 and 60.927 us (collocated 124.5 / 256.1, 60.926):
+//! particles the dissipative scheme gives 124.2 / 255.1 and 60.927 us (collocated 124.5 / 256.1, 60.926):
 //! the dissipation's effect vanishes under refinement. `t_ASB` does not depend on the scheme: its 0.017 us
 //! below the refined run's is the 442 layout's error before the collapse. The energy residual
 //! at 61.5 us is 3.7e-4 of the energy exchanged (collocated 4.1e-4), the dissipation's share
@@ -130,7 +131,7 @@
 //! | scheme | odd-even RMS 61.0 / 61.5 | `gamma_p(0)` 61.0 / 61.5 | `t_peak` (us) | t_ASB (us) | eta_0 | energy residual | steps |
 //! |---|---|---|---|---|---|---|---|
 //! | collocated | 2.950 / 6.143 | 155.1 / 348.0 | rising at 61.5 | 60.3989 | 1.13e-3 | 4.1e-4 | 360 |
-//! | dissipative (default) | 0.365 / 0.172 | 111.7 / 264.8 | 60.923 | 60.3989 | 1.13e-3 | 3.7e-4 | 534 |
+//! | dissipative | 0.365 / 0.172 | 111.7 / 264.8 | 60.923 | 60.3989 | 1.13e-3 | 3.7e-4 | 534 |
 //! | staggered, adjoint-consistent | 0.278 / 0.336 | 127.2 / 244.1 | 61.072 | 60.4103 | 6.2e-4 | 1.8e-4 | 1219 |
 //! | staggered, MSPH `v_y` | 0.273 / 0.312 | 125.8 / 240.5 | 61.064 | 60.4104 | 6.2e-4 | 1.8e-4 | 1208 |
 //! | staggered, adjoint | 0.273 / 0.315 | 122.8 / 235.2 | 61.065 | 60.4217 | 1.8e-4 | 6e-8 | 1253 |
@@ -154,6 +155,19 @@
 //! The staggered pair sees the odd-even mode (the test `staggered_pair_sees_the_odd_even_mode`),
 //! and its elastic part has no growing mode on 198-442 and r1000 (`docs/study/STUDY.md`).
 //!
+//! ## The default
+//! [`Scheme::default`] is [`Scheme::staggered`] (the scenes' `numerics.scheme`, the demo's
+//! `--scheme`, [`crate::run::RunConfig::paper`]). Against the dissipative scheme on the 442
+//! layout (table above) it misses the odd-even target (0.336 against 0.3; not a mode, the band's
+//! own jump over the first four core points) and the time of the peak rate (a plateau at this
+//! resolution), but it is the cure of the null mode itself (nothing added, nothing tuned to the
+//! layout but `c`), it meets `gamma_p(0)` within 5 % at both times and t_ASB within 0.01 us of
+//! the converged 60.4153 us (the study's headline; dissipative -9.0 % at 61.0 us and -0.016 us),
+//! halves eta_0 (6.2e-4 against 1.13e-3) and the energy residual, and converges sooner under
+//! refinement. It costs more steps on the coarse layouts (1219 against 534 on 442, 3895
+//! against 381 on 267). `--scheme dissipative` and `--scheme collocated` stay selectable; the
+//! paper's own run is `--scheme collocated --integrator bdf`.
+//!
 use super::model::ShearOperators;
 use super::{Material, ShearBandError};
 use msph::audit::{assemble_blocks, audit, AuditMode, AuditOptions, AuditReport, Block};
@@ -163,8 +177,8 @@ use msph::neighbours::Parity;
 use msph::operators::{Derivative, Operators};
 use msph::sparse::CsrMatrix;
 
-/// The scheme of the elastic pair after the collapse (module docs, "Schemes"). The default is
-/// [`Scheme::dissipative`].
+/// The scheme of the elastic pair after the collapse (module docs). The default is
+/// [`Scheme::staggered`] (module docs, "The default").
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[non_exhaustive]
 pub enum Scheme {
@@ -205,7 +219,7 @@ pub enum Scheme {
 
 impl Default for Scheme {
     fn default() -> Self {
-        Self::dissipative()
+        Self::staggered()
     }
 }
 

@@ -16,13 +16,16 @@
 //!   the reference is FE `p = 5` at `rtol = atol = 1e-9`; `p = 3, 4` at `1e-9`; FE with its
 //!   nodes at the 442-particle layout and its refinements to 1000 and 2000 (where FE and MSPH
 //!   converge together);
-//! - MSPH, gaussian kernel, `h = 1.5 Delta`, `rtol = atol = 1e-7`: the layouts of Eq. 3.25
-//!   (198, 267, 354, 442 particles) and the 442 layout refined to 1000 and 2000 particles with
-//!   its grading kept smooth ([`shear_band::layout::refined`]);
-//! - MSPH 442: the kernels exponential and quartic; `h = 1.0` and `2.0 Delta`; `rtol = atol =
-//!   1e-4 ... 1e-9`; the three kernels with the exactly skew-adjoint elastic pair
-//!   (`ElasticPair::Adjoint`), since the default pair is not stable with the exponential
-//!   kernel (`tests/shear_band/spectrum.rs`).
+//! - MSPH with the dissipative scheme (the grid's rows from before the staggered scheme became
+//!   the default), gaussian kernel, `h = 1.5 Delta`, `rtol = atol = 1e-7`: the layouts of
+//!   Eq. 3.25 (198, 267, 354, 442 particles) and the 442 layout refined to 1000 and 2000
+//!   particles with its grading kept smooth ([`shear_band::layout::refined`]);
+//! - MSPH 442, dissipative: the kernels exponential and quartic; `h = 1.0` and `2.0 Delta`;
+//!   `rtol = atol = 1e-4 ... 1e-9`; the three kernels with the exactly skew-adjoint elastic
+//!   pair (`ElasticPair::Adjoint`), since the default pair is not stable with the exponential
+//!   kernel (`tests/shear_band/spectrum.rs`);
+//! - MSPH with the staggered scheme (the default; `h = 1.0 Delta`, its own), gaussian kernel,
+//!   `rtol = atol = 1e-7`, on the same layouts: 198, 267, 354, 442, 1000 and 2000 particles.
 //!
 //! Every run goes to `T = 61 us` with the largest BDF order of its method (MSPH 2, FE 3;
 //! `--max-order` overrides both: MSPH at order 5 is not robust, the 354-particle run at order 5
@@ -34,7 +37,7 @@
 //! `eta0_vs_wall.png` and `eta0_60_vs_wall.png` in `--out` show `eta0` and `eta0_60` against
 //! the wall time with the Pareto front; with `--sweep-a`, `t_asb_vs_a.png` shows Fig. 7.
 //!
-//! `--quick` runs FE `p = 3, 4, 5` and MSPH 198 only (reference FE `p = 5` at `1e-9`), no
+//! `--quick` runs FE `p = 3, 4, 5` and MSPH 198 only (dissipative and staggered) (reference FE `p = 5` at `1e-9`), no
 //! sensitivities.
 //!
 //! ## Over MPI ranks

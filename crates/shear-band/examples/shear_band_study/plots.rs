@@ -99,11 +99,13 @@ pub(crate) fn plot(
         .draw()?;
     type Group<'a> = (&'a str, RGBColor, &'a dyn Fn(&Row) -> bool);
     let adjoint = |r: &Row| r.elastic_pair.as_deref() == Some("adjoint");
-    let groups: [Group; 6] = [
+    let staggered = |r: &Row| r.scheme.as_deref() == Some("staggered");
+    let groups: [Group; 7] = [
         ("FE", BLUE, &|r| r.method == "fe"),
         ("MSPH gaussian h=1.5", RED, &|r| {
             r.method == "msph"
                 && !adjoint(r)
+                && !staggered(r)
                 && r.kernel.as_deref() == Some("gaussian")
                 && r.h_factor == Some(1.5)
         }),
@@ -114,9 +116,14 @@ pub(crate) fn plot(
             !adjoint(r) && r.kernel.as_deref() == Some("quartic")
         }),
         ("MSPH h=1.0, 2.0", BLACK, &|r| {
-            r.method == "msph" && r.h_factor != Some(1.5)
+            r.method == "msph" && !staggered(r) && r.h_factor != Some(1.5)
         }),
         ("MSPH adjoint pair (3 kernels)", CYAN, &adjoint),
+        (
+            "MSPH staggered (layouts)",
+            RGBColor(230, 140, 0),
+            &staggered,
+        ),
     ];
     for (label, color, pick) in groups {
         let sel: Vec<(f64, f64)> = pts

@@ -291,7 +291,8 @@ pub enum SchemeChoice {
     Collocated,
     /// The collocated pair with the order-4 hyperviscosity of strength `dissipation`.
     Dissipative,
-    /// Stress points: the velocity between the particles ([`crate::model::Scheme::Staggered`]).
+    /// Stress points: the velocity between the particles ([`crate::model::Scheme::Staggered`]);
+    /// the default.
     Staggered,
 }
 
@@ -344,7 +345,9 @@ pub struct NumericsScene {
     /// The volumes of the particles at `y = 0` and `y = H`.
     #[arg(long, value_enum)]
     pub boundary_volume: Option<BoundaryVolumeChoice>,
-    /// The scheme after the collapse.
+    /// The scheme after the collapse (default staggered: stress points; `collocated` with
+    /// `integrator = "bdf"` is the paper's run; `dissipative` the collocated pair with a
+    /// hyperviscosity).
     #[arg(long, value_enum)]
     pub scheme: Option<SchemeChoice>,
     /// The dissipative scheme's dimensionless strength `eps_0`.

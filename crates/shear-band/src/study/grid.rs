@@ -10,7 +10,7 @@
 use super::{eta0, eta_times_us, ETA_FINE_FROM_US, ETA_T_END_US};
 use crate::layout::{paper_layout, refined};
 use crate::measure::Snapshot;
-use crate::model::ElasticPair;
+use crate::model::{ElasticPair, Scheme};
 use crate::run::{run, RunConfig, RunSummary};
 use crate::ShearBandError;
 use serde::{Deserialize, Serialize};
@@ -29,10 +29,15 @@ pub struct Row {
     pub p: Option<f64>,
     /// The MSPH kernel.
     pub kernel: Option<String>,
-    /// The MSPH smoothing length over the spacing.
+    /// The MSPH smoothing length over the spacing (of the scheme's operators: with the
+    /// staggered scheme its own `c`).
     pub h_factor: Option<f64>,
     /// The MSPH elastic pair (`ElasticPair` in lower case; `None` for FE).
     pub elastic_pair: Option<String>,
+    /// The MSPH scheme after the collapse ([`Scheme::name`]; `None` for FE and for rows
+    /// written before the grid had the column).
+    #[serde(default)]
+    pub scheme: Option<String>,
     /// `rtol = atol` of the integrator.
     pub rtol: f64,
     /// The band's onset, us.
@@ -102,12 +107,16 @@ pub enum Spec {
         layout: Layout,
         /// The kernel's name.
         kernel: &'static str,
-        /// The smoothing length over the spacing.
+        /// The smoothing length over the spacing: `h_factor` of the collocated and
+        /// dissipative schemes, the staggered scheme's own `c` (its `h_factor` in `scheme` is
+        /// replaced by it).
         h: f64,
         /// `rtol = atol`.
         rtol: f64,
         /// The elastic pair.
         pair: ElasticPair,
+        /// The scheme after the collapse.
+        scheme: Scheme,
     },
 }
 
@@ -154,13 +163,17 @@ pub fn config(spec: &Spec, max_order: Option<usize>) -> Result<RunConfig, ShearB
             h,
             rtol,
             pair,
+            scheme,
         } => {
             let mut c = RunConfig::paper(442)?;
             c.layout = layout.points()?;
             let d = c.discretisation_mut().expect("RunConfig::paper is MSPH");
             d.elastic_pair = pair;
             d.kernel = kernel.into();
-            d.h_factor = h;
+            match scheme {
+                Scheme::Staggered { .. } => d.scheme = Scheme::Staggered { h_factor: h },
+                other => (d.scheme, d.h_factor) = (other, h),
+            }
             sampled(c, rtol, max_order)
         }
     })
@@ -174,17 +187,22 @@ pub fn row(spec: &Spec, c: &RunConfig, s: &RunSummary, reference: &[Snapshot]) -
         eta0(&s.snapshots, reference, t_max).ok()
     };
     let e = upto(ETA_T_END_US);
-    let (p, particles, kernel, h_factor, elastic_pair) = match spec {
-        Spec::Fe { p, .. } => (Some(*p), None, None, None, None),
-        Spec::FeOn { .. } => (None, Some(c.layout.len()), None, None, None),
+    let (p, particles, kernel, h_factor, elastic_pair, scheme) = match spec {
+        Spec::Fe { p, .. } => (Some(*p), None, None, None, None, None),
+        Spec::FeOn { .. } => (None, Some(c.layout.len()), None, None, None, None),
         Spec::Msph {
-            kernel, h, pair, ..
+            kernel,
+            h,
+            pair,
+            scheme,
+            ..
         } => (
             None,
             Some(c.layout.len()),
             Some(kernel.to_string()),
             Some(*h),
             Some(pair_name(*pair).to_string()),
+            Some(scheme.name().to_string()),
         ),
     };
     Row {
@@ -195,6 +213,7 @@ pub fn row(spec: &Spec, c: &RunConfig, s: &RunSummary, reference: &[Snapshot]) -
         kernel,
         h_factor,
         elastic_pair,
+        scheme,
         rtol: c.rtol,
         t_asb_us: s.t_asb_us,
         eta0: e.map(|e| e.eta0),
@@ -273,6 +292,9 @@ pub fn grid(only: Option<Only>, quick: bool) -> Vec<Spec> {
     g
 }
 
+/// The MSPH rows: one factor at a time around the 442 run with the dissipative scheme (the
+/// grid's rows before the staggered scheme became the default, kept so the table compares
+/// with its earlier versions), then the staggered scheme (the default) on every layout.
 fn msph_entries(g: &mut Vec<Spec>, quick: bool, rtols: &[f64]) {
     let msph = |layout, kernel, h, rtol| Spec::Msph {
         layout,
@@ -280,13 +302,26 @@ fn msph_entries(g: &mut Vec<Spec>, quick: bool, rtols: &[f64]) {
         h,
         rtol,
         pair: ElasticPair::AdjointConsistent,
+        scheme: Scheme::dissipative(),
+    };
+    let staggered = |layout| Spec::Msph {
+        layout,
+        kernel: "gaussian",
+        h: crate::scheme::STAGGERED_H_FACTOR,
+        rtol: 1e-7,
+        pair: ElasticPair::AdjointConsistent,
+        scheme: Scheme::staggered(),
     };
     if quick {
         g.push(msph(Layout::Paper(198), "gaussian", 1.5, 1e-7));
+        g.push(staggered(Layout::Paper(198)));
         return;
     }
     for n in [198, 267, 354, 442] {
         g.push(msph(Layout::Paper(n), "gaussian", 1.5, 1e-7));
+    }
+    for n in [198, 267, 354, 442] {
+        g.push(staggered(Layout::Paper(n)));
     }
     for kernel in ["exponential", "quartic"] {
         g.push(msph(Layout::Paper(442), kernel, 1.5, 1e-7));
@@ -307,10 +342,12 @@ fn msph_entries(g: &mut Vec<Spec>, quick: bool, rtols: &[f64]) {
             h: 1.5,
             rtol: 1e-7,
             pair: ElasticPair::Adjoint,
+            scheme: Scheme::dissipative(),
         });
     }
     for n in [1000, 2000] {
         g.push(msph(Layout::Refined442(n), "gaussian", 1.5, 1e-7));
+        g.push(staggered(Layout::Refined442(n)));
     }
 }
 
@@ -336,8 +373,8 @@ pub fn sci(x: Option<f64>) -> String {
 /// The grid as a markdown table, one line per row, the header first.
 pub fn grid_table(rows: &[Row]) -> Vec<String> {
     let mut out = vec![
-        "| method | particles / p | kernel | h/Delta | elastic pair | rtol | t_ASB (us) | eta_0 (0-61 us) | at t (us), y | eta_0 (0-60 us) | wave speed | wall (s) | steps | rhs calls | failure |".to_string(),
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|".to_string(),
+        "| method | particles / p | kernel | h/Delta | elastic pair | scheme | rtol | t_ASB (us) | eta_0 (0-61 us) | at t (us), y | eta_0 (0-60 us) | wave speed | wall (s) | steps | rhs calls | failure |".to_string(),
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|".to_string(),
     ];
     for r in rows {
         let size = match (r.particles, r.p) {
@@ -347,12 +384,13 @@ pub fn grid_table(rows: &[Row]) -> Vec<String> {
             _ => "-".into(),
         };
         out.push(format!(
-            "| {} | {} | {} | {} | {} | {:.0e} | {} | {} | {}, {} | {} | {} | {:.2} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {:.0e} | {} | {} | {}, {} | {} | {} | {:.2} | {} | {} | {} |",
             r.method,
             size,
             r.kernel.as_deref().unwrap_or("-"),
             opt(r.h_factor, 1),
             r.elastic_pair.as_deref().unwrap_or("-"),
+            r.scheme.as_deref().unwrap_or("-"),
             r.rtol,
             opt(r.t_asb_us, 4),
             sci(r.eta0),

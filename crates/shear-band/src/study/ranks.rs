@@ -149,6 +149,7 @@ impl Wire for Row {
             kernel,
             h_factor,
             elastic_pair,
+            scheme,
             rtol,
             t_asb_us,
             eta0,
@@ -168,6 +169,7 @@ impl Wire for Row {
         kernel.put(out);
         h_factor.put(out);
         elastic_pair.put(out);
+        scheme.put(out);
         rtol.put(out);
         t_asb_us.put(out);
         eta0.put(out);
@@ -188,6 +190,7 @@ impl Wire for Row {
         let kernel = Wire::take(input)?;
         let h_factor = Wire::take(input)?;
         let elastic_pair = Wire::take(input)?;
+        let scheme = Wire::take(input)?;
         let rtol = Wire::take(input)?;
         let t_asb_us = Wire::take(input)?;
         let eta0 = Wire::take(input)?;
@@ -207,6 +210,7 @@ impl Wire for Row {
             kernel,
             h_factor,
             elastic_pair,
+            scheme,
             rtol,
             t_asb_us,
             eta0,
@@ -297,6 +301,7 @@ mod tests {
             kernel: Some("gaussian".into()),
             h_factor: Some(1.5),
             elastic_pair: Some("adjoint".into()),
+            scheme: Some("dissipative".into()),
             rtol: 1e-7,
             t_asb_us: Some(60.392_912_345_678_9),
             eta0: Some(f64::NAN),

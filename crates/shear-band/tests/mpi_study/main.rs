@@ -6,9 +6,9 @@
 //! RAYON_NUM_THREADS=1 mpirun -np 2 <the test binary>
 //! ```
 //!
-//! The quick grid of the study (FE p = 3, 4, 5 and MSPH 198 particles at rtol 1e-7, each
-//! against the FE reference), spread over the ranks, must give rank 0 the table of the
-//! single-process loop: the same rows in the same order, every number bit for bit (tolerance
+//! The quick grid of the study (FE p = 3, 4, 5 and MSPH 198 particles, dissipative and
+//! staggered, at rtol 1e-7, each against the FE reference), spread over the ranks, must give
+//! rank 0 the table of the single-process loop: the same rows in the same order, every number bit for bit (tolerance
 //! zero: each run is deterministic), the measured wall times aside.
 
 use mpi::traits::*;

@@ -21,8 +21,10 @@ use std::sync::Arc;
 
 fn operators(pair: ElasticPair) -> (Vec<f64>, ShearOperators) {
     let y = paper_layout(442).unwrap();
+    // The collocated pair (the paper's scheme; the staggered one's: tests/shear_band/staggered.rs).
     let disc = Discretisation {
         elastic_pair: pair,
+        scheme: shear_band::model::Scheme::Collocated,
         ..Discretisation::default()
     };
     let ops = ShearOperators::new(&y, &disc).unwrap();
@@ -140,13 +142,15 @@ fn velocity_derivative_is_consistent() {
     }
 }
 
-/// The whole 442-particle run to 61.5 us with the default pair: measured 6163 steps (about
-/// 3800 after the collapse), ~1 s, t_ASB = 60.393 us; with [`ElasticPair::Msph`] the same run
-/// needs ~1.15 million steps. Asserted: reaches 61.5 us in under 20 000 steps, t_ASB within
-/// 0.02 us of 60.394 us, the mid-jump unloading front within 5 % of sqrt(mu/rho).
+/// The paper's whole 442-particle run to 61.5 us (its collocated scheme, BDF) with the
+/// default pair: measured 6163 steps (about 3800 after the collapse), ~1 s, t_ASB =
+/// 60.393 us; with [`ElasticPair::Msph`] the same run needs ~1.15 million steps. Asserted:
+/// reaches 61.5 us in under 20 000 steps, t_ASB within 0.02 us of 60.394 us, the mid-jump
+/// unloading front within 5 % of sqrt(mu/rho).
 #[test]
 fn paper_442_runs_through_the_collapse_within_a_step_budget() {
-    let config = RunConfig::paper(442).unwrap();
+    let mut config = RunConfig::paper(442).unwrap();
+    config.discretisation_mut().unwrap().scheme = shear_band::model::Scheme::Collocated;
     assert_eq!(
         config.method.discretisation().unwrap().elastic_pair,
         ElasticPair::AdjointConsistent

@@ -53,7 +53,8 @@ fn outcome(name: &str, c: &RunConfig) -> Result<RunSummary, ShearBandError> {
 
 /// Past localisation to 62.5 us, rtol from 1e-3 to 1e-10: the loose tolerance loses the
 /// solution right after the band forms (step size underflow, the model refusing a state with
-/// psi < -psi0); the others either reach 62.5 us or spend their budget, which the failure
+/// psi < -psi0, or, with the staggered scheme at 1e-3, corrector failures with the model's last
+/// refusal named: a flow stress that is no longer positive); the others either reach 62.5 us or spend their budget, which the failure
 /// says (TooManySteps with the time reached).
 #[test]
 fn past_localisation_at_every_tolerance() {
@@ -61,7 +62,10 @@ fn past_localisation_at_every_tolerance() {
         let s = outcome(&format!("to 62.5 us, rtol {rtol:e}"), &config(62.5, rtol)).unwrap();
         if let Some(f) = &s.failure {
             assert!(
-                f.contains("steps taken") || f.contains("underflow") || f.contains("refused"),
+                f.contains("steps taken")
+                    || f.contains("underflow")
+                    || f.contains("refused")
+                    || f.contains("last refusal"),
                 "{f}"
             );
         }

@@ -1,4 +1,5 @@
-//! The paper's 442-particle run (Eq. 3.25, Table 1) through the band initiation.
+//! The paper's 442-particle run (Eq. 3.25, Table 1, its collocated scheme) through the band
+//! initiation.
 //!
 //! The paper reports t_ASB = 60.56 us for 442 particles (FE reference 60.55 us). This model
 //! gives 60.394 us at rtol = atol = 1e-7 (60.397 at 1e-8), and the value converges *upwards*
@@ -21,6 +22,8 @@ use shear_band::run::{run, RunConfig};
 #[test]
 fn paper_442_initiates_the_band() {
     let mut config = RunConfig::paper(442).unwrap();
+    // The paper's collocated scheme (the default, staggered one: `tests/shear_band/schemes.rs`).
+    config.discretisation_mut().unwrap().scheme = shear_band::model::Scheme::Collocated;
     config.t_end_us = 60.7;
     config.snapshot_times_us = vec![60.5, 60.7];
     let s = run(&config, &mut |_| {}).unwrap();

@@ -53,11 +53,17 @@ fn reduced_spectrum_agrees_with_the_full_one() {
     }
 }
 
-/// `--kernel exponential` with the default elastic pair is warned about (a growing mode), the
-/// default is not, and `--h-factor 100` is warned about as a support spanning the slab.
+/// With the collocated scheme `--kernel exponential` and the default elastic pair is warned
+/// about (a growing mode), the default is not, and `--h-factor 100` is warned about as a
+/// support spanning the slab; the default configuration (staggered) is not warned about.
 #[test]
 fn known_unstable_configurations_are_warned_about() {
     let c = RunConfig::paper(442).unwrap();
+    assert!(preflight(&c, true).unwrap().is_empty());
+    // The warnings are the collocated pair's (h_factor is its smoothing length; the default,
+    // staggered scheme is stable with the exponential kernel: tests/shear_band/spectrum.rs).
+    let mut c = c;
+    c.discretisation_mut().unwrap().scheme = shear_band::model::Scheme::Collocated;
     assert!(preflight(&c, true).unwrap().is_empty());
     let mut exp = c.clone();
     exp.discretisation_mut().unwrap().kernel = "exponential".into();

@@ -1,12 +1,13 @@
 //! The schemes after the collapse ([`Scheme`]): the dissipative one removes the odd-even
 //! velocity mode of the collocated pair on the 442 layout, only removes energy, and keeps the
-//! elastic part free of growing modes.
+//! elastic part free of growing modes; the default (staggered) one meets its targets on the
+//! 442 layout through the collapse.
 
 use msph::audit::AuditOptions;
 use shear_band::energy::quadrature_weights;
 use shear_band::layout::paper_layout;
 use shear_band::model::{Discretisation, Scheme, ShearBand, ShearOperators, S, V};
-use shear_band::run::{run, RunConfig, CORE_Y};
+use shear_band::run::{run, RunConfig, TimeIntegrator, CORE_Y};
 use shear_band::scheme::odd_even_rms;
 use shear_band::{InitialConditions, Material};
 
@@ -73,18 +74,17 @@ fn dissipative_elastic_part_has_no_growing_mode() {
     assert!(dis.numerical_abscissa < col.numerical_abscissa);
 }
 
-/// The whole 442 run to 61.5 us with the default (dissipative) scheme: the odd-even RMS of
-/// `v` in the core at 61.5 us is at most 0.3 (measured 0.17; collocated 6.2), the energy
-/// balance with the dissipation's share closes to 1e-3 of the energy exchanged (measured
-/// 3.7e-4), the dissipation removed energy, and t_ASB is the collocated scheme's within
-/// 0.002 us (measured 60.3932 against 60.3929: the dissipation acts after the collapse).
+/// The whole 442 run to 61.5 us with the dissipative scheme, by Radau IIA (the scenes'
+/// integrator): the odd-even RMS of `v` in the core at 61.5 us is at most 0.3 (measured 0.172;
+/// collocated 6.1), the energy balance with the dissipation's share closes to 1e-3 of the
+/// energy exchanged (measured 3.7e-4), the dissipation removed energy, and t_ASB is the
+/// collocated scheme's within 0.002 us (measured 60.39894 for both by Radau: the dissipation
+/// acts after the collapse; 0.002 us is the spread over step sequences at rtol 1e-7).
 #[test]
 fn dissipative_run_through_the_collapse() {
-    let config = RunConfig::paper(442).unwrap();
-    assert_eq!(
-        config.method.discretisation().unwrap().scheme,
-        Scheme::dissipative()
-    );
+    let mut config = RunConfig::paper(442).unwrap();
+    config.discretisation_mut().unwrap().scheme = Scheme::dissipative();
+    config.integrator = TimeIntegrator::Radau;
     let s = run(&config, &mut |_| {}).unwrap();
     assert!(s.failure.is_none(), "{:?}", s.failure);
     let snap = s
@@ -95,13 +95,68 @@ fn dissipative_run_through_the_collapse() {
     let rms = odd_even_rms(snap, CORE_Y);
     let e = &s.energy;
     eprintln!(
-        "odd-even RMS {rms}, energy residual {:e}, dissipated {:e}, t_ASB {:?}",
+        "odd-even RMS {rms}, energy residual {:e}, dissipated {:e}, t_ASB {:?}, steps {}",
         e.relative_residual(),
         e.dissipated,
-        s.t_asb_us
+        s.t_asb_us,
+        s.work.steps
     );
     assert!(rms <= 0.3, "{rms}");
     assert!(e.relative_residual().abs() <= 1e-3);
     assert!(e.dissipated < 0.0);
-    assert!((s.t_asb_us.unwrap() - 60.3929).abs() < 2e-3);
+    assert!((s.t_asb_us.unwrap() - 60.3989).abs() < 2e-3);
+}
+
+/// The converged onset: t_ASB of the 442 layout refined to 2000 particles at rtol = atol =
+/// 1e-9 (`docs/study/STUDY.md`).
+const CONVERGED_T_ASB_US: f64 = 60.4153;
+
+/// The plastic strain at `y = 0` at 61.0 and 61.5 us of the 442 layout refined to 4000
+/// particles (collocated, Radau, rtol 1e-7; `docs/study/STUDY.md`).
+const REFINED_GAMMA_P0: [f64; 2] = [122.7, 254.5];
+
+/// The whole 442 run to 61.5 us with the default numerics (the staggered scheme, as
+/// [`RunConfig::paper`] and the scenes choose it, by Radau IIA as the scenes integrate it),
+/// against the targets it was chosen by: t_ASB within 0.01 us of the converged
+/// [`CONVERGED_T_ASB_US`] (measured 60.4103, -0.005 us: the 442 layout's error before the
+/// collapse, the integrator's at 1e-7 is below 1e-4 us), `gamma_p(0)` at 61.0 and 61.5 us
+/// within 5 % of the 4000-particle run (measured 127.2 / 244.1, +3.6 % / -4.1 %: the 442 layout
+/// does not resolve the band, so these are the semi-discretisation's, within its scatter over
+/// the smoothing length, `src/scheme.rs`), the energy residual at most 1e-3 of the energy
+/// exchanged (measured 1.8e-4) with nothing dissipated, and the run within 3000 steps
+/// (measured 1219).
+#[test]
+fn default_run_through_the_collapse() {
+    let mut config = RunConfig::paper(442).unwrap();
+    assert_eq!(
+        config.method.discretisation().unwrap().scheme,
+        Scheme::staggered()
+    );
+    config.integrator = TimeIntegrator::Radau;
+    let s = run(&config, &mut |_| {}).unwrap();
+    assert!(s.failure.is_none(), "{:?}", s.failure);
+    let t = s.t_asb_us.unwrap();
+    let e = &s.energy;
+    let gp: Vec<f64> = [61.0, 61.5]
+        .iter()
+        .map(|&t| {
+            s.snapshots
+                .iter()
+                .find(|x| (x.t_us() - t).abs() < 1e-6)
+                .unwrap()
+                .gamma_p[0]
+        })
+        .collect();
+    eprintln!(
+        "t_ASB {t}, gamma_p(0) {gp:?}, energy residual {:e}, steps {}",
+        e.relative_residual(),
+        s.work.steps
+    );
+    assert!((t - CONVERGED_T_ASB_US).abs() <= 0.01, "t_ASB {t}");
+    for (g, r) in gp.iter().zip(REFINED_GAMMA_P0) {
+        assert!((g / r - 1.0).abs() <= 0.05, "gamma_p(0) {g} against {r}");
+    }
+    assert!(e.relative_residual().abs() <= 1e-3, "{e:?}");
+    assert_eq!(e.dissipated, 0.0);
+    assert!(s.work.steps <= 3000, "{} steps", s.work.steps);
 }

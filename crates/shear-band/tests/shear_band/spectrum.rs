@@ -6,8 +6,18 @@
 
 use msph::neighbours::PairSmoothing;
 use shear_band::layout::paper_layout;
-use shear_band::model::{Discretisation, ElasticPair, ElasticSpectrum, ShearOperators};
+use shear_band::model::{Discretisation, ElasticPair, ElasticSpectrum, Scheme, ShearOperators};
 use shear_band::Material;
+
+/// The collocated pair (the paper's and the dissipative scheme's, whose pair rule, kernel and
+/// `h` these tests are about); the default, staggered scheme's operators are audited in
+/// `tests/shear_band/staggered.rs`.
+fn collocated() -> Discretisation {
+    Discretisation {
+        scheme: Scheme::Collocated,
+        ..Discretisation::default()
+    }
+}
 
 fn spectrum(disc: &Discretisation) -> ElasticSpectrum {
     let y = paper_layout(442).unwrap();
@@ -24,7 +34,7 @@ fn elastic_spectrum(pair: PairSmoothing) -> (f64, f64) {
     let e = spectrum(&Discretisation {
         pair,
         elastic_pair: ElasticPair::Msph,
-        ..Discretisation::default()
+        ..collocated()
     });
     (e.max_re, e.radius)
 }
@@ -67,6 +77,7 @@ fn elastic_spectrum_of_gather_and_scatter_is_unstable() {
 /// derivative jumps at its support edge, has an eigenvalue with Re = 188 (a growth of about 280
 /// over a run; 2.2e4 at h = 2.0 Delta). The exactly skew-adjoint pair
 /// [`ElasticPair::Adjoint`] is stable with every kernel: use it with the exponential kernel.
+/// So is the staggered scheme's pair.
 #[test]
 fn elastic_spectrum_by_kernel() {
     for (kernel, stable) in [
@@ -76,7 +87,7 @@ fn elastic_spectrum_by_kernel() {
     ] {
         let e = spectrum(&Discretisation {
             kernel: kernel.into(),
-            ..Discretisation::default()
+            ..collocated()
         });
         eprintln!(
             "{kernel}, AdjointConsistent: {e:?}, growth over 0.03: {:e}",
@@ -90,8 +101,18 @@ fn elastic_spectrum_by_kernel() {
         let skew = spectrum(&Discretisation {
             kernel: kernel.into(),
             elastic_pair: ElasticPair::Adjoint,
-            ..Discretisation::default()
+            ..collocated()
         });
         assert!(skew.is_stable(), "{kernel}, Adjoint: {skew:?}");
+        // The staggered scheme (the default; h = Delta) with the default pair is stable with
+        // every kernel, the exponential one too (measured max Re 2.3e-6, 2.6e-6, 1.7e-6
+        // against radii of 2.0e8, 2.1e8, 1.1e8: round-off).
+        let staggered = spectrum(&Discretisation {
+            kernel: kernel.into(),
+            scheme: Scheme::staggered(),
+            ..Discretisation::default()
+        });
+        eprintln!("{kernel}, staggered: {staggered:?}");
+        assert!(staggered.is_stable(), "{kernel}, staggered: {staggered:?}");
     }
 }

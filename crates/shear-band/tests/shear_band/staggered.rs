@@ -51,7 +51,11 @@ fn velocity_points_lie_between_the_particles() {
     let u = model.initial_state(&InitialConditions::default());
     assert_eq!(model.field(&u, V).unwrap(), z);
     // The other schemes keep the velocity on the particles.
-    let col = ShearBand::new(&y, Material::paper(), &Discretisation::default()).unwrap();
+    let col = Discretisation {
+        scheme: Scheme::Collocated,
+        ..Discretisation::default()
+    };
+    let col = ShearBand::new(&y, Material::paper(), &col).unwrap();
     assert_eq!(col.velocity_positions(), col.positions());
 }
 
@@ -268,14 +272,14 @@ fn a_checkpoint_of_another_scheme_is_refused() {
     let control = RunControl::new(Some(0.5), None, false, None);
     run_controlled(&c, &control, &mut |_| {}).unwrap();
     let mut other = c.clone();
-    other.discretisation_mut().unwrap().scheme = Scheme::staggered();
+    other.discretisation_mut().unwrap().scheme = Scheme::dissipative();
     let e = checkpoint::load(&dir, &other).unwrap_err();
     let CheckpointError::OtherConfiguration { differences, .. } = &e else {
         panic!("{e}");
     };
     assert_eq!(differences.len(), 1, "{differences:?}");
     assert!(
-        differences[0].starts_with("scheme: checkpoint dissipative, this run staggered"),
+        differences[0].starts_with("scheme: checkpoint staggered, this run dissipative"),
         "{e}"
     );
     // The same scheme resumes.
