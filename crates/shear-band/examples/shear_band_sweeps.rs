@@ -92,6 +92,7 @@ fn plot(
     sweep: Sweep,
     points: &[Point],
     paper: f64,
+    label: &str,
 ) -> Result<(), Box<dyn std::error::Error>> {
     let _ = figures::register_font();
     let xy: Vec<(f64, f64)> = points
@@ -136,16 +137,20 @@ fn plot(
     chart.draw_series(LineSeries::new(xy.iter().copied(), blue.stroke_width(2)))?;
     chart
         .draw_series(xy.iter().map(|&p| Circle::new(p, 5, blue.filled())))?
-        .label("MSPH, 442 particles, dissipative scheme")
+        .label(label)
         .legend(move |(x, y)| Circle::new((x + 10, y), 5, blue.filled()));
-    chart
-        .draw_series(std::iter::once(Cross::new(
-            (paper, 60.3941),
-            9,
-            BLACK.stroke_width(2),
-        )))?
-        .label("the paper's scene (500 1/s, 8.96 K)")
-        .legend(|(x, y)| Cross::new((x + 10, y), 6, BLACK.stroke_width(2)));
+    // The base scene's point (the sweep's value nearest the paper's).
+    let at_paper = xy
+        .iter()
+        .copied()
+        .min_by(|a, b| (a.0 - paper).abs().total_cmp(&(b.0 - paper).abs()))
+        .filter(|p| (p.0 / paper - 1.0).abs() < 1e-3);
+    if let Some(p) = at_paper {
+        chart
+            .draw_series(std::iter::once(Cross::new(p, 9, BLACK.stroke_width(2))))?
+            .label("the paper's scene (500 1/s, 8.96 K)")
+            .legend(|(x, y)| Cross::new((x + 10, y), 6, BLACK.stroke_width(2)));
+    }
     chart
         .configure_series_labels()
         .position(SeriesLabelPosition::UpperRight)
@@ -204,11 +209,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Sweep::StrainRate => 500.0,
         Sweep::Amplitude => 8.96,
     };
+    let label = format!(
+        "MSPH, {} particles, {} scheme",
+        base.numerics
+            .particles
+            .map_or("-".into(), |n| n.to_string()),
+        base.numerics
+            .scheme
+            .map_or("default".into(), |s| format!("{s:?}").to_lowercase())
+    );
     plot(
         &args.out.join(format!("t_asb_vs_{name}.png")),
         args.sweep,
         &points,
         paper,
+        &label,
     )?;
     println!("written to {}", args.out.display());
     Ok(())
