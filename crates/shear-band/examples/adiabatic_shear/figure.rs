@@ -390,55 +390,79 @@ pub fn figures(s: &RunSummary) -> Vec<Figure> {
     out
 }
 
-/// Fig. 6: the fields near the band at the 11 times from 60.5 us: velocity, stress and
-/// temperature over [`BAND_WINDOW_UM`], `psi`, the plastic strain rate and the plastic
-/// strain zoomed to their own width ([`band_extent`]: 2 % of the peak rise, times 1.5, at
-/// least 20 particle spacings at `y = 0`).
+/// How far a panel of Fig. 6 reaches from the band centre.
+#[derive(Clone, Copy)]
+enum Zoom {
+    /// [`band_extent`] of its own curves.
+    Own,
+    /// The plastic strain's [`band_extent`]: the velocity's jump lies inside the plastic zone,
+    /// and over [`BAND_WINDOW_UM`] it is one pixel column.
+    Plastic,
+    /// [`BAND_WINDOW_UM`].
+    Window,
+}
+
+/// The zoom window of a localised field's `curves` ([`band_extent`]: 2 % of the peak rise,
+/// times 1.5, at least 20 spacings of the first two points), at most [`BAND_WINDOW_UM`].
+fn own_extent(curves: &[Curve]) -> f64 {
+    let spacing = curves
+        .first()
+        .and_then(|c| Some(c.points.get(1)?.0 - c.points.first()?.0))
+        .unwrap_or(0.0);
+    band_extent(curves, 0.02, 1.5, 20.0 * spacing).min(BAND_WINDOW_UM)
+}
+
+/// Fig. 6: the fields near the band at the 11 times from 60.5 us: stress and temperature over
+/// [`BAND_WINDOW_UM`], `psi`, the plastic strain rate and the plastic strain zoomed to their
+/// own width ([`own_extent`]), the velocity to the plastic strain's.
 fn fig6(late: &[&Snapshot], sc: &Scales, legend: Vec<(String, f64)>) -> Figure {
     let window = BAND_WINDOW_UM / sc.um_per_y();
     type Field = fn(&Snapshot, usize, &Scales) -> f64;
-    // (title, axis, field, zoomed to its own width, where it sits)
-    let fields: [(&str, &str, Field, bool, At); 6] = [
+    let plastic = own_extent(&profiles(late, sc, window, At::Particles, |x, i| {
+        x.gamma_p[i]
+    }));
+    // (title, axis, field, how far it is drawn, where it sits)
+    let fields: [(&str, &str, Field, Zoom, At); 6] = [
         (
             "(a) particle velocity",
             "v (m/s)",
             |x, i, sc| x.v[i] * sc.velocity_m_s(),
-            false,
+            Zoom::Plastic,
             At::Velocity,
         ),
         (
             "(b) work-hardening parameter",
             "psi",
             |x, i, _| x.psi[i],
-            true,
+            Zoom::Own,
             At::Particles,
         ),
         (
             "(c) plastic strain rate",
             "plastic strain rate (1/s)",
             |x, i, sc| sc.per_s(x.plastic_rate[i]),
-            true,
+            Zoom::Own,
             At::Particles,
         ),
         (
             "(d) plastic strain",
             "gamma_p",
             |x, i, _| x.gamma_p[i],
-            true,
+            Zoom::Own,
             At::Particles,
         ),
         (
             "(e) shear stress",
             "s / k0",
             |x, i, _| x.s[i],
-            false,
+            Zoom::Window,
             At::Particles,
         ),
         (
             "(f) temperature rise",
             "theta (C)",
             |x, i, sc| x.theta[i] * sc.k_per_theta(),
-            false,
+            Zoom::Window,
             At::Particles,
         ),
     ];
@@ -446,14 +470,10 @@ fn fig6(late: &[&Snapshot], sc: &Scales, legend: Vec<(String, f64)>) -> Figure {
         .into_iter()
         .map(|(title, y_label, f, zoom, at)| {
             let curves = profiles(late, sc, window, at, |x, i| f(x, i, sc));
-            let spacing = curves
-                .first()
-                .and_then(|c| Some(c.points.get(1)?.0 - c.points.first()?.0))
-                .unwrap_or(0.0);
-            let x_max = if zoom {
-                band_extent(&curves, 0.02, 1.5, 20.0 * spacing).min(BAND_WINDOW_UM)
-            } else {
-                BAND_WINDOW_UM
+            let x_max = match zoom {
+                Zoom::Own => own_extent(&curves),
+                Zoom::Plastic => plastic,
+                Zoom::Window => BAND_WINDOW_UM,
             };
             let title = format!("{title}, y < {x_max:.2} um");
             Panel::new(&title, "y (um)", y_label, curves, Some((0.0, x_max)))
