@@ -53,6 +53,8 @@ pub fn json(config: &RunConfig, s: &RunSummary) -> serde_json::Value {
     });
     // Added after the macro, whose recursion limit one more key would pass.
     v["scheme"] = d.scheme.name().into();
+    // The smoothing length of the scheme's operators (`h_factor` is the collocated schemes').
+    v["scheme_h_factor"] = scheme_h_factor(d).into();
     v["unknowns_per_particle"] = s.unknowns_per_particle.into();
     v["fields"] = s.fields.clone().into();
     v["operators"] = s.operators.clone().into();
@@ -180,13 +182,23 @@ fn rows(config: &RunConfig, s: &RunSummary) -> Vec<(String, String, String)> {
     ]
 }
 
+/// `c` in `h = c Delta` of the operators the scheme uses: the staggered scheme's own, else
+/// the discretisation's `h_factor`.
+fn scheme_h_factor(d: &Discretisation) -> f64 {
+    match d.scheme {
+        shear_band::model::Scheme::Staggered { h_factor } => h_factor,
+        _ => d.h_factor,
+    }
+}
+
 pub fn table(config: &RunConfig, s: &RunSummary, out: &std::path::Path) {
     let d = msph_discretisation(config);
     let f = fmt;
     println!(
-        "MSPH adiabatic shear band: {} particles, kernel {}, h = {} Delta, pair {:?}, {} softening a = {}, rtol {:e}, atol {:e}",
+        "MSPH adiabatic shear band: {} particles, {} scheme, kernel {}, h = {} Delta, pair {:?}, {} softening a = {}, rtol {:e}, atol {:e}",
         s.particles,
-        d.kernel, d.h_factor, d.pair,
+        d.scheme.name(),
+        d.kernel, scheme_h_factor(d), d.pair,
         config.material.softening.name(),
         config.material.softening.a(),
         config.rtol,

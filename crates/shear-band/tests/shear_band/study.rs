@@ -57,8 +57,9 @@ fn fe_meshes_agree_and_converge() {
 }
 
 /// The paper's claim, Table 1: 442 particles initiate the band within 0.05 us of FE p = 5
-/// (here measured 0.030 us apart, both at rtol = atol = 1e-7, each with its method's largest
-/// BDF order, MSPH 2 and FE 5; both runs stop 0.05 us after t_ASB).
+/// (here measured 0.018 us apart with the default, staggered scheme, 0.030 with the paper's
+/// collocated one, both at rtol = atol = 1e-7, each with its method's largest BDF order, MSPH
+/// 2 and FE 5; both runs stop 0.05 us after t_ASB).
 #[test]
 fn msph_442_initiates_with_fe_p5() {
     let t_asb = |mut c: RunConfig| {
