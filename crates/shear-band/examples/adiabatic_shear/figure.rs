@@ -255,14 +255,18 @@ fn profiles(
         .collect()
 }
 
+/// The history of column `col` times `scale` over `from <= t <= to` (us; the ends with a
+/// relative slack of 1e-12: the history's times and the window's ends are sums of intervals,
+/// equal only to round-off).
 fn history(s: &RunSummary, col: usize, scale: f64, from: f64, to: f64) -> Vec<Curve> {
+    let slack = 1e-12 * to.abs().max(from.abs());
     vec![Curve {
         label: String::new(),
         shade: 0.0,
         points: s
             .history
             .iter()
-            .filter(|r| r[0] >= from && r[0] <= to)
+            .filter(|r| r[0] >= from - slack && r[0] <= to + slack)
             .map(|r| (r[0], scale * r[col]))
             .collect(),
     }]
@@ -339,7 +343,7 @@ pub fn figures(s: &RunSummary) -> Vec<Figure> {
                 "t (us)",
                 s_k0,
                 history(s, 1, 1.0, zoom.0, zoom.1),
-                None,
+                Some(zoom),
             ),
             Vec::new(),
         ),
@@ -381,7 +385,7 @@ pub fn figures(s: &RunSummary) -> Vec<Figure> {
                 "t (us)",
                 theta_c,
                 history(s, 2, sc.k_per_theta(), zoom.0, zoom.1),
-                None,
+                Some(zoom),
             ),
             Vec::new(),
         ),
