@@ -67,7 +67,7 @@
 //!
 //! ## Schemes
 //! What is done about the odd-even velocity mode after the collapse, and what it measures:
-//! [`super::scheme`]. With [`Scheme::Staggered`] particle `i`'s velocity unknown is the
+//! [`super::scheme`]. The default is [`Scheme::Staggered`]: particle `i`'s velocity unknown is the
 //! velocity at the point `z_i` between particles `i` and `i + 1` (the last at `y = 1`,
 //! [`ShearBand::velocity_positions`]), `D s` maps the particles' stresses to those points and
 //! `D v` the points' velocities to the particles; only the velocity at `y = 1` is held.

@@ -115,7 +115,9 @@ pub const DEFAULT_PRIMARY_BETA: f64 = 10.0;
 
 impl RunConfig {
     /// The paper's run with `particles` particles (Eq. 3.25), `rtol = atol = 1e-7` (Sec. 3.2),
-    /// to 61.5 us.
+    /// to 61.5 us, with the crate's default discretisation ([`Discretisation::default`]: after
+    /// the collapse the staggered scheme, [`crate::model::Scheme::default`]; the paper's own is
+    /// [`crate::model::Scheme::Collocated`]) and BDF (the scenes integrate by Radau IIA).
     ///
     /// # Errors
     /// For a number of particles Eq. 3.25 does not give.
