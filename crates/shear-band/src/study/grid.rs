@@ -292,9 +292,9 @@ pub fn grid(only: Option<Only>, quick: bool) -> Vec<Spec> {
     g
 }
 
-/// The MSPH rows: one factor at a time around the 442 run with the dissipative scheme (the
-/// grid's rows before the staggered scheme became the default, kept so the table compares
-/// with its earlier versions), then the staggered scheme (the default) on every layout.
+/// The MSPH rows: one factor at a time around the 442 run (layouts, kernels, `h`, rtol, pair)
+/// with the dissipative scheme, the default before the staggered one, whose `h_factor` these
+/// rows vary; then the staggered scheme (the default) on every layout of the first rows.
 fn msph_entries(g: &mut Vec<Spec>, quick: bool, rtols: &[f64]) {
     let msph = |layout, kernel, h, rtol| Spec::Msph {
         layout,
