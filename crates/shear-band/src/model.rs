@@ -67,7 +67,7 @@
 //!
 //! ## Schemes
 //! What is done about the odd-even velocity mode after the collapse, and what it measures:
-//! [`super::scheme`]. With [`Scheme::Staggered`] particle `i`'s velocity unknown is the
+//! [`super::scheme`]. The default is [`Scheme::Staggered`]: particle `i`'s velocity unknown is the
 //! velocity at the point `z_i` between particles `i` and `i + 1` (the last at `y = 1`,
 //! [`ShearBand::velocity_positions`]), `D s` maps the particles' stresses to those points and
 //! `D v` the points' velocities to the particles; only the velocity at `y = 1` is held.
@@ -117,7 +117,8 @@ pub struct Discretisation {
     /// How `v_y` is built (module docs); default [`ElasticPair::AdjointConsistent`].
     pub elastic_pair: ElasticPair,
     /// The cure of the odd-even mode, if any (module docs, "Schemes"); default
-    /// [`Scheme::dissipative`].
+    /// [`Scheme::staggered`] (it does not use [`Self::h_factor`]: its own `h_factor` is in the
+    /// scheme).
     pub scheme: Scheme,
 }
 
