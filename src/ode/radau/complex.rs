@@ -33,7 +33,9 @@ pub(super) enum ComplexMatrix {
 pub(super) struct NativeBanded {
     lu: BandedLu<c64>,
     pattern: SparsityPattern,
-    buf: Vec<c64>,
+    /// The right-hand side / solution in planes (real, imaginary parts).
+    re: Vec<f64>,
+    im: Vec<f64>,
     timings: SolveTimings,
 }
 
@@ -99,7 +101,8 @@ impl ComplexMatrix {
         Self::Banded(Box::new(NativeBanded {
             lu: BandedLu::new(n, kl, ku),
             pattern: pattern.clone(),
-            buf: vec![c64::new(0.0, 0.0); n],
+            re: vec![0.0; n],
+            im: vec![0.0; n],
             timings: SolveTimings::default(),
         }))
     }
@@ -132,14 +135,7 @@ impl ComplexMatrix {
             Self::Interleaved(m) => m.solve(re, im),
             Self::Banded(m) => {
                 let start = Instant::now();
-                for ((x, r), i) in m.buf.iter_mut().zip(re.iter()).zip(im.iter()) {
-                    *x = c64::new(*r, *i);
-                }
-                m.lu.solve(&mut m.buf);
-                for ((x, r), i) in m.buf.iter().zip(re.iter_mut()).zip(im.iter_mut()) {
-                    *r = x.re;
-                    *i = x.im;
-                }
+                m.lu.solve_planes(re, im);
                 m.timings.solve += start.elapsed();
                 m.timings.solves += 1;
             }
@@ -193,7 +189,13 @@ impl ComplexMatrix {
                 &mut m.timings
             }
             Self::Banded(m) => {
-                m.lu.solve(x);
+                for ((z, r), i) in x.iter().zip(&mut m.re).zip(&mut m.im) {
+                    (*r, *i) = (z.re, z.im);
+                }
+                m.lu.solve_planes(&mut m.re, &mut m.im);
+                for ((z, r), i) in x.iter_mut().zip(&m.re).zip(&m.im) {
+                    *z = c64::new(*r, *i);
+                }
                 &mut m.timings
             }
             Self::Interleaved(_) => {
