@@ -53,6 +53,10 @@ struct Args {
     /// entries (psi and gamma_p: 4; 0: off; the run driver's value by default).
     #[arg(long, default_value_t = shear_band::run::RADAU_CONDENSE_MAX_ENTRIES)]
     condense: usize,
+    /// Radau: factorise and solve the real and the complex system concurrently from this many
+    /// unknowns (after condensation; the library's default by default).
+    #[arg(long)]
+    concurrent_min: Option<usize>,
     /// Radau only (for tuning its options).
     #[arg(long)]
     radau_only: bool,
@@ -305,6 +309,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         opts.newton_tol = args.newton_tol;
         opts.linear_solver = solver;
         opts.condense_max_entries = args.condense;
+        if let Some(m) = args.concurrent_min {
+            opts.concurrent_min_unknowns = m;
+        }
         let radau = Radau::new(sys, 0.0, &y0, opts)?;
         let (row, radau) = run("Radau IIA", 5, radau, &config)?;
         let (re, cx) = radau.solve_timings_by_matrix();

@@ -66,6 +66,7 @@
 
 mod complex;
 mod condense;
+mod matrices;
 mod options;
 mod output;
 mod state;
@@ -78,8 +79,8 @@ use super::jacobian::FdJacobian;
 use super::linsolve::{IterationMatrix, SolveTimings};
 use super::{Advance, LinearSolverKind, OdeError, OdeSystem, Stats};
 use complex::ComplexMatrix;
-use condense::{Condensed, Partition};
-use faer::c64;
+use condense::Partition;
+use matrices::Matrices;
 
 /// The Radau IIA (order 5) coefficients in RADAU5's transformed form (its 20-digit values,
 /// rounded to `f64` by the compiler).
@@ -152,13 +153,8 @@ pub struct Radau<S: OdeSystem + ?Sized> {
     /// `(γ̂, α̂, β̂)`.
     eig: (f64, f64, f64),
     st: RadauState,
-    /// `γ̂/h I - J`, as `I - (h/γ̂) J`.
-    real: IterationMatrix,
-    /// `(α̂ + i β̂)/h I - J`.
-    complex: ComplexMatrix,
-    /// With [`RadauOptions::condense_max_entries`]: the local unknowns eliminated, `real` and
-    /// `complex` then hold the Schur complements on the kept ones.
-    cond: Option<Box<Condensation>>,
+    /// The two iteration matrices, with the condensation.
+    mats: Matrices,
     /// The Jacobian's pattern (`None`: dense).
     jac_pattern: Option<crate::sparse::SparsityPattern>,
     fd: FdJacobian,
@@ -258,7 +254,7 @@ impl<S: OdeSystem> Radau<S> {
         }
         .map_err(OdeError::bad)?;
         debug_assert!(part.is_none() || complex.is_native());
-        let cond = part.map(|p| Box::new(Condensation::new(p)));
+        let mats = Matrices::new(real, complex, part, m, options.concurrent_min_unknowns);
         let fd = FdJacobian::new(n, pattern.as_ref());
         let jac_len = pattern.as_ref().map_or(n * n, |p| p.nnz());
         let mut st = RadauState::initial(t0, y0, jac_len, system.num_events());
@@ -271,9 +267,7 @@ impl<S: OdeSystem> Radau<S> {
             fnewt,
             eig: tableau::eigenvalues(),
             st,
-            real,
-            complex,
-            cond,
+            mats,
             jac_pattern: pattern,
             fd,
             work: step::Work::new(n),
@@ -370,16 +364,15 @@ impl<S: OdeSystem + ?Sized> Radau<S> {
     /// Time spent factorising and solving with the real `n x n` and the complex (interleaved
     /// `2n x 2n`) matrix, separately; not part of a snapshot.
     pub fn solve_timings_by_matrix(&self) -> (SolveTimings, SolveTimings) {
-        (self.real.timings(), self.complex.timings())
+        (self.mats.real.timings(), self.mats.complex.timings())
     }
-    /// Time spent factorising and solving, both matrices together; not part of a snapshot.
+    /// Wall-clock time spent factorising and solving, both matrices together, with the
+    /// condensation's eliminations and back substitutions (where the two matrices are handled
+    /// concurrently, their times overlap and this is less than the sum of
+    /// [`Self::solve_timings_by_matrix`]); `solves` counts the systems solved. Not part of a
+    /// snapshot.
     pub fn solve_timings(&self) -> SolveTimings {
-        let (a, b) = (self.real.timings(), self.complex.timings());
-        let mut t = a;
-        t.factor += b.factor;
-        t.solve += b.solve;
-        t.solves += b.solves;
-        t
+        self.mats.wall
     }
     /// The system.
     pub fn system(&self) -> &S {
@@ -403,82 +396,22 @@ impl<S: OdeSystem + ?Sized> Radau<S> {
     /// The linear solver of the real matrix (the complex one uses the same, except that with
     /// [`LinearSolverKind::Auto`] a banded real matrix goes with a complex sparse LU).
     pub fn linear_solver(&self) -> LinearSolverKind {
-        self.real.kind()
+        self.mats.real.kind()
     }
 
     /// Factorises both iteration matrices for the step size `h`.
     fn factor(&mut self, h: f64) -> Result<(), String> {
-        let (g, a, b) = self.eig;
         self.st.h_factored = 0.0;
         self.st.stats.factorizations += 1;
-        match &mut self.cond {
-            None => {
-                self.real.factor(h / g, &self.st.jac)?;
-                self.complex.factor(a / h, b / h, &self.st.jac)?;
-            }
-            Some(c) => {
-                let Condensation {
-                    part,
-                    real,
-                    real_eff,
-                    complex,
-                    complex_eff,
-                    ..
-                } = &mut **c;
-                real.factor(part, 1.0, h / g, &self.st.jac, real_eff)?;
-                self.real.factor(h / g, real_eff)?;
-                complex.factor(part, c64::new(a / h, b / h), 1.0, &self.st.jac, complex_eff)?;
-                self.complex.factor_complex(a / h, b / h, complex_eff)?;
-            }
-        }
+        self.mats.factor(self.eig, h, &self.st.jac)?;
         self.st.h_factored = h;
         Ok(())
-    }
-
-    /// Solves `(γ̂/h_f I - J) x = r` in the scaled form `(I - (h_f/γ̂) J) x = (h_f/γ̂) r`
-    /// (`b` holds the scaled right-hand side).
-    fn solve_real(real: &IterationMatrix, cond: &mut Option<Box<Condensation>>, b: &mut [f64]) {
-        match cond {
-            None => real.solve(b),
-            Some(c) => {
-                let Condensation { part, real: r, .. } = &mut **c;
-                r.solve(part, b, |bg| real.solve(bg));
-            }
-        }
-    }
-
-    /// Solves `((α̂ + i β̂)/h_f I - J)(u + i v) = r + i s` in place.
-    fn solve_complex(
-        complex: &mut ComplexMatrix,
-        cond: &mut Option<Box<Condensation>>,
-        re: &mut [f64],
-        im: &mut [f64],
-    ) {
-        match cond {
-            None => complex.solve(re, im),
-            Some(c) => {
-                let Condensation {
-                    part,
-                    complex: cx,
-                    buf,
-                    ..
-                } = &mut **c;
-                for ((x, r), i) in buf.iter_mut().zip(re.iter()).zip(im.iter()) {
-                    *x = c64::new(*r, *i);
-                }
-                cx.solve(part, buf, |bg| complex.solve_complex(bg));
-                for ((x, r), i) in buf.iter().zip(re.iter_mut()).zip(im.iter_mut()) {
-                    *r = x.re;
-                    *i = x.im;
-                }
-            }
-        }
     }
 
     /// How many unknowns the Newton systems eliminate locally
     /// ([`RadauOptions::condense_max_entries`]; 0: none).
     pub fn condensed_unknowns(&self) -> usize {
-        self.cond.as_ref().map_or(0, |c| c.part.eliminated())
+        self.mats.condensed_unknowns()
     }
 
     /// The error for a failed factorisation.
@@ -489,32 +422,6 @@ impl<S: OdeSystem + ?Sized> Radau<S> {
             order: 5,
             message,
             worst: Vec::new(),
-        }
-    }
-}
-
-/// The condensation of the local unknowns ([`condense`]) for both iteration matrices.
-struct Condensation {
-    part: Partition,
-    real: Condensed<f64>,
-    real_eff: Vec<f64>,
-    complex: Condensed<c64>,
-    complex_eff: Vec<c64>,
-    /// The complex right-hand side of the full system.
-    buf: Vec<c64>,
-}
-
-impl Condensation {
-    fn new(part: Partition) -> Self {
-        let nnz = part.s_pattern.nnz();
-        let n = part.kept.len() + part.eliminated();
-        Self {
-            real: Condensed::new(&part),
-            real_eff: vec![0.0; nnz],
-            complex: Condensed::new(&part),
-            complex_eff: vec![c64::new(0.0, 0.0); nnz],
-            buf: vec![c64::new(0.0, 0.0); n],
-            part,
         }
     }
 }

@@ -52,6 +52,13 @@ pub struct RadauOptions {
     /// Applied with a Jacobian pattern and the banded or sparse real solver (the complex
     /// system then by the complex sparse LU); otherwise ignored.
     pub condense_max_entries: usize,
+    /// The real and the complex Newton systems are independent: with at least this many
+    /// unknowns in them (after condensation) they are factorised, and solved at each Newton
+    /// iteration, concurrently on two threads of rayon's pool (`rayon::join`; sequentially
+    /// when the pool has one thread). Below it the hand-over costs more than it saves. The
+    /// default, 400, is measured (`cargo bench -p msph-bench --bench radau`): see the module
+    /// docs. `usize::MAX`: always sequential. The results are the same either way, bit for bit.
+    pub concurrent_min_unknowns: usize,
 }
 
 impl Default for RadauOptions {
@@ -71,6 +78,7 @@ impl Default for RadauOptions {
             newton_tol: None,
             max_failures: 20,
             condense_max_entries: 0,
+            concurrent_min_unknowns: 400,
         }
     }
 }

@@ -391,8 +391,7 @@ impl Radau<dyn OdeSystem + '_> {
             for v in z1.iter_mut() {
                 *v *= gr;
             }
-            Self::solve_real(&self.real, &mut self.cond, z1);
-            Self::solve_complex(&mut self.complex, &mut self.cond, z2, z3);
+            self.mats.solve_newton(z1, z2, z3);
             if z1
                 .iter()
                 .chain(z2.iter())
@@ -457,7 +456,7 @@ impl Radau<dyn OdeSystem + '_> {
             e2[i] = hee1 * z[0][i] + hee2 * z[1][i] + hee3 * z[2][i];
             e1[i] = gr * (e2[i] + self.st.f0[i]);
         }
-        Self::solve_real(&self.real, &mut self.cond, e1);
+        self.mats.solve_real(e1);
         let mut err = wrms(e1, ewt).max(1e-10);
         if err >= 1.0 && (self.st.first || self.st.reject) {
             let Work {
@@ -473,7 +472,7 @@ impl Radau<dyn OdeSystem + '_> {
             for (a, b) in e1.iter_mut().zip(e2.iter()) {
                 *a = gr * (*a + b);
             }
-            Self::solve_real(&self.real, &mut self.cond, e1);
+            self.mats.solve_real(e1);
             err = wrms(e1, ewt).max(1e-10);
         }
         err

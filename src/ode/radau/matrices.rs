@@ -1,0 +1,204 @@
+//! The two iteration matrices of the Radau IIA simplified Newton iteration, the real
+//! `γ̂/h I - J` and the complex `(α̂ + i β̂)/h I - J`, with the condensation of the local
+//! unknowns: their factorisation and their solves.
+//!
+//! The two systems are independent, so with [`RadauOptions::concurrent_min_unknowns`] or
+//! more unknowns in them (after condensation) each factorisation, and each Newton iteration's
+//! pair of solves, runs them on two threads of rayon's pool (`rayon::join`). The complex
+//! system costs about twice the real one (condensed shear band, 1326 unknowns, bandwidths 18:
+//! 0.45 against 0.25 ms a factorisation, 75 against 35 us a solve), so the real one is hidden
+//! behind it. Below the threshold the hand-over to the pool costs more than the overlap saves
+//! (`cargo bench -p msph-bench --bench radau`). Every operation is the same as in the
+//! sequential order, so are the results, bit for bit.
+//!
+//! [`RadauOptions::concurrent_min_unknowns`]: super::RadauOptions::concurrent_min_unknowns
+
+use super::complex::ComplexMatrix;
+use super::condense::{Condensed, Partition};
+use crate::ode::linsolve::{IterationMatrix, SolveTimings};
+use faer::c64;
+use std::time::Instant;
+
+/// Both iteration matrices, with the condensation of the local unknowns.
+pub(super) struct Matrices {
+    /// `γ̂/h I - J`, as `I - (h/γ̂) J`.
+    pub(super) real: IterationMatrix,
+    /// `(α̂ + i β̂)/h I - J`.
+    pub(super) complex: ComplexMatrix,
+    /// With [`RadauOptions::condense_max_entries`](super::RadauOptions::condense_max_entries):
+    /// the local unknowns eliminated, `real` and `complex` then hold the Schur complements on
+    /// the kept ones.
+    cond: Option<Box<Condensation>>,
+    /// Wall-clock time of the factorisations and solves, condensation included.
+    pub(super) wall: SolveTimings,
+    /// Whether the two systems are handled concurrently.
+    concurrent: bool,
+}
+
+impl Matrices {
+    /// The matrices of dimension `m` (after the condensation `part`, if any), handled
+    /// concurrently from `concurrent_min` unknowns.
+    pub(super) fn new(
+        real: IterationMatrix,
+        complex: ComplexMatrix,
+        part: Option<Partition>,
+        m: usize,
+        concurrent_min: usize,
+    ) -> Self {
+        Self {
+            real,
+            complex,
+            cond: part.map(|p| Box::new(Condensation::new(p))),
+            wall: SolveTimings::default(),
+            concurrent: m >= concurrent_min,
+        }
+    }
+
+    /// Whether the two systems go to two threads now (the pool may have been resized).
+    fn concurrent(&self) -> bool {
+        self.concurrent && rayon::current_num_threads() > 1
+    }
+
+    /// Number of eliminated unknowns (0 without condensation).
+    pub(super) fn condensed_unknowns(&self) -> usize {
+        self.cond.as_ref().map_or(0, |c| c.part.eliminated())
+    }
+
+    /// Factorises both matrices for the step size `h` and the Jacobian values `jac`, with
+    /// `eig = (γ̂, α̂, β̂)`.
+    pub(super) fn factor(&mut self, eig: (f64, f64, f64), h: f64, jac: &[f64]) -> Result<(), String> {
+        let start = Instant::now();
+        let (g, a, b) = eig;
+        let concurrent = self.concurrent();
+        let (real, complex) = (&mut self.real, &mut self.complex);
+        let (r, c) = match self.cond.as_deref_mut() {
+            None => join_if(
+                concurrent,
+                move || real.factor(h / g, jac),
+                move || complex.factor(a / h, b / h, jac),
+            ),
+            Some(cd) => {
+                let Condensation {
+                    part,
+                    real: rc,
+                    real_eff,
+                    complex: cc,
+                    complex_eff,
+                    ..
+                } = cd;
+                let part = &*part;
+                join_if(
+                    concurrent,
+                    move || {
+                        rc.factor(part, 1.0, h / g, jac, real_eff)?;
+                        real.factor(h / g, real_eff)
+                    },
+                    move || {
+                        cc.factor(part, c64::new(a / h, b / h), 1.0, jac, complex_eff)?;
+                        complex.factor_complex(a / h, b / h, complex_eff)
+                    },
+                )
+            }
+        };
+        self.wall.factor += start.elapsed();
+        r.and(c)
+    }
+
+    /// Solves `(γ̂/h_f I - J) x = r` in the scaled form `(I - (h_f/γ̂) J) x = (h_f/γ̂) r`
+    /// (`b` holds the scaled right-hand side).
+    pub(super) fn solve_real(&mut self, b: &mut [f64]) {
+        let start = Instant::now();
+        let real = &self.real;
+        match self.cond.as_deref_mut() {
+            None => real.solve(b),
+            Some(c) => c.real.solve(&c.part, b, |bg| real.solve(bg)),
+        }
+        self.wall.solve += start.elapsed();
+        self.wall.solves += 1;
+    }
+
+    /// Solves the two systems of a Newton iteration: the real one on `z1` as
+    /// [`Self::solve_real`], and `((α̂ + i β̂)/h_f I - J)(u + i v) = r + i s` with
+    /// `(re, im) = (r, s) -> (u, v)`.
+    pub(super) fn solve_newton(&mut self, z1: &mut [f64], re: &mut [f64], im: &mut [f64]) {
+        let start = Instant::now();
+        let concurrent = self.concurrent();
+        let (real, complex) = (&mut self.real, &mut self.complex);
+        match self.cond.as_deref_mut() {
+            None => {
+                join_if(
+                    concurrent,
+                    move || real.solve(z1),
+                    move || complex.solve(re, im),
+                );
+            }
+            Some(c) => {
+                let Condensation {
+                    part,
+                    real: rc,
+                    complex: cx,
+                    buf,
+                    ..
+                } = c;
+                let part = &*part;
+                join_if(
+                    concurrent,
+                    move || rc.solve(part, z1, |bg| real.solve(bg)),
+                    move || {
+                        for ((x, r), i) in buf.iter_mut().zip(re.iter()).zip(im.iter()) {
+                            *x = c64::new(*r, *i);
+                        }
+                        cx.solve(part, buf, |bg| complex.solve_complex(bg));
+                        for ((x, r), i) in buf.iter().zip(re.iter_mut()).zip(im.iter_mut()) {
+                            *r = x.re;
+                            *i = x.im;
+                        }
+                    },
+                );
+            }
+        }
+        self.wall.solve += start.elapsed();
+        self.wall.solves += 2;
+    }
+}
+
+/// `(a(), b())`, on two threads of rayon's pool when `concurrent`.
+fn join_if<A, B, RA, RB>(concurrent: bool, a: A, b: B) -> (RA, RB)
+where
+    A: FnOnce() -> RA + Send,
+    B: FnOnce() -> RB + Send,
+    RA: Send,
+    RB: Send,
+{
+    if concurrent {
+        rayon::join(a, b)
+    } else {
+        (a(), b())
+    }
+}
+
+/// The condensation of the local unknowns ([`super::condense`]) for both iteration matrices.
+struct Condensation {
+    part: Partition,
+    real: Condensed<f64>,
+    real_eff: Vec<f64>,
+    complex: Condensed<c64>,
+    complex_eff: Vec<c64>,
+    /// The complex right-hand side of the full system.
+    buf: Vec<c64>,
+}
+
+impl Condensation {
+    fn new(part: Partition) -> Self {
+        let nnz = part.s_pattern.nnz();
+        let n = part.kept.len() + part.eliminated();
+        Self {
+            real: Condensed::new(&part),
+            real_eff: vec![0.0; nnz],
+            complex: Condensed::new(&part),
+            complex_eff: vec![c64::new(0.0, 0.0); nnz],
+            buf: vec![c64::new(0.0, 0.0); n],
+            part,
+        }
+    }
+}
