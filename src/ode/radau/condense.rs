@@ -29,19 +29,19 @@ pub(super) struct Partition {
     /// The kept unknowns `G`, in order (index in `S` -> unknown).
     pub(super) kept: Vec<usize>,
     /// The local blocks (unknowns).
-    blocks: Vec<Vec<usize>>,
+    blocks: Ragged<usize>,
     /// The pattern of `S` (on `G`).
     pub(super) s_pattern: SparsityPattern,
     /// `(Jacobian entry, position in S)` of the `G x G` entries.
     gg: Vec<(usize, usize)>,
     /// Per block: `(Jacobian entry, local row, local column)` of its `L x L` entries.
-    ll: Vec<Vec<(usize, usize, usize)>>,
+    ll: Ragged<(usize, usize, usize)>,
     /// Per block: `(Jacobian entry, row in G, local column)` of the entries in its columns.
-    gl: Vec<Vec<(usize, usize, usize)>>,
+    gl: Ragged<(usize, usize, usize)>,
     /// Per block: `(Jacobian entry, local row, column in G)` of the entries in its rows.
-    lg: Vec<Vec<(usize, usize, usize)>>,
+    lg: Ragged<(usize, usize, usize)>,
     /// Per block: the position in `S` of `(gl[a].row, lg[b].col)` at `a * lg.len() + b`.
-    fill: Vec<Vec<usize>>,
+    fill: Ragged<usize>,
 }
 
 impl Partition {
@@ -114,7 +114,7 @@ impl Partition {
         )?;
         let at = |r: usize, c: usize| s_pattern.find(r, c).expect("entry of S's pattern");
         let gg = gg_entries.iter().map(|&(k, r, c)| (k, at(r, c))).collect();
-        let fill = (0..nb)
+        let fill: Vec<Vec<usize>> = (0..nb)
             .map(|b| {
                 gl[b]
                     .iter()
@@ -125,19 +125,74 @@ impl Partition {
             .collect();
         Some(Self {
             kept,
-            blocks,
+            blocks: Ragged::new(blocks),
             s_pattern,
             gg,
-            ll,
-            gl,
-            lg,
-            fill,
+            ll: Ragged::new(ll),
+            gl: Ragged::new(gl),
+            lg: Ragged::new(lg),
+            fill: Ragged::new(fill),
         })
     }
 
     /// Number of eliminated unknowns.
     pub(super) fn eliminated(&self) -> usize {
-        self.blocks.iter().map(Vec::len).sum()
+        self.blocks.data.len()
+    }
+}
+
+/// A list of lists in two flat arrays (list `b` is `data[ptr[b]..ptr[b + 1]]`), so that the
+/// block loops of the condensation walk contiguous memory.
+#[derive(Clone, Debug, Default)]
+pub(super) struct Ragged<T> {
+    ptr: Vec<usize>,
+    data: Vec<T>,
+}
+
+impl<T: Clone> Ragged<T> {
+    fn new(lists: Vec<Vec<T>>) -> Self {
+        let mut ptr = Vec::with_capacity(lists.len() + 1);
+        ptr.push(0);
+        let mut data = Vec::new();
+        for l in lists {
+            data.extend(l);
+            ptr.push(data.len());
+        }
+        Self { ptr, data }
+    }
+    /// Lists of the lengths of `self`'s, filled with `v`.
+    fn like<U: Clone>(&self, v: U) -> Ragged<U> {
+        Ragged {
+            ptr: self.ptr.clone(),
+            data: vec![v; self.data.len()],
+        }
+    }
+    /// Lists of the squares of the lengths of `self`'s, filled with `v`.
+    fn squares<U: Clone>(&self, v: U) -> Ragged<U> {
+        let lists = (0..self.len()).map(|b| vec![v.clone(); self[b].len().pow(2)]);
+        Ragged::new(lists.collect())
+    }
+}
+
+impl<T> Ragged<T> {
+    /// Number of lists.
+    fn len(&self) -> usize {
+        self.ptr.len() - 1
+    }
+}
+
+impl<T> std::ops::Index<usize> for Ragged<T> {
+    type Output = [T];
+    #[inline]
+    fn index(&self, b: usize) -> &[T] {
+        &self.data[self.ptr[b]..self.ptr[b + 1]]
+    }
+}
+
+impl<T> std::ops::IndexMut<usize> for Ragged<T> {
+    #[inline]
+    fn index_mut(&mut self, b: usize) -> &mut [T] {
+        &mut self.data[self.ptr[b]..self.ptr[b + 1]]
     }
 }
 
@@ -205,10 +260,10 @@ fn local_blocks(
 #[derive(Clone, Debug)]
 pub(super) struct Condensed<T: Scalar> {
     /// Per block: `M_BB^{-1}`, row-major.
-    inv: Vec<Vec<T>>,
+    inv: Ragged<T>,
     /// `κ J` on the entries of `gl` and `lg`, block by block.
-    kgl: Vec<Vec<f64>>,
-    klg: Vec<Vec<f64>>,
+    kgl: Ragged<f64>,
+    klg: Ragged<f64>,
     /// Scratch: `b_G`.
     bg: Vec<T>,
 }
@@ -216,13 +271,9 @@ pub(super) struct Condensed<T: Scalar> {
 impl<T: Scalar> Condensed<T> {
     pub(super) fn new(p: &Partition) -> Self {
         Self {
-            inv: p
-                .blocks
-                .iter()
-                .map(|b| vec![T::default(); b.len() * b.len()])
-                .collect(),
-            kgl: p.gl.iter().map(|e| vec![0.0; e.len()]).collect(),
-            klg: p.lg.iter().map(|e| vec![0.0; e.len()]).collect(),
+            inv: p.blocks.squares(T::default()),
+            kgl: p.gl.like(0.0),
+            klg: p.lg.like(0.0),
             bg: vec![T::default(); p.kept.len()],
         }
     }
@@ -241,7 +292,8 @@ impl<T: Scalar> Condensed<T> {
         for &(k, s) in &p.gg {
             j_eff[s] += T::real(jac[k]);
         }
-        for (b, block) in p.blocks.iter().enumerate() {
+        for b in 0..p.blocks.len() {
+            let block = &p.blocks[b];
             let m = block.len();
             let a = &mut self.inv[b];
             a.fill(T::default());
@@ -281,7 +333,8 @@ impl<T: Scalar> Condensed<T> {
             self.bg[g] = b[j];
         }
         // b_G - M_GL M_LL^{-1} b_L, with M_GL = -κ J_GL.
-        for (bi, block) in p.blocks.iter().enumerate() {
+        for bi in 0..p.blocks.len() {
+            let block = &p.blocks[bi];
             let y = self.apply_inverse(bi, block, b);
             for (&(_, r, c), &kj) in p.gl[bi].iter().zip(&self.kgl[bi]) {
                 self.bg[r] += T::real(kj) * y[c];
@@ -292,7 +345,8 @@ impl<T: Scalar> Condensed<T> {
             b[j] = self.bg[g];
         }
         // x_L = M_LL^{-1} (b_L - M_LG x_G), with M_LG = -κ J_LG.
-        for (bi, block) in p.blocks.iter().enumerate() {
+        for bi in 0..p.blocks.len() {
+            let block = &p.blocks[bi];
             for (&(_, r, c), &kj) in p.lg[bi].iter().zip(&self.klg[bi]) {
                 b[block[r]] += T::real(kj) * self.bg[c];
             }
