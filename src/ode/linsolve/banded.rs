@@ -312,12 +312,28 @@ impl<T: LuScalar> BandedLu<T> {
                 im.split_at_mut(split)
             };
             let (lr, li) = (&re_lo[col + 1..], part(im_lo, col + 1..split));
-            for j in k + 1..=ju {
-                let kj = j * ldab + kv + k - j - split;
-                let akj = T::load(re_hi, im_hi, kj);
-                if akj != T::default() {
-                    let r = kj + 1..kj + 1 + km;
-                    T::sub_scaled(&mut re_hi[r.clone()], part_mut(im_hi, r), lr, li, akj);
+            // Column j's row k sits (j - k)(ldab - 1) after the diagonal: one chunk a column,
+            // its first value a_kj, the next km the rows to update.
+            let cols = ju - k;
+            if cols == 0 {
+                continue;
+            }
+            let start = ldab - 2 - km;
+            let chunks = re_hi[start..].chunks_mut(ldab - 1).take(cols);
+            if im_hi.is_empty() {
+                for cr in chunks {
+                    let akj = T::load(cr, &[], 0);
+                    if akj != T::default() {
+                        T::sub_scaled(&mut cr[1..=km], &mut [], lr, li, akj);
+                    }
+                }
+            } else {
+                let ichunks = im_hi[start..].chunks_mut(ldab - 1);
+                for (cr, ci) in chunks.zip(ichunks) {
+                    let akj = T::load(cr, ci, 0);
+                    if akj != T::default() {
+                        T::sub_scaled(&mut cr[1..=km], &mut ci[1..=km], lr, li, akj);
+                    }
                 }
             }
         }
