@@ -153,7 +153,7 @@ pub use bdf::{
 };
 pub use error::{OdeError, RhsError};
 pub use integrator::Integrator;
-pub use radau::{Radau, RadauOptions, RadauSnapshot, RadauState};
+pub use radau::{Concurrency, Radau, RadauOptions, RadauSnapshot, RadauState};
 
 /// Unit roundoff of `f64`.
 pub(crate) const UROUND: f64 = f64::EPSILON;

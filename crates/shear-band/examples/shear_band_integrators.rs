@@ -321,6 +321,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 radau.condensed_unknowns(), re.factor.as_secs_f64(), re.solves, re.solve.as_secs_f64(),
                 cx.factor.as_secs_f64(), cx.solves, cx.solve.as_secs_f64()
             );
+            let c = radau.concurrency();
+            println!(
+                "Radau: factorisations sequential / concurrent {} / {}, Newton solve pairs {} / {}",
+                c.factorisations[0], c.factorisations[1], c.solves[0], c.solves[1]
+            );
         }
         best(&mut rows, row);
     }

@@ -31,8 +31,11 @@ pub(super) struct Matrices {
     cond: Option<Box<Condensation>>,
     /// Wall-clock time of the factorisations and solves, condensation included.
     pub(super) wall: SolveTimings,
-    /// Whether the two systems are handled concurrently.
+    /// Whether the two systems may be handled concurrently (large enough).
     concurrent: bool,
+    /// The choice between sequential and concurrent, for factorisations and for solves.
+    factor_mode: Mode,
+    solve_mode: Mode,
 }
 
 impl Matrices {
@@ -51,12 +54,19 @@ impl Matrices {
             cond: part.map(|p| Box::new(Condensation::new(p))),
             wall: SolveTimings::default(),
             concurrent: m >= concurrent_min,
+            factor_mode: Mode::default(),
+            solve_mode: Mode::default(),
         }
     }
 
-    /// Whether the two systems go to two threads now (the pool may have been resized).
-    fn concurrent(&self) -> bool {
+    /// Whether the two systems may go to two threads now (the pool may have been resized).
+    fn may_overlap(&self) -> bool {
         self.concurrent && rayon::current_num_threads() > 1
+    }
+
+    /// How often each way was taken, factorisations and solves: `[[sequential, concurrent]; 2]`.
+    pub(super) fn concurrency_counts(&self) -> [[usize; 2]; 2] {
+        [self.factor_mode.taken, self.solve_mode.taken]
     }
 
     /// Number of eliminated unknowns (0 without condensation).
@@ -66,10 +76,15 @@ impl Matrices {
 
     /// Factorises both matrices for the step size `h` and the Jacobian values `jac`, with
     /// `eig = (γ̂, α̂, β̂)`.
-    pub(super) fn factor(&mut self, eig: (f64, f64, f64), h: f64, jac: &[f64]) -> Result<(), String> {
+    pub(super) fn factor(
+        &mut self,
+        eig: (f64, f64, f64),
+        h: f64,
+        jac: &[f64],
+    ) -> Result<(), String> {
         let start = Instant::now();
         let (g, a, b) = eig;
-        let concurrent = self.concurrent();
+        let concurrent = self.may_overlap() && self.factor_mode.choose();
         let (real, complex) = (&mut self.real, &mut self.complex);
         let (r, c) = match self.cond.as_deref_mut() {
             None => join_if(
@@ -100,7 +115,11 @@ impl Matrices {
                 )
             }
         };
-        self.wall.factor += start.elapsed();
+        let took = start.elapsed();
+        self.wall.factor += took;
+        if self.may_overlap() {
+            self.factor_mode.record(concurrent, took);
+        }
         r.and(c)
     }
 
@@ -122,7 +141,7 @@ impl Matrices {
     /// `(re, im) = (r, s) -> (u, v)`.
     pub(super) fn solve_newton(&mut self, z1: &mut [f64], re: &mut [f64], im: &mut [f64]) {
         let start = Instant::now();
-        let concurrent = self.concurrent();
+        let concurrent = self.may_overlap() && self.solve_mode.choose();
         let (real, complex) = (&mut self.real, &mut self.complex);
         match self.cond.as_deref_mut() {
             None => {
@@ -157,8 +176,58 @@ impl Matrices {
                 );
             }
         }
-        self.wall.solve += start.elapsed();
+        let took = start.elapsed();
+        self.wall.solve += took;
         self.wall.solves += 2;
+        if self.may_overlap() {
+            self.solve_mode.record(concurrent, took);
+        }
+    }
+}
+
+/// The choice between handling the two systems one after the other or concurrently, by the
+/// wall time each way has taken (a moving average over its last few uses): the faster way is
+/// taken, the other every [`Mode::PROBE`]th time, so that a change in what the machine's
+/// other core is doing is noticed. Both ways compute the same, bit for bit.
+#[derive(Clone, Copy, Debug, Default)]
+struct Mode {
+    /// Average seconds a use, sequential and concurrent (0: not yet measured).
+    avg: [f64; 2],
+    /// Uses so far, each way.
+    taken: [usize; 2],
+}
+
+impl Mode {
+    /// One use in this many takes the slower way.
+    const PROBE: usize = 16;
+    /// The weight of the newest time in the average.
+    const WEIGHT: f64 = 0.25;
+
+    /// Whether to go concurrent this time.
+    fn choose(&self) -> bool {
+        let [s, c] = self.avg;
+        if s == 0.0 || c == 0.0 {
+            // Measure each way once first, concurrent first.
+            return c == 0.0;
+        }
+        let faster = c < s;
+        if (self.taken[0] + self.taken[1]) % Self::PROBE == 0 {
+            !faster
+        } else {
+            faster
+        }
+    }
+
+    /// A use of `took`, concurrent or not.
+    fn record(&mut self, concurrent: bool, took: std::time::Duration) {
+        let k = usize::from(concurrent);
+        let t = took.as_secs_f64().max(1e-9);
+        self.avg[k] = if self.avg[k] == 0.0 {
+            t
+        } else {
+            (1.0 - Self::WEIGHT) * self.avg[k] + Self::WEIGHT * t
+        };
+        self.taken[k] += 1;
     }
 }
 

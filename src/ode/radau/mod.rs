@@ -73,6 +73,18 @@ mod state;
 mod step;
 
 pub use options::RadauOptions;
+
+/// How often [`Radau`] factorised and solved its two Newton systems one after the other and
+/// concurrently: `[sequential, concurrent]` counts of factorisation pairs and of solve pairs
+/// (the Newton iterations' pairs; the error estimate's real solves are not counted).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[non_exhaustive]
+pub struct Concurrency {
+    /// Factorisations of the pair, `[sequential, concurrent]`.
+    pub factorisations: [usize; 2],
+    /// Solves of the pair, `[sequential, concurrent]`.
+    pub solves: [usize; 2],
+}
 pub use state::{RadauSnapshot, RadauState};
 
 use super::jacobian::FdJacobian;
@@ -406,6 +418,16 @@ impl<S: OdeSystem + ?Sized> Radau<S> {
         self.mats.factor(self.eig, h, &self.st.jac)?;
         self.st.h_factored = h;
         Ok(())
+    }
+
+    /// How often the two Newton systems were handled one after the other and concurrently
+    /// ([`RadauOptions::concurrent_min_unknowns`]); not part of a snapshot.
+    pub fn concurrency(&self) -> Concurrency {
+        let [f, s] = self.mats.concurrency_counts();
+        Concurrency {
+            factorisations: f,
+            solves: s,
+        }
     }
 
     /// How many unknowns the Newton systems eliminate locally
