@@ -379,43 +379,42 @@ impl<T: LuScalar> BandedLu<T> {
         let kv = kl + ku;
         let len = ldab * n;
         let (ar, ai) = self.ab.split_at(len);
+        let complex = !bi.is_empty();
         // Forward: apply the interchanges and L (unit lower, multipliers below the diagonal).
-        for k in 0..n {
+        for (k, cr) in ar.chunks_exact(ldab).enumerate() {
             let p = self.piv[k];
             if p != k {
                 br.swap(k, p);
-                if !bi.is_empty() {
+                if complex {
                     bi.swap(k, p);
                 }
             }
             let km = kl.min(n - 1 - k);
             let bk = T::load(br, bi, k);
             if bk != T::default() {
-                let c = k * ldab + kv + 1..k * ldab + kv + 1 + km;
+                let c = kv + 1..kv + 1 + km;
                 let r = k + 1..k + 1 + km;
-                T::sub_scaled(
-                    &mut br[r.clone()],
-                    part_mut(bi, r),
-                    &ar[c.clone()],
-                    part(ai, c),
-                    bk,
-                );
+                if complex {
+                    let ci = &ai[k * ldab..(k + 1) * ldab];
+                    T::sub_scaled(&mut br[r.clone()], &mut bi[r], &cr[c.clone()], &ci[c], bk);
+                } else {
+                    T::sub_scaled(&mut br[r], &mut [], &cr[c], &[], bk);
+                }
             }
         }
         // Backward: column k of U holds rows top_k..k at offsets kv - (k - top_k)..kv.
-        for k in (0..n).rev() {
+        for (k, cr) in ar.chunks_exact(ldab).enumerate().rev() {
             let bk = T::load(br, bi, k) * self.dinv[k];
             bk.store(br, bi, k);
             if bk != T::default() {
                 let t = self.top[k];
-                let c = k * ldab + kv - (k - t)..k * ldab + kv;
-                T::sub_scaled(
-                    &mut br[t..k],
-                    part_mut(bi, t..k),
-                    &ar[c.clone()],
-                    part(ai, c),
-                    bk,
-                );
+                let c = kv - (k - t)..kv;
+                if complex {
+                    let ci = &ai[k * ldab..(k + 1) * ldab];
+                    T::sub_scaled(&mut br[t..k], &mut bi[t..k], &cr[c.clone()], &ci[c], bk);
+                } else {
+                    T::sub_scaled(&mut br[t..k], &mut [], &cr[c], &[], bk);
+                }
             }
         }
     }
