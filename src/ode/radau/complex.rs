@@ -33,9 +33,6 @@ pub(super) enum ComplexMatrix {
 pub(super) struct NativeBanded {
     lu: BandedLu<c64>,
     pattern: SparsityPattern,
-    /// The right-hand side / solution in planes (real, imaginary parts).
-    re: Vec<f64>,
-    im: Vec<f64>,
     timings: SolveTimings,
 }
 
@@ -101,8 +98,6 @@ impl ComplexMatrix {
         Self::Banded(Box::new(NativeBanded {
             lu: BandedLu::new(n, kl, ku),
             pattern: pattern.clone(),
-            re: vec![0.0; n],
-            im: vec![0.0; n],
             timings: SolveTimings::default(),
         }))
     }
@@ -177,33 +172,6 @@ impl ComplexMatrix {
         let r = m.lu.factor();
         m.timings.factor += start.elapsed();
         r
-    }
-
-    /// Solves in complex arithmetic in place (the complex sparse LU only; see
-    /// [`Self::factor_complex`]).
-    pub(super) fn solve_complex(&mut self, x: &mut [c64]) {
-        let start = Instant::now();
-        let t = match self {
-            Self::Native(m) => {
-                m.lu.solve(x);
-                &mut m.timings
-            }
-            Self::Banded(m) => {
-                for ((z, r), i) in x.iter().zip(&mut m.re).zip(&mut m.im) {
-                    (*r, *i) = (z.re, z.im);
-                }
-                m.lu.solve_planes(&mut m.re, &mut m.im);
-                for ((z, r), i) in x.iter_mut().zip(&m.re).zip(&m.im) {
-                    *z = c64::new(*r, *i);
-                }
-                &mut m.timings
-            }
-            Self::Interleaved(_) => {
-                unreachable!("condensation is set up with a complex factorisation only")
-            }
-        };
-        t.solve += start.elapsed();
-        t.solves += 1;
     }
 
     /// Whether the matrix is factorised in complex arithmetic.

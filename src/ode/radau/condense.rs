@@ -264,8 +264,9 @@ pub(super) struct Condensed<T: Scalar> {
     /// `κ J` on the entries of `gl` and `lg`, block by block.
     kgl: Ragged<f64>,
     klg: Ragged<f64>,
-    /// Scratch: `b_G`.
-    bg: Vec<T>,
+    /// Scratch: `b_G` in planes (the imaginary one empty for a real matrix).
+    bg_re: Vec<f64>,
+    bg_im: Vec<f64>,
 }
 
 impl<T: Scalar> Condensed<T> {
@@ -274,7 +275,8 @@ impl<T: Scalar> Condensed<T> {
             inv: p.blocks.squares(T::default()),
             kgl: p.gl.like(0.0),
             klg: p.lg.like(0.0),
-            bg: vec![T::default(); p.kept.len()],
+            bg_re: vec![0.0; p.kept.len()],
+            bg_im: vec![0.0; if T::PLANES == 2 { p.kept.len() } else { 0 }],
         }
     }
 
@@ -327,51 +329,61 @@ impl<T: Scalar> Condensed<T> {
         Ok(())
     }
 
-    /// Solves `M x = b` in place, with `solve_s` solving `S x_G = b_G` in place.
-    pub(super) fn solve(&mut self, p: &Partition, b: &mut [T], solve_s: impl FnOnce(&mut [T])) {
+    /// Solves `M x = b` in place, `b` in planes (`re`, and `im` for a complex matrix; empty
+    /// for a real one), with `solve_s` solving `S x_G = b_G` in place, in planes too.
+    pub(super) fn solve(
+        &mut self,
+        p: &Partition,
+        re: &mut [f64],
+        im: &mut [f64],
+        solve_s: impl FnOnce(&mut [f64], &mut [f64]),
+    ) {
+        let (gr, gi) = (&mut self.bg_re, &mut self.bg_im);
         for (g, &j) in p.kept.iter().enumerate() {
-            self.bg[g] = b[j];
+            T::load(re, im, j).store(gr, gi, g);
         }
         // b_G - M_GL M_LL^{-1} b_L, with M_GL = -κ J_GL.
         for bi in 0..p.blocks.len() {
             let block = &p.blocks[bi];
-            let y = self.apply_inverse(bi, block, b);
+            let y = apply_inverse(&self.inv[bi], block, re, im);
             for (&(_, r, c), &kj) in p.gl[bi].iter().zip(&self.kgl[bi]) {
-                self.bg[r] += T::real(kj) * y[c];
+                (T::load(gr, gi, r) + T::real(kj) * y[c]).store(gr, gi, r);
             }
         }
-        solve_s(&mut self.bg);
+        solve_s(gr, gi);
         for (g, &j) in p.kept.iter().enumerate() {
-            b[j] = self.bg[g];
+            T::load(gr, gi, g).store(re, im, j);
         }
         // x_L = M_LL^{-1} (b_L - M_LG x_G), with M_LG = -κ J_LG.
         for bi in 0..p.blocks.len() {
             let block = &p.blocks[bi];
             for (&(_, r, c), &kj) in p.lg[bi].iter().zip(&self.klg[bi]) {
-                b[block[r]] += T::real(kj) * self.bg[c];
+                let j = block[r];
+                (T::load(re, im, j) + T::real(kj) * T::load(gr, gi, c)).store(re, im, j);
             }
-            let y = self.apply_inverse(bi, block, b);
+            let y = apply_inverse(&self.inv[bi], block, re, im);
             for (&j, &v) in block.iter().zip(&y) {
-                b[j] = v;
+                v.store(re, im, j);
             }
         }
     }
+}
 
-    /// `M_BB^{-1} b_B` of block `bi`.
-    fn apply_inverse(&self, bi: usize, block: &[usize], b: &[T]) -> [T; MAX_BLOCK] {
-        let m = block.len();
-        let a = &self.inv[bi];
-        let mut y = [T::default(); MAX_BLOCK];
-        for (r, yr) in y.iter_mut().enumerate().take(m) {
-            let row = &a[r * m..(r + 1) * m];
-            let mut s = T::default();
-            for (&arc, &j) in row.iter().zip(block) {
-                s += arc * b[j];
-            }
-            *yr = s;
+/// `M_BB^{-1} b_B` of a block (its inverse `inv`, row-major, and its unknowns `block`), `b` in
+/// planes.
+#[inline]
+fn apply_inverse<T: Scalar>(inv: &[T], block: &[usize], re: &[f64], im: &[f64]) -> [T; MAX_BLOCK] {
+    let m = block.len();
+    let mut y = [T::default(); MAX_BLOCK];
+    for (r, yr) in y.iter_mut().enumerate().take(m) {
+        let row = &inv[r * m..(r + 1) * m];
+        let mut s = T::default();
+        for (&arc, &j) in row.iter().zip(block) {
+            s += arc * T::load(re, im, j);
         }
-        y
+        *yr = s;
     }
+    y
 }
 
 /// Inverts the `m x m` row-major `a` in place (Gauss-Jordan with partial pivoting); fails

@@ -130,7 +130,7 @@ impl Matrices {
         let real = &self.real;
         match self.cond.as_deref_mut() {
             None => real.solve(b),
-            Some(c) => c.real.solve(&c.part, b, |bg| real.solve(bg)),
+            Some(c) => c.real.solve(&c.part, b, &mut [], |bg, _| real.solve(bg)),
         }
         self.wall.solve += start.elapsed();
         self.wall.solves += 1;
@@ -156,23 +156,13 @@ impl Matrices {
                     part,
                     real: rc,
                     complex: cx,
-                    buf,
                     ..
                 } = c;
                 let part = &*part;
                 join_if(
                     concurrent,
-                    move || rc.solve(part, z1, |bg| real.solve(bg)),
-                    move || {
-                        for ((x, r), i) in buf.iter_mut().zip(re.iter()).zip(im.iter()) {
-                            *x = c64::new(*r, *i);
-                        }
-                        cx.solve(part, buf, |bg| complex.solve_complex(bg));
-                        for ((x, r), i) in buf.iter().zip(re.iter_mut()).zip(im.iter_mut()) {
-                            *r = x.re;
-                            *i = x.im;
-                        }
-                    },
+                    move || rc.solve(part, z1, &mut [], |bg, _| real.solve(bg)),
+                    move || cx.solve(part, re, im, |gr, gi| complex.solve(gr, gi)),
                 );
             }
         }
@@ -253,20 +243,16 @@ struct Condensation {
     real_eff: Vec<f64>,
     complex: Condensed<c64>,
     complex_eff: Vec<c64>,
-    /// The complex right-hand side of the full system.
-    buf: Vec<c64>,
 }
 
 impl Condensation {
     fn new(part: Partition) -> Self {
         let nnz = part.s_pattern.nnz();
-        let n = part.kept.len() + part.eliminated();
         Self {
             real: Condensed::new(&part),
             real_eff: vec![0.0; nnz],
             complex: Condensed::new(&part),
             complex_eff: vec![c64::new(0.0, 0.0); nnz],
-            buf: vec![c64::new(0.0, 0.0); n],
             part,
         }
     }
