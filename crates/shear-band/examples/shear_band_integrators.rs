@@ -42,7 +42,8 @@ struct Args {
     /// 0.001; the run driver's value by default).
     #[arg(long, default_value_t = shear_band::run::RADAU_JACOBIAN_RATE)]
     jacobian_rate: f64,
-    /// Radau: the Newton stopping tolerance (default RADAU5's, 1.5e-3 at rtol 1e-7).
+    /// Radau: the Newton stopping tolerance (the run driver's value by default; `0`: RADAU5's
+    /// default, 1.5e-3 at rtol 1e-7).
     #[arg(long)]
     newton_tol: Option<f64>,
     /// Radau's linear solver: auto (here a banded real and a sparse complex LU), banded or
@@ -306,7 +307,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         opts.t_stop = t_stop;
         opts.refactor_ratio = args.refactor_ratio;
         opts.jacobian_rate = args.jacobian_rate;
-        opts.newton_tol = args.newton_tol;
+        opts.newton_tol = match args.newton_tol {
+            None => shear_band::run::radau_options(&config).newton_tol,
+            Some(0.0) => None,
+            given => given,
+        };
         opts.linear_solver = solver;
         opts.condense_max_entries = args.condense;
         if let Some(m) = args.concurrent_min {

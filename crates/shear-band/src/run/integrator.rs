@@ -50,6 +50,24 @@ pub const RADAU_JACOBIAN_RATE: f64 = 0.01;
 /// unknowns per particle). Set to 0 in [`radau_options`]'s result to solve the full systems.
 pub const RADAU_CONDENSE_MAX_ENTRIES: usize = 4;
 
+/// Radau's Newton iteration stops at `θ/(1-θ) ||ΔW|| <= κ` with `κ` this many times RADAU5's
+/// default `sqrt(rtol')` (`rtol' = 0.1 rtol^{2/3}`), capped at RADAU5's 0.03
+/// ([`RadauOptions::newton_tol`]; see [`radau_newton_tol`]): at the paper's rtol 1e-7 it is
+/// 0.03 instead of 1.5e-3. Chosen by measurement (`shear_band_integrators --newton-tol`, 442
+/// particles to 61.5 us): 3534 right-hand sides and 2535 solves instead of 4577 and 3232,
+/// 17 % less wall time. The demo's t_ASB moves from 60.39894 to 60.39843 us (60.39872 at
+/// rtol 1e-10): a step-sequence change of 5e-4 us, of the size of the tolerance error itself.
+/// Scaled with `sqrt(rtol')`, not fixed, so that tighter tolerances still converge their
+/// Newton iterations proportionally (a fixed 0.03 at rtol 1e-9 leaves gamma_p(0) at 61.5 us
+/// 2.4e-5 from the rtol 1e-10 value, against 4e-7 with RADAU5's `κ`).
+pub const RADAU_NEWTON_TOL_FACTOR: f64 = 20.0;
+
+/// `κ` of [`RADAU_NEWTON_TOL_FACTOR`] for the user's relative tolerance `rtol`.
+pub fn radau_newton_tol(rtol: f64) -> f64 {
+    let rtol_t = 0.1 * rtol.max(1e-15).powf(2.0 / 3.0);
+    (RADAU_NEWTON_TOL_FACTOR * rtol_t.sqrt()).min(0.03)
+}
+
 /// The integrator of a run, either method.
 pub enum RunIntegrator {
     /// BDF.
@@ -95,6 +113,7 @@ pub fn radau_options(config: &RunConfig) -> RadauOptions {
     o.refactor_ratio = RADAU_REFACTOR_RATIO;
     o.jacobian_rate = RADAU_JACOBIAN_RATE;
     o.condense_max_entries = RADAU_CONDENSE_MAX_ENTRIES;
+    o.newton_tol = Some(radau_newton_tol(config.rtol));
     o
 }
 
