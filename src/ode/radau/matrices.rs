@@ -178,7 +178,10 @@ impl Matrices {
 /// The choice between handling the two systems one after the other or concurrently, by the
 /// wall time each way has taken (a moving average over its last few uses): the faster way is
 /// taken, the other every [`Mode::PROBE`]th time, so that a change in what the machine's
-/// other core is doing is noticed. Both ways compute the same, bit for bit.
+/// other core is doing is noticed. Where the sequential way takes less than
+/// [`Mode::MIN_SECONDS`], concurrency is not tried: handing a job to another thread and waking
+/// it costs about 5-10 us on the project's 2-core machine. Both ways compute the same, bit for
+/// bit.
 #[derive(Clone, Copy, Debug, Default)]
 struct Mode {
     /// Average seconds a use, sequential and concurrent (0: not yet measured).
@@ -192,13 +195,18 @@ impl Mode {
     const PROBE: usize = 16;
     /// The weight of the newest time in the average.
     const WEIGHT: f64 = 0.25;
+    /// Sequential uses shorter than this stay sequential.
+    const MIN_SECONDS: f64 = 40e-6;
 
     /// Whether to go concurrent this time.
     fn choose(&self) -> bool {
         let [s, c] = self.avg;
-        if s == 0.0 || c == 0.0 {
-            // Measure each way once first, concurrent first.
-            return c == 0.0;
+        if s < Self::MIN_SECONDS {
+            // Not yet measured, or too short to pay.
+            return false;
+        }
+        if c == 0.0 {
+            return true;
         }
         let faster = c < s;
         if (self.taken[0] + self.taken[1]) % Self::PROBE == 0 {

@@ -53,11 +53,13 @@ pub struct RadauOptions {
     /// system then by the complex sparse LU); otherwise ignored.
     pub condense_max_entries: usize,
     /// The real and the complex Newton systems are independent: with at least this many
-    /// unknowns in them (after condensation) they are factorised, and solved at each Newton
-    /// iteration, concurrently on two threads of rayon's pool (`rayon::join`; sequentially
-    /// when the pool has one thread). Below it the hand-over costs more than it saves. The
-    /// default, 400, is measured (`cargo bench -p msph-bench --bench radau`): see the module
-    /// docs. `usize::MAX`: always sequential. The results are the same either way, bit for bit.
+    /// unknowns in them (after condensation) each factorisation pair, and each Newton
+    /// iteration's pair of solves, may run on two threads of rayon's pool (`rayon::join`).
+    /// Radau times both ways as it goes and takes the faster (trying the other every 16th
+    /// time), and does not try concurrency where the sequential way takes under 40 us, so a
+    /// machine whose other core is busy falls back to sequential work. `usize::MAX`: always
+    /// sequential. The results are the same either way, bit for bit. The default, 400, is
+    /// from `cargo bench -p msph-bench --bench radau` (module `matrices` has the table).
     pub concurrent_min_unknowns: usize,
 }
 
