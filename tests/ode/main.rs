@@ -3,6 +3,7 @@
 //! One test binary with a module a concern, so that the dependency graph is linked once.
 
 mod brusselator;
+mod concurrent;
 mod condense;
 mod errors;
 mod events;

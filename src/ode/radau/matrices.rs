@@ -29,8 +29,10 @@ pub(super) struct Matrices {
     /// the local unknowns eliminated, `real` and `complex` then hold the Schur complements on
     /// the kept ones.
     cond: Option<Box<Condensation>>,
-    /// Wall-clock time of the factorisations and solves, condensation included.
-    pub(super) wall: SolveTimings,
+    /// Wall-clock time of the factorisations and solves, condensation included (kept only
+    /// with condensation or concurrency: on small systems the clock reads would cost as much
+    /// as the solves; [`Self::timings`]).
+    wall: SolveTimings,
     /// Whether the two systems may be handled concurrently (large enough).
     concurrent: bool,
     /// The choice between sequential and concurrent, for factorisations and for solves.
@@ -59,6 +61,24 @@ impl Matrices {
         }
     }
 
+    /// Whether the wall clock is read around the factorisations and solves.
+    fn timed(&self) -> bool {
+        self.concurrent || self.cond.is_some()
+    }
+
+    /// Wall-clock time of the factorisations and solves with the condensation's work (the
+    /// sum of the two matrices' own times where neither condensation nor concurrency is on).
+    pub(super) fn timings(&self) -> SolveTimings {
+        if self.timed() {
+            return self.wall;
+        }
+        let (a, b) = (self.real.timings(), self.complex.timings());
+        let mut t = self.wall;
+        t.factor = a.factor + b.factor;
+        t.solve = a.solve + b.solve;
+        t
+    }
+
     /// Whether the two systems may go to two threads now (the pool may have been resized).
     fn may_overlap(&self) -> bool {
         self.concurrent && rayon::current_num_threads() > 1
@@ -82,7 +102,7 @@ impl Matrices {
         h: f64,
         jac: &[f64],
     ) -> Result<(), String> {
-        let start = Instant::now();
+        let start = self.timed().then(Instant::now);
         let (g, a, b) = eig;
         let concurrent = self.may_overlap() && self.factor_mode.choose();
         let (real, complex) = (&mut self.real, &mut self.complex);
@@ -115,10 +135,12 @@ impl Matrices {
                 )
             }
         };
-        let took = start.elapsed();
-        self.wall.factor += took;
-        if self.may_overlap() {
-            self.factor_mode.record(concurrent, took);
+        if let Some(start) = start {
+            let took = start.elapsed();
+            self.wall.factor += took;
+            if self.may_overlap() {
+                self.factor_mode.record(concurrent, took);
+            }
         }
         r.and(c)
     }
@@ -126,13 +148,15 @@ impl Matrices {
     /// Solves `(γ̂/h_f I - J) x = r` in the scaled form `(I - (h_f/γ̂) J) x = (h_f/γ̂) r`
     /// (`b` holds the scaled right-hand side).
     pub(super) fn solve_real(&mut self, b: &mut [f64]) {
-        let start = Instant::now();
+        let start = self.timed().then(Instant::now);
         let real = &self.real;
         match self.cond.as_deref_mut() {
             None => real.solve(b),
             Some(c) => c.real.solve(&c.part, b, &mut [], |bg, _| real.solve(bg)),
         }
-        self.wall.solve += start.elapsed();
+        if let Some(start) = start {
+            self.wall.solve += start.elapsed();
+        }
         self.wall.solves += 1;
     }
 
@@ -140,7 +164,7 @@ impl Matrices {
     /// [`Self::solve_real`], and `((α̂ + i β̂)/h_f I - J)(u + i v) = r + i s` with
     /// `(re, im) = (r, s) -> (u, v)`.
     pub(super) fn solve_newton(&mut self, z1: &mut [f64], re: &mut [f64], im: &mut [f64]) {
-        let start = Instant::now();
+        let start = self.timed().then(Instant::now);
         let concurrent = self.may_overlap() && self.solve_mode.choose();
         let (real, complex) = (&mut self.real, &mut self.complex);
         match self.cond.as_deref_mut() {
@@ -166,11 +190,13 @@ impl Matrices {
                 );
             }
         }
-        let took = start.elapsed();
-        self.wall.solve += took;
         self.wall.solves += 2;
-        if self.may_overlap() {
-            self.solve_mode.record(concurrent, took);
+        if let Some(start) = start {
+            let took = start.elapsed();
+            self.wall.solve += took;
+            if self.may_overlap() {
+                self.solve_mode.record(concurrent, took);
+            }
         }
     }
 }

@@ -388,7 +388,7 @@ impl<S: OdeSystem + ?Sized> Radau<S> {
     /// [`Self::solve_timings_by_matrix`]); `solves` counts the systems solved. Not part of a
     /// snapshot.
     pub fn solve_timings(&self) -> SolveTimings {
-        self.mats.wall
+        self.mats.timings()
     }
     /// The system.
     pub fn system(&self) -> &S {
