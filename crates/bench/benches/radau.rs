@@ -42,7 +42,7 @@ fn brusselator(c: &mut Criterion) {
         let opts = RadauOptions::with_tolerances(1e-6, Tolerance::Scalar(1e-6));
         for (name, concurrent) in [("sequential", false), ("concurrent", true)] {
             g.bench_with_input(BenchmarkId::new(name, 2 * n), &n, |b, _| {
-                b.iter(|| black_box(run(sys.clone(), &y0, opts.clone(), 1.0, concurrent)))
+                b.iter(|| black_box(run(sys, &y0, opts.clone(), 1.0, concurrent)))
             });
         }
     }

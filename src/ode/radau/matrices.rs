@@ -235,7 +235,7 @@ impl Mode {
             return true;
         }
         let faster = c < s;
-        if (self.taken[0] + self.taken[1]) % Self::PROBE == 0 {
+        if (self.taken[0] + self.taken[1]).is_multiple_of(Self::PROBE) {
             !faster
         } else {
             faster
