@@ -1,15 +1,22 @@
 //! The 442-particle shear band demo (dissipative scheme) integrated directly to 61.5 us by each
 //! of msph's stiff integrators (BDF capped at order 2, and Radau IIA of order 5 with the run
-//! driver's factor reuse and Jacobian policy, chosen by measurement), at the demo's
-//! `rtol = atol = 1e-7`: steps, work counters, wall time with its split (model right-hand side,
-//! Jacobian, events, factorisations, solves, the rest), t_ASB and the plastic strain at `y = 0`.
+//! driver's factor reuse, Jacobian policy and Newton tolerance, chosen by measurement), at the
+//! demo's `rtol = atol = 1e-7`: steps, work counters, wall time with its split (model
+//! right-hand side, Jacobian, events, factorisations, solves, the rest), t_ASB and the plastic
+//! strain at `y = 0`. For Radau the factorisation and solve columns are wall time with the
+//! condensation's eliminations (and overlap where the two Newton systems run concurrently);
+//! a line above the table gives each matrix's own factorisation and solve times and how often
+//! the two systems ran concurrently.
 //!
 //! `cargo run --release -p shear-band --example shear_band_integrators [-- --json] [--rtol 1e-7]`
+//! (`--radau-only`; `--concurrent-min 18446744073709551615` for sequential Newton systems). The
+//! criterion bench of the same run is `cargo bench -p msph-bench --bench shear_band`.
 //!
 //! The table ends with the t_ASB difference between the methods, checked against 0.01 us: at
 //! rtol 1e-7 BDF2's own tolerance error in t_ASB is about 0.006 us (its t_ASB moves by +0.0056 us
-//! from rtol 1e-7 to 1e-9), Radau's about 3e-5 us (measured: 60.39875 at 1e-7, 60.39872 at
-//! 1e-9, BDF 60.39850 at 1e-9).
+//! from rtol 1e-7 to 1e-9), Radau's a few 1e-4 us (measured: 60.39881 at 1e-7, 60.39872 at
+//! 1e-10; any change of the step sequence, from the Newton tolerance or the factor reuse,
+//! moves it by up to 5e-4 us).
 
 use clap::Parser;
 use msph::ode::{
