@@ -1,15 +1,22 @@
 //! The 442-particle shear band demo (dissipative scheme) integrated directly to 61.5 us by each
 //! of msph's stiff integrators (BDF capped at order 2, and Radau IIA of order 5 with the run
-//! driver's factor reuse and Jacobian policy, chosen by measurement), at the demo's
-//! `rtol = atol = 1e-7`: steps, work counters, wall time with its split (model right-hand side,
-//! Jacobian, events, factorisations, solves, the rest), t_ASB and the plastic strain at `y = 0`.
+//! driver's factor reuse, Jacobian policy and Newton tolerance, chosen by measurement), at the
+//! demo's `rtol = atol = 1e-7`: steps, work counters, wall time with its split (model
+//! right-hand side, Jacobian, events, factorisations, solves, the rest), t_ASB and the plastic
+//! strain at `y = 0`. For Radau the factorisation and solve columns are wall time with the
+//! condensation's eliminations (and overlap where the two Newton systems run concurrently);
+//! a line above the table gives each matrix's own factorisation and solve times and how often
+//! the two systems ran concurrently.
 //!
 //! `cargo run --release -p shear-band --example shear_band_integrators [-- --json] [--rtol 1e-7]`
+//! (`--radau-only`; `--concurrent-min 18446744073709551615` for sequential Newton systems). The
+//! criterion bench of the same run is `cargo bench -p msph-bench --bench shear_band`.
 //!
 //! The table ends with the t_ASB difference between the methods, checked against 0.01 us: at
 //! rtol 1e-7 BDF2's own tolerance error in t_ASB is about 0.006 us (its t_ASB moves by +0.0056 us
-//! from rtol 1e-7 to 1e-9), Radau's about 3e-5 us (measured: 60.39875 at 1e-7, 60.39872 at
-//! 1e-9, BDF 60.39850 at 1e-9).
+//! from rtol 1e-7 to 1e-9), Radau's a few 1e-4 us (measured: 60.39881 at 1e-7, 60.39872 at
+//! 1e-10; any change of the step sequence, from the Newton tolerance or the factor reuse,
+//! moves it by up to 5e-4 us).
 
 use clap::Parser;
 use msph::ode::{
@@ -42,7 +49,8 @@ struct Args {
     /// 0.001; the run driver's value by default).
     #[arg(long, default_value_t = shear_band::run::RADAU_JACOBIAN_RATE)]
     jacobian_rate: f64,
-    /// Radau: the Newton stopping tolerance (default RADAU5's, 1.5e-3 at rtol 1e-7).
+    /// Radau: the Newton stopping tolerance (the run driver's value by default; `0`: RADAU5's
+    /// default, 1.5e-3 at rtol 1e-7).
     #[arg(long)]
     newton_tol: Option<f64>,
     /// Radau's linear solver: auto (here a banded real and a sparse complex LU), banded or
@@ -53,6 +61,10 @@ struct Args {
     /// entries (psi and gamma_p: 4; 0: off; the run driver's value by default).
     #[arg(long, default_value_t = shear_band::run::RADAU_CONDENSE_MAX_ENTRIES)]
     condense: usize,
+    /// Radau: factorise and solve the real and the complex system concurrently from this many
+    /// unknowns (after condensation; the library's default by default).
+    #[arg(long)]
+    concurrent_min: Option<usize>,
     /// Radau only (for tuning its options).
     #[arg(long)]
     radau_only: bool,
@@ -302,9 +314,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         opts.t_stop = t_stop;
         opts.refactor_ratio = args.refactor_ratio;
         opts.jacobian_rate = args.jacobian_rate;
-        opts.newton_tol = args.newton_tol;
+        opts.newton_tol = match args.newton_tol {
+            None => shear_band::run::radau_options(&config).newton_tol,
+            Some(0.0) => None,
+            given => given,
+        };
         opts.linear_solver = solver;
         opts.condense_max_entries = args.condense;
+        if let Some(m) = args.concurrent_min {
+            opts.concurrent_min_unknowns = m;
+        }
         let radau = Radau::new(sys, 0.0, &y0, opts)?;
         let (row, radau) = run("Radau IIA", 5, radau, &config)?;
         let (re, cx) = radau.solve_timings_by_matrix();
@@ -313,6 +332,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 "Radau: {} unknowns condensed; real matrix: LU {:.3} s, {} solves {:.3} s; complex matrix: LU {:.3} s, {} solves {:.3} s",
                 radau.condensed_unknowns(), re.factor.as_secs_f64(), re.solves, re.solve.as_secs_f64(),
                 cx.factor.as_secs_f64(), cx.solves, cx.solve.as_secs_f64()
+            );
+            let c = radau.concurrency();
+            println!(
+                "Radau: factorisations sequential / concurrent {} / {}, Newton solve pairs {} / {}",
+                c.factorisations[0], c.factorisations[1], c.solves[0], c.solves[1]
             );
         }
         best(&mut rows, row);

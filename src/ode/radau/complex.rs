@@ -33,7 +33,6 @@ pub(super) enum ComplexMatrix {
 pub(super) struct NativeBanded {
     lu: BandedLu<c64>,
     pattern: SparsityPattern,
-    buf: Vec<c64>,
     timings: SolveTimings,
 }
 
@@ -99,7 +98,6 @@ impl ComplexMatrix {
         Self::Banded(Box::new(NativeBanded {
             lu: BandedLu::new(n, kl, ku),
             pattern: pattern.clone(),
-            buf: vec![c64::new(0.0, 0.0); n],
             timings: SolveTimings::default(),
         }))
     }
@@ -132,14 +130,7 @@ impl ComplexMatrix {
             Self::Interleaved(m) => m.solve(re, im),
             Self::Banded(m) => {
                 let start = Instant::now();
-                for ((x, r), i) in m.buf.iter_mut().zip(re.iter()).zip(im.iter()) {
-                    *x = c64::new(*r, *i);
-                }
-                m.lu.solve(&mut m.buf);
-                for ((x, r), i) in m.buf.iter().zip(re.iter_mut()).zip(im.iter_mut()) {
-                    *r = x.re;
-                    *i = x.im;
-                }
+                m.lu.solve_planes(re, im);
                 m.timings.solve += start.elapsed();
                 m.timings.solves += 1;
             }
@@ -181,27 +172,6 @@ impl ComplexMatrix {
         let r = m.lu.factor();
         m.timings.factor += start.elapsed();
         r
-    }
-
-    /// Solves in complex arithmetic in place (the complex sparse LU only; see
-    /// [`Self::factor_complex`]).
-    pub(super) fn solve_complex(&mut self, x: &mut [c64]) {
-        let start = Instant::now();
-        let t = match self {
-            Self::Native(m) => {
-                m.lu.solve(x);
-                &mut m.timings
-            }
-            Self::Banded(m) => {
-                m.lu.solve(x);
-                &mut m.timings
-            }
-            Self::Interleaved(_) => {
-                unreachable!("condensation is set up with a complex factorisation only")
-            }
-        };
-        t.solve += start.elapsed();
-        t.solves += 1;
     }
 
     /// Whether the matrix is factorised in complex arithmetic.

@@ -1,0 +1,311 @@
+//! The two iteration matrices of the Radau IIA simplified Newton iteration, the real
+//! `γ̂/h I - J` and the complex `(α̂ + i β̂)/h I - J`, with the condensation of the local
+//! unknowns: their factorisation and their solves.
+//!
+//! The two systems are independent, so with [`RadauOptions::concurrent_min_unknowns`] or
+//! more unknowns in them (after condensation) each factorisation pair, and each Newton
+//! iteration's pair of solves, may run on two threads of rayon's pool (`rayon::join`). The
+//! complex system costs about twice the real one (condensed shear band, 1326 unknowns,
+//! bandwidths 18: 0.42 against 0.24 ms a factorisation, 60 against 33 us a solve, with the
+//! condensation's eliminations another 0.15 ms and 15 us), so at best the real one is hidden
+//! behind it: 0.11 of the run's 0.33 s of linear algebra. Whether that pays depends on the
+//! machine's other core, so [`Mode`] times both ways as the run goes and takes the faster.
+//! Every operation is the same as in the sequential order, so are the results, bit for bit.
+//!
+//! Measured on the project's 2-core machine while other jobs kept about one core busy
+//! (load 3.5-5), best / median wall:
+//!
+//! | run | sequential | with concurrency |
+//! |---|---|---|
+//! | shear band 442 to 61.5 us, `shear_band_integrators --radau-only`, 7 runs each | 0.490 / 0.508 s | 0.495 / 0.512 s |
+//! | the same, `cargo bench -p msph-bench --bench shear_band` | 514.7 ms | 519.0 ms |
+//! | `--bench radau`: shear band 198 / 442 particles | 224 / 1335 ms | 223 / 624 ms |
+//! | `--bench radau`: Brusselator 500 / 2000 / 8000 unknowns | 2.42 / 13.7 / 56.1 ms | 3.03 / 14.6 / 66.9 ms |
+//!
+//! With the other core busy the overlap gains nothing and the choice keeps the loss within
+//! the noise on the shear band; the Brusselator (bandwidths 2, cheap solves, a sparse complex
+//! LU) gains nothing at any size. The criterion figures of the second and last rows swing by
+//! tens of percent between samples on this loaded machine. The default threshold, 400
+//! unknowns, admits the shear band's layouts (594 unknowns at 198 particles) and leaves out
+//! small systems, whose solves take a few microseconds, where even the timing would cost.
+//!
+//! [`RadauOptions::concurrent_min_unknowns`]: super::RadauOptions::concurrent_min_unknowns
+
+use super::complex::ComplexMatrix;
+use super::condense::{Condensed, Partition};
+use crate::ode::linsolve::{IterationMatrix, SolveTimings};
+use faer::c64;
+use std::time::Instant;
+
+/// Both iteration matrices, with the condensation of the local unknowns.
+pub(super) struct Matrices {
+    /// `γ̂/h I - J`, as `I - (h/γ̂) J`.
+    pub(super) real: IterationMatrix,
+    /// `(α̂ + i β̂)/h I - J`.
+    pub(super) complex: ComplexMatrix,
+    /// With [`RadauOptions::condense_max_entries`](super::RadauOptions::condense_max_entries):
+    /// the local unknowns eliminated, `real` and `complex` then hold the Schur complements on
+    /// the kept ones.
+    cond: Option<Box<Condensation>>,
+    /// Wall-clock time of the factorisations and solves, condensation included (kept only
+    /// with condensation or concurrency: on small systems the clock reads would cost as much
+    /// as the solves; [`Self::timings`]).
+    wall: SolveTimings,
+    /// Whether the two systems may be handled concurrently (large enough).
+    concurrent: bool,
+    /// The choice between sequential and concurrent, for factorisations and for solves.
+    factor_mode: Mode,
+    solve_mode: Mode,
+}
+
+impl Matrices {
+    /// The matrices of dimension `m` (after the condensation `part`, if any), handled
+    /// concurrently from `concurrent_min` unknowns.
+    pub(super) fn new(
+        real: IterationMatrix,
+        complex: ComplexMatrix,
+        part: Option<Partition>,
+        m: usize,
+        concurrent_min: usize,
+    ) -> Self {
+        Self {
+            real,
+            complex,
+            cond: part.map(|p| Box::new(Condensation::new(p))),
+            wall: SolveTimings::default(),
+            concurrent: m >= concurrent_min,
+            factor_mode: Mode::default(),
+            solve_mode: Mode::default(),
+        }
+    }
+
+    /// Whether the wall clock is read around the factorisations and solves.
+    fn timed(&self) -> bool {
+        self.concurrent || self.cond.is_some()
+    }
+
+    /// Wall-clock time of the factorisations and solves with the condensation's work (the
+    /// sum of the two matrices' own times where neither condensation nor concurrency is on).
+    pub(super) fn timings(&self) -> SolveTimings {
+        if self.timed() {
+            return self.wall;
+        }
+        let (a, b) = (self.real.timings(), self.complex.timings());
+        let mut t = self.wall;
+        t.factor = a.factor + b.factor;
+        t.solve = a.solve + b.solve;
+        t
+    }
+
+    /// Whether the two systems may go to two threads now (the pool may have been resized).
+    fn may_overlap(&self) -> bool {
+        self.concurrent && rayon::current_num_threads() > 1
+    }
+
+    /// How often each way was taken, factorisations and solves: `[[sequential, concurrent]; 2]`.
+    pub(super) fn concurrency_counts(&self) -> [[usize; 2]; 2] {
+        [self.factor_mode.taken, self.solve_mode.taken]
+    }
+
+    /// Number of eliminated unknowns (0 without condensation).
+    pub(super) fn condensed_unknowns(&self) -> usize {
+        self.cond.as_ref().map_or(0, |c| c.part.eliminated())
+    }
+
+    /// Factorises both matrices for the step size `h` and the Jacobian values `jac`, with
+    /// `eig = (γ̂, α̂, β̂)`.
+    pub(super) fn factor(
+        &mut self,
+        eig: (f64, f64, f64),
+        h: f64,
+        jac: &[f64],
+    ) -> Result<(), String> {
+        let start = self.timed().then(Instant::now);
+        let (g, a, b) = eig;
+        let concurrent = self.may_overlap() && self.factor_mode.choose();
+        let (real, complex) = (&mut self.real, &mut self.complex);
+        let (r, c) = match self.cond.as_deref_mut() {
+            None => join_if(
+                concurrent,
+                move || real.factor(h / g, jac),
+                move || complex.factor(a / h, b / h, jac),
+            ),
+            Some(cd) => {
+                let Condensation {
+                    part,
+                    real: rc,
+                    real_eff,
+                    complex: cc,
+                    complex_eff,
+                    ..
+                } = cd;
+                let part = &*part;
+                join_if(
+                    concurrent,
+                    move || {
+                        rc.factor(part, 1.0, h / g, jac, real_eff)?;
+                        real.factor(h / g, real_eff)
+                    },
+                    move || {
+                        cc.factor(part, c64::new(a / h, b / h), 1.0, jac, complex_eff)?;
+                        complex.factor_complex(a / h, b / h, complex_eff)
+                    },
+                )
+            }
+        };
+        if let Some(start) = start {
+            let took = start.elapsed();
+            self.wall.factor += took;
+            if self.may_overlap() {
+                self.factor_mode.record(concurrent, took);
+            }
+        }
+        r.and(c)
+    }
+
+    /// Solves `(γ̂/h_f I - J) x = r` in the scaled form `(I - (h_f/γ̂) J) x = (h_f/γ̂) r`
+    /// (`b` holds the scaled right-hand side).
+    pub(super) fn solve_real(&mut self, b: &mut [f64]) {
+        let start = self.timed().then(Instant::now);
+        let real = &self.real;
+        match self.cond.as_deref_mut() {
+            None => real.solve(b),
+            Some(c) => c.real.solve(&c.part, b, &mut [], |bg, _| real.solve(bg)),
+        }
+        if let Some(start) = start {
+            self.wall.solve += start.elapsed();
+        }
+        self.wall.solves += 1;
+    }
+
+    /// Solves the two systems of a Newton iteration: the real one on `z1` as
+    /// [`Self::solve_real`], and `((α̂ + i β̂)/h_f I - J)(u + i v) = r + i s` with
+    /// `(re, im) = (r, s) -> (u, v)`.
+    pub(super) fn solve_newton(&mut self, z1: &mut [f64], re: &mut [f64], im: &mut [f64]) {
+        let start = self.timed().then(Instant::now);
+        let concurrent = self.may_overlap() && self.solve_mode.choose();
+        let (real, complex) = (&mut self.real, &mut self.complex);
+        match self.cond.as_deref_mut() {
+            None => {
+                join_if(
+                    concurrent,
+                    move || real.solve(z1),
+                    move || complex.solve(re, im),
+                );
+            }
+            Some(c) => {
+                let Condensation {
+                    part,
+                    real: rc,
+                    complex: cx,
+                    ..
+                } = c;
+                let part = &*part;
+                join_if(
+                    concurrent,
+                    move || rc.solve(part, z1, &mut [], |bg, _| real.solve(bg)),
+                    move || cx.solve(part, re, im, |gr, gi| complex.solve(gr, gi)),
+                );
+            }
+        }
+        self.wall.solves += 2;
+        if let Some(start) = start {
+            let took = start.elapsed();
+            self.wall.solve += took;
+            if self.may_overlap() {
+                self.solve_mode.record(concurrent, took);
+            }
+        }
+    }
+}
+
+/// The choice between handling the two systems one after the other or concurrently, by the
+/// wall time each way has taken (a moving average over its last few uses): the faster way is
+/// taken, the other every [`Mode::PROBE`]th time, so that a change in what the machine's
+/// other core is doing is noticed. Where the sequential way takes less than
+/// [`Mode::MIN_SECONDS`], concurrency is not tried: handing a job to another thread and waking
+/// it costs about 5-10 us on the project's 2-core machine. Both ways compute the same, bit for
+/// bit.
+#[derive(Clone, Copy, Debug, Default)]
+struct Mode {
+    /// Average seconds a use, sequential and concurrent (0: not yet measured).
+    avg: [f64; 2],
+    /// Uses so far, each way.
+    taken: [usize; 2],
+}
+
+impl Mode {
+    /// One use in this many takes the slower way.
+    const PROBE: usize = 16;
+    /// The weight of the newest time in the average.
+    const WEIGHT: f64 = 0.25;
+    /// Sequential uses shorter than this stay sequential.
+    const MIN_SECONDS: f64 = 40e-6;
+
+    /// Whether to go concurrent this time.
+    fn choose(&self) -> bool {
+        let [s, c] = self.avg;
+        if s < Self::MIN_SECONDS {
+            // Not yet measured, or too short to pay.
+            return false;
+        }
+        if c == 0.0 {
+            return true;
+        }
+        let faster = c < s;
+        if (self.taken[0] + self.taken[1]).is_multiple_of(Self::PROBE) {
+            !faster
+        } else {
+            faster
+        }
+    }
+
+    /// A use of `took`, concurrent or not.
+    fn record(&mut self, concurrent: bool, took: std::time::Duration) {
+        let k = usize::from(concurrent);
+        let t = took.as_secs_f64().max(1e-9);
+        self.avg[k] = if self.avg[k] == 0.0 {
+            t
+        } else {
+            (1.0 - Self::WEIGHT) * self.avg[k] + Self::WEIGHT * t
+        };
+        self.taken[k] += 1;
+    }
+}
+
+/// `(a(), b())`, on two threads of rayon's pool when `concurrent`.
+fn join_if<A, B, RA, RB>(concurrent: bool, a: A, b: B) -> (RA, RB)
+where
+    A: FnOnce() -> RA + Send,
+    B: FnOnce() -> RB + Send,
+    RA: Send,
+    RB: Send,
+{
+    if concurrent {
+        rayon::join(a, b)
+    } else {
+        (a(), b())
+    }
+}
+
+/// The condensation of the local unknowns ([`super::condense`]) for both iteration matrices.
+struct Condensation {
+    part: Partition,
+    real: Condensed<f64>,
+    real_eff: Vec<f64>,
+    complex: Condensed<c64>,
+    complex_eff: Vec<c64>,
+}
+
+impl Condensation {
+    fn new(part: Partition) -> Self {
+        let nnz = part.s_pattern.nnz();
+        Self {
+            real: Condensed::new(&part),
+            real_eff: vec![0.0; nnz],
+            complex: Condensed::new(&part),
+            complex_eff: vec![c64::new(0.0, 0.0); nnz],
+            part,
+        }
+    }
+}
