@@ -1,4 +1,5 @@
-//! The 442-particle shear band demo (dissipative scheme) integrated directly to 61.5 us by each
+//! The 442-particle shear band demo (the default scheme, staggered; `--scheme dissipative` or
+//! `collocated` for the others) integrated directly to 61.5 us by each
 //! of msph's stiff integrators (BDF capped at order 2, and Radau IIA of order 5 with the run
 //! driver's factor reuse, Jacobian policy and Newton tolerance, chosen by measurement), at the
 //! demo's `rtol = atol = 1e-7`: steps, work counters, wall time with its split (model
@@ -14,9 +15,9 @@
 //!
 //! The table ends with the t_ASB difference between the methods, checked against 0.01 us: at
 //! rtol 1e-7 BDF2's own tolerance error in t_ASB is about 0.006 us (its t_ASB moves by +0.0056 us
-//! from rtol 1e-7 to 1e-9), Radau's a few 1e-4 us (measured: 60.39881 at 1e-7, 60.39872 at
-//! 1e-10; any change of the step sequence, from the Newton tolerance or the factor reuse,
-//! moves it by up to 5e-4 us).
+//! from rtol 1e-7 to 1e-9), Radau's a few 1e-4 us (measured on the dissipative scheme: 60.39875
+//! at 1e-7, 60.39872 at 1e-10; any change of the step sequence, from the Newton tolerance or
+//! the factor reuse, moves it by up to 5e-4 us).
 
 use clap::Parser;
 use msph::ode::{
@@ -24,7 +25,7 @@ use msph::ode::{
     Tolerance,
 };
 use msph::sparse::SparsityPattern;
-use shear_band::model::{ShearBand, GAMMA_P};
+use shear_band::model::{Scheme, ShearBand, GAMMA_P};
 use shear_band::run::{RunConfig, DEFAULT_PRIMARY_BETA};
 use shear_band::units;
 use std::time::{Duration, Instant};
@@ -68,6 +69,9 @@ struct Args {
     /// Radau only (for tuning its options).
     #[arg(long)]
     radau_only: bool,
+    /// The scheme after the collapse: staggered (the default), dissipative or collocated.
+    #[arg(long, default_value = "staggered")]
+    scheme: String,
     /// Print JSON instead of the table.
     #[arg(long)]
     json: bool,
@@ -272,6 +276,19 @@ fn timed(config: &RunConfig) -> Result<(Timed, Vec<f64>), Box<dyn std::error::Er
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
     let mut config = RunConfig::paper(args.particles)?;
+    let scheme = match args.scheme.as_str() {
+        "staggered" => Scheme::staggered(),
+        "dissipative" => Scheme::dissipative(),
+        "collocated" => Scheme::Collocated,
+        other => {
+            return Err(
+                format!("--scheme {other}: use staggered, dissipative or collocated").into(),
+            )
+        }
+    };
+    if let Some(disc) = config.discretisation_mut() {
+        disc.scheme = scheme;
+    }
     config.rtol = args.rtol;
     config.atol = args.rtol;
     let t_stop = Some(units::t_from_us(config.t_end_us));
