@@ -391,7 +391,7 @@ pub(crate) fn search_rows<const D: usize>(
     pair: PairSmoothing,
     order: &[usize],
 ) -> Result<SparsityPattern> {
-    search_rows_counting(
+    search_rows_raising(
         tree,
         cloud,
         x,
@@ -400,15 +400,39 @@ pub(crate) fn search_rows<const D: usize>(
         support,
         pair,
         order,
-        0.0,
+        None,
     )
     .map(|(p, _)| p)
 }
 
-/// [`search_rows`], also counting for each row the points other than the centre strictly
-/// within `count_factor * hc[c]` of it.
+/// What [`search_rows_raising`] does at a row short of neighbours: the rule
+/// [`crate::support::SupportRule::AtLeast`] with gather pairs.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Raise {
+    /// The number of other points a row must hold strictly within `count_factor * h_c`.
+    pub(crate) k: usize,
+    /// `1 / margin` times the kernel support `R`: the radius, in units of `h_c`, within which
+    /// the `k` points are counted.
+    pub(crate) count_factor: f64,
+    /// `margin / R`: a short row's `h_c` is raised to `scale * d_k`, `d_k` the distance to its
+    /// `k`-th nearest other point of the extended cloud (ghosts count).
+    pub(crate) scale: f64,
+}
+
+/// The rows of a search, and the rows whose smoothing length was raised, by increasing row,
+/// with their new `h`.
+pub(crate) type Raised = (SparsityPattern, Vec<(usize, f64)>);
+
+/// [`search_rows`], and with `raise` (gather pairs only), each row that holds fewer than
+/// `raise.k` points other than its centre strictly within `raise.count_factor * hc[c]` gathered
+/// again with `h_c` raised to `max(h_c, raise.scale * d_k)` in the same pass: the lists come out
+/// in their final layout (no second copy), and the raised rows are returned beside them.
+///
+/// # Errors
+/// As [`search_rows`] (a coincident neighbour, reported first), then
+/// [`MsphError::Unservable`] at the lowest row whose `k` nearest points all coincide with it.
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn search_rows_counting<const D: usize>(
+pub(crate) fn search_rows_raising<const D: usize>(
     tree: &ImmutableKdTree<f64, D>,
     cloud: &ExtendedCloud<D>,
     x: &[[f64; D]],
@@ -417,26 +441,42 @@ pub(crate) fn search_rows_counting<const D: usize>(
     support: f64,
     pair: PairSmoothing,
     order: &[usize],
-    count_factor: f64,
-) -> Result<(SparsityPattern, Vec<u32>)> {
+    raise: Option<Raise>,
+) -> Result<Raised> {
     let h = cloud.smoothing_lengths();
     let h_max = h.iter().copied().fold(0.0, f64::max);
     let n = x.len();
     debug_assert_eq!(order.len(), n);
+    debug_assert!(raise.is_none() || pair == PairSmoothing::Gather);
     const CHUNK: usize = 1024;
-    // Per chunk of `order`: the concatenated rows and the length of each row, or the
-    // coincidence of lowest particle index found in the chunk.
-    type Chunk = std::result::Result<(Vec<usize>, Vec<u32>, Vec<u32>), (usize, MsphError)>;
+    /// Per chunk of `order`: the concatenated rows, the length of each row, the raised rows,
+    /// the coincidence and the unservable row of lowest particle index found in the chunk.
+    struct Chunk {
+        cols: Vec<usize>,
+        lens: Vec<u32>,
+        raised: Vec<(usize, f64)>,
+        clash: Option<(usize, MsphError)>,
+        unservable: Option<(usize, MsphError)>,
+    }
+    let lowest = |slot: &mut Option<(usize, MsphError)>, i: usize, e: &dyn Fn() -> MsphError| {
+        if slot.as_ref().is_none_or(|(k, _)| i < *k) {
+            *slot = Some((i, e()));
+        }
+    };
     let chunks: Vec<Chunk> = order
         .par_chunks(CHUNK)
         .map(|ids| {
-            let mut cols: Vec<usize> = Vec::new();
-            let mut lens: Vec<u32> = Vec::with_capacity(ids.len());
-            let mut counts: Vec<u32> = Vec::with_capacity(ids.len());
-            let mut failure: Option<(usize, MsphError)> = None;
+            let mut c = Chunk {
+                cols: Vec::new(),
+                lens: Vec::with_capacity(ids.len()),
+                raised: Vec::new(),
+                clash: None,
+                unservable: None,
+            };
             for &i in ids {
-                let start = cols.len();
+                let start = c.cols.len();
                 let me = centres_are_particles.then_some(i);
+                let count_r = raise.map_or(0.0, |r| r.count_factor * hc[i]);
                 let (clash, count) = gather_row_counting(
                     tree,
                     h,
@@ -446,55 +486,94 @@ pub(crate) fn search_rows_counting<const D: usize>(
                     support,
                     pair,
                     me,
-                    &mut cols,
-                    count_factor * hc[i],
+                    &mut c.cols,
+                    count_r,
                 );
-                counts.push(count);
-                if let Some((j, d)) = clash
-                    && failure.as_ref().is_none_or(|(k, _)| i < *k)
-                {
-                    failure = Some((i, coincident(cloud, i, j, d, hc[i])));
+                if let Some((j, d)) = clash {
+                    lowest(&mut c.clash, i, &|| coincident(cloud, i, j, d, hc[i]));
                 }
-                lens.push((cols.len() - start) as u32);
+                if let Some(r) = raise
+                    && (count as usize) < r.k
+                {
+                    match kth_nearest_in(tree, &x[i], r.k) {
+                        Some(dk) => {
+                            let raised = hc[i].max(r.scale * dk);
+                            c.cols.truncate(start);
+                            gather_row(
+                                tree,
+                                h,
+                                0.0,
+                                &x[i],
+                                raised,
+                                support,
+                                pair,
+                                None,
+                                &mut c.cols,
+                            );
+                            c.raised.push((i, raised));
+                        }
+                        None => lowest(&mut c.unservable, i, &|| MsphError::Unservable {
+                            particle: i,
+                            why: format!("its {} nearest neighbours all coincide with it", r.k),
+                            fix: "remove coincident particles or merge their volumes",
+                        }),
+                    }
+                }
+                c.lens.push((c.cols.len() - start) as u32);
             }
-            match failure {
-                Some(f) => Err(f),
-                None => Ok((cols, lens, counts)),
-            }
+            c
         })
         .collect();
-    if let Some((_, e)) = chunks
-        .iter()
-        .filter_map(|c| c.as_ref().err())
-        .min_by_key(|(i, _)| *i)
-    {
-        return Err(e.clone());
+    let first = |f: fn(&Chunk) -> &Option<(usize, MsphError)>| {
+        chunks
+            .iter()
+            .filter_map(|c| f(c).as_ref())
+            .min_by_key(|(i, _)| *i)
+            .map(|(_, e)| e.clone())
+    };
+    if let Some(e) = first(|c| &c.clash).or_else(|| first(|c| &c.unservable)) {
+        return Err(e);
     }
     let mut row_ptr = vec![0usize; n + 1];
-    let mut counts = vec![0u32; n];
     for (ids, ch) in order.chunks(CHUNK).zip(&chunks) {
-        let (_, lens, cs) = ch.as_ref().expect("errors returned above");
-        for ((&i, &l), &c) in ids.iter().zip(lens).zip(cs) {
+        for (&i, &l) in ids.iter().zip(&ch.lens) {
             row_ptr[i + 1] = l as usize;
-            counts[i] = c;
         }
     }
     for i in 0..n {
         row_ptr[i + 1] += row_ptr[i];
     }
     let mut col_idx = vec![0usize; row_ptr[n]];
+    let mut raised = Vec::new();
     for (ids, ch) in order.chunks(CHUNK).zip(chunks) {
-        let (cols, lens, _) = ch.expect("errors returned above");
         let mut at = 0;
-        for (&i, &l) in ids.iter().zip(&lens) {
+        for (&i, &l) in ids.iter().zip(&ch.lens) {
             let l = l as usize;
-            col_idx[row_ptr[i]..row_ptr[i] + l].copy_from_slice(&cols[at..at + l]);
+            col_idx[row_ptr[i]..row_ptr[i] + l].copy_from_slice(&ch.cols[at..at + l]);
             at += l;
         }
+        raised.extend(ch.raised);
     }
+    raised.sort_unstable_by_key(|r| r.0);
     let pattern = SparsityPattern::new(n, cloud.len(), row_ptr, col_idx)
         .expect("neighbour rows are sorted, unique and in range");
-    Ok((pattern, counts))
+    Ok((pattern, raised))
+}
+
+/// The distance from `x` to its `k`-th nearest other point of the tree (the `k + 1`-th nearest
+/// point, `x` being one), `None` when it is zero or not a number (all coincide with `x`).
+fn kth_nearest_in<const D: usize>(
+    tree: &ImmutableKdTree<f64, D>,
+    x: &[f64; D],
+    k: usize,
+) -> Option<f64> {
+    let kk = std::num::NonZero::new(k + 1).expect("k + 1 > 0");
+    let found = tree
+        .query(x)
+        .nearest_n::<SquaredEuclidean<f64>>(kk)
+        .execute();
+    let dk = found.last().map_or(0.0, |r| r.distance.sqrt());
+    (dk > 0.0).then_some(dk)
 }
 
 /// The indices `0..positions.len()` sorted along a Morton (Z-order) curve through the bounding
@@ -694,14 +773,4 @@ pub(crate) fn splice_in_place<T: Copy + Default>(
             **arr = new;
         }
     }
-}
-
-/// `base` with the given rows (sorted by row, each with sorted columns) replaced, in place.
-pub(crate) fn splice_rows(base: SparsityPattern, rows: &[(usize, Vec<usize>)]) -> SparsityPattern {
-    let (nrows, ncols, mut row_ptr, mut col_idx) = base.into_parts();
-    let replaced: Vec<(usize, usize)> = rows.iter().map(|(i, c)| (*i, c.len())).collect();
-    splice_in_place(&mut row_ptr, &mut [&mut col_idx], &replaced, |k, _, dst| {
-        dst.copy_from_slice(&rows[k].1)
-    });
-    SparsityPattern::new(nrows, ncols, row_ptr, col_idx).expect("rows sorted and in range")
 }

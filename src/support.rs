@@ -31,12 +31,11 @@ use crate::error::{MsphError, Result};
 use crate::moments::system_size;
 use crate::monomorphic::{cast_ref, dispatch};
 use crate::neighbours::{
-    build_tree, gather_row, kth_nearest_distance, search_rows, search_rows_counting, spatial_order,
-    splice_rows, ExtendedCloud, MirrorPlane, PairSmoothing,
+    build_tree, kth_nearest_distance, search_rows, search_rows_raising, spatial_order,
+    ExtendedCloud, MirrorPlane, PairSmoothing, Raise,
 };
 use crate::sparse::SparsityPattern;
-use kiddo::{ImmutableKdTree, SquaredEuclidean};
-use rayon::prelude::*;
+use kiddo::ImmutableKdTree;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -290,7 +289,12 @@ impl<const D: usize> Support<D> {
                 let mut ext = ExtendedCloud::new(cloud, &options.planes, reach)?;
                 let tree = build_tree(&ext)?;
                 let h0 = cloud.smoothing_lengths();
-                let (pattern, counts) = search_rows_counting(
+                let raise = Raise {
+                    k,
+                    count_factor: support / margin,
+                    scale: margin / support,
+                };
+                let (pattern, raised) = search_rows_raising(
                     &tree,
                     &ext,
                     &ext.positions()[..n],
@@ -299,43 +303,19 @@ impl<const D: usize> Support<D> {
                     support,
                     options.pair,
                     &visit,
-                    support / margin,
+                    Some(raise),
                 )?;
-                let short: Vec<usize> = (0..n).filter(|&i| (counts[i] as usize) < k).collect();
-                if short.is_empty() {
+                // Without planes there are no ghosts to reach; with planes the ghosts were made
+                // for the largest given h.
+                let reach_ok =
+                    options.planes.is_empty() || raised.iter().all(|&(_, h)| h <= cloud.h_max());
+                if reach_ok {
+                    ext.set_smoothing_lengths(&raised);
                     Some((ext, tree, pattern))
                 } else {
-                    let raised = raise(&tree, &ext, &short, k, margin / support)?;
-                    // Without planes there are no ghosts to reach; with planes the ghosts were
-                    // made for the largest given h.
-                    let reach_ok = options.planes.is_empty()
-                        || raised.iter().all(|&(_, h)| h <= cloud.h_max());
-                    if reach_ok {
-                        ext.set_smoothing_lengths(&raised);
-                        let mut rows = Vec::with_capacity(raised.len());
-                        for &(i, h) in &raised {
-                            let mut cols = Vec::new();
-                            let x = ext.positions()[i];
-                            gather_row(
-                                &tree,
-                                ext.smoothing_lengths(),
-                                0.0,
-                                &x,
-                                h,
-                                support,
-                                PairSmoothing::Gather,
-                                None,
-                                &mut cols,
-                            );
-                            rows.push((i, cols));
-                        }
-                        let pattern = splice_rows(pattern, &rows);
-                        Some((ext, tree, pattern))
-                    } else {
-                        // A raised h beyond the largest given one: the ghosts' reach must
-                        // grow; the full path below.
-                        None
-                    }
+                    // A raised h beyond the largest given one: the ghosts' reach must grow; the
+                    // full path below.
+                    None
                 }
             }
             _ => None,
@@ -440,35 +420,6 @@ impl<const D: usize> Support<D> {
     pub fn mean_neighbours(&self) -> f64 {
         self.pattern.nnz() as f64 / self.pattern.nrows().max(1) as f64
     }
-}
-
-/// For the given rows: `h_i = max(h_i, scale * d_k(i))`, `d_k` over the extended cloud
-/// (ghosts count), with the typed error of a particle whose `k` nearest all coincide with it.
-fn raise<const D: usize>(
-    tree: &ImmutableKdTree<f64, D>,
-    ext: &ExtendedCloud<D>,
-    rows: &[usize],
-    k: usize,
-    scale: f64,
-) -> Result<Vec<(usize, f64)>> {
-    let kk = std::num::NonZero::new(k + 1).expect("k + 1 > 0");
-    rows.par_iter()
-        .map(|&i| {
-            let found = tree
-                .query(&ext.positions()[i])
-                .nearest_n::<SquaredEuclidean<f64>>(kk)
-                .execute();
-            let dk = found.last().map_or(0.0, |r| r.distance.sqrt());
-            if dk.is_nan() || dk <= 0.0 {
-                return Err(MsphError::Unservable {
-                    particle: i,
-                    why: format!("its {k} nearest neighbours all coincide with it"),
-                    fix: "remove coincident particles or merge their volumes",
-                });
-            }
-            Ok((i, ext.smoothing_lengths()[i].max(scale * dk)))
-        })
-        .collect()
 }
 
 // `Support::new` compiled once per dimension (`crate::monomorphic`).
