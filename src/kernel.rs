@@ -54,6 +54,12 @@ pub trait Kernel: Send + Sync {
     fn sigma(&self, dim: usize) -> f64 {
         radial_normalisation(|q| self.w(q), self.support(), dim)
     }
+    /// `(w(q), w'(q) / q, w''(q))` together, as the order-2 moment system needs them at every
+    /// neighbour. The default calls [`Self::w`], [`Self::dw_over_q`] and [`Self::d2w`]; a kernel
+    /// may share their common factors (an exponential), giving the same three values.
+    fn w_dw_over_q_d2w(&self, q: f64) -> (f64, f64, f64) {
+        (self.w(q), self.dw_over_q(q), self.d2w(q))
+    }
 }
 
 /// The normalised kernel and its derivatives in `D` dimensions, for every [`Kernel`] (also
@@ -248,6 +254,20 @@ impl Kernel for GaussianPolynomial {
         let e = (-q * q).exp();
         let p = (1.0 - u) * (1.0 - u) * (3.5 - 2.0 * u);
         -e * p + q * q * e * (2.0 * p + (1.0 - u) * (4.5 - 3.0 * u))
+    }
+    fn w_dw_over_q_d2w(&self, q: f64) -> (f64, f64, f64) {
+        if q >= 2.0 {
+            return (0.0, 0.0, 0.0);
+        }
+        // The expressions of `w`, `dw_over_q` and `d2w` above, with the exponential once.
+        let e = (-q * q).exp();
+        let v = 1.0 - 0.25 * q * q;
+        let u = 0.25 * q * q;
+        let p = (1.0 - u) * (1.0 - u) * (3.5 - 2.0 * u);
+        let w = v * v * v * e;
+        let g = -e * (1.0 - u) * (1.0 - u) * (3.5 - 2.0 * u);
+        let d2 = -e * p + q * q * e * (2.0 * p + (1.0 - u) * (4.5 - 3.0 * u));
+        (w, g, d2)
     }
 }
 

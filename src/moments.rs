@@ -107,11 +107,18 @@ pub(crate) fn kernel_row<K: Kernel + ?Sized, const D: usize>(
     let rho = rho2.sqrt();
     let q = lambda * rho;
     let scale = lambda.powi(D as i32);
-    out[0] = scale * kernel.w(q);
+    // At order 2 the kernel gives its three values in one call (one exponential for the
+    // Gaussian), the same values as the separate calls.
+    let (w, g, d2w) = if order >= 2 {
+        kernel.w_dw_over_q_d2w(q)
+    } else {
+        (kernel.w(q), 0.0, 0.0)
+    };
+    out[0] = scale * w;
     if order == 0 {
         return;
     }
-    let g = kernel.dw_over_q(q);
+    let g = if order == 1 { kernel.dw_over_q(q) } else { g };
     let l2 = lambda * lambda;
     for a in 0..D {
         out[1 + a] = scale * l2 * g * xi[a];
@@ -119,11 +126,7 @@ pub(crate) fn kernel_row<K: Kernel + ?Sized, const D: usize>(
     if order == 1 {
         return;
     }
-    let t = if rho2 > 0.0 {
-        (kernel.d2w(q) - g) / rho2
-    } else {
-        0.0
-    };
+    let t = if rho2 > 0.0 { (d2w - g) / rho2 } else { 0.0 };
     let c = scale * l2;
     let mut k = 1 + D;
     for xa in xi {

@@ -58,7 +58,8 @@ pub(crate) struct Ctx<'a, K: Kernel + ?Sized, const D: usize> {
 pub(crate) struct Scratch {
     phi_v: Vec<[f64; NMAX]>,
     theta: Vec<[f64; NMAX]>,
-    rho: Vec<f64>,
+    /// `|xi_j|^{p + 1}`, the factor of the truncation bound.
+    rho_p1: Vec<f64>,
 }
 
 /// Why a stencil could not be solved at an order.
@@ -171,7 +172,7 @@ pub(super) fn refuse_non_finite(w: &[f64]) -> Result<(), Failure> {
 
 /// Assembles the moment matrix `B = sum_j Phi(j) Theta(j)^T V_j` (Eq. 2.5, or its least-squares
 /// form when `least_squares` and `p > 0`) in coordinates scaled by `hc`, keeping `Phi(j) V_j`,
-/// `Theta(j)` and `|xi_j|` of every point in `s`. Returns `B` (row-major, stride [`NMAX`]) and
+/// `Theta(j)` and `|xi_j|^{p + 1}` of every point in `s`. Returns `B` (row-major, stride [`NMAX`]) and
 /// the normalised first moment of the support.
 #[inline(always)]
 fn assemble<K: Kernel + ?Sized, const D: usize>(
@@ -189,7 +190,7 @@ fn assemble<K: Kernel + ?Sized, const D: usize>(
     let mut b = [0.0; NMAX * NMAX];
     s.phi_v.clear();
     s.theta.clear();
-    s.rho.clear();
+    s.rho_p1.clear();
     let mut phi = [0.0; NMAX];
     let mut theta = [0.0; NMAX];
     // The zeroth and first kernel moments, for the first-moment criterion.
@@ -217,7 +218,8 @@ fn assemble<K: Kernel + ?Sized, const D: usize>(
         rank1_update(&mut b, &phi, &theta, n);
         s.phi_v.push(phi);
         s.theta.push(theta);
-        s.rho.push(xi.iter().map(|x| x * x).sum::<f64>().sqrt());
+        let rho = xi.iter().map(|x| x * x).sum::<f64>().sqrt();
+        s.rho_p1.push(rho.powi(p as i32 + 1));
     }
     let first_moment = m1.iter().map(|m| m * m).sum::<f64>().sqrt() / m0;
     if least_squares && p > 0 {
@@ -282,11 +284,11 @@ fn output_weights(
     let unscale = hc.powi(d.degree() as i32);
     let mut q = 0.0;
     let mut moments = [0.0; NMAX];
-    for (((ow, pv), th), &rho) in o.iter_mut().zip(&s.phi_v).zip(&s.theta).zip(&s.rho) {
+    for (((ow, pv), th), &rho_p1) in o.iter_mut().zip(&s.phi_v).zip(&s.theta).zip(&s.rho_p1) {
         *ow = dot_prefix(&z, pv, n);
         // The nondimensional weight h^d w_j.
         let wn = *ow * unscale;
-        q += wn.abs() * rho.powi(p as i32 + 1);
+        q += wn.abs() * rho_p1;
         if check {
             for (m, t) in moments[..n].iter_mut().zip(th) {
                 *m += wn * t;

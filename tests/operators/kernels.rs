@@ -377,3 +377,27 @@ fn cartesian_derivatives_by_finite_differences() {
         check::<3>(k, name, 101 + i as u64);
     }
 }
+
+/// The combined `w_dw_over_q_d2w` gives the three separate values bit for bit (the operators'
+/// weights, and with them the 1D shear band's results, are pinned to them): at 0, inside the
+/// support, on its edge and beyond.
+#[test]
+fn combined_derivatives_equal_the_separate_ones() {
+    for name in KERNEL_NAMES {
+        let k = kernel_by_name(name).expect("known");
+        let mut qs = vec![0.0, 1e-9, k.support(), k.support() + 0.5];
+        qs.extend(sample_q(name));
+        for q in qs {
+            let (w, g, d2) = k.w_dw_over_q_d2w(q);
+            assert_eq!(
+                (w.to_bits(), g.to_bits(), d2.to_bits()),
+                (
+                    k.w(q).to_bits(),
+                    k.dw_over_q(q).to_bits(),
+                    k.d2w(q).to_bits()
+                ),
+                "{name} at q = {q}"
+            );
+        }
+    }
+}
