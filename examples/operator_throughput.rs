@@ -74,6 +74,19 @@ struct Args {
     /// The first-moment threshold of `--system boundary-fit`.
     #[arg(long, default_value_t = MomentSystem::TRUNCATED)]
     first_moment: f64,
+    /// The builder's quality limit (default: the builder's, 10).
+    #[arg(long)]
+    quality_limit: Option<f64>,
+    /// The third-moment threshold of `--system truncation-fit`.
+    #[arg(long, default_value_t = 1.0)]
+    third_moment: f64,
+    /// The boundary layer's first-moment threshold of `--system truncation-fit` (`inf`: no layer).
+    #[arg(long, default_value_t = f64::INFINITY)]
+    layer: f64,
+    /// Also print, per row, the particles of the `N` largest Laplacian errors with their
+    /// stencil reports (one JSON object each, key `worst`).
+    #[arg(long, default_value_t = 0)]
+    worst: usize,
 }
 
 impl Args {
@@ -84,6 +97,11 @@ impl Args {
             "least-squares" => MomentSystem::LeastSquares,
             "boundary-fit" => MomentSystem::BoundaryFit {
                 first_moment: self.first_moment,
+            },
+            "truncation-fit" => MomentSystem::TruncationFit {
+                first_moment: self.first_moment,
+                third_moment: self.third_moment,
+                layer: self.layer,
             },
             s => {
                 panic!("unknown moment system {s}: default, kernel, least-squares or boundary-fit")
@@ -238,12 +256,14 @@ fn timed_builds<const D: usize>(
         let t0 = Instant::now();
         // The adaptive step in 1D too (the default there is off): the end particles of a random
         // line may hold two points for three unknowns.
-        let ops = OperatorBuilder::new(cloud, kernel)
+        let mut b = OperatorBuilder::new(cloud, kernel)
             .requests(reqs.iter().copied())
             .adaptive(Some(Adaptive::default()))
-            .moment_system(args.system(D))
-            .build()
-            .expect("build");
+            .moment_system(args.system(D));
+        if let Some(q) = args.quality_limit {
+            b = b.quality_limit(q);
+        }
+        let ops = b.build().expect("build");
         build = build.min(t0.elapsed().as_secs_f64());
         if let (Some(a), Some(b)) = (c0, cpu_seconds()) {
             build_cpu = build_cpu.min(b - a);
@@ -290,6 +310,7 @@ fn errors<const D: usize>(
     exact: &[(f64, [f64; 3], f64)],
     f: &[f64],
     kernel: &dyn Kernel,
+    worst: usize,
 ) -> Errors {
     let n = cloud.len();
     let mut g = (0.0, 0.0f64);
@@ -301,6 +322,9 @@ fn errors<const D: usize>(
         }
     }
     let lap = ops.matrix(Derivative::Laplacian).expect("built").mul_vec(f);
+    if worst > 0 {
+        print_worst(cloud, ops, exact, &lap, worst);
+    }
     let (mut l, mut li, mut lb) = ((0.0, 0.0f64), (0.0, 0usize), (0.0, 0usize));
     let (mut lb_max, mut argmax_wall) = (0.0f64, f64::NAN);
     for (i, (e, x)) in lap.iter().zip(exact).enumerate() {
@@ -333,6 +357,40 @@ fn errors<const D: usize>(
     }
 }
 
+/// The `count` particles of largest Laplacian error, one JSON object each: the error, the
+/// distance to the wall over h, and the stencil's report.
+fn print_worst<const D: usize>(
+    cloud: &Cloud<D>,
+    ops: &Operators<D>,
+    exact: &[(f64, [f64; 3], f64)],
+    lap: &[f64],
+    count: usize,
+) {
+    let mut idx: Vec<usize> = (0..lap.len()).collect();
+    let err = |i: usize| (lap[i] - exact[i].2).abs();
+    idx.sort_by(|&a, &b| err(b).total_cmp(&err(a)));
+    for &i in idx.iter().take(count) {
+        let r = &ops.reports()[i];
+        let wall = cloud.positions()[i]
+            .iter()
+            .map(|&v| v.min(1.0 - v))
+            .fold(f64::INFINITY, f64::min);
+        let o = serde_json::json!({
+            "worst": i,
+            "error": err(i),
+            "wall_h": wall / r.h,
+            "neighbours": r.neighbours,
+            "quality": r.quality,
+            "condition": r.condition,
+            "growth": r.growth,
+            "first_moment": r.first_moment,
+            "third_moment": r.third_moment,
+            "least_squares": r.least_squares,
+        });
+        println!("{o}");
+    }
+}
+
 fn run<const D: usize>(
     name: &str,
     n: usize,
@@ -356,7 +414,7 @@ fn run<const D: usize>(
             .expect("thread pool");
         pool.install(|| {
             let tm = timed_builds(&cloud, kernel, &reqs, &f, args);
-            let e = errors(&cloud, &tm.ops, &exact, &f, kernel);
+            let e = errors(&cloud, &tm.ops, &exact, &f, kernel, args.worst);
             let s = tm.ops.summary();
             let nnz = tm.ops.pattern().nnz();
             rows.push(Row {

@@ -326,6 +326,7 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
             pattern: &pattern,
             centres,
             centre_h: &centre_h,
+            rows_are_particles: self.targets.is_none(),
         };
         // `rows` borrows the pattern; its last use is here, so the pattern can move on.
         let run = rows.run(&visit);
@@ -442,19 +443,22 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
 }
 
 /// The parallel loop over the rows of a build.
-struct Rows<'a, 'c, K: Kernel + ?Sized, const D: usize> {
-    ctx: &'a Ctx<'c, K, D>,
-    order: usize,
+pub(super) struct Rows<'a, 'c, K: Kernel + ?Sized, const D: usize> {
+    pub(super) ctx: &'a Ctx<'c, K, D>,
+    pub(super) order: usize,
     policy: IllConditioned,
     poor: PoorQuality,
-    adaptive: Option<Adaptive>,
-    quality_limit: f64,
-    support: f64,
-    h_max: f64,
-    tree: &'a kiddo::ImmutableKdTree<f64, D>,
-    pattern: &'a Arc<SparsityPattern>,
-    centres: &'a [[f64; D]],
-    centre_h: &'a [f64],
+    pub(super) adaptive: Option<Adaptive>,
+    pub(super) quality_limit: f64,
+    pub(super) support: f64,
+    pub(super) h_max: f64,
+    pub(super) tree: &'a kiddo::ImmutableKdTree<f64, D>,
+    pub(super) pattern: &'a Arc<SparsityPattern>,
+    pub(super) centres: &'a [[f64; D]],
+    pub(super) centre_h: &'a [f64],
+    /// Whether the rows are the particles themselves (not target points): the boundary layer
+    /// of [`MomentSystem::TruncationFit`] needs their first moments.
+    pub(super) rows_are_particles: bool,
 }
 
 /// An acceptable but poor attempt at a stencil: (predicted bound, growth, own columns, weights,
@@ -468,7 +472,7 @@ type Attempt = (
 );
 
 /// A row's result: its report, and its own columns when enlarged.
-type RowOut = (ParticleReport, Option<Vec<usize>>);
+pub(super) type RowOut = (ParticleReport, Option<Vec<usize>>);
 
 /// The weights per output on the given pattern, the reports, and the enlarged rows (row, own
 /// columns, weights of every output) of a build.
@@ -542,6 +546,7 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
             .flat_map(|b| b.expect("errors returned above"))
             .collect();
         own_rows.sort_unstable_by_key(|r| r.0);
+        self.layer(&mut values, &mut reports, &mut own_rows);
         Ok((values, reports, own_rows))
     }
 
@@ -569,7 +574,9 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
                     // The predicted truncation bound scales as q h^{p + 1 - d}.
                     let bound = q * g.powi((p + 1 - d_max.min(p + 1)) as i32);
                     if q <= self.quality_limit {
-                        if let Some(out) = self.boundary_fit(i, g, sv.first_moment, w)? {
+                        if let Some(out) =
+                            self.boundary_fit(i, g, (sv.first_moment, sv.third_moment), w)?
+                        {
                             return Ok(out);
                         }
                         // Passes: taken as it is (the weights are in `w`).
@@ -583,6 +590,7 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
                             h: h0 * g,
                             poor: false,
                             first_moment: sv.first_moment,
+                            third_moment: sv.third_moment,
                             least_squares: sv.least_squares,
                         };
                         return Ok((report, own));
@@ -626,7 +634,9 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
                 });
             }
             *w = wb;
-            if !poor && let Some(out) = self.boundary_fit(i, g, sv.first_moment, w)? {
+            if !poor
+                && let Some(out) = self.boundary_fit(i, g, (sv.first_moment, sv.third_moment), w)?
+            {
                 return Ok(out);
             }
             let report = ParticleReport {
@@ -639,6 +649,7 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
                 h: h0 * g,
                 poor,
                 first_moment: sv.first_moment,
+                third_moment: sv.third_moment,
                 least_squares: sv.least_squares,
             };
             return Ok((report, cols));
@@ -654,12 +665,33 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
     /// ([`MomentSystem::BoundaryFit`]) and `m` exceeds its threshold, or when no fit passes
     /// within the adaptive step's growth; else the report and the row's own columns, with the
     /// weights in `w`.
-    fn boundary_fit(&self, i: usize, g: f64, m: f64, w: &mut Vec<f64>) -> Result<Option<RowOut>> {
+    fn boundary_fit(
+        &self,
+        i: usize,
+        g: f64,
+        (m, t3): (f64, f64),
+        w: &mut Vec<f64>,
+    ) -> Result<Option<RowOut>> {
+        match self.ctx.system.fit_thresholds() {
+            Some((tm, tt)) if m > tm || t3 > tt => Ok(self.fit_row(i, g, (m, t3), w)),
+            _ => Ok(None),
+        }
+    }
+
+    /// The fit of order `p + 1` at row `i` from the growth `g` on (see [`Self::boundary_fit`]),
+    /// `None` at orders it does not serve or when no fit passes within the adaptive step's
+    /// growth.
+    pub(super) fn fit_row(
+        &self,
+        i: usize,
+        g: f64,
+        (m, t3): (f64, f64),
+        w: &mut Vec<f64>,
+    ) -> Option<RowOut> {
         let ctx = self.ctx;
         let p = self.order;
-        match ctx.system.fit_threshold() {
-            Some(t) if m > t && (1..super::fit::FIT_ORDER_MAX).contains(&p) => {}
-            _ => return Ok(None),
+        if !(1..super::fit::FIT_ORDER_MAX).contains(&p) {
+            return None;
         }
         let (x, h0) = (&self.centres[i], self.centre_h[i]);
         let (step, max) = self
@@ -711,14 +743,15 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
                     h: h0 * gf,
                     poor: false,
                     first_moment: m,
+                    third_moment: t3,
                     least_squares: true,
                 };
                 let own = (gf != 1.0).then_some(cols);
-                return Ok(Some((report, own)));
+                return Some((report, own));
             }
             gf *= step;
         }
-        Ok(None)
+        None
     }
 
     /// Row `i` failed at the requested order with its support grown `g` times (its own
@@ -790,6 +823,7 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
             h: h0 * g,
             poor: false,
             first_moment: f64::NAN,
+            third_moment: f64::NAN,
             least_squares: ls,
         })
     }

@@ -375,6 +375,7 @@ pub(crate) fn solve_fit<K: Kernel + ?Sized, const D: usize>(
         quality,
         residual,
         first_moment: asm.first_moment,
+        third_moment: f64::NAN,
         least_squares: true,
     })
 }

@@ -96,6 +96,7 @@ mod assemble;
 mod builder;
 mod dispatch;
 mod fit;
+mod layer;
 mod report;
 mod stencil;
 
@@ -259,6 +260,20 @@ pub enum MomentSystem {
         /// The threshold on [`ParticleReport::first_moment`].
         first_moment: f64,
     },
+    /// [`Self::BoundaryFit`], and the fit also where the Laplacian's leading truncation term,
+    /// the third moment of its Eq. 2.5 weights ([`ParticleReport::third_moment`]), exceeds
+    /// `third_moment`: the walls of scattered clouds, whose first moment a local cluster can
+    /// hide, and the worst interior stencils of random clouds.
+    TruncationFit {
+        /// The threshold on [`ParticleReport::first_moment`].
+        first_moment: f64,
+        /// The threshold on [`ParticleReport::third_moment`].
+        third_moment: f64,
+        /// The boundary layer: the fit also at the particles whose support holds a particle
+        /// whose first moment exceeds `layer` (a wall particle); infinite: no layer. Built
+        /// only for the particles' own operators (not at target points).
+        layer: f64,
+    },
 }
 
 impl MomentSystem {
@@ -279,20 +294,39 @@ impl MomentSystem {
         }
     }
 
-    /// The first-moment threshold of the boundary fit, if any.
-    fn fit_threshold(&self) -> Option<f64> {
+    /// The first- and third-moment thresholds of the fit, if any.
+    pub(super) fn fit_thresholds(&self) -> Option<(f64, f64)> {
         match *self {
-            Self::BoundaryFit { first_moment } => Some(first_moment),
+            Self::BoundaryFit { first_moment } => Some((first_moment, f64::INFINITY)),
+            Self::TruncationFit {
+                first_moment,
+                third_moment,
+                ..
+            } => Some((first_moment, third_moment)),
+            _ => None,
+        }
+    }
+
+    /// The first-moment threshold of the boundary layer's wall particles, if any.
+    pub(super) fn layer_threshold(&self) -> Option<f64> {
+        match *self {
+            Self::TruncationFit { layer, .. } if layer.is_finite() => Some(layer),
             _ => None,
         }
     }
 
     fn check(&self) -> Result<()> {
-        match self.fit_threshold() {
-            Some(t) if t.is_nan() || t < 0.0 => Err(MsphError::BadParameter {
+        match self.fit_thresholds() {
+            Some((t, _)) if t.is_nan() || t < 0.0 => Err(MsphError::BadParameter {
                 name: "first-moment threshold",
                 value: t,
                 why: "must be a number at least 0 (a centroid offset in units of h)",
+            }),
+            Some((_, t)) if t.is_nan() || t < 0.0 => Err(MsphError::BadParameter {
+                name: "third-moment threshold",
+                value: t,
+                why:
+                    "must be a number at least 0 (a truncation coefficient, 0.6 on a lattice wall)",
             }),
             _ => Ok(()),
         }

@@ -33,6 +33,12 @@ pub struct ParticleReport {
     pub poor: bool,
     /// The normalised first moment of the support ([`MomentSystem`]; NaN for a fallback).
     pub first_moment: f64,
+    /// The third moment of the order-2 second-derivative weights solved by Eq. 2.5,
+    /// `t = |sum_j h^2 w_j |xi_j|^2 xi_j|` (`xi_j = (x_j - x_i) / h`): the size of the leading,
+    /// `O(h)`, truncation term of the Laplacian, zero on a symmetric support (a lattice
+    /// interior), about 0.6 on a lattice wall ([`MomentSystem::TruncationFit`]). NaN without a
+    /// second-derivative output at order 2, or for a fallback.
+    pub third_moment: f64,
     /// Whether the least-squares form of the moment system, or the boundary fit, was solved
     /// ([`MomentSystem`]).
     pub least_squares: bool,
@@ -50,6 +56,7 @@ impl ParticleReport {
             h: 0.0,
             poor: false,
             first_moment: f64::NAN,
+            third_moment: f64::NAN,
             least_squares: false,
         }
     }
@@ -71,8 +78,9 @@ pub struct BuildSummary {
     /// Stencils solved by the least-squares form of the moment system or the boundary fit
     /// ([`MomentSystem`]).
     pub least_squares: usize,
-    /// Stencils whose first moment exceeds the boundary fit's threshold but where no fit
-    /// passed: they keep Eq. 2.5 ([`MomentSystem::BoundaryFit`]).
+    /// Stencils whose first (or third) moment exceeds the fit's threshold but where no fit
+    /// passed: they keep Eq. 2.5 ([`MomentSystem::BoundaryFit`],
+    /// [`MomentSystem::TruncationFit`]).
     pub unfitted: usize,
     /// The moment system asked for.
     pub system: MomentSystem,
@@ -115,9 +123,9 @@ impl BuildSummary {
             fell_back: r.iter().filter(|p| p.order < order).count(),
             poor: r.iter().filter(|p| p.poor).count(),
             least_squares: r.iter().filter(|p| p.least_squares).count(),
-            unfitted: system.fit_threshold().map_or(0, |t| {
+            unfitted: system.fit_thresholds().map_or(0, |(tm, tt)| {
                 r.iter()
-                    .filter(|p| p.first_moment > t && !p.least_squares)
+                    .filter(|p| (p.first_moment > tm || p.third_moment > tt) && !p.least_squares)
                     .count()
             }),
             system,

@@ -60,6 +60,8 @@ pub(crate) struct Scratch {
     theta: Vec<[f64; NMAX]>,
     /// `|xi_j|^{p + 1}`, the factor of the truncation bound.
     rho_p1: Vec<f64>,
+    /// `|xi_j|^2`, for the third moment of a second-derivative output.
+    rho2: Vec<f64>,
 }
 
 /// Why a stencil could not be solved at an order.
@@ -80,6 +82,9 @@ pub(crate) struct Solved {
     pub(crate) residual: f64,
     /// The normalised first moment of the support (see the module's documentation).
     pub(crate) first_moment: f64,
+    /// The third moment of the second-derivative output checked (see the module's
+    /// documentation; NaN without one).
+    pub(crate) third_moment: f64,
     /// Whether the least-squares system was solved.
     pub(crate) least_squares: bool,
 }
@@ -122,6 +127,7 @@ pub(crate) fn solve<K: Kernel + ?Sized, const D: usize>(
     }
     let mut quality: f64 = f64::NAN;
     let mut residual: f64 = 0.0;
+    let mut third_moment = f64::NAN;
     // The moment residual of one output, of the highest degree (its cost, n_basis products per
     // neighbour, is that of the assembly's rank-one update row).
     let checked = (0..ctx.requests.len())
@@ -132,9 +138,10 @@ pub(crate) fn solve<K: Kernel + ?Sized, const D: usize>(
             continue;
         }
         let o = &mut w[k * nc..(k + 1) * nc];
-        let (q, r) = output_weights(&lu, &rs, hc, d, D, p, s, checked == Some(k), o);
-        if let Some(r) = r {
+        let (q, r) = output_weights::<D>(&lu, &rs, hc, d, p, s, checked == Some(k), o);
+        if let Some((r, t3)) = r {
             residual = residual.max(r);
+            third_moment = t3;
         }
         quality = worst_quality(quality, q, ctx.reference.get(k));
     }
@@ -144,6 +151,7 @@ pub(crate) fn solve<K: Kernel + ?Sized, const D: usize>(
         quality,
         residual,
         first_moment,
+        third_moment,
         least_squares,
     })
 }
@@ -191,6 +199,7 @@ fn assemble<K: Kernel + ?Sized, const D: usize>(
     s.phi_v.clear();
     s.theta.clear();
     s.rho_p1.clear();
+    s.rho2.clear();
     let mut phi = [0.0; NMAX];
     let mut theta = [0.0; NMAX];
     // The zeroth and first kernel moments, for the first-moment criterion.
@@ -218,8 +227,10 @@ fn assemble<K: Kernel + ?Sized, const D: usize>(
         rank1_update(&mut b, &phi, &theta, n);
         s.phi_v.push(phi);
         s.theta.push(theta);
-        let rho = xi.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let rho2 = xi.iter().map(|x| x * x).sum::<f64>();
+        let rho = rho2.sqrt();
         s.rho_p1.push(rho.powi(p as i32 + 1));
+        s.rho2.push(rho2);
     }
     let first_moment = m1.iter().map(|m| m * m).sum::<f64>().sqrt() / m0;
     if least_squares && p > 0 {
@@ -256,24 +267,24 @@ fn equilibrate(b: &mut [f64; NMAX * NMAX], n: usize) -> [f64; NMAX] {
 
 /// The weights of one output `d` into `o` (one per point of the support, in `s`'s order), from
 /// the factored, equilibrated moment matrix `lu` with row scales `rs`, at order `p` in dimension
-/// `dim`. Returns the truncation-bound factor `q = sum_j |h^d w_j| |xi_j|^{p+1}` and, when
-/// `check`, the moment residual `max_beta |sum_j h^d w_j Theta_beta(xi_j) - c_beta|`.
+/// `D`. Returns the truncation-bound factor `q = sum_j |h^d w_j| |xi_j|^{p+1}` and, when
+/// `check`, the moment residual `max_beta |sum_j h^d w_j Theta_beta(xi_j) - c_beta|` with, for a
+/// second derivative at order 2, the third moment `|sum_j h^2 w_j |xi_j|^2 xi_j|` (else NaN).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn output_weights(
+fn output_weights<const D: usize>(
     lu: &SmallLu,
     rs: &[f64; NMAX],
     hc: f64,
     d: Derivative,
-    dim: usize,
     p: usize,
     s: &Scratch,
     check: bool,
     o: &mut [f64],
-) -> (f64, Option<f64>) {
-    let n = system_size(dim, p);
+) -> (f64, Option<(f64, f64)>) {
+    let n = system_size(D, p);
     let scale = 1.0 / hc.powi(d.degree() as i32);
-    let c = d.coefficients(dim);
+    let c = d.coefficients(D);
     let mut z = c;
     lu.solve_transposed(&mut z[..n]);
     // The weights are `(z rs / h^d) . Phi(j) V_j`, in this order of operations (the one the
@@ -284,7 +295,15 @@ fn output_weights(
     let unscale = hc.powi(d.degree() as i32);
     let mut q = 0.0;
     let mut moments = [0.0; NMAX];
-    for (((ow, pv), th), &rho_p1) in o.iter_mut().zip(&s.phi_v).zip(&s.theta).zip(&s.rho_p1) {
+    let third = check && d.degree() == 2 && p == 2;
+    let mut t3 = [0.0; D];
+    for ((((ow, pv), th), &rho_p1), &rho2) in o
+        .iter_mut()
+        .zip(&s.phi_v)
+        .zip(&s.theta)
+        .zip(&s.rho_p1)
+        .zip(&s.rho2)
+    {
         *ow = dot_prefix(&z, pv, n);
         // The nondimensional weight h^d w_j.
         let wn = *ow * unscale;
@@ -294,14 +313,27 @@ fn output_weights(
                 *m += wn * t;
             }
         }
+        if third {
+            // Theta of the first degree is xi itself.
+            let wr = wn * rho2;
+            for (a, ta) in t3.iter_mut().enumerate() {
+                *ta += wr * th[1 + a];
+            }
+        }
     }
-    let residual = check.then(|| {
-        moments[..n]
+    let checked = check.then(|| {
+        let r = moments[..n]
             .iter()
             .zip(&c)
-            .fold(0.0, |r: f64, (m, cb)| r.max((m - cb).abs()))
+            .fold(0.0, |r: f64, (m, cb)| r.max((m - cb).abs()));
+        let t = if third {
+            t3.iter().map(|v| v * v).sum::<f64>().sqrt()
+        } else {
+            f64::NAN
+        };
+        (r, t)
     });
-    (q, residual)
+    (q, checked)
 }
 
 /// `q` of each request at the centre of a Cartesian lattice of unit spacing with `h = 1.5`, unit
