@@ -163,7 +163,7 @@ pub(crate) fn taylor_row<const D: usize>(xi: &[f64; D], order: usize, out: &mut 
 
 /// `B += phi theta^T` on the leading `n x n` block (row stride `NMAX`), unrolled for the system
 /// sizes that occur (1, 2, 3, 4, 6, 10).
-#[inline]
+#[inline(always)]
 pub(crate) fn rank1_update(
     b: &mut [f64; NMAX * NMAX],
     phi: &[f64; NMAX],
@@ -199,7 +199,7 @@ pub(crate) fn rank1_update(
 }
 
 /// `sum_{r < m} z_r p_r`, summed in index order, unrolled for the system sizes that occur.
-#[inline]
+#[inline(always)]
 pub(crate) fn dot_prefix(z: &[f64; NMAX], p: &[f64; NMAX], m: usize) -> f64 {
     #[inline(always)]
     fn fixed<const M: usize>(z: &[f64; NMAX], p: &[f64; NMAX]) -> f64 {

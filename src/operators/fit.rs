@@ -264,11 +264,12 @@ fn assemble<K: Kernel + ?Sized, const D: usize>(
         let r = xi.iter().map(|x| x * x).sum::<f64>().sqrt();
         let wj = lambda.powi(D as i32) * ctx.kernel.w(lambda * r) * pj.v * inv_hd;
         theta_row(&xi, basis, &inv_fact, &mut th);
-        // B is symmetric: its upper triangle here, the lower one copied after the loop.
+        // B is symmetric: its upper triangle here, the lower one copied after the loop (row
+        // slices, so that the update of each row is one vector loop).
         for r in 0..n {
             let pr = wj * th[r];
-            for c in r..n {
-                b[r * n + c] += pr * th[c];
+            for (bc, &tc) in b[r * n + r..(r + 1) * n].iter_mut().zip(&th[r..n]) {
+                *bc += pr * tc;
             }
         }
         m0 += wj;
@@ -278,11 +279,6 @@ fn assemble<K: Kernel + ?Sized, const D: usize>(
         rows.extend_from_slice(&th);
         wv.push(wj);
         rho.push(r);
-    }
-    for r in 0..n {
-        for c in 0..r {
-            b[r * n + c] = b[c * n + r];
-        }
     }
     for r in 0..n {
         for c in 0..r {

@@ -282,15 +282,33 @@ impl MomentSystem {
     /// wall (0.55).
     pub const TRUNCATED: f64 = 0.3;
 
+    /// The default third-moment threshold of [`Self::TruncationFit`]: 4. A lattice wall has
+    /// 4.5-6.4 (2D) and above 6 (3D); one row in 0.75-1 (2D) and 0.3-0.5 (3D). The interiors
+    /// of uniformly random clouds have an RMS of about 1.1 and exceed 4 at about 1 stencil in
+    /// 100; their largest Laplacian errors sit at 5-18. Measured on the validation clouds at
+    /// 1e5 points (docs/VALIDATION.md Sec. 5): a threshold of 3 fits 2-3 times as many
+    /// stencils as 5 for max/RMS ratios of 6-12 against 9-18.
+    pub const THIRD_MOMENT: f64 = 4.0;
+
     /// The default of a `dim`-dimensional build: [`Self::Kernel`] in 1D (the paper's scheme and
-    /// its numbers), the boundary fit with the threshold [`Self::TRUNCATED`] in 2D and 3D.
+    /// its numbers); in 2D and 3D [`Self::TruncationFit`] with the thresholds
+    /// [`Self::TRUNCATED`] and [`Self::THIRD_MOMENT`], and in 2D the boundary layer around the
+    /// particles whose first moment exceeds [`Self::TRUNCATED`]. 3D builds have no layer: one
+    /// row in from a 3D lattice wall the third moment is at most 0.5 and the max/RMS ratio of
+    /// the lattice at 1e6 is 11 without it, while on random clouds the layer triples the fits.
     pub fn default_for(dim: usize) -> Self {
-        if dim == 1 {
-            Self::Kernel
-        } else {
-            Self::BoundaryFit {
+        match dim {
+            1 => Self::Kernel,
+            2 => Self::TruncationFit {
                 first_moment: Self::TRUNCATED,
-            }
+                third_moment: Self::THIRD_MOMENT,
+                layer: Self::TRUNCATED,
+            },
+            _ => Self::TruncationFit {
+                first_moment: Self::TRUNCATED,
+                third_moment: Self::THIRD_MOMENT,
+                layer: f64::INFINITY,
+            },
         }
     }
 
@@ -328,7 +346,21 @@ impl MomentSystem {
                 why:
                     "must be a number at least 0 (a truncation coefficient, 0.6 on a lattice wall)",
             }),
-            _ => Ok(()),
+            _ => match self.layer_threshold() {
+                Some(t) if t < 0.0 => Err(MsphError::BadParameter {
+                    name: "boundary-layer threshold",
+                    value: t,
+                    why: "must be at least 0 (a first moment), or infinite for no layer",
+                }),
+                _ if matches!(self, Self::TruncationFit { layer, .. } if layer.is_nan()) => {
+                    Err(MsphError::BadParameter {
+                        name: "boundary-layer threshold",
+                        value: f64::NAN,
+                        why: "must be at least 0 (a first moment), or infinite for no layer",
+                    })
+                }
+                _ => Ok(()),
+            },
         }
     }
 }
