@@ -555,8 +555,8 @@ pub(crate) fn search_rows_raising<const D: usize>(
         raised.extend(ch.raised);
     }
     raised.sort_unstable_by_key(|r| r.0);
-    let pattern = SparsityPattern::new(n, cloud.len(), row_ptr, col_idx)
-        .expect("neighbour rows are sorted, unique and in range");
+    // Each row is sorted by its gather and holds distinct points of the tree.
+    let pattern = SparsityPattern::new_trusted(n, cloud.len(), row_ptr, col_idx);
     Ok((pattern, raised))
 }
 

@@ -54,6 +54,25 @@ impl SparsityPattern {
         })
     }
 
+    /// [`Self::new`] for parts built sorted, unique and in range by construction (the neighbour
+    /// search, the splice of enlarged rows): the checks run in debug builds only, not over the
+    /// tens of millions of entries of a large build.
+    pub(crate) fn new_trusted(
+        nrows: usize,
+        ncols: usize,
+        row_ptr: Vec<usize>,
+        col_idx: Vec<usize>,
+    ) -> Self {
+        debug_assert!(Self::new(nrows, ncols, row_ptr.clone(), col_idx.clone()).is_some());
+        assert!(row_ptr.len() == nrows + 1 && row_ptr[nrows] == col_idx.len());
+        Self {
+            nrows,
+            ncols,
+            row_ptr,
+            col_idx,
+        }
+    }
+
     /// Builds a pattern from unsorted rows that may repeat columns (sorted and deduplicated here).
     pub fn from_rows(ncols: usize, rows: impl IntoIterator<Item = Vec<usize>>) -> Option<Self> {
         let mut row_ptr = vec![0];

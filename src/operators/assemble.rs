@@ -52,7 +52,7 @@ pub(crate) fn merge(
         let l = dst.len();
         dst.copy_from_slice(&own_rows[k].2[a * l..(a + 1) * l])
     });
-    let pattern =
-        SparsityPattern::new(nrows, ncols, row_ptr, col_idx).expect("rows sorted and in range");
+    // The rows spliced in are gathered rows, sorted and distinct.
+    let pattern = SparsityPattern::new_trusted(nrows, ncols, row_ptr, col_idx);
     (Arc::new(pattern), values)
 }
