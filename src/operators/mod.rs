@@ -222,13 +222,20 @@ pub enum IllConditioned {
 /// let b = unit_box::<2>(30, CloudKind::Uniform)?;
 /// let h = smoothing_lengths_knn(&b.positions, 1.3)?;
 /// let cloud = Cloud::new(b.positions, b.volumes, h)?;
-/// // The 2D default: the wall particles (first moment above 0.3) get the cubic fit.
+/// // The 2D default: the wall particles (first moment above 0.3, third moment above 4) get
+/// // the cubic fit, and so do the two rows inside them (the boundary layer).
 /// let ops = OperatorBuilder::new(&cloud, &GaussianPolynomial)
 ///     .request(Derivative::Laplacian)
 ///     .build()?;
 /// let s = ops.summary();
 /// assert_eq!(s.system, MomentSystem::default_for(2));
-/// assert_eq!((s.least_squares, s.unfitted), (4 * 29, 0));
+/// assert!(s.least_squares > 4 * 29 && s.unfitted == 0);
+/// // The first-moment test alone: the wall particles only.
+/// let wall = OperatorBuilder::new(&cloud, &GaussianPolynomial)
+///     .moment_system(MomentSystem::BoundaryFit { first_moment: MomentSystem::TRUNCATED })
+///     .request(Derivative::Laplacian)
+///     .build()?;
+/// assert_eq!(wall.summary().least_squares, 4 * 29);
 /// // A cubic's Laplacian is exact at the fitted particles, a quadratic's everywhere.
 /// let f: Vec<f64> = cloud.positions().iter().map(|x| x[0] * x[0] * x[0] + x[1] * x[1]).collect();
 /// let l = ops.matrix(Derivative::Laplacian)?.mul_vec(&f);

@@ -235,8 +235,9 @@ fn volume_estimates_and_what_they_change() {
     assert!(a.0 < b.0, "knn {a:?} against uniform {b:?}");
 }
 
-/// The boundary fit (the 2D/3D default): at the particles whose support a wall truncates (first
-/// moment above the threshold), a least-squares fit one order higher. On a lattice it leaves the
+/// The truncation fit (the 2D/3D default): at the particles whose support a wall truncates (first
+/// or third moment above its threshold, and in 2D the layer around them), a least-squares fit
+/// one order higher. On a lattice it leaves the
 /// interior bit for bit as Eq. 2.5, reproduces cubics exactly at the fitted particles (round-off:
 /// condition ~1e5 times 1e-16, over h^2 ~ 1e-3, with margin), and cuts the boundary-layer
 /// Laplacian error of a smooth field at least in half (measured 4.5 times here, 6 at 1e5).
@@ -275,7 +276,18 @@ fn the_boundary_fit_halves_the_boundary_layer_error() {
     for (i, r) in fit.reports().iter().enumerate() {
         let x = c.positions()[i];
         if r.least_squares {
-            assert!(r.first_moment > MomentSystem::TRUNCATED && r.order == 2);
+            // Fitted: truncated (first or third moment above its threshold), or in the layer
+            // (a neighbour's first moment above it).
+            let wall_neighbour =
+                fit.pattern().row(i).iter().any(|&j| {
+                    j < c.len() && fit.reports()[j].first_moment > MomentSystem::TRUNCATED
+                });
+            assert!(
+                (r.first_moment > MomentSystem::TRUNCATED
+                    || r.third_moment > MomentSystem::THIRD_MOMENT
+                    || wall_neighbour)
+                    && r.order == 2
+            );
             // The cubic's Laplacian: 6x - 4x + 6y.
             let exact = 2.0 * x[0] + 6.0 * x[1];
             assert!((ec[i] - exact).abs() < 1e-6, "{i}: {} vs {exact}", ec[i]);
@@ -293,4 +305,123 @@ fn the_boundary_fit_halves_the_boundary_layer_error() {
         rf <= 0.5 * rp,
         "boundary-layer RMS {rf:.3e} against Eq. 2.5's {rp:.3e}"
     );
+}
+
+/// One row in from a 2D lattice wall the support is truncated only mildly (first moment about
+/// 0.1), and Eq. 2.5's Laplacian there is `O(h)` against the interior's `O(h^2)`: the default
+/// boundary layer fits that row too. Checked on a 60 x 60 lattice: every particle one spacing
+/// from a wall (corners aside) is fitted, a cubic's Laplacian is exact there (round-off: the
+/// fit's condition, about 1e5, times 1e-16 over h^2 ~ 5e-4, with margin), and the largest
+/// error of a smooth field's Laplacian in that row falls at least 3 times (measured 9 times)
+/// against the same thresholds without the layer.
+#[test]
+fn the_boundary_layer_fits_the_row_inside_a_lattice_wall() {
+    use msph::operators::MomentSystem;
+    use msph::validation::{unit_box, CloudKind};
+    let m = 60;
+    let b = unit_box::<2>(m, CloudKind::Uniform).unwrap();
+    let h = smoothing_lengths_knn(&b.positions, 1.3).unwrap();
+    let c = Cloud::new(b.positions.clone(), b.volumes.clone(), h).unwrap();
+    let build = |s: MomentSystem| {
+        OperatorBuilder::new(&c, &GaussianPolynomial)
+            .request(Derivative::Laplacian)
+            .moment_system(s)
+            .build()
+            .unwrap()
+    };
+    let with = build(MomentSystem::default_for(2));
+    let without = build(MomentSystem::TruncationFit {
+        first_moment: MomentSystem::TRUNCATED,
+        third_moment: MomentSystem::THIRD_MOMENT,
+        layer: f64::INFINITY,
+    });
+    let delta = 1.0 / (m - 1) as f64;
+    let (f, l): (Vec<f64>, Vec<f64>) = c.positions().iter().map(field).unzip();
+    let cubic: Vec<f64> = c
+        .positions()
+        .iter()
+        .map(|x| x[0].powi(3) + x[0] * x[1] * x[1])
+        .collect();
+    let (ew, eo) = (
+        with.matrix(Derivative::Laplacian).unwrap().mul_vec(&f),
+        without.matrix(Derivative::Laplacian).unwrap().mul_vec(&f),
+    );
+    let ec = with.matrix(Derivative::Laplacian).unwrap().mul_vec(&cubic);
+    let (mut max_with, mut max_without, mut rows) = (0.0f64, 0.0f64, 0);
+    for (i, x) in c.positions().iter().enumerate() {
+        let d: Vec<f64> = x.iter().map(|&v| v.min(1.0 - v) / delta).collect();
+        let second_row = d.iter().any(|&v| (v - 1.0).abs() < 1e-6) && d.iter().all(|&v| v > 0.5);
+        if !second_row {
+            continue;
+        }
+        rows += 1;
+        assert!(with.reports()[i].least_squares, "{i} at {x:?} not fitted");
+        assert!(
+            !without.reports()[i].least_squares,
+            "{i} fitted without the layer"
+        );
+        // The cubic's Laplacian: 6x + 2x.
+        assert!(
+            (ec[i] - 8.0 * x[0]).abs() < 1e-6,
+            "{i}: {} vs {}",
+            ec[i],
+            8.0 * x[0]
+        );
+        max_with = max_with.max((ew[i] - l[i]).abs());
+        max_without = max_without.max((eo[i] - l[i]).abs());
+    }
+    println!("second row ({rows} particles): max error {max_with:.3e} with the layer, {max_without:.3e} without");
+    // Each side's row but its ends, the four particles at (1, 1) spacings from a corner once.
+    assert_eq!(rows, 4 * (m - 2) - 4);
+    assert!(
+        max_with * 3.0 < max_without,
+        "{max_with:.3e} vs {max_without:.3e}"
+    );
+}
+
+/// The third moment of a stencil's Laplacian weights (its leading, `O(h)`, truncation term) finds
+/// what the first moment misses on a uniformly random cloud: the walls where a local cluster
+/// hides the truncation, and the poor interior stencils the quality limit accepts. With the
+/// default, no stencil left to Eq. 2.5 has a third moment above the threshold, and the largest
+/// Laplacian error of a smooth field falls against the first-moment test alone: on 20000 points
+/// from 0.281 to 0.154, max/RMS from 11.6 to 7.4 (asserted: at least 1.5 times lower max, and
+/// max/RMS below 10).
+#[test]
+fn the_third_moment_fits_the_poorest_random_stencils() {
+    use msph::operators::MomentSystem;
+    let n = 20_000;
+    let p = Scatter::Random { seed: 12 }.points::<2>(n);
+    let h = smoothing_lengths_knn(&p, 1.3).unwrap();
+    let c = Cloud::new(p, vec![1.0 / n as f64; n], h).unwrap();
+    let build = |s: MomentSystem| {
+        OperatorBuilder::new(&c, &GaussianPolynomial)
+            .request(Derivative::Laplacian)
+            .moment_system(s)
+            .build()
+            .unwrap()
+    };
+    let default = build(MomentSystem::default_for(2));
+    let first_only = build(MomentSystem::BoundaryFit {
+        first_moment: MomentSystem::TRUNCATED,
+    });
+    for r in default.reports() {
+        assert!(
+            r.least_squares
+                || r.third_moment.is_nan()
+                || r.third_moment <= MomentSystem::THIRD_MOMENT,
+            "{r:?}"
+        );
+    }
+    let (a, b) = (
+        laplacian_errors(&default, &c),
+        laplacian_errors(&first_only, &c),
+    );
+    println!(
+        "random 2D, Laplacian RMS / max: default {a:?} (max/RMS {:.1}), first moment only {b:?} (max/RMS {:.1}); fitted {} against {}",
+        a.1 / a.0,
+        b.1 / b.0,
+        default.summary().least_squares,
+        first_only.summary().least_squares
+    );
+    assert!(a.1 * 1.5 < b.1 && a.1 / a.0 < 10.0, "{a:?} against {b:?}");
 }
