@@ -749,27 +749,31 @@ pub(crate) fn splice_in_place<T: Copy + Default>(
         row_ptr[i + 1] = row_ptr[i] + len;
     }
     let growing = (0..=n).all(|i| row_ptr[i] >= old[i]);
+    // The untouched rows between two replaced ones move together: one copy per run of them.
     for (a, arr) in arrays.iter_mut().enumerate() {
         if growing {
             arr.resize(row_ptr[n], T::default());
-            for i in (0..n).rev() {
-                let dst = row_ptr[i]..row_ptr[i + 1];
-                if slot[i] == usize::MAX {
-                    arr.copy_within(old[i]..old[i + 1], dst.start);
-                } else {
-                    fill(slot[i], a, &mut arr[dst]);
+            // Back to front: every row moves towards the end, so a run is copied before the
+            // entries it overwrites are needed.
+            let mut end = n;
+            for k in (0..replaced.len()).rev() {
+                let i = replaced[k].0;
+                if row_ptr[i + 1] != old[i + 1] {
+                    arr.copy_within(old[i + 1]..old[end], row_ptr[i + 1]);
                 }
+                fill(k, a, &mut arr[row_ptr[i]..row_ptr[i + 1]]);
+                end = i;
             }
+            // The rows before the first replaced one stay where they are.
         } else {
             let mut new = vec![T::default(); row_ptr[n]];
-            for i in 0..n {
-                let dst = &mut new[row_ptr[i]..row_ptr[i + 1]];
-                if slot[i] == usize::MAX {
-                    dst.copy_from_slice(&arr[old[i]..old[i + 1]]);
-                } else {
-                    fill(slot[i], a, dst);
-                }
+            let mut start = 0;
+            for (k, &(i, _)) in replaced.iter().enumerate() {
+                new[row_ptr[start]..row_ptr[i]].copy_from_slice(&arr[old[start]..old[i]]);
+                fill(k, a, &mut new[row_ptr[i]..row_ptr[i + 1]]);
+                start = i + 1;
             }
+            new[row_ptr[start]..row_ptr[n]].copy_from_slice(&arr[old[start]..old[n]]);
             **arr = new;
         }
     }
