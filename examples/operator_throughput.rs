@@ -18,8 +18,11 @@
 //! then raises h where a particle has too few neighbours, and the adaptive step (here in 1D too)
 //! enlarges the stencils that still fail. The table counts the enlarged stencils, and those
 //! solved by least squares: with the default moment system in 2D and 3D
-//! (`MomentSystem::BoundaryFit`) the stencils whose support a wall truncates get a least-squares
-//! fit one order higher; `--system kernel` gives the paper's Eq. 2.5 everywhere.
+//! (`MomentSystem::TruncationFit`) the stencils whose support a wall truncates (first or third
+//! moment above its threshold, and in 2D the layer inside the walls) get a least-squares fit one
+//! order higher; `--system boundary-fit` gives the first-moment test alone, `--system kernel`
+//! the paper's Eq. 2.5 everywhere. `--worst N` prints the particles of largest Laplacian error
+//! with their stencil reports.
 //!
 //! Errors: RMS and max over all particles, and the Laplacian's RMS over the interior (farther
 //! than `R h_i` from the boundary, `R = 2` the kernel support) and over the boundary layer.
@@ -67,18 +70,19 @@ struct Args {
     #[arg(long)]
     json: bool,
     /// The moment system: `default` (the builder's), `kernel` (Eq. 2.5 everywhere),
-    /// `least-squares` (everywhere), or `boundary-fit` (a fit one order higher where the first moment
-    /// exceeds `--first-moment`).
+    /// `least-squares` (everywhere), `boundary-fit` (a fit one order higher where the first moment
+    /// exceeds `--first-moment`), or `truncation-fit` (also where the third moment exceeds
+    /// `--third-moment`, and around the particles whose first moment exceeds `--layer`).
     #[arg(long, default_value = "default")]
     system: String,
-    /// The first-moment threshold of `--system boundary-fit`.
+    /// The first-moment threshold of `--system boundary-fit` and `truncation-fit`.
     #[arg(long, default_value_t = MomentSystem::TRUNCATED)]
     first_moment: f64,
     /// The builder's quality limit (default: the builder's, 10).
     #[arg(long)]
     quality_limit: Option<f64>,
     /// The third-moment threshold of `--system truncation-fit`.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = MomentSystem::THIRD_MOMENT)]
     third_moment: f64,
     /// The boundary layer's first-moment threshold of `--system truncation-fit` (`inf`: no layer).
     #[arg(long, default_value_t = f64::INFINITY)]
@@ -104,7 +108,9 @@ impl Args {
                 layer: self.layer,
             },
             s => {
-                panic!("unknown moment system {s}: default, kernel, least-squares or boundary-fit")
+                panic!(
+                    "unknown moment system {s}: default, kernel, least-squares, boundary-fit or truncation-fit"
+                )
             }
         }
     }

@@ -49,7 +49,8 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
     /// whose quality still exceeds the limit in 2D and 3D ([`PoorQuality::default_for`]; in 1D
     /// they are reported), and the default moment system ([`MomentSystem::default_for`]: the
     /// paper's Eq. 2.5 in 1D; in 2D and 3D Eq. 2.5 with a least-squares fit one order higher
-    /// where a boundary truncates the support).
+    /// where a boundary truncates the support or the Laplacian's leading truncation term is
+    /// large, [`MomentSystem::TruncationFit`]).
     pub fn new(cloud: &'a Cloud<D>, kernel: &'a K) -> Self {
         Self {
             cloud,
