@@ -22,7 +22,8 @@ use crate::kernel::{AsDynKernel, Kernel};
 use crate::moments::system_size;
 use crate::neighbours::{MirrorPlane, Parity};
 use crate::operators::{
-    Derivative, IllConditioned, OperatorBuilder, Operators, ParticleReport, PoorQuality,
+    Derivative, IllConditioned, MomentSystem, OperatorBuilder, Operators, ParticleReport,
+    PoorQuality,
 };
 use crate::support::SupportRule;
 use mpi::traits::*;
@@ -119,10 +120,12 @@ impl<'a, K: Kernel + ?Sized, const D: usize> DistributedOperatorBuilder<'a, K, D
                 .requests(self.requests.iter().copied())
                 .condition_limit(self.condition_limit)
                 .on_ill_conditioned(IllConditioned::FallBack)
-                // The smoothing lengths as given, no adaptive enlargement: a halo particle's
-                // enlargement would depend on particles beyond the halo.
+                // The smoothing lengths as given, no adaptive enlargement and no boundary layer
+                // of the fit: a halo particle's enlargement and first moment would depend on
+                // particles beyond the halo.
                 .support_rule(SupportRule::Given)
                 .adaptive(None)
+                .moment_system(MomentSystem::default_for(D).without_layer())
                 .on_poor_quality(PoorQuality::Report);
             for &p in &self.planes {
                 b = b.mirror(p);

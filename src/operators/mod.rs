@@ -319,6 +319,25 @@ impl MomentSystem {
         }
     }
 
+    /// This system without the boundary layer of [`Self::TruncationFit`] (the others
+    /// unchanged): for builds whose rows' neighbours may lack part of their own supports, such
+    /// as a rank's owned and halo particles in a distributed build, where a halo particle's
+    /// first moment depends on particles beyond the halo.
+    pub fn without_layer(self) -> Self {
+        match self {
+            Self::TruncationFit {
+                first_moment,
+                third_moment,
+                ..
+            } => Self::TruncationFit {
+                first_moment,
+                third_moment,
+                layer: f64::INFINITY,
+            },
+            s => s,
+        }
+    }
+
     /// The first- and third-moment thresholds of the fit, if any.
     pub(super) fn fit_thresholds(&self) -> Option<(f64, f64)> {
         match *self {

@@ -608,5 +608,6 @@ fn given<'a, K: Kernel + ?Sized, const D: usize>(
 ) -> OperatorBuilder<'a, K, D> {
     b.support_rule(SupportRule::Given)
         .adaptive(None)
+        .moment_system(msph::operators::MomentSystem::default_for(D).without_layer())
         .on_poor_quality(PoorQuality::Report)
 }
