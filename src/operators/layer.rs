@@ -19,6 +19,9 @@ use super::ParticleReport;
 use crate::kernel::Kernel;
 use rayon::prelude::*;
 
+/// A layer row fitted: its index, report, own columns (if enlarged) and weights.
+type Fitted = (usize, ParticleReport, Option<Vec<usize>>, Vec<f64>);
+
 /// The least third moment of a layer stencil fitted: below it the truncation is too mild to
 /// matter (two rows in from a lattice wall, 0.2-0.3; one row in, 0.75-1).
 const LAYER_THIRD_MOMENT: f64 = 0.5;
@@ -66,7 +69,7 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
         if candidates.is_empty() {
             return;
         }
-        let fitted: Vec<(usize, ParticleReport, Option<Vec<usize>>, Vec<f64>)> = candidates
+        let fitted: Vec<Fitted> = candidates
             .par_iter()
             .filter_map(|&i| {
                 let r = &reports[i];
