@@ -44,20 +44,46 @@ pub(crate) fn monomials(dim: usize, order: usize) -> Vec<[u8; 3]> {
     out
 }
 
-/// `xi^beta / beta!` for each multi-index of `basis` (`inv_fact[k] = 1 / beta_k!`).
-fn theta_row<const D: usize>(
-    xi: &[f64; D],
-    basis: &[[u8; 3]],
-    inv_fact: &[f64],
-    out: &mut Vec<f64>,
-) {
-    out.clear();
-    for (m, f) in basis.iter().zip(inv_fact) {
-        let mut v = *f;
-        for a in 0..D {
-            for _ in 0..m[a] {
-                v *= xi[a];
+/// A monomial `xi^beta / beta!` as the product it is evaluated by: `1 / beta!`, then the axes
+/// of `beta` in increasing order, each repeated `beta_a` times.
+#[derive(Clone, Copy)]
+struct Monomial {
+    inv_fact: f64,
+    axes: [u8; 3],
+    degree: usize,
+}
+
+/// The [`Monomial`]s of `basis` (`inv_fact[k] = 1 / beta_k!`).
+fn products(basis: &[[u8; 3]], inv_fact: &[f64]) -> Vec<Monomial> {
+    basis
+        .iter()
+        .zip(inv_fact)
+        .map(|(m, &f)| {
+            let mut axes = [0u8; 3];
+            let mut degree = 0;
+            for (a, &k) in m.iter().enumerate() {
+                for _ in 0..k {
+                    axes[degree] = a as u8;
+                    degree += 1;
+                }
             }
+            Monomial {
+                inv_fact: f,
+                axes,
+                degree,
+            }
+        })
+        .collect()
+}
+
+/// `xi^beta / beta!` for each monomial: `1 / beta!` times the coordinates of its axes, in
+/// increasing axis order, one after the other.
+fn theta_row<const D: usize>(xi: &[f64; D], monomials: &[Monomial], out: &mut Vec<f64>) {
+    out.clear();
+    for m in monomials {
+        let mut v = m.inv_fact;
+        for &a in &m.axes[..m.degree] {
+            v *= xi[a as usize];
         }
         out.push(v);
     }
@@ -104,6 +130,7 @@ struct DenseLu {
 
 impl DenseLu {
     fn new(mut a: Vec<f64>, n: usize) -> Option<Self> {
+        debug_assert!(n <= MAX_UNKNOWNS);
         let mut piv = vec![0; n];
         for k in 0..n {
             let (mut p, mut best) = (k, a[k * n + k].abs());
@@ -168,46 +195,50 @@ impl DenseLu {
     /// order-2 solver's).
     fn inverse_norm1_estimate(&self) -> f64 {
         let n = self.n;
-        let mut x = vec![1.0 / n as f64; n];
+        // Stack vectors (n <= 20, the cubic basis in 3D): no allocation per iteration.
+        let mut x = [0.0; MAX_UNKNOWNS];
+        x[..n].fill(1.0 / n as f64);
         let mut est = 0.0;
         for iter in 0..5 {
-            let mut y = x.clone();
-            self.solve(&mut y);
-            let e: f64 = y.iter().map(|v| v.abs()).sum();
+            let mut y = x;
+            self.solve(&mut y[..n]);
+            let e: f64 = y[..n].iter().map(|v| v.abs()).sum();
             if iter > 0 && e <= est {
                 break;
             }
             est = e;
-            let mut z: Vec<f64> = y
-                .iter()
-                .map(|&v| if v >= 0.0 { 1.0 } else { -1.0 })
-                .collect();
-            self.solve_transposed(&mut z);
-            let (j, zmax) = z.iter().enumerate().fold((0, 0.0f64), |b, (k, v)| {
+            let mut z = [0.0; MAX_UNKNOWNS];
+            for (zk, &v) in z[..n].iter_mut().zip(&y[..n]) {
+                *zk = if v >= 0.0 { 1.0 } else { -1.0 };
+            }
+            self.solve_transposed(&mut z[..n]);
+            let (j, zmax) = z[..n].iter().enumerate().fold((0, 0.0f64), |b, (k, v)| {
                 if v.abs() > b.1 {
                     (k, v.abs())
                 } else {
                     b
                 }
             });
-            let ztx: f64 = z.iter().zip(&x).map(|(a, b)| a * b).sum();
+            let ztx: f64 = z[..n].iter().zip(&x[..n]).map(|(a, b)| a * b).sum();
             if iter > 0 && zmax <= ztx {
                 break;
             }
-            x = vec![0.0; n];
+            x = [0.0; MAX_UNKNOWNS];
             x[j] = 1.0;
         }
-        let mut b: Vec<f64> = (0..n)
-            .map(|k| {
-                let s = if k % 2 == 0 { 1.0 } else { -1.0 };
-                s * (1.0 + k as f64 / (n as f64 - 1.0).max(1.0))
-            })
-            .collect();
-        self.solve(&mut b);
-        let alt = 2.0 * b.iter().map(|v| v.abs()).sum::<f64>() / (3.0 * n as f64);
+        let mut b = [0.0; MAX_UNKNOWNS];
+        for (k, bk) in b[..n].iter_mut().enumerate() {
+            let s = if k % 2 == 0 { 1.0 } else { -1.0 };
+            *bk = s * (1.0 + k as f64 / (n as f64 - 1.0).max(1.0));
+        }
+        self.solve(&mut b[..n]);
+        let alt = 2.0 * b[..n].iter().map(|v| v.abs()).sum::<f64>() / (3.0 * n as f64);
         est.max(alt)
     }
 }
+
+/// The most unknowns of a fit: the cubic basis in 3D.
+const MAX_UNKNOWNS: usize = 20;
 
 /// The number of unknowns of the fit of `order` in `dim` dimensions, and the points it needs.
 pub(crate) fn fit_size(dim: usize, order: usize) -> (usize, usize) {
@@ -242,6 +273,7 @@ fn assemble<K: Kernel + ?Sized, const D: usize>(
                 .recip()
         })
         .collect();
+    let monomials = products(basis, &inv_fact);
     let (n, nc) = (basis.len(), cols.len());
     let inv_h = 1.0 / hc;
     let inv_hd = inv_h.powi(D as i32);
@@ -263,7 +295,7 @@ fn assemble<K: Kernel + ?Sized, const D: usize>(
         };
         let r = xi.iter().map(|x| x * x).sum::<f64>().sqrt();
         let wj = lambda.powi(D as i32) * ctx.kernel.w(lambda * r) * pj.v * inv_hd;
-        theta_row(&xi, basis, &inv_fact, &mut th);
+        theta_row(&xi, &monomials, &mut th);
         // B is symmetric: its upper triangle here, the lower one copied after the loop (row
         // slices, so that the update of each row is one vector loop).
         for r in 0..n {
