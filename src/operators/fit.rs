@@ -1,5 +1,7 @@
 //! The boundary fit: a weighted least-squares (GMLS) fit one order above the build's, at the
-//! stencils whose support a boundary truncates ([`super::MomentSystem::BoundaryFit`]).
+//! stencils whose support a boundary truncates ([`super::MomentSystem::BoundaryFit`],
+//! [`super::MomentSystem::TruncationFit`]): its solve, and where a build applies it
+//! ([`Rows::boundary_fit`], [`Rows::fit_row`]).
 //!
 //! Why one order more. With an order-`p` basis, a second derivative at a particle on a wall is
 //! a one-sided difference, whose truncation error is `O(h^{p - 1})`: on a lattice at order 2 the
@@ -16,9 +18,12 @@
 //! solved once per stencil by LU with partial pivoting on the row-equilibrated `B`, with the
 //! same 1-norm condition estimate and limit as Eq. 2.5's.
 
+use super::builder::{RowOut, Rows};
 use super::stencil::{refuse_non_finite, worst_quality, Ctx, Failure, Solved};
 use super::Derivative;
+use super::ParticleReport;
 use crate::kernel::Kernel;
+use crate::neighbours::gather_row;
 use crate::neighbours::PairSmoothing;
 
 /// The highest order of the fit.
@@ -406,4 +411,100 @@ pub(crate) fn solve_fit<K: Kernel + ?Sized, const D: usize>(
         third_moment: f64::NAN,
         least_squares: true,
     })
+}
+
+impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
+    /// The boundary fit at row `i`, whose order-`p` stencil passed with the support grown `g`
+    /// times and has the first and third moments `m`, `t3`: `None` unless the build asks for it
+    /// ([`super::MomentSystem::BoundaryFit`], [`super::MomentSystem::TruncationFit`]) and a
+    /// moment exceeds its threshold, or when no fit passes within the adaptive step's growth;
+    /// else the report and the row's own columns, with the weights in `w`.
+    pub(super) fn boundary_fit(
+        &self,
+        i: usize,
+        g: f64,
+        (m, t3): (f64, f64),
+        w: &mut Vec<f64>,
+    ) -> crate::error::Result<Option<RowOut>> {
+        match self.ctx.system.fit_thresholds() {
+            Some((tm, tt)) if m > tm || t3 > tt => Ok(self.fit_row(i, g, (m, t3), w)),
+            _ => Ok(None),
+        }
+    }
+
+    /// The fit of order `p + 1` at row `i` from the growth `g` on (see [`Self::boundary_fit`]),
+    /// `None` at orders it does not serve or when no fit passes within the adaptive step's
+    /// growth.
+    pub(super) fn fit_row(
+        &self,
+        i: usize,
+        g: f64,
+        (m, t3): (f64, f64),
+        w: &mut Vec<f64>,
+    ) -> Option<RowOut> {
+        let ctx = self.ctx;
+        let p = self.order;
+        if !(1..FIT_ORDER_MAX).contains(&p) {
+            return None;
+        }
+        let (x, h0) = (&self.centres[i], self.centre_h[i]);
+        let (step, max) = self
+            .adaptive
+            .map_or((2.0, 1.0), |a| (a.growth, a.max_growth));
+        // The first growth whose support should hold the points the fit needs (the count
+        // scales as the growth to the power D), to skip gathers that cannot pass.
+        let (_, needed) = fit_size(D, p + 1);
+        let count = self.pattern.row(i).len().max(1) as f64;
+        let mut gf = g;
+        while count * gf.powi(D as i32) < needed as f64 && gf * step <= max * (1.0 + 1e-12) {
+            gf *= step;
+        }
+        let g_first = gf;
+        let mut cols = Vec::new();
+        let mut wf = Vec::new();
+        while gf <= max * (1.0 + 1e-12) || gf == g_first {
+            if gf == 1.0 {
+                cols.clear();
+                cols.extend_from_slice(self.pattern.row(i));
+            } else {
+                cols.clear();
+                gather_row(
+                    self.tree,
+                    ctx.h,
+                    self.h_max,
+                    x,
+                    h0 * gf,
+                    self.support,
+                    ctx.pair,
+                    None,
+                    &mut cols,
+                );
+            }
+            wf.clear();
+            wf.resize(ctx.requests.len() * cols.len(), 0.0);
+            if let Ok(sv) = solve_fit(ctx, x, h0 * gf, &cols, p + 1, p, &mut wf)
+                && (sv.quality.is_nan() || sv.quality <= self.quality_limit)
+            {
+                std::mem::swap(w, &mut wf);
+                let report = ParticleReport {
+                    neighbours: cols.len(),
+                    // The build's order, reproduced (one more is too).
+                    order: p,
+                    condition: sv.condition,
+                    quality: sv.quality,
+                    moment_residual: sv.residual,
+                    growth: gf,
+                    h: h0 * gf,
+                    poor: false,
+                    first_moment: m,
+                    third_moment: t3,
+                    least_squares: true,
+                };
+                let own = (gf != 1.0).then_some(cols);
+                return Some((report, own));
+            }
+            gf *= step;
+        }
+        None
+    }
 }
