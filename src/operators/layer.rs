@@ -53,6 +53,7 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
             .collect();
         let p = self.order;
         let candidates: Vec<usize> = (0..n)
+            .into_par_iter()
             .filter(|&i| {
                 let r = &reports[i];
                 !r.least_squares
