@@ -49,7 +49,8 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
     /// whose quality still exceeds the limit in 2D and 3D ([`PoorQuality::default_for`]; in 1D
     /// they are reported), and the default moment system ([`MomentSystem::default_for`]: the
     /// paper's Eq. 2.5 in 1D; in 2D and 3D Eq. 2.5 with a least-squares fit one order higher
-    /// where a boundary truncates the support).
+    /// where a boundary truncates the support or the Laplacian's leading truncation term is
+    /// large, [`MomentSystem::TruncationFit`]).
     pub fn new(cloud: &'a Cloud<D>, kernel: &'a K) -> Self {
         Self {
             cloud,
@@ -326,6 +327,7 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
             pattern: &pattern,
             centres,
             centre_h: &centre_h,
+            rows_are_particles: self.targets.is_none(),
         };
         // `rows` borrows the pattern; its last use is here, so the pattern can move on.
         let run = rows.run(&visit);
@@ -442,19 +444,22 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
 }
 
 /// The parallel loop over the rows of a build.
-struct Rows<'a, 'c, K: Kernel + ?Sized, const D: usize> {
-    ctx: &'a Ctx<'c, K, D>,
-    order: usize,
+pub(super) struct Rows<'a, 'c, K: Kernel + ?Sized, const D: usize> {
+    pub(super) ctx: &'a Ctx<'c, K, D>,
+    pub(super) order: usize,
     policy: IllConditioned,
     poor: PoorQuality,
-    adaptive: Option<Adaptive>,
-    quality_limit: f64,
-    support: f64,
-    h_max: f64,
-    tree: &'a kiddo::ImmutableKdTree<f64, D>,
-    pattern: &'a Arc<SparsityPattern>,
-    centres: &'a [[f64; D]],
-    centre_h: &'a [f64],
+    pub(super) adaptive: Option<Adaptive>,
+    pub(super) quality_limit: f64,
+    pub(super) support: f64,
+    pub(super) h_max: f64,
+    pub(super) tree: &'a kiddo::ImmutableKdTree<f64, D>,
+    pub(super) pattern: &'a Arc<SparsityPattern>,
+    pub(super) centres: &'a [[f64; D]],
+    pub(super) centre_h: &'a [f64],
+    /// Whether the rows are the particles themselves (not target points): the boundary layer
+    /// of [`MomentSystem::TruncationFit`] needs their first moments.
+    pub(super) rows_are_particles: bool,
 }
 
 /// An acceptable but poor attempt at a stencil: (predicted bound, growth, own columns, weights,
@@ -468,7 +473,7 @@ type Attempt = (
 );
 
 /// A row's result: its report, and its own columns when enlarged.
-type RowOut = (ParticleReport, Option<Vec<usize>>);
+pub(super) type RowOut = (ParticleReport, Option<Vec<usize>>);
 
 /// The weights per output on the given pattern, the reports, and the enlarged rows (row, own
 /// columns, weights of every output) of a build.
@@ -542,6 +547,7 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
             .flat_map(|b| b.expect("errors returned above"))
             .collect();
         own_rows.sort_unstable_by_key(|r| r.0);
+        self.layer(&mut values, &mut reports, &mut own_rows);
         Ok((values, reports, own_rows))
     }
 
@@ -569,7 +575,9 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
                     // The predicted truncation bound scales as q h^{p + 1 - d}.
                     let bound = q * g.powi((p + 1 - d_max.min(p + 1)) as i32);
                     if q <= self.quality_limit {
-                        if let Some(out) = self.boundary_fit(i, g, sv.first_moment, w)? {
+                        if let Some(out) =
+                            self.boundary_fit(i, g, (sv.first_moment, sv.third_moment), w)?
+                        {
                             return Ok(out);
                         }
                         // Passes: taken as it is (the weights are in `w`).
@@ -583,6 +591,7 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
                             h: h0 * g,
                             poor: false,
                             first_moment: sv.first_moment,
+                            third_moment: sv.third_moment,
                             least_squares: sv.least_squares,
                         };
                         return Ok((report, own));
@@ -626,7 +635,9 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
                 });
             }
             *w = wb;
-            if !poor && let Some(out) = self.boundary_fit(i, g, sv.first_moment, w)? {
+            if !poor
+                && let Some(out) = self.boundary_fit(i, g, (sv.first_moment, sv.third_moment), w)?
+            {
                 return Ok(out);
             }
             let report = ParticleReport {
@@ -639,6 +650,7 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
                 h: h0 * g,
                 poor,
                 first_moment: sv.first_moment,
+                third_moment: sv.third_moment,
                 least_squares: sv.least_squares,
             };
             return Ok((report, cols));
@@ -647,78 +659,6 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
         let failure = last_failure.expect("a failed solve");
         let report = self.fall_back(i, g, own.as_deref(), failure, s, w)?;
         Ok((report, own))
-    }
-
-    /// The boundary fit at row `i`, whose order-`p` stencil passed with the support grown `g`
-    /// times and has the first moment `m`: `None` unless the build asks for it
-    /// ([`MomentSystem::BoundaryFit`]) and `m` exceeds its threshold, or when no fit passes
-    /// within the adaptive step's growth; else the report and the row's own columns, with the
-    /// weights in `w`.
-    fn boundary_fit(&self, i: usize, g: f64, m: f64, w: &mut Vec<f64>) -> Result<Option<RowOut>> {
-        let ctx = self.ctx;
-        let p = self.order;
-        match ctx.system.fit_threshold() {
-            Some(t) if m > t && (1..super::fit::FIT_ORDER_MAX).contains(&p) => {}
-            _ => return Ok(None),
-        }
-        let (x, h0) = (&self.centres[i], self.centre_h[i]);
-        let (step, max) = self
-            .adaptive
-            .map_or((2.0, 1.0), |a| (a.growth, a.max_growth));
-        // The first growth whose support should hold the points the fit needs (the count
-        // scales as the growth to the power D), to skip gathers that cannot pass.
-        let (_, needed) = super::fit::fit_size(D, p + 1);
-        let count = self.pattern.row(i).len().max(1) as f64;
-        let mut gf = g;
-        while count * gf.powi(D as i32) < needed as f64 && gf * step <= max * (1.0 + 1e-12) {
-            gf *= step;
-        }
-        let g_first = gf;
-        let mut cols = Vec::new();
-        let mut wf = Vec::new();
-        while gf <= max * (1.0 + 1e-12) || gf == g_first {
-            if gf == 1.0 {
-                cols.clear();
-                cols.extend_from_slice(self.pattern.row(i));
-            } else {
-                cols.clear();
-                gather_row(
-                    self.tree,
-                    ctx.h,
-                    self.h_max,
-                    x,
-                    h0 * gf,
-                    self.support,
-                    ctx.pair,
-                    None,
-                    &mut cols,
-                );
-            }
-            wf.clear();
-            wf.resize(ctx.requests.len() * cols.len(), 0.0);
-            if let Ok(sv) = super::fit::solve_fit(ctx, x, h0 * gf, &cols, p + 1, p, &mut wf)
-                && (sv.quality.is_nan() || sv.quality <= self.quality_limit)
-            {
-                std::mem::swap(w, &mut wf);
-                let report = ParticleReport {
-                    neighbours: cols.len(),
-                    // The build's order, reproduced (one more is too).
-                    order: p,
-                    condition: sv.condition,
-                    quality: sv.quality,
-                    moment_residual: sv.residual,
-                    growth: gf,
-                    h: h0 * gf,
-                    poor: false,
-                    first_moment: m,
-                    least_squares: true,
-                };
-                let own = (gf != 1.0).then_some(cols);
-                return Ok(Some((report, own)));
-            }
-            gf *= step;
-        }
-        Ok(None)
     }
 
     /// Row `i` failed at the requested order with its support grown `g` times (its own
@@ -790,6 +730,7 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
             h: h0 * g,
             poor: false,
             first_moment: f64::NAN,
+            third_moment: f64::NAN,
             least_squares: ls,
         })
     }

@@ -1,5 +1,7 @@
 //! The boundary fit: a weighted least-squares (GMLS) fit one order above the build's, at the
-//! stencils whose support a boundary truncates ([`super::MomentSystem::BoundaryFit`]).
+//! stencils whose support a boundary truncates ([`super::MomentSystem::BoundaryFit`],
+//! [`super::MomentSystem::TruncationFit`]): its solve, and where a build applies it
+//! ([`Rows::boundary_fit`], [`Rows::fit_row`]).
 //!
 //! Why one order more. With an order-`p` basis, a second derivative at a particle on a wall is
 //! a one-sided difference, whose truncation error is `O(h^{p - 1})`: on a lattice at order 2 the
@@ -16,9 +18,12 @@
 //! solved once per stencil by LU with partial pivoting on the row-equilibrated `B`, with the
 //! same 1-norm condition estimate and limit as Eq. 2.5's.
 
+use super::builder::{RowOut, Rows};
 use super::stencil::{refuse_non_finite, worst_quality, Ctx, Failure, Solved};
 use super::Derivative;
+use super::ParticleReport;
 use crate::kernel::Kernel;
+use crate::neighbours::gather_row;
 use crate::neighbours::PairSmoothing;
 
 /// The highest order of the fit.
@@ -44,20 +49,46 @@ pub(crate) fn monomials(dim: usize, order: usize) -> Vec<[u8; 3]> {
     out
 }
 
-/// `xi^beta / beta!` for each multi-index of `basis` (`inv_fact[k] = 1 / beta_k!`).
-fn theta_row<const D: usize>(
-    xi: &[f64; D],
-    basis: &[[u8; 3]],
-    inv_fact: &[f64],
-    out: &mut Vec<f64>,
-) {
-    out.clear();
-    for (m, f) in basis.iter().zip(inv_fact) {
-        let mut v = *f;
-        for a in 0..D {
-            for _ in 0..m[a] {
-                v *= xi[a];
+/// A monomial `xi^beta / beta!` as the product it is evaluated by: `1 / beta!`, then the axes
+/// of `beta` in increasing order, each repeated `beta_a` times.
+#[derive(Clone, Copy)]
+struct Monomial {
+    inv_fact: f64,
+    axes: [u8; 3],
+    degree: usize,
+}
+
+/// The [`Monomial`]s of `basis` (`inv_fact[k] = 1 / beta_k!`).
+fn products(basis: &[[u8; 3]], inv_fact: &[f64]) -> Vec<Monomial> {
+    basis
+        .iter()
+        .zip(inv_fact)
+        .map(|(m, &f)| {
+            let mut axes = [0u8; 3];
+            let mut degree = 0;
+            for (a, &k) in m.iter().enumerate() {
+                for _ in 0..k {
+                    axes[degree] = a as u8;
+                    degree += 1;
+                }
             }
+            Monomial {
+                inv_fact: f,
+                axes,
+                degree,
+            }
+        })
+        .collect()
+}
+
+/// `xi^beta / beta!` for each monomial: `1 / beta!` times the coordinates of its axes, in
+/// increasing axis order, one after the other.
+fn theta_row<const D: usize>(xi: &[f64; D], monomials: &[Monomial], out: &mut Vec<f64>) {
+    out.clear();
+    for m in monomials {
+        let mut v = m.inv_fact;
+        for &a in &m.axes[..m.degree] {
+            v *= xi[a as usize];
         }
         out.push(v);
     }
@@ -104,6 +135,7 @@ struct DenseLu {
 
 impl DenseLu {
     fn new(mut a: Vec<f64>, n: usize) -> Option<Self> {
+        debug_assert!(n <= MAX_UNKNOWNS);
         let mut piv = vec![0; n];
         for k in 0..n {
             let (mut p, mut best) = (k, a[k * n + k].abs());
@@ -168,46 +200,50 @@ impl DenseLu {
     /// order-2 solver's).
     fn inverse_norm1_estimate(&self) -> f64 {
         let n = self.n;
-        let mut x = vec![1.0 / n as f64; n];
+        // Stack vectors (n <= 20, the cubic basis in 3D): no allocation per iteration.
+        let mut x = [0.0; MAX_UNKNOWNS];
+        x[..n].fill(1.0 / n as f64);
         let mut est = 0.0;
         for iter in 0..5 {
-            let mut y = x.clone();
-            self.solve(&mut y);
-            let e: f64 = y.iter().map(|v| v.abs()).sum();
+            let mut y = x;
+            self.solve(&mut y[..n]);
+            let e: f64 = y[..n].iter().map(|v| v.abs()).sum();
             if iter > 0 && e <= est {
                 break;
             }
             est = e;
-            let mut z: Vec<f64> = y
-                .iter()
-                .map(|&v| if v >= 0.0 { 1.0 } else { -1.0 })
-                .collect();
-            self.solve_transposed(&mut z);
-            let (j, zmax) = z.iter().enumerate().fold((0, 0.0f64), |b, (k, v)| {
+            let mut z = [0.0; MAX_UNKNOWNS];
+            for (zk, &v) in z[..n].iter_mut().zip(&y[..n]) {
+                *zk = if v >= 0.0 { 1.0 } else { -1.0 };
+            }
+            self.solve_transposed(&mut z[..n]);
+            let (j, zmax) = z[..n].iter().enumerate().fold((0, 0.0f64), |b, (k, v)| {
                 if v.abs() > b.1 {
                     (k, v.abs())
                 } else {
                     b
                 }
             });
-            let ztx: f64 = z.iter().zip(&x).map(|(a, b)| a * b).sum();
+            let ztx: f64 = z[..n].iter().zip(&x[..n]).map(|(a, b)| a * b).sum();
             if iter > 0 && zmax <= ztx {
                 break;
             }
-            x = vec![0.0; n];
+            x = [0.0; MAX_UNKNOWNS];
             x[j] = 1.0;
         }
-        let mut b: Vec<f64> = (0..n)
-            .map(|k| {
-                let s = if k % 2 == 0 { 1.0 } else { -1.0 };
-                s * (1.0 + k as f64 / (n as f64 - 1.0).max(1.0))
-            })
-            .collect();
-        self.solve(&mut b);
-        let alt = 2.0 * b.iter().map(|v| v.abs()).sum::<f64>() / (3.0 * n as f64);
+        let mut b = [0.0; MAX_UNKNOWNS];
+        for (k, bk) in b[..n].iter_mut().enumerate() {
+            let s = if k % 2 == 0 { 1.0 } else { -1.0 };
+            *bk = s * (1.0 + k as f64 / (n as f64 - 1.0).max(1.0));
+        }
+        self.solve(&mut b[..n]);
+        let alt = 2.0 * b[..n].iter().map(|v| v.abs()).sum::<f64>() / (3.0 * n as f64);
         est.max(alt)
     }
 }
+
+/// The most unknowns of a fit: the cubic basis in 3D.
+const MAX_UNKNOWNS: usize = 20;
 
 /// The number of unknowns of the fit of `order` in `dim` dimensions, and the points it needs.
 pub(crate) fn fit_size(dim: usize, order: usize) -> (usize, usize) {
@@ -242,6 +278,7 @@ fn assemble<K: Kernel + ?Sized, const D: usize>(
                 .recip()
         })
         .collect();
+    let monomials = products(basis, &inv_fact);
     let (n, nc) = (basis.len(), cols.len());
     let inv_h = 1.0 / hc;
     let inv_hd = inv_h.powi(D as i32);
@@ -263,12 +300,13 @@ fn assemble<K: Kernel + ?Sized, const D: usize>(
         };
         let r = xi.iter().map(|x| x * x).sum::<f64>().sqrt();
         let wj = lambda.powi(D as i32) * ctx.kernel.w(lambda * r) * pj.v * inv_hd;
-        theta_row(&xi, basis, &inv_fact, &mut th);
-        // B is symmetric: its upper triangle here, the lower one copied after the loop.
+        theta_row(&xi, &monomials, &mut th);
+        // B is symmetric: its upper triangle here, the lower one copied after the loop (row
+        // slices, so that the update of each row is one vector loop).
         for r in 0..n {
             let pr = wj * th[r];
-            for c in r..n {
-                b[r * n + c] += pr * th[c];
+            for (bc, &tc) in b[r * n + r..(r + 1) * n].iter_mut().zip(&th[r..n]) {
+                *bc += pr * tc;
             }
         }
         m0 += wj;
@@ -278,11 +316,6 @@ fn assemble<K: Kernel + ?Sized, const D: usize>(
         rows.extend_from_slice(&th);
         wv.push(wj);
         rho.push(r);
-    }
-    for r in 0..n {
-        for c in 0..r {
-            b[r * n + c] = b[c * n + r];
-        }
     }
     for r in 0..n {
         for c in 0..r {
@@ -375,6 +408,103 @@ pub(crate) fn solve_fit<K: Kernel + ?Sized, const D: usize>(
         quality,
         residual,
         first_moment: asm.first_moment,
+        third_moment: f64::NAN,
         least_squares: true,
     })
+}
+
+impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
+    /// The boundary fit at row `i`, whose order-`p` stencil passed with the support grown `g`
+    /// times and has the first and third moments `m`, `t3`: `None` unless the build asks for it
+    /// ([`super::MomentSystem::BoundaryFit`], [`super::MomentSystem::TruncationFit`]) and a
+    /// moment exceeds its threshold, or when no fit passes within the adaptive step's growth;
+    /// else the report and the row's own columns, with the weights in `w`.
+    pub(super) fn boundary_fit(
+        &self,
+        i: usize,
+        g: f64,
+        (m, t3): (f64, f64),
+        w: &mut Vec<f64>,
+    ) -> crate::error::Result<Option<RowOut>> {
+        match self.ctx.system.fit_thresholds() {
+            Some((tm, tt)) if m > tm || t3 > tt => Ok(self.fit_row(i, g, (m, t3), w)),
+            _ => Ok(None),
+        }
+    }
+
+    /// The fit of order `p + 1` at row `i` from the growth `g` on (see [`Self::boundary_fit`]),
+    /// `None` at orders it does not serve or when no fit passes within the adaptive step's
+    /// growth.
+    pub(super) fn fit_row(
+        &self,
+        i: usize,
+        g: f64,
+        (m, t3): (f64, f64),
+        w: &mut Vec<f64>,
+    ) -> Option<RowOut> {
+        let ctx = self.ctx;
+        let p = self.order;
+        if !(1..FIT_ORDER_MAX).contains(&p) {
+            return None;
+        }
+        let (x, h0) = (&self.centres[i], self.centre_h[i]);
+        let (step, max) = self
+            .adaptive
+            .map_or((2.0, 1.0), |a| (a.growth, a.max_growth));
+        // The first growth whose support should hold the points the fit needs (the count
+        // scales as the growth to the power D), to skip gathers that cannot pass.
+        let (_, needed) = fit_size(D, p + 1);
+        let count = self.pattern.row(i).len().max(1) as f64;
+        let mut gf = g;
+        while count * gf.powi(D as i32) < needed as f64 && gf * step <= max * (1.0 + 1e-12) {
+            gf *= step;
+        }
+        let g_first = gf;
+        let mut cols = Vec::new();
+        let mut wf = Vec::new();
+        while gf <= max * (1.0 + 1e-12) || gf == g_first {
+            if gf == 1.0 {
+                cols.clear();
+                cols.extend_from_slice(self.pattern.row(i));
+            } else {
+                cols.clear();
+                gather_row(
+                    self.tree,
+                    ctx.h,
+                    self.h_max,
+                    x,
+                    h0 * gf,
+                    self.support,
+                    ctx.pair,
+                    None,
+                    &mut cols,
+                );
+            }
+            wf.clear();
+            wf.resize(ctx.requests.len() * cols.len(), 0.0);
+            if let Ok(sv) = solve_fit(ctx, x, h0 * gf, &cols, p + 1, p, &mut wf)
+                && (sv.quality.is_nan() || sv.quality <= self.quality_limit)
+            {
+                std::mem::swap(w, &mut wf);
+                let report = ParticleReport {
+                    neighbours: cols.len(),
+                    // The build's order, reproduced (one more is too).
+                    order: p,
+                    condition: sv.condition,
+                    quality: sv.quality,
+                    moment_residual: sv.residual,
+                    growth: gf,
+                    h: h0 * gf,
+                    poor: false,
+                    first_moment: m,
+                    third_moment: t3,
+                    least_squares: true,
+                };
+                let own = (gf != 1.0).then_some(cols);
+                return Some((report, own));
+            }
+            gf *= step;
+        }
+        None
+    }
 }

@@ -96,6 +96,7 @@ mod assemble;
 mod builder;
 mod dispatch;
 mod fit;
+mod layer;
 mod report;
 mod stencil;
 
@@ -221,13 +222,20 @@ pub enum IllConditioned {
 /// let b = unit_box::<2>(30, CloudKind::Uniform)?;
 /// let h = smoothing_lengths_knn(&b.positions, 1.3)?;
 /// let cloud = Cloud::new(b.positions, b.volumes, h)?;
-/// // The 2D default: the wall particles (first moment above 0.3) get the cubic fit.
+/// // The 2D default: the wall particles (first moment above 0.3, third moment above 4) get
+/// // the cubic fit, and so do the two rows inside them (the boundary layer).
 /// let ops = OperatorBuilder::new(&cloud, &GaussianPolynomial)
 ///     .request(Derivative::Laplacian)
 ///     .build()?;
 /// let s = ops.summary();
 /// assert_eq!(s.system, MomentSystem::default_for(2));
-/// assert_eq!((s.least_squares, s.unfitted), (4 * 29, 0));
+/// assert!(s.least_squares > 4 * 29 && s.unfitted == 0);
+/// // The first-moment test alone: the wall particles only.
+/// let wall = OperatorBuilder::new(&cloud, &GaussianPolynomial)
+///     .moment_system(MomentSystem::BoundaryFit { first_moment: MomentSystem::TRUNCATED })
+///     .request(Derivative::Laplacian)
+///     .build()?;
+/// assert_eq!(wall.summary().least_squares, 4 * 29);
 /// // A cubic's Laplacian is exact at the fitted particles, a quadratic's everywhere.
 /// let f: Vec<f64> = cloud.positions().iter().map(|x| x[0] * x[0] * x[0] + x[1] * x[1]).collect();
 /// let l = ops.matrix(Derivative::Laplacian)?.mul_vec(&f);
@@ -259,6 +267,20 @@ pub enum MomentSystem {
         /// The threshold on [`ParticleReport::first_moment`].
         first_moment: f64,
     },
+    /// [`Self::BoundaryFit`], and the fit also where the Laplacian's leading truncation term,
+    /// the third moment of its Eq. 2.5 weights ([`ParticleReport::third_moment`]), exceeds
+    /// `third_moment`: the walls of scattered clouds, whose first moment a local cluster can
+    /// hide, and the worst interior stencils of random clouds.
+    TruncationFit {
+        /// The threshold on [`ParticleReport::first_moment`].
+        first_moment: f64,
+        /// The threshold on [`ParticleReport::third_moment`].
+        third_moment: f64,
+        /// The boundary layer: the fit also at the particles whose support holds a particle
+        /// whose first moment exceeds `layer` (a wall particle); infinite: no layer. Built
+        /// only for the particles' own operators (not at target points).
+        layer: f64,
+    },
 }
 
 impl MomentSystem {
@@ -267,34 +289,104 @@ impl MomentSystem {
     /// wall (0.55).
     pub const TRUNCATED: f64 = 0.3;
 
+    /// The default third-moment threshold of [`Self::TruncationFit`]: 4. A lattice wall has
+    /// 4.5-6.4 (2D) and above 6 (3D); one row in 0.75-1 (2D) and 0.3-0.5 (3D). The interiors
+    /// of uniformly random clouds have an RMS of about 1.1 and exceed 4 at about 1 stencil in
+    /// 100; their largest Laplacian errors sit at 5-18. Measured on the validation clouds at
+    /// 1e5 points (docs/VALIDATION.md Sec. 5): a threshold of 3 fits 2-3 times as many
+    /// stencils as 5 for max/RMS ratios of 6-12 against 9-18.
+    pub const THIRD_MOMENT: f64 = 4.0;
+
     /// The default of a `dim`-dimensional build: [`Self::Kernel`] in 1D (the paper's scheme and
-    /// its numbers), the boundary fit with the threshold [`Self::TRUNCATED`] in 2D and 3D.
+    /// its numbers); in 2D and 3D [`Self::TruncationFit`] with the thresholds
+    /// [`Self::TRUNCATED`] and [`Self::THIRD_MOMENT`], and in 2D the boundary layer around the
+    /// particles whose first moment exceeds [`Self::TRUNCATED`]. 3D builds have no layer: one
+    /// row in from a 3D lattice wall the third moment is at most 0.5 and the max/RMS ratio of
+    /// the lattice at 1e6 is 11 without it, while on random clouds the layer triples the fits.
     pub fn default_for(dim: usize) -> Self {
-        if dim == 1 {
-            Self::Kernel
-        } else {
-            Self::BoundaryFit {
+        match dim {
+            1 => Self::Kernel,
+            2 => Self::TruncationFit {
                 first_moment: Self::TRUNCATED,
-            }
+                third_moment: Self::THIRD_MOMENT,
+                layer: Self::TRUNCATED,
+            },
+            _ => Self::TruncationFit {
+                first_moment: Self::TRUNCATED,
+                third_moment: Self::THIRD_MOMENT,
+                layer: f64::INFINITY,
+            },
         }
     }
 
-    /// The first-moment threshold of the boundary fit, if any.
-    fn fit_threshold(&self) -> Option<f64> {
+    /// This system without the boundary layer of [`Self::TruncationFit`] (the others
+    /// unchanged): for builds whose rows' neighbours may lack part of their own supports, such
+    /// as a rank's owned and halo particles in a distributed build, where a halo particle's
+    /// first moment depends on particles beyond the halo.
+    pub fn without_layer(self) -> Self {
+        match self {
+            Self::TruncationFit {
+                first_moment,
+                third_moment,
+                ..
+            } => Self::TruncationFit {
+                first_moment,
+                third_moment,
+                layer: f64::INFINITY,
+            },
+            s => s,
+        }
+    }
+
+    /// The first- and third-moment thresholds of the fit, if any.
+    pub(super) fn fit_thresholds(&self) -> Option<(f64, f64)> {
         match *self {
-            Self::BoundaryFit { first_moment } => Some(first_moment),
+            Self::BoundaryFit { first_moment } => Some((first_moment, f64::INFINITY)),
+            Self::TruncationFit {
+                first_moment,
+                third_moment,
+                ..
+            } => Some((first_moment, third_moment)),
+            _ => None,
+        }
+    }
+
+    /// The first-moment threshold of the boundary layer's wall particles, if any.
+    pub(super) fn layer_threshold(&self) -> Option<f64> {
+        match *self {
+            Self::TruncationFit { layer, .. } if layer.is_finite() => Some(layer),
             _ => None,
         }
     }
 
     fn check(&self) -> Result<()> {
-        match self.fit_threshold() {
-            Some(t) if t.is_nan() || t < 0.0 => Err(MsphError::BadParameter {
+        match self.fit_thresholds() {
+            Some((t, _)) if t.is_nan() || t < 0.0 => Err(MsphError::BadParameter {
                 name: "first-moment threshold",
                 value: t,
                 why: "must be a number at least 0 (a centroid offset in units of h)",
             }),
-            _ => Ok(()),
+            Some((_, t)) if t.is_nan() || t < 0.0 => Err(MsphError::BadParameter {
+                name: "third-moment threshold",
+                value: t,
+                why:
+                    "must be a number at least 0 (a truncation coefficient, 0.6 on a lattice wall)",
+            }),
+            _ => match self.layer_threshold() {
+                Some(t) if t < 0.0 => Err(MsphError::BadParameter {
+                    name: "boundary-layer threshold",
+                    value: t,
+                    why: "must be at least 0 (a first moment), or infinite for no layer",
+                }),
+                _ if matches!(self, Self::TruncationFit { layer, .. } if layer.is_nan()) => {
+                    Err(MsphError::BadParameter {
+                        name: "boundary-layer threshold",
+                        value: f64::NAN,
+                        why: "must be at least 0 (a first moment), or infinite for no layer",
+                    })
+                }
+                _ => Ok(()),
+            },
         }
     }
 }
