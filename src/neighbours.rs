@@ -448,16 +448,6 @@ pub(crate) fn search_rows_raising<const D: usize>(
     let n = x.len();
     debug_assert_eq!(order.len(), n);
     debug_assert!(raise.is_none() || pair == PairSmoothing::Gather);
-    const CHUNK: usize = 1024;
-    /// Per chunk of `order`: the concatenated rows, the length of each row, the raised rows,
-    /// the coincidence and the unservable row of lowest particle index found in the chunk.
-    struct Chunk {
-        cols: Vec<usize>,
-        lens: Vec<u32>,
-        raised: Vec<(usize, f64)>,
-        clash: Option<(usize, MsphError)>,
-        unservable: Option<(usize, MsphError)>,
-    }
     let lowest = |slot: &mut Option<(usize, MsphError)>, i: usize, e: &dyn Fn() -> MsphError| {
         if slot.as_ref().is_none_or(|(k, _)| i < *k) {
             *slot = Some((i, e()));
@@ -534,6 +524,26 @@ pub(crate) fn search_rows_raising<const D: usize>(
     if let Some(e) = first(|c| &c.clash).or_else(|| first(|c| &c.unservable)) {
         return Err(e);
     }
+    Ok(assemble_chunks(order, chunks, cloud.len()))
+}
+
+/// The chunk size of [`search_rows_raising`]'s parallel search.
+const CHUNK: usize = 1024;
+
+/// Per chunk of the search order: the concatenated rows, the length of each row, the raised
+/// rows, the coincidence and the unservable row of lowest particle index found in the chunk.
+struct Chunk {
+    cols: Vec<usize>,
+    lens: Vec<u32>,
+    raised: Vec<(usize, f64)>,
+    clash: Option<(usize, MsphError)>,
+    unservable: Option<(usize, MsphError)>,
+}
+
+/// The rows of the chunks of `order` (rows in the order of `order`) placed by row index into
+/// one pattern of `ncols` columns, and the raised rows by increasing row.
+fn assemble_chunks(order: &[usize], chunks: Vec<Chunk>, ncols: usize) -> Raised {
+    let n = order.len();
     let mut row_ptr = vec![0usize; n + 1];
     for (ids, ch) in order.chunks(CHUNK).zip(&chunks) {
         for (&i, &l) in ids.iter().zip(&ch.lens) {
@@ -556,8 +566,10 @@ pub(crate) fn search_rows_raising<const D: usize>(
     }
     raised.sort_unstable_by_key(|r| r.0);
     // Each row is sorted by its gather and holds distinct points of the tree.
-    let pattern = SparsityPattern::new_trusted(n, cloud.len(), row_ptr, col_idx);
-    Ok((pattern, raised))
+    (
+        SparsityPattern::new_trusted(n, ncols, row_ptr, col_idx),
+        raised,
+    )
 }
 
 /// The distance from `x` to its `k`-th nearest other point of the tree (the `k + 1`-th nearest

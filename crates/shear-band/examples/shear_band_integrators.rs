@@ -276,18 +276,8 @@ fn timed(config: &RunConfig) -> Result<(Timed, Vec<f64>), Box<dyn std::error::Er
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
     let mut config = RunConfig::paper(args.particles)?;
-    let scheme = match args.scheme.as_str() {
-        "staggered" => Scheme::staggered(),
-        "dissipative" => Scheme::dissipative(),
-        "collocated" => Scheme::Collocated,
-        other => {
-            return Err(
-                format!("--scheme {other}: use staggered, dissipative or collocated").into(),
-            )
-        }
-    };
     if let Some(disc) = config.discretisation_mut() {
-        disc.scheme = scheme;
+        disc.scheme = scheme_by_name(&args.scheme)?;
     }
     config.rtol = args.rtol;
     config.atol = args.rtol;
@@ -362,7 +352,31 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         println!("{}", serde_json::to_string_pretty(&rows)?);
         return Ok(());
     }
-    let pattern = timed(&config)?.0.model.pattern().clone();
+    print_table(&args, &config, &rows)
+}
+
+/// The scheme of `--scheme`.
+fn scheme_by_name(name: &str) -> Result<Scheme, Box<dyn std::error::Error>> {
+    Ok(match name {
+        "staggered" => Scheme::staggered(),
+        "dissipative" => Scheme::dissipative(),
+        "collocated" => Scheme::Collocated,
+        other => {
+            return Err(
+                format!("--scheme {other}: use staggered, dissipative or collocated").into(),
+            )
+        }
+    })
+}
+
+/// Prints the work, the split of the wall time and the results of each method, with the
+/// targets; an error if the methods' t_ASB disagree by more than 0.01 us.
+fn print_table(
+    args: &Args,
+    config: &RunConfig,
+    rows: &[Row],
+) -> Result<(), Box<dyn std::error::Error>> {
+    let pattern = timed(config)?.0.model.pattern().clone();
     let (kl, ku) = msph::ode::linsolve::bandwidths(&pattern);
     println!(
         "Jacobian: {} entries, bandwidths kl = {kl}, ku = {ku}",
@@ -382,7 +396,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "LU", "solve", "other", "t_ASB_us", "gp(0)"
     );
     let t_asb: Vec<f64> = rows.iter().filter_map(|r| r.t_asb_us).collect();
-    for r in &rows {
+    for r in rows {
         let met = |ok: bool| if ok { "met" } else { "NOT met" };
         println!(
             "{}: {} steps (target at most 3000: {}), {:.3} s wall (target at most 0.25 s: {})",
@@ -393,7 +407,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             met(r.wall_s <= 0.25)
         );
     }
-    for r in &rows {
+    for r in rows {
         println!(
             "{:<10} {:>3} {:>6} {:>4} {:>6} {:>5} {:>5} {:>6} | {:>7.3} {:>6.3} {:>6.3} {:>6.3} {:>6.3} {:>6.3} {:>6.3} | {:>10} {:>9.3}",
             r.method, r.max_order, r.steps, r.rejected, r.rhs, r.jac, r.lu, r.solves, r.wall_s,
@@ -412,7 +426,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         if !within {
             return Err("t_ASB of the methods disagree by more than 0.01 us".into());
         }
-    } else {
+    } else if rows.len() > 1 {
         println!("t_ASB not found by every method");
     }
     Ok(())
