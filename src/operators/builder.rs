@@ -581,19 +581,7 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
                             return Ok(out);
                         }
                         // Passes: taken as it is (the weights are in `w`).
-                        let report = ParticleReport {
-                            neighbours: cols.len(),
-                            order: p,
-                            condition: sv.condition,
-                            quality: sv.quality,
-                            moment_residual: sv.residual,
-                            growth: g,
-                            h: h0 * g,
-                            poor: false,
-                            first_moment: sv.first_moment,
-                            third_moment: sv.third_moment,
-                            least_squares: sv.least_squares,
-                        };
+                        let report = ParticleReport::solved(&sv, cols.len(), p, h0, g, false);
                         return Ok((report, own));
                     }
                     if best.as_ref().is_none_or(|b| bound < b.0) {
@@ -640,19 +628,7 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
             {
                 return Ok(out);
             }
-            let report = ParticleReport {
-                neighbours: cols_len,
-                order: p,
-                condition: sv.condition,
-                quality: sv.quality,
-                moment_residual: sv.residual,
-                growth: g,
-                h: h0 * g,
-                poor,
-                first_moment: sv.first_moment,
-                third_moment: sv.third_moment,
-                least_squares: sv.least_squares,
-            };
+            let report = ParticleReport::solved(&sv, cols_len, p, h0, g, poor);
             return Ok((report, cols));
         }
         // No order-p solve at any size: the policies.

@@ -486,19 +486,13 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
                 && (sv.quality.is_nan() || sv.quality <= self.quality_limit)
             {
                 std::mem::swap(w, &mut wf);
+                // The build's order, reproduced (one more is too); the moments are those of the
+                // order-p solve that asked for the fit.
                 let report = ParticleReport {
-                    neighbours: cols.len(),
-                    // The build's order, reproduced (one more is too).
-                    order: p,
-                    condition: sv.condition,
-                    quality: sv.quality,
-                    moment_residual: sv.residual,
-                    growth: gf,
-                    h: h0 * gf,
-                    poor: false,
                     first_moment: m,
                     third_moment: t3,
                     least_squares: true,
+                    ..ParticleReport::solved(&sv, cols.len(), p, h0, gf, false)
                 };
                 let own = (gf != 1.0).then_some(cols);
                 return Some((report, own));

@@ -45,6 +45,31 @@ pub struct ParticleReport {
 }
 
 impl ParticleReport {
+    /// The report of an order-`p` solve `sv` over `neighbours` points with the support grown
+    /// by `growth` from the rule's `h0`.
+    pub(super) fn solved(
+        sv: &super::stencil::Solved,
+        neighbours: usize,
+        p: usize,
+        h0: f64,
+        growth: f64,
+        poor: bool,
+    ) -> Self {
+        Self {
+            neighbours,
+            order: p,
+            condition: sv.condition,
+            quality: sv.quality,
+            moment_residual: sv.residual,
+            growth,
+            h: h0 * growth,
+            poor,
+            first_moment: sv.first_moment,
+            third_moment: sv.third_moment,
+            least_squares: sv.least_squares,
+        }
+    }
+
     pub(super) fn placeholder() -> Self {
         Self {
             neighbours: 0,
