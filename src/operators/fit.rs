@@ -24,7 +24,6 @@ use super::Derivative;
 use super::ParticleReport;
 use crate::kernel::Kernel;
 use crate::neighbours::gather_row;
-use crate::neighbours::PairSmoothing;
 
 /// The highest order of the fit.
 pub(crate) const FIT_ORDER_MAX: usize = 3;
@@ -290,14 +289,7 @@ fn assemble<K: Kernel + ?Sized, const D: usize>(
     let (mut m0, mut m1) = (0.0, [0.0; D]);
     for &j in cols {
         let pj = &ctx.packed[j];
-        let mut xi = [0.0; D];
-        for a in 0..D {
-            xi[a] = (pj.x[a] - xc[a]) * inv_h;
-        }
-        let lambda = match ctx.pair {
-            PairSmoothing::Gather => 1.0,
-            pair => hc / pair.pair(hc, ctx.h[j]),
-        };
+        let (xi, lambda) = ctx.scaled_offset(j, xc, hc, inv_h);
         let r = xi.iter().map(|x| x * x).sum::<f64>().sqrt();
         let wj = lambda.powi(D as i32) * ctx.kernel.w(lambda * r) * pj.v * inv_hd;
         theta_row(&xi, &monomials, &mut th);

@@ -53,6 +53,30 @@ pub(crate) struct Ctx<'a, K: Kernel + ?Sized, const D: usize> {
     pub(crate) system: MomentSystem,
 }
 
+impl<K: Kernel + ?Sized, const D: usize> Ctx<'_, K, D> {
+    /// Point `j`'s offset from the centre `xc` in units of `hc` (`inv_h = 1 / hc`), and the
+    /// pair rule's `lambda = hc / h_ij` (1 for the gather rule): the kernel is `W(lambda |xi|)`.
+    #[inline(always)]
+    pub(crate) fn scaled_offset(
+        &self,
+        j: usize,
+        xc: &[f64; D],
+        hc: f64,
+        inv_h: f64,
+    ) -> ([f64; D], f64) {
+        let x = &self.packed[j].x;
+        let mut xi = [0.0; D];
+        for a in 0..D {
+            xi[a] = (x[a] - xc[a]) * inv_h;
+        }
+        let lambda = match self.pair {
+            PairSmoothing::Gather => 1.0,
+            pair => hc / pair.pair(hc, self.h[j]),
+        };
+        (xi, lambda)
+    }
+}
+
 /// Per-worker buffers.
 #[derive(Default)]
 pub(crate) struct Scratch {
@@ -206,14 +230,7 @@ fn assemble<K: Kernel + ?Sized, const D: usize>(
     let (mut m0, mut m1) = (0.0, [0.0; D]);
     for &j in cols {
         let pj = &ctx.packed[j];
-        let mut xi = [0.0; D];
-        for a in 0..D {
-            xi[a] = (pj.x[a] - xc[a]) * inv_h;
-        }
-        let lambda = match ctx.pair {
-            PairSmoothing::Gather => 1.0,
-            pair => hc / pair.pair(hc, ctx.h[j]),
-        };
+        let (xi, lambda) = ctx.scaled_offset(j, xc, hc, inv_h);
         kernel_row(ctx.kernel, &xi, lambda, p, &mut phi);
         taylor_row(&xi, p, &mut theta);
         let v = pj.v * inv_hd;
