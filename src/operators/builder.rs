@@ -244,7 +244,7 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
     where
         K: AsDynKernel,
     {
-        dispatch!(D, build_1d, build_2d, build_3d, (self.erased().at_dim()))
+        dispatch!(D, build_1d, build_2d, build_3d, (self.erased_at_dim()))
     }
 
     /// [`Self::build`] at the concrete dimension and kernel type.

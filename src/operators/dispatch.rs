@@ -21,50 +21,9 @@ pub(super) fn build_3d(b: OperatorBuilder<'_, dyn Kernel + '_, 3>) -> Result<Ope
 }
 
 impl<'a, K: Kernel + AsDynKernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
-    /// The same builder with the kernel as a trait object.
-    pub(super) fn erased(self) -> OperatorBuilder<'a, dyn Kernel + 'a, D> {
-        let OperatorBuilder {
-            cloud,
-            kernel,
-            order,
-            planes,
-            pair,
-            requests,
-            policy,
-            condition_limit,
-            rule,
-            support,
-            adaptive,
-            quality_limit,
-            poor,
-            targets,
-            threads,
-            system,
-        } = self;
-        OperatorBuilder {
-            cloud,
-            kernel: kernel.as_dyn(),
-            order,
-            planes,
-            pair,
-            requests,
-            policy,
-            condition_limit,
-            rule,
-            support,
-            adaptive,
-            quality_limit,
-            poor,
-            targets,
-            threads,
-            system,
-        }
-    }
-}
-
-impl<'a, const D: usize> OperatorBuilder<'a, dyn Kernel + 'a, D> {
-    /// The same builder spelled at dimension `E`, which must equal `D`.
-    pub(super) fn at_dim<const E: usize>(self) -> OperatorBuilder<'a, dyn Kernel + 'a, E> {
+    /// The same builder with the kernel as a trait object, spelled at dimension `E`, which
+    /// must equal `D`.
+    pub(super) fn erased_at_dim<const E: usize>(self) -> OperatorBuilder<'a, dyn Kernel + 'a, E> {
         let OperatorBuilder {
             cloud,
             kernel,
@@ -85,7 +44,7 @@ impl<'a, const D: usize> OperatorBuilder<'a, dyn Kernel + 'a, D> {
         } = self;
         OperatorBuilder {
             cloud: cast_ref(cloud),
-            kernel,
+            kernel: kernel.as_dyn(),
             order,
             planes,
             pair,
