@@ -293,6 +293,55 @@ impl CsrMatrix {
         (&self.pattern.col_idx[r.clone()], &self.values[r])
     }
 
+    /// The matrix with only the entries `(i, j, a_ij)` that `keep` accepts stored (the others
+    /// become structural zeros): the same shape, a smaller pattern.
+    ///
+    /// ```
+    /// use msph::sparse::{CsrMatrix, SparsityPattern};
+    /// use std::sync::Arc;
+    /// let p = SparsityPattern::from_rows(3, vec![vec![0, 1, 2], vec![1]]).unwrap();
+    /// let a = CsrMatrix::new(Arc::new(p), vec![1.0, 1e-20, 2.0, 3.0]);
+    /// let b = a.retain(|_, j, _| j != 2);
+    /// assert_eq!(b.row(0), (&[0usize, 1][..], &[1.0, 1e-20][..]));
+    /// assert_eq!(b.get(1, 1), 3.0);
+    /// ```
+    pub fn retain(&self, keep: impl Fn(usize, usize, f64) -> bool) -> CsrMatrix {
+        let mut rows = Vec::with_capacity(self.nrows());
+        let mut values = Vec::new();
+        for i in 0..self.nrows() {
+            let (cols, w) = self.row(i);
+            let kept: Vec<usize> = (0..cols.len())
+                .filter(|&k| keep(i, cols[k], w[k]))
+                .collect();
+            rows.push(kept.iter().map(|&k| cols[k]).collect());
+            values.extend(kept.iter().map(|&k| w[k]));
+        }
+        let pattern = SparsityPattern::from_rows(self.ncols(), rows)
+            .expect("a subset of sorted, in-range rows");
+        CsrMatrix::new(std::sync::Arc::new(pattern), values)
+    }
+
+    /// The matrix without the entries of at most `rel` times the largest magnitude in their
+    /// row: the round-off weights of the neighbours at the edge of a kernel's support (an
+    /// MSPH stencil's neighbour at `q = support` has `w = 0`, and its weight is zero or
+    /// `~1e-16` of the row), which would otherwise widen every product of the operator (a
+    /// hyperviscosity `L^T L`, a Jacobian's bandwidth) for nothing. `rel = 1e-12` changes
+    /// the operator by at most that fraction of each row.
+    ///
+    /// ```
+    /// use msph::sparse::{CsrMatrix, SparsityPattern};
+    /// use std::sync::Arc;
+    /// let p = SparsityPattern::from_rows(4, vec![vec![0, 1, 2, 3]]).unwrap();
+    /// let a = CsrMatrix::new(Arc::new(p), vec![-3e-16, 1.0, -2.0, 1.0]).pruned(1e-12);
+    /// assert_eq!(a.row(0), (&[1usize, 2, 3][..], &[1.0, -2.0, 1.0][..]));
+    /// ```
+    pub fn pruned(&self, rel: f64) -> CsrMatrix {
+        let row_max: Vec<f64> = (0..self.nrows())
+            .map(|i| self.row(i).1.iter().fold(0.0f64, |m, w| m.max(w.abs())))
+            .collect();
+        self.retain(|i, _, w| w.abs() > rel * row_max[i])
+    }
+
     /// `y = A x`.
     ///
     /// # Panics

@@ -47,6 +47,9 @@ struct Cli {
     /// The staggered scheme's c in h = c Delta.
     #[arg(long, default_value_t = shear_band::scheme::STAGGERED_H_FACTOR)]
     staggered_h: f64,
+    /// The staggered scheme's hyperviscosity strength eps_0 on the velocity points (0: none).
+    #[arg(long, default_value_t = shear_band::scheme::STAGGERED_STRENGTH)]
+    staggered_strength: f64,
     /// The dissipation's order (4, 8, ...).
     #[arg(long, default_value_t = 4)]
     order: usize,
@@ -72,7 +75,8 @@ struct Cli {
     /// table.
     #[arg(long)]
     table: bool,
-    /// The schemes of `--table` (`staggered:msph` etc. for another elastic pair).
+    /// The schemes of `--table` (`staggered:msph` etc. for another elastic pair,
+    /// `staggered=0` etc. for another staggered strength eps_0).
     #[arg(
         long,
         value_delimiter = ',',
@@ -106,6 +110,7 @@ fn config(cli: &Cli) -> RunConfig {
         },
         "staggered" => Scheme::Staggered {
             h_factor: cli.staggered_h,
+            strength: cli.staggered_strength,
         },
         other => panic!("unknown scheme {other}: collocated, dissipative or staggered"),
     };
@@ -247,6 +252,7 @@ fn measure(cli: &Cli, fe: Option<&[Snapshot]>) -> serde_json::Value {
         "elastic_pair": cli.elastic_pair,
         "integrator": config.integrator.name(),
         "strength": cli.strength,
+        "staggered_strength": cli.staggered_strength,
         "order": cli.order,
         "particles": summary.particles,
         "tol": cli.tol,
@@ -300,7 +306,12 @@ fn table(cli: &Cli) {
             let (name, pair) = scheme
                 .split_once(':')
                 .unwrap_or((scheme, &cli.elastic_pair));
+            let (name, strength) = match name.split_once('=') {
+                Some((name, eps)) => (name, eps.parse().expect("scheme=eps_0: a number")),
+                None => (name, cli.staggered_strength),
+            };
             (c.scheme, c.elastic_pair) = (name.into(), pair.into());
+            c.staggered_strength = strength;
             match layout.strip_prefix('r') {
                 Some(n) => c.refined = Some(n.parse().expect("rN: a particle count")),
                 None => c.particles = layout.parse().expect("a particle count"),

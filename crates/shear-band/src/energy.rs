@@ -139,7 +139,8 @@ pub struct EnergyLedger {
     /// The dissipation's power at the last recorded time ([`ShearBand::dissipation_power`]).
     pub dissipation_power: f64,
     /// `int P_d dt` so far (trapezoidal rule): the energy the dissipation of
-    /// [`crate::model::Scheme::Dissipative`] has removed (negative), zero for the other schemes.
+    /// [`crate::model::Scheme::Dissipative`] or [`crate::model::Scheme::Staggered`] with a
+    /// strength has removed (negative), zero for the other schemes.
     pub dissipated: f64,
     /// The heat power through a held face at the last recorded time
     /// ([`ShearBand::face_heat_power`]; zero for an insulated face).

@@ -196,7 +196,8 @@ pub struct ShearBand {
     /// Positions of the dissipation's entries in the (v, v) and (s, s) blocks.
     pos_qv: Vec<usize>,
     pos_qs: Vec<usize>,
-    /// `eps Q_v y`, subtracted so that the dissipation acts on `v - y`.
+    /// `eps Q_v y_v`, subtracted so that the dissipation acts on `v - y_v` (`y_v` the
+    /// velocity's positions).
     qv_y: Vec<f64>,
     /// The indices into [`LOCAL`] of the couplings between fields that are unknowns.
     local: Vec<usize>,
@@ -320,7 +321,7 @@ impl ShearBand {
         let (pos_qv, pos_qs, qv_y) = match &ops.dissipation {
             Some(d) => {
                 let c = material.wave_speed();
-                let qv_y = d.v.mul_vec(y).iter().map(|x| c * x).collect();
+                let qv_y = d.v.mul_vec(&y_v).iter().map(|x| c * x).collect();
                 (positions(&d.v, V, V), positions(&d.s, S, S), qv_y)
             }
             None => (Vec::new(), Vec::new(), vec![0.0; n]),
@@ -597,10 +598,11 @@ impl ShearBand {
         })
     }
 
-    /// The rate `dE/dt` at which the dissipation of [`Scheme::Dissipative`] changes the energy
-    /// `sum_i m_i (rho v_i^2 / 2 + s_i^2 / (2 mu))` with the quadrature `weights` `m`: not
-    /// positive up to the work of `eps Q_v y` (zero for the continuation `v = y`); zero without
-    /// dissipation.
+    /// The rate `dE/dt` at which the dissipation ([`Scheme::Dissipative`], [`Scheme::Staggered`]
+    /// with a strength) changes the energy `sum_i (m^v_i rho v_i^2 + m_i s_i^2 / mu) / 2` with
+    /// the quadrature `weights` `m` of the particles and the velocity's own cells `m^v`
+    /// ([`Self::velocity_cells`]): not positive up to the work of `eps Q_v y` (zero for the
+    /// continuation `v = y`); zero without dissipation.
     pub fn dissipation_power(&self, weights: &[f64], u: &[f64]) -> f64 {
         let Some(d) = &self.ops.dissipation else {
             return 0.0;
@@ -617,7 +619,7 @@ impl ShearBand {
                 } else {
                     m.rho * v[i] * (c * qv[i] - self.qv_y[i])
                 };
-                weights[i] * (pv + s[i] * c * qs[i] / m.mu)
+                self.cells_v[i] * pv + weights[i] * s[i] * c * qs[i] / m.mu
             })
             .sum()
     }

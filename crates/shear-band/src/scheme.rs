@@ -175,7 +175,8 @@ use msph::cloud::volumes_1d;
 use msph::derived::hyperviscosity;
 use msph::neighbours::Parity;
 use msph::operators::{Derivative, Operators};
-use msph::sparse::CsrMatrix;
+use msph::sparse::{CsrMatrix, SparsityPattern};
+use std::sync::Arc;
 
 /// The scheme of the elastic pair after the collapse (module docs). The default is
 /// [`Scheme::staggered`] (module docs, "The default").
@@ -214,6 +215,10 @@ pub enum Scheme {
         /// scheme does not use. Default [`STAGGERED_H_FACTOR`] (module docs, "Stress points":
         /// at the collocated schemes' 1.5 the band wanders off the centre).
         h_factor: f64,
+        /// The dimensionless strength `eps_0` of the order-4 hyperviscosity on the velocity
+        /// points ([`Dissipation::staggered`]; 0: none, the bare stress points). Default
+        /// [`STAGGERED_STRENGTH`] (module docs, "Stress points with dissipation").
+        strength: f64,
     },
 }
 
@@ -238,6 +243,7 @@ impl Scheme {
     pub fn staggered() -> Self {
         Self::Staggered {
             h_factor: STAGGERED_H_FACTOR,
+            strength: STAGGERED_STRENGTH,
         }
     }
 
@@ -258,19 +264,38 @@ pub const DEFAULT_STRENGTH: f64 = 7e-4;
 /// docs, "Stress points").
 pub const STAGGERED_H_FACTOR: f64 = 1.0;
 
-/// The hyperviscosity operators of [`Scheme::Dissipative`], strength `eps_0` folded in, without
-/// the wave speed `sqrt(mu / rho)` (the model multiplies by it).
+/// The default strength `eps_0` of the hyperviscosity on [`Scheme::staggered`]'s velocity
+/// points (module docs, "Stress points with dissipation").
+pub const STAGGERED_STRENGTH: f64 = 1.5e-3;
+
+/// `c` in `h = c Delta` of the velocity points' second derivative in
+/// [`Dissipation::staggered`]: a support of `1.8 Delta` holds the two nearest neighbours only
+/// (on the graded layouts the second neighbours lie beyond `1.9 Delta`), so the MSPH moment
+/// system is the three-point second difference, exact for quadratics whatever the kernel, and
+/// `Q_v` is five points wide, inside the Jacobian's bandwidth of the elastic pair.
+pub const NEAREST_H_FACTOR: f64 = 0.9;
+
+/// The relative size below which a weight of the velocity points' second derivative is
+/// dropped before [`Dissipation::staggered`] squares it ([`CsrMatrix::pruned`]): round-off.
+const PRUNE: f64 = 1e-12;
+
+/// The hyperviscosity operators of [`Scheme::Dissipative`] and of [`Scheme::Staggered`] with a
+/// strength, `eps_0` folded in, without the wave speed `sqrt(mu / rho)` (the model multiplies
+/// by it).
 #[derive(Clone, Debug)]
 pub struct Dissipation {
-    /// On `v - y` (odd at both planes).
+    /// On `v - y` (odd at both planes), `y` the velocity's positions: the particles, or the
+    /// staggered scheme's velocity points.
     pub v: CsrMatrix,
-    /// On `s` (even at both planes).
+    /// On `s` (even at both planes); an empty matrix (no entries) for the staggered scheme,
+    /// whose stress needs none (module docs, "Stress points with dissipation").
     pub s: CsrMatrix,
 }
 
 impl Dissipation {
     /// The hyperviscosity of `scheme` on the layout `y` with smoothing lengths `h`, from the
-    /// MSPH second derivative in `ops` (`None` for [`Scheme::Collocated`]).
+    /// MSPH second derivative in `ops` (`None` for [`Scheme::Collocated`] and
+    /// [`Scheme::Staggered`], whose velocity points build theirs with [`Self::staggered`]).
     ///
     /// # Errors
     /// A bad layout, an order that is not a multiple of 4, a negative strength, or a second
@@ -295,6 +320,42 @@ impl Dissipation {
                 })
             }
         })
+    }
+
+    /// The order-4 hyperviscosity of strength `strength` on the velocity points of
+    /// [`Scheme::Staggered`], `Q_v = -eps_0 M_v^-1 L_v^T M_v H_v^3 L_v` with `L_v` the MSPH
+    /// second derivative `lap_v` on the velocity points (`v - z` odd at both planes), `M_v`
+    /// their `cells` and `H_v` their smoothing lengths `h` (its weights below `1e-12` of their
+    /// row dropped first: the round-off of the neighbours at the kernel's edge); no term on
+    /// the stress. The rows and
+    /// columns of the `held` points are left out: `v - z` is zero there, so this changes
+    /// nothing that is computed, and leaves `Q_v` negative semidefinite in `M_v` on the
+    /// free points (`<f, Q_v f> = -eps_0 |H_v^{3/2} L_v f|^2` for `f` zero at the held
+    /// points). `None` for `strength = 0`.
+    ///
+    /// # Errors
+    /// Sizes that do not match, or a negative strength.
+    pub fn staggered(
+        lap_v: &CsrMatrix,
+        cells: &[f64],
+        h: &[f64],
+        held: &[bool],
+        strength: f64,
+    ) -> Result<Option<Self>, ShearBandError> {
+        if strength == 0.0 {
+            return Ok(None);
+        }
+        let n = lap_v.nrows();
+        // The stencil's neighbours at the edge of the support carry round-off weights only;
+        // kept, they would double the reach of Q_v (and the Jacobian's bandwidth) for nothing.
+        let lap_v = lap_v.pruned(PRUNE);
+        let q = hyperviscosity(&lap_v, cells, h, 4, strength)?;
+        let none =
+            SparsityPattern::from_rows(n, vec![Vec::new(); n]).expect("empty rows are sorted");
+        Ok(Some(Self {
+            v: q.retain(|i, j, _| !held[i] && !held[j]),
+            s: CsrMatrix::new(Arc::new(none), Vec::new()),
+        }))
     }
 }
 
@@ -341,7 +402,8 @@ impl ShearOperators {
 
     /// The linearised elastic part `v' = s_y / rho`, `s' = mu v_y` (velocity held at both
     /// ends, affine offsets left out) as one CSR matrix over `(v, s)`, velocities first.
-    /// With [`Scheme::Dissipative`] the dissipation blocks are included.
+    /// With a dissipation ([`Scheme::Dissipative`], [`Scheme::Staggered`] with a strength) its
+    /// blocks are included.
     pub fn elastic_operator(&self, material: &Material) -> CsrMatrix {
         let n = self.ds.matrix.nrows();
         let ds_free = zero_rows(&self.ds.matrix, &self.held_velocities());
@@ -349,7 +411,7 @@ impl ShearOperators {
         let diss = self
             .dissipation
             .as_ref()
-            .map(|d| (zero_rows(&d.v, &[0, n - 1]), d.s.clone()));
+            .map(|d| (zero_rows(&d.v, &self.held_velocities()), d.s.clone()));
         let mut blocks = vec![
             Block {
                 row: 0,

@@ -240,7 +240,7 @@ impl Mode {
     /// The weight of the newest time in the average.
     const WEIGHT: f64 = 0.25;
     /// Sequential uses shorter than this stay sequential.
-    const MIN_SECONDS: f64 = 40e-6;
+    const MIN_SECONDS: f64 = 150e-6;
 
     /// Whether to go concurrent this time.
     fn choose(&self) -> bool {

@@ -186,7 +186,7 @@ fn rows(config: &RunConfig, s: &RunSummary) -> Vec<(String, String, String)> {
 /// the discretisation's `h_factor`.
 fn scheme_h_factor(d: &Discretisation) -> f64 {
     match d.scheme {
-        shear_band::model::Scheme::Staggered { h_factor } => h_factor,
+        shear_band::model::Scheme::Staggered { h_factor, .. } => h_factor,
         _ => d.h_factor,
     }
 }

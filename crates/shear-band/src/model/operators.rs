@@ -23,7 +23,8 @@ pub struct ShearOperators {
     /// `theta -> theta_yy`, `theta` even at `y = 0` and at `y = 1` even (insulated face) or
     /// odd about the held value (held face); `None` when the problem has no conduction.
     pub lap: Option<Operator>,
-    /// The dissipation of [`Scheme::Dissipative`] (`None` for the other schemes).
+    /// The dissipation of [`Scheme::Dissipative`], or of [`Scheme::Staggered`] with a strength
+    /// (`None` for the other schemes).
     pub dissipation: Option<Dissipation>,
     /// The velocity points of [`Scheme::Staggered`] (`None`: the velocity sits on the
     /// particles). With them `ds` maps `s` on the particles to `s_y` on the velocity points
@@ -113,8 +114,8 @@ impl ShearOperators {
         }
         let conduction = physics.plasticity && physics.conduction;
         let cloud = Cloud::new(y.iter().map(|&yi| [yi]).collect(), vol, h.clone())?;
-        if let Scheme::Staggered { h_factor } = disc.scheme {
-            return staggered(&cloud, y, disc, h_factor, physics, &*kernel);
+        if let Scheme::Staggered { h_factor, strength } = disc.scheme {
+            return staggered(&cloud, y, disc, (h_factor, strength), physics, &*kernel);
         }
         let second = conduction || disc.scheme != Scheme::Collocated;
         let mut builder = OperatorBuilder::new(&cloud, &kernel)
@@ -161,7 +162,8 @@ impl ShearOperators {
     /// The names of the operators built, in the order they are applied: `s_y`, `v_y` (staggered: between the two sets),
     /// `theta_yy` (conduction), and for the dissipative scheme the two second derivatives it
     /// is built from, `v_yy` (odd parities, for `Q_v`) and `s_yy` (even, for `Q_s`), then
-    /// `Q_v` and `Q_s` (only the last two are kept).
+    /// `Q_v` and `Q_s` (only the last two are kept); for the staggered scheme with a strength
+    /// `v_yy` on the velocity points and `Q_v`.
     pub fn names(&self) -> Vec<&'static str> {
         let mut names = match self.staggering {
             None => vec!["s_y", "v_y"],
@@ -173,8 +175,10 @@ impl ShearOperators {
         if self.lap.is_some() {
             names.push("theta_yy");
         }
-        if self.dissipation.is_some() {
-            names.extend(["v_yy (for Q_v)", "s_yy (for Q_s)", "Q_v", "Q_s"]);
+        match (&self.dissipation, &self.staggering) {
+            (Some(_), None) => names.extend(["v_yy (for Q_v)", "s_yy (for Q_s)", "Q_v", "Q_s"]),
+            (Some(_), Some(_)) => names.extend(["v_yy on the velocity points (for Q_v)", "Q_v"]),
+            (None, _) => {}
         }
         names
     }
@@ -225,13 +229,15 @@ fn laplacian(
 /// [`crate::scheme`], "Stress points"): `s_y` from the particles to the velocity points (`s`
 /// even at both planes); `v_y` from the velocity points to the particles, by the rectangular
 /// MSPH operator (`v` odd at `y = 0`, odd about 1 at `y = 1`) or the negative adjoint of `s_y`
-/// between the two sets' cells; `theta_yy` on the particles as for the other schemes. All three
-/// with `h = h_factor Delta` (the scheme's, not [`Discretisation::h_factor`]).
+/// between the two sets' cells; `theta_yy` on the particles as for the other schemes; with a
+/// `strength`, the hyperviscosity [`Dissipation::staggered`] on the velocity points from their
+/// own MSPH second derivative (`v - z` odd at both planes). All with `h = h_factor Delta` (the
+/// scheme's, not [`Discretisation::h_factor`]).
 fn staggered(
     cloud: &Cloud<1>,
     y: &[f64],
     disc: &Discretisation,
-    h_factor: f64,
+    (h_factor, strength): (f64, f64),
     physics: &Physics,
     kernel: &(dyn Kernel + '_),
 ) -> Result<ShearOperators, ShearBandError> {
@@ -263,13 +269,26 @@ fn staggered(
         .build()?;
     let even = [Parity::Even, Parity::Even];
     let ds = to_z.operator(Derivative::D(0), &even)?;
+    let mut vol_v = st.cells.clone();
+    if disc.boundary_volume == BoundaryVolume::Mirrored {
+        vol_v[n - 1] *= 2.0;
+    }
+    let cloud_v = Cloud::new(z.clone(), vol_v, st.h.clone())?;
+    let dissipation = if strength > 0.0 {
+        // The nearest neighbours only (module docs of `crate::scheme`, "Stress points with
+        // dissipation"): the smoothing length of `NEAREST_H_FACTOR`.
+        let h_near = Staggering::new(y, crate::scheme::NEAREST_H_FACTOR)?.h;
+        let near = Cloud::new(z.clone(), cloud_v.volumes().to_vec(), h_near)?;
+        let lap_v = planes(OperatorBuilder::new(&near, kernel), disc)
+            .request(Derivative::D2(0, 0))
+            .build()?
+            .operator(Derivative::D2(0, 0), &[Parity::Odd, Parity::Odd])?;
+        Dissipation::staggered(&lap_v.matrix, &st.cells, &st.h, &st.held(), strength)?
+    } else {
+        None
+    };
     let dv = match disc.elastic_pair {
         ElasticPair::Msph => {
-            let mut vol_v = st.cells.clone();
-            if disc.boundary_volume == BoundaryVolume::Mirrored {
-                vol_v[n - 1] *= 2.0;
-            }
-            let cloud_v = Cloud::new(z.clone(), vol_v, st.h.clone())?;
             let yt: Vec<[f64; 1]> = y.iter().map(|&x| [x]).collect();
             planes(OperatorBuilder::new(&cloud_v, kernel), disc)
                 .targets(&yt, &h_y)
@@ -300,7 +319,7 @@ fn staggered(
         ds,
         dv,
         lap,
-        dissipation: None,
+        dissipation,
         staggering: Some(st),
     })
 }

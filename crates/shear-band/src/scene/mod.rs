@@ -291,8 +291,8 @@ pub enum SchemeChoice {
     Collocated,
     /// The collocated pair with the order-4 hyperviscosity of strength `dissipation`.
     Dissipative,
-    /// Stress points: the velocity between the particles ([`crate::model::Scheme::Staggered`]);
-    /// the default.
+    /// Stress points: the velocity between the particles ([`crate::model::Scheme::Staggered`]),
+    /// with the hyperviscosity of strength `staggered_dissipation` on it; the default.
     Staggered,
 }
 
@@ -357,6 +357,10 @@ pub struct NumericsScene {
     /// `theta_yy`; it replaces `h_factor` for that scheme).
     #[arg(long)]
     pub staggered_h_factor: Option<f64>,
+    /// The staggered scheme's hyperviscosity strength `eps_0` on its velocity points (0: none,
+    /// the bare stress points).
+    #[arg(long)]
+    pub staggered_dissipation: Option<f64>,
     /// Relative tolerance of the integrator.
     #[arg(long, allow_negative_numbers = true)]
     pub rtol: Option<f64>,
@@ -492,6 +496,7 @@ impl Scene {
                 scheme: Some(SchemeChoice::of(&crate::model::Scheme::default())),
                 dissipation: Some(crate::scheme::DEFAULT_STRENGTH),
                 staggered_h_factor: Some(crate::scheme::STAGGERED_H_FACTOR),
+                staggered_dissipation: Some(crate::scheme::STAGGERED_STRENGTH),
                 rtol: Some(1e-7),
                 atol: Some(1e-7),
                 integrator: Some(IntegratorChoice::Radau),
@@ -572,6 +577,7 @@ impl Scene {
                     scheme,
                     dissipation,
                     staggered_h_factor,
+                    staggered_dissipation,
                     rtol,
                     atol,
                     integrator,

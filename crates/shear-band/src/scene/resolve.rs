@@ -96,7 +96,7 @@ pub(super) fn positive(key: &'static str, v: Option<f64>) -> Result<f64, SceneEr
     }
 }
 
-fn non_negative(key: &'static str, v: Option<f64>) -> Result<f64, SceneError> {
+pub(super) fn non_negative(key: &'static str, v: Option<f64>) -> Result<f64, SceneError> {
     match v {
         Some(x) if x.is_finite() && x >= 0.0 => Ok(x),
         other => Err(SceneError::BadValue {

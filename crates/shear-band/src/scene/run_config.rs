@@ -1,6 +1,6 @@
 //! The run a resolved scene describes.
 
-use super::resolve::positive;
+use super::resolve::{non_negative, positive};
 use super::*;
 
 impl Scene {
@@ -102,6 +102,7 @@ impl Scene {
             SchemeChoice::Collocated => crate::model::Scheme::Collocated,
             SchemeChoice::Staggered => crate::model::Scheme::Staggered {
                 h_factor: positive("numerics.staggered_h_factor", nu.staggered_h_factor)?,
+                strength: non_negative("numerics.staggered_dissipation", nu.staggered_dissipation)?,
             },
             SchemeChoice::Dissipative => {
                 let strength = positive("numerics.dissipation", nu.dissipation)?;

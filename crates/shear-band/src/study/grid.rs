@@ -171,7 +171,12 @@ pub fn config(spec: &Spec, max_order: Option<usize>) -> Result<RunConfig, ShearB
             d.elastic_pair = pair;
             d.kernel = kernel.into();
             match scheme {
-                Scheme::Staggered { .. } => d.scheme = Scheme::Staggered { h_factor: h },
+                Scheme::Staggered { strength, .. } => {
+                    d.scheme = Scheme::Staggered {
+                        h_factor: h,
+                        strength,
+                    }
+                }
                 other => (d.scheme, d.h_factor) = (other, h),
             }
             sampled(c, rtol, max_order)

@@ -27,9 +27,12 @@ fn reduced_spectrum_agrees_with_the_full_one() {
             kernel: "exponential".into(),
             ..collocated.clone()
         },
-        // Velocity held at y = 1 only.
+        // Velocity held at y = 1 only (the bare stress points: the pair alone).
         Discretisation {
-            scheme: shear_band::model::Scheme::staggered(),
+            scheme: shear_band::model::Scheme::Staggered {
+                h_factor: shear_band::scheme::STAGGERED_H_FACTOR,
+                strength: 0.0,
+            },
             ..collocated.clone()
         },
         Discretisation {

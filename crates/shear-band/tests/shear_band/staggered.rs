@@ -25,6 +25,18 @@ fn staggered(pair: ElasticPair) -> Discretisation {
     }
 }
 
+/// The bare stress points: the staggered scheme without its hyperviscosity.
+fn bare(pair: ElasticPair) -> Discretisation {
+    Discretisation {
+        scheme: Scheme::Staggered {
+            h_factor: shear_band::scheme::STAGGERED_H_FACTOR,
+            strength: 0.0,
+        },
+        elastic_pair: pair,
+        ..Discretisation::default()
+    }
+}
+
 const PAIRS: [ElasticPair; 3] = [
     ElasticPair::Msph,
     ElasticPair::Adjoint,
@@ -111,13 +123,15 @@ fn homogeneous_state_is_exact() {
 /// that norm is round-off, at most `1e-13` of the spectral radius (a dense symmetric
 /// eigenvalue solve of a matrix of norm ~ radius errs by `~1e-16 |A|`; measured 2e-16 on the
 /// 442 layout), and the rate `x^T W A x` of random states is zero to `1e-13 |x|_W |A x|_W`.
-/// The consistent variant adds a local non-skew part: its abscissa is positive.
+/// The consistent variant adds a local non-skew part: its abscissa is positive. (The bare
+/// stress points: the default's hyperviscosity only removes energy, see
+/// `staggered_dissipation_only_removes_energy`.)
 #[test]
 fn adjoint_staggered_pair_conserves_the_energy() {
     let y = paper_layout(198).unwrap();
     let m = Material::paper();
     for pair in [ElasticPair::Adjoint, ElasticPair::AdjointConsistent] {
-        let ops = ShearOperators::new(&y, &staggered(pair)).unwrap();
+        let ops = ShearOperators::new(&y, &bare(pair)).unwrap();
         let w = ops.energy_weights(&y, &m).unwrap();
         let a = ops.elastic_operator(&m);
         let report = ops
@@ -149,6 +163,57 @@ fn adjoint_staggered_pair_conserves_the_energy() {
             assert!(rate.abs() <= 1e-13 * nx * nax, "{rate:e} vs {:e}", nx * nax);
         }
     }
+}
+
+/// The hyperviscosity on the velocity points (the default strength) with the adjoint pair: the
+/// elastic part is skew plus negative semidefinite in the energy norm, so its numerical
+/// abscissa is at most round-off (`1e-13` of the radius, as for the bare pair above). Per unit
+/// of energy it takes the odd-even velocity mode of the core at least 1e4 times faster than
+/// `sin(2 pi z)`, and it vanishes under refinement: on uniform layouts of 101 and 201
+/// particles the smooth field's rate falls by `h^3` (8, asserted within 6 to 10: the planes'
+/// stencils and the squeezed point on `y = 1` add a little).
+#[test]
+fn staggered_dissipation_only_removes_energy() {
+    let y = paper_layout(198).unwrap();
+    let m = Material::paper();
+    let ops = ShearOperators::new(&y, &staggered(ElasticPair::Adjoint)).unwrap();
+    let w = ops.energy_weights(&y, &m).unwrap();
+    let report = ops
+        .elastic_audit(&m, AuditOptions::with_weights(w))
+        .unwrap();
+    eprintln!("{report:?}");
+    assert!(report.numerical_abscissa <= 1e-13 * report.spectral_radius);
+    let rate = |ops: &ShearOperators, f: &dyn Fn(usize, f64) -> f64| {
+        let st = ops.staggering.as_ref().unwrap();
+        let q = &ops.dissipation.as_ref().expect("the default has one").v;
+        let g: Vec<f64> = st
+            .positions
+            .iter()
+            .enumerate()
+            .map(|(i, &z)| f(i, z))
+            .collect();
+        let energy: f64 = g.iter().zip(&st.cells).map(|(g, m)| m * g * g).sum();
+        msph::derived::dissipation_rate(q, &st.cells, &g).unwrap() / energy
+    };
+    let core = |i: usize, z: f64| {
+        if z <= 0.003 {
+            [1.0, -1.0][i % 2]
+        } else {
+            0.0
+        }
+    };
+    let smooth = |_: usize, z: f64| (2.0 * std::f64::consts::PI * z).sin();
+    let (r_oe, r_s) = (rate(&ops, &core), rate(&ops, &smooth));
+    eprintln!("rates per unit energy: odd-even {r_oe:e}, smooth {r_s:e}");
+    assert!(r_oe < 0.0 && r_s < 0.0 && r_oe < 1e4 * r_s);
+    let uniform = |n: usize| -> f64 {
+        let y: Vec<f64> = (0..n).map(|i| i as f64 / (n - 1) as f64).collect();
+        let ops = ShearOperators::new(&y, &staggered(ElasticPair::Adjoint)).unwrap();
+        rate(&ops, &smooth)
+    };
+    let ratio = uniform(101) / uniform(201);
+    eprintln!("smooth rate 101 / 201 particles: {ratio}");
+    assert!((6.0..=10.0).contains(&ratio), "{ratio}");
 }
 
 /// No growing mode in the staggered elastic part for any pair on the 198 layout (spectral
@@ -239,7 +304,10 @@ fn a_staggered_scene_parses_and_runs() {
     config.out_dir = None;
     assert_eq!(
         config.method.discretisation().unwrap().scheme,
-        Scheme::Staggered { h_factor: 1.25 }
+        Scheme::Staggered {
+            h_factor: 1.25,
+            strength: shear_band::scheme::STAGGERED_STRENGTH
+        }
     );
     config.layout = small_layout();
     let s = run(&config, &mut |_| {}).unwrap();
@@ -287,7 +355,7 @@ fn a_checkpoint_of_another_scheme_is_refused() {
     let _ = std::fs::remove_dir_all(dir);
 }
 
-/// Through the collapse on the 198 layout (to 61.5 us, about 370 steps): the staggered run
+/// Through the collapse on the 198 layout (to 61.5 us, about 370 steps): the bare stress-point run
 /// ends without failure, its energy balance closes to 1e-3 of the energy exchanged (measured
 /// 5.5e-4; nothing is dissipated), the odd-even RMS of `v` over the core velocity points is at
 /// most 0.1 at 61.0 and 61.5 us (measured 0.059 / 0.051; the collocated scheme's is 30 there),
@@ -295,7 +363,7 @@ fn a_checkpoint_of_another_scheme_is_refused() {
 #[test]
 fn staggered_run_through_the_collapse() {
     let mut config = RunConfig::paper(198).unwrap();
-    config.discretisation_mut().unwrap().scheme = Scheme::staggered();
+    config.discretisation_mut().unwrap().scheme = bare(ElasticPair::default()).scheme;
     config.integrator = shear_band::run::TimeIntegrator::Radau;
     config.snapshot_times_us = vec![61.0, 61.5];
     let s = run(&config, &mut |_| {}).unwrap();
