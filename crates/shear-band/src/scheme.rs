@@ -5,7 +5,8 @@
 //! [`Discretisation::scheme`](super::model::Discretisation::scheme) chooses what is done about the odd-even velocity mode of the
 //! collocated pair ([`Scheme`]). [`Scheme::Collocated`] is the paper's (nothing added);
 //! [`Scheme::Staggered`] (the default, "Stress points" below) moves the velocity between the
-//! particles; [`Scheme::Dissipative`] (the default before it) adds the order-4 hyperviscosity of
+//! particles and, by default, adds a hyperviscosity on the velocity points ("Stress points
+//! with dissipation"); [`Scheme::Dissipative`] (the default before them) adds the order-4 hyperviscosity of
 //! [`msph::derived::hyperviscosity`] to the velocity and stress equations,
 //! `eps Q = -eps M^-1 L^T M H^3 L` with `eps = eps_0 sqrt(mu / rho)`, `L` the MSPH Laplacian
 //! (odd parities for `v - y`, even for `s`), `H` the smoothing lengths, `M` the cells of
@@ -62,7 +63,7 @@
 //! constitutive fields (`s`, `theta`, `psi`, `gamma_p`) on one set of points, the velocity on
 //! another between them, each first derivative taken from one set to the other by a rectangular
 //! MSPH operator ([`msph::operators::OperatorBuilder::targets`], same kernel, mirrors and
-//! parities). The issue that asked for it puts the velocity on the particles and the stress
+//! parities). The SPH stress points put the velocity on the particles and the stress
 //! between; this is the same staggering with the roles of the two sets swapped, chosen so that
 //! the constitutive state and everything measured at `y = 0` (`gamma_p(0)`, `theta(0)`, the
 //! criterion `ds/dt(0)`, the events, the history, the FE comparison) stay on a point at `y = 0`:
@@ -123,50 +124,110 @@
 //! 244.6 (2036 steps) and BDF order 2 127.8 / 244.5 (18244 steps): the numbers are the
 //! semi-discretisation's, not the integrator's.
 //!
-//! **Measured** (442 particles, Radau IIA, rtol = atol = 1e-7, to 61.5 us; `cargo run
-//! --release -p shear-band --example shear_band_schemes -- --table --eta --layouts 442 --schemes
-//! collocated,dissipative,staggered,staggered:msph,staggered:adjoint`; the per-layout table is
-//! in the crate's `docs/study/STUDY.md`):
+//! **Measured, bare** (no hyperviscosity, `strength` 0; 442 particles, Radau IIA, rtol = atol =
+//! 1e-7, to 61.5 us; `cargo run --release -p shear-band --example shear_band_schemes -- --table
+//! --eta --layouts 442 --schemes staggered=0,staggered=0:msph,staggered=0:adjoint`, measured
+//! before the Newton tolerance of the run driver changed, which moves the first row to 0.277 /
+//! 0.333, 127.0 / 243.7 and 1181 steps):
 //!
-//! | scheme | odd-even RMS 61.0 / 61.5 | `gamma_p(0)` 61.0 / 61.5 | `t_peak` (us) | t_ASB (us) | eta_0 | energy residual | steps |
+//! | stress points, `v_y` | odd-even RMS 61.0 / 61.5 | `gamma_p(0)` 61.0 / 61.5 | `t_peak` (us) | t_ASB (us) | eta_0 | energy residual | steps |
 //! |---|---|---|---|---|---|---|---|
-//! | collocated | 2.950 / 6.143 | 155.1 / 348.0 | rising at 61.5 | 60.3989 | 1.13e-3 | 4.1e-4 | 360 |
-//! | dissipative | 0.365 / 0.172 | 111.7 / 264.8 | 60.923 | 60.3989 | 1.13e-3 | 3.7e-4 | 534 |
-//! | staggered, adjoint-consistent | 0.278 / 0.336 | 127.2 / 244.1 | 61.072 | 60.4103 | 6.2e-4 | 1.8e-4 | 1219 |
-//! | staggered, MSPH `v_y` | 0.273 / 0.312 | 125.8 / 240.5 | 61.064 | 60.4104 | 6.2e-4 | 1.8e-4 | 1208 |
-//! | staggered, adjoint | 0.273 / 0.315 | 122.8 / 235.2 | 61.065 | 60.4217 | 1.8e-4 | 6e-8 | 1253 |
+//! | adjoint-consistent | 0.278 / 0.336 | 127.2 / 244.1 | 61.072 | 60.4103 | 6.2e-4 | 1.8e-4 | 1219 |
+//! | MSPH `v_y` | 0.273 / 0.312 | 125.8 / 240.5 | 61.064 | 60.4104 | 6.2e-4 | 1.8e-4 | 1208 |
+//! | adjoint | 0.273 / 0.315 | 122.8 / 235.2 | 61.065 | 60.4217 | 1.8e-4 | 6e-8 | 1253 |
 //!
-//! Against the targets (4000-particle run 122.7 / 254.5, peak rate at 60.929 us; converged
-//! t_ASB 60.4153 us): the staggered scheme meets `gamma_p(0)` at both times (+3.6 %, -4.1 %;
-//! dissipative -9.0 %, +4.0 %), t_ASB (-0.005 us; dissipative -0.016) and eta_0 (6.2e-4 against
-//! 1.13e-3: the velocity points and `h = Delta` change the discretisation before the band too),
-//! with no growing mode and the energy residual 1.8e-4. It misses two:
-//! - the odd-even RMS at 61.5 us (0.336 against 0.3). There is no alternating mode: the RMS over
-//!   the core velocity points from the fifth on is 4.7e-5 at 61.0 and 3.5e-4 at 61.5 us; the
-//!   whole value comes from the first four, where the band's velocity jump (about 15, over one
-//!   or two intervals of the 442 layout, which does not resolve the band) makes the second
-//!   difference large;
-//! - the time of the peak rate at `y = 0`: the rate is a plateau of 1.31-1.41e6 from 60.70 to
-//!   61.12 us with several local maxima (the refined runs peak at 1.28-1.35e6; the dissipative
-//!   scheme's peak is 7.1e5), the largest at 61.072 us, 0.14 us after the 4000 run's.
+//! The bare stress points have no alternating mode: the RMS over the core velocity points
+//! from the fifth on is 4.7e-5 at 61.0 and 3.5e-4 at 61.5 us, the whole value comes from the
+//! first four, where the band's velocity jump (about 15) lies over one or two intervals. But
+//! the plastic flow at the centre flickers: the rate at `y = 0` is a plateau of 1.31-1.41e6
+//! from 60.70 to 61.12 us with many local maxima (the largest at 61.072 us), the plastic zone
+//! moves from particle 0 to particles 1 and 2, and the integrator follows each switch with
+//! steps of about 0.85 ns: 1035 of the 1181 steps come after t_ASB (60.41 us), against 146
+//! before it.
 //!
-//! Under refinement it converges faster than the collocated schemes: on r2000 `gamma_p(0)`
-//! 123.3 / 256.0 and the peak at 60.924 us (collocated 126.1 / 264.3, dissipative 124.9 / 259.1).
-//! The staggered pair sees the odd-even mode (the test `staggered_pair_sees_the_odd_even_mode`),
-//! and its elastic part has no growing mode on 198-442 and r1000 (`docs/study/STUDY.md`).
+//! ## Stress points with dissipation
+//! [`Scheme::Staggered`] with a `strength` (the default, [`STAGGERED_STRENGTH`] = 1.5e-3) adds
+//! the order-4 hyperviscosity of [`msph::derived::hyperviscosity`] to the velocity points,
+//! `v' += eps Q_v (v - z)`, `Q_v = -eps_0 M_v^-1 L_v^T M_v H_v^3 L_v`, `eps = eps_0 sqrt(mu /
+//! rho)` ([`Dissipation::staggered`]), and nothing to the stress (a `Q_s` as well changes the
+//! 442 run by less than 0.1 %: 122.8 / 257.8 against 122.9 / 257.8 at `eps_0` = 1e-3, and
+//! widens the Jacobian). `L_v` is the MSPH second derivative on the velocity points with
+//! `h = 0.9 Delta` ([`NEAREST_H_FACTOR`]): its support holds the two nearest neighbours, so
+//! the moment system gives the three-point second difference, and `Q_v` is five points wide,
+//! the reach of the elastic pair (bandwidths 11, as without it; built from the pair's own
+//! `h = Delta` the stencil keeps weights of 1e-6 to 1e-3 of its row at the second neighbours
+//! on the graded part, `Q_v` is nine points wide and the Jacobian's bandwidths 20, for the
+//! same results to five digits). `H_v` is the velocity points' `h = Delta`. It removes energy
+//! only (`<f, Q_v f>_{M_v} <= 0` for `f` zero at the held point, which `Q_v` leaves out; the
+//! test `staggered_dissipation_only_removes_energy`), takes the odd-even mode at a rate
+//! `~ 16 eps / Delta`, and vanishes as `h^3` on smooth fields. Its work is booked in the
+//! energy balance ([`super::model::ShearBand::dissipation_power`]).
+//!
+//! The strength, swept on the 442 layout (`cargo run --release --example adiabatic_shear --
+//! --staggered-dissipation <eps_0>`; `t_peak` the largest rate at `y = 0` over the 0.002 us
+//! history, "other peaks" the other local maxima above half of it):
+//!
+//! | `eps_0` | odd-even RMS 61.0 / 61.5 | `gamma_p(0)` 61.0 / 61.5 | `t_peak` (us), rate | other peaks (us) | t_ASB (us) | steps |
+//! |---|---|---|---|---|---|---|
+//! | 0 (bare) | 0.277 / 0.333 | 127.0 / 243.7 | 61.072, 1.41e6 | 60.702, 60.834, 61.090, 61.108, 61.118 | 60.4103 | 1181 |
+//! | 5e-4 | 0.133 / 0.139 | 128.2 / 262.3 | 60.806, 1.10e6 | 60.712, 60.944, 61.106, 61.318 | 60.4103 | 591 |
+//! | 1e-3 | 0.077 / 0.117 | 122.9 / 257.8 | 61.108, 8.08e5 | 60.794, 60.926 | 60.4103 | 420 |
+//! | 1.1e-3 | 0.202 / 0.116 | 117.4 / 255.9 | 61.092, 7.98e5 | 60.798, 60.906 | 60.4103 | 421 |
+//! | 1.2e-3 | 0.100 / 0.126 | 120.8 / 242.7 | 61.268, 7.53e5 | 60.902, 61.044 | 60.4103 | 390 |
+//! | 1.3e-3 | 0.100 / 0.133 | 120.3 / 216.6 | 61.472, 7.15e5 | 61.018, 61.204 | 60.4103 | 371 |
+//! | 1.4e-3 | 0.100 / 0.097 | 119.7 / 244.4 | 60.994, 5.11e5 | 61.474 | 60.4103 | 334 |
+//! | **1.5e-3** | 0.100 / 0.155 | 119.2 / 239.5 | 60.986, 5.08e5 | - | 60.4103 | 344 |
+//! | 2e-3 | 0.099 / 0.091 | 116.9 / 237.8 | 60.980, 4.96e5 | - | 60.4103 | 334 |
+//! | 3e-3 | 0.098 / 0.091 | 113.2 / 230.1 | 60.962, 4.77e5 | - | 60.4103 | 333 |
+//! | 1e-2 | 0.086 / 0.081 | 100.1 / 201.3 | 60.878, 4.14e5 | - | 60.4099 | 330 |
+//! | 442 refined to 4000, 1.5e-3 | 0.003 / 0.003 | 122.6 / 253.3 | 60.924, 1.25e6 | 61.412 | 60.4161 | 459 |
+//! | 442 refined to 4000, 0 | 0.003 / 0.003 | 122.8 / 254.0 | 60.922, 1.26e6 | 61.408 | 60.4161 | 458 |
+//!
+//! Below 1.4e-3 the run's measures after the collapse jump with `eps_0` (`gamma_p(0)` at
+//! 61.5 us from 216.6 to 262.3, the largest rate from one burst to another at 60.81 ... 61.47
+//! us): the plastic flow still flickers between the centre particles, as in the bare run. From
+//! 1.5e-3 up the rate has one peak and every measure moves smoothly and monotonically with
+//! `eps_0`, the strength only widening the band's centre (`gamma_p(0)` and the peak rate fall,
+//! the peak comes earlier). The default is the smallest strength of that regime, 1.5e-3 (at
+//! 1.4e-3 a second burst at 61.474 us reaches 97 % of the first). It costs the band's centre
+//! (the peak rate at `y = 0` is 5.1e5 against the refined runs' 1.25e6; `gamma_p(0)` 2.8 % /
+//! 5.4 % below the 4000-particle run of the same scheme) and buys the step count: 344 steps
+//! against 1181, because nothing flickers. The refined runs show the dissipation vanishing:
+//! with and without it the 4000-particle runs agree to 0.3 % (122.6 / 253.3 against 122.8 /
+//! 254.0, peaks at 60.924 and 60.922 us).
+//!
+//! On the coarser paper layouts the same `eps_0` widens the band more (their uniform core is
+//! narrower, so the band reaches the graded spacing where `H_v^3` is larger): `gamma_p(0)` at
+//! 61.0 / 61.5 us is 94.3 / 184.3 on 198, 113.3 / 218.5 on 267 and 113.8 / 227.7 on 354
+//! particles (bare: 117.1 / 238.6, 71.8 / 258.9, 157.1 / 223.1), and on 198 the odd-even RMS
+//! at 61.0 us is 0.61 (bare 0.059; again the band's jump over the first core points, 0.012 at
+//! 61.5 us). It takes 469 / 806 / 335 steps there (bare 353 / 3753 / 2386). The per-layout
+//! table is in the crate's `docs/study/STUDY.md`.
 //!
 //! ## The default
-//! [`Scheme::default`] is [`Scheme::staggered`] (the scenes' `numerics.scheme`, the demo's
-//! `--scheme`, [`crate::run::RunConfig::paper`]). Against the dissipative scheme on the 442
-//! layout (table above) it misses the odd-even target (0.336 against 0.3; not a mode, the band's
-//! own jump over the first four core points) and the time of the peak rate (a plateau at this
-//! resolution), but it is the cure of the null mode itself (nothing added, nothing tuned to the
-//! layout but `c`), it meets `gamma_p(0)` within 5 % at both times and t_ASB within 0.01 us of
-//! the converged 60.4153 us (the study's headline; dissipative -9.0 % at 61.0 us and -0.016 us),
-//! halves eta_0 (6.2e-4 against 1.13e-3) and the energy residual, and converges sooner under
-//! refinement. It costs more steps on the coarse layouts (1219 against 534 on 442, 3895
-//! against 381 on 267). `--scheme dissipative` and `--scheme collocated` stay selectable; the
-//! paper's own run is `--scheme collocated --integrator bdf`.
+//! [`Scheme::default`] is [`Scheme::staggered`]: stress points with the hyperviscosity of
+//! strength [`STAGGERED_STRENGTH`] on the velocity points (the scenes' `numerics.scheme` and
+//! `numerics.staggered_dissipation`, the demo's `--scheme` and `--staggered-dissipation`,
+//! [`crate::run::RunConfig::paper`]). Against the targets it was chosen by, on the 442 layout (the
+//! 4000-particle run of the same scheme 122.6 / 253.3, peak at 60.924 us; converged t_ASB
+//! 60.4153 us):
+//!
+//! | target | bare stress points | default | dissipative |
+//! |---|---|---|---|
+//! | odd-even RMS at 61.5 us at most 0.3 | 0.333 (no) | 0.155 | 0.172 |
+//! | `gamma_p(0)` 61.0 us within 5 % | 127.0, +3.6 % | 119.2, -2.8 % | 111.7, -8.9 % (no) |
+//! | `gamma_p(0)` 61.5 us within 5 % | 243.7, -3.8 % | 239.5, -5.4 % (no) | 264.8, +4.5 % |
+//! | peak rate time within 0.05 us | 61.072, +0.148 (no) | 60.986, +0.062 (no) | 60.923, -0.001 |
+//! | t_ASB within 0.01 us | 60.4103 | 60.4103 | 60.3987, -0.017 (no) |
+//! | eta_0 (0-60 us) at most 1.4e-3 | 6.2e-4 | 6.2e-4 | 1.13e-3 |
+//! | energy residual at most 1e-3 | 1.8e-4 | 1.8e-4 | 3.7e-4 |
+//! | steps at most 3000 | 1181 | 344 | 509 |
+//!
+//! The default misses two targets, both by a little and both from the band's centre being
+//! widened; the bare stress points miss two by more and take 3.4 times the steps; the
+//! dissipative scheme misses two (and is slower per step: its `Q` reaches six neighbours).
+//! `--staggered-dissipation 0` (the bare stress points), `--scheme dissipative` and `--scheme
+//! collocated` stay selectable; the paper's own run is `--scheme collocated --integrator bdf`.
 //!
 use super::model::ShearOperators;
 use super::{Material, ShearBandError};
@@ -244,6 +305,15 @@ impl Scheme {
         Self::Staggered {
             h_factor: STAGGERED_H_FACTOR,
             strength: STAGGERED_STRENGTH,
+        }
+    }
+
+    /// The strength `eps_0` of the scheme's hyperviscosity (0 for [`Scheme::Collocated`] and
+    /// the bare stress points).
+    pub fn strength(&self) -> f64 {
+        match *self {
+            Self::Collocated => 0.0,
+            Self::Dissipative { strength, .. } | Self::Staggered { strength, .. } => strength,
         }
     }
 

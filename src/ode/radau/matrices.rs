@@ -223,8 +223,15 @@ impl Matrices {
 /// wall time each way has taken (a moving average over its last few uses): the faster way is
 /// taken, the other every [`Mode::PROBE`]th time, so that a change in what the machine's
 /// other core is doing is noticed. Where the sequential way takes less than
-/// [`Mode::MIN_SECONDS`], concurrency is not tried: handing a job to another thread and waking
-/// it costs about 5-10 us on the project's 2-core machine. Both ways compute the same, bit for
+/// [`Mode::MIN_SECONDS`], concurrency is not tried: a `rayon::join` called from outside the
+/// pool hands the job to one worker and the second half to another, waking both, which on
+/// the project's 2-core machine costs tens of microseconds. Measured on the shear band's
+/// default scheme (442 particles, 1325 unknowns after condensation, bandwidths 11; `cargo run
+/// --release -p shear-band --example shear_band_integrators -- --radau-only --repeat 5`, idle
+/// machine): the 653 Newton solve pairs (about 90 us each) took 0.110-0.126 s forced
+/// concurrent against 0.073 s sequential, and the 149 factorisation pairs (about 0.4 ms) the
+/// same either way (0.056-0.064 s); with the earlier threshold of 40 us the probes alone made
+/// the run 0.256-0.263 s against 0.230-0.240 s sequential. Both ways compute the same, bit for
 /// bit.
 #[derive(Clone, Copy, Debug, Default)]
 struct Mode {
@@ -239,7 +246,7 @@ impl Mode {
     const PROBE: usize = 16;
     /// The weight of the newest time in the average.
     const WEIGHT: f64 = 0.25;
-    /// Sequential uses shorter than this stay sequential.
+    /// Sequential uses shorter than this stay sequential (see the type's docs).
     const MIN_SECONDS: f64 = 150e-6;
 
     /// Whether to go concurrent this time.

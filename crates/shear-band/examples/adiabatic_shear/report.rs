@@ -55,6 +55,7 @@ pub fn json(config: &RunConfig, s: &RunSummary) -> serde_json::Value {
     v["scheme"] = d.scheme.name().into();
     // The smoothing length of the scheme's operators (`h_factor` is the collocated schemes').
     v["scheme_h_factor"] = scheme_h_factor(d).into();
+    v["scheme_strength"] = d.scheme.strength().into();
     v["unknowns_per_particle"] = s.unknowns_per_particle.into();
     v["fields"] = s.fields.clone().into();
     v["operators"] = s.operators.clone().into();
@@ -195,9 +196,10 @@ pub fn table(config: &RunConfig, s: &RunSummary, out: &std::path::Path) {
     let d = msph_discretisation(config);
     let f = fmt;
     println!(
-        "MSPH adiabatic shear band: {} particles, {} scheme, kernel {}, h = {} Delta, pair {:?}, {} softening a = {}, rtol {:e}, atol {:e}",
+        "MSPH adiabatic shear band: {} particles, {} scheme (hyperviscosity eps_0 = {:e}), kernel {}, h = {} Delta, pair {:?}, {} softening a = {}, rtol {:e}, atol {:e}",
         s.particles,
         d.scheme.name(),
+        d.scheme.strength(),
         d.kernel, scheme_h_factor(d), d.pair,
         config.material.softening.name(),
         config.material.softening.a(),
