@@ -1,5 +1,5 @@
 //! The step cost target of the shear band demo: the 442-particle run (the default scheme,
-//! staggered, `rtol = atol = 1e-7`) integrated to 61.5 us by Radau IIA with the run driver's
+//! staggered with the hyperviscosity on its velocity points, `rtol = atol = 1e-7`) integrated to 61.5 us by Radau IIA with the run driver's
 //! options (`shear_band::run::radau_options`: factor reuse, Jacobian policy, condensation of
 //! psi and gamma_p), events located as the demo does. The target is at most 3000 steps and
 //! 0.25 s wall on the project's 2-core machine; the bench prints the steps and the split of one

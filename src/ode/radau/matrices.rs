@@ -22,6 +22,14 @@
 //! | `--bench radau`: shear band 198 / 442 particles | 224 / 1335 ms | 223 / 624 ms |
 //! | `--bench radau`: Brusselator 500 / 2000 / 8000 unknowns | 2.42 / 13.7 / 56.1 ms | 3.03 / 14.6 / 66.9 ms |
 //!
+//!
+//! Again on an idle machine, with the default shear band scheme (stress points with a
+//! hyperviscosity, bandwidths 11 after condensation: 0.36 ms a factorisation pair, 90 us a
+//! solve pair) and the threshold of [`Mode`] at 1 ms, `--bench radau`, sequential /
+//! concurrent: Brusselator 500 / 2000 / 8000 unknowns 2.21 / 2.23, 8.78 / 8.76, 38.1 / 39.4 ms;
+//! shear band 198 / 442 particles 125.8 / 126.5, 205.7 / 204.5 ms: nothing here is large
+//! enough for the overlap to pay.
+//!
 //! With the other core busy the overlap gains nothing and the choice keeps the loss within
 //! the noise on the shear band; the Brusselator (bandwidths 2, cheap solves, a sparse complex
 //! LU) gains nothing at any size. The criterion figures of the second and last rows swing by
@@ -230,9 +238,10 @@ impl Matrices {
 /// --release -p shear-band --example shear_band_integrators -- --radau-only --repeat 5`, idle
 /// machine): the 653 Newton solve pairs (about 90 us each) took 0.110-0.126 s forced
 /// concurrent against 0.073 s sequential, and the 149 factorisation pairs (about 0.4 ms) the
-/// same either way (0.056-0.064 s); with the earlier threshold of 40 us the probes alone made
-/// the run 0.256-0.263 s against 0.230-0.240 s sequential. Both ways compute the same, bit for
-/// bit.
+/// same either way (0.056-0.064 s); with a threshold of 40 us the probes made the run
+/// 0.256-0.263 s against 0.230-0.240 s sequential, with 150 us (factorisations still probed)
+/// 0.213-0.222 s against 0.205-0.210 s, and with the threshold of 1 ms 0.205-0.210 s, the
+/// sequential time (three rounds each, alternated). Both ways compute the same, bit for bit.
 #[derive(Clone, Copy, Debug, Default)]
 struct Mode {
     /// Average seconds a use, sequential and concurrent (0: not yet measured).
@@ -247,7 +256,7 @@ impl Mode {
     /// The weight of the newest time in the average.
     const WEIGHT: f64 = 0.25;
     /// Sequential uses shorter than this stay sequential (see the type's docs).
-    const MIN_SECONDS: f64 = 150e-6;
+    const MIN_SECONDS: f64 = 1e-3;
 
     /// Whether to go concurrent this time.
     fn choose(&self) -> bool {

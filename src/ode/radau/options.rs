@@ -56,7 +56,7 @@ pub struct RadauOptions {
     /// unknowns in them (after condensation) each factorisation pair, and each Newton
     /// iteration's pair of solves, may run on two threads of rayon's pool (`rayon::join`).
     /// Radau times both ways as it goes and takes the faster (trying the other every 16th
-    /// time), and does not try concurrency where the sequential way takes under 150 us, so a
+    /// time), and does not try concurrency where the sequential way takes under 1 ms, so a
     /// machine whose other core is busy falls back to sequential work. `usize::MAX`: always
     /// sequential. The results are the same either way, bit for bit. The default, 400, is
     /// from `cargo bench -p msph-bench --bench radau` (module `matrices` has the table).
