@@ -1,7 +1,7 @@
 //! Radau's two Newton systems factorised and solved concurrently
 //! (`RadauOptions::concurrent_min_unknowns`) compute exactly what the sequential order
-//! computes: a damped wave chain of 1500 unknowns with couplings reaching 8 cells (bandwidths
-//! 17, wide enough that a factorisation pair takes far more than the 40 us from which Radau
+//! computes: a damped wave chain of 900 unknowns with couplings reaching 16 cells (bandwidths
+//! about 50, wide enough that a factorisation pair takes more than the 1 ms from which Radau
 //! tries the concurrent way) integrated both ways gives the same steps and the same solution
 //! bit for bit, with and without the condensation of its local unknowns.
 
@@ -60,7 +60,7 @@ impl OdeSystem for Chain {
 }
 
 fn run(concurrent: bool, condense: usize) -> (Vec<f64>, usize, usize, [usize; 2]) {
-    let sys = Chain { n: 500, reach: 8 };
+    let sys = Chain { n: 300, reach: 16 };
     let y0: Vec<f64> = (0..3 * sys.n)
         .map(|k| ((k / 3) as f64 * 0.05).sin() * if k % 3 == 2 { 0.0 } else { 1.0 })
         .collect();
@@ -86,6 +86,7 @@ fn concurrent_newton_systems_compute_the_same_bits() {
         let (ys, steps, newton, f_seq) = run(false, condense);
         let (yc, steps_c, newton_c, f_conc) = run(true, condense);
         assert_eq!(f_seq[1], 0, "concurrency off means none");
+        eprintln!("factorisations sequential / concurrent: {f_conc:?}");
         if rayon::current_num_threads() > 1 {
             assert!(
                 f_conc[1] >= 1,
