@@ -101,14 +101,15 @@
 //! the 442 run at `c` = 1.5 ends with `gamma_p(0)` 37.6 / 384 at 61.0 / 61.5 us and odd-even RMS
 //! 2.0 / 1.4. With the pair at `c` = 1.0 and `theta_yy` at 1.25 or 1.5 the band leaves the
 //! centre: the plastic flow at particle 0 stops and moves to particle 1, then 2 (`gamma_p(0)`
-//! 176 / 240 and 263 / 263). The sweep on the 442 layout (`cargo run --release --example
-//! adiabatic_shear -- --scheme staggered --staggered-h-factor <c>`, `theta_yy` at the same `c`):
+//! 176 / 240 and 263 / 263). The sweep on the 442 layout, bare (`cargo run --release --example
+//! adiabatic_shear -- --staggered-dissipation 0 --staggered-h-factor <c>`, `theta_yy` at the
+//! same `c`; measured before the run driver's Newton tolerance changed):
 //!
 //! | `c` | odd-even RMS 61.0 / 61.5 | `gamma_p(0)` 61.0 / 61.5 | t_ASB (us) | steps |
 //! |---|---|---|---|---|
 //! | 0.8 | 0.015 / 0.020 | 120.6 / 311.4 | 60.4138 | 1475 |
 //! | 0.9 | 0.196 / 0.002 | 119.7 / 229.4 | 60.4110 | 1381 |
-//! | 1.0 (default) | 0.278 / 0.336 | 127.2 / 244.1 | 60.4103 | 1219 |
+//! | 1.0 (the default `c`) | 0.278 / 0.336 | 127.2 / 244.1 | 60.4103 | 1219 |
 //! | 1.1 | 0.041 / 0.086 | 165.9 / 283.9 | 60.4077 | 1091 |
 //! | 1.25 | 0.418 / 0.305 | 119.5 / 324.1 | 60.4043 | 1756 |
 //! | 1.5 | 2.02 / 1.38 | 37.6 / 384.4 | 60.3980 | 4674 |
@@ -195,6 +196,16 @@
 //! against 1181, because nothing flickers. The refined runs show the dissipation vanishing:
 //! with and without it the 4000-particle runs agree to 0.3 % (122.6 / 253.3 against 122.8 /
 //! 254.0, peaks at 60.924 and 60.922 us).
+//!
+//! The smoothing length moves the edge of that regime, not the values in it. At the default
+//! strength (`--staggered-h-factor <c>`): `c` = 0.8 gives 126.1 / 259.2, peak at 60.810 us
+//! (flickering, 575 steps), 0.9 119.8 / 257.2 at 60.910 (three bursts, 476 steps), 1.0 the
+//! default, 1.1 117.0 / 237.1 at 60.964 (331 steps), 1.25 113.8 / 228.9 at 60.930 (326 steps;
+//! t_ASB 60.4044, 0.011 us early). At `c` = 0.9 the strength sweep is chaotic up to 2e-3 (peak
+//! at 60.812, 60.910, 61.052, 61.228 us for 1.2e-3, 1.5e-3, 1.8e-3, 2e-3) and smooth from 2.5e-3
+//! on (118.7 / 239.1 at 60.976 us, 343 steps): in the smooth regime the 442 run gives
+//! `gamma_p(0)` about 119 / 239 and the peak at 60.97-60.99 us whatever `c`, and the values that
+//! happen to meet all the targets (`c` = 0.9 at 1.5e-3) lie in the chaotic one.
 //!
 //! On the coarser paper layouts the same `eps_0` widens the band more (their uniform core is
 //! narrower, so the band reaches the graded spacing where `H_v^3` is larger): `gamma_p(0)` at
