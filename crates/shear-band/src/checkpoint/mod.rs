@@ -291,10 +291,21 @@ fn decode(s: &str) -> String {
 struct Writer(String);
 
 impl Writer {
+    /// `key n` and the bits of each value as 16 hex digits: what `format!(" {:016x}")` writes,
+    /// without its allocation and formatting machinery (a checkpoint of the 442 run holds
+    /// about 60 000 values, written every 5 us of the run).
     fn f64s(&mut self, key: &str, v: &[f64]) {
+        const HEX: &[u8; 16] = b"0123456789abcdef";
         self.0.push_str(&format!("{key} {}", v.len()));
+        self.0.reserve(17 * v.len() + 1);
+        let mut digits = [b' '; 17];
         for x in v {
-            self.0.push_str(&format!(" {:016x}", x.to_bits()));
+            let bits = x.to_bits();
+            for (k, d) in digits[1..].iter_mut().enumerate() {
+                *d = HEX[((bits >> (60 - 4 * k)) & 0xf) as usize];
+            }
+            self.0
+                .push_str(std::str::from_utf8(&digits).expect("ASCII hex digits"));
         }
         self.0.push('\n');
     }
