@@ -293,7 +293,8 @@ fn small_layout() -> Vec<f64> {
 
 /// A scene with `numerics.scheme = "staggered"` parses, resolves to [`Scheme::Staggered`]
 /// with its smoothing length, and runs for 2 us on a small layout; the run's snapshot carries
-/// the velocity points as the velocity's positions.
+/// the velocity points as the velocity's positions; a bad smoothing length or hyperviscosity
+/// strength is refused naming its key.
 #[test]
 fn a_staggered_scene_parses_and_runs() {
     let text = "[numerics]\nscheme = \"staggered\"\nstaggered_h_factor = 1.25\n\
@@ -324,6 +325,20 @@ fn a_staggered_scene_parses_and_runs() {
     let (r, p) = bad.resolve().unwrap();
     let e = r.run_config(&p).unwrap_err().to_string();
     assert!(e.contains("numerics.staggered_h_factor"), "{e}");
+    // The hyperviscosity's strength: zero is the bare stress points, a negative one is refused.
+    let strength = |v: &str| {
+        let text = format!("[numerics]\nscheme = \"staggered\"\nstaggered_dissipation = {v}\n");
+        let (r, p) = Scene::from_toml(&text, "s.toml")
+            .unwrap()
+            .resolve()
+            .unwrap();
+        r.run_config(&p)
+            .map(|c| c.method.discretisation().unwrap().scheme.strength())
+            .map_err(|e| e.to_string())
+    };
+    assert_eq!(strength("0.0"), Ok(0.0));
+    let e = strength("-1e-3").unwrap_err();
+    assert!(e.contains("numerics.staggered_dissipation"), "{e}");
 }
 
 /// A checkpoint written by a run of another scheme is refused with
