@@ -197,6 +197,14 @@
 //! with and without it the 4000-particle runs agree to 0.3 % (122.6 / 253.3 against 122.8 /
 //! 254.0, peaks at 60.924 and 60.922 us).
 //!
+//! Late in the run the 442 layout loses the band's centre with either strength: by 61.5 us
+//! the plastic flow has left particle 0 for `y` = 0.15 um (default; 0.10 um bare), where the
+//! work hardening `psi` is lower (3.8 against 31.9 at the centre, `theta` within 0.3 %: one
+//! core interval, 0.052 um, holds the whole centre of the 4000-particle run's band, where
+//! `gamma_p` falls from 253 to 216 over 0.023 um), and the rate at `y = 0` is 5.9e3 (bare 1.9e4) against the
+//! 4000-particle run's 8.5e5, which stays largest at the centre (snapshots at 61.5 us; Fig. 6(c)
+//! of the demo shows it). `gamma_p(0)` at 61.5 us is the strain gathered until then.
+//!
 //! The smoothing length moves the edge of that regime, not the values in it. At the default
 //! strength (`--staggered-h-factor <c>`): `c` = 0.8 gives 126.1 / 259.2, peak at 60.810 us
 //! (flickering, 575 steps), 0.9 119.8 / 257.2 at 60.910 (three bursts, 476 steps), 1.0 the
