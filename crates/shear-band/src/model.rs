@@ -577,10 +577,21 @@ impl ShearBand {
     /// # Errors
     /// As [`Material::flow_rate`].
     pub fn stress_rates_over_mu(&self, u: &[f64]) -> Result<Vec<f64>, ShearBandError> {
-        (0..self.particles())
-            .map(|i| {
-                Ok(self.velocity_gradient(i, u) - self.flow(i, u)?.phi
-                    + self.stress_dissipation(i, u) / self.material.mu)
+        Ok(self.stress_rates_over_mu_with(u, &self.plastic_rates(u)?))
+    }
+
+    /// [`Self::stress_rates_over_mu`] with the plastic strain rates `phi` of `u` already at
+    /// hand ([`Self::plastic_rates`], e.g. a [`super::measure::Snapshot`]'s): the same values,
+    /// without evaluating the flow rule again.
+    ///
+    /// # Panics
+    /// If `phi` does not hold one rate per particle.
+    pub fn stress_rates_over_mu_with(&self, u: &[f64], phi: &[f64]) -> Vec<f64> {
+        assert_eq!(phi.len(), self.particles(), "one plastic rate per particle");
+        phi.iter()
+            .enumerate()
+            .map(|(i, &p)| {
+                self.velocity_gradient(i, u) - p + self.stress_dissipation(i, u) / self.material.mu
             })
             .collect()
     }

@@ -187,7 +187,9 @@ pub struct ArrivalLog {
 impl Observer for ArrivalLog {
     fn observe(&mut self, out: &Output<'_>) -> Result<(), ShearBandError> {
         if out.t_us >= self.armed_from_us {
-            let rates = out.model.stress_rates_over_mu(out.u)?;
+            let rates = out
+                .model
+                .stress_rates_over_mu_with(out.u, &out.snapshot.plastic_rate);
             self.arrivals.record(out.t, &rates);
         }
         Ok(())
