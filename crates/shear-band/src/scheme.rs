@@ -359,7 +359,9 @@ pub const STAGGERED_STRENGTH: f64 = 1.5e-3;
 
 /// `c` in `h = c Delta` of the velocity points' second derivative in
 /// [`Dissipation::staggered`]: a support of `1.8 Delta` holds the two nearest neighbours only
-/// (on the graded layouts the second neighbours lie beyond `1.9 Delta`), so the MSPH moment
+/// (adjacent spacings of the Eq. 3.25 layouts and their refinements differ by at most 5 %, so
+/// the second neighbours lie beyond `1.95 Delta`; measured: `Q_v` five points wide on 198 to
+/// 2000 particles; a layout graded faster keeps more neighbours, a wider `Q_v`), so the MSPH moment
 /// system is the three-point second difference, exact for quadratics whatever the kernel, and
 /// `Q_v` is five points wide, inside the Jacobian's bandwidth of the elastic pair.
 pub const NEAREST_H_FACTOR: f64 = 0.9;
@@ -435,6 +437,13 @@ impl Dissipation {
             return Ok(None);
         }
         let n = lap_v.nrows();
+        if held.len() != n {
+            return Err(ShearBandError::BadParameter {
+                name: "held velocity points",
+                value: held.len() as f64,
+                why: "one flag per velocity point (a row of the second derivative)",
+            });
+        }
         // The stencil's neighbours at the edge of the support carry round-off weights only;
         // kept, they would double the reach of Q_v (and the Jacobian's bandwidth) for nothing.
         let lap_v = lap_v.pruned(PRUNE);
