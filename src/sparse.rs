@@ -310,11 +310,14 @@ impl CsrMatrix {
         let mut values = Vec::new();
         for i in 0..self.nrows() {
             let (cols, w) = self.row(i);
-            let kept: Vec<usize> = (0..cols.len())
-                .filter(|&k| keep(i, cols[k], w[k]))
-                .collect();
-            rows.push(kept.iter().map(|&k| cols[k]).collect());
-            values.extend(kept.iter().map(|&k| w[k]));
+            let mut row = Vec::with_capacity(cols.len());
+            for (&j, &v) in cols.iter().zip(w) {
+                if keep(i, j, v) {
+                    row.push(j);
+                    values.push(v);
+                }
+            }
+            rows.push(row);
         }
         let pattern = SparsityPattern::from_rows(self.ncols(), rows)
             .expect("a subset of sorted, in-range rows");

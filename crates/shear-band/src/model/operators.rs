@@ -273,12 +273,11 @@ fn staggered(
     if disc.boundary_volume == BoundaryVolume::Mirrored {
         vol_v[n - 1] *= 2.0;
     }
-    let cloud_v = Cloud::new(z.clone(), vol_v, st.h.clone())?;
     let dissipation = if strength > 0.0 {
         // The nearest neighbours only (module docs of `crate::scheme`, "Stress points with
         // dissipation"): the smoothing length of `NEAREST_H_FACTOR`.
         let h_near = Staggering::new(y, crate::scheme::NEAREST_H_FACTOR)?.h;
-        let near = Cloud::new(z.clone(), cloud_v.volumes().to_vec(), h_near)?;
+        let near = Cloud::new(z.clone(), vol_v.clone(), h_near)?;
         let lap_v = planes(OperatorBuilder::new(&near, kernel), disc)
             .request(Derivative::D2(0, 0))
             .build()?
@@ -289,6 +288,7 @@ fn staggered(
     };
     let dv = match disc.elastic_pair {
         ElasticPair::Msph => {
+            let cloud_v = Cloud::new(z.clone(), vol_v, st.h.clone())?;
             let yt: Vec<[f64; 1]> = y.iter().map(|&x| [x]).collect();
             planes(OperatorBuilder::new(&cloud_v, kernel), disc)
                 .targets(&yt, &h_y)
