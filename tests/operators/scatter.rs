@@ -24,6 +24,18 @@ fn laplacian_errors<const D: usize>(ops: &Operators<D>, cloud: &Cloud<D>) -> (f6
     ((s / l.len() as f64).sqrt(), m)
 }
 
+/// The Laplacian of `cloud` (Gaussian kernel) built with the moment system `system`.
+fn laplacian_by<const D: usize>(
+    cloud: &Cloud<D>,
+    system: msph::operators::MomentSystem,
+) -> Operators<D> {
+    OperatorBuilder::new(cloud, &GaussianPolynomial)
+        .request(Derivative::Laplacian)
+        .moment_system(system)
+        .build()
+        .unwrap()
+}
+
 fn readme_cloud<const D: usize>(kind: Scatter, n: usize) -> Cloud<D> {
     let p = kind.points::<D>(n);
     let h = smoothing_lengths_knn(&p, if D == 2 { 1.3 } else { 1.0 }).unwrap();
@@ -248,13 +260,7 @@ fn the_boundary_fit_halves_the_boundary_layer_error() {
     let b = unit_box::<2>(40, CloudKind::Uniform).unwrap();
     let h = smoothing_lengths_knn(&b.positions, 1.3).unwrap();
     let c = Cloud::new(b.positions.clone(), b.volumes.clone(), h).unwrap();
-    let build = |s: MomentSystem| {
-        OperatorBuilder::new(&c, &GaussianPolynomial)
-            .request(Derivative::Laplacian)
-            .moment_system(s)
-            .build()
-            .unwrap()
-    };
+    let build = |s| laplacian_by(&c, s);
     let paper = build(MomentSystem::Kernel);
     let fit = OperatorBuilder::new(&c, &GaussianPolynomial)
         .request(Derivative::Laplacian)
@@ -322,13 +328,7 @@ fn the_boundary_layer_fits_the_row_inside_a_lattice_wall() {
     let b = unit_box::<2>(m, CloudKind::Uniform).unwrap();
     let h = smoothing_lengths_knn(&b.positions, 1.3).unwrap();
     let c = Cloud::new(b.positions.clone(), b.volumes.clone(), h).unwrap();
-    let build = |s: MomentSystem| {
-        OperatorBuilder::new(&c, &GaussianPolynomial)
-            .request(Derivative::Laplacian)
-            .moment_system(s)
-            .build()
-            .unwrap()
-    };
+    let build = |s| laplacian_by(&c, s);
     let with = build(MomentSystem::default_for(2));
     let without = build(MomentSystem::TruncationFit {
         first_moment: MomentSystem::TRUNCATED,
@@ -393,13 +393,7 @@ fn the_third_moment_fits_the_poorest_random_stencils() {
     let p = Scatter::Random { seed: 12 }.points::<2>(n);
     let h = smoothing_lengths_knn(&p, 1.3).unwrap();
     let c = Cloud::new(p, vec![1.0 / n as f64; n], h).unwrap();
-    let build = |s: MomentSystem| {
-        OperatorBuilder::new(&c, &GaussianPolynomial)
-            .request(Derivative::Laplacian)
-            .moment_system(s)
-            .build()
-            .unwrap()
-    };
+    let build = |s| laplacian_by(&c, s);
     let default = build(MomentSystem::default_for(2));
     let first_only = build(MomentSystem::BoundaryFit {
         first_moment: MomentSystem::TRUNCATED,

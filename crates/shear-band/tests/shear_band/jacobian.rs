@@ -1,23 +1,9 @@
 //! The analytic Jacobian of the ASB model against central finite differences.
 
+use super::small_layout;
 use msph::neighbours::PairSmoothing;
-use shear_band::layout::GradedLayout;
 use shear_band::model::{Discretisation, Face, Physics, Scheme, ShearBand, S, THETA};
 use shear_band::{InitialConditions, Material, ShearBandError};
-
-/// A small graded layout like Eq. 3.25 (fine, graded by 1.05, coarse), closed at y = 1.
-fn small_layout() -> Vec<f64> {
-    GradedLayout {
-        particles: 40,
-        fine: 0.004,
-        fine_until: 10,
-        ratio: 1.05,
-        coarse_from: 20,
-        coarse: 0.05,
-    }
-    .positions()
-    .unwrap()
-}
 
 /// A state off the initial manifold: the Eq. 3.19 state with smooth variations of every field,
 /// a particle deforming elastically (|s| < Y) and one at negative stress (the odd flow rule).

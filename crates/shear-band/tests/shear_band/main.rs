@@ -22,3 +22,27 @@ mod schemes;
 mod spectrum;
 mod staggered;
 mod study;
+
+/// A small graded layout like Eq. 3.25 (fine, graded by 1.05, coarse), closed at y = 1, for
+/// short runs.
+fn small_layout() -> Vec<f64> {
+    shear_band::layout::GradedLayout {
+        particles: 40,
+        fine: 0.004,
+        fine_until: 10,
+        ratio: 1.05,
+        coarse_from: 20,
+        coarse: 0.05,
+    }
+    .positions()
+    .unwrap()
+}
+
+/// A deterministic draw uniform in `[-0.5, 0.5)` from the generator state `state` (a 64-bit
+/// LCG), so that the tests need no random-number crate.
+fn centred_uniform(state: &mut u64) -> f64 {
+    *state = state
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
+    (*state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+}

@@ -30,10 +30,7 @@ fn dissipation_only_removes_energy() {
     let mut state = 99u64;
     for k in 0..5 {
         for i in 1..y.len() - 1 {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            let r = (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            let r = super::centred_uniform(&mut state);
             u[model.fields().at(i, V)] += r * 10f64.powi(k - 2);
             u[model.fields().at(i, S)] += 0.1 * r * (7.0 * y[i]).sin();
         }

@@ -7,9 +7,10 @@
 //! Small layouts (the paper's 198 particles, a 40-particle graded one) and short runs, so the
 //! file stays fast in a debug build.
 
+use super::small_layout;
 use msph::audit::AuditOptions;
 use shear_band::checkpoint::{self, CheckpointError};
-use shear_band::layout::{paper_layout, GradedLayout};
+use shear_band::layout::paper_layout;
 use shear_band::model::{
     Discretisation, ElasticPair, Scheme, ShearBand, ShearOperators, GAMMA_P, PSI, S, THETA, V,
 };
@@ -146,12 +147,7 @@ fn adjoint_staggered_pair_conserves_the_energy() {
         let mut state = 7u64;
         for _ in 0..3 {
             let x: Vec<f64> = (0..a.ncols())
-                .map(|_| {
-                    state = state
-                        .wrapping_mul(6364136223846793005)
-                        .wrapping_add(1442695040888963407);
-                    (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-                })
+                .map(|_| super::centred_uniform(&mut state))
                 .collect();
             let ax = a.mul_vec(&x);
             let rate: f64 = (0..x.len()).map(|k| w[k] * x[k] * ax[k]).sum();
@@ -275,20 +271,6 @@ fn staggered_pair_sees_the_odd_even_mode() {
             _ => assert!(lo > 0.5, "{lo:e}"),
         }
     }
-}
-
-/// A small graded layout like Eq. 3.25, for short runs.
-fn small_layout() -> Vec<f64> {
-    GradedLayout {
-        particles: 40,
-        fine: 0.004,
-        fine_until: 10,
-        ratio: 1.05,
-        coarse_from: 20,
-        coarse: 0.05,
-    }
-    .positions()
-    .unwrap()
 }
 
 /// A scene with `numerics.scheme = "staggered"` parses, resolves to [`Scheme::Staggered`]
