@@ -122,6 +122,47 @@ impl Snapshot {
             .fold(0.0, f64::max)
     }
 
+    /// The peak of the plastic strain rate and how many particle intervals resolve it: the
+    /// particle with the largest rate, and the full width of the zone around it where the
+    /// rate stays above `fraction` of that (each edge interpolated linearly; a zone that
+    /// reaches `y = 0` is mirrored there, the rate being even about the plane). `None` without
+    /// a peak: a rate that is nowhere positive, or a zone that reaches `y = 1` (no band).
+    ///
+    /// A band's centre is resolved when its width at half maximum spans several intervals
+    /// ([`RatePeak::intervals`]); on the 442 layout after the collapse it spans about 2.7.
+    pub fn rate_peak(&self, fraction: f64) -> Option<RatePeak> {
+        let r = &self.plastic_rate;
+        let (c, &rate) = r.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1))?;
+        if !(rate > 0.0 && rate.is_finite()) {
+            return None;
+        }
+        let level = fraction * rate;
+        let edge = |i: usize, j: usize| {
+            // The level lies between particles i (above it) and j (at or below it).
+            let w = (r[i] - level) / (r[i] - r[j]);
+            self.y[i] + w * (self.y[j] - self.y[i])
+        };
+        let right = (c + 1..r.len())
+            .find(|&j| r[j] <= level)
+            .map(|j| edge(j - 1, j))?;
+        let left = (0..c)
+            .rev()
+            .find(|&j| r[j] <= level)
+            .map_or(-right, |j| edge(j + 1, j));
+        let below = if c > 0 {
+            self.y[c] - self.y[c - 1]
+        } else {
+            0.0
+        };
+        let above = self.y.get(c + 1).map_or(0.0, |y| y - self.y[c]);
+        Some(RatePeak {
+            particle: c,
+            rate,
+            width: right - left,
+            spacing: below.max(above),
+        })
+    }
+
     /// `f` (a field given by particle index) interpolated linearly at `y`, clamped to the
     /// particles' range.
     pub fn interpolate(&self, y: f64, f: impl Fn(usize) -> f64) -> f64 {
@@ -163,6 +204,27 @@ impl Snapshot {
                 let w = (t0 - level) / (t0 - t1);
                 self.y[i - 1] + w * (self.y[i] - self.y[i - 1])
             })
+    }
+}
+
+/// The plastic strain rate's peak in a snapshot ([`Snapshot::rate_peak`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RatePeak {
+    /// The particle with the largest plastic strain rate.
+    pub particle: usize,
+    /// Its rate (nondimensional, as [`Snapshot::plastic_rate`]).
+    pub rate: f64,
+    /// The full width of the zone around it above the asked fraction of `rate`
+    /// (nondimensional `y`).
+    pub width: f64,
+    /// The particle spacing at the peak: the larger of the particle's two intervals.
+    pub spacing: f64,
+}
+
+impl RatePeak {
+    /// Particle intervals across [`Self::width`].
+    pub fn intervals(&self) -> f64 {
+        self.width / self.spacing
     }
 }
 
@@ -565,6 +627,30 @@ mod tests {
             .collect();
         assert!((sn.odd_even_amplitude(1.0) - 0.5).abs() < 1e-14);
         assert_eq!(sn.odd_even_amplitude(0.0), 0.0);
+    }
+
+    /// Hat profiles `max(0, 1 - |y - c| / w)` of the plastic strain rate on a spacing of 0.01:
+    /// linear interpolation is exact on each side, so the width at half height is `w` to
+    /// round-off, mirrored at `y = 0` for the hat centred there, and the peak's particle and
+    /// spacing are the grid's; a rate nowhere positive, or still above half at `y = 1`, has no
+    /// peak.
+    #[test]
+    fn rate_peak_of_hat_profiles() {
+        let y: Vec<f64> = (0..=100).map(|i| i as f64 / 100.0).collect();
+        let mut sn = snap(y.clone(), vec![1.0; 101], vec![0.0; 101]);
+        assert_eq!(sn.rate_peak(0.5), None);
+        for (c, w, particle) in [(0.0, 0.1, 0), (0.3, 0.07, 30)] {
+            sn.plastic_rate = y
+                .iter()
+                .map(|&y| (1.0 - (y - c).abs() / w).max(0.0))
+                .collect();
+            let p = sn.rate_peak(0.5).unwrap();
+            assert_eq!(p.particle, particle);
+            assert!((p.width - w).abs() < 1e-14, "{p:?}");
+            assert!((p.spacing - 0.01).abs() < 1e-15 && (p.intervals() - 100.0 * w).abs() < 1e-11);
+        }
+        sn.plastic_rate = y.clone();
+        assert_eq!(sn.rate_peak(0.5), None);
     }
 
     #[test]

@@ -1,9 +1,11 @@
-//! CSV output, written as the run goes: every row is flushed when written, so a run that is
-//! stopped or fails leaves everything up to its last output time on disk.
+//! CSV output, written as the run goes: every row of a time series is flushed when written,
+//! and every snapshot file when whole, so a run that is stopped or fails leaves everything up
+//! to its last output time on disk.
 
 use super::measure::Snapshot;
 use super::scene::Scales;
 use super::ShearBandError;
+use std::fmt::Write as _;
 use std::fs::File;
 use std::io::{BufWriter, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
@@ -15,6 +17,8 @@ pub struct CsvWriter {
     columns: usize,
     path: PathBuf,
     bytes: u64,
+    /// The row being formatted, reused from row to row.
+    line: String,
 }
 
 impl CsvWriter {
@@ -65,6 +69,7 @@ impl CsvWriter {
             columns: header.len(),
             path: path.to_path_buf(),
             bytes,
+            line: String::new(),
         })
     }
 
@@ -73,6 +78,16 @@ impl CsvWriter {
     /// # Errors
     /// [`ShearBandError::Io`] on a write failure or a row of the wrong length.
     pub fn row(&mut self, values: &[f64]) -> Result<(), ShearBandError> {
+        self.row_buffered(values)?;
+        self.flush()
+    }
+
+    /// Writes one row into the buffer without flushing it (a file written whole, such as a
+    /// snapshot, flushes once at its end with [`Self::flush`]).
+    ///
+    /// # Errors
+    /// [`ShearBandError::Io`] on a write failure or a row of the wrong length.
+    pub fn row_buffered(&mut self, values: &[f64]) -> Result<(), ShearBandError> {
         if values.len() != self.columns {
             return Err(ShearBandError::Io(format!(
                 "{}: row of {} values for {} columns",
@@ -81,13 +96,27 @@ impl CsvWriter {
                 self.columns
             )));
         }
-        let line: Vec<String> = values.iter().map(|v| format!("{v:.10e}")).collect();
-        let line = format!("{}\n", line.join(","));
+        self.line.clear();
+        for (k, v) in values.iter().enumerate() {
+            let sep = if k == 0 { "" } else { "," };
+            // Writing into a String cannot fail.
+            let _ = write!(self.line, "{sep}{v:.10e}");
+        }
+        self.line.push('\n');
         let io = |e: std::io::Error| ShearBandError::Io(format!("{}: {e}", self.path.display()));
-        self.out.write_all(line.as_bytes()).map_err(io)?;
-        self.out.flush().map_err(io)?;
-        self.bytes += line.len() as u64;
+        self.out.write_all(self.line.as_bytes()).map_err(io)?;
+        self.bytes += self.line.len() as u64;
         Ok(())
+    }
+
+    /// Flushes the rows written so far to the file.
+    ///
+    /// # Errors
+    /// [`ShearBandError::Io`] on a write failure.
+    pub fn flush(&mut self) -> Result<(), ShearBandError> {
+        self.out
+            .flush()
+            .map_err(|e| ShearBandError::Io(format!("{}: {e}", self.path.display())))
     }
 
     /// Bytes in the file so far (header included).
@@ -163,7 +192,7 @@ pub fn write_snapshot(
     let path = dir.join(snapshot_file_name(s.t_us()));
     let mut w = CsvWriter::create(&path, &SNAPSHOT_HEADER)?;
     for i in 0..s.y.len() {
-        w.row(&[
+        w.row_buffered(&[
             s.y[i],
             s.y[i] * scales.um_per_y(),
             s.v[i],
@@ -177,5 +206,6 @@ pub fn write_snapshot(
             s.y_v[i] * scales.um_per_y(),
         ])?;
     }
+    w.flush()?;
     Ok(path)
 }

@@ -91,6 +91,9 @@ fn main() {
     {
         eprintln!("warning: figures not written: {e}");
     }
+    if let Some(w) = report::resolution_warning(&summary) {
+        eprintln!("warning: {w}");
+    }
     if cli.json {
         println!("{}", report::json(&config, &summary));
     } else {

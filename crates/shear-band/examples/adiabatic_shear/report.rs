@@ -2,7 +2,7 @@
 
 use shear_band::measure::FRONT_GAUGES_Y;
 use shear_band::model::Discretisation;
-use shear_band::run::{RunConfig, RunSummary, CORE_Y, JUMP_GAUGES_Y};
+use shear_band::run::{RunConfig, RunSummary, CORE_Y, JUMP_GAUGES_Y, RESOLVED_PEAK_INTERVALS};
 use shear_band::scheme::odd_even_rms;
 
 pub fn json(config: &RunConfig, s: &RunSummary) -> serde_json::Value {
@@ -67,12 +67,34 @@ pub fn json(config: &RunConfig, s: &RunSummary) -> serde_json::Value {
     v["face_heat"] = s.energy.face_heat.into();
     v["half_height_m"] = s.scales.length_m.into();
     v["integrator"] = config.integrator.name().into();
+    v["band_under_resolved_from_us"] = s.band_under_resolved_from_us.into();
+    v["rate_peak_intervals"] = s
+        .rate_peaks
+        .iter()
+        .map(|(t, p)| serde_json::json!({"t_us": t, "intervals": p.intervals()}))
+        .collect::<Vec<_>>()
+        .into();
     for (key, t_us) in [("61_0", 61.0), ("61_5", 61.5)] {
         let snap = s.snapshots.iter().find(|x| (x.t_us() - t_us).abs() < 1e-6);
         v[format!("odd_even_rms_{key}")] = snap.map(|x| odd_even_rms(x, CORE_Y)).into();
         v[format!("gamma_p0_{key}")] = snap.map(|x| x.gamma_p[0]).into();
     }
     v
+}
+
+/// The warning for a band whose centre the layout does not resolve
+/// ([`RunSummary::band_under_resolved_from_us`]), naming the fewest intervals seen.
+pub fn resolution_warning(s: &RunSummary) -> Option<String> {
+    let t = s.band_under_resolved_from_us?;
+    let fewest = s
+        .rate_peaks
+        .iter()
+        .filter(|(tp, _)| *tp >= t)
+        .map(|(_, p)| p.intervals())
+        .fold(f64::INFINITY, f64::min);
+    Some(format!(
+        "from {t:.2} us the band's centre is finer than the layout: the plastic strain rate's peak spans {fewest:.1} particle intervals at half its height (resolved: at least {RESOLVED_PEAK_INTERVALS}), so gamma_p(0), the rate at y = 0 and the time of its peak after that depend on the layout; refine it (--layout refined --particles 2000)"
+    ))
 }
 
 /// JSON has no NaN: `null` for a non-finite value.

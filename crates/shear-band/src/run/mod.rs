@@ -36,7 +36,7 @@ pub use preflight::{fast_elastic_spectrum, preflight, support_check, Warning, SU
 pub use progress::{Progress, Rate, RateMonitor};
 pub use summary::{
     RunSummary, Work, BAND_WIDTH_AT_US, CORE_Y, JUMPS_AFTER_US, JUMPS_BEFORE_US, JUMP_GAUGES_Y,
-    WAVE_WINDOW_US,
+    RESOLVED_PEAK_INTERVALS, WAVE_WINDOW_US,
 };
 
 use crate::checkpoint::{self, RunState};

@@ -6,8 +6,8 @@ use super::observers::{ArrivalLog, EnergyLog, HistoryLog, OnsetLog, SnapshotLog,
 use super::RunConfig;
 use crate::energy::EnergyLedger;
 use crate::measure::{
-    gauge_jumps, t_asb, wave_speed, FrontArrivals, GaugeJumps, Onset, Snapshot, WaveSpeed,
-    FRONT_GAUGES_Y,
+    gauge_jumps, t_asb, wave_speed, FrontArrivals, GaugeJumps, Onset, RatePeak, Snapshot,
+    WaveSpeed, FRONT_GAUGES_Y,
 };
 use crate::model::ShearBand;
 use crate::output::CsvWriter;
@@ -32,6 +32,15 @@ pub const JUMPS_BEFORE_US: f64 = 60.5;
 /// The snapshot after it has passed them, before the reflected wave returns (at `y = 0.5`
 /// about 61.6 us), us.
 pub const JUMPS_AFTER_US: f64 = 61.3;
+
+/// The particle intervals across the plastic strain rate's peak at half its height
+/// ([`RatePeak::intervals`]) below which the band's centre counts as under-resolved
+/// ([`RunSummary::band_under_resolved_from_us`]). Set from the refinements of the 442 layout
+/// (default scheme, snapshots every 0.1 us from 60.5 to 61.5 us): refined to 2000 particles,
+/// the coarsest whose `gamma_p(0)` at 61.0 and 61.5 us is within 0.4 % of the 4000-particle
+/// run's, the peak spans at least 5.4 intervals; refined to 1000 (-1.7 % and -6.9 %) it falls to
+/// 3.1 at 60.9 us; on the 442 layout itself 2.1 to 3.7 from 60.5 us on.
+pub const RESOLVED_PEAK_INTERVALS: f64 = 5.0;
 
 /// The integrator's work.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -88,6 +97,15 @@ pub struct RunSummary {
     pub band_width_peak_um: Option<f64>,
     /// Band width at [`BAND_WIDTH_AT_US`], 40 % of the rise above `theta(y = 1)`, um.
     pub band_width_rise_um: Option<f64>,
+    /// The plastic strain rate's peak at half its height ([`Snapshot::rate_peak`]) at each
+    /// snapshot from `t_ASB` on, `(t_us, peak)`.
+    pub rate_peaks: Vec<(f64, RatePeak)>,
+    /// The first of those snapshot times at which the peak spans fewer than
+    /// [`RESOLVED_PEAK_INTERVALS`] particle intervals: from then on the band's centre is finer
+    /// than the layout, and what is measured there (`gamma_p(0)`, the rate at `y = 0` and the
+    /// time of its peak) depends on the layout more than on the model. `None`: resolved at
+    /// every snapshot, or no band.
+    pub band_under_resolved_from_us: Option<f64>,
     /// The largest plastic strain at the final time.
     pub peak_plastic_strain: f64,
     /// The odd-even amplitude of `v` in the core `y <= CORE_Y` at the final time
@@ -222,6 +240,7 @@ pub(super) fn summarize(
         ),
         None => (f64::NAN, f64::NAN, 0.0, f64::NAN),
     };
+    let rate_peaks = rate_peaks(&snapshots, t_asb_us);
     let energy = collected.energy.ledger;
     Ok(RunSummary {
         particles: config.layout.len(),
@@ -243,6 +262,11 @@ pub(super) fn summarize(
         arrivals,
         band_width_peak_um: width(&|s| s.half_width_of_peak(0.4)),
         band_width_rise_um: width(&|s| s.half_width_of_rise(0.4)),
+        band_under_resolved_from_us: rate_peaks
+            .iter()
+            .find(|(_, p)| p.intervals() < RESOLVED_PEAK_INTERVALS)
+            .map(|&(t, _)| t),
+        rate_peaks,
         peak_plastic_strain,
         odd_even_v,
         peak_temperature_c,
@@ -257,6 +281,18 @@ pub(super) fn summarize(
         snapshots,
         history: collected.history.history.rows,
     })
+}
+
+/// The rate's peak at half height at each snapshot from `t_asb_us` on (none without a band).
+fn rate_peaks(snapshots: &[Snapshot], t_asb_us: Option<f64>) -> Vec<(f64, RatePeak)> {
+    let Some(t_asb_us) = t_asb_us else {
+        return Vec::new();
+    };
+    snapshots
+        .iter()
+        .filter(|s| s.t_us() >= t_asb_us)
+        .filter_map(|s| s.rate_peak(0.5).map(|p| (s.t_us(), p)))
+        .collect()
 }
 
 /// Writes `front_arrivals.csv`: per particle `y`, `y_um` and the front's arrival time in us for

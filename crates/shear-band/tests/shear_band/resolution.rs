@@ -26,6 +26,22 @@ fn refined_run(n: usize) -> (f64, f64) {
     let s = run(&config, &mut |_| {}).unwrap();
     assert!(s.failure.is_none(), "{:?}", s.failure);
     assert!((s.t_reached_us - 61.5).abs() < 1e-6);
+    // Resolved at every snapshot after the collapse: the rate's peak spans at least 6.0
+    // intervals at half height on 2000 particles (9.4 on 4000), against the threshold of 5.
+    let fewest = s
+        .rate_peaks
+        .iter()
+        .map(|(_, p)| p.intervals())
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        s.band_under_resolved_from_us.is_none(),
+        "{n}: fewest {fewest}"
+    );
+    assert_eq!(
+        s.rate_peaks.len(),
+        11,
+        "{n}: the snapshots 60.5 ... 61.5 us"
+    );
     (s.odd_even_v, s.peak_plastic_strain)
 }
 
