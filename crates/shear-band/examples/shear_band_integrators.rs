@@ -39,6 +39,13 @@ struct Args {
     /// Number of particles (a layout of Eq. 3.25).
     #[arg(long, default_value_t = 442)]
     particles: usize,
+    /// The 442 layout refined smoothly to this many particles instead
+    /// (`shear_band::layout::refined`).
+    #[arg(long)]
+    refined: Option<usize>,
+    /// The staggered scheme's hyperviscosity `eps_0` (0: the bare stress points).
+    #[arg(long, default_value_t = shear_band::scheme::STAGGERED_STRENGTH)]
+    staggered_dissipation: f64,
     /// Runs of each method (the fastest wall time is reported).
     #[arg(long, default_value_t = 3)]
     repeat: usize,
@@ -276,8 +283,17 @@ fn timed(config: &RunConfig) -> Result<(Timed, Vec<f64>), Box<dyn std::error::Er
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
     let mut config = RunConfig::paper(args.particles)?;
+    if let Some(n) = args.refined {
+        config.layout = shear_band::layout::refined(&RunConfig::paper(442)?.layout, n)?;
+    }
     if let Some(disc) = config.discretisation_mut() {
-        disc.scheme = scheme_by_name(&args.scheme)?;
+        disc.scheme = match scheme_by_name(&args.scheme)? {
+            Scheme::Staggered { h_factor, .. } => Scheme::Staggered {
+                h_factor,
+                strength: args.staggered_dissipation,
+            },
+            other => other,
+        };
     }
     config.rtol = args.rtol;
     config.atol = args.rtol;
@@ -382,10 +398,11 @@ fn print_table(
         "Jacobian: {} entries, bandwidths kl = {kl}, ku = {ku}",
         pattern.nnz()
     );
+    let particles = config.layout.len();
     println!(
         "{} particles, {} unknowns, rtol = atol = {:e}, to {} us (best of {} runs)",
-        args.particles,
-        config.physics.fields().per_particle() * args.particles,
+        particles,
+        config.physics.fields().per_particle() * particles,
         config.rtol,
         config.t_end_us,
         args.repeat.max(1)

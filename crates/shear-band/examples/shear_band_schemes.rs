@@ -275,6 +275,12 @@ fn measure(cli: &Cli, fe: Option<&[Snapshot]>) -> serde_json::Value {
         "energy_exchanged": e.exchanged,
         "wave_speed": summary.wave_speed.as_ref().map(|w| w.speed),
         "band_width_um": summary.band_width_peak_um,
+        "band_under_resolved_from_us": summary.band_under_resolved_from_us,
+        "fewest_peak_intervals": summary
+            .rate_peaks
+            .iter()
+            .map(|(_, p)| p.intervals())
+            .reduce(f64::min),
         "audit": audit,
     })
 }
@@ -297,9 +303,9 @@ fn table(cli: &Cli) {
         "| layout | scheme | odd-even 61.0 / 61.5 | gamma_p(0) 61.0 / 61.5 | t peak rate (us) | \
          t_ASB (us) | wave speed | band width (um) | eta_0 | energy residual (rel.) | \
          dissipated / exchanged | spectral (energy coords.) / numerical abscissa | BDF order | \
-         steps | wall (s) |"
+         steps | wall (s) | under-resolved from (us), fewest intervals |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for layout in &cli.layouts {
         for scheme in &cli.schemes {
             let mut c = cli.clone();
@@ -322,7 +328,7 @@ fn table(cli: &Cli) {
             let ratio = j["energy_dissipated"].as_f64().unwrap_or(0.0)
                 / j["energy_exchanged"].as_f64().unwrap_or(f64::NAN);
             println!(
-                "| {layout} | {scheme} | {} / {} | {} / {} | {} | {} | {} | {} | {} | {} | {:.1e} | {} / {} | {} | {} | {} |",
+                "| {layout} | {scheme} | {} / {} | {} / {} | {} | {} | {} | {} | {} | {} | {:.1e} | {} / {} | {} | {} | {} | {}, {} |",
                 cell(&j["odd_even_rms_61_0"], 3),
                 cell(&j["odd_even_rms_61_5"], 3),
                 cell(&j["gamma_p0_61_0"], 1),
@@ -341,6 +347,8 @@ fn table(cli: &Cli) {
                     .map_or("-".into(), |q| q.to_string()),
                 j["steps"],
                 cell(&j["wall_s"], 2),
+                cell(&j["band_under_resolved_from_us"], 2),
+                cell(&j["fewest_peak_intervals"], 1),
             );
             std::io::stdout().flush().expect("stdout");
             eprintln!("{j}");

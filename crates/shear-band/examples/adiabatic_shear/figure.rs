@@ -40,6 +40,8 @@ pub struct Panel {
     pub y: (f64, f64),
     /// The curves.
     pub curves: Vec<Curve>,
+    /// Whether each point inside the axes is also marked (a curve's samples: the particles).
+    pub markers: bool,
 }
 
 /// One PNG: its file name, size, layout of panels and the legend shared by its panels.
@@ -109,6 +111,15 @@ impl Panel {
             x,
             y,
             curves,
+            markers: false,
+        }
+    }
+
+    /// The same with every sample inside the axes marked.
+    pub fn with_markers(self) -> Self {
+        Self {
+            markers: true,
+            ..self
         }
     }
 }
@@ -418,7 +429,8 @@ fn own_extent(curves: &[Curve]) -> f64 {
 
 /// Fig. 6: the fields near the band at the 11 times from 60.5 us: stress and temperature over
 /// [`BAND_WINDOW_UM`], `psi`, the plastic strain rate and the plastic strain zoomed to their
-/// own width ([`own_extent`]), the velocity to the plastic strain's.
+/// own width ([`own_extent`]) with a dot at every particle (so that the figure shows how many
+/// of them resolve the band's centre), the velocity to the plastic strain's.
 fn fig6(late: &[&Snapshot], sc: &Scales, legend: Vec<(String, f64)>) -> Figure {
     let window = BAND_WINDOW_UM / sc.um_per_y();
     type Field = fn(&Snapshot, usize, &Scales) -> f64;
@@ -480,7 +492,12 @@ fn fig6(late: &[&Snapshot], sc: &Scales, legend: Vec<(String, f64)>) -> Figure {
                 Zoom::Window => BAND_WINDOW_UM,
             };
             let title = format!("{title}, y < {x_max:.2} um");
-            Panel::new(&title, "y (um)", y_label, curves, Some((0.0, x_max)))
+            let panel = Panel::new(&title, "y (um)", y_label, curves, Some((0.0, x_max)));
+            // A field zoomed to its own width shows its particles: how many resolve the band.
+            match zoom {
+                Zoom::Own => panel.with_markers(),
+                _ => panel,
+            }
         })
         .collect();
     Figure {

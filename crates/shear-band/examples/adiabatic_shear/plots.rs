@@ -79,6 +79,18 @@ fn panel(area: &DrawingArea<BitMapBackend, Shift>, p: &Panel) -> Result<(), Erro
                     .map(|w| PathElement::new(vec![w[0], w[1]], style)),
             )?;
         }
+        if p.markers {
+            let inside = |&&(x, y): &&(f64, f64)| {
+                (p.x.0..=p.x.1).contains(&x) && (p.y.0..=p.y.1).contains(&y)
+            };
+            let dot = colour(c.shade).filled();
+            chart.draw_series(
+                c.points
+                    .iter()
+                    .filter(inside)
+                    .map(|&pt| Circle::new(pt, 3, dot)),
+            )?;
+        }
     }
     Ok(())
 }
