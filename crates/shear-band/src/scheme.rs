@@ -245,6 +245,13 @@
 //! The default misses two targets, both by a little and both from the band's centre being
 //! widened; the bare stress points miss two by more and take 3.4 times the steps; the
 //! dissipative scheme misses two (and is slower per step: its `Q` reaches six neighbours).
+//! Both missed targets are measured at the centre after the layout has stopped resolving it:
+//! from 60.5 us on the plastic strain rate's peak spans 2.1 to 3.7 particle intervals at half
+//! its height with the default (at fewest 1.0 and 2.1 with the bare and dissipative schemes),
+//! and refined to 1000 particles (2.8 to 3.2 intervals from 60.8-60.9 us) the default and the
+//! dissipative scheme still miss `gamma_p(0)` at 61.5 us against their own 4000-particle runs
+//! (-6.9 % and +5.8 %), the bare stress points meeting it by a little (+4.8 %); every run
+//! reports it ([`crate::run::RunSummary::band_under_resolved_from_us`]).
 //! `--staggered-dissipation 0` (the bare stress points), `--scheme dissipative` and `--scheme
 //! collocated` stay selectable; the paper's own run is `--scheme collocated --integrator bdf`.
 //!
