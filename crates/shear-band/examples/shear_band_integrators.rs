@@ -25,8 +25,10 @@ use msph::ode::{
     Tolerance,
 };
 use msph::sparse::SparsityPattern;
+use shear_band::layout::{paper_layout, refined};
 use shear_band::model::{Scheme, ShearBand, GAMMA_P};
 use shear_band::run::{RunConfig, DEFAULT_PRIMARY_BETA};
+use shear_band::scheme::STAGGERED_H_FACTOR;
 use shear_band::units;
 use std::time::{Duration, Instant};
 
@@ -284,16 +286,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
     let mut config = RunConfig::paper(args.particles)?;
     if let Some(n) = args.refined {
-        config.layout = shear_band::layout::refined(&RunConfig::paper(442)?.layout, n)?;
+        config.layout = refined(&paper_layout(442)?, n)?;
     }
     if let Some(disc) = config.discretisation_mut() {
-        disc.scheme = match scheme_by_name(&args.scheme)? {
-            Scheme::Staggered { h_factor, .. } => Scheme::Staggered {
-                h_factor,
-                strength: args.staggered_dissipation,
-            },
-            other => other,
-        };
+        disc.scheme = scheme_by_name(&args.scheme, args.staggered_dissipation)?;
     }
     config.rtol = args.rtol;
     config.atol = args.rtol;
@@ -371,10 +367,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     print_table(&args, &config, &rows)
 }
 
-/// The scheme of `--scheme`.
-fn scheme_by_name(name: &str) -> Result<Scheme, Box<dyn std::error::Error>> {
+/// The scheme of `--scheme`, the staggered one with the hyperviscosity `staggered_strength`.
+fn scheme_by_name(
+    name: &str,
+    staggered_strength: f64,
+) -> Result<Scheme, Box<dyn std::error::Error>> {
     Ok(match name {
-        "staggered" => Scheme::staggered(),
+        "staggered" => Scheme::Staggered {
+            h_factor: STAGGERED_H_FACTOR,
+            strength: staggered_strength,
+        },
         "dissipative" => Scheme::dissipative(),
         "collocated" => Scheme::Collocated,
         other => {

@@ -275,12 +275,8 @@ fn measure(cli: &Cli, fe: Option<&[Snapshot]>) -> serde_json::Value {
         "energy_exchanged": e.exchanged,
         "wave_speed": summary.wave_speed.as_ref().map(|w| w.speed),
         "band_width_um": summary.band_width_peak_um,
-        "band_under_resolved_from_us": summary.band_under_resolved_from_us,
-        "fewest_peak_intervals": summary
-            .rate_peaks
-            .iter()
-            .map(|(_, p)| p.intervals())
-            .reduce(f64::min),
+        "band_under_resolved_from_us": summary.band_under_resolved_from_us(),
+        "fewest_peak_intervals": summary.fewest_peak_intervals(),
         "audit": audit,
     })
 }

@@ -137,18 +137,8 @@ impl Snapshot {
             return None;
         }
         let level = fraction * rate;
-        let edge = |i: usize, j: usize| {
-            // The level lies between particles i (above it) and j (at or below it).
-            let w = (r[i] - level) / (r[i] - r[j]);
-            self.y[i] + w * (self.y[j] - self.y[i])
-        };
-        let right = (c + 1..r.len())
-            .find(|&j| r[j] <= level)
-            .map(|j| edge(j - 1, j))?;
-        let left = (0..c)
-            .rev()
-            .find(|&j| r[j] <= level)
-            .map_or(-right, |j| edge(j + 1, j));
+        let right = level_crossing(&self.y, r, c, level, true)?;
+        let left = level_crossing(&self.y, r, c, level, false).unwrap_or(-right);
         let below = if c > 0 {
             self.y[c] - self.y[c - 1]
         } else {
@@ -197,14 +187,23 @@ impl Snapshot {
             .enumerate()
             .max_by(|a, b| a.1.total_cmp(b.1))?
             .0;
-        (i0 + 1..self.theta.len())
-            .find(|&i| self.theta[i] <= level)
-            .map(|i| {
-                let (t0, t1) = (self.theta[i - 1], self.theta[i]);
-                let w = (t0 - level) / (t0 - t1);
-                self.y[i - 1] + w * (self.y[i] - self.y[i - 1])
-            })
+        level_crossing(&self.y, &self.theta, i0, level, true)
     }
+}
+
+/// Where `f` (sampled at `y`) first falls to `level` going from index `from` towards larger
+/// (`rightwards`) or smaller indices, interpolated linearly between the last sample above the
+/// level and the first at or below it. `None` if it never does.
+fn level_crossing(y: &[f64], f: &[f64], from: usize, level: f64, rightwards: bool) -> Option<f64> {
+    let (above, below) = if rightwards {
+        let j = (from + 1..f.len()).find(|&j| f[j] <= level)?;
+        (j - 1, j)
+    } else {
+        let j = (0..from).rev().find(|&j| f[j] <= level)?;
+        (j + 1, j)
+    };
+    let w = (f[above] - level) / (f[above] - f[below]);
+    Some(y[above] + w * (y[below] - y[above]))
 }
 
 /// The plastic strain rate's peak in a snapshot ([`Snapshot::rate_peak`]).

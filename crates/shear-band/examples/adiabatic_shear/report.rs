@@ -67,7 +67,7 @@ pub fn json(config: &RunConfig, s: &RunSummary) -> serde_json::Value {
     v["face_heat"] = s.energy.face_heat.into();
     v["half_height_m"] = s.scales.length_m.into();
     v["integrator"] = config.integrator.name().into();
-    v["band_under_resolved_from_us"] = s.band_under_resolved_from_us.into();
+    v["band_under_resolved_from_us"] = s.band_under_resolved_from_us().into();
     v["rate_peak_intervals"] = s
         .rate_peaks
         .iter()
@@ -85,13 +85,9 @@ pub fn json(config: &RunConfig, s: &RunSummary) -> serde_json::Value {
 /// The warning for a band whose centre the layout does not resolve
 /// ([`RunSummary::band_under_resolved_from_us`]), naming the fewest intervals seen.
 pub fn resolution_warning(s: &RunSummary) -> Option<String> {
-    let t = s.band_under_resolved_from_us?;
-    let fewest = s
-        .rate_peaks
-        .iter()
-        .filter(|(tp, _)| *tp >= t)
-        .map(|(_, p)| p.intervals())
-        .fold(f64::INFINITY, f64::min);
+    let t = s.band_under_resolved_from_us()?;
+    // The snapshots before `t` are resolved, so the fewest is reached from `t` on.
+    let fewest = s.fewest_peak_intervals()?;
     Some(format!(
         "from {t:.2} us the band's centre is finer than the layout: the plastic strain rate's peak spans {fewest:.1} particle intervals at half its height (resolved: at least {RESOLVED_PEAK_INTERVALS}), so gamma_p(0), the rate at y = 0 and the time of its peak after that depend on the layout; refine it (--layout refined --particles 2000)"
     ))

@@ -98,14 +98,9 @@ pub struct RunSummary {
     /// Band width at [`BAND_WIDTH_AT_US`], 40 % of the rise above `theta(y = 1)`, um.
     pub band_width_rise_um: Option<f64>,
     /// The plastic strain rate's peak at half its height ([`Snapshot::rate_peak`]) at each
-    /// snapshot from `t_ASB` on, `(t_us, peak)`.
+    /// snapshot from `t_ASB` on, `(t_us, peak)`; judged by
+    /// [`Self::band_under_resolved_from_us`].
     pub rate_peaks: Vec<(f64, RatePeak)>,
-    /// The first of those snapshot times at which the peak spans fewer than
-    /// [`RESOLVED_PEAK_INTERVALS`] particle intervals: from then on the band's centre is finer
-    /// than the layout, and what is measured there (`gamma_p(0)`, the rate at `y = 0` and the
-    /// time of its peak) depends on the layout more than on the model. `None`: resolved at
-    /// every snapshot, or no band.
-    pub band_under_resolved_from_us: Option<f64>,
     /// The largest plastic strain at the final time.
     pub peak_plastic_strain: f64,
     /// The odd-even amplitude of `v` in the core `y <= CORE_Y` at the final time
@@ -138,6 +133,29 @@ pub struct RunSummary {
     pub resumed_from_us: Option<f64>,
     /// Checkpoints written in this session.
     pub checkpoints_written: usize,
+}
+
+impl RunSummary {
+    /// The first snapshot time of [`Self::rate_peaks`] at which the peak spans fewer than
+    /// [`RESOLVED_PEAK_INTERVALS`] particle intervals: from then on the band's centre is finer
+    /// than the layout, and what is measured there (`gamma_p(0)`, the rate at `y = 0` and the
+    /// time of its peak) depends on the layout more than on the model. `None`: resolved at
+    /// every snapshot, or no band.
+    pub fn band_under_resolved_from_us(&self) -> Option<f64> {
+        self.rate_peaks
+            .iter()
+            .find(|(_, p)| p.intervals() < RESOLVED_PEAK_INTERVALS)
+            .map(|&(t, _)| t)
+    }
+
+    /// The fewest particle intervals across the rate's peak over [`Self::rate_peaks`] (`None`
+    /// without a band).
+    pub fn fewest_peak_intervals(&self) -> Option<f64> {
+        self.rate_peaks
+            .iter()
+            .map(|(_, p)| p.intervals())
+            .reduce(f64::min)
+    }
 }
 
 /// What the observers of a run collected, and how it ended.
@@ -262,10 +280,6 @@ pub(super) fn summarize(
         arrivals,
         band_width_peak_um: width(&|s| s.half_width_of_peak(0.4)),
         band_width_rise_um: width(&|s| s.half_width_of_rise(0.4)),
-        band_under_resolved_from_us: rate_peaks
-            .iter()
-            .find(|(_, p)| p.intervals() < RESOLVED_PEAK_INTERVALS)
-            .map(|&(t, _)| t),
         rate_peaks,
         peak_plastic_strain,
         odd_even_v,

@@ -28,14 +28,10 @@ fn refined_run(n: usize) -> (f64, f64) {
     assert!((s.t_reached_us - 61.5).abs() < 1e-6);
     // Resolved at every snapshot after the collapse: the rate's peak spans at least 6.0
     // intervals at half height on 2000 particles (9.4 on 4000), against the threshold of 5.
-    let fewest = s
-        .rate_peaks
-        .iter()
-        .map(|(_, p)| p.intervals())
-        .fold(f64::INFINITY, f64::min);
     assert!(
-        s.band_under_resolved_from_us.is_none(),
-        "{n}: fewest {fewest}"
+        s.band_under_resolved_from_us().is_none(),
+        "{n}: fewest {:?}",
+        s.fewest_peak_intervals()
     );
     assert_eq!(
         s.rate_peaks.len(),

@@ -166,6 +166,6 @@ fn default_run_through_the_collapse() {
     // The band's centre is finer than this layout after the collapse: the rate's peak spans
     // 2.1-3.7 intervals at half height from the first snapshot after t_ASB (60.5 us) on,
     // against the 5 that resolve it; the run says so.
-    let from = s.band_under_resolved_from_us;
+    let from = s.band_under_resolved_from_us();
     assert!(from.is_some_and(|f| f >= t && f <= 60.6), "{from:?}");
 }
