@@ -129,6 +129,17 @@ pub enum MsphError {
         /// The smoothing-length growth reached.
         growth: f64,
     },
+    /// Under [`crate::operators::Stability::Strict`]: no positive Laplacian stencil exists at
+    /// an interior particle, even on its largest support.
+    #[error("particle {particle}: its Laplacian row has negative neighbour weights (Gershgorin indicator {gershgorin:.3e}: the row's disc reaches into the right half-plane) and no positive stencil exists on its support of {neighbours} points or on the enlarged ones (its neighbours do not surround it); add particles around it, raise the adaptive step's growth limit, or build with Stability::Positive, which keeps and counts such rows")]
+    NotPositive {
+        /// Index of the particle.
+        particle: usize,
+        /// The row's Gershgorin indicator ([`crate::operators::ParticleReport::gershgorin`]).
+        gershgorin: f64,
+        /// Points in its support.
+        neighbours: usize,
+    },
     /// A fallback was allowed, but no lower order can estimate this output.
     #[error("particle {particle}: the {output} needs Taylor order {needed} or more, and the stencil fails there ({reason}); a lower order cannot estimate it: increase h or add particles around it")]
     FallBackImpossible {

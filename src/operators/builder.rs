@@ -5,7 +5,7 @@ use super::dispatch::{build_1d, build_2d, build_3d};
 use super::stencil::{lattice_reference, solve, Ctx, Failure, Packed, Scratch};
 use super::{
     Adaptive, BuildSummary, Derivative, IllConditioned, MomentSystem, Operators, ParticleReport,
-    PoorQuality,
+    PoorQuality, Stability,
 };
 use crate::cloud::Cloud;
 use crate::error::{MsphError, Result};
@@ -37,6 +37,7 @@ pub struct OperatorBuilder<'a, K: Kernel + ?Sized, const D: usize> {
     pub(super) targets: Option<(&'a [[f64; D]], &'a [f64])>,
     pub(super) threads: Option<usize>,
     pub(super) system: MomentSystem,
+    pub(super) stability: Stability,
 }
 
 impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
@@ -69,7 +70,16 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
             targets: None,
             threads: None,
             system: MomentSystem::default_for(D),
+            stability: Stability::default_for(D),
         }
+    }
+    /// What to do with Laplacian rows whose Gershgorin disc reaches into the right half-plane
+    /// (default [`Stability::default_for`] the dimension: reported in 1D, replaced by the
+    /// positive least-norm stencil in 2D and 3D). How many rows were refitted is in
+    /// [`Operators::summary`], which ones in [`ParticleReport::positive`].
+    pub fn stability(mut self, stability: Stability) -> Self {
+        self.stability = stability;
+        self
     }
     /// The moment system of the stencils (default [`MomentSystem::default_for`] the dimension:
     /// Eq. 2.5 in 1D, least squares where the support is truncated in 2D and 3D). How many
@@ -328,6 +338,7 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
             centres,
             centre_h: &centre_h,
             rows_are_particles: self.targets.is_none(),
+            stability: self.stability,
         };
         // `rows` borrows the pattern; its last use is here, so the pattern can move on.
         let run = rows.run(&visit);
@@ -460,6 +471,8 @@ pub(super) struct Rows<'a, 'c, K: Kernel + ?Sized, const D: usize> {
     /// Whether the rows are the particles themselves (not target points): the boundary layer
     /// of [`MomentSystem::TruncationFit`] needs their first moments.
     pub(super) rows_are_particles: bool,
+    /// The stability policy of the Laplacian rows.
+    pub(super) stability: Stability,
 }
 
 /// An acceptable but poor attempt at a stencil: (predicted bound, growth, own columns, weights,
@@ -548,6 +561,7 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
             .collect();
         own_rows.sort_unstable_by_key(|r| r.0);
         self.layer(&mut values, &mut reports, &mut own_rows);
+        self.stabilise(self.stability, &mut values, &mut reports, &mut own_rows)?;
         Ok((values, reports, own_rows))
     }
 
@@ -708,6 +722,8 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
             first_moment: f64::NAN,
             third_moment: f64::NAN,
             least_squares: ls,
+            gershgorin: f64::NAN,
+            positive: false,
         })
     }
 }

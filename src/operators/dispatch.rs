@@ -41,6 +41,7 @@ impl<'a, K: Kernel + AsDynKernel + ?Sized, const D: usize> OperatorBuilder<'a, K
             targets,
             threads,
             system,
+            stability,
         } = self;
         OperatorBuilder {
             cloud: cast_ref(cloud),
@@ -59,6 +60,7 @@ impl<'a, K: Kernel + AsDynKernel + ?Sized, const D: usize> OperatorBuilder<'a, K
             targets: targets.map(|(x, h)| (cast_points::<D, E>(x), h)),
             threads,
             system,
+            stability,
         }
     }
 }

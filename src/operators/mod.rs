@@ -97,11 +97,14 @@ mod builder;
 mod dispatch;
 mod fit;
 mod layer;
+mod positive;
 mod report;
+mod stability;
 mod stencil;
 
 pub use builder::OperatorBuilder;
 pub use report::{BuildSummary, ParticleReport};
+pub use stability::Stability;
 
 use crate::error::{MsphError, Result};
 use crate::moments::{first_index, second_index, NMAX};

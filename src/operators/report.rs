@@ -3,7 +3,7 @@
 
 use super::MomentSystem;
 #[cfg(doc)]
-use super::{IllConditioned, Operators, PoorQuality};
+use super::{IllConditioned, Operators, PoorQuality, Stability};
 
 /// What the build found at one stencil (a particle, or a target point).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -42,6 +42,15 @@ pub struct ParticleReport {
     /// Whether the least-squares form of the moment system, or the boundary fit, was solved
     /// ([`MomentSystem`]).
     pub least_squares: bool,
+    /// The Gershgorin indicator of the Laplacian row, `(w_ii + sum_{j != i} |w_ij|) / |w_ii|`
+    /// after the stability pass ([`Stability`]): at most 0 when no neighbour weight is negative
+    /// (the row's disc lies in the closed left half-plane), twice the negative weight over the
+    /// diagonal otherwise, infinite for a diagonal that is not negative. NaN without a
+    /// Laplacian output, or at target points.
+    pub gershgorin: f64,
+    /// Whether the Laplacian row was replaced by the positive least-norm stencil
+    /// ([`Stability::Positive`]).
+    pub positive: bool,
 }
 
 impl ParticleReport {
@@ -67,6 +76,8 @@ impl ParticleReport {
             first_moment: sv.first_moment,
             third_moment: sv.third_moment,
             least_squares: sv.least_squares,
+            gershgorin: f64::NAN,
+            positive: false,
         }
     }
 
@@ -83,6 +94,8 @@ impl ParticleReport {
             first_moment: f64::NAN,
             third_moment: f64::NAN,
             least_squares: false,
+            gershgorin: f64::NAN,
+            positive: false,
         }
     }
 }
@@ -115,6 +128,18 @@ pub struct BuildSummary {
     pub worst_condition: (f64, usize),
     /// The largest growth of h and the stencil that has it.
     pub max_growth: (f64, usize),
+    /// Laplacian rows replaced by the positive stencil ([`Stability::Positive`]).
+    pub positive: usize,
+    /// Laplacian rows whose Gershgorin disc still reaches into the right half-plane
+    /// ([`ParticleReport::gershgorin`] above round-off): rows with no positive stencil on their
+    /// largest support (on a wall, where a boundary condition replaces them), or every row with
+    /// negative weights under [`Stability::Report`].
+    pub not_positive: usize,
+    /// Of the rows counted in [`Self::not_positive`], those whose first moment is at most
+    /// [`MomentSystem::TRUNCATED`] (not on a wall): the rows a user must look at.
+    pub not_positive_interior: usize,
+    /// The largest Gershgorin indicator and the stencil that has it (NaN without a Laplacian).
+    pub worst_gershgorin: (f64, usize),
     /// Mean neighbours per stencil.
     pub mean_neighbours: f64,
     /// Wall time of the support stage (rule, ghosts, neighbour search), seconds; zero when a
@@ -157,6 +182,13 @@ impl BuildSummary {
             worst_quality: argmax(&|p| p.quality),
             worst_condition: argmax(&|p| p.condition),
             max_growth: argmax(&|p| p.growth),
+            positive: r.iter().filter(|p| p.positive).count(),
+            not_positive: r.iter().filter(|p| p.gershgorin > 1e-12).count(),
+            not_positive_interior: r
+                .iter()
+                .filter(|p| p.gershgorin > 1e-12 && !(p.first_moment > MomentSystem::TRUNCATED))
+                .count(),
+            worst_gershgorin: argmax(&|p| p.gershgorin),
             mean_neighbours: r.iter().map(|p| p.neighbours as f64).sum::<f64>()
                 / r.len().max(1) as f64,
             search_seconds,
@@ -169,7 +201,7 @@ impl std::fmt::Display for BuildSummary {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "{} stencils, {:.1} neighbours each: {} by least squares ({:?}; {} truncated left unfitted), {} enlarged (largest growth {:.2} at {}), {} fell back to a lower order, {} of poor quality; worst quality {:.3} at {}, worst condition {:.3e} at {}",
+            "{} stencils, {:.1} neighbours each: {} by least squares ({:?}; {} truncated left unfitted), {} enlarged (largest growth {:.2} at {}), {} fell back to a lower order, {} of poor quality; worst quality {:.3} at {}, worst condition {:.3e} at {}; {} Laplacian rows refitted positive, {} not positive ({} off the walls), worst Gershgorin indicator {:.3e} at {}",
             self.stencils,
             self.mean_neighbours,
             self.least_squares,
@@ -183,7 +215,12 @@ impl std::fmt::Display for BuildSummary {
             self.worst_quality.0,
             self.worst_quality.1,
             self.worst_condition.0,
-            self.worst_condition.1
+            self.worst_condition.1,
+            self.positive,
+            self.not_positive,
+            self.not_positive_interior,
+            self.worst_gershgorin.0,
+            self.worst_gershgorin.1
         )
     }
 }

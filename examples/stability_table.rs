@@ -1,0 +1,195 @@
+//! The stability of the default Laplacian on scattered clouds: for each cloud, the Dirichlet
+//! Laplacian's interior block (the boundary points eliminated) with the stability pass off
+//! (`Stability::Report`, the moment system's weights) and on (`Stability::Positive`, the 2D and
+//! 3D default): its spectral abscissa against the continuous `-D pi^2`, the Laplacian's RMS and
+//! max error on the validation's test function over the interior particles, the rows refitted,
+//! the rows left not positive, and the build's wall time.
+//!
+//! ```text
+//! cargo run --release --example stability_table -- --dims 2,3 --sizes 1e3,4e3
+//! ```
+//!
+//! Clouds: `n` interior points of `msph::validation::Scatter` (random, Halton, clustered) or a
+//! lattice / jittered lattice of the unit box, with boundary points on the box's faces at
+//! spacing `n^(-1/D)`; volumes and smoothing lengths by `Cloud::from_positions`. The abscissa is
+//! from the dense eigenvalue solve (`msph::audit::eigenvalues`) up to `--dense-max` unknowns,
+//! and `-` above it.
+
+use clap::Parser;
+use msph::audit::eigenvalues;
+use msph::operators::Stability;
+use msph::prelude::*;
+use msph::sparse::{CsrMatrix, SparsityPattern};
+use msph::validation::{Scatter, TestFunction};
+use std::sync::Arc;
+use std::time::Instant;
+
+#[derive(Parser, Debug)]
+#[command(about = "Stability of the Dirichlet Laplacian on scattered clouds (markdown table)")]
+struct Args {
+    /// Interior particle counts (1e3 notation allowed).
+    #[arg(long, default_value = "1e3", value_delimiter = ',')]
+    sizes: Vec<String>,
+    /// Dimensions.
+    #[arg(long, default_value = "2", value_delimiter = ',')]
+    dims: Vec<usize>,
+    /// Clouds: random, halton, clustered, lattice, jittered.
+    #[arg(
+        long,
+        default_value = "random,halton,clustered,lattice,jittered",
+        value_delimiter = ','
+    )]
+    clouds: Vec<String>,
+    /// Kernel name.
+    #[arg(long, default_value = "gaussian")]
+    kernel: String,
+    /// The largest interior block whose spectrum is computed (dense, O(n^3)).
+    #[arg(long, default_value_t = 4000)]
+    dense_max: usize,
+}
+
+/// Interior points and boundary points of the unit box.
+fn cloud_points<const D: usize>(kind: &str, n: usize) -> (Vec<[f64; D]>, Vec<bool>) {
+    let s = (n as f64).powf(1.0 / D as f64);
+    let m = s.round().max(2.0) as usize;
+    let interior: Vec<[f64; D]> = match kind {
+        "random" => Scatter::Random { seed: 1 }.points(n),
+        "halton" => Scatter::Halton.points(n),
+        "clustered" => Scatter::Clustered { seed: 1 }.points(n),
+        "lattice" | "jittered" => {
+            let dx = 1.0 / (m + 1) as f64;
+            let jitter = Scatter::Random { seed: 3 }.points::<D>(m.pow(D as u32));
+            (0..m.pow(D as u32))
+                .map(|k| {
+                    std::array::from_fn(|a| {
+                        let i = (k / m.pow(a as u32)) % m;
+                        let off = if kind == "jittered" {
+                            0.4 * (jitter[k][a] - 0.5)
+                        } else {
+                            0.0
+                        };
+                        (i as f64 + 1.0 + off) * dx
+                    })
+                })
+                .collect()
+        }
+        other => panic!("unknown cloud {other}"),
+    };
+    // Boundary points on every face, a lattice of spacing 1 / nb.
+    let nb = m + 1;
+    let mut pts = interior;
+    let mut held = vec![false; pts.len()];
+    let face: Vec<[f64; D]> = (0..(nb + 1).pow(D as u32))
+        .map(|k| {
+            std::array::from_fn(|a| ((k / (nb + 1).pow(a as u32)) % (nb + 1)) as f64 / nb as f64)
+        })
+        .filter(|p: &[f64; D]| p.iter().any(|&x| x == 0.0 || x == 1.0))
+        .collect();
+    held.extend(std::iter::repeat_n(true, face.len()));
+    pts.extend(face);
+    // Interior points closer to a boundary point than 1e-3 of the spacing would be near
+    // duplicates: none of the generators here places any (they draw from [0, 1)).
+    (pts, held)
+}
+
+/// The interior block of `l` (rows and columns of the particles not held).
+fn interior_block(l: &CsrMatrix, held: &[bool]) -> CsrMatrix {
+    let mut index = vec![usize::MAX; held.len()];
+    let mut k = 0;
+    for (i, &h) in held.iter().enumerate() {
+        if !h {
+            index[i] = k;
+            k += 1;
+        }
+    }
+    let (mut ptr, mut col, mut val) = (vec![0], Vec::new(), Vec::new());
+    for i in (0..held.len()).filter(|&i| !held[i]) {
+        let (c, w) = l.row(i);
+        for (&j, &v) in c.iter().zip(w) {
+            if !held[j] {
+                col.push(index[j]);
+                val.push(v);
+            }
+        }
+        ptr.push(col.len());
+    }
+    let p = SparsityPattern::new(k, k, ptr, col).expect("sorted rows");
+    CsrMatrix::new(Arc::new(p), val)
+}
+
+fn row<const D: usize>(
+    args: &Args,
+    kind: &str,
+    n: usize,
+    policy: Stability,
+) -> Result<String, MsphError> {
+    let kernel = kernel_by_name(&args.kernel).expect("known kernel");
+    let (pts, held) = cloud_points::<D>(kind, n);
+    let cloud = Cloud::from_positions(pts)?;
+    let t0 = Instant::now();
+    let ops = OperatorBuilder::new(&cloud, kernel.as_ref())
+        .stability(policy)
+        .request(Derivative::Laplacian)
+        .build()?;
+    let wall = t0.elapsed().as_secs_f64();
+    let l = ops.matrix(Derivative::Laplacian)?;
+    let f = TestFunction;
+    let u: Vec<f64> = cloud.positions().iter().map(|x| f.value(x)).collect();
+    let lu = l.mul_vec(&u);
+    let (mut se, mut emax, mut ni) = (0.0, 0.0f64, 0usize);
+    for (i, x) in cloud.positions().iter().enumerate() {
+        if !held[i] {
+            let e = (lu[i] - f.laplacian(x)).abs();
+            se += e * e;
+            emax = emax.max(e);
+            ni += 1;
+        }
+    }
+    let rms = (se / ni as f64).sqrt();
+    let s = ops.summary();
+    let interior_not_positive = ops
+        .reports()
+        .iter()
+        .zip(&held)
+        .filter(|(r, h)| !**h && r.gershgorin > 1e-12)
+        .count();
+    let abscissa = if ni <= args.dense_max {
+        let ev = eigenvalues(&interior_block(&l, &held))?;
+        let a = ev.iter().map(|e| e.0).fold(f64::NEG_INFINITY, f64::max);
+        format!(
+            "{a:.4e} ({:+.1} %)",
+            100.0 * (a / (-(D as f64) * std::f64::consts::PI.powi(2)) - 1.0)
+        )
+    } else {
+        "-".into()
+    };
+    Ok(format!(
+        "| {D}D {kind} | {ni} | {policy:?} | {abscissa} | {rms:.3e} | {emax:.3e} | {:.1} | {} | {interior_not_positive} | {wall:.3} |",
+        emax / rms,
+        s.positive,
+    ))
+}
+
+fn main() {
+    let args = Args::parse();
+    println!("| cloud | interior | stability | spectral abscissa (vs -D pi^2) | Laplacian RMS | max | max/RMS | refitted | interior not positive | build wall (s) |");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    for &d in &args.dims {
+        for size in &args.sizes {
+            let n = size.parse::<f64>().expect("a size") as usize;
+            for kind in &args.clouds {
+                for policy in [Stability::Report, Stability::Positive] {
+                    let r = match d {
+                        2 => row::<2>(&args, kind, n, policy),
+                        3 => row::<3>(&args, kind, n, policy),
+                        _ => panic!("2 or 3 dimensions"),
+                    };
+                    match r {
+                        Ok(line) => println!("{line}"),
+                        Err(e) => println!("| {d}D {kind} | {n} | {policy:?} | error: {e} |"),
+                    }
+                }
+            }
+        }
+    }
+}

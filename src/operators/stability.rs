@@ -1,0 +1,304 @@
+//! The stability pass of a build: the Gershgorin indicator of every Laplacian row, and the
+//! positive refit ([`super::positive`]) of the rows whose disc reaches into the right
+//! half-plane.
+//!
+//! The indicator. For a row `w_i` of the Laplacian (particles to particles) the right edge of
+//! its Gershgorin disc over the magnitude of its centre,
+//! `g_i = (w_ii + sum_{j != i} |w_ij|) / |w_ii|` ([`ParticleReport::gershgorin`]), is at most 0
+//! exactly when no neighbour weight is negative (the row is then diagonally dominant, as a
+//! consistent row must be to have its disc in the closed left half-plane), and equals twice the
+//! negative neighbour weight over the diagonal otherwise; infinite if the diagonal is not
+//! negative. A cloud all of whose interior rows have `g_i <= 0` has a Dirichlet Laplacian with
+//! no growing mode; one row with `g_i > 0` may not.
+//!
+//! The refit. Under [`Stability::Positive`] (the 2D and 3D default) every row with `g_i > 0` is
+//! replaced by the positive least-norm stencil on its support, which reproduces the quadratics
+//! as the moment system does; where its support has none (the neighbours do not surround the
+//! particle), the support is enlarged by the adaptive step's factors up to its largest growth,
+//! and where none exists even then (a particle on a wall, whose neighbours all lie on one side)
+//! the row keeps its moment-system weights and is counted in
+//! [`BuildSummary::not_positive`](super::BuildSummary::not_positive): such rows are the
+//! boundary rows a Dirichlet or Neumann condition replaces.
+
+use super::assemble::OwnRow;
+use super::builder::Rows;
+use super::positive::positive_laplacian;
+use super::{Derivative, ParticleReport};
+use crate::error::{MsphError, Result};
+use crate::kernel::Kernel;
+use crate::neighbours::gather_row;
+use rayon::prelude::*;
+
+/// What a build does with Laplacian rows that have negative neighbour weights (rows whose
+/// Gershgorin disc reaches into the right half-plane, [`ParticleReport::gershgorin`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum Stability {
+    /// Keep the moment system's weights and report the indicator per row and the count in
+    /// [`super::BuildSummary::not_positive`] (the 1D default: the paper's scheme).
+    Report,
+    /// Replace each such row by the positive least-norm stencil that reproduces the quadratics
+    /// (enlarging its support where needed, up to the adaptive step's largest growth); rows
+    /// where none exists keep their weights and are counted (the 2D and 3D default; see the
+    /// module [`crate::operators`] documentation and `docs/VALIDATION.md`).
+    Positive,
+    /// As [`Self::Positive`], and an error ([`MsphError::NotPositive`]) at the first row
+    /// (lowest index) where no positive stencil exists and whose first moment is at most
+    /// `first_moment` (rows above it, on a wall, are kept and counted).
+    Strict {
+        /// The first-moment threshold above which a row counts as a wall row
+        /// ([`ParticleReport::first_moment`]; [`super::MomentSystem::TRUNCATED`] is 0.3).
+        first_moment: f64,
+    },
+}
+
+impl Stability {
+    /// The default of a `dim`-dimensional build: [`Self::Report`] in 1D, [`Self::Positive`] in
+    /// 2D and 3D.
+    pub fn default_for(dim: usize) -> Self {
+        if dim == 1 {
+            Self::Report
+        } else {
+            Self::Positive
+        }
+    }
+}
+
+/// The Gershgorin indicator of a row: `(w_ii + sum_{j != i} |w_ij|) / |w_ii|`, infinite if
+/// `w_ii >= 0` (no diagonal entry counts as 0).
+pub(crate) fn gershgorin(i: usize, cols: &[usize], w: &[f64]) -> f64 {
+    let mut diag = 0.0;
+    let mut off = 0.0;
+    for (&j, &v) in cols.iter().zip(w) {
+        if j == i {
+            diag += v;
+        } else {
+            off += v.abs();
+        }
+    }
+    if diag < 0.0 {
+        (diag + off) / -diag
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// A refitted row: index, columns if they changed, the Laplacian's weights on them.
+type Refit = (usize, Option<Vec<usize>>, Vec<f64>);
+
+/// The row's tolerance: a disc that reaches past 0 by less than this (relative) counts as in
+/// the left half-plane (round-off of weights that are zero by symmetry on a lattice).
+const ROUND_OFF: f64 = 1e-12;
+
+impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
+    /// The stability pass over the built rows (see the module's documentation): the indicator
+    /// of every Laplacian row in its report, and the refit under the policy.
+    pub(super) fn stabilise(
+        &self,
+        policy: Stability,
+        values: &mut [Vec<f64>],
+        reports: &mut [ParticleReport],
+        own_rows: &mut Vec<OwnRow>,
+    ) -> Result<()> {
+        let Some(kl) = self
+            .ctx
+            .requests
+            .iter()
+            .position(|d| *d == Derivative::Laplacian)
+        else {
+            return Ok(());
+        };
+        if !self.rows_are_particles {
+            return Ok(());
+        }
+        let n = reports.len();
+        let nout = values.len();
+        // Row i's columns and Laplacian weights, wherever they are.
+        let row_of = |i: usize| -> (&[usize], &[f64]) {
+            match own_rows.binary_search_by_key(&i, |r| r.0) {
+                Ok(k) => {
+                    let (_, c, w) = &own_rows[k];
+                    (c.as_slice(), &w[kl * c.len()..(kl + 1) * c.len()])
+                }
+                Err(_) => (self.pattern.row(i), &values[kl][self.pattern.row_range(i)]),
+            }
+        };
+        let indicator: Vec<f64> = (0..n)
+            .into_par_iter()
+            .map(|i| {
+                let (c, w) = row_of(i);
+                gershgorin(i, c, w)
+            })
+            .collect();
+        for (r, &g) in reports.iter_mut().zip(&indicator) {
+            r.gershgorin = g;
+        }
+        if policy == Stability::Report {
+            return Ok(());
+        }
+        let refits: Vec<(usize, Option<Refit>)> = (0..n)
+            .into_par_iter()
+            .filter(|&i| indicator[i] > ROUND_OFF)
+            .map(|i| (i, self.positive_row(i, row_of(i).0, reports[i].growth)))
+            .collect();
+        if let Stability::Strict { first_moment } = policy
+            && let Some(&(i, _)) = refits
+                .iter()
+                .find(|(i, r)| r.is_none() && !(reports[*i].first_moment > first_moment))
+        {
+            return Err(MsphError::NotPositive {
+                particle: i,
+                gershgorin: indicator[i],
+                neighbours: row_of(i).0.len(),
+            });
+        }
+        let mut spliced: Vec<OwnRow> = Vec::new();
+        for (i, refit) in refits {
+            let Some((_, cols, wl)) = refit else {
+                continue;
+            };
+            reports[i].positive = true;
+            let at = own_rows.binary_search_by_key(&i, |r| r.0);
+            match (cols, at) {
+                (None, Ok(k)) => {
+                    let (_, c, w) = &mut own_rows[k];
+                    reports[i].gershgorin = gershgorin(i, c, &wl);
+                    let l = c.len();
+                    w[kl * l..(kl + 1) * l].copy_from_slice(&wl);
+                }
+                (None, Err(_)) => {
+                    reports[i].gershgorin = gershgorin(i, self.pattern.row(i), &wl);
+                    values[kl][self.pattern.row_range(i)].copy_from_slice(&wl);
+                }
+                (Some(c), at) => {
+                    // New, larger columns: every other output keeps its weights on the old
+                    // columns (zero at the new ones).
+                    reports[i].gershgorin = gershgorin(i, &c, &wl);
+                    let l = c.len();
+                    let mut w = vec![0.0; nout * l];
+                    for k in 0..nout {
+                        let dst = &mut w[k * l..(k + 1) * l];
+                        if k == kl {
+                            dst.copy_from_slice(&wl);
+                            continue;
+                        }
+                        match at {
+                            Ok(o) => {
+                                let (_, src, old) = &own_rows[o];
+                                let ls = src.len();
+                                scatter(src, &old[k * ls..(k + 1) * ls], &c, dst);
+                            }
+                            Err(_) => scatter(
+                                self.pattern.row(i),
+                                &values[k][self.pattern.row_range(i)],
+                                &c,
+                                dst,
+                            ),
+                        }
+                    }
+                    if let Ok(o) = at {
+                        own_rows.remove(o);
+                    }
+                    reports[i].neighbours = l;
+                    spliced.push((i, c, w));
+                }
+            }
+        }
+        if !spliced.is_empty() {
+            own_rows.extend(spliced);
+            own_rows.sort_unstable_by_key(|r| r.0);
+        }
+        Ok(())
+    }
+
+    /// The positive stencil of row `i` (its columns `cols0`, its support grown `g` times so far):
+    /// on its columns, else on supports enlarged by the adaptive step's factors; `None` where
+    /// none exists within the largest growth.
+    fn positive_row(&self, i: usize, cols0: &[usize], g: f64) -> Option<Refit> {
+        let x = &self.centres[i];
+        let h0 = self.centre_h[i];
+        let mut xi = Vec::new();
+        let mut omega = Vec::new();
+        let mut u = Vec::new();
+        let mut fit = |cols: &[usize], h: f64| -> Option<Vec<f64>> {
+            xi.clear();
+            omega.clear();
+            let inv_h = 1.0 / h;
+            for &j in cols {
+                let (o, lambda) = self.ctx.scaled_offset(j, x, h, inv_h);
+                let q = lambda * o.iter().map(|v| v * v).sum::<f64>().sqrt();
+                let wk = self.ctx.kernel.w(q);
+                xi.push(o);
+                // The centre (and any point at its position) carries no constraint.
+                omega.push(if j == i || !(wk > 0.0) {
+                    0.0
+                } else {
+                    wk * self.ctx.packed[j].v
+                });
+            }
+            let vmax = omega.iter().copied().fold(0.0, f64::max);
+            if !(vmax > 0.0) {
+                return None;
+            }
+            for o in omega.iter_mut() {
+                *o /= vmax;
+            }
+            positive_laplacian(&xi, &omega, &mut u)?;
+            let inv_h2 = inv_h * inv_h;
+            let mut w: Vec<f64> = cols
+                .iter()
+                .zip(&u)
+                .map(|(&j, &uj)| if j == i { 0.0 } else { uj * inv_h2 })
+                .collect();
+            let sum: f64 = w.iter().sum();
+            let c = cols.iter().position(|&j| j == i)?;
+            w[c] = -sum;
+            Some(w)
+        };
+        if let Some(w) = fit(cols0, h0 * g) {
+            return Some((i, None, w));
+        }
+        let (step, max) = self
+            .adaptive
+            .map_or((1.25, 1.0), |a| (a.growth, a.max_growth));
+        let mut gf = g;
+        let mut cols = Vec::new();
+        while gf * step <= max * (1.0 + 1e-12) {
+            gf *= step;
+            cols.clear();
+            gather_row(
+                self.tree,
+                self.ctx.h,
+                self.h_max,
+                x,
+                h0 * gf,
+                self.support,
+                self.ctx.pair,
+                None,
+                &mut cols,
+            );
+            // The row's own columns stay in (the other outputs keep their weights on them).
+            cols.extend_from_slice(cols0);
+            cols.sort_unstable();
+            cols.dedup();
+            if let Some(w) = fit(&cols, h0 * gf) {
+                return Some((i, Some(cols), w));
+            }
+        }
+        None
+    }
+}
+
+/// Copies the weights `w` on the sorted columns `src` to their places in the sorted superset
+/// `dst`, zero elsewhere (`out` has `dst`'s length and is zero on entry).
+fn scatter(src: &[usize], w: &[f64], dst: &[usize], out: &mut [f64]) {
+    let mut k = 0;
+    for (&j, &v) in src.iter().zip(w) {
+        while k < dst.len() && dst[k] < j {
+            k += 1;
+        }
+        if k < dst.len() && dst[k] == j {
+            out[k] = v;
+        }
+    }
+}
