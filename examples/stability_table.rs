@@ -43,13 +43,21 @@ struct Args {
     /// Kernel name.
     #[arg(long, default_value = "gaussian")]
     kernel: String,
+    /// Interior points closer to the box's boundary than this many boundary spacings are
+    /// dropped.
+    #[arg(long, default_value_t = 0.0)]
+    clearance: f64,
     /// The largest interior block whose spectrum is computed (dense, O(n^3)).
     #[arg(long, default_value_t = 4000)]
     dense_max: usize,
 }
 
 /// Interior points and boundary points of the unit box.
-fn cloud_points<const D: usize>(kind: &str, n: usize) -> (Vec<[f64; D]>, Vec<bool>) {
+fn cloud_points<const D: usize>(
+    kind: &str,
+    n: usize,
+    clearance: f64,
+) -> (Vec<[f64; D]>, Vec<bool>) {
     let s = (n as f64).powf(1.0 / D as f64);
     let m = s.round().max(2.0) as usize;
     let interior: Vec<[f64; D]> = match kind {
@@ -77,7 +85,11 @@ fn cloud_points<const D: usize>(kind: &str, n: usize) -> (Vec<[f64; D]>, Vec<boo
     };
     // Boundary points on every face, a lattice of spacing 1 / nb.
     let nb = m + 1;
-    let mut pts = interior;
+    let c = clearance / nb as f64;
+    let mut pts: Vec<[f64; D]> = interior
+        .into_iter()
+        .filter(|p| p.iter().all(|&x| x >= c && x <= 1.0 - c))
+        .collect();
     let mut held = vec![false; pts.len()];
     let face: Vec<[f64; D]> = (0..(nb + 1).pow(D as u32))
         .map(|k| {
@@ -124,7 +136,7 @@ fn row<const D: usize>(
     policy: Stability,
 ) -> Result<String, MsphError> {
     let kernel = kernel_by_name(&args.kernel).expect("known kernel");
-    let (pts, held) = cloud_points::<D>(kind, n);
+    let (pts, held) = cloud_points::<D>(kind, n, args.clearance);
     let cloud = Cloud::from_positions(pts)?;
     let t0 = Instant::now();
     let ops = OperatorBuilder::new(&cloud, kernel.as_ref())
@@ -153,6 +165,15 @@ fn row<const D: usize>(
         .zip(&held)
         .filter(|(r, h)| !**h && r.gershgorin > 1e-12)
         .count();
+    if std::env::var("MSPH_DEBUG_POS").is_ok() {
+        for (i, r) in ops.reports().iter().enumerate() {
+            if !held[i] && r.gershgorin > 1e-12 {
+                let x = cloud.positions()[i];
+                let db = x.iter().map(|&v| v.min(1.0 - v)).fold(1.0, f64::min);
+                eprintln!("{policy:?} row {i} x {x:?} dist {db:.4} nb {} growth {} g {:.3} h {:.4} m1 {:.3}", r.neighbours, r.growth, r.gershgorin, r.h, r.first_moment);
+            }
+        }
+    }
     let abscissa = if ni <= args.dense_max {
         let ev = eigenvalues(&interior_block(&l, &held))?;
         let a = ev.iter().map(|e| e.0).fold(f64::NEG_INFINITY, f64::max);

@@ -104,7 +104,7 @@ mod stencil;
 
 pub use builder::OperatorBuilder;
 pub use report::{BuildSummary, ParticleReport};
-pub use stability::Stability;
+pub use stability::{Stability, WALL_FIRST_MOMENT};
 
 use crate::error::{MsphError, Result};
 use crate::moments::{first_index, second_index, NMAX};

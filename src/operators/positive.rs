@@ -36,6 +36,11 @@
 /// The largest number of constraints: `D + D (D + 1) / 2` for `D = 3`.
 const MAX_M: usize = 9;
 
+/// The Newton iterations allowed: a feasible support converges in 2-6 (the active set is
+/// found, then the last step is exact), an infeasible one runs its multiplier off along the
+/// dual's ray of ascent.
+const MAX_NEWTON: usize = 30;
+
 /// The number of constraints in dimension `d`.
 pub(crate) fn constraints(d: usize) -> usize {
     d + d * (d + 1) / 2
@@ -170,7 +175,7 @@ pub(crate) fn positive_laplacian<const D: usize>(
     let tol = 1e-12 * bnorm;
     let (mut phi, mut g) = eval(&lam);
     let mut converged = false;
-    for _ in 0..100 {
+    for _ in 0..MAX_NEWTON {
         let gmax = g[..m].iter().fold(0.0f64, |a, v| a.max(v.abs()));
         if gmax <= tol {
             converged = true;
@@ -189,7 +194,7 @@ pub(crate) fn positive_laplacian<const D: usize>(
         let slope: f64 = (0..m).map(|k| g[k] * dir[k]).sum();
         let mut t = 1.0;
         let mut moved = false;
-        for _ in 0..60 {
+        for _ in 0..40 {
             let mut trial = lam;
             for k in 0..m {
                 trial[k] += t * dir[k];

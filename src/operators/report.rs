@@ -136,7 +136,7 @@ pub struct BuildSummary {
     /// negative weights under [`Stability::Report`].
     pub not_positive: usize,
     /// Of the rows counted in [`Self::not_positive`], those whose first moment is at most
-    /// [`MomentSystem::TRUNCATED`] (not on a wall): the rows a user must look at.
+    /// [`super::stability::WALL_FIRST_MOMENT`] (not on a wall): the rows a user must look at.
     pub not_positive_interior: usize,
     /// The largest Gershgorin indicator and the stencil that has it (NaN without a Laplacian).
     pub worst_gershgorin: (f64, usize),
@@ -186,7 +186,9 @@ impl BuildSummary {
             not_positive: r.iter().filter(|p| p.gershgorin > 1e-12).count(),
             not_positive_interior: r
                 .iter()
-                .filter(|p| p.gershgorin > 1e-12 && !(p.first_moment > MomentSystem::TRUNCATED))
+                .filter(|p| {
+                    p.gershgorin > 1e-12 && !(p.first_moment > super::stability::WALL_FIRST_MOMENT)
+                })
                 .count(),
             worst_gershgorin: argmax(&|p| p.gershgorin),
             mean_neighbours: r.iter().map(|p| p.neighbours as f64).sum::<f64>()

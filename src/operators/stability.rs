@@ -47,7 +47,7 @@ pub enum Stability {
     /// `first_moment` (rows above it, on a wall, are kept and counted).
     Strict {
         /// The first-moment threshold above which a row counts as a wall row
-        /// ([`ParticleReport::first_moment`]; [`super::MomentSystem::TRUNCATED`] is 0.3).
+        /// ([`ParticleReport::first_moment`]; [`WALL_FIRST_MOMENT`] is the default's).
         first_moment: f64,
     },
 }
@@ -82,6 +82,13 @@ pub(crate) fn gershgorin(i: usize, cols: &[usize], w: &[f64]) -> f64 {
         f64::INFINITY
     }
 }
+
+/// The first moment above which a row is taken to sit on a wall, where no support, however
+/// large, surrounds it, and which is not enlarged for a positive stencil: a particle on a flat
+/// lattice wall has 0.54-0.56 (Gaussian), the interior of a uniformly random cloud exceeds 0.45
+/// at fewer than 5 stencils in 10^4 (and those are enlarged by the moment system's own
+/// adaptive step already).
+pub const WALL_FIRST_MOMENT: f64 = 0.45;
 
 /// A refitted row: index, columns if they changed, the Laplacian's weights on them.
 type Refit = (usize, Option<Vec<usize>>, Vec<f64>);
@@ -139,7 +146,14 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
         let refits: Vec<(usize, Option<Refit>)> = (0..n)
             .into_par_iter()
             .filter(|&i| indicator[i] > ROUND_OFF)
-            .map(|i| (i, self.positive_row(i, row_of(i).0, reports[i].growth)))
+            .map(|i| {
+                // A wall row's support stays one-sided however large: no enlargement there.
+                let enlarge = !(reports[i].first_moment > WALL_FIRST_MOMENT);
+                (
+                    i,
+                    self.positive_row(i, row_of(i).0, reports[i].growth, enlarge),
+                )
+            })
             .collect();
         if let Stability::Strict { first_moment } = policy
             && let Some(&(i, _)) = refits
@@ -212,9 +226,9 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
     }
 
     /// The positive stencil of row `i` (its columns `cols0`, its support grown `g` times so far):
-    /// on its columns, else on supports enlarged by the adaptive step's factors; `None` where
-    /// none exists within the largest growth.
-    fn positive_row(&self, i: usize, cols0: &[usize], g: f64) -> Option<Refit> {
+    /// on its columns, else (if `enlarge`) on supports enlarged by the adaptive step's factors;
+    /// `None` where none exists within the largest growth.
+    fn positive_row(&self, i: usize, cols0: &[usize], g: f64, enlarge: bool) -> Option<Refit> {
         let x = &self.centres[i];
         let h0 = self.centre_h[i];
         let mut xi = Vec::new();
@@ -257,6 +271,9 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
         };
         if let Some(w) = fit(cols0, h0 * g) {
             return Some((i, None, w));
+        }
+        if !enlarge {
+            return None;
         }
         let (step, max) = self
             .adaptive
