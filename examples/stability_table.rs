@@ -47,6 +47,9 @@ struct Args {
     /// dropped.
     #[arg(long, default_value_t = 0.0)]
     clearance: f64,
+    /// Builds timed (the least wall time is printed), on one thread.
+    #[arg(long, default_value_t = 3)]
+    repeat: usize,
     /// The largest interior block whose spectrum is computed (dense, O(n^3)).
     #[arg(long, default_value_t = 4000)]
     dense_max: usize,
@@ -138,12 +141,19 @@ fn row<const D: usize>(
     let kernel = kernel_by_name(&args.kernel).expect("known kernel");
     let (pts, held) = cloud_points::<D>(kind, n, args.clearance);
     let cloud = Cloud::from_positions(pts)?;
-    let t0 = Instant::now();
-    let ops = OperatorBuilder::new(&cloud, kernel.as_ref())
-        .stability(policy)
-        .request(Derivative::Laplacian)
-        .build()?;
-    let wall = t0.elapsed().as_secs_f64();
+    let mut wall = f64::INFINITY;
+    let mut built = None;
+    for _ in 0..args.repeat.max(1) {
+        let t0 = Instant::now();
+        let ops = OperatorBuilder::new(&cloud, kernel.as_ref())
+            .stability(policy)
+            .threads(1)
+            .request(Derivative::Laplacian)
+            .build()?;
+        wall = wall.min(t0.elapsed().as_secs_f64());
+        built = Some(ops);
+    }
+    let ops = built.expect("built once at least");
     let l = ops.matrix(Derivative::Laplacian)?;
     let f = TestFunction;
     let u: Vec<f64> = cloud.positions().iter().map(|x| f.value(x)).collect();

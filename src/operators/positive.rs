@@ -110,6 +110,51 @@ fn spd_solve(h: &mut [[f64; MAX_M]; MAX_M], g: &mut [f64; MAX_M], m: usize) -> b
     true
 }
 
+/// The exact maximiser `t > 0` of the dual along a direction: the root of its derivative
+/// `psi'(t) = b . d - sum_j omega_j r_j max(s_j + t r_j, 0)` (`bd = b . d`, `r_j = a_j . d`),
+/// non-increasing and piecewise linear, by a safeguarded semismooth Newton iteration (exact in
+/// as many steps as breakpoints it crosses). `None` if `psi'` stays positive: the dual rises
+/// without bound along the direction, a Farkas ray (no positive stencil).
+fn exact_step(bd: f64, s: &[f64], r: &[f64], omega: &[f64]) -> Option<f64> {
+    let slope = |t: f64| {
+        let (mut d1, mut d2) = (bd, 0.0);
+        for ((&sj, &rj), &om) in s.iter().zip(r).zip(omega) {
+            let v = sj + t * rj;
+            if v > 0.0 {
+                d1 -= om * rj * v;
+                d2 += om * rj * rj;
+            }
+        }
+        (d1, d2)
+    };
+    let (mut lo, mut hi) = (0.0, f64::INFINITY);
+    let mut t = 1.0;
+    for _ in 0..60 {
+        let (d1, d2) = slope(t);
+        if d1 > 0.0 {
+            lo = t;
+        } else {
+            hi = t;
+        }
+        if d1.abs() <= 1e-14 * bd.abs().max(1e-300) || hi - lo <= 1e-15 * hi {
+            return Some(t);
+        }
+        let newton = if d2 > 0.0 { t + d1 / d2 } else { f64::INFINITY };
+        t = if newton > lo && newton < hi {
+            newton
+        } else if hi.is_finite() {
+            0.5 * (lo + hi)
+        } else {
+            // Still rising with no active curvature ahead: try much further out.
+            2.0 * t.max(newton.min(1e30))
+        };
+        if t > 1e30 {
+            return None;
+        }
+    }
+    (lo > 0.0).then_some(if hi.is_finite() { 0.5 * (lo + hi) } else { lo })
+}
+
 /// The positive least-norm Laplacian weights of a stencil.
 ///
 /// `xi[j]` are the neighbours' offsets from the centre in units of `h` (the centre itself, at
@@ -122,7 +167,54 @@ pub(crate) fn positive_laplacian<const D: usize>(
     xi: &[[f64; D]],
     omega: &[f64],
     u: &mut Vec<f64>,
-) -> Option<f64> {
+) -> Result<f64, NoPositive> {
+    if one_sided(xi, omega) {
+        return Err(NoPositive::OneSided);
+    }
+    newton(xi, omega, u).ok_or(NoPositive::NotFound)
+}
+
+/// Why [`positive_laplacian`] found no stencil.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum NoPositive {
+    /// Every neighbour lies in the closed half-space on the side of the weighted centroid: no
+    /// positive stencil exists on any larger support of the same side either (a wall).
+    OneSided,
+    /// The dual did not converge: no positive stencil on these points (or none found).
+    NotFound,
+}
+
+/// Whether every point lies in a closed half-space `xi . c >= 0` through the centre, for `c`
+/// the weighted centroid's direction or a coordinate direction (the normal of a wall of a box):
+/// then `sum_j u_j xi_j . c = 0` forces `u_j = 0` off the plane `xi . c = 0`, and the second
+/// moment along `c` cannot be 2 (a Farkas certificate of infeasibility).
+fn one_sided<const D: usize>(xi: &[[f64; D]], omega: &[f64]) -> bool {
+    let mut c = [0.0; D];
+    for (x, &om) in xi.iter().zip(omega) {
+        for a in 0..D {
+            c[a] += om * x[a];
+        }
+    }
+    let within = |c: &[f64; D]| {
+        let norm = c.iter().map(|v| v * v).sum::<f64>().sqrt();
+        norm > 0.0
+            && xi.iter().zip(omega).all(|(x, &om)| {
+                let r = x.iter().map(|v| v * v).sum::<f64>().sqrt();
+                om == 0.0 || (0..D).map(|a| x[a] * c[a]).sum::<f64>() >= -1e-12 * r * norm
+            })
+    };
+    if within(&c) {
+        return true;
+    }
+    (0..D).any(|a| {
+        let mut e = [0.0; D];
+        e[a] = c[a].signum();
+        c[a] != 0.0 && within(&e)
+    })
+}
+
+/// The semismooth Newton iteration on the dual (see the module's documentation).
+fn newton<const D: usize>(xi: &[[f64; D]], omega: &[f64], u: &mut Vec<f64>) -> Option<f64> {
     let m = constraints(D);
     let b = rhs::<D>();
     let mut rows: Vec<[f64; MAX_M]> = Vec::with_capacity(xi.len());
@@ -131,30 +223,29 @@ pub(crate) fn positive_laplacian<const D: usize>(
         monomials(x, &mut a);
         rows.push(a);
     }
-    // The dual's value, gradient and active Hessian at lambda.
-    let eval = |lam: &[f64; MAX_M]| {
-        let mut phi = (0..m).map(|k| b[k] * lam[k]).sum::<f64>();
+    let n = rows.len();
+    // s_j = a_j . lambda, kept up to date along the steps.
+    let mut s = vec![0.0; n];
+    let mut r = vec![0.0; n];
+    let dot = |a: &[f64; MAX_M], l: &[f64; MAX_M]| (0..m).map(|k| a[k] * l[k]).sum::<f64>();
+    // The active Hessian `sum_{s_j > 0} omega_j a_j a_j^T` (every row if `all`) and the dual's
+    // gradient `b - sum_j omega_j max(s_j, 0) a_j`.
+    let assemble = |s: &[f64], all: bool| {
+        let mut h = [[0.0; MAX_M]; MAX_M];
         let mut g = b;
-        for (r, &om) in rows.iter().zip(omega) {
-            let s: f64 = (0..m).map(|k| r[k] * lam[k]).sum();
-            if s > 0.0 {
-                phi -= 0.5 * om * s * s;
-                for k in 0..m {
-                    g[k] -= om * s * r[k];
+        for ((a, &om), &sj) in rows.iter().zip(omega).zip(s) {
+            if all || sj > 0.0 {
+                for p in 0..m {
+                    let w = om * a[p];
+                    for q in 0..=p {
+                        h[p][q] += w * a[q];
+                    }
                 }
             }
-        }
-        (phi, g)
-    };
-    let hessian = |lam: &[f64; MAX_M], all: bool| {
-        let mut h = [[0.0; MAX_M]; MAX_M];
-        for (r, &om) in rows.iter().zip(omega) {
-            let s: f64 = (0..m).map(|k| r[k] * lam[k]).sum();
-            if all || s > 0.0 {
-                for p in 0..m {
-                    for q in 0..=p {
-                        h[p][q] += om * r[p] * r[q];
-                    }
+            if sj > 0.0 {
+                let w = om * sj;
+                for k in 0..m {
+                    g[k] -= w * a[k];
                 }
             }
         }
@@ -163,54 +254,43 @@ pub(crate) fn positive_laplacian<const D: usize>(
                 h[p][q] = h[q][p];
             }
         }
-        h
+        (h, g)
     };
     // Start from the unconstrained least-norm multiplier (every neighbour active).
     let mut lam = b;
-    let mut h0 = hessian(&[0.0; MAX_M], true);
+    let (mut h0, _) = assemble(&s, true);
     if !spd_solve(&mut h0, &mut lam, m) {
         return None;
     }
-    let bnorm = 2.0;
-    let tol = 1e-12 * bnorm;
-    let (mut phi, mut g) = eval(&lam);
+    for (sj, a) in s.iter_mut().zip(&rows) {
+        *sj = dot(a, &lam);
+    }
+    let tol = 1e-12 * 2.0;
     let mut converged = false;
     for _ in 0..MAX_NEWTON {
-        let gmax = g[..m].iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        if gmax <= tol {
+        let (mut h, g) = assemble(&s, false);
+        if g[..m].iter().all(|v| v.abs() <= tol) {
             converged = true;
             break;
         }
-        let mut h = hessian(&lam, false);
         let mut dir = g;
-        if !spd_solve(&mut h, &mut dir, m) {
-            // No active neighbour: move along the gradient.
+        if !spd_solve(&mut h, &mut dir, m) || !(dot(&g, &dir) > 0.0) {
+            // No active neighbour, or a direction that does not ascend: the gradient.
             dir = g;
         }
-        let slope: f64 = (0..m).map(|k| g[k] * dir[k]).sum();
-        if !(slope > 0.0) {
-            dir = g;
+        for (rj, a) in r.iter_mut().zip(&rows) {
+            *rj = dot(a, &dir);
         }
-        let slope: f64 = (0..m).map(|k| g[k] * dir[k]).sum();
-        let mut t = 1.0;
-        let mut moved = false;
-        for _ in 0..40 {
-            let mut trial = lam;
-            for k in 0..m {
-                trial[k] += t * dir[k];
-            }
-            let (pt, gt) = eval(&trial);
-            if pt >= phi + 1e-4 * t * slope {
-                lam = trial;
-                phi = pt;
-                g = gt;
-                moved = true;
-                break;
-            }
-            t *= 0.5;
+        let bd = dot(&b, &dir);
+        let t = exact_step(bd, &s, &r, omega)?;
+        for k in 0..m {
+            lam[k] += t * dir[k];
+        }
+        for (sj, &rj) in s.iter_mut().zip(&r) {
+            *sj += t * rj;
         }
         // An unbounded dual (no positive stencil) runs the multiplier off to infinity.
-        if !moved || !phi.is_finite() || lam[..m].iter().any(|v| v.abs() > 1e12) {
+        if lam[..m].iter().any(|v| !(v.abs() <= 1e12)) {
             return None;
         }
     }
@@ -218,10 +298,11 @@ pub(crate) fn positive_laplacian<const D: usize>(
         return None;
     }
     u.clear();
-    u.extend(rows.iter().zip(omega).map(|(r, &om)| {
-        let s: f64 = (0..m).map(|k| r[k] * lam[k]).sum();
-        om * s.max(0.0)
-    }));
+    u.extend(
+        rows.iter()
+            .zip(omega)
+            .map(|(a, &om)| om * dot(a, &lam).max(0.0)),
+    );
     let mut res = [0.0; MAX_M];
     for (r, &uj) in rows.iter().zip(u.iter()) {
         for k in 0..m {
@@ -249,6 +330,7 @@ mod tests {
         let xi = [[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]];
         let mut u = Vec::new();
         let r = positive_laplacian(&xi, &[1.0; 4], &mut u).expect("feasible");
+        assert!(u.len() == 4);
         assert!(r < 1e-14);
         for v in &u {
             assert!((v - 1.0).abs() < 1e-13, "{u:?}");
@@ -267,7 +349,22 @@ mod tests {
             [1.2, 0.7],
         ];
         let mut u = Vec::new();
-        assert!(positive_laplacian(&xi, &[1.0; 6], &mut u).is_none());
+        assert_eq!(
+            positive_laplacian(&xi, &[1.0; 6], &mut u),
+            Err(NoPositive::OneSided)
+        );
+        // Around the centre but too lopsided in y: x^2 can be matched, y^2 cannot.
+        let xi = [
+            [1.0, 0.0],
+            [-1.0, 0.0],
+            [0.5, 1.0],
+            [-0.5, 1.0],
+            [0.0, -1e-3],
+        ];
+        assert_eq!(
+            positive_laplacian(&xi, &[1.0; 5], &mut u),
+            Err(NoPositive::NotFound)
+        );
     }
 
     /// Random supports around the centre in 2D and 3D: the weights are non-negative and
@@ -286,7 +383,7 @@ mod tests {
                 .map(|x| (-(x.iter().map(|v| v * v).sum::<f64>())).exp())
                 .collect();
             let mut u = Vec::new();
-            if let Some(r) = positive_laplacian(&xi, &omega, &mut u) {
+            if let Ok(r) = positive_laplacian(&xi, &omega, &mut u) {
                 solved += 1;
                 assert!(r < 1e-11);
                 assert!(u.iter().all(|&v| v >= 0.0));

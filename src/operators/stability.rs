@@ -22,7 +22,7 @@
 
 use super::assemble::OwnRow;
 use super::builder::Rows;
-use super::positive::positive_laplacian;
+use super::positive::{positive_laplacian, NoPositive};
 use super::{Derivative, ParticleReport};
 use crate::error::{MsphError, Result};
 use crate::kernel::Kernel;
@@ -83,11 +83,10 @@ pub(crate) fn gershgorin(i: usize, cols: &[usize], w: &[f64]) -> f64 {
     }
 }
 
-/// The first moment above which a row is taken to sit on a wall, where no support, however
-/// large, surrounds it, and which is not enlarged for a positive stencil: a particle on a flat
-/// lattice wall has 0.54-0.56 (Gaussian), the interior of a uniformly random cloud exceeds 0.45
-/// at fewer than 5 stencils in 10^4 (and those are enlarged by the moment system's own
-/// adaptive step already).
+/// The first moment above which a row that is not positive counts as a wall row in
+/// [`super::BuildSummary::not_positive_interior`] and under [`Stability::Strict`]: a particle
+/// on a flat lattice wall has 0.54-0.56 (Gaussian), the interior of a uniformly random cloud
+/// exceeds 0.45 at fewer than 5 stencils in 10^4.
 pub const WALL_FIRST_MOMENT: f64 = 0.45;
 
 /// A refitted row: index, columns if they changed, the Laplacian's weights on them.
@@ -147,12 +146,9 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
             .into_par_iter()
             .filter(|&i| indicator[i] > ROUND_OFF)
             .map(|i| {
-                // A wall row's support stays one-sided however large: no enlargement there.
-                let enlarge = !(reports[i].first_moment > WALL_FIRST_MOMENT);
-                (
-                    i,
-                    self.positive_row(i, row_of(i).0, reports[i].growth, enlarge),
-                )
+                let r = &reports[i];
+                let wall = r.first_moment > WALL_FIRST_MOMENT;
+                (i, self.positive_row(i, row_of(i).0, r.growth, wall))
             })
             .collect();
         if let Stability::Strict { first_moment } = policy
@@ -226,15 +222,16 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
     }
 
     /// The positive stencil of row `i` (its columns `cols0`, its support grown `g` times so far):
-    /// on its columns, else (if `enlarge`) on supports enlarged by the adaptive step's factors;
-    /// `None` where none exists within the largest growth.
-    fn positive_row(&self, i: usize, cols0: &[usize], g: f64, enlarge: bool) -> Option<Refit> {
+    /// on its columns, else on supports enlarged by the adaptive step's factors unless it is a
+    /// `wall` row (first moment above [`WALL_FIRST_MOMENT`]); `None` where none exists within
+    /// the largest growth.
+    fn positive_row(&self, i: usize, cols0: &[usize], g: f64, wall: bool) -> Option<Refit> {
         let x = &self.centres[i];
         let h0 = self.centre_h[i];
         let mut xi = Vec::new();
         let mut omega = Vec::new();
         let mut u = Vec::new();
-        let mut fit = |cols: &[usize], h: f64| -> Option<Vec<f64>> {
+        let mut fit = |cols: &[usize], h: f64| -> std::result::Result<Vec<f64>, NoPositive> {
             xi.clear();
             omega.clear();
             let inv_h = 1.0 / h;
@@ -252,7 +249,7 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
             }
             let vmax = omega.iter().copied().fold(0.0, f64::max);
             if !(vmax > 0.0) {
-                return None;
+                return Err(NoPositive::NotFound);
             }
             for o in omega.iter_mut() {
                 *o /= vmax;
@@ -265,15 +262,19 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
                 .map(|(&j, &uj)| if j == i { 0.0 } else { uj * inv_h2 })
                 .collect();
             let sum: f64 = w.iter().sum();
-            let c = cols.iter().position(|&j| j == i)?;
+            let c = cols
+                .iter()
+                .position(|&j| j == i)
+                .ok_or(NoPositive::NotFound)?;
             w[c] = -sum;
-            Some(w)
+            Ok(w)
         };
-        if let Some(w) = fit(cols0, h0 * g) {
-            return Some((i, None, w));
-        }
-        if !enlarge {
-            return None;
+        match fit(cols0, h0 * g) {
+            Ok(w) => return Some((i, None, w)),
+            // A wall row's support stays one-sided however large: no enlargement there (an
+            // interior row whose support is lopsided gets it).
+            Err(_) if wall => return None,
+            Err(_) => {}
         }
         let (step, max) = self
             .adaptive
@@ -298,7 +299,7 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
             cols.extend_from_slice(cols0);
             cols.sort_unstable();
             cols.dedup();
-            if let Some(w) = fit(&cols, h0 * gf) {
+            if let Ok(w) = fit(&cols, h0 * gf) {
                 return Some((i, Some(cols), w));
             }
         }
