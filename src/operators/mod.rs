@@ -218,7 +218,7 @@ pub enum IllConditioned {
 /// least 1.5 times as many points as unknowns and passes the condition and quality limits.
 ///
 /// ```
-/// use msph::operators::MomentSystem;
+/// use msph::operators::{MomentSystem, Stability};
 /// use msph::prelude::*;
 /// use msph::validation::{unit_box, CloudKind};
 ///
@@ -226,8 +226,10 @@ pub enum IllConditioned {
 /// let h = smoothing_lengths_knn(&b.positions, 1.3)?;
 /// let cloud = Cloud::new(b.positions, b.volumes, h)?;
 /// // The 2D default: the wall particles (first moment above 0.3, third moment above 4) get
-/// // the cubic fit, and so do the two rows inside them (the boundary layer).
+/// // the cubic fit, and so do the two rows inside them (the boundary layer). The moment
+/// // system's own weights: the stability pass's positive refit off.
 /// let ops = OperatorBuilder::new(&cloud, &GaussianPolynomial)
+///     .stability(Stability::Report)
 ///     .request(Derivative::Laplacian)
 ///     .build()?;
 /// let s = ops.summary();

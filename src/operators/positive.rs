@@ -33,22 +33,33 @@
 //! scheme is at most second order): this construction serves Taylor order 2 and does not extend
 //! to higher orders.
 
-/// The largest number of constraints: `D + D (D + 1) / 2` for `D = 3`.
-const MAX_M: usize = 9;
+/// The largest number of constraints: the monomials of degrees 1 to 3 in 3D.
+const MAX_M: usize = 19;
 
 /// The Newton iterations allowed: a feasible support converges in 2-6 (the active set is
 /// found, then the last step is exact), an infeasible one runs its multiplier off along the
 /// dual's ray of ascent.
 const MAX_NEWTON: usize = 30;
 
-/// The number of constraints in dimension `d`.
-pub(crate) fn constraints(d: usize) -> usize {
-    d + d * (d + 1) / 2
+/// The Newton iterations allowed to the attempt that reproduces the cubics too: where it
+/// succeeds it takes 2-8.
+const MAX_NEWTON_CUBIC: usize = 10;
+
+/// The number of constraints in dimension `d` for the monomials of degrees 1 to `degree`
+/// (2 or 3).
+pub(crate) fn constraints(d: usize, degree: usize) -> usize {
+    let quadratic = d + d * (d + 1) / 2;
+    if degree >= 3 {
+        quadratic + d * (d + 1) * (d + 2) / 6
+    } else {
+        quadratic
+    }
 }
 
-/// Fills `a` with `(xi, xi xi^T upper)` and returns its length.
+/// Fills `a` with the monomials of degrees 1 to `degree` of `xi`, `(xi, xi xi^T upper, and
+/// the cubics xi_p xi_q xi_r, p <= q <= r)`, and returns their number.
 #[inline]
-fn monomials<const D: usize>(xi: &[f64; D], a: &mut [f64; MAX_M]) -> usize {
+fn monomials<const D: usize>(xi: &[f64; D], degree: usize, a: &mut [f64; MAX_M]) -> usize {
     let mut k = 0;
     for &x in xi {
         a[k] = x;
@@ -60,10 +71,21 @@ fn monomials<const D: usize>(xi: &[f64; D], a: &mut [f64; MAX_M]) -> usize {
             k += 1;
         }
     }
+    if degree >= 3 {
+        for p in 0..D {
+            for q in p..D {
+                for r in q..D {
+                    a[k] = xi[p] * xi[q] * xi[r];
+                    k += 1;
+                }
+            }
+        }
+    }
     k
 }
 
-/// The right-hand side `b`: the Laplacian of each monomial at the centre.
+/// The right-hand side `b`: the Laplacian of each monomial at the centre (2 for the squares,
+/// 0 for the others: the cubics' Laplacians are linear and vanish there).
 fn rhs<const D: usize>() -> [f64; MAX_M] {
     let mut b = [0.0; MAX_M];
     let mut k = D;
@@ -166,12 +188,13 @@ fn exact_step(bd: f64, s: &[f64], r: &[f64], omega: &[f64]) -> Option<f64> {
 pub(crate) fn positive_laplacian<const D: usize>(
     xi: &[[f64; D]],
     omega: &[f64],
+    degree: usize,
     u: &mut Vec<f64>,
 ) -> Result<f64, NoPositive> {
     if one_sided(xi, omega) {
         return Err(NoPositive::OneSided);
     }
-    newton(xi, omega, u).ok_or(NoPositive::NotFound)
+    newton(xi, omega, degree, u).ok_or(NoPositive::NotFound)
 }
 
 /// Why [`positive_laplacian`] found no stencil.
@@ -214,13 +237,18 @@ fn one_sided<const D: usize>(xi: &[[f64; D]], omega: &[f64]) -> bool {
 }
 
 /// The semismooth Newton iteration on the dual (see the module's documentation).
-fn newton<const D: usize>(xi: &[[f64; D]], omega: &[f64], u: &mut Vec<f64>) -> Option<f64> {
-    let m = constraints(D);
+fn newton<const D: usize>(
+    xi: &[[f64; D]],
+    omega: &[f64],
+    degree: usize,
+    u: &mut Vec<f64>,
+) -> Option<f64> {
+    let m = constraints(D, degree);
     let b = rhs::<D>();
     let mut rows: Vec<[f64; MAX_M]> = Vec::with_capacity(xi.len());
     let mut a = [0.0; MAX_M];
     for x in xi {
-        monomials(x, &mut a);
+        monomials(x, degree, &mut a);
         rows.push(a);
     }
     let n = rows.len();
@@ -267,7 +295,18 @@ fn newton<const D: usize>(xi: &[[f64; D]], omega: &[f64], u: &mut Vec<f64>) -> O
     }
     let tol = 1e-12 * 2.0;
     let mut converged = false;
-    for _ in 0..MAX_NEWTON {
+    // The cubic attempt, which fails on most scattered supports, gets fewer iterations.
+    let budget = if degree >= 3 {
+        MAX_NEWTON_CUBIC
+    } else {
+        MAX_NEWTON
+    };
+    for _ in 0..budget {
+        // From lambda itself, not accumulated along the steps (whose round-off would stay in
+        // the weights).
+        for (sj, a) in s.iter_mut().zip(&rows) {
+            *sj = dot(a, &lam);
+        }
         let (mut h, g) = assemble(&s, false);
         if g[..m].iter().all(|v| v.abs() <= tol) {
             converged = true;
@@ -310,7 +349,7 @@ fn newton<const D: usize>(xi: &[[f64; D]], omega: &[f64], u: &mut Vec<f64>) -> O
         }
     }
     let worst = (0..m).fold(0.0f64, |a, k| a.max((res[k] - b[k]).abs()));
-    (worst <= 1e-9).then_some(worst)
+    (worst <= 1e-11).then_some(worst)
 }
 
 #[cfg(test)]
@@ -329,7 +368,7 @@ mod tests {
     fn five_point_star() {
         let xi = [[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]];
         let mut u = Vec::new();
-        let r = positive_laplacian(&xi, &[1.0; 4], &mut u).expect("feasible");
+        let r = positive_laplacian(&xi, &[1.0; 4], 2, &mut u).expect("feasible");
         assert!(u.len() == 4);
         assert!(r < 1e-14);
         for v in &u {
@@ -350,19 +389,14 @@ mod tests {
         ];
         let mut u = Vec::new();
         assert_eq!(
-            positive_laplacian(&xi, &[1.0; 6], &mut u),
+            positive_laplacian(&xi, &[1.0; 6], 2, &mut u),
             Err(NoPositive::OneSided)
         );
-        // Around the centre but too lopsided in y: x^2 can be matched, y^2 cannot.
-        let xi = [
-            [1.0, 0.0],
-            [-1.0, 0.0],
-            [0.5, 1.0],
-            [-0.5, 1.0],
-            [0.0, -1e-3],
-        ];
+        // Around the centre but flat: the y^2 moment needs weights of 2e4 on points whose x^2
+        // moment is then 2e4, not 2.
+        let xi = [[1.0, 0.01], [-1.0, 0.01], [0.0, -0.01]];
         assert_eq!(
-            positive_laplacian(&xi, &[1.0; 5], &mut u),
+            positive_laplacian(&xi, &[1.0; 3], 2, &mut u),
             Err(NoPositive::NotFound)
         );
     }
@@ -383,7 +417,7 @@ mod tests {
                 .map(|x| (-(x.iter().map(|v| v * v).sum::<f64>())).exp())
                 .collect();
             let mut u = Vec::new();
-            if let Ok(r) = positive_laplacian(&xi, &omega, &mut u) {
+            if let Ok(r) = positive_laplacian(&xi, &omega, 2, &mut u) {
                 solved += 1;
                 assert!(r < 1e-11);
                 assert!(u.iter().all(|&v| v >= 0.0));

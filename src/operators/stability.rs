@@ -231,44 +231,49 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
         let mut xi = Vec::new();
         let mut omega = Vec::new();
         let mut u = Vec::new();
-        let mut fit = |cols: &[usize], h: f64| -> std::result::Result<Vec<f64>, NoPositive> {
-            xi.clear();
-            omega.clear();
-            let inv_h = 1.0 / h;
-            for &j in cols {
-                let (o, lambda) = self.ctx.scaled_offset(j, x, h, inv_h);
-                let q = lambda * o.iter().map(|v| v * v).sum::<f64>().sqrt();
-                let wk = self.ctx.kernel.w(q);
-                xi.push(o);
-                // The centre (and any point at its position) carries no constraint.
-                omega.push(if j == i || !(wk > 0.0) {
-                    0.0
-                } else {
-                    wk * self.ctx.packed[j].v
-                });
-            }
-            let vmax = omega.iter().copied().fold(0.0, f64::max);
-            if !(vmax > 0.0) {
-                return Err(NoPositive::NotFound);
-            }
-            for o in omega.iter_mut() {
-                *o /= vmax;
-            }
-            positive_laplacian(&xi, &omega, &mut u)?;
-            let inv_h2 = inv_h * inv_h;
-            let mut w: Vec<f64> = cols
-                .iter()
-                .zip(&u)
-                .map(|(&j, &uj)| if j == i { 0.0 } else { uj * inv_h2 })
-                .collect();
-            let sum: f64 = w.iter().sum();
-            let c = cols
-                .iter()
-                .position(|&j| j == i)
-                .ok_or(NoPositive::NotFound)?;
-            w[c] = -sum;
-            Ok(w)
-        };
+        let mut fit_degree =
+            |cols: &[usize], h: f64, degree: usize| -> std::result::Result<Vec<f64>, NoPositive> {
+                xi.clear();
+                omega.clear();
+                let inv_h = 1.0 / h;
+                for &j in cols {
+                    let (o, lambda) = self.ctx.scaled_offset(j, x, h, inv_h);
+                    let q = lambda * o.iter().map(|v| v * v).sum::<f64>().sqrt();
+                    let wk = self.ctx.kernel.w(q);
+                    xi.push(o);
+                    // The centre (and any point at its position) carries no constraint.
+                    omega.push(if j == i || !(wk > 0.0) {
+                        0.0
+                    } else {
+                        wk * self.ctx.packed[j].v
+                    });
+                }
+                let vmax = omega.iter().copied().fold(0.0, f64::max);
+                if !(vmax > 0.0) {
+                    return Err(NoPositive::NotFound);
+                }
+                for o in omega.iter_mut() {
+                    *o /= vmax;
+                }
+                positive_laplacian(&xi, &omega, degree, &mut u)?;
+                let inv_h2 = inv_h * inv_h;
+                let mut w: Vec<f64> = cols
+                    .iter()
+                    .zip(&u)
+                    .map(|(&j, &uj)| if j == i { 0.0 } else { uj * inv_h2 })
+                    .collect();
+                let sum: f64 = w.iter().sum();
+                let c = cols
+                    .iter()
+                    .position(|&j| j == i)
+                    .ok_or(NoPositive::NotFound)?;
+                w[c] = -sum;
+                Ok(w)
+            };
+        // The cubics reproduced too where a positive stencil does (second order on a scattered
+        // support), else the quadratics.
+        let mut fit =
+            |cols: &[usize], h: f64| fit_degree(cols, h, 3).or_else(|_| fit_degree(cols, h, 2));
         match fit(cols0, h0 * g) {
             Ok(w) => return Some((i, None, w)),
             // A wall row's support stays one-sided however large: no enlargement there (an
