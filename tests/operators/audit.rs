@@ -33,8 +33,10 @@ fn report<const D: usize>(n: usize, pair: Pair, eps0: f64) -> AuditReport {
 }
 
 /// The collocated MSPH pair grows on a jittered cloud with walls (a real eigenvalue, measured
-/// `alpha = 0.21` in 2D and `0.15` in 3D against a spectral radius of 10.6 and 4.7), and the
-/// order-4 hyperviscosity does not cure it (`0.15`, `0.17`): the mode is not short. The
+/// `alpha = 0.21` in 2D and `0.15` in 3D against a spectral radius of 10.6 and 4.7). The
+/// order-4 hyperviscosity, built from the default (positive, [`msph::operators::Stability`])
+/// Laplacian, cures it: `alpha` zero to round-off (`~4e-15`). With the moment system's own
+/// Laplacian rows, which reach into the right half-plane, it did not (`0.15`, `0.17`). The
 /// energy-consistent pair is skew-adjoint in the volume inner product: `alpha` and `omega_W`
 /// zero to round-off (`~1e-15`); with the hyperviscosity both are `<= 0` to round-off. The
 /// bounds: `1e-12` of the radius for round-off of a dense solve of these normal or nearly
@@ -44,7 +46,8 @@ fn check_wave<const D: usize>(n: usize) {
     let col_diss = report::<D>(n, Pair::Collocated, 0.01);
     let adj = report::<D>(n, Pair::Adjoint, 0.0);
     let adj_diss = report::<D>(n, Pair::Adjoint, 0.01);
-    assert!(col.has_growing_mode(1e-3) && col_diss.has_growing_mode(1e-3));
+    assert!(col.has_growing_mode(1e-3));
+    assert!(!col_diss.has_growing_mode(1e-12), "{col_diss:?}");
     assert!(!col.energy_stable(1e-3));
     for r in [&adj, &adj_diss] {
         assert!(!r.has_growing_mode(1e-12), "{r:?}");

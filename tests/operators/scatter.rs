@@ -24,14 +24,17 @@ fn laplacian_errors<const D: usize>(ops: &Operators<D>, cloud: &Cloud<D>) -> (f6
     ((s / l.len() as f64).sqrt(), m)
 }
 
-/// The Laplacian of `cloud` (Gaussian kernel) built with the moment system `system`.
+/// The Laplacian of `cloud` (Gaussian kernel) built with the moment system `system`, its own
+/// weights (no positive refit).
 fn laplacian_by<const D: usize>(
     cloud: &Cloud<D>,
     system: msph::operators::MomentSystem,
 ) -> Operators<D> {
+    // The moment system's own weights: no positive refit (Stability::Report).
     OperatorBuilder::new(cloud, &GaussianPolynomial)
         .request(Derivative::Laplacian)
         .moment_system(system)
+        .stability(msph::operators::Stability::Report)
         .build()
         .unwrap()
 }

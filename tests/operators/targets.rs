@@ -213,10 +213,12 @@ fn quadratics_are_exact_at_targets_in_3d_with_mirrors() {
 fn targets_at_the_particles_reproduce_the_square_operators() {
     // Targets placed on the particles, with their smoothing lengths, give the particles' rows.
     // Eq. 2.5 everywhere: the boundary fit chooses by the first moment at the rule's h, which a
-    // target given the fit's enlarged h does not see.
+    // target given the fit's enlarged h does not see; and no positive refit, which serves the
+    // particles' square operators only (a target row has no diagonal).
     let c = random_cloud::<2>(800, 21);
     let sq = OperatorBuilder::new(&c, &GaussianPolynomial)
         .moment_system(msph::operators::MomentSystem::Kernel)
+        .stability(msph::operators::Stability::Report)
         .request(Derivative::Laplacian)
         .build()
         .unwrap();
