@@ -80,8 +80,11 @@ impl<const D: usize> Cloud<D> {
     ///   `h` where a particle has too few neighbours.
     ///
     /// # Errors
-    /// As the rules it calls: non-finite or coincident positions, too few particles.
+    /// As the rules it calls: non-finite or coincident positions, too few particles;
+    /// [`MsphError::BadParameter`] for a dimension other than 1, 2 or 3.
     pub fn from_positions(positions: Vec<[f64; D]>) -> Result<Self> {
+        // Before the estimates, which index their parameters by the dimension.
+        check_dimension(D)?;
         let (v, h) = if D == 1 {
             let x: Vec<f64> = positions.iter().map(|p| p[0]).collect();
             let lo = x.iter().copied().fold(f64::INFINITY, f64::min);

@@ -22,7 +22,8 @@
 //! Around it: [`krylov`], preconditioned BiCGSTAB and GMRES for the nonsymmetric systems the
 //! operators give, [`vtk`], particle fields as legacy VTK files, and [`validation`], the clouds and
 //! test function of the validation studies. With the `mpi` feature, `distributed`
-//! spreads the cloud, the operators and the Krylov solves over MPI ranks.
+//! spreads the cloud, the operators and the Krylov solves over MPI ranks; with the `nalgebra`
+//! feature, `interop` converts clouds, vectors and CSR matrices to and from nalgebra's types.
 
 #![warn(missing_docs)]
 
@@ -32,6 +33,8 @@ pub mod derived;
 #[cfg(feature = "mpi")]
 pub mod distributed;
 pub mod error;
+#[cfg(feature = "nalgebra")]
+pub mod interop;
 pub mod kernel;
 pub mod krylov;
 pub mod moments;
