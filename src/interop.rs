@@ -27,9 +27,10 @@
 //! let f = DVector::from_iterator(441, pts.iter().map(|p| p.coords.norm_squared()));
 //! let lap = ops.apply_dvector(Derivative::Laplacian, &f)?;
 //! assert!(lap.iter().all(|&v| (v - 4.0).abs() < 1e-6));
-//! // The same operator as a nalgebra-sparse matrix: the same product.
+//! // The same operator as a nalgebra-sparse matrix: the same product, up to the round-off of
+//! // another summation (weights ~1/h^2 ~ 1e3 on values ~1).
 //! let a = nalgebra_sparse::CsrMatrix::from(&ops.matrix(Derivative::Laplacian)?);
-//! assert_eq!(&a * &f, lap);
+//! assert!((&a * &f - &lap).amax() < 1e-9);
 //! # Ok::<(), msph::MsphError>(())
 //! ```
 

@@ -79,12 +79,19 @@ def test_targets_give_rectangular_operators(cloud):
 
 
 def test_mirror_operator_with_a_held_value(cloud):
-    """u = y + 0.5 - x^2 / 2 is even across x = 0 and held at 0.5 on y = 0: its Laplacian,
-    -1, is exact at order 2 (round-off tolerance as above)."""
+    """With planes x = 0 and y = 0: u = 0.5 + 3 y is even across x = 0 and held at 0.5 on
+    y = 0, so its extension to the ghosts is the same linear field and its Laplacian, 0, is
+    exact at order 2 (round-off tolerance as above), but only with the offset of the held
+    value. With the plane x = 0 alone: x^2 + y^2 + y is even across it, Laplacian 4."""
     ops = msph.build_operators(cloud, "laplacian", mirrors=[(0, 0.0), (1, 0.0)])
     a, c = ops.operator("laplacian", ["even", 0.5])
     x, y = cloud.positions.T
-    assert np.abs(a @ (y + 0.5 - 0.5 * x * x) + c + 1.0).max() < 1e-6
+    assert np.abs(c).max() > 1.0
+    assert np.abs(a @ (0.5 + 3.0 * y) + c).max() < 1e-6
+    one = msph.build_operators(cloud, "laplacian", mirrors=[(0, 0.0)])
+    a1, c1 = one.operator("laplacian", ["even"])
+    assert not c1.any()
+    assert np.abs(a1 @ (x * x + y * y + y) - 4.0).max() < 1e-6
     assert ops.raw("laplacian").shape == (1500, 1500 + ops.n_ghosts)
     src, plane = ops.ghosts()
     assert len(src) == ops.n_ghosts and set(np.unique(plane)) <= {0, 1}
@@ -110,7 +117,8 @@ def test_one_and_three_dimensions():
         (lambda p: msph.Cloud(p[None]), "expected an array of shape (n, D)"),
         (lambda p: msph.Cloud("abc"), "positions"),
         (lambda p: msph.Cloud(p, np.ones((1500, 1))), "volumes: expected"),
-        (lambda p: msph.Cloud(np.zeros((10, 2))), "coincide"),
+        (lambda p: msph.Cloud(np.zeros((10, 2))), "the cloud cannot be served: 10 particles"),
+        (lambda p: msph.build_operators(msph.Cloud(np.r_[p, p[4:5]]), "dx"), "particles 4 and 1500 coincide"),
         (lambda p: msph.build_operators(msph.Cloud(p), "dz"), "axis 2 does not exist in 2 dimensions"),
         (lambda p: msph.build_operators(msph.Cloud(p), "curl"), "unknown derivative"),
         (lambda p: msph.build_operators(msph.Cloud(p), "dx", kernel="tophat"), "unknown kernel"),
