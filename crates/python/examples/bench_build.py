@@ -9,8 +9,11 @@ positions in, ``scipy.sparse.csr_matrix`` out (``msph.Cloud``, ``msph.build_oper
 ``Operators.matrices()``), imports excluded; on the Rust side ``Cloud::from_positions``,
 ``OperatorBuilder::build`` and ``Operators::into_matrices`` (examples/bench_build.rs, whose
 binary is ``--bin``, default the release build under the cargo target directory). Each side
-does one warm-up build, then ``--repeat`` timed ones; the rounds alternate Rust and Python so
-that both see the same machine. Prints the medians and their ratio.
+times ``--repeat`` builds a round, alternating one Rust build (a fresh process, after a
+warm-up build of its own) and one Python build (in this process, warmed up by the builds
+before it, and by one untimed build at the start), so that both see the same load on the
+machine. Prints each round's medians of the wall time and of the CPU time (all threads; less
+sensitive to other processes on a shared machine) and their ratios, then over all rounds.
 """
 
 import argparse
@@ -34,18 +37,29 @@ def python_times(p: np.ndarray, repeat: int) -> list:
         ops = msph.build_operators(cloud, ["gradient", "laplacian"])
         return sum(m.nnz for m in ops.matrices().values())
 
-    once()
     times = []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         once()
-        times.append(time.perf_counter() - t0)
+        times.append((time.perf_counter() - t0, time.process_time() - c0))
     return times
 
 
 def rust_times(binary: str, d: str, repeat: int) -> list:
     out = subprocess.run([binary, d, str(repeat)], check=True, capture_output=True, text=True)
-    return [float(line) for line in out.stdout.split()]
+    return [tuple(float(v) for v in line.split()) for line in out.stdout.splitlines()]
+
+
+def medians(t: list) -> tuple:
+    return statistics.median(w for w, _ in t), statistics.median(c for _, c in t)
+
+
+def line(what: str, rust: list, py: list) -> str:
+    (rw, rc), (pw, pc) = medians(rust), medians(py)
+    return (
+        f"{what}: wall Rust {rw:.3f} s, Python {pw:.3f} s, ratio {pw / rw:.3f}; "
+        f"CPU Rust {rc:.2f} s, Python {pc:.2f} s, ratio {pc / rc:.3f}"
+    )
 
 
 def main() -> None:
@@ -61,22 +75,18 @@ def main() -> None:
     p = np.random.default_rng(args.seed).random((args.n, 2))
     with tempfile.TemporaryDirectory() as d:
         p.astype("<f8").tofile(os.path.join(d, "positions.bin"))
+        python_times(p, 1)
         rust, py = [], []
         for r in range(args.rounds):
-            rt = rust_times(args.bin, d, args.repeat)
-            pt = python_times(p, args.repeat)
+            rt, pt = [], []
+            # Build by build, alternating, so that both sides see the same load.
+            for _ in range(args.repeat):
+                rt += rust_times(args.bin, d, 1)
+                pt += python_times(p, 1)
             rust += rt
             py += pt
-            print(
-                f"round {r + 1}: Rust median {statistics.median(rt):.3f} s, "
-                f"Python median {statistics.median(pt):.3f} s, "
-                f"ratio {statistics.median(pt) / statistics.median(rt):.3f}"
-            )
-    mr, mp = statistics.median(rust), statistics.median(py)
-    print(
-        f"{args.n} points, gradient + Laplacian, order 2, {args.rounds} x {args.repeat} builds "
-        f"a side: Rust median {mr:.3f} s, Python median {mp:.3f} s, ratio {mp / mr:.3f}"
-    )
+            print(line(f"round {r + 1}", rt, pt))
+    print(line(f"{args.n} points, gradient + Laplacian, order 2, medians of {len(rust)}", rust, py))
 
 
 if __name__ == "__main__":

@@ -60,7 +60,8 @@ fn build_at<const D: usize>(
             .map(|r| std::array::from_fn(|k| r[k]))
             .collect()
     });
-    let mut b = OperatorBuilder::new(cloud, &kernel)
+    // `dyn Kernel` itself, not the box: one indirect call per kernel evaluation, not two.
+    let mut b = OperatorBuilder::new(cloud, &*kernel)
         .order(o.order)
         .moment_system(o.system)
         .requests(o.requests.iter().copied())
