@@ -14,6 +14,12 @@ warm-up build of its own) and one Python build (in this process, warmed up by th
 before it, and by one untimed build at the start), so that both see the same load on the
 machine. Prints each round's medians of the wall time and of the CPU time (all threads; less
 sensitive to other processes on a shared machine) and their ratios, then over all rounds.
+
+Measured on a 2-core machine shared with other jobs (load average 11-13), 1e5 points, three
+rounds of 5: medians of 15 builds a side, wall 3.287 s (Rust) and 3.293 s (Python), ratio
+1.002; CPU 1.05 s and 1.10 s, ratio 1.047 (the rounds' ratios 0.93-1.11: the load). The
+Python side's extra work is the int32 index arrays of the three matrices (~0.06 s to make,
+and to free); the weights are not copied.
 """
 
 import argparse
