@@ -374,6 +374,14 @@ mod tests {
     }
 
     #[test]
+    fn estimates_in_an_unserved_dimension_are_an_error() {
+        let e = Cloud::<4>::from_positions(vec![[0.0; 4]; 10]).unwrap_err();
+        assert!(
+            matches!(e, MsphError::BadParameter { name: "dimension", value, .. } if value == 4.0)
+        );
+    }
+
+    #[test]
     fn knn_rule_on_a_lattice_is_the_spacing() {
         let (p, _) = lattice::<2>(0.0, 1.0, 11);
         let h = smoothing_lengths_knn(&p, 1.0).unwrap();
