@@ -69,7 +69,7 @@ pub mod prelude {
     pub use crate::ode::{Advance, Bdf, BdfOptions, OdeError, OdeSystem, RhsError, Tolerance};
     pub use crate::operators::{
         Adaptive, BuildSummary, Derivative, IllConditioned, Operator, OperatorBuilder, Operators,
-        ParticleReport, PoorQuality,
+        ParticleReport, PoorQuality, Stability,
     };
     pub use crate::sparse::{CsrMatrix, SparsityPattern};
     pub use crate::support::{Support, SupportOptions, SupportRule};

@@ -724,6 +724,7 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
             least_squares: ls,
             gershgorin: f64::NAN,
             positive: false,
+            one_sided: false,
         })
     }
 }

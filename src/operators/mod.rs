@@ -92,6 +92,59 @@
 //! # Ok::<(), msph::MsphError>(())
 //! ```
 
+//! # Stability
+//! Pointwise accuracy does not make an operator a PDE can use: a Laplacian whose spectrum
+//! reaches into the right half-plane blows up a heat equation and stalls a Krylov solve. On
+//! scattered clouds the moment system's Laplacian rows have negative neighbour weights at
+//! almost every stencil, and the Dirichlet Laplacian of a uniformly random cloud has growing
+//! modes. The stability pass of every 2D and 3D build ([`Stability::Positive`], the default)
+//! replaces each row whose Gershgorin disc reaches into the right half-plane
+//! ([`ParticleReport::gershgorin`]) by the positive least-norm stencil on its support, which
+//! reproduces the cubics where a positive stencil can (second order on a scattered support)
+//! and the quadratics elsewhere; with every interior row positive the Dirichlet Laplacian is
+//! minus an M-matrix, with no eigenvalue in the right half-plane. Rows on a wall, whose
+//! supports are one-sided, have no positive stencil and keep their weights (a boundary
+//! condition replaces them); [`BuildSummary::not_positive_interior`] counts any other row left.
+//! The measurements behind the choice are in `docs/STABILITY.md`
+//! (`cargo run --release --example stability_table`).
+//!
+//! ```
+//! use msph::audit::eigenvalues;
+//! use msph::prelude::*;
+//! use msph::validation::Scatter;
+//!
+//! // 400 uniformly random points inside the unit square and 84 points on its edges.
+//! let mut p: Vec<[f64; 2]> = Scatter::Random { seed: 4 }.points(400);
+//! p.retain(|x| x.iter().all(|&v| (0.005..=0.995).contains(&v)));
+//! let n_inner = p.len();
+//! for k in 0..21 {
+//!     let s = k as f64 / 21.0;
+//!     p.extend([[s, 0.0], [1.0, s], [1.0 - s, 1.0], [0.0, 1.0 - s]]);
+//! }
+//! let cloud = Cloud::from_positions(p)?;
+//! let ops = OperatorBuilder::new(&cloud, &GaussianPolynomial)
+//!     .request(Derivative::Laplacian)
+//!     .build()?;
+//! assert_eq!(ops.summary().not_positive_interior, 0);
+//! // The Dirichlet Laplacian: the edge points eliminated (their rows and columns dropped).
+//! let l = ops.matrix(Derivative::Laplacian)?;
+//! let rows: Vec<Vec<usize>> = (0..n_inner)
+//!     .map(|i| l.row(i).0.iter().copied().filter(|&j| j < n_inner).collect())
+//!     .collect();
+//! let vals: Vec<f64> = (0..n_inner)
+//!     .flat_map(|i| {
+//!         let (c, w) = l.row(i);
+//!         c.iter().zip(w).filter(|(j, _)| **j < n_inner).map(|(_, v)| *v).collect::<Vec<_>>()
+//!     })
+//!     .collect();
+//! let pattern = SparsityPattern::from_rows(n_inner, rows).unwrap();
+//! let inner = CsrMatrix::new(std::sync::Arc::new(pattern), vals);
+//! let rightmost = eigenvalues(&inner)?.iter().map(|e| e.0).fold(f64::MIN, f64::max);
+//! // No growing mode, and the rightmost eigenvalue near the continuous -2 pi^2 = -19.74.
+//! assert!(rightmost < 0.0 && (rightmost / (-2.0 * std::f64::consts::PI.powi(2)) - 1.0).abs() < 0.05);
+//! # Ok::<(), msph::MsphError>(())
+//! ```
+
 mod assemble;
 mod builder;
 mod dispatch;
@@ -104,7 +157,7 @@ mod stencil;
 
 pub use builder::OperatorBuilder;
 pub use report::{BuildSummary, ParticleReport};
-pub use stability::{Stability, WALL_FIRST_MOMENT};
+pub use stability::Stability;
 
 use crate::error::{MsphError, Result};
 use crate::moments::{first_index, second_index, NMAX};

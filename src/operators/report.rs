@@ -51,6 +51,10 @@ pub struct ParticleReport {
     /// Whether the Laplacian row was replaced by the positive least-norm stencil
     /// ([`Stability::Positive`]).
     pub positive: bool,
+    /// Whether the Laplacian row has no positive stencil because its support lies in a closed
+    /// half-space through the particle (a wall row, which a boundary condition replaces); set
+    /// by the stability pass where it found no positive stencil.
+    pub one_sided: bool,
 }
 
 impl ParticleReport {
@@ -78,6 +82,7 @@ impl ParticleReport {
             least_squares: sv.least_squares,
             gershgorin: f64::NAN,
             positive: false,
+            one_sided: false,
         }
     }
 
@@ -96,6 +101,7 @@ impl ParticleReport {
             least_squares: false,
             gershgorin: f64::NAN,
             positive: false,
+            one_sided: false,
         }
     }
 }
@@ -135,8 +141,10 @@ pub struct BuildSummary {
     /// largest support (on a wall, where a boundary condition replaces them), or every row with
     /// negative weights under [`Stability::Report`].
     pub not_positive: usize,
-    /// Of the rows counted in [`Self::not_positive`], those whose first moment is at most
-    /// [`super::stability::WALL_FIRST_MOMENT`] (not on a wall): the rows a user must look at.
+    /// Of the rows counted in [`Self::not_positive`], those whose support is not one-sided
+    /// ([`ParticleReport::one_sided`]; not on a wall): the rows a user must look at. Under
+    /// [`Stability::Report`] no row is tested and every row counted in [`Self::not_positive`]
+    /// is counted here.
     pub not_positive_interior: usize,
     /// The largest Gershgorin indicator and the stencil that has it (NaN without a Laplacian).
     pub worst_gershgorin: (f64, usize),
@@ -186,9 +194,7 @@ impl BuildSummary {
             not_positive: r.iter().filter(|p| p.gershgorin > 1e-12).count(),
             not_positive_interior: r
                 .iter()
-                .filter(|p| {
-                    p.gershgorin > 1e-12 && !(p.first_moment > super::stability::WALL_FIRST_MOMENT)
-                })
+                .filter(|p| p.gershgorin > 1e-12 && !p.one_sided)
                 .count(),
             worst_gershgorin: argmax(&|p| p.gershgorin),
             mean_neighbours: r.iter().map(|p| p.neighbours as f64).sum::<f64>()

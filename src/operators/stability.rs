@@ -43,13 +43,9 @@ pub enum Stability {
     /// module [`crate::operators`] documentation and `docs/VALIDATION.md`).
     Positive,
     /// As [`Self::Positive`], and an error ([`MsphError::NotPositive`]) at the first row
-    /// (lowest index) where no positive stencil exists and whose first moment is at most
-    /// `first_moment` (rows above it, on a wall, are kept and counted).
-    Strict {
-        /// The first-moment threshold above which a row counts as a wall row
-        /// ([`ParticleReport::first_moment`]; [`WALL_FIRST_MOMENT`] is the default's).
-        first_moment: f64,
-    },
+    /// (lowest index) left with no positive stencil whose support is not one-sided
+    /// ([`ParticleReport::one_sided`]: wall rows are kept and counted).
+    Strict,
 }
 
 impl Stability {
@@ -83,11 +79,10 @@ pub(crate) fn gershgorin(i: usize, cols: &[usize], w: &[f64]) -> f64 {
     }
 }
 
-/// The first moment above which a row that is not positive counts as a wall row in
-/// [`super::BuildSummary::not_positive_interior`] and under [`Stability::Strict`]: a particle
-/// on a flat lattice wall has 0.54-0.56 (Gaussian), the interior of a uniformly random cloud
-/// exceeds 0.45 at fewer than 5 stencils in 10^4.
-pub const WALL_FIRST_MOMENT: f64 = 0.45;
+/// The first moment above which a row whose support has no positive stencil is not enlarged
+/// for one: a particle on a flat lattice wall has 0.54-0.56 (Gaussian), the interior of a
+/// uniformly random cloud exceeds 0.45 at fewer than 5 stencils in 10^4.
+const WALL_FIRST_MOMENT: f64 = 0.45;
 
 /// A refitted row: index, columns if they changed, the Laplacian's weights on them.
 type Refit = (usize, Option<Vec<usize>>, Vec<f64>);
@@ -142,7 +137,7 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
         if policy == Stability::Report {
             return Ok(());
         }
-        let refits: Vec<(usize, Option<Refit>)> = (0..n)
+        let refits: Vec<(usize, std::result::Result<Refit, NoPositive>)> = (0..n)
             .into_par_iter()
             .filter(|&i| indicator[i] > ROUND_OFF)
             .map(|i| {
@@ -151,10 +146,10 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
                 (i, self.positive_row(i, row_of(i).0, r.growth, wall))
             })
             .collect();
-        if let Stability::Strict { first_moment } = policy
+        if policy == Stability::Strict
             && let Some(&(i, _)) = refits
                 .iter()
-                .find(|(i, r)| r.is_none() && !(reports[*i].first_moment > first_moment))
+                .find(|(_, r)| matches!(r, Err(NoPositive::NotFound)))
         {
             return Err(MsphError::NotPositive {
                 particle: i,
@@ -164,8 +159,12 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
         }
         let mut spliced: Vec<OwnRow> = Vec::new();
         for (i, refit) in refits {
-            let Some((_, cols, wl)) = refit else {
-                continue;
+            let (_, cols, wl) = match refit {
+                Ok(r) => r,
+                Err(e) => {
+                    reports[i].one_sided = e == NoPositive::OneSided;
+                    continue;
+                }
             };
             reports[i].positive = true;
             let at = own_rows.binary_search_by_key(&i, |r| r.0);
@@ -223,9 +222,15 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
 
     /// The positive stencil of row `i` (its columns `cols0`, its support grown `g` times so far):
     /// on its columns, else on supports enlarged by the adaptive step's factors unless it is a
-    /// `wall` row (first moment above [`WALL_FIRST_MOMENT`]); `None` where none exists within
-    /// the largest growth.
-    fn positive_row(&self, i: usize, cols0: &[usize], g: f64, wall: bool) -> Option<Refit> {
+    /// `wall` row (first moment above [`WALL_FIRST_MOMENT`]); why not where none exists within
+    /// the largest growth (on the last support tried).
+    fn positive_row(
+        &self,
+        i: usize,
+        cols0: &[usize],
+        g: f64,
+        wall: bool,
+    ) -> std::result::Result<Refit, NoPositive> {
         let x = &self.centres[i];
         let h0 = self.centre_h[i];
         let mut xi = Vec::new();
@@ -274,13 +279,13 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
         // support), else the quadratics.
         let mut fit =
             |cols: &[usize], h: f64| fit_degree(cols, h, 3).or_else(|_| fit_degree(cols, h, 2));
-        match fit(cols0, h0 * g) {
-            Ok(w) => return Some((i, None, w)),
+        let mut last = match fit(cols0, h0 * g) {
+            Ok(w) => return Ok((i, None, w)),
             // A wall row's support stays one-sided however large: no enlargement there (an
             // interior row whose support is lopsided gets it).
-            Err(_) if wall => return None,
-            Err(_) => {}
-        }
+            Err(e) if wall => return Err(e),
+            Err(e) => e,
+        };
         let (step, max) = self
             .adaptive
             .map_or((1.25, 1.0), |a| (a.growth, a.max_growth));
@@ -304,11 +309,12 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
             cols.extend_from_slice(cols0);
             cols.sort_unstable();
             cols.dedup();
-            if let Ok(w) = fit(&cols, h0 * gf) {
-                return Some((i, Some(cols), w));
+            match fit(&cols, h0 * gf) {
+                Ok(w) => return Ok((i, Some(cols), w)),
+                Err(e) => last = e,
             }
         }
-        None
+        Err(last)
     }
 }
 
