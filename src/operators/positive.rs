@@ -43,7 +43,7 @@ const MAX_NEWTON: usize = 30;
 
 /// The Newton iterations allowed to the attempt that reproduces the cubics too: where it
 /// succeeds it takes 2-8.
-const MAX_NEWTON_CUBIC: usize = 10;
+const MAX_NEWTON_CUBIC: usize = 6;
 
 /// The number of constraints in dimension `d` for the monomials of degrees 1 to `degree`
 /// (2 or 3).
