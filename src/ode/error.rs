@@ -118,7 +118,7 @@ impl Error for RhsError {
 #[non_exhaustive]
 pub enum OdeError {
     /// The step size fell below `h_min` or below `10 uround |t|`.
-    #[error("step size underflow at t = {t:e}: h = {h:e} (order {order}); components {worst:?} dominate the error. The solution may blow up or have a singularity here; check the model near t, or loosen rtol/atol (or lower h_min)")]
+    #[error("step size underflow at t = {t:e}: h = {h:e} (order {order}){}. The solution may blow up or have a singularity here; check the model near t, or loosen rtol/atol (or lower h_min)", worst_text(.worst, "dominate the error"))]
     StepSizeUnderflow {
         /// Time reached.
         t: f64,
@@ -130,7 +130,7 @@ pub enum OdeError {
         worst: Vec<usize>,
     },
     /// Too many error-test failures at one step.
-    #[error("{failures} error-test failures at one step at t = {t:e}, h = {h:e} (order {order}); components {worst:?} dominate the error. Check those components (discontinuity or singularity?), or raise atol for components that are tiny")]
+    #[error("{failures} error-test failures at one step at t = {t:e}, h = {h:e} (order {order}){}. Check the dominant components (discontinuity or singularity?), or raise atol for components that are tiny", worst_text(.worst, "dominate the error"))]
     ErrorTestFailures {
         /// Time reached.
         t: f64,
@@ -144,7 +144,7 @@ pub enum OdeError {
         failures: usize,
     },
     /// Too many corrector convergence failures at one step.
-    #[error("{failures} corrector convergence failures at one step at t = {t:e}, h = {h:e} (order {order}); components {worst:?} dominate the Newton correction. Check the Jacobian (analytic one and pattern), or use modified Newton for a stiff problem")]
+    #[error("{failures} corrector convergence failures at one step at t = {t:e}, h = {h:e} (order {order}){}. Check the Jacobian (analytic one and pattern), or use modified Newton for a stiff problem", worst_text(.worst, "dominate the Newton correction"))]
     ConvergenceFailures {
         /// Time reached.
         t: f64,
@@ -158,7 +158,7 @@ pub enum OdeError {
         failures: usize,
     },
     /// The right-hand side kept returning non-finite values although the step was reduced.
-    #[error("right-hand side not finite at t = {t:e}, h = {h:e} (order {order}), component {component:?}; components {worst:?} dominated the last correction. The model leaves its domain: check it near t or tighten tolerances")]
+    #[error("right-hand side not finite at t = {t:e}, h = {h:e} (order {order}){}{}. The model leaves its domain: check it near t or tighten tolerances", component_text(.component), worst_text(.worst, "dominated the last correction"))]
     NonFiniteRhs {
         /// Time of the evaluation.
         t: f64,
@@ -172,7 +172,7 @@ pub enum OdeError {
         worst: Vec<usize>,
     },
     /// The Jacobian `df/dy` kept having a non-finite entry although the step was reduced.
-    #[error("Jacobian not finite at t = {t:e}, h = {h:e} (order {order}): entry df[{row}]/dy[{column}] ({}); components {worst:?} dominated the last correction. Check the model's derivative of component {row} with respect to {column} near t", jacobian_origin(.analytic))]
+    #[error("Jacobian not finite at t = {t:e}, h = {h:e} (order {order}): entry df[{row}]/dy[{column}] ({}){}. Check the model's derivative of component {row} with respect to {column} near t", jacobian_origin(.analytic), worst_text(.worst, "dominated the last correction"))]
     NonFiniteJacobian {
         /// Time of the evaluation.
         t: f64,
@@ -191,7 +191,7 @@ pub enum OdeError {
     },
     /// The right-hand side (or the analytic Jacobian) kept refusing the state although the step
     /// was reduced.
-    #[error("right-hand side refused the state at t = {t:e}, h = {h:e} (order {order}): {message} (component {component:?}); components {worst:?} dominated the last correction. Tighten tolerances or check the model's domain")]
+    #[error("right-hand side refused the state at t = {t:e}, h = {h:e} (order {order}): {message}{}{}. Tighten tolerances or check the model's domain", component_text(.component), worst_text(.worst, "dominated the last correction"))]
     RhsRefused {
         /// Time of the evaluation.
         t: f64,
@@ -211,7 +211,7 @@ pub enum OdeError {
         source: Box<RhsError>,
     },
     /// `max_steps` steps were taken.
-    #[error("{max_steps} steps taken before reaching the output time (at t = {t:e}, h = {h:e}, order {order}; components {worst:?} limit the step). Raise max_steps or loosen the tolerances")]
+    #[error("{max_steps} steps taken before reaching the output time (at t = {t:e}, h = {h:e}, order {order}{}). Raise max_steps or loosen the tolerances", worst_text(.worst, "limit the step"))]
     TooManySteps {
         /// Time reached.
         t: f64,
@@ -231,7 +231,7 @@ pub enum OdeError {
         message: String,
     },
     /// The iteration matrix could not be factorised even after a fresh Jacobian and smaller step.
-    #[error("linear solver failed at t = {t:e}, h = {h:e} (order {order}): {message}; components {worst:?}. The iteration matrix is singular: check the Jacobian pattern")]
+    #[error("linear solver failed at t = {t:e}, h = {h:e} (order {order}): {message}{}. {}", worst_text(.worst, "dominate"), singular_advice(.message))]
     LinearSolver {
         /// Time reached.
         t: f64,
@@ -243,6 +243,31 @@ pub enum OdeError {
         message: String,
         /// Dominant components.
         worst: Vec<usize>,
+    },
+    /// The Newton iteration's matrices would not fit in memory: refused before allocating.
+    #[error("the {solver:?} iteration matrices of {n} unknowns need about {:.1} GB, more than the {} available: {}", *bytes as f64 / 1e9, available_text(available_bytes), matrix_advice(*solver, *has_pattern))]
+    MatrixTooLarge {
+        /// Number of unknowns.
+        n: usize,
+        /// The linear solver the options resolve to.
+        solver: crate::ode::LinearSolverKind,
+        /// Whether the system gave a Jacobian pattern.
+        has_pattern: bool,
+        /// Estimated bytes of the Jacobian, its finite-difference colouring and the factors.
+        bytes: u64,
+        /// The memory available, as the operating system reports it (`None`: unknown; then
+        /// only sizes beyond the address space are refused).
+        available_bytes: Option<u64>,
+    },
+    /// An event function returned a non-finite value.
+    #[error("event function {index} is not finite at t = {t:e} (g = {value}): the root search needs a finite g_{index}(t, y) on the whole step; check OdeSystem::events near t")]
+    NonFiniteEvent {
+        /// Index of the event function.
+        index: usize,
+        /// Time of the evaluation.
+        t: f64,
+        /// The value returned.
+        value: f64,
     },
     /// The initial right-hand side evaluation failed (no step can be taken).
     #[error("right-hand side failed at the initial state t = {t:e}: {message}")]
@@ -263,6 +288,48 @@ fn jacobian_origin(analytic: &bool) -> &'static str {
         "analytic Jacobian"
     } else {
         "finite differences: the right-hand side is not finite next to the state"
+    }
+}
+
+/// "; components [..] `what`" for a message, empty without components.
+fn worst_text(worst: &[usize], what: &str) -> String {
+    if worst.is_empty() {
+        String::new()
+    } else {
+        format!("; components {worst:?} {what}")
+    }
+}
+
+/// ", component i" for a message, empty without one.
+fn component_text(component: &Option<usize>) -> String {
+    component.map_or(String::new(), |c| format!(", component {c}"))
+}
+
+/// What to check for a failed factorisation, by the matrix named in `message`.
+fn singular_advice(message: &str) -> &'static str {
+    if message.contains("dense") {
+        "The iteration matrix is singular: check the Jacobian (analytic entries, or a right-hand side that does not depend smoothly on y)"
+    } else {
+        "The iteration matrix is singular: check the Jacobian and its pattern (every entry that can be non-zero must be in it)"
+    }
+}
+
+/// "N GB" of the available memory, for [`OdeError::MatrixTooLarge`]'s message.
+fn available_text(available: &Option<u64>) -> String {
+    match available {
+        Some(b) => format!("{:.1} GB", *b as f64 / 1e9),
+        None => "address space".to_string(),
+    }
+}
+
+/// How to make the iteration matrix smaller, for [`OdeError::MatrixTooLarge`]'s message.
+fn matrix_advice(solver: crate::ode::LinearSolverKind, has_pattern: bool) -> &'static str {
+    use crate::ode::LinearSolverKind as K;
+    match (solver, has_pattern) {
+        (_, false) => "without a Jacobian pattern the matrix is dense (n^2 values); return the pattern of df/dy from OdeSystem::jacobian_pattern (banded LU then needs about (2 kl + ku + 1) n values, sparse LU about its fill), with the unknowns ordered so that coupled ones are close (a narrow band)",
+        (K::Dense, true) => "the dense solver was chosen: use LinearSolverKind::Auto, Banded or SparseLu with the pattern",
+        (K::Banded, true) => "the pattern's band is too wide: reorder the unknowns so that coupled ones are close, or use LinearSolverKind::SparseLu",
+        _ => "the pattern has too many entries: check OdeSystem::jacobian_pattern",
     }
 }
 

@@ -2,7 +2,19 @@
 //! [`Integrator`] (output times, events, counters, the system) runs with either method.
 
 use super::linsolve::SolveTimings;
-use super::{Advance, Bdf, OdeError, OdeSystem, Radau, Stats};
+use super::{
+    Advance, Bdf, BdfSnapshot, EventRecord, OdeError, OdeSystem, Radau, RadauSnapshot, Stats,
+};
+
+/// A snapshot of either integrator, through [`Integrator::snapshot`].
+#[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum Snapshot {
+    /// [`Bdf::snapshot`].
+    Bdf(Box<BdfSnapshot>),
+    /// [`Radau::snapshot`].
+    Radau(Box<RadauSnapshot>),
+}
 
 /// A stiff integrator stepping an [`OdeSystem`] forward: [`Bdf`] or [`Radau`]. Every method
 /// forwards to the integrator's own method of the same name, documented there.
@@ -55,6 +67,25 @@ pub trait Integrator {
     /// # Errors
     /// The integrator's ([`OdeError`]).
     fn advance_to(&mut self, t_out: f64) -> Result<Advance, OdeError>;
+    /// Takes one step and returns the time reached.
+    ///
+    /// # Errors
+    /// The integrator's ([`OdeError`]).
+    fn step(&mut self) -> Result<f64, OdeError>;
+    /// Restarts the integration at `t` (in the last step) from the state `y`.
+    ///
+    /// # Errors
+    /// A `y` of the wrong length or not finite, a `t` outside the last step.
+    fn reset(&mut self, t: f64, y: &[f64]) -> Result<(), OdeError>;
+    /// Takes the non-terminal events passed since the last call.
+    fn take_events(&mut self) -> Vec<EventRecord>;
+    /// The integrator's whole state.
+    fn snapshot(&self) -> Snapshot;
+    /// Continues from a snapshot of this method with this integrator's system and options.
+    ///
+    /// # Errors
+    /// A snapshot of the other method, or one that does not fit.
+    fn restore(&mut self, snapshot: Snapshot) -> Result<(), OdeError>;
     /// The system.
     fn system(&self) -> &Self::System;
     /// The system, mutable.
@@ -86,6 +117,26 @@ impl<S: OdeSystem> Integrator for Bdf<S> {
     }
     fn advance_to(&mut self, t_out: f64) -> Result<Advance, OdeError> {
         Bdf::advance_to(self, t_out)
+    }
+    fn step(&mut self) -> Result<f64, OdeError> {
+        Bdf::step(self)
+    }
+    fn reset(&mut self, t: f64, y: &[f64]) -> Result<(), OdeError> {
+        Bdf::reset(self, t, y)
+    }
+    fn take_events(&mut self) -> Vec<EventRecord> {
+        Bdf::take_events(self)
+    }
+    fn snapshot(&self) -> Snapshot {
+        Snapshot::Bdf(Box::new(Bdf::snapshot(self)))
+    }
+    fn restore(&mut self, snapshot: Snapshot) -> Result<(), OdeError> {
+        match snapshot {
+            Snapshot::Bdf(s) => Bdf::restore(self, *s),
+            _ => Err(OdeError::bad(
+                "a Radau snapshot cannot continue a Bdf integrator",
+            )),
+        }
     }
     fn system(&self) -> &S {
         Bdf::system(self)
@@ -120,6 +171,26 @@ impl<S: OdeSystem> Integrator for Radau<S> {
     }
     fn advance_to(&mut self, t_out: f64) -> Result<Advance, OdeError> {
         Radau::advance_to(self, t_out)
+    }
+    fn step(&mut self) -> Result<f64, OdeError> {
+        Radau::step(self)
+    }
+    fn reset(&mut self, t: f64, y: &[f64]) -> Result<(), OdeError> {
+        Radau::reset(self, t, y)
+    }
+    fn take_events(&mut self) -> Vec<EventRecord> {
+        Radau::take_events(self)
+    }
+    fn snapshot(&self) -> Snapshot {
+        Snapshot::Radau(Box::new(Radau::snapshot(self)))
+    }
+    fn restore(&mut self, snapshot: Snapshot) -> Result<(), OdeError> {
+        match snapshot {
+            Snapshot::Radau(s) => Radau::restore(self, *s),
+            _ => Err(OdeError::bad(
+                "a BDF snapshot cannot continue a Radau integrator",
+            )),
+        }
     }
     fn system(&self) -> &S {
         Radau::system(self)

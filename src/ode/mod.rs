@@ -49,7 +49,14 @@
 //!   `max_newton_iters` (3) iterations or if `||δ_m|| > 2 ||δ_{m-1}||`. Unlike CVODE, `c` is reset
 //!   to 1 at each step, so a first iterate is accepted only if `||δ_0|| <= 0.1 / tq_2`: carrying a
 //!   small rate over from earlier steps let stale-Jacobian iterates pass on OREGO and E5, the
-//!   residual `z_1 - h f(y_n)` drifted and steps were rejected repeatedly.
+//!   residual `z_1 - h f(y_n)` drifted and steps were rejected repeatedly. A *slow* rate is
+//!   trusted instead of `min(1, c)`: for `c > 0.5` the test uses `0.5 c / (1 - c)` (the
+//!   remaining error of an iteration converging linearly at rate `c`, scaled to be continuous
+//!   at 0.5), no iterate passes at `c >= 1`, and after an iteration that ended with `c > 0.5`
+//!   the next first iterate is not accepted on its own norm. A poor iteration matrix (an
+//!   incomplete pattern, a wrong analytic entry) then costs iterations and steps, never
+//!   accuracy (CVODE's `min(1, c)` accepts `||δ_m|| <= tol` at any rate). Corrections at the
+//!   level of round-off (`1e-4` of the tolerance) pass whatever the rate.
 //!   [`NewtonKind::FixedPoint`] replaces the linear solve by `δ = -G` for non-stiff problems.
 //! * **Jacobians.** Analytic when [`OdeSystem::jacobian`] returns `Ok(true)`, otherwise by forward
 //!   differences with Curtis-Powell-Reid column grouping (a greedy colouring of the column
@@ -85,10 +92,19 @@
 //!
 //! * **Pattern.** Return the pattern of `df/dy` from [`OdeSystem::jacobian_pattern`] (it is
 //!   queried once, in [`Bdf::new`]). Every entry that can be non-zero must be in it: a missing
-//!   entry is silently treated as zero by the finite differences, Newton then converges slowly
-//!   or not at all and the integrator crawls (tiny steps, many failures). Extra entries only cost
-//!   colours. The finite-difference Jacobian costs one rhs call per colour
-//!   ([`Stats::jacobian_colors`]), i.e. about the maximum number of columns sharing a row.
+//!   entry is treated as zero by the finite differences, Newton then converges slowly or not at
+//!   all and the integrator crawls (tiny steps, many failures; the convergence test keeps the
+//!   answer right). Extra entries only cost colours. The finite-difference Jacobian costs one
+//!   rhs call per colour ([`Stats::jacobian_colors`]), i.e. about the maximum number of
+//!   columns sharing a row. [`check_jacobian`] compares the pattern and an analytic Jacobian
+//!   with central differences at a state and names the entries that disagree or are missing:
+//!   run it once on a small instance of the model (it costs `2n` right-hand sides, `n^2`
+//!   values).
+//! * **Memory.** Without a pattern the iteration matrix is dense: `8 n^2` bytes for the factors,
+//!   as much again for the Jacobian and twice that for its finite-difference index (Radau's
+//!   complex matrix about 9 times the real one). The integrators estimate this before
+//!   allocating and refuse a size beyond the available memory with
+//!   [`OdeError::MatrixTooLarge`] (give the pattern, or a narrower band).
 //! * **Solver choice.** `Auto` takes dense LU for `n <= 64` (or no pattern), banded LU when the
 //!   pattern's `kl + ku <= 64` (order the unknowns so that coupled ones are close: interleave
 //!   fields per particle / grid point), sparse LU otherwise (fill-reducing ordering and symbolic
@@ -105,9 +121,163 @@
 //!   from a snapshot with a new state) if `f` jumps.
 //! * **Checkpoints.** [`Bdf::snapshot`] returns the integrator's state ([`BdfSnapshot`], the
 //!   `Clone` type [`BdfState`] with named fields and the [`Stats`]; `Serialize`/`Deserialize`
-//!   with the crate's `serde` feature); [`Bdf::from_snapshot`] with the same options and system
-//!   continues bit for bit (the factorisation is recomputed from the saved Jacobian, which
-//!   reproduces it exactly) and refuses a snapshot whose arrays do not fit.
+//!   with the crate's `serde` feature, exact through any format); [`Bdf::from_snapshot`] with
+//!   the same options and system continues bit for bit (the factorisation is recomputed from
+//!   the saved Jacobian, which reproduces it exactly) and refuses a snapshot whose arrays do
+//!   not fit or that was taken with other tolerances. [`Integrator::snapshot`] and
+//!   [`Integrator::restore`] do the same for either method ([`Snapshot`]).
+//!
+//! # A sparse system with a pattern
+//!
+//! The heat equation `u_t = u_xx` on `n` points (Dirichlet ends), `f_i = (u_{i-1} - 2 u_i +
+//! u_{i+1}) / dx^2`: its Jacobian is tridiagonal. With the pattern the finite-difference
+//! Jacobian costs 3 right-hand sides (three colours) and the banded LU `O(n)`; without it,
+//! `n` right-hand sides and a dense `n x n` LU. Check the pattern once on a small instance:
+//!
+//! ```
+//! use msph::ode::{check_jacobian, Advance, Bdf, BdfOptions, JacobianCheckOptions, LinearSolverKind, OdeSystem, RhsError};
+//! use msph::sparse::SparsityPattern;
+//!
+//! struct Heat(usize);
+//! impl OdeSystem for Heat {
+//!     fn len(&self) -> usize { self.0 }
+//!     fn rhs(&mut self, _t: f64, u: &[f64], f: &mut [f64]) -> Result<(), RhsError> {
+//!         let n = self.0;
+//!         let c = ((n + 1) * (n + 1)) as f64;
+//!         for i in 0..n {
+//!             let left = if i > 0 { u[i - 1] } else { 0.0 };
+//!             let right = if i + 1 < n { u[i + 1] } else { 0.0 };
+//!             f[i] = c * (left - 2.0 * u[i] + right);
+//!         }
+//!         Ok(())
+//!     }
+//!     fn jacobian_pattern(&self) -> Option<SparsityPattern> {
+//!         let n = self.0;
+//!         SparsityPattern::from_rows(n, (0..n).map(|i| (i.saturating_sub(1)..(i + 2).min(n)).collect()))
+//!     }
+//! }
+//!
+//! // The pattern holds every coupling (checked at a generic state of a small instance).
+//! let u: Vec<f64> = (0..20).map(|i| (i as f64 * 0.3).sin()).collect();
+//! let report = check_jacobian(&mut Heat(20), 0.0, &u, &JacobianCheckOptions::default()).unwrap();
+//! assert!(report.is_ok(), "{report}");
+//!
+//! let n = 2000;
+//! let u0: Vec<f64> = (0..n).map(|i| (std::f64::consts::PI * (i + 1) as f64 / (n + 1) as f64).sin()).collect();
+//! let mut bdf = Bdf::new(Heat(n), 0.0, &u0, BdfOptions::default()).unwrap();
+//! assert_eq!(bdf.linear_solver(), Some(LinearSolverKind::Banded));
+//! let Advance::Reached { y, .. } = bdf.advance_to(0.01).unwrap() else { unreachable!() };
+//! // The first sine mode decays as exp(-π² t) (up to the O(dx²) of the discretisation).
+//! let decay = (-std::f64::consts::PI.powi(2) * 0.01).exp();
+//! assert!((y[n / 2] - decay).abs() < 1e-4);
+//! assert_eq!(bdf.stats().jacobian_colors, 3);
+//! ```
+//!
+//! # Events
+//!
+//! [`OdeSystem::events`] gives functions `g_k(t, y)`; a sign change of one over a step is
+//! located by the Illinois method on the dense output. [`OdeSystem::event_kind`] sets each one's
+//! direction ([`EventDirection`]: rising, falling or both) and whether it is terminal
+//! (`advance_to` returns [`Advance::Event`]) or only recorded (taken with
+//! [`Bdf::take_events`] / [`Radau::take_events`]). After a terminal event the model may change
+//! the state and continue the same integrator with [`Bdf::reset`] / [`Radau::reset`], which
+//! restarts the step history at the event (order 1, a new initial step) and does not take the
+//! state's leaving the root for a new event. A bouncing ball, ten bounces in one integrator:
+//!
+//! ```
+//! use msph::ode::{Advance, Bdf, BdfOptions, EventDirection, EventKind, OdeSystem, RhsError, Tolerance};
+//!
+//! struct Ball;
+//! impl OdeSystem for Ball {
+//!     fn len(&self) -> usize { 2 } // height, velocity
+//!     fn rhs(&mut self, _t: f64, y: &[f64], f: &mut [f64]) -> Result<(), RhsError> {
+//!         f[0] = y[1];
+//!         f[1] = -9.81;
+//!         Ok(())
+//!     }
+//!     fn num_events(&self) -> usize { 1 }
+//!     fn events(&mut self, _t: f64, y: &[f64], g: &mut [f64]) { g[0] = y[0]; }
+//!     fn event_kind(&self, _k: usize) -> EventKind { EventKind::terminal(EventDirection::Falling) }
+//! }
+//!
+//! let opts = BdfOptions { rtol: 1e-8, atol: Tolerance::Scalar(1e-10), ..Default::default() };
+//! let mut ball = Bdf::new(Ball, 0.0, &[10.0, 0.0], opts).unwrap();
+//! let mut impacts = Vec::new();
+//! while impacts.len() < 10 {
+//!     match ball.advance_to(100.0).unwrap() {
+//!         Advance::Event { t, y, .. } => {
+//!             impacts.push(t);
+//!             ball.reset(t, &[0.0, -0.8 * y[1]]).unwrap(); // bounce: lose 20 % of the speed
+//!         }
+//!         Advance::Reached { .. } => break,
+//!     }
+//! }
+//! // First impact at sqrt(2 h / g), then flights of 2 v_k / g.
+//! let v1 = (2.0f64 * 9.81 * 10.0).sqrt();
+//! assert!((impacts[0] - v1 / 9.81).abs() < 1e-6);
+//! assert!((impacts[1] - impacts[0] - 2.0 * 0.8 * v1 / 9.81).abs() < 1e-6);
+//! ```
+//!
+//! An event function must be finite wherever it is evaluated: a NaN is
+//! [`OdeError::NonFiniteEvent`] naming the function and the time (a root could hide behind it).
+//!
+//! # Dense output
+//!
+//! `advance_to(t_out)` steps past `t_out` and interpolates there; [`Bdf::interpolate`] /
+//! [`Radau::interpolate`] evaluate the last step's polynomial anywhere in it. For output on a
+//! whole interval, step with `step()` and interpolate each step's stretch:
+//!
+//! ```
+//! use msph::ode::{Integrator, OdeSystem, Radau, RadauOptions, RhsError, Tolerance};
+//!
+//! struct Decay;
+//! impl OdeSystem for Decay {
+//!     fn len(&self) -> usize { 1 }
+//!     fn rhs(&mut self, _t: f64, y: &[f64], f: &mut [f64]) -> Result<(), RhsError> {
+//!         f[0] = -y[0];
+//!         Ok(())
+//!     }
+//! }
+//! let opts = RadauOptions::with_tolerances(1e-8, Tolerance::Scalar(1e-10));
+//! let mut r = Radau::new(Decay, 0.0, &[1.0], opts).unwrap();
+//! let grid: Vec<f64> = (0..=100).map(|i| i as f64 * 0.05).collect(); // [0, 5]
+//! let mut out = Vec::new();
+//! let mut y = [0.0];
+//! let mut next = 0;
+//! while next < grid.len() {
+//!     if grid[next] <= r.t() {
+//!         if r.stats().steps == 0 { y[0] = r.y()[0]; } else { r.interpolate(grid[next], &mut y).unwrap(); }
+//!         out.push(y[0]);
+//!         next += 1;
+//!     } else {
+//!         r.step().unwrap();
+//!     }
+//! }
+//! for (t, y) in grid.iter().zip(&out) {
+//!     assert!((y - (-t).exp()).abs() < 1e-6);
+//! }
+//! ```
+//!
+//! # Snapshot and resume
+//!
+//! `snapshot()` returns the whole state as plain data; `from_snapshot` with the same system
+//! and options continues bit for bit. With the crate's `serde` feature the states serialise,
+//! every `f64` as the `u64` of its bit pattern, so any format (JSON included) keeps them exact:
+//!
+//! ```
+//! # #[cfg(feature = "serde")] {
+//! use msph::ode::{Bdf, BdfOptions, BdfSnapshot, test_problems::Rober};
+//!
+//! let mut a = Bdf::new(Rober, 0.0, &[1.0, 0.0, 0.0], BdfOptions::default()).unwrap();
+//! a.advance_to(1.0).unwrap();
+//! let text = serde_json::to_string(&a.snapshot()).unwrap(); // written to disk, read back
+//! let snap: BdfSnapshot = serde_json::from_str(&text).unwrap();
+//! let mut b = Bdf::from_snapshot(Rober, snap, BdfOptions::default()).unwrap();
+//! a.advance_to(100.0).unwrap();
+//! b.advance_to(100.0).unwrap();
+//! assert_eq!(a.y(), b.y()); // bit for bit
+//! # }
+//! ```
 //!
 //! # Example
 //!
@@ -144,15 +314,20 @@ mod error;
 mod events;
 mod integrator;
 pub mod jacobian;
+pub mod jacobian_check;
 pub mod linsolve;
 pub mod radau;
+#[cfg(feature = "serde")]
+mod serde_bits;
 pub mod test_problems;
 
 pub use bdf::{
     Advance, Bdf, BdfOptions, BdfSnapshot, BdfState, LinearSolverKind, NewtonKind, Stats, Tolerance,
 };
 pub use error::{OdeError, RhsError};
-pub use integrator::Integrator;
+pub use events::{EventDirection, EventKind, EventRecord};
+pub use integrator::{Integrator, Snapshot};
+pub use jacobian_check::{check_jacobian, JacobianCheckOptions, JacobianEntry, JacobianReport};
 pub use radau::{Concurrency, Radau, RadauOptions, RadauSnapshot, RadauState};
 
 /// Unit roundoff of `f64`.
@@ -186,8 +361,15 @@ pub trait OdeSystem {
     fn num_events(&self) -> usize {
         0
     }
-    /// Evaluates the event functions `g_k(t, y)`, `k < num_events()`.
+    /// Evaluates the event functions `g_k(t, y)`, `k < num_events()`. They must be finite
+    /// wherever the integrator evaluates them (a non-finite value is
+    /// [`OdeError::NonFiniteEvent`]).
     fn events(&mut self, _t: f64, _y: &[f64], _g: &mut [f64]) {}
+    /// The direction and terminal flag of event function `index` (default: both directions,
+    /// terminal). Queried once, when the integrator is built.
+    fn event_kind(&self, _index: usize) -> EventKind {
+        EventKind::default()
+    }
 }
 
 /// A boxed system (e.g. `Box<dyn OdeSystem>`) is a system.
@@ -210,6 +392,9 @@ impl<T: OdeSystem + ?Sized> OdeSystem for Box<T> {
     fn events(&mut self, t: f64, y: &[f64], g: &mut [f64]) {
         (**self).events(t, y, g)
     }
+    fn event_kind(&self, index: usize) -> EventKind {
+        (**self).event_kind(index)
+    }
 }
 
 /// A mutable reference to a system is a system, so the caller can keep ownership.
@@ -231,6 +416,9 @@ impl<T: OdeSystem + ?Sized> OdeSystem for &mut T {
     }
     fn events(&mut self, t: f64, y: &[f64], g: &mut [f64]) {
         (**self).events(t, y, g)
+    }
+    fn event_kind(&self, index: usize) -> EventKind {
+        (**self).event_kind(index)
     }
 }
 

@@ -29,8 +29,9 @@ pub use options::{BdfOptions, LinearSolverKind, NewtonKind, Tolerance};
 pub use output::Advance;
 pub use state::{BdfSnapshot, BdfState, Stats};
 
+use super::events::{EventBook, EventRecord};
 use super::jacobian::FdJacobian;
-use super::linsolve::IterationMatrix;
+use super::linsolve::{self, IterationMatrix};
 use super::{OdeError, OdeSystem};
 
 /// Variable-order, variable-step BDF integrator (orders 1-5, Nordsieck form, CVODE's strategy).
@@ -45,6 +46,8 @@ pub struct Bdf<S: OdeSystem + ?Sized> {
     /// The finite-difference Jacobian's colouring (`None` for fixed-point iteration).
     fd: Option<FdJacobian>,
     work: Work,
+    /// The event functions' kinds, recorded events and restart mask.
+    events: EventBook,
     /// Last, so that `Bdf<S>` coerces to `Bdf<dyn OdeSystem>` ([`Bdf::erased_mut`]).
     sys: S,
 }
@@ -59,6 +62,10 @@ struct Work {
     tempv: Vec<f64>,
     /// Event-function values at the end of the last step.
     g_tmp: Vec<f64>,
+    /// Whether the next accepted corrector iterate is checked with one more correction (set
+    /// by a factorisation with a finite-difference Jacobian on a pattern; always false between
+    /// steps, so not part of the state).
+    verify: bool,
 }
 
 impl<S: OdeSystem> Bdf<S> {
@@ -87,6 +94,7 @@ impl<S: OdeSystem> Bdf<S> {
         st.stats.jacobian_colors = fd.as_ref().map_or(0, |f| f.num_colors());
         st.set_ewt(options.rtol, &atol);
         Ok(Self {
+            events: EventBook::new(&system),
             sys: system,
             opts: options,
             atol,
@@ -98,6 +106,7 @@ impl<S: OdeSystem> Bdf<S> {
                 ycur: vec![0.0; n],
                 tempv: vec![0.0; n],
                 g_tmp: vec![0.0; ne],
+                verify: false,
             },
         })
     }
@@ -126,6 +135,9 @@ impl<S: OdeSystem> Bdf<S> {
         if options.linear_solver == LinearSolverKind::Banded && pattern.is_none() && n > 0 {
             return Err(OdeError::bad("the banded solver needs a Jacobian pattern"));
         }
+        let bytes = linsolve::matrix_bytes(options.linear_solver, n, pattern.as_ref())
+            .saturating_add(linsolve::jacobian_bytes(n, pattern.as_ref()));
+        linsolve::check_memory(n, options.linear_solver, pattern.as_ref(), bytes)?;
         let m = IterationMatrix::new(options.linear_solver, n, pattern.as_ref())
             .map_err(OdeError::bad)?;
         let fd = FdJacobian::new(n, pattern.as_ref());
@@ -158,9 +170,25 @@ impl<S: OdeSystem> Bdf<S> {
         self.erased_mut().set_history_derivatives_dyn(derivs)
     }
 
-    /// Takes one internal step (does not locate events; [`Self::advance_to`] does).
-    pub fn step(&mut self) -> Result<(), OdeError> {
-        self.erased_mut().step_dyn()
+    /// Takes one internal step and returns the time reached (events are not searched; the
+    /// next [`Self::advance_to`] searches the last step only).
+    pub fn step(&mut self) -> Result<f64, OdeError> {
+        self.erased_mut().step_dyn()?;
+        Ok(self.st.t)
+    }
+
+    /// Restarts the integration at `t` from the state `y`, e.g. after a terminal event at `t`
+    /// whose handler changes the state (a bounce, a switch): the step history is discarded,
+    /// the next step starts at order 1 with a new initial step (as [`Self::new`] would, the
+    /// counters go on), and the Jacobian is re-evaluated. `t` must lie in the last step
+    /// (an event's time does). If the last terminal event was at `t`, its function is masked
+    /// until the end of the first step: the state's leaving that root is not a new event.
+    ///
+    /// # Errors
+    /// [`OdeError::BadInput`] for a `y` of the wrong length or not finite, or a `t` outside
+    /// the last step or after `t_stop`.
+    pub fn reset(&mut self, t: f64, y: &[f64]) -> Result<(), OdeError> {
+        self.erased_mut().reset_dyn(t, y)
     }
 
     /// Evaluates the Nordsieck polynomial of the last step at `t` in `[t() - h_last, t()]`.
@@ -221,6 +249,11 @@ impl<S: OdeSystem + ?Sized> Bdf<S> {
     pub fn invalidate_jacobian(&mut self) {
         self.st.jac_valid = false;
         self.st.factored = false;
+    }
+    /// Takes the non-terminal events passed since the last call (see
+    /// [`EventKind::terminal`](crate::ode::EventKind::terminal)), earliest first.
+    pub fn take_events(&mut self) -> Vec<EventRecord> {
+        std::mem::take(&mut self.events.log)
     }
     /// The options in use.
     pub fn options(&self) -> &BdfOptions {

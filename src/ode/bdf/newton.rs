@@ -18,6 +18,30 @@ const MSBP: usize = 20;
 /// The corrector's tolerance as a fraction of the error test's (CVODE's `NLSCOEF`).
 pub(super) const NLSCOEF: f64 = 0.1;
 
+/// Rate above which the convergence test uses the remaining error of a linearly converging
+/// iteration, `c / (1 - c) ||δ_m||`, instead of CVODE's `min(1, c) ||δ_m||`.
+const SLOW_RATE: f64 = 0.5;
+/// A correction this far below the corrector's tolerance is accepted whatever the rate (it is
+/// at the level of round-off, where the rate estimate is noise).
+const ROUNDOFF_ACCEPT: f64 = 1e-4;
+
+/// The factor on `||δ_m||` in the corrector's convergence test for the rate estimate `c`:
+/// `c` (CVODE's) up to [`SLOW_RATE`], then `SLOW_RATE (c / (1 - c))`, the remaining error of an
+/// iteration converging linearly at rate `c` (Hairer and Wanner's `θ/(1-θ)` test, scaled to be
+/// continuous at `SLOW_RATE`), and no acceptance at `c >= 1`. A poor Jacobian (an incomplete
+/// pattern, a wrong entry) shows as a rate near or above 1: the iteration then continues or
+/// fails and the step is retried with a fresh Jacobian or a smaller step, instead of an
+/// unconverged iterate being accepted (CVODE's `min(1, c)` accepts `||δ_m|| <= tol` at any rate).
+fn slow_rate_factor(c: f64) -> f64 {
+    if c <= SLOW_RATE {
+        c
+    } else if c < 1.0 {
+        (SLOW_RATE * c / (1.0 - c)).max(c)
+    } else {
+        f64::INFINITY
+    }
+}
+
 /// Why a corrector attempt failed.
 #[derive(Clone, Debug)]
 pub(super) enum Failure {
@@ -91,6 +115,9 @@ impl Bdf<dyn OdeSystem + '_> {
             self.st.jcur = false;
         }
         self.st.stats.factorizations += 1;
+        // A finite-difference Jacobian on the system's pattern (the only kind that uses right-
+        // hand sides on a pattern): check the first accepted iterate with this matrix.
+        self.work.verify = self.guarded();
         self.st.nstlp = self.st.nst;
         self.st.gammap = self.st.gamma;
         self.st.gamrat = 1.0;
@@ -167,6 +194,11 @@ impl Bdf<dyn OdeSystem + '_> {
                 || !self.st.factored
                 || self.st.nst >= self.st.nstlp + MSBP
                 || (self.st.gamrat - 1.0).abs() > DGMAX);
+        // The rate the last iteration ended with: above SLOW_RATE the matrix in use (a poor
+        // Jacobian, an incomplete pattern) contracts slowly, and no first iterate is accepted
+        // on its own norm until an iteration contracts well again.
+        let guarded = self.guarded();
+        let slow_start = guarded && self.st.crate_ > SLOW_RATE && self.st.crate_ != 1.0;
         if !newton {
             self.st.crate_ = 1.0;
         }
@@ -185,7 +217,7 @@ impl Bdf<dyn OdeSystem + '_> {
             self.st.acor.fill(0.0);
             // The rate estimate of earlier steps is not trusted for a first iterate.
             self.st.crate_ = 1.0;
-            match self.iterate(newton) {
+            match self.iterate(newton, guarded, slow_start) {
                 Ok(()) => return Ok(()),
                 Err(Failure::Diverged) if newton && !self.st.jcur => {
                     convfail = ConvFail::BadJ;
@@ -205,75 +237,83 @@ impl Bdf<dyn OdeSystem + '_> {
 
     /// The corrector iterations from `acor = 0`: modified Newton (`M δ = γ f - z_1/l_1 - acor`,
     /// scaled by `2 / (1 + γ/γ_old)` with a stale `γ`) or fixed-point; accepted when
-    /// `||δ_m|| min(1, c) <= tq_4`, failed after `max_newton_iters` or on divergence.
-    fn iterate(&mut self, newton: bool) -> Result<(), Failure> {
+    /// `||δ_m|| φ(c) <= tq_4` ([`slow_rate_factor`]), failed after `max_newton_iters` or on
+    /// divergence.
+    ///
+    /// *Strict* iterations (after an iteration that ended slowly, or when the check below
+    /// finds a slow mode) accept only from the third correction on, with `c` the largest ratio
+    /// `||δ_m|| / ||δ_{m-1}||` of the attempt: a mode that contracts slowly can hide behind a
+    /// fast one in the first ratio. After each factorisation with a finite-difference Jacobian
+    /// on the system's pattern (where missing entries and the colouring can make `M` poor), the
+    /// first accepted iterate is checked with one more correction: if it shrank by less than
+    /// [`SLOW_RATE`], the iteration goes on strictly; otherwise the iterate is kept as it was.
+    fn iterate(&mut self, newton: bool, guarded: bool, slow_start: bool) -> Result<(), Failure> {
         let mut delp = 0.0;
         let mut m = 0;
         let maxcor = self.opts.max_newton_iters;
+        let mut strict = slow_start;
+        let mut max_ratio: f64 = 0.0;
         loop {
             self.st.stats.newton_iters += 1;
-            // tempv = γ f - (rl1 z_1 + acor)  (Newton residual, or new acor for functional).
-            let (g, rl1) = (self.st.gamma, self.st.rl1);
-            let del;
-            if newton {
-                for (((t, f), z), a) in self
-                    .work
-                    .tempv
-                    .iter_mut()
-                    .zip(&self.work.ftemp)
-                    .zip(&self.st.zn[1])
-                    .zip(&self.st.acor)
-                {
-                    *t = g * f - (rl1 * z + a);
-                }
-                self.matrix
-                    .as_ref()
-                    .expect("iteration matrix")
-                    .solve(&mut self.work.tempv);
-                if self.st.gamrat != 1.0 {
-                    let s = 2.0 / (1.0 + self.st.gamrat);
-                    for v in self.work.tempv.iter_mut() {
-                        *v *= s;
-                    }
-                }
-                if self.work.tempv.iter().any(|v| !v.is_finite()) {
-                    return Err(Failure::Diverged);
-                }
-                del = wrms(&self.work.tempv, &self.st.ewt);
-                for (((a, t), y), z) in self
-                    .st
-                    .acor
-                    .iter_mut()
-                    .zip(&self.work.tempv)
-                    .zip(self.work.ycur.iter_mut())
-                    .zip(&self.st.zn[0])
-                {
-                    *a += t;
-                    *y = z + *a;
-                }
+            let del = if newton {
+                let del = self.newton_correction()?;
+                self.apply_newton_correction();
+                del
             } else {
-                let it = self
-                    .work
-                    .tempv
-                    .iter_mut()
-                    .zip(&self.work.ftemp)
-                    .zip(&self.st.zn[1])
-                    .zip(self.st.acor.iter_mut());
-                for ((((t, f), z1), ac), (y, z0)) in
-                    it.zip(self.work.ycur.iter_mut().zip(&self.st.zn[0]))
-                {
-                    let a = g * f - rl1 * z1;
-                    *t = a - *ac;
-                    *ac = a;
-                    *y = z0 + a;
-                }
-                del = wrms(&self.work.tempv, &self.st.ewt);
-            }
+                self.fixed_point_correction()
+            };
             if m > 0 {
                 self.st.crate_ = (CRDOWN * self.st.crate_).max(del / delp);
+                max_ratio = max_ratio.max(del / delp);
             }
-            let dcon = del * self.st.crate_.min(1.0) / self.st.tq[4];
-            if dcon <= 1.0 {
+            // A first iterate has no rate estimate: it must pass on its own norm.
+            let passes = if !guarded {
+                // CVODE's test (with an exact or dense finite-difference Jacobian).
+                del * self.st.crate_.min(1.0) / self.st.tq[4] <= 1.0
+            } else if strict {
+                m >= 2 && del * slow_rate_factor(max_ratio) <= self.st.tq[4]
+            } else if m == 0 {
+                del <= self.st.tq[4]
+            } else {
+                del * slow_rate_factor(self.st.crate_) <= self.st.tq[4]
+            };
+            if passes || (guarded && del <= ROUNDOFF_ACCEPT * self.st.tq[4]) {
+                if newton && !strict && std::mem::take(&mut self.work.verify) {
+                    // One more correction from the accepted iterate, not applied if it shrank.
+                    Self::eval_rhs(
+                        &mut self.sys,
+                        &mut self.st.stats,
+                        self.st.t,
+                        &self.work.ycur,
+                        &mut self.work.ftemp,
+                    )?;
+                    self.st.stats.newton_iters += 1;
+                    let next = self.newton_correction()?;
+                    if next > SLOW_RATE * del && next > ROUNDOFF_ACCEPT * self.st.tq[4] {
+                        // δ_{m+1} applied; the loop goes on with δ_{m+2}.
+                        self.apply_newton_correction();
+                        strict = true;
+                        max_ratio = max_ratio.max(next / del);
+                        self.st.crate_ = max_ratio;
+                        m += 2;
+                        if m >= maxcor {
+                            return Err(Failure::Diverged);
+                        }
+                        delp = next;
+                        Self::eval_rhs(
+                            &mut self.sys,
+                            &mut self.st.stats,
+                            self.st.t,
+                            &self.work.ycur,
+                            &mut self.work.ftemp,
+                        )?;
+                        continue;
+                    }
+                }
+                if strict {
+                    // Carried to the next step: a slow rate keeps it strict.
+                    self.st.crate_ = max_ratio;
+                }
                 self.st.acnrm = if m == 0 {
                     del
                 } else {
@@ -294,5 +334,80 @@ impl Bdf<dyn OdeSystem + '_> {
                 &mut self.work.ftemp,
             )?;
         }
+    }
+
+    /// Whether the corrector guards against a poor iteration matrix (the slow-rate test, strict
+    /// iterations and the check after a factorisation): with a finite-difference Jacobian on
+    /// the system's pattern, where entries missing from the pattern (and the colouring's
+    /// cross-talk between them) can make `M` poor. An analytic Jacobian or a dense
+    /// finite-difference one gets CVODE's test, as before.
+    fn guarded(&self) -> bool {
+        self.matrix.as_ref().is_some_and(|m| m.pattern().is_some())
+            && self.st.stats.rhs_calls_jacobian > 0
+    }
+
+    /// The Newton correction `δ = M^{-1} (γ f - (z_1/l_1 + acor))` (scaled by
+    /// `2 / (1 + γ/γ_old)` with a stale `γ`) into `tempv`; returns its norm.
+    fn newton_correction(&mut self) -> Result<f64, Failure> {
+        let (g, rl1) = (self.st.gamma, self.st.rl1);
+        for (((t, f), z), a) in self
+            .work
+            .tempv
+            .iter_mut()
+            .zip(&self.work.ftemp)
+            .zip(&self.st.zn[1])
+            .zip(&self.st.acor)
+        {
+            *t = g * f - (rl1 * z + a);
+        }
+        self.matrix
+            .as_ref()
+            .expect("iteration matrix")
+            .solve(&mut self.work.tempv);
+        if self.st.gamrat != 1.0 {
+            let s = 2.0 / (1.0 + self.st.gamrat);
+            for v in self.work.tempv.iter_mut() {
+                *v *= s;
+            }
+        }
+        if self.work.tempv.iter().any(|v| !v.is_finite()) {
+            return Err(Failure::Diverged);
+        }
+        Ok(wrms(&self.work.tempv, &self.st.ewt))
+    }
+
+    /// `acor += δ`, `y = z_0 + acor`.
+    fn apply_newton_correction(&mut self) {
+        for (((a, t), y), z) in self
+            .st
+            .acor
+            .iter_mut()
+            .zip(&self.work.tempv)
+            .zip(self.work.ycur.iter_mut())
+            .zip(&self.st.zn[0])
+        {
+            *a += t;
+            *y = z + *a;
+        }
+    }
+
+    /// The fixed-point update `acor = γ f - z_1/l_1`, `y = z_0 + acor`; returns the norm of
+    /// the change of `acor`.
+    fn fixed_point_correction(&mut self) -> f64 {
+        let (g, rl1) = (self.st.gamma, self.st.rl1);
+        let it = self
+            .work
+            .tempv
+            .iter_mut()
+            .zip(&self.work.ftemp)
+            .zip(&self.st.zn[1])
+            .zip(self.st.acor.iter_mut());
+        for ((((t, f), z1), ac), (y, z0)) in it.zip(self.work.ycur.iter_mut().zip(&self.st.zn[0])) {
+            let a = g * f - rl1 * z1;
+            *t = a - *ac;
+            *ac = a;
+            *y = z0 + a;
+        }
+        wrms(&self.work.tempv, &self.st.ewt)
     }
 }

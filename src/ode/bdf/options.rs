@@ -112,6 +112,17 @@ impl Default for BdfOptions {
     }
 }
 
+impl BdfOptions {
+    /// The default options with these tolerances (as [`RadauOptions::with_tolerances`](crate::ode::RadauOptions::with_tolerances)).
+    pub fn with_tolerances(rtol: f64, atol: Tolerance) -> Self {
+        Self {
+            rtol,
+            atol,
+            ..Self::default()
+        }
+    }
+}
+
 /// Checks `y0` and the options for a system of `n` unknowns; returns `atol_i` per component.
 pub(crate) fn validate(n: usize, y0: &[f64], opts: &BdfOptions) -> Result<Vec<f64>, OdeError> {
     if y0.len() != n {

@@ -3,6 +3,7 @@
 //! it, only to land on `t_stop`) and stops at the first event before it.
 
 use super::Bdf;
+use crate::ode::EventRecord;
 use crate::ode::{OdeError, OdeSystem, UROUND};
 
 /// The result of [`Bdf::advance_to`].
@@ -72,9 +73,17 @@ impl Bdf<dyn OdeSystem + '_> {
         };
         if t_out < t_floor {
             return Err(OdeError::bad(format!(
-                "t_out = {t_out} is behind the solution (t = {}); integration goes forward only",
-                t_floor
+                "t_out = {t_out} is behind the solution: the integrator is at t = {}, and output \
+                 times from {t_floor} on can be reached (integration goes forward only)",
+                self.st.t
             )));
+        }
+        if self.st.nst == 0 && t_out == self.st.t {
+            // Nothing to integrate: the initial state (as Radau returns it).
+            return Ok(Advance::Reached {
+                t: t_out,
+                y: self.st.zn[0].clone(),
+            });
         }
         self.ensure_started(Some(t_out))?;
         self.sync_events()?;
@@ -86,6 +95,17 @@ impl Bdf<dyn OdeSystem + '_> {
                     self.st.t_g = t;
                     let mut y = vec![0.0; self.st.n];
                     self.interpolate_dyn(t, &mut y)?;
+                    if !self.events.is_terminal(index) {
+                        let record = EventRecord {
+                            index,
+                            t,
+                            y,
+                            rising,
+                        };
+                        self.events.log.push(record);
+                        continue;
+                    }
+                    self.events.last = Some((index, t));
                     return Ok(Advance::Event {
                         index,
                         t,

@@ -49,7 +49,10 @@ impl Bdf<dyn OdeSystem + '_> {
             h = ts - t0;
         }
         if h.is_nan() || h <= 0.0 {
-            return Err(OdeError::bad("zero initial step: t_stop equals t0"));
+            return Err(OdeError::bad(match self.opts.t_stop {
+                Some(ts) if ts <= t0 => format!("no step possible: t_stop = {ts} equals t0"),
+                _ => format!("zero initial step at t0 = {t0} (h0 = {h})"),
+            }));
         }
         for (z, f) in self.st.zn[1].iter_mut().zip(&f0) {
             *z = h * f;

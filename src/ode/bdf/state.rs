@@ -16,7 +16,10 @@ use crate::ode::{worst_components, OdeError};
 /// `j = 0..=qmax`, each of length `n`; `tau` the last step sizes (`tau[1]` the latest); `jac`
 /// the Jacobian values in use (pattern order, or `n*n` row-major), `factored` whether
 /// `I - gammap * jac` was factorised (it is refactorised on restore, which reproduces the same
-/// factors). With the `serde` feature it is `Serialize` and `Deserialize`.
+/// factors). With the `serde` feature it is `Serialize` and `Deserialize`, every `f64` as
+/// the `u64` of its bit pattern, so that any format (JSON text included) restores it bit for
+/// bit, NaN and infinities included. Restoring it with other tolerances or another maximum
+/// order is refused ([`Bdf::from_snapshot`](super::Bdf::from_snapshot)).
 #[derive(Clone, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct BdfState {
@@ -25,16 +28,22 @@ pub struct BdfState {
     /// Maximum order (`fixed_order` or `max_order`).
     pub qmax: usize,
     /// Current time.
+    #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
     pub t: f64,
     /// Step size the Nordsieck array is scaled to.
+    #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
     pub h: f64,
     /// Step size for the next step.
+    #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
     pub hprime: f64,
     /// Last successful step size.
+    #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
     pub hu: f64,
     /// Last step-size ratio.
+    #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
     pub eta: f64,
     /// Bound on the next step-size ratio.
+    #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
     pub etamax: f64,
     /// Current order.
     pub q: usize,
@@ -43,26 +52,37 @@ pub struct BdfState {
     /// Steps to wait before considering an order change.
     pub qwait: usize,
     /// Nordsieck array: `zn[j]` is `z_j`, `j = 0..=qmax`.
+    #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
     pub zn: Vec<Vec<f64>>,
     /// Last step sizes, `tau[1]` the latest (`qmax + 2` entries).
+    #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
     pub tau: Vec<f64>,
     /// Error-test constants `tq[1..=5]` (`tq[0]` unused).
+    #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
     pub tq: [f64; 6],
     /// Coefficients of the corrector polynomial (`qmax + 1` entries).
+    #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
     pub l: Vec<f64>,
     /// `tq[5]` saved for the order-increase estimate.
+    #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
     pub saved_tq5: f64,
     /// `h / l_1` of the current step.
+    #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
     pub gamma: f64,
     /// `gamma` at the last factorisation.
+    #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
     pub gammap: f64,
     /// `gamma / gammap`.
+    #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
     pub gamrat: f64,
     /// `1 / l_1`.
+    #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
     pub rl1: f64,
     /// Newton convergence rate estimate.
+    #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
     pub crate_: f64,
     /// Norm of the last correction.
+    #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
     pub acnrm: f64,
     /// Steps taken.
     pub nst: usize,
@@ -73,6 +93,7 @@ pub struct BdfState {
     /// Step of the last Jacobian evaluation.
     pub nstlj: usize,
     /// Jacobian values in use.
+    #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
     pub jac: Vec<f64>,
     /// Whether `jac` may be reused.
     pub jac_valid: bool,
@@ -82,16 +103,21 @@ pub struct BdfState {
     /// fails with a current Jacobian does not retry with a fresh one).
     pub jcur: bool,
     /// Error weights `w_i = 1 / (rtol |y_i| + atol_i)`.
+    #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
     pub ewt: Vec<f64>,
     /// Last correction `y_n - y_n^(0)` (the saved one for order increase is in `zn[qmax]`).
+    #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
     pub acor: Vec<f64>,
     /// Whether the initial step was chosen.
     pub started: bool,
     /// Stability-limit-detection history (the last `z_q` vectors, concatenated).
+    #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
     pub stald: Vec<f64>,
     /// Time of the last event-function evaluation.
+    #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
     pub t_g: f64,
     /// Event-function values at `t_g`.
+    #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
     pub g_prev: Vec<f64>,
     /// Whether `g_prev` is set.
     pub events_initialized: bool,
@@ -156,6 +182,14 @@ impl BdfState {
             events_initialized: false,
             stats: Stats::default(),
         }
+    }
+
+    /// A state holding only this one's solution `zn[0]` and error weights, to recompute the
+    /// weights into.
+    pub(super) fn clone_shape_ewt(&self) -> Self {
+        let mut s = Self::initial(self.t, &self.zn[0], 1, 1, 0, 0);
+        s.ewt.clone_from(&self.ewt);
+        s
     }
 
     /// Keeps the order fixed: no order change is ever considered.

@@ -210,6 +210,92 @@ pub fn bandwidths(p: &SparsityPattern) -> (usize, usize) {
     (kl, ku)
 }
 
+/// The solver `Auto` stands for (see [`IterationMatrix::new`]); other kinds are returned as is.
+pub fn resolve_kind(
+    kind: LinearSolverKind,
+    n: usize,
+    pattern: Option<&SparsityPattern>,
+) -> LinearSolverKind {
+    match (kind, pattern) {
+        (LinearSolverKind::Auto, None) => LinearSolverKind::Dense,
+        (LinearSolverKind::Auto, Some(p)) => {
+            let (kl, ku) = bandwidths(p);
+            if n <= 64 {
+                LinearSolverKind::Dense
+            } else if kl + ku <= 64 {
+                LinearSolverKind::Banded
+            } else {
+                LinearSolverKind::SparseLu
+            }
+        }
+        (k, _) => k,
+    }
+}
+
+/// Bytes of the factors of an `n x n` real iteration matrix solved by the resolved `kind` on
+/// `pattern` (`None`: dense), before they are allocated: `8 n^2` dense, `8 (2 kl + ku + 1) n`
+/// banded (LAPACK storage with the fill), and for the sparse LU `16 nnz(M)`, a lower bound (the
+/// fill of the factorisation is known only after the symbolic analysis). Saturates at
+/// `u64::MAX`.
+pub fn matrix_bytes(kind: LinearSolverKind, n: usize, pattern: Option<&SparsityPattern>) -> u64 {
+    let n64 = n as u64;
+    match resolve_kind(kind, n, pattern) {
+        LinearSolverKind::Dense | LinearSolverKind::Auto => {
+            n64.saturating_mul(n64).saturating_mul(8)
+        }
+        LinearSolverKind::Banded => {
+            let (kl, ku) = pattern.map_or((n.saturating_sub(1), n.saturating_sub(1)), bandwidths);
+            ((2 * kl + ku + 1) as u64)
+                .saturating_mul(n64)
+                .saturating_mul(8)
+        }
+        LinearSolverKind::SparseLu => {
+            let nnz = pattern.map_or(n64.saturating_mul(n64), |p| (p.nnz() + n) as u64);
+            nnz.saturating_mul(16)
+        }
+    }
+}
+
+/// The memory the operating system reports as available (`MemAvailable` of `/proc/meminfo`),
+/// in bytes; `None` where it is not known.
+pub fn available_memory_bytes() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb.saturating_mul(1024))
+}
+
+/// Refuses, before anything is allocated, an integrator whose Newton matrices would take
+/// `bytes` (estimated by the caller from [`matrix_bytes`], the Jacobian values and the
+/// colouring) when that exceeds the available memory ([`available_memory_bytes`]) or the
+/// address space.
+pub(crate) fn check_memory(
+    n: usize,
+    kind: LinearSolverKind,
+    pattern: Option<&SparsityPattern>,
+    bytes: u64,
+) -> Result<(), crate::ode::OdeError> {
+    let available = available_memory_bytes();
+    let limit = available.unwrap_or(u64::MAX).min(isize::MAX as u64);
+    if bytes > limit {
+        return Err(crate::ode::OdeError::MatrixTooLarge {
+            n,
+            solver: resolve_kind(kind, n, pattern),
+            has_pattern: pattern.is_some(),
+            bytes,
+            available_bytes: available,
+        });
+    }
+    Ok(())
+}
+
+/// Bytes of the Jacobian values and of the finite-difference colouring's index (16 bytes an
+/// entry) on `pattern` (`None`: dense).
+pub(crate) fn jacobian_bytes(n: usize, pattern: Option<&SparsityPattern>) -> u64 {
+    let nnz = pattern.map_or((n as u64).saturating_mul(n as u64), |p| p.nnz() as u64);
+    nnz.saturating_mul(24)
+}
+
 #[derive(Clone, Debug)]
 struct SparseBackend {
     lu: SparseLu,
@@ -257,20 +343,7 @@ impl IterationMatrix {
         n: usize,
         pattern: Option<&SparsityPattern>,
     ) -> Result<Self, String> {
-        let kind = match (kind, pattern) {
-            (LinearSolverKind::Auto, None) => LinearSolverKind::Dense,
-            (LinearSolverKind::Auto, Some(p)) => {
-                let (kl, ku) = bandwidths(p);
-                if n <= 64 {
-                    LinearSolverKind::Dense
-                } else if kl + ku <= 64 {
-                    LinearSolverKind::Banded
-                } else {
-                    LinearSolverKind::SparseLu
-                }
-            }
-            (k, _) => k,
-        };
+        let kind = resolve_kind(kind, n, pattern);
         let backend = match kind {
             LinearSolverKind::Dense | LinearSolverKind::Auto => Backend::Dense(DenseLu::new(n)),
             LinearSolverKind::Banded => {

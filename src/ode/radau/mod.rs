@@ -91,6 +91,7 @@ pub struct Concurrency {
 }
 pub use state::{RadauSnapshot, RadauState};
 
+use super::events::{EventBook, EventRecord};
 use super::jacobian::FdJacobian;
 use super::linsolve::{IterationMatrix, SolveTimings};
 use super::{Advance, LinearSolverKind, OdeError, OdeSystem, Stats};
@@ -175,6 +176,8 @@ pub struct Radau<S: OdeSystem + ?Sized> {
     jac_pattern: Option<crate::sparse::SparsityPattern>,
     fd: FdJacobian,
     work: step::Work,
+    /// The event functions' kinds, recorded events and restart mask.
+    events: EventBook,
     /// Last, so that `Radau<S>` coerces to `Radau<dyn OdeSystem>` ([`Radau::erased_mut`]).
     sys: S,
 }
@@ -251,6 +254,20 @@ impl<S: OdeSystem> Radau<S> {
             Some(sp) => (sp.nrows(), Some(sp)),
             None => (n, pattern.as_ref()),
         };
+        // The complex matrix: about 9 times the real one when dense (the 2n x 2n interleaved
+        // LU and its index), 4 times when banded (interleaved or in two planes), twice when
+        // sparse (complex values).
+        let real_bytes = super::linsolve::matrix_bytes(options.linear_solver, m, m_pattern);
+        let complex_factor =
+            match super::linsolve::resolve_kind(options.linear_solver, m, m_pattern) {
+                LinearSolverKind::Dense | LinearSolverKind::Auto => 10,
+                LinearSolverKind::Banded => 5,
+                LinearSolverKind::SparseLu => 3,
+            };
+        let bytes = real_bytes
+            .saturating_mul(complex_factor)
+            .saturating_add(super::linsolve::jacobian_bytes(n, pattern.as_ref()));
+        super::linsolve::check_memory(n, options.linear_solver, m_pattern, bytes)?;
         let real =
             IterationMatrix::new(options.linear_solver, m, m_pattern).map_err(OdeError::bad)?;
         // With `Auto`, a banded real matrix gets a complex sparse LU: faer's complex
@@ -276,6 +293,7 @@ impl<S: OdeSystem> Radau<S> {
         let mut st = RadauState::initial(t0, y0, jac_len, system.num_events());
         st.stats.jacobian_colors = fd.num_colors();
         Ok(Self {
+            events: EventBook::new(&system),
             sys: system,
             opts: options,
             rtol,
@@ -298,20 +316,45 @@ impl<S: OdeSystem> Radau<S> {
         snapshot: RadauSnapshot,
         options: RadauOptions,
     ) -> Result<Self, OdeError> {
-        let mut r = Self::new(system, snapshot.t, &snapshot.y, options)?;
-        let jac_len = r.st.jac.len();
-        snapshot.check_shape(r.st.n, jac_len, r.st.g_prev.len())?;
-        let factored = snapshot.h_factored;
-        r.st = snapshot;
-        r.set_ewt();
-        if factored > 0.0 && r.st.jac_valid {
-            r.factor(factored).map_err(|m| r.linear_error(m))?;
-            // Recomputing the factors is not new work of the run.
-            r.st.stats.factorizations -= 1;
-        } else {
-            r.st.h_factored = 0.0;
+        let n = system.len();
+        if snapshot.n != n || snapshot.y.len() != n {
+            return Err(OdeError::bad(format!(
+                "snapshot of {} unknowns ({} values of y), the system has {n}",
+                snapshot.n,
+                snapshot.y.len()
+            )));
         }
+        let mut r = Self::new(system, snapshot.t, &snapshot.y, options)?;
+        r.restore(snapshot)?;
         Ok(r)
+    }
+
+    /// Continues this integrator (its system and options) from `snapshot`, with the checks of
+    /// [`Self::from_snapshot`] (a snapshot that fails them leaves the integrator as it was).
+    /// The snapshot holds no tolerances: restoring one taken with other `rtol` / `atol`
+    /// continues its state under the new tolerances (not the run it came from).
+    pub fn restore(&mut self, snapshot: RadauSnapshot) -> Result<(), OdeError> {
+        let n = self.st.n;
+        if snapshot.n != n || snapshot.y.len() != n {
+            return Err(OdeError::bad(format!(
+                "snapshot of {} unknowns ({} values of y), the system has {n}",
+                snapshot.n,
+                snapshot.y.len()
+            )));
+        }
+        snapshot.check_shape(n, self.st.jac.len(), self.st.g_prev.len())?;
+        let factored = snapshot.h_factored;
+        self.st = snapshot;
+        self.set_ewt();
+        self.events = EventBook::new(&self.sys);
+        if factored > 0.0 && self.st.jac_valid {
+            self.factor(factored).map_err(|m| self.linear_error(m))?;
+            // Recomputing the factors is not new work of the run.
+            self.st.stats.factorizations -= 1;
+        } else {
+            self.st.h_factored = 0.0;
+        }
+        Ok(())
     }
 
     /// The integrator's state, to continue from with [`Self::from_snapshot`].
@@ -353,6 +396,24 @@ impl<S: OdeSystem> Radau<S> {
     /// [`Self::advance_to`] searches the last step only).
     pub fn step(&mut self) -> Result<f64, OdeError> {
         self.erased_mut().step_dyn()
+    }
+
+    /// Restarts the integration at `t` from the state `y` (after a terminal event whose
+    /// handler changes the state), as [`Bdf::reset`](crate::ode::Bdf::reset): the collocation
+    /// history and the step size are discarded, a new initial step is chosen, the Jacobian is
+    /// re-evaluated, the counters go on, and the function of a terminal event at `t` is masked
+    /// until the end of the first step.
+    ///
+    /// # Errors
+    /// [`OdeError::BadInput`] for a `y` of the wrong length or not finite, or a `t` outside
+    /// the last step or after `t_stop`.
+    pub fn reset(&mut self, t: f64, y: &[f64]) -> Result<(), OdeError> {
+        self.erased_mut().reset_dyn(t, y)
+    }
+
+    /// Takes the non-terminal events passed since the last call, earliest first.
+    pub fn take_events(&mut self) -> Vec<EventRecord> {
+        std::mem::take(&mut self.events.log)
     }
 }
 

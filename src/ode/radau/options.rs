@@ -2,10 +2,18 @@
 
 use crate::ode::{LinearSolverKind, Tolerance};
 
-/// Options of [`Radau`](super::Radau). Build with [`RadauOptions::with_tolerances`] (or
-/// `Default`) and set the other fields.
+/// Options of [`Radau`](super::Radau). Built as [`BdfOptions`](crate::ode::BdfOptions) are:
+/// with a struct literal over `Default`, or with [`RadauOptions::with_tolerances`] and the
+/// other fields set:
+///
+/// ```
+/// use msph::ode::{BdfOptions, RadauOptions, Tolerance};
+/// let r = RadauOptions { rtol: 1e-8, atol: Tolerance::Scalar(1e-10), ..Default::default() };
+/// let b = BdfOptions { rtol: 1e-8, atol: Tolerance::Scalar(1e-10), ..Default::default() };
+/// assert_eq!(r, RadauOptions::with_tolerances(1e-8, Tolerance::Scalar(1e-10)));
+/// assert_eq!(b, BdfOptions::with_tolerances(1e-8, Tolerance::Scalar(1e-10)));
+/// ```
 #[derive(Clone, Debug, PartialEq)]
-#[non_exhaustive]
 pub struct RadauOptions {
     /// Relative tolerance (default `1e-6`).
     pub rtol: f64,

@@ -3,7 +3,9 @@
 
 use super::tableau::{C1M1, C2M1};
 use super::Radau;
-use crate::ode::events::locate_first_root;
+use super::RadauState;
+use crate::ode::events::{check_finite, locate_first_root};
+use crate::ode::EventRecord;
 use crate::ode::{Advance, OdeError, OdeSystem, UROUND};
 
 impl Radau<dyn OdeSystem + '_> {
@@ -49,7 +51,7 @@ impl Radau<dyn OdeSystem + '_> {
         self.st.stats.event_evals += 1;
         out.resize(self.st.g_prev.len(), 0.0);
         self.sys.events(t, &y, out);
-        Ok(())
+        check_finite(out, t)
     }
 
     /// [`Radau::advance_to`] (compiled once: see [`Radau::erased_mut`]).
@@ -60,7 +62,9 @@ impl Radau<dyn OdeSystem + '_> {
         let t_floor = (self.st.t - self.st.h_old).max(self.st.t_g);
         if t_out < t_floor {
             return Err(OdeError::bad(format!(
-                "t_out = {t_out} is behind the solution (t = {t_floor}); integration goes forward only"
+                "t_out = {t_out} is behind the solution: the integrator is at t = {}, and output \
+                 times from {t_floor} on can be reached (integration goes forward only)",
+                self.st.t
             )));
         }
         self.ensure_started(Some(t_out))?;
@@ -69,6 +73,7 @@ impl Radau<dyn OdeSystem + '_> {
             let mut g = Vec::new();
             let t = self.st.t;
             self.eval_events(t, &mut g)?;
+            self.events.apply_mask(&mut g);
             self.st.g_prev = g;
             self.st.t_g = t;
             self.st.events_initialized = true;
@@ -81,15 +86,28 @@ impl Radau<dyn OdeSystem + '_> {
                 self.eval_events(tn, &mut g_new)?;
                 let tol = 4.0 * UROUND * (tn.abs() + self.st.h_old.abs());
                 let (t_g, g_prev) = (self.st.t_g, self.st.g_prev.clone());
-                let root = locate_first_root(t_g, &g_prev, tn, &g_new, tol, &mut |t, g| {
+                let kinds = std::mem::take(&mut self.events.kinds);
+                let root = locate_first_root(t_g, &g_prev, tn, &g_new, tol, &kinds, &mut |t, g| {
                     self.eval_events(t, g)
-                })?;
-                match root {
+                });
+                self.events.kinds = kinds;
+                match root? {
                     Some((index, t, g, rising)) if t <= t_end => {
                         self.st.g_prev = g;
                         self.st.t_g = t;
                         let mut y = vec![0.0; self.st.n];
                         self.interpolate_dyn(t, &mut y)?;
+                        if !self.events.is_terminal(index) {
+                            let record = EventRecord {
+                                index,
+                                t,
+                                y,
+                                rising,
+                            };
+                            self.events.log.push(record);
+                            continue;
+                        }
+                        self.events.last = Some((index, t));
                         return Ok(Advance::Event {
                             index,
                             t,
@@ -129,5 +147,44 @@ impl Radau<dyn OdeSystem + '_> {
             self.st.t_g = t;
         }
         Ok(self.st.t)
+    }
+
+    /// [`Radau::reset`] (compiled once: see [`Radau::erased_mut`]).
+    pub(super) fn reset_dyn(&mut self, t: f64, y: &[f64]) -> Result<(), OdeError> {
+        let n = self.st.n;
+        if y.len() != n {
+            return Err(OdeError::bad(format!(
+                "reset: y has {} components, the system {n}",
+                y.len()
+            )));
+        }
+        if let Some(i) = y.iter().position(|v| !v.is_finite()) {
+            return Err(OdeError::bad(format!(
+                "reset: y[{i}] = {} is not finite",
+                y[i]
+            )));
+        }
+        let h = self.st.h_old;
+        let tlo = self.st.t - h;
+        let fuzz = 100.0 * UROUND * (self.st.t.abs() + h.abs());
+        if !(t >= tlo - fuzz && t <= self.st.t + fuzz) {
+            return Err(OdeError::bad(format!(
+                "reset at t = {t} outside the last step [{tlo}, {}]",
+                self.st.t
+            )));
+        }
+        if let Some(ts) = self.opts.t_stop
+            && t > ts
+        {
+            return Err(OdeError::bad(format!(
+                "reset at t = {t} after t_stop = {ts}"
+            )));
+        }
+        let mut st = RadauState::initial(t, y, self.st.jac.len(), self.st.g_prev.len());
+        st.stats = std::mem::take(&mut self.st.stats);
+        self.st = st;
+        self.set_ewt();
+        self.events.restart_at(t);
+        Ok(())
     }
 }

@@ -12,49 +12,67 @@ use crate::ode::{OdeError, Stats};
 /// factorisations are recomputed from the saved Jacobian and step size). Like
 /// [`BdfState`](crate::ode::BdfState) it is plain data with public fields, so that an
 /// application can store it in its own format (a shear band checkpoint does) and build it back.
+/// With the `serde` feature it is `Serialize` and `Deserialize`, every `f64` as the `u64` of
+/// its bit pattern (exact through any format, JSON text included). It holds no tolerances:
+/// restore it with the options of its run (other `rtol` / `atol` continue the state under the
+/// new tolerances, a different run).
 #[derive(Clone, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct RadauState {
     /// Number of unknowns.
     pub n: usize,
     /// Current time (end of the last step).
+    #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
     pub t: f64,
     /// The solution at `t`.
+    #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
     pub y: Vec<f64>,
     /// `f(t, y)`.
+    #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
     pub f0: Vec<f64>,
     /// The step size of the next attempt.
+    #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
     pub h: f64,
     /// The last successful step size (0 before the first step).
+    #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
     pub h_old: f64,
     /// The collocation polynomial of the last step, `3n` values (RADAU5's `CONT(N+1..4N)`):
     /// `y(t + s h_old) = y + s (c1 + (s - c2 + 1)(c2' + (s - c1 + 1) c3'))`.
+    #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
     pub cont: Vec<f64>,
     /// The Jacobian values in use (pattern order, or `n*n` row-major).
+    #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
     pub jac: Vec<f64>,
     /// Whether `jac` may be used.
     pub jac_valid: bool,
     /// Whether `jac` was evaluated at the current `(t, y)` (RADAU5's `CALJAC`).
     pub jac_current: bool,
     /// The step size the iteration matrices were factorised for (0: not factorised).
+    #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
     pub h_factored: f64,
     /// The last Newton contraction rate.
+    #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
     pub theta: f64,
     /// `θ / (1 - θ)` of the last iteration (RADAU5's `FACCON`).
+    #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
     pub faccon: f64,
     /// Whether no step was accepted yet.
     pub first: bool,
     /// Whether the last attempt was rejected.
     pub reject: bool,
     /// The last accepted step size and error, for Gustafsson's predictive controller.
+    #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
     pub h_acc: f64,
     /// See `h_acc`.
+    #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
     pub err_acc: f64,
     /// Whether the initial step was chosen.
     pub started: bool,
     /// Time of the last event-function evaluation.
+    #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
     pub t_g: f64,
     /// Event-function values at `t_g`.
+    #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
     pub g_prev: Vec<f64>,
     /// Whether `g_prev` is set.
     pub events_initialized: bool,

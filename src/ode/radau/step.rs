@@ -119,6 +119,8 @@ impl Radau<dyn OdeSystem + '_> {
     pub(super) fn step_inner(&mut self) -> Result<(), OdeError> {
         let mut failures = 0usize;
         let mut error_failures = 0usize;
+        // The last Newton failure that a refused or non-finite right-hand side caused.
+        let mut last_rhs_failure: Option<(Option<RhsError>, Option<usize>)> = None;
         loop {
             if self.st.stats.steps >= self.opts.max_steps {
                 return Err(OdeError::TooManySteps {
@@ -136,6 +138,9 @@ impl Radau<dyn OdeSystem + '_> {
             }
             let h = self.st.h;
             if h.is_nan() || h <= 0.0 || h < 10.0 * UROUND * self.st.t.abs() {
+                if let Some((refused, component)) = last_rhs_failure {
+                    return Err(self.failure_error(h, refused, component));
+                }
                 return Err(OdeError::StepSizeUnderflow {
                     t: self.st.t,
                     h,
@@ -144,6 +149,11 @@ impl Radau<dyn OdeSystem + '_> {
                 });
             }
             if failures + error_failures >= self.opts.max_failures {
+                if error_failures <= failures
+                    && let Some((refused, component)) = last_rhs_failure
+                {
+                    return Err(self.failure_error(h, refused, component));
+                }
                 return Err(if error_failures > failures {
                     OdeError::ErrorTestFailures {
                         t: self.st.t,
@@ -195,6 +205,9 @@ impl Radau<dyn OdeSystem + '_> {
                     if failures >= self.opts.max_failures {
                         return Err(self.failure_error(h, refused, component));
                     }
+                    if refused.is_some() || component.is_some() {
+                        last_rhs_failure = Some((refused, component));
+                    }
                     self.retry(0.5);
                 }
             }
@@ -225,7 +238,7 @@ impl Radau<dyn OdeSystem + '_> {
                 h,
                 order: 5,
                 component: e.component,
-                message: e.to_string(),
+                message: e.message.clone(),
                 worst,
                 source: Box::new(e),
             },
@@ -260,7 +273,7 @@ impl Radau<dyn OdeSystem + '_> {
             h,
             order: 5,
             component: e.component,
-            message: e.to_string(),
+            message: e.message.clone(),
             worst: Vec::new(),
             source: Box::new(e),
         };
