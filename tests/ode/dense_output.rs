@@ -38,9 +38,10 @@ fn errors(integ: &mut dyn Integrator<System = Forced>) -> (f64, f64) {
     (end, inner)
 }
 
-/// Measured at rtol 1e-6 (atol 1e-9): Radau's step ends 4.6e-8... see the printout; the
-/// bounds below are the documented ones: the interior error at most 1000 times the step
-/// ends' for Radau (order 3 against 5), at most 20 times for BDF (same order).
+/// Measured at rtol 1e-6 (atol 1e-9): Radau's step ends 2.6e-8, interior 1.5e-6 (56 times);
+/// BDF 3.9e-6 both. The bounds leave room for other platforms' round-off and step sequences:
+/// the interior error at most 1000 times the step ends' for Radau (order 3 against 5), at
+/// most 20 times for BDF (the same order inside and at the ends).
 #[test]
 fn dense_output_error_against_step_ends() {
     let atol = Tolerance::Scalar(1e-9);

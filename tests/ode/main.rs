@@ -18,3 +18,4 @@ mod snapshot;
 mod snapshot_text;
 mod stability;
 mod stiff;
+mod surface;

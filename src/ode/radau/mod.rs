@@ -41,8 +41,15 @@
 //!   Jacobian is re-evaluated after a step whose Newton rate exceeded `jacobian_rate`; the step
 //!   (and so the LU factors) is kept when the new ratio is in `[1, keep_step_ratio]`. A
 //!   failure halves the step (a tenth after the first step's rejection).
-//! * **Dense output** is the collocation polynomial (order 3 in the step, continuous), events are
-//!   located on it by the Illinois method, as BDF does.
+//! * **Dense output** is the collocation polynomial of the last step, the cubic through `y_n`
+//!   and the three stage values (RADAU5's `CONTR5`): continuous, exact at the nodes, and of the
+//!   stage order 3 inside the step, where the step ends are of order 5. Measured on
+//!   `y' = -y + cos t` over `[0, 10]` at `rtol = 1e-6` (test `dense_output`): the largest error
+//!   at the step ends is `2.6e-8`, inside the steps `1.5e-6`, 56 times more (BDF's Nordsieck
+//!   polynomial, of the step's order, is as accurate inside as at the ends there: `3.9e-6`
+//!   both). So an output time inside a step is about `rtol`-accurate, not better; for output
+//!   at the step ends' accuracy, set `t_stop` to the output time (the step lands on it).
+//!   Events are located on the same polynomial by the Illinois method, as BDF does.
 //!
 //! # Example
 //!
