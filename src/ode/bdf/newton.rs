@@ -240,13 +240,18 @@ impl Bdf<dyn OdeSystem + '_> {
     /// `||δ_m|| φ(c) <= tq_4` ([`slow_rate_factor`]), failed after `max_newton_iters` or on
     /// divergence.
     ///
-    /// *Strict* iterations (after an iteration that ended slowly, or when the check below
-    /// finds a slow mode) accept only from the third correction on, with `c` the largest ratio
-    /// `||δ_m|| / ||δ_{m-1}||` of the attempt: a mode that contracts slowly can hide behind a
-    /// fast one in the first ratio. After each factorisation with a finite-difference Jacobian
-    /// on the system's pattern (where missing entries and the colouring can make `M` poor), the
-    /// first accepted iterate is checked with one more correction: if it shrank by less than
-    /// [`SLOW_RATE`], the iteration goes on strictly; otherwise the iterate is kept as it was.
+    /// With a finite-difference Jacobian on the system's pattern (`guarded`: missing entries
+    /// and the colouring's cross-talk can make `M` poor), *strict* iterations (after an
+    /// iteration that ended slowly, or when the check below finds a slow mode) accept only
+    /// from the third correction on, with `c` the largest ratio `||δ_m|| / ||δ_{m-1}||` of the
+    /// attempt: a mode that contracts slowly can hide behind a fast one in the first ratio
+    /// (ROBER on a diagonal pattern drifted to 8 % mass error through iterates accepted at a
+    /// first ratio of 0.3). After each factorisation with such a Jacobian (fresh or reused:
+    /// checking only fresh ones let ROBER's error back to 3.5e-3), the first accepted iterate
+    /// is checked with one more correction: if it shrank by less than [`SLOW_RATE`], the
+    /// iteration goes on strictly; otherwise the iterate is kept as it was (one right-hand
+    /// side per factorisation). An analytic or dense finite-difference Jacobian keeps CVODE's
+    /// test unchanged.
     fn iterate(&mut self, newton: bool, guarded: bool, slow_start: bool) -> Result<(), Failure> {
         let mut delp = 0.0;
         let mut m = 0;
