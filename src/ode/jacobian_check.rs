@@ -216,7 +216,9 @@ pub fn check_jacobian<S: OdeSystem + ?Sized>(
                 Some(k) if analytic => {
                     let g = given[k];
                     let gap = (g - d).abs();
-                    if !(gap <= opts.rel_tol * g.abs().max(d.abs()) + nu) {
+                    // A NaN gap (a non-finite given value) disagrees too.
+                    let agrees = gap <= opts.rel_tol * g.abs().max(d.abs()) + nu;
+                    if !agrees {
                         disagreeing.push((gap, entry(i, j, g, d)));
                     }
                 }

@@ -63,10 +63,11 @@ fn rel_err(y: &[f64], r: &[f64]) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// A method's name, its solution (or error) and its steps.
+type Outcome = (&'static str, Result<Vec<f64>, OdeError>, usize);
+
 /// Both methods at `rtol = 1e-6` on ROBER to `t = 40`, with the system given.
-fn run_both<S: OdeSystem + Clone>(
-    sys: S,
-) -> Vec<(&'static str, Result<Vec<f64>, OdeError>, usize)> {
+fn run_both<S: OdeSystem + Clone>(sys: S) -> Vec<Outcome> {
     let (rtol, atol) = (1e-6, Tolerance::Scalar(1e-10));
     let y0 = [1.0, 0.0, 0.0];
     let opts = BdfOptions {
