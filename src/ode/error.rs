@@ -259,6 +259,15 @@ pub enum OdeError {
         /// only sizes beyond the address space are refused).
         available_bytes: Option<u64>,
     },
+    /// The Jacobian check before the first step ([`BdfOptions::check_jacobian`](crate::ode::BdfOptions::check_jacobian)) found entries that disagree
+    /// with finite differences or are missing from the pattern.
+    #[error("the Jacobian check at t = {t:e} failed: {report}")]
+    JacobianCheck {
+        /// The initial time.
+        t: f64,
+        /// What the check found.
+        report: Box<crate::ode::JacobianReport>,
+    },
     /// An event function returned a non-finite value.
     #[error("event function {index} is not finite at t = {t:e} (g = {value}): the root search needs a finite g_{index}(t, y) on the whole step; check OdeSystem::events near t")]
     NonFiniteEvent {

@@ -206,3 +206,43 @@ fn dense_matrix_too_large_is_refused() {
         .expect("refused");
     assert!(matches!(e, OdeError::MatrixTooLarge { .. }), "{e}");
 }
+
+/// With `check_jacobian` the integrators refuse, before the first step, a wrong analytic
+/// entry and a pattern that misses entries (at an initial state where every coupling is
+/// non-zero), naming the entries; a correct Jacobian passes.
+#[test]
+fn check_jacobian_option_refuses_before_the_first_step() {
+    let y0 = [0.9, 1e-5, 0.1];
+    let bdf_opts = BdfOptions {
+        check_jacobian: true,
+        ..Default::default()
+    };
+    let radau_opts = RadauOptions {
+        check_jacobian: true,
+        ..Default::default()
+    };
+    let e = Bdf::new(WrongSignRober, 0.0, &y0, bdf_opts.clone())
+        .unwrap()
+        .advance_to(1.0)
+        .unwrap_err();
+    let OdeError::JacobianCheck { report, .. } = &e else {
+        panic!("{e}")
+    };
+    assert_eq!(
+        (report.disagreeing[0].row, report.disagreeing[0].column),
+        (0, 2)
+    );
+    assert!(e.to_string().contains("df[0]/dy[2]"), "{e}");
+    let e = Radau::new(DiagonalRober, 0.0, &y0, radau_opts.clone())
+        .unwrap()
+        .advance_to(1.0)
+        .unwrap_err();
+    assert!(
+        matches!(&e, OdeError::JacobianCheck { report, .. } if report.missing_count == 5),
+        "{e}"
+    );
+    let mut ok = Bdf::new(Rober, 0.0, &y0, bdf_opts).unwrap();
+    assert!(ok.advance_to(1.0).is_ok());
+    let mut ok = Radau::new(Rober, 0.0, &y0, radau_opts).unwrap();
+    assert!(ok.advance_to(1.0).is_ok());
+}

@@ -86,6 +86,12 @@ pub struct BdfOptions {
     pub max_error_test_failures: usize,
     /// Maximum corrector convergence failures at one step (default 10).
     pub max_convergence_failures: usize,
+    /// Before the first step, compare the Jacobian (analytic one and pattern) with central
+    /// differences at the initial state ([`check_jacobian`](crate::ode::check_jacobian)) and
+    /// refuse a disagreeing one with [`OdeError::JacobianCheck`](crate::ode::OdeError::JacobianCheck)
+    /// (default `false`: it costs `2n` right-hand sides and `n^2` values, for small instances;
+    /// couplings that vanish at the initial state are not seen).
+    pub check_jacobian: bool,
 }
 
 impl Default for BdfOptions {
@@ -108,6 +114,7 @@ impl Default for BdfOptions {
             jacobian_max_age: 50,
             max_error_test_failures: 7,
             max_convergence_failures: 10,
+            check_jacobian: false,
         }
     }
 }

@@ -17,6 +17,17 @@ impl Bdf<dyn OdeSystem + '_> {
         let n = self.st.n;
         let t0 = self.st.t;
         let y0 = self.st.zn[0].clone();
+        if self.opts.check_jacobian && self.st.stats.steps == 0 {
+            let opts = crate::ode::JacobianCheckOptions::default();
+            let report = crate::ode::check_jacobian(&mut self.sys, t0, &y0, &opts)?;
+            self.st.stats.rhs_calls += report.rhs_calls;
+            if !report.is_ok() {
+                return Err(OdeError::JacobianCheck {
+                    t: t0,
+                    report: Box::new(report),
+                });
+            }
+        }
         let mut f0 = vec![0.0; n];
         Self::eval_rhs(&mut self.sys, &mut self.st.stats, t0, &y0, &mut f0).map_err(|e| {
             let (message, source) = match e {

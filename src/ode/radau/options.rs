@@ -69,6 +69,12 @@ pub struct RadauOptions {
     /// sequential. The results are the same either way, bit for bit. The default, 400, is
     /// from `cargo bench -p msph-bench --bench radau` (module `matrices` has the table).
     pub concurrent_min_unknowns: usize,
+    /// Before the first step, compare the Jacobian (analytic one and pattern) with central
+    /// differences at the initial state ([`check_jacobian`](crate::ode::check_jacobian)) and
+    /// refuse a disagreeing one with [`OdeError::JacobianCheck`](crate::ode::OdeError::JacobianCheck)
+    /// (default `false`: it costs `2n` right-hand sides and `n^2` values, for small instances;
+    /// couplings that vanish at the initial state are not seen).
+    pub check_jacobian: bool,
 }
 
 impl Default for RadauOptions {
@@ -89,6 +95,7 @@ impl Default for RadauOptions {
             max_failures: 20,
             condense_max_entries: 0,
             concurrent_min_unknowns: 400,
+            check_jacobian: false,
         }
     }
 }

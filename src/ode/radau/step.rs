@@ -68,6 +68,17 @@ impl Radau<dyn OdeSystem + '_> {
             return Ok(());
         }
         let t0 = self.st.t;
+        if self.opts.check_jacobian && self.st.stats.steps == 0 {
+            let opts = crate::ode::JacobianCheckOptions::default();
+            let report = crate::ode::check_jacobian(&mut self.sys, t0, &self.st.y, &opts)?;
+            self.st.stats.rhs_calls += report.rhs_calls;
+            if !report.is_ok() {
+                return Err(OdeError::JacobianCheck {
+                    t: t0,
+                    report: Box::new(report),
+                });
+            }
+        }
         self.st.stats.rhs_calls += 1;
         let r = self.sys.rhs(t0, &self.st.y, &mut self.st.f0);
         if let Err(e) = r {
