@@ -2,10 +2,18 @@
 
 use crate::ode::{LinearSolverKind, Tolerance};
 
-/// Options of [`Radau`](super::Radau). Build with [`RadauOptions::with_tolerances`] (or
-/// `Default`) and set the other fields.
+/// Options of [`Radau`](super::Radau). Built as [`BdfOptions`](crate::ode::BdfOptions) are:
+/// with a struct literal over `Default`, or with [`RadauOptions::with_tolerances`] and the
+/// other fields set:
+///
+/// ```
+/// use msph::ode::{BdfOptions, RadauOptions, Tolerance};
+/// let r = RadauOptions { rtol: 1e-8, atol: Tolerance::Scalar(1e-10), ..Default::default() };
+/// let b = BdfOptions { rtol: 1e-8, atol: Tolerance::Scalar(1e-10), ..Default::default() };
+/// assert_eq!(r, RadauOptions::with_tolerances(1e-8, Tolerance::Scalar(1e-10)));
+/// assert_eq!(b, BdfOptions::with_tolerances(1e-8, Tolerance::Scalar(1e-10)));
+/// ```
 #[derive(Clone, Debug, PartialEq)]
-#[non_exhaustive]
 pub struct RadauOptions {
     /// Relative tolerance (default `1e-6`).
     pub rtol: f64,
@@ -61,6 +69,12 @@ pub struct RadauOptions {
     /// sequential. The results are the same either way, bit for bit. The default, 400, is
     /// from `cargo bench -p msph-bench --bench radau` (module `matrices` has the table).
     pub concurrent_min_unknowns: usize,
+    /// Before the first step, compare the Jacobian (analytic one and pattern) with central
+    /// differences at the initial state ([`check_jacobian`](crate::ode::check_jacobian)) and
+    /// refuse a disagreeing one with [`OdeError::JacobianCheck`](crate::ode::OdeError::JacobianCheck)
+    /// (default `false`: it costs `2n` right-hand sides and `n^2` values, for small instances;
+    /// couplings that vanish at the initial state are not seen).
+    pub check_jacobian: bool,
 }
 
 impl Default for RadauOptions {
@@ -81,6 +95,7 @@ impl Default for RadauOptions {
             max_failures: 20,
             condense_max_entries: 0,
             concurrent_min_unknowns: 400,
+            check_jacobian: false,
         }
     }
 }
