@@ -20,7 +20,7 @@
 //!    produce.
 //!
 //! Around it: [`krylov`], preconditioned BiCGSTAB and GMRES for the nonsymmetric systems the
-//! operators give, [`vtk`], particle fields as legacy VTK files, and [`validation`], the clouds and
+//! operators give, with typed stops, [`solve`], their direct solve by sparse LU, [`vtk`], particle fields as legacy VTK files, and [`validation`], the clouds and
 //! test function of the validation studies. With the `mpi` feature, `distributed`
 //! spreads the cloud, the operators and the Krylov solves over MPI ranks.
 
@@ -39,6 +39,7 @@ mod monomorphic;
 pub mod neighbours;
 pub mod ode;
 pub mod operators;
+pub mod solve;
 pub mod sparse;
 pub mod support;
 pub mod validation;

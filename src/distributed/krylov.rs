@@ -4,8 +4,10 @@
 //! preconditioner applied on each rank's diagonal block without communication (block Jacobi:
 //! diagonal or ILU(0) blocks).
 //!
-//! Every scalar that steers the iteration (step lengths, breakdown tests, convergence tests) is
-//! a reduced value, so all ranks take the same branches. The result depends on the number of
+//! Every scalar that steers the iteration (step lengths, breakdown tests, convergence tests,
+//! and the typed stops of [`crate::krylov`]: BiCGSTAB's [`KrylovError::Diverged`], GMRES's
+//! [`KrylovError::Stagnated`], the same code as in one process) is a reduced value, so all
+//! ranks take the same branches and stop at the same iteration with the same error. The result depends on the number of
 //! ranks through the order of the reductions' sums and the preconditioner's blocks only: the
 //! solutions agree to the solver tolerance, not bit for bit.
 
@@ -126,6 +128,9 @@ fn check<C: Communicator>(
             });
         }
     }
+    if let Err(e) = krylov::check_stops(opts) {
+        r = Err(e);
+    }
     agree(comm, "the Krylov solver's input check", r)
 }
 
@@ -133,7 +138,8 @@ fn check<C: Communicator>(
 /// [`crate::krylov::bicgstab_in`] on the distributed operator. Collective.
 ///
 /// # Errors
-/// As [`crate::krylov::bicgstab`], on every rank alike.
+/// As [`crate::krylov::bicgstab`] (a [`KrylovError::Diverged`] stop included), on every rank
+/// alike.
 pub fn bicgstab<C: Communicator, P: Preconditioner + ?Sized>(
     comm: &C,
     a: &DistMatrix,
@@ -156,7 +162,8 @@ pub fn bicgstab<C: Communicator, P: Preconditioner + ?Sized>(
 /// distributed operator. Collective.
 ///
 /// # Errors
-/// As [`crate::krylov::gmres`], on every rank alike.
+/// As [`crate::krylov::gmres`] (a [`KrylovError::Stagnated`] stop included), on every rank
+/// alike.
 pub fn gmres<C: Communicator, P: Preconditioner + ?Sized>(
     comm: &C,
     a: &DistMatrix,

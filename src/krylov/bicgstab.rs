@@ -7,7 +7,8 @@
 //! residual (twice in a row is a breakdown). Every branch is taken on a value of
 //! [`KrylovSpace::dot`], so a distributed space takes the same branches on every rank.
 
-use super::options::check_inputs;
+use super::options::{check_inputs, check_stops};
+use super::stops::DivergenceWatch;
 use super::{residual, CsrSpace, KrylovError, KrylovOptions, KrylovSpace, KrylovStats};
 use super::{Preconditioner, Result};
 use crate::sparse::CsrMatrix;
@@ -18,7 +19,11 @@ use crate::sparse::CsrMatrix;
 /// # Errors
 /// Bad dimensions or options; [`KrylovError::Breakdown`] when `rho`, `(r0, v)` or `omega`
 /// vanishes twice in a row (once is answered by a restart from the true residual);
-/// [`KrylovError::NotConverged`] at the iteration limit (the last iterate stays in `x`).
+/// [`KrylovError::Diverged`] when the residual first exceeds
+/// [`KrylovOptions::divergence_factor`] times the initial one at iteration `k` and the solve
+/// has not converged by iteration `2 k`;
+/// [`KrylovError::NotConverged`] at the iteration limit. After a `Diverged` or
+/// `NotConverged`, the last iterate stays in `x`.
 pub fn bicgstab<P: Preconditioner + ?Sized>(
     a: &CsrMatrix,
     b: &[f64],
@@ -61,13 +66,12 @@ impl Scalars {
 
 /// What an iteration ended in.
 enum Outcome {
-    Continue,
+    /// Go on; the recurrence residual's norm (possibly not finite).
+    Continue(f64),
     /// The true residual norm met the tolerance.
     Converged(f64),
     /// Restart from the true residual, recomputing it first unless `r` already holds it.
-    Restart {
-        recompute: bool,
-    },
+    Restart { recompute: bool },
 }
 
 fn breakdown(iteration: usize, quantity: &'static str, value: f64) -> KrylovError {
@@ -92,6 +96,7 @@ pub fn bicgstab_in<S: KrylovSpace + ?Sized, P: Preconditioner + ?Sized>(
     m: &P,
     opts: &KrylovOptions,
 ) -> Result<KrylovStats> {
+    check_stops(opts)?;
     let n = b.len();
     let bnorm = space.norm(b);
     let tol = (opts.rtol * bnorm).max(opts.atol);
@@ -119,19 +124,34 @@ pub fn bicgstab_in<S: KrylovSpace + ?Sized, P: Preconditioner + ?Sized>(
         return Ok(stats);
     }
     w.r0.copy_from_slice(&w.r);
+    let mut watch = DivergenceWatch::new(opts, rnorm);
     let mut c = Scalars::FRESH;
     while stats.iterations < opts.max_iter {
         stats.iterations += 1;
+        let it = stats.iterations;
         match iteration(space, b, x, m, &mut w, &mut c, tol, &mut stats)? {
-            Outcome::Continue => {}
+            Outcome::Continue(rn) => {
+                if let Some(k) = watch.diverged(it, rn) {
+                    let true_norm = residual(space, b, x, &mut w.r);
+                    return Err(watch.error("BiCGSTAB", it, k, true_norm));
+                }
+                if !rn.is_finite() {
+                    return Err(breakdown(it, "residual norm", rn));
+                }
+            }
             Outcome::Converged(norm) => {
                 stats.residual_norm = norm;
                 return Ok(stats);
             }
             Outcome::Restart { recompute } => {
-                if recompute {
-                    residual(space, b, x, &mut w.r);
+                let rn = if recompute {
                     stats.matvecs += 1;
+                    residual(space, b, x, &mut w.r)
+                } else {
+                    space.norm(&w.r)
+                };
+                if let Some(k) = watch.diverged(it, rn) {
+                    return Err(watch.error("BiCGSTAB", it, k, rn));
                 }
                 stats.restarts += 1;
                 w.r0.copy_from_slice(&w.r);
@@ -219,7 +239,8 @@ fn iteration<S: KrylovSpace + ?Sized, P: Preconditioner + ?Sized>(
     let was_fresh = c.fresh;
     c.fresh = false;
     if !rnorm.is_finite() {
-        return Err(breakdown(it, "residual norm", rnorm));
+        // The caller tells a divergence from a breakdown.
+        return Ok(Outcome::Continue(rnorm));
     }
     if rnorm <= tol {
         // Check against the true residual before declaring convergence.
@@ -236,6 +257,6 @@ fn iteration<S: KrylovSpace + ?Sized, P: Preconditioner + ?Sized>(
         }
         Ok(Outcome::Restart { recompute: true })
     } else {
-        Ok(Outcome::Continue)
+        Ok(Outcome::Continue(rnorm))
     }
 }

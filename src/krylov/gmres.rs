@@ -4,7 +4,8 @@
 //! operator application an iteration, `m + 1` stored basis vectors, a monotone residual within
 //! each cycle.
 
-use super::options::check_inputs;
+use super::options::{check_inputs, check_stops};
+use super::stops::stagnated;
 use super::{residual, CsrSpace, KrylovError, KrylovOptions, KrylovSpace, KrylovStats};
 use super::{Preconditioner, Result};
 use crate::sparse::CsrMatrix;
@@ -14,8 +15,10 @@ use crate::sparse::CsrMatrix;
 ///
 /// # Errors
 /// Bad dimensions or options (`restart` must be at least 1); [`KrylovError::Breakdown`] if the
-/// residual becomes non-finite; [`KrylovError::NotConverged`] at the iteration limit (the last
-/// iterate stays in `x`).
+/// residual becomes non-finite; [`KrylovError::Stagnated`] when a full restart cycle ends
+/// with the residual above [`KrylovOptions::stagnation_ratio`] times its start;
+/// [`KrylovError::NotConverged`] at the iteration limit. After a `Stagnated` or
+/// `NotConverged`, the last iterate stays in `x`.
 pub fn gmres<P: Preconditioner + ?Sized>(
     a: &CsrMatrix,
     b: &[f64],
@@ -67,6 +70,7 @@ pub fn gmres_in<S: KrylovSpace + ?Sized, P: Preconditioner + ?Sized>(
             why: "the Krylov dimension must be at least 1",
         });
     }
+    check_stops(opts)?;
     let n = b.len();
     let mdim = opts.restart;
     let bnorm = space.norm(b);
@@ -88,6 +92,8 @@ pub fn gmres_in<S: KrylovSpace + ?Sized, P: Preconditioner + ?Sized>(
         g: vec![0.0; mdim + 1],
     };
     let (mut z, mut w) = (vec![0.0; n], vec![0.0; n]);
+    // The residual norm at the start of the last cycle, if that cycle ran its `m` iterations.
+    let mut full_cycle_start: Option<f64> = None;
     loop {
         let beta = residual(space, b, x, &mut r);
         stats.matvecs += 1;
@@ -97,6 +103,17 @@ pub fn gmres_in<S: KrylovSpace + ?Sized, P: Preconditioner + ?Sized>(
         if beta <= tol {
             stats.residual_norm = beta;
             return Ok(stats);
+        }
+        if let Some(start) = full_cycle_start.take()
+            && stagnated(opts, start, beta)
+        {
+            return Err(KrylovError::Stagnated {
+                method: "GMRES",
+                iteration: stats.iterations,
+                residual: beta / bnorm.max(f64::MIN_POSITIVE),
+                reduction: beta / start,
+                limit: opts.stagnation_ratio,
+            });
         }
         if stats.iterations >= opts.max_iter {
             return Err(KrylovError::NotConverged {
@@ -126,6 +143,9 @@ pub fn gmres_in<S: KrylovSpace + ?Sized, P: Preconditioner + ?Sized>(
                 break;
             }
             cy.basis.push(w.iter().map(|v| v / hk1).collect());
+        }
+        if k == mdim {
+            full_cycle_start = Some(beta);
         }
         update(&cy, k, &mut w);
         m.apply(&w, &mut z);

@@ -24,7 +24,17 @@
 //! whose mat-vecs exchange halos.
 //!
 //! One file a concern: [`options`](KrylovOptions) (options, report, errors), `bicgstab`,
-//! `gmres` and `preconditioners`.
+//! `gmres`, `preconditioners` and `stops`, the typed stops both solvers share (and so the
+//! distributed ones, which run the same recurrences):
+//!
+//! - [`KrylovError::Diverged`] (BiCGSTAB): if the residual first exceeds
+//!   [`KrylovOptions::divergence_factor`] (default `1e6`) times the initial residual at
+//!   iteration `k`, the solve stops at iteration `2 k` unless it has converged by then,
+//!   instead of running to `max_iter` on an operator it cannot solve (one with eigenvalues on
+//!   both sides of the imaginary axis, say);
+//! - [`KrylovError::Stagnated`] (GMRES): a full restart cycle that cuts the residual by less
+//!   than the factor [`KrylovOptions::stagnation_ratio`] (default `0.99`: less than 1 %) stops
+//!   the solve.
 //!
 //! Convergence is declared when `||b - A x||_2 <= max(rtol ||b||_2, atol)`. The matrix-vector
 //! products run in parallel over rows (rayon); every row is summed in the same order whatever
@@ -59,11 +69,13 @@ mod bicgstab;
 mod gmres;
 mod options;
 mod preconditioners;
+mod stops;
 #[cfg(test)]
 mod tests;
 
 pub use bicgstab::{bicgstab, bicgstab_in};
 pub use gmres::{gmres, gmres_in};
+pub(crate) use options::check_stops;
 pub use options::{KrylovError, KrylovOptions, KrylovStats};
 pub use preconditioners::{Identity, Ilu0, Jacobi, Preconditioner};
 

@@ -54,6 +54,40 @@ pub enum KrylovError {
         /// The relative target `max(rtol, atol / ||b||)`.
         target: f64,
     },
+    /// BiCGSTAB's residual grew: it first exceeded [`KrylovOptions::divergence_factor`] times
+    /// the initial residual at iteration `first_exceeded = k`, and the solve had not
+    /// converged by iteration `2 k` (or the residual overflowed). The iterate reached is left
+    /// in `x`.
+    #[error("{method} diverged: the residual first exceeded {factor:.0e} times the initial one at iteration {first_exceeded} and is {residual:.3e} times it at iteration {iteration}; the operator may have eigenvalues on both sides of the imaginary axis (check it with msph::audit), or use GMRES or a direct solve (msph::solve::SparseLu)")]
+    Diverged {
+        /// The method.
+        method: &'static str,
+        /// The iteration at which the solve stopped (counted from 1).
+        iteration: usize,
+        /// The first iteration whose residual exceeded the limit.
+        first_exceeded: usize,
+        /// The true residual `||b - A x||_2` at the stop over the initial one
+        /// `||b - A x_0||_2` (infinite if it overflowed).
+        residual: f64,
+        /// The limit in force, [`KrylovOptions::divergence_factor`].
+        factor: f64,
+    },
+    /// A full GMRES restart cycle ended with the residual above
+    /// [`KrylovOptions::stagnation_ratio`] times the residual it began with: the restarted
+    /// method makes (almost) no progress. The iterate reached is left in `x`.
+    #[error("{method} stagnated: the restart cycle ending at iteration {iteration} cut the residual only to {reduction:.4} of its start (limit {limit}), relative residual {residual:.3e}; raise restart, use a better preconditioner (Ilu0), or a direct solve (msph::solve::SparseLu)")]
+    Stagnated {
+        /// The method.
+        method: &'static str,
+        /// The iteration (inner iterations over all cycles) at which the cycle ended.
+        iteration: usize,
+        /// The true relative residual `||b - A x||_2 / ||b||_2` at the stop.
+        residual: f64,
+        /// The cycle's residual at its end over the residual at its start.
+        reduction: f64,
+        /// The limit in force, [`KrylovOptions::stagnation_ratio`].
+        limit: f64,
+    },
     /// A bad option.
     #[error("{name} = {value}: {why}")]
     BadOption {
@@ -78,6 +112,19 @@ pub struct KrylovOptions {
     pub max_iter: usize,
     /// Krylov dimension per GMRES cycle (default 50); unused by BiCGSTAB.
     pub restart: usize,
+    /// BiCGSTAB's divergence limit `F` (default `1e6`): if the residual first exceeds `F`
+    /// times the initial residual at iteration `k`, the solve returns
+    /// [`KrylovError::Diverged`] at iteration `2 k` unless it has converged by then (after
+    /// such a peak the recurrence has lost about `eps F` of relative accuracy, so it rarely
+    /// can). `f64::INFINITY` turns the test off. Unused by GMRES, whose residual never grows.
+    pub divergence_factor: f64,
+    /// GMRES's stagnation limit `s` (default `0.99`): a full restart cycle that ends with the
+    /// residual above `s` times the residual it began with (cuts it by less than 1 %) returns
+    /// [`KrylovError::Stagnated`]. At that rate the default 10 000 iterations in cycles of 50
+    /// cut the residual by at most `0.99^200 = 0.13`, far from any useful tolerance, and a
+    /// restarted GMRES that stalls stays stalled. Short cycles (a small `restart`) cut less
+    /// per cycle: raise `s` with them; `f64::INFINITY` turns the test off. Unused by BiCGSTAB.
+    pub stagnation_ratio: f64,
 }
 
 impl Default for KrylovOptions {
@@ -87,6 +134,8 @@ impl Default for KrylovOptions {
             atol: 0.0,
             max_iter: 10_000,
             restart: 50,
+            divergence_factor: 1e6,
+            stagnation_ratio: 0.99,
         }
     }
 }
@@ -110,6 +159,16 @@ impl KrylovOptions {
     /// Sets the GMRES cycle length [`KrylovOptions::restart`].
     pub fn restart(mut self, restart: usize) -> Self {
         self.restart = restart;
+        self
+    }
+    /// Sets BiCGSTAB's divergence limit [`KrylovOptions::divergence_factor`].
+    pub fn divergence_factor(mut self, factor: f64) -> Self {
+        self.divergence_factor = factor;
+        self
+    }
+    /// Sets GMRES's stagnation limit [`KrylovOptions::stagnation_ratio`].
+    pub fn stagnation_ratio(mut self, ratio: f64) -> Self {
+        self.stagnation_ratio = ratio;
         self
     }
 }
@@ -171,6 +230,26 @@ pub(crate) fn check_inputs(
             name: "atol",
             value: opts.atol,
             why: "must be a finite number >= 0",
+        });
+    }
+    check_stops(opts)
+}
+
+/// The stopping limits: a divergence factor above 1 and a stagnation ratio above 0 (either
+/// may be infinite, which turns its test off).
+pub(crate) fn check_stops(opts: &KrylovOptions) -> Result<(), KrylovError> {
+    if !(opts.divergence_factor > 1.0) {
+        return Err(KrylovError::BadOption {
+            name: "divergence_factor",
+            value: opts.divergence_factor,
+            why: "must be above 1 (f64::INFINITY turns the test off)",
+        });
+    }
+    if !(opts.stagnation_ratio > 0.0) {
+        return Err(KrylovError::BadOption {
+            name: "stagnation_ratio",
+            value: opts.stagnation_ratio,
+            why: "must be above 0 (f64::INFINITY turns the test off)",
         });
     }
     Ok(())
