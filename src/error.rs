@@ -159,6 +159,17 @@ pub enum MsphError {
         /// The dimension.
         dim: usize,
     },
+    /// A boundary flag that cannot be used: a zero or non-finite normal, or a boundary
+    /// condition asked of a particle without a normal.
+    #[error("particle {particle}: {why}; {fix}")]
+    BadBoundary {
+        /// The particle.
+        particle: usize,
+        /// What is wrong.
+        why: String,
+        /// What to do.
+        fix: &'static str,
+    },
     /// A parameter outside its range.
     #[error("{name} = {value}: {why}")]
     BadParameter {

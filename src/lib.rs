@@ -27,6 +27,7 @@
 #![warn(missing_docs)]
 
 pub mod audit;
+pub mod boundary;
 pub mod cloud;
 pub mod derived;
 #[cfg(feature = "mpi")]
