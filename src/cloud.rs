@@ -80,7 +80,9 @@ impl<const D: usize> Cloud<D> {
     ///   `h` where a particle has too few neighbours.
     ///
     /// # Errors
-    /// As the rules it calls: non-finite or coincident positions, too few particles.
+    /// As the rules it calls: non-finite positions, too few particles;
+    /// [`MsphError::CoincidentParticles`] naming two particles closer than `1e-12 h` (in
+    /// 1D: at the same place).
     pub fn from_positions(positions: Vec<[f64; D]>) -> Result<Self> {
         let (v, h) = if D == 1 {
             let x: Vec<f64> = positions.iter().map(|p| p[0]).collect();
@@ -89,10 +91,30 @@ impl<const D: usize> Cloud<D> {
             (volumes_1d(&x, lo, hi)?, smoothing_lengths_1d(&x, 1.5)?)
         } else {
             let c = if D == 2 { 1.3 } else { 1.0 };
-            (
-                volumes_knn(&positions, VOLUME_NEIGHBOURS[D - 1])?,
-                smoothing_lengths_knn(&positions, c)?,
-            )
+            let h = smoothing_lengths_knn(&positions, c)?;
+            // Coincident particles: a nearest other particle closer than round-off relative to
+            // h, named with the closest other one (found by a scan: this is the error path).
+            let d1 = crate::neighbours::kth_nearest_distance(&positions, 1);
+            if let Some(i) = (0..positions.len()).find(|&i| !(d1[i] > 1e-12 * h[i])) {
+                let dist = |j: usize| -> f64 {
+                    (0..D)
+                        .map(|a| (positions[i][a] - positions[j][a]).powi(2))
+                        .sum::<f64>()
+                        .sqrt()
+                };
+                let (other, distance) = (0..positions.len())
+                    .filter(|&j| j != i)
+                    .map(|j| (j, dist(j)))
+                    .min_by(|a, b| a.1.total_cmp(&b.1))
+                    .expect("smoothing_lengths_knn has checked there are other particles");
+                return Err(MsphError::CoincidentParticles {
+                    particle: i.min(other),
+                    other: i.max(other),
+                    distance,
+                    h: h[i.min(other)],
+                });
+            }
+            (volumes_knn(&positions, VOLUME_NEIGHBOURS[D - 1])?, h)
         };
         Self::new(positions, v, h)
     }
@@ -368,6 +390,31 @@ mod tests {
             smoothing_lengths_1d(&[0.0, 1.0, 1.0], 1.5),
             Err(MsphError::CoincidentParticles { .. })
         ));
+    }
+
+    #[test]
+    fn from_positions_refuses_coincident_particles() {
+        let (mut p, _) = lattice::<2>(0.0, 1.0, 6);
+        p[31] = p[8];
+        let e = Cloud::from_positions(p).unwrap_err();
+        assert!(
+            matches!(e, MsphError::CoincidentParticles { particle: 8, other: 31, distance, .. } if distance == 0.0),
+            "{e}"
+        );
+        let (mut p, _) = lattice::<3>(0.0, 1.0, 4);
+        p[5][1] += 1e-15;
+        p[2] = p[5];
+        p[2][0] += 1e-16;
+        assert!(matches!(
+            Cloud::from_positions(p),
+            Err(MsphError::CoincidentParticles {
+                particle: 2,
+                other: 5,
+                ..
+            })
+        ));
+        let e = Cloud::<1>::from_positions(vec![[0.0], [0.5], [0.5], [1.0]]).unwrap_err();
+        assert!(matches!(e, MsphError::CoincidentParticles { .. }), "{e}");
     }
 
     #[test]

@@ -107,8 +107,9 @@ pub enum MsphError {
         /// A particle below it.
         below: usize,
     },
-    /// A target point's stencil could not be built.
-    #[error("target {target}: {source}")]
+    /// A target point's stencil could not be built. The message names the target once: the
+    /// inner error's own `particle N: ` prefix, the same index, is left out.
+    #[error("{}", at_target_message(*target, source))]
     AtTarget {
         /// The index of the target point.
         target: usize,
@@ -182,6 +183,17 @@ pub enum MsphError {
     },
 }
 
+/// `target N: ` and the inner message without its `particle N: ` prefix when `N` is the
+/// target's own index (the inner error's convention), so that the index is not repeated.
+fn at_target_message(target: usize, source: &MsphError) -> String {
+    let inner = source.to_string();
+    let own = format!("particle {target}: ");
+    format!(
+        "target {target}: {}",
+        inner.strip_prefix(&own).unwrap_or(&inner)
+    )
+}
+
 /// Shorthand for results of the operator core.
 pub type Result<T> = std::result::Result<T, MsphError>;
 
@@ -195,5 +207,34 @@ pub(crate) fn check_len(what: &'static str, expected: usize, found: usize) -> Re
             expected,
             found,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_target_is_named_once() {
+        let e = MsphError::AtTarget {
+            target: 150,
+            source: Box::new(MsphError::BadSmoothingLength {
+                particle: 150,
+                value: -1.0,
+            }),
+        };
+        assert_eq!(
+            e.to_string(),
+            "target 150: smoothing length h = -1 is not a positive finite number; give every particle h > 0"
+        );
+        // Another particle's index stays.
+        let e = MsphError::AtTarget {
+            target: 3,
+            source: Box::new(MsphError::BadVolume {
+                particle: 7,
+                value: 0.0,
+            }),
+        };
+        assert!(e.to_string().starts_with("target 3: particle 7: "), "{e}");
     }
 }
