@@ -1,11 +1,12 @@
 //! Shared by the examples and by `tests/convergence_2d3d.rs` and `tests/problems.rs` (included
 //! with `#[path]`): the operator-error measurement on the sample clouds of `msph::validation`, and
-//! the problem set-ups: [`dirichlet`] (elimination of held particles), [`heat`] (the plate's
-//! ODE system and exact solutions), [`bar`] (the elastic bar and its front analysis).
+//! the problem set-ups: [`clouds`] (the PDE examples' clouds by name, and their audit rows),
+//! [`heat`] (the plate's ODE system and exact solutions), [`bar`] (the elastic bar and its
+//! front analysis). Dirichlet elimination is `msph::boundary::Dirichlet`.
 #![allow(dead_code)]
 
 pub mod bar;
-pub mod dirichlet;
+pub mod clouds;
 pub mod heat;
 
 use msph::prelude::*;

@@ -75,6 +75,7 @@ mod tests;
 
 pub use bicgstab::{bicgstab, bicgstab_in};
 pub use gmres::{gmres, gmres_in};
+#[cfg(feature = "mpi")]
 pub(crate) use options::check_stops;
 pub use options::{KrylovError, KrylovOptions, KrylovStats};
 pub use preconditioners::{Identity, Ilu0, Jacobi, Preconditioner};

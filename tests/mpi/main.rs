@@ -8,11 +8,9 @@
 //! mpirun --oversubscribe -np 4 target/release/deps/mpi-<hash> [filter]
 //! ```
 
-#[path = "../../examples/common/dirichlet.rs"]
-mod dirichlet;
-
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::*;
+use msph::boundary::Dirichlet;
 use msph::distributed::{
     bicgstab, gmres, map_gather, BlockPreconditioner, DistMatrix, DistributedCloud,
     DistributedError, DistributedOperatorBuilder, GlobalColumn, Halo,
@@ -397,18 +395,16 @@ fn poisson_cube_agrees(w: &SimpleCommunicator) -> Outcome {
         .build()
         .and_then(|o| o.matrix(Derivative::Laplacian))
         .map_err(|e| e.to_string())?;
-    let sys = dirichlet::restrict(&lap, &bc.on_boundary, &exact, -1.0);
-    let rhs: Vec<f64> = sys
-        .unknowns
-        .iter()
-        .zip(&sys.coupling)
-        .map(|(&i, c)| -f.laplacian(&bc.positions[i]) - c)
-        .collect();
+    let sys = Dirichlet::new(&lap, &bc.on_boundary)
+        .map_err(|e| e.to_string())?
+        .scaled(-1.0);
+    let f_all: Vec<f64> = bc.positions.iter().map(|x| -f.laplacian(x)).collect();
+    let rhs = sys.rhs(&f_all, &exact).map_err(|e| e.to_string())?;
     let mut x0 = vec![0.0; rhs.len()];
-    let jac = krylov::Jacobi::new(&sys.matrix).map_err(|e| e.to_string())?;
-    krylov::bicgstab(&sys.matrix, &rhs, &mut x0, &jac, &opts).map_err(|e| e.to_string())?;
+    let jac = krylov::Jacobi::new(sys.matrix()).map_err(|e| e.to_string())?;
+    krylov::bicgstab(sys.matrix(), &rhs, &mut x0, &jac, &opts).map_err(|e| e.to_string())?;
     let mut reference = exact.clone();
-    for (k, &i) in sys.unknowns.iter().enumerate() {
+    for (k, &i) in sys.unknowns().iter().enumerate() {
         reference[i] = x0[k];
     }
     // Distributed.

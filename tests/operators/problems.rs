@@ -5,12 +5,13 @@
 use crate::examples_common as common;
 
 use common::bar::{analyse, analysis_times, simulate, BarSetup};
-use common::dirichlet::restrict;
 use common::heat::{exact, Heat};
 use common::{kinds, Norms};
+use msph::boundary::Dirichlet;
 use msph::krylov::{bicgstab, Jacobi, KrylovOptions};
 use msph::ode::{Advance, Bdf, BdfOptions, Tolerance};
 use msph::prelude::{Derivative, GaussianPolynomial, OperatorBuilder, QuarticSpline};
+use msph::solve::SparseLu;
 use msph::validation::{fitted_order, unit_box, TestFunction};
 
 /// Heat plate, sine initial temperature, on the three cloud kinds: the error at `t = 0.05`
@@ -33,9 +34,9 @@ fn heat_plate_converges_at_second_order() {
                 .build()
                 .unwrap();
             let lap = ops.matrix(Derivative::Laplacian).unwrap();
-            let sys = restrict(&lap, &bc.on_boundary, &vec![0.0; bc.len()], kappa);
+            let sys = Dirichlet::new(&lap, &bc.on_boundary).unwrap().scaled(kappa);
             let y0: Vec<f64> = sys
-                .unknowns
+                .unknowns()
                 .iter()
                 .map(|&i| exact("sine", &bc.positions[i], 0.0))
                 .collect();
@@ -44,12 +45,12 @@ fn heat_plate_converges_at_second_order() {
                 atol: Tolerance::Scalar(1e-11),
                 ..Default::default()
             };
-            let mut bdf = Bdf::new(Heat::new(sys.matrix), 0.0, &y0, opts).unwrap();
+            let mut bdf = Bdf::new(Heat::new(sys.matrix().clone()), 0.0, &y0, opts).unwrap();
             let Advance::Reached { y, .. } = bdf.advance_to(t_final).unwrap() else {
                 panic!("no events")
             };
             let mut err = vec![0.0; bc.len()];
-            for (k, &i) in sys.unknowns.iter().enumerate() {
+            for (k, &i) in sys.unknowns().iter().enumerate() {
                 err[i] = y[k] - exact("sine", &bc.positions[i], kappa * t_final);
             }
             let norms = Norms::of(&err, &bc.volumes, &vec![true; err.len()]);
@@ -72,7 +73,6 @@ fn heat_plate_converges_at_second_order() {
 /// 2.9 on 9 to 17 particles per axis).
 #[test]
 fn poisson_cube_lu_and_krylov_agree_and_converge() {
-    use faer::linalg::solvers::Solve;
     let f = TestFunction;
     for kind in kinds() {
         let mut h = Vec::new();
@@ -86,23 +86,17 @@ fn poisson_cube_lu_and_krylov_agree_and_converge() {
                 .unwrap();
             let lap = ops.matrix(Derivative::Laplacian).unwrap();
             let u_exact: Vec<f64> = bc.positions.iter().map(|x| f.value(x)).collect();
-            let sys = restrict(&lap, &bc.on_boundary, &u_exact, -1.0);
-            let rhs: Vec<f64> = sys
-                .unknowns
-                .iter()
-                .zip(&sys.coupling)
-                .map(|(&i, c)| -f.laplacian(&bc.positions[i]) - c)
-                .collect();
-            let lu = sys.matrix.to_faer().sp_lu().unwrap();
-            let mut x_lu = rhs.clone();
-            lu.solve_in_place(faer::ColMut::from_slice_mut(&mut x_lu));
+            let sys = Dirichlet::new(&lap, &bc.on_boundary).unwrap().scaled(-1.0);
+            let f_all: Vec<f64> = bc.positions.iter().map(|x| -f.laplacian(x)).collect();
+            let rhs = sys.rhs(&f_all, &u_exact).unwrap();
+            let x_lu = SparseLu::factor(sys.matrix()).unwrap().solve(&rhs).unwrap();
             let mut x_k = vec![0.0; rhs.len()];
             let opts = KrylovOptions::default().rtol(1e-11);
             let stats = bicgstab(
-                &sys.matrix,
+                sys.matrix(),
                 &rhs,
                 &mut x_k,
-                &Jacobi::new(&sys.matrix).unwrap(),
+                &Jacobi::new(sys.matrix()).unwrap(),
                 &opts,
             )
             .unwrap();
@@ -115,7 +109,7 @@ fn poisson_cube_lu_and_krylov_agree_and_converge() {
                 .fold(0.0, f64::max);
             assert!(diff < 1e-8, "{} n={n}: LU vs Krylov {diff:e}", kind.name());
             let mut err = vec![0.0; bc.len()];
-            for (k, &i) in sys.unknowns.iter().enumerate() {
+            for (k, &i) in sys.unknowns().iter().enumerate() {
                 err[i] = x_lu[k] - u_exact[i];
             }
             h.push(bc.spacing);
