@@ -20,7 +20,9 @@
 //!    produce.
 //!
 //! Around it: [`krylov`], preconditioned BiCGSTAB and GMRES for the nonsymmetric systems the
-//! operators give, with typed stops, [`solve`], their direct solve by sparse LU, [`vtk`], particle fields as legacy VTK files, and [`validation`], the clouds and
+//! operators give, with typed stops, [`solve`], their direct solve by sparse LU, [`boundary`],
+//! the boundary of a PDE solve (flags and normals, Dirichlet elimination, Neumann rows),
+//! [`vtk`], particle fields as legacy VTK files, and [`validation`], the clouds and
 //! test function of the validation studies. With the `mpi` feature, `distributed`
 //! spreads the cloud, the operators and the Krylov solves over MPI ranks.
 

@@ -11,11 +11,12 @@
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::*;
 use msph::boundary::Dirichlet;
+use msph::distributed::GlobalRows;
 use msph::distributed::{
     bicgstab, gmres, map_gather, BlockPreconditioner, DistMatrix, DistributedCloud,
     DistributedError, DistributedOperatorBuilder, GlobalColumn, Halo,
 };
-use msph::krylov::{self, KrylovOptions};
+use msph::krylov::{self, KrylovError, KrylovOptions};
 use msph::neighbours::{find_neighbours_brute_force, ExtendedCloud};
 use msph::operators::{Operators, PoorQuality};
 use msph::prelude::*;
@@ -462,6 +463,132 @@ fn poisson_cube_agrees(w: &SimpleCommunicator) -> Outcome {
     Ok(())
 }
 
+/// The typed stops of the shared Krylov recurrences, distributed: BiCGSTAB + Jacobi on the
+/// indefinite system of the serial unit tests (upwinded convection-diffusion on 20 x 20,
+/// `wind = -0.8`, shifted by `-2`: eigenvalues real, on both sides of zero) stops with
+/// `Diverged` by twice its first excess on every rank, as the serial solve does (the same
+/// iteration on one rank, where the sums are the serial ones); GMRES(20) on the cyclic shift
+/// with `b = e_0` stops with `Stagnated` after its first cycle.
+fn krylov_stops_agree(w: &SimpleCommunicator) -> Outcome {
+    let (r, p) = (w.rank() as usize, w.size() as usize);
+    let m = 20;
+    let n = m * m;
+    let indefinite = |i: usize| -> Vec<(usize, f64)> {
+        let (ix, iy) = (i % m, i / m);
+        let mut row = vec![(i, 4.0 - 0.8 - 2.0)];
+        if ix > 0 {
+            row.push((i - 1, -1.0 + 0.8));
+        }
+        if ix + 1 < m {
+            row.push((i + 1, -1.0));
+        }
+        if iy > 0 {
+            row.push((i - m, -1.0));
+        }
+        if iy + 1 < m {
+            row.push((i + m, -1.0));
+        }
+        row.sort_by_key(|e| e.0);
+        row
+    };
+    let shift = |i: usize| vec![((i + n - 1) % n, 1.0)];
+    let owner = |j: usize| (0..p).find(|&q| j < (q + 1) * n / p);
+    let mine: Vec<usize> = (r * n / p..(r + 1) * n / p).collect();
+    let dist = |rows_of: &dyn Fn(usize) -> Vec<(usize, f64)>| -> Result<DistMatrix, String> {
+        let (mut ptr, mut cols, mut vals) = (vec![0], Vec::new(), Vec::new());
+        for &i in &mine {
+            for (j, v) in rows_of(i) {
+                cols.push(j);
+                vals.push(v);
+            }
+            ptr.push(cols.len());
+        }
+        let g = GlobalRows::new(mine.clone(), ptr, cols, vals).map_err(|e| e.to_string())?;
+        DistMatrix::new(w, g, owner).map_err(|e| e.to_string())
+    };
+    let serial = |rows_of: &dyn Fn(usize) -> Vec<(usize, f64)>| -> CsrMatrix {
+        let rows: Vec<Vec<(usize, f64)>> = (0..n).map(rows_of).collect();
+        let pat =
+            SparsityPattern::from_rows(n, rows.iter().map(|r| r.iter().map(|e| e.0).collect()))
+                .expect("valid rows");
+        CsrMatrix::new(
+            std::sync::Arc::new(pat),
+            rows.iter().flatten().map(|e| e.1).collect(),
+        )
+    };
+    let opts = KrylovOptions::default().max_iter(3000);
+    // BiCGSTAB + Jacobi: Diverged.
+    let b_all: Vec<f64> = (0..n).map(|i| ((i * 7) % 11) as f64 - 5.0).collect();
+    let a = serial(&indefinite);
+    let mut x = vec![0.0; n];
+    let jac = krylov::Jacobi::new(&a).map_err(|e| e.to_string())?;
+    let want = krylov::bicgstab(&a, &b_all, &mut x, &jac, &opts);
+    let Err(KrylovError::Diverged {
+        iteration: i0,
+        first_exceeded: k0,
+        ..
+    }) = want
+    else {
+        return Err(format!(
+            "serial BiCGSTAB + Jacobi: expected a divergence, got {want:?}"
+        ));
+    };
+    let da = dist(&indefinite)?;
+    let m_jac = BlockPreconditioner::jacobi(w, &da).map_err(|e| e.to_string())?;
+    let b: Vec<f64> = mine.iter().map(|&i| b_all[i]).collect();
+    let mut x = vec![0.0; mine.len()];
+    match bicgstab(w, &da, &b, &mut x, &m_jac, &opts) {
+        Err(DistributedError::Krylov(KrylovError::Diverged {
+            iteration,
+            first_exceeded,
+            ..
+        })) => {
+            ensure!(
+                iteration <= 2 * first_exceeded,
+                "Diverged at {iteration}, first excess at {first_exceeded}"
+            );
+            ensure!(
+                p > 1 || (iteration, first_exceeded) == (i0, k0),
+                "one rank: Diverged at {iteration} ({first_exceeded}), serial at {i0} ({k0})"
+            );
+            if r == 0 {
+                println!("  BiCGSTAB + Jacobi: Diverged at {iteration} (first excess {first_exceeded}; serial {i0}, {k0})");
+            }
+        }
+        other => {
+            return Err(format!(
+                "distributed BiCGSTAB: expected a divergence, got {other:?}"
+            ))
+        }
+    }
+    // GMRES(20) on the cyclic shift: Stagnated after one cycle.
+    let ds = dist(&shift)?;
+    let b: Vec<f64> = mine
+        .iter()
+        .map(|&i| if i == 0 { 1.0 } else { 0.0 })
+        .collect();
+    let mut x = vec![0.0; mine.len()];
+    let got = gmres(
+        w,
+        &ds,
+        &b,
+        &mut x,
+        &BlockPreconditioner::Identity,
+        &opts.clone().restart(20),
+    );
+    ensure!(
+        matches!(
+            got,
+            Err(DistributedError::Krylov(KrylovError::Stagnated {
+                iteration: 20,
+                ..
+            }))
+        ),
+        "distributed GMRES(20) on the cyclic shift: expected a stagnation after 20, got {got:?}"
+    );
+    Ok(())
+}
+
 fn errors_reach_every_rank(w: &SimpleCommunicator) -> Outcome {
     let case = box_case::<2>("2D lattice", 9, CloudKind::Uniform, 1.3);
     let (r, p, n) = (w.rank() as usize, w.size() as usize, case.cloud.len());
@@ -550,7 +677,7 @@ fn main() {
     let universe = mpi::initialize().expect("MPI initialises once");
     let world = universe.world();
     let filter = std::env::args().skip(1).find(|a| !a.starts_with('-'));
-    let tests: [Test; 7] = [
+    let tests: [Test; 8] = [
         (
             "partition_covers_and_balances",
             partition_covers_and_balances,
@@ -564,6 +691,7 @@ fn main() {
             owned_failures_name_the_particle,
         ),
         ("map_gather_keeps_the_order", map_gather_keeps_the_order),
+        ("krylov_stops_agree", krylov_stops_agree),
     ];
     let mut failed = 0;
     for (name, test) in tests {
