@@ -17,6 +17,7 @@ mod fuzz_operators;
 mod invariance;
 mod kernels;
 mod neighbours;
+mod pde;
 mod problems;
 mod reproduction;
 mod scatter;
