@@ -238,14 +238,14 @@ pub(crate) fn check_inputs(
 /// The stopping limits: a divergence factor above 1 and a stagnation ratio above 0 (either
 /// may be infinite, which turns its test off).
 pub(crate) fn check_stops(opts: &KrylovOptions) -> Result<(), KrylovError> {
-    if !(opts.divergence_factor > 1.0) {
+    if opts.divergence_factor.is_nan() || opts.divergence_factor <= 1.0 {
         return Err(KrylovError::BadOption {
             name: "divergence_factor",
             value: opts.divergence_factor,
             why: "must be above 1 (f64::INFINITY turns the test off)",
         });
     }
-    if !(opts.stagnation_ratio > 0.0) {
+    if opts.stagnation_ratio.is_nan() || opts.stagnation_ratio <= 0.0 {
         return Err(KrylovError::BadOption {
             name: "stagnation_ratio",
             value: opts.stagnation_ratio,
