@@ -20,7 +20,9 @@
 //!    produce.
 //!
 //! Around it: [`krylov`], preconditioned BiCGSTAB and GMRES for the nonsymmetric systems the
-//! operators give, [`vtk`], particle fields as legacy VTK files, and [`validation`], the clouds and
+//! operators give, with typed stops, [`solve`], their direct solve by sparse LU, [`boundary`],
+//! the boundary of a PDE solve (flags and normals, Dirichlet elimination, Neumann rows),
+//! [`vtk`], particle fields as legacy VTK files, and [`validation`], the clouds and
 //! test function of the validation studies. With the `mpi` feature, `distributed`
 //! spreads the cloud, the operators and the Krylov solves over MPI ranks; with the `nalgebra`
 //! feature, `interop` converts clouds, vectors and CSR matrices to and from nalgebra's types.
@@ -28,6 +30,7 @@
 #![warn(missing_docs)]
 
 pub mod audit;
+pub mod boundary;
 pub mod cloud;
 pub mod derived;
 #[cfg(feature = "mpi")]
@@ -42,6 +45,7 @@ mod monomorphic;
 pub mod neighbours;
 pub mod ode;
 pub mod operators;
+pub mod solve;
 pub mod sparse;
 pub mod support;
 pub mod validation;
