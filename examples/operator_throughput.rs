@@ -75,6 +75,10 @@ struct Args {
     /// `--third-moment`, and around the particles whose first moment exceeds `--layer`).
     #[arg(long, default_value = "default")]
     system: String,
+    /// The stability pass of the Laplacian rows: `default` (the builder's: positive refit in
+    /// 2D and 3D), `report` (the moment system's weights), `positive`.
+    #[arg(long, default_value = "default")]
+    stability: String,
     /// The first-moment threshold of `--system boundary-fit` and `truncation-fit`.
     #[arg(long, default_value_t = MomentSystem::TRUNCATED)]
     first_moment: f64,
@@ -266,6 +270,12 @@ fn timed_builds<const D: usize>(
             .requests(reqs.iter().copied())
             .adaptive(Some(Adaptive::default()))
             .moment_system(args.system(D));
+        match args.stability.as_str() {
+            "default" => {}
+            "report" => b = b.stability(msph::operators::Stability::Report),
+            "positive" => b = b.stability(msph::operators::Stability::Positive),
+            other => panic!("--stability: default, report or positive, not {other}"),
+        }
         if let Some(q) = args.quality_limit {
             b = b.quality_limit(q);
         }
@@ -391,6 +401,8 @@ fn print_worst<const D: usize>(
             "growth": r.growth,
             "first_moment": r.first_moment,
             "third_moment": r.third_moment,
+            "positive": r.positive,
+            "gershgorin": r.gershgorin,
             "least_squares": r.least_squares,
         });
         println!("{o}");

@@ -202,10 +202,14 @@ pub fn predicted(kind: &CloudKind, k: usize) -> (f64, f64) {
     // Laplacian. Where the stencil is symmetric (uniform interior), the odd moments of the even
     // weights (value, Laplacian) vanish and the next term, O(h^4) / h^m, leads: 4, -, 2. A
     // smooth grading keeps the asymmetry O(h), which costs one power back: the same 4, 2, 2.
-    // Truncated supports near the boundary are one-sided: 3, 2, 1.
+    // Truncated supports near the boundary are one-sided: 3, 2, 1. The default Laplacian of a
+    // 2D or 3D build is the positive stencil (msph::operators::Stability) wherever the moment
+    // system's has negative weights: it reproduces the cubics where a positive stencil can,
+    // which gives the jittered interior its second order (and lifts the boundary rows of the
+    // lattices towards it, which the predicted 1 and its window of one order above allow).
     let boundary = [3.0, 2.0, 1.0][k];
     let interior = match kind {
-        CloudKind::Jittered { .. } => [3.0, 2.0, 1.0][k],
+        CloudKind::Jittered { .. } => [3.0, 2.0, 2.0][k],
         _ => [4.0, 2.0, 2.0][k],
     };
     (interior, boundary)

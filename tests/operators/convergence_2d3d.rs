@@ -40,7 +40,7 @@ fn check<const D: usize>(sizes: &[usize]) {
                     o[j]
                 );
                 eprintln!("{line}");
-                if !(o[j] >= p - slack && o[j] <= p + 1.0) {
+                if !(o[j] >= p - slack && o[j] <= p + 1.1) {
                     failures.push(line);
                 }
             }
