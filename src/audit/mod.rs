@@ -21,9 +21,20 @@
 //! number carries its residual and whether it met the tolerance ([`AuditReport`]); where only
 //! the numerical abscissa converged, `omega_W <= 0` still proves stability.
 
+mod arnoldi;
+mod iterative;
+mod lu;
+mod rightmost;
+
+pub use rightmost::{
+    rightmost_eigenvalues, spectral_radius, RadiusReport, RightmostOptions, RightmostReport,
+    RitzEstimate,
+};
+
 use crate::error::{check_len, MsphError, Result};
 use crate::sparse::{CsrMatrix, SparsityPattern};
 use faer::{Mat, Side};
+use iterative::{iterative_audit, sparse_audit};
 use std::sync::Arc;
 
 /// How [`audit`] computes.
@@ -110,7 +121,12 @@ pub struct AuditReport {
     /// The iterative numerical abscissa's eigen-residual relative to the symmetric part's
     /// largest Ritz value modulus (0 when dense).
     pub numerical_residual: f64,
-    /// Whether every computed number met the tolerance.
+    /// The error bound on the spectral abscissa (0 when dense; for a sparse matrix on the
+    /// iterative path the first-order bound `kappa r` of [`RightmostReport::abscissa_bound`];
+    /// for a closure the Ritz residual, a bound only for a normal operator).
+    pub abscissa_bound: f64,
+    /// Whether every computed number met the tolerance (for a sparse matrix on the iterative
+    /// path: the spectral abscissa also certified, [`RightmostReport::certified`]).
     pub converged: bool,
 }
 
@@ -237,6 +253,9 @@ fn weights(opts: &AuditOptions, n: usize) -> Result<Vec<f64>> {
 pub fn audit(a: &CsrMatrix, opts: &AuditOptions) -> Result<AuditReport> {
     let n = a.nrows();
     check_len("audit: columns of the operator", n, a.ncols())?;
+    if !is_dense(opts, n) {
+        return sparse_audit(a, &weights(opts, n)?, opts);
+    }
     let at = crate::derived::transpose(a);
     audit_fn(
         n,
@@ -261,15 +280,18 @@ pub fn audit_fn(
     opts: &AuditOptions,
 ) -> Result<AuditReport> {
     let w = weights(opts, n)?;
-    let dense = match opts.mode {
-        AuditMode::Dense => true,
-        AuditMode::Iterative => false,
-        AuditMode::Auto => n <= opts.dense_limit,
-    };
-    if dense {
+    if is_dense(opts, n) {
         dense_audit(n, apply, &w)
     } else {
         Ok(iterative_audit(n, apply, transpose, &w, opts))
+    }
+}
+
+fn is_dense(opts: &AuditOptions, n: usize) -> bool {
+    match opts.mode {
+        AuditMode::Dense => true,
+        AuditMode::Iterative => false,
+        AuditMode::Auto => n <= opts.dense_limit,
     }
 }
 
@@ -321,225 +343,9 @@ fn dense_audit(n: usize, apply: Apply<'_>, w: &[f64]) -> Result<AuditReport> {
         numerical_abscissa: sym.iter().copied().fold(f64::NEG_INFINITY, f64::max),
         spectral_residual: 0.0,
         numerical_residual: 0.0,
+        abscissa_bound: 0.0,
         converged: true,
     })
-}
-
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
-fn normalise(x: &mut [f64]) -> f64 {
-    let nrm = dot(x, x).sqrt();
-    if nrm > 0.0 {
-        x.iter_mut().for_each(|v| *v /= nrm);
-    }
-    nrm
-}
-
-/// Orthogonalises `x` against the columns `basis` twice (classical Gram-Schmidt with
-/// reorthogonalisation), returning the coefficients of the first pass plus the second.
-fn orthogonalise(basis: &[Vec<f64>], x: &mut [f64]) -> Vec<f64> {
-    let mut c = vec![0.0; basis.len()];
-    for _ in 0..2 {
-        for (k, b) in basis.iter().enumerate() {
-            let d = dot(b, x);
-            c[k] += d;
-            x.iter_mut().zip(b).for_each(|(v, bv)| *v -= d * bv);
-        }
-    }
-    c
-}
-
-/// A deterministic start vector with every component nonzero.
-fn start_vector(n: usize) -> Vec<f64> {
-    let mut s = 0x9E37_79B9_7F4A_7C15u64;
-    let mut x: Vec<f64> = (0..n)
-        .map(|_| {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        })
-        .collect();
-    normalise(&mut x);
-    x
-}
-
-/// Restarted Arnoldi for the rightmost eigenvalue: (re, im, residual relative to the radius
-/// estimate, radius estimate).
-fn arnoldi_rightmost(
-    n: usize,
-    apply: Apply<'_>,
-    opts: &AuditOptions,
-) -> Result<(f64, f64, f64, f64)> {
-    let m = opts.krylov_dim.clamp(2, n.max(2)).min(n);
-    let mut x = start_vector(n);
-    let mut best = (f64::NAN, f64::NAN, f64::INFINITY, 0.0f64);
-    for _ in 0..opts.max_restarts.max(1) {
-        let mut v: Vec<Vec<f64>> = vec![x.clone()];
-        let mut hm = Mat::<f64>::zeros(m + 1, m);
-        let mut k_end = m;
-        for k in 0..m {
-            let mut y = vec![0.0; n];
-            apply(&v[k], &mut y);
-            let c = orthogonalise(&v, &mut y);
-            for (i, ci) in c.iter().enumerate() {
-                hm[(i, k)] = *ci;
-            }
-            let beta = normalise(&mut y);
-            hm[(k + 1, k)] = beta;
-            if beta <= 1e-14 * c.iter().map(|v| v.abs()).fold(0.0, f64::max) {
-                k_end = k + 1;
-                break;
-            }
-            v.push(y);
-        }
-        let hk = Mat::<f64>::from_fn(k_end, k_end, |i, j| hm[(i, j)]);
-        let eig = hk.eigen().map_err(|_| evd_failed())?;
-        let (s, u) = (eig.S(), eig.U());
-        let mut pick = 0;
-        let mut radius = 0.0f64;
-        for i in 0..k_end {
-            let z = s[i];
-            radius = radius.max(z.re.hypot(z.im));
-            if z.re > s[pick].re {
-                pick = i;
-            }
-        }
-        let theta = s[pick];
-        let beta = if k_end < hm.nrows() {
-            hm[(k_end, k_end - 1)]
-        } else {
-            0.0
-        };
-        let last = u[(k_end - 1, pick)];
-        let ynorm: f64 = (0..k_end)
-            .map(|i| u[(i, pick)].re.powi(2) + u[(i, pick)].im.powi(2))
-            .sum::<f64>()
-            .sqrt();
-        let res = beta.abs() * last.re.hypot(last.im) / ynorm.max(f64::MIN_POSITIVE);
-        let radius = radius.max(best.3);
-        best = (
-            theta.re,
-            theta.im,
-            res / radius.max(f64::MIN_POSITIVE),
-            radius,
-        );
-        if best.2 <= opts.tol {
-            break;
-        }
-        // Restart from the real and imaginary parts of the Ritz vector.
-        x = vec![0.0; n];
-        for (i, vi) in v.iter().enumerate().take(k_end) {
-            let c = u[(i, pick)].re + u[(i, pick)].im;
-            x.iter_mut().zip(vi).for_each(|(a, b)| *a += c * b);
-        }
-        if normalise(&mut x) == 0.0 {
-            x = start_vector(n);
-        }
-    }
-    Ok(best)
-}
-
-/// Restarted Lanczos (full reorthogonalisation) for the largest eigenvalue of the symmetric
-/// map `sym`: (value, residual, largest |Ritz value|).
-fn lanczos_largest(
-    n: usize,
-    sym: &mut dyn FnMut(&[f64], &mut [f64]),
-    opts: &AuditOptions,
-) -> (f64, f64, f64) {
-    let m = opts.krylov_dim.clamp(2, n.max(2)).min(n);
-    let mut x = start_vector(n);
-    let mut best = (f64::NAN, f64::INFINITY, 0.0f64);
-    for _ in 0..opts.max_restarts.max(1) {
-        let mut v: Vec<Vec<f64>> = vec![x.clone()];
-        let mut t = Mat::<f64>::zeros(m, m);
-        let mut k_end = m;
-        let mut beta_end = 0.0;
-        for k in 0..m {
-            let mut y = vec![0.0; n];
-            sym(&v[k], &mut y);
-            let c = orthogonalise(&v, &mut y);
-            t[(k, k)] = c[k];
-            let beta = normalise(&mut y);
-            beta_end = beta;
-            if k + 1 == m || beta <= 1e-14 * c[k].abs().max(1e-300) {
-                k_end = k + 1;
-                break;
-            }
-            t[(k + 1, k)] = beta;
-            t[(k, k + 1)] = beta;
-            v.push(y);
-        }
-        let tk = Mat::<f64>::from_fn(k_end, k_end, |i, j| t[(i, j)]);
-        let Ok(eig) = tk.self_adjoint_eigen(Side::Lower) else {
-            break;
-        };
-        let (s, u) = (eig.S(), eig.U());
-        let top = k_end - 1;
-        let radius = (0..k_end).map(|i| s[i].abs()).fold(best.2, f64::max);
-        let res = beta_end.abs() * u[(k_end - 1, top)].abs() / radius.max(f64::MIN_POSITIVE);
-        best = (s[top], res, radius);
-        if res <= opts.tol {
-            break;
-        }
-        x = vec![0.0; n];
-        for (i, vi) in v.iter().enumerate().take(k_end) {
-            let c = u[(i, top)];
-            x.iter_mut().zip(vi).for_each(|(a, b)| *a += c * b);
-        }
-        if normalise(&mut x) == 0.0 {
-            x = start_vector(n);
-        }
-    }
-    best
-}
-
-fn iterative_audit(
-    n: usize,
-    apply: Apply<'_>,
-    transpose: Option<Apply<'_>>,
-    w: &[f64],
-    opts: &AuditOptions,
-) -> AuditReport {
-    let (alpha, imag, sres, radius) =
-        arnoldi_rightmost(n, &mut *apply, opts).unwrap_or((f64::NAN, f64::NAN, f64::INFINITY, 0.0));
-    let (omega, nres, sym_radius) = match transpose {
-        Some(tr) => {
-            let sq: Vec<f64> = w.iter().map(|x| x.sqrt()).collect();
-            let (mut t1, mut t2, mut t3) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-            let mut sym = |x: &[f64], y: &mut [f64]| {
-                // y = (B + B^T) x / 2 with B = W^{1/2} A W^{-1/2}.
-                for i in 0..n {
-                    t1[i] = x[i] / sq[i];
-                }
-                apply(&t1, &mut t2);
-                for i in 0..n {
-                    t1[i] = x[i] * sq[i];
-                }
-                tr(&t1, &mut t3);
-                for i in 0..n {
-                    y[i] = 0.5 * (sq[i] * t2[i] + t3[i] / sq[i]);
-                }
-            };
-            lanczos_largest(n, &mut sym, opts)
-        }
-        None => (f64::NAN, f64::NAN, 0.0),
-    };
-    // Residuals are relative to each problem's own radius estimate.
-    let _ = sym_radius;
-    AuditReport {
-        size: n,
-        dense: false,
-        spectral_abscissa: alpha,
-        rightmost_imag: imag,
-        spectral_radius: radius,
-        numerical_abscissa: omega,
-        spectral_residual: sres,
-        numerical_residual: nres,
-        converged: sres <= opts.tol && (omega.is_nan() || nres <= opts.tol),
-    }
 }
 
 /// The eigenvalues `(re, im)` of `a` by a dense solve (`O(n^3)`), for a look at where they lie
