@@ -16,6 +16,8 @@
 //! Prints one line per case (`--json`: one object).
 
 mod common;
+#[path = "common/wave.rs"]
+mod wave;
 
 use clap::Parser;
 use common::dirichlet::restrict;
@@ -39,7 +41,7 @@ struct Args {
     /// Particles per axis.
     #[arg(long, value_delimiter = ',', num_args = 1.., default_values_t = vec![41, 101, 201])]
     per_axis: Vec<usize>,
-    /// Cloud kinds: uniform, jittered, graded, random (2D: `(n - 2)^2` random interior points).
+    /// Cloud kinds: uniform, jittered, graded, random (2D: `(n - 2)^2` random interior points), wave (2D: the walled acoustic wave of `wave_audit`, collocated pair, instead of the Laplacian).
     #[arg(long, value_delimiter = ',', num_args = 1.., default_values_t = vec!["jittered".to_string()])]
     clouds: Vec<String>,
     /// Also the dense audit (slow: about 2 minutes at 4000 unknowns).
@@ -63,6 +65,9 @@ struct Args {
 fn laplacian(dim: usize, n: usize, kind: &str) -> Result<CsrMatrix, Box<dyn std::error::Error>> {
     if kind == "random" && dim == 2 {
         return random_laplacian(n);
+    }
+    if kind == "wave" && dim == 2 {
+        return Ok(wave::wave::<2>(n, wave::Pair::Collocated, 0.0).0);
     }
     let kind = common::kind_by_name(kind)?;
     let (lap, held) = match dim {

@@ -76,8 +76,6 @@ pub(crate) struct Ritz {
     pub theta: c64,
     pub re: Vec<f64>,
     pub im: Vec<f64>,
-    /// The Krylov estimate of `||T x - theta x||`.
-    pub estimate: f64,
 }
 
 /// What the iteration found: the wanted Ritz pairs, best score first.
@@ -90,8 +88,9 @@ pub(crate) struct Outcome {
     pub applications: usize,
     /// The restarts done.
     pub restarts: usize,
-    /// The largest Ritz value modulus (the scale of the tolerance).
-    pub scale: f64,
+    /// The largest Ritz value modulus of the last projection (a lower bound of the spectral
+    /// radius of `T`, and the scale of the tolerance).
+    pub largest: f64,
 }
 
 fn evd_failed() -> MsphError {
@@ -216,7 +215,6 @@ pub(crate) fn thick_restart(
                         theta: *theta,
                         re,
                         im,
-                        estimate: estimate(y),
                     }
                 })
                 .collect();
@@ -225,7 +223,7 @@ pub(crate) fn thick_restart(
                 converged: converged || invariant,
                 applications,
                 restarts,
-                scale,
+                largest: scale,
             });
         }
         // Keep the wanted pairs and half of the rest (at least one slot left to expand).

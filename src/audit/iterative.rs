@@ -1,87 +1,42 @@
 //! The matrix-free iterative audit of [`audit_fn`](super::audit_fn): restarted Arnoldi on
 //! `A` for the rightmost eigenvalue, Lanczos on the symmetric part for the numerical abscissa.
 
-use super::arnoldi::{normalise, orthogonalise, start_vector};
+use super::arnoldi::{normalise, orthogonalise, start_vector, thick_restart, Params};
 use super::rightmost::{rightmost_eigenvalues, spectral_radius, RightmostOptions};
-use super::{evd_failed, Apply, AuditOptions, AuditReport};
+use super::{Apply, AuditOptions, AuditReport};
 use crate::error::Result;
 use crate::sparse::CsrMatrix;
-use faer::{Mat, Side};
+use faer::{c64, Mat, Side};
 
-/// Restarted Arnoldi for the rightmost eigenvalue: (re, im, residual relative to the radius
-/// estimate, radius estimate).
+/// Thick-restart Arnoldi on `A` for the rightmost eigenvalue: (re, im, residual
+/// `||A x - lambda x||` relative to the radius estimate, radius estimate). The Ritz value of
+/// largest real part lies in the field of values of `A`, which for a far-from-normal `A`
+/// reaches far right of the spectrum: until its residual is small it is no eigenvalue, and the
+/// residual says so (module docs of [`super`]).
 fn arnoldi_rightmost(
     n: usize,
     apply: Apply<'_>,
     opts: &AuditOptions,
 ) -> Result<(f64, f64, f64, f64)> {
-    let m = opts.krylov_dim.clamp(2, n.max(2)).min(n);
-    let mut x = start_vector(n);
-    let mut best = (f64::NAN, f64::NAN, f64::INFINITY, 0.0f64);
-    for _ in 0..opts.max_restarts.max(1) {
-        let mut v: Vec<Vec<f64>> = vec![x.clone()];
-        let mut hm = Mat::<f64>::zeros(m + 1, m);
-        let mut k_end = m;
-        for k in 0..m {
-            let mut y = vec![0.0; n];
-            apply(&v[k], &mut y);
-            let c = orthogonalise(&v, &mut y);
-            for (i, ci) in c.iter().enumerate() {
-                hm[(i, k)] = *ci;
-            }
-            let beta = normalise(&mut y);
-            hm[(k + 1, k)] = beta;
-            if beta <= 1e-14 * c.iter().map(|v| v.abs()).fold(0.0, f64::max) {
-                k_end = k + 1;
-                break;
-            }
-            v.push(y);
-        }
-        let hk = Mat::<f64>::from_fn(k_end, k_end, |i, j| hm[(i, j)]);
-        let eig = hk.eigen().map_err(|_| evd_failed())?;
-        let (s, u) = (eig.S(), eig.U());
-        let mut pick = 0;
-        let mut radius = 0.0f64;
-        for i in 0..k_end {
-            let z = s[i];
-            radius = radius.max(z.re.hypot(z.im));
-            if z.re > s[pick].re {
-                pick = i;
-            }
-        }
-        let theta = s[pick];
-        let beta = if k_end < hm.nrows() {
-            hm[(k_end, k_end - 1)]
-        } else {
-            0.0
-        };
-        let last = u[(k_end - 1, pick)];
-        let ynorm: f64 = (0..k_end)
-            .map(|i| u[(i, pick)].re.powi(2) + u[(i, pick)].im.powi(2))
-            .sum::<f64>()
-            .sqrt();
-        let res = beta.abs() * last.re.hypot(last.im) / ynorm.max(f64::MIN_POSITIVE);
-        let radius = radius.max(best.3);
-        best = (
-            theta.re,
-            theta.im,
-            res / radius.max(f64::MIN_POSITIVE),
-            radius,
-        );
-        if best.2 <= opts.tol {
-            break;
-        }
-        // Restart from the real and imaginary parts of the Ritz vector.
-        x = vec![0.0; n];
-        for (i, vi) in v.iter().enumerate().take(k_end) {
-            let c = u[(i, pick)].re + u[(i, pick)].im;
-            x.iter_mut().zip(vi).for_each(|(a, b)| *a += c * b);
-        }
-        if normalise(&mut x) == 0.0 {
-            x = start_vector(n);
-        }
+    let p = Params {
+        nev: 4,
+        m: opts.krylov_dim,
+        tol: opts.tol,
+        max_restarts: opts.max_restarts,
+    };
+    let out = thick_restart(n, &mut *apply, start_vector(n), p, &|z: c64| z.re)?;
+    let best = &out.pairs[0];
+    let (mut ar, mut ai) = (vec![0.0; n], vec![0.0; n]);
+    apply(&best.re, &mut ar);
+    apply(&best.im, &mut ai);
+    let (l, mut s) = (best.theta, 0.0);
+    for i in 0..n {
+        let r = ar[i] - l.re * best.re[i] + l.im * best.im[i];
+        let q = ai[i] - l.re * best.im[i] - l.im * best.re[i];
+        s += r * r + q * q;
     }
-    Ok(best)
+    let radius = out.largest.max(f64::MIN_POSITIVE);
+    Ok((l.re, l.im, s.sqrt() / radius, radius))
 }
 
 /// Restarted Lanczos (full reorthogonalisation) for the largest eigenvalue of the symmetric
@@ -199,16 +154,29 @@ pub(crate) fn iterative_audit(
 }
 
 /// The audit of a sparse matrix: the spectral abscissa by shift-invert Arnoldi with its error
-/// bound ([`rightmost_eigenvalues`]), the radius by Arnoldi on `A` ([`spectral_radius`]), the
-/// numerical abscissa by Lanczos.
+/// bound ([`rightmost_eigenvalues`]) and the radius by Arnoldi ([`spectral_radius`]), both on
+/// `W^{1/2} A W^{-1/2}` (the energy coordinates), the numerical abscissa by Lanczos.
 ///
 /// # Errors
 /// Those of [`rightmost_eigenvalues`].
 pub(crate) fn sparse_audit(a: &CsrMatrix, w: &[f64], opts: &AuditOptions) -> Result<AuditReport> {
     let n = a.nrows();
+    // The eigenvalues of B = W^{1/2} A W^{-1/2} are A's; in the energy coordinates the operator
+    // is as near normal as the energy makes it (skew-symmetric for a conserving pair), so its
+    // eigenvalues are well conditioned and the field of values hugs the spectrum.
+    let mut b = a.clone();
+    if w.iter().any(|&x| x != 1.0) {
+        for i in 0..n {
+            let range = a.pattern().row_range(i);
+            let cols = a.pattern().row(i);
+            for (v, &j) in b.values_mut()[range].iter_mut().zip(cols) {
+                *v *= (w[i] / w[j]).sqrt();
+            }
+        }
+    }
     let ro = RightmostOptions::default();
-    let right = rightmost_eigenvalues(a, &ro)?;
-    let radius = spectral_radius(a, &ro)?;
+    let right = rightmost_eigenvalues(&b, &ro)?;
+    let radius = spectral_radius(&b, &ro)?;
     let at = crate::derived::transpose(a);
     let (omega, nres) = numerical_abscissa(
         n,

@@ -47,8 +47,16 @@ impl ShiftedLu {
         let sym = SymbolicSparseColMatRef::new_checked(n, n, p.row_ptr(), None, p.col_idx());
         let symbolic = SymbolicLu::try_new(sym).map_err(|_| failed(()))?;
         let mat = SparseColMatRef::new(sym, &values);
-        let lu = Lu::try_new_with_symbolic(symbolic, mat).map_err(|_| failed(()))?;
-        Ok(Self { lu })
+        let lu = Self {
+            lu: Lu::try_new_with_symbolic(symbolic, mat).map_err(|_| failed(()))?,
+        };
+        // An exactly singular pivot may pass the factorisation and show as non-finite solves.
+        let mut probe = vec![1.0; n];
+        lu.solve(&mut probe);
+        if probe.iter().any(|v| !v.is_finite()) {
+            return Err(failed(()));
+        }
+        Ok(lu)
     }
 
     /// `x <- (A - sigma I)^{-1} x`.

@@ -13,15 +13,37 @@
 //! The operator is given as a CSR matrix ([`audit`], with [`assemble_blocks`] for systems of
 //! several fields) or as a closure `x -> A x` ([`audit_fn`], with the transpose if the numerical
 //! abscissa is wanted from the iterative path). Small systems are solved densely (faer's
-//! eigenvalue decompositions, `O(n^3)`: about a second for `n = 1000`); large ones iteratively:
-//! the numerical abscissa by Lanczos on the symmetric part (extremal eigenvalue of a symmetric
-//! operator: reliable), the spectral abscissa by restarted Arnoldi on `A`, which finds the
-//! rightmost eigenvalue when it is exterior to the spectrum but can converge slowly or stall
-//! when it lies inside a long spectrum on the imaginary axis (a wave operator). Each iterative
-//! number carries its residual and whether it met the tolerance ([`AuditReport`]); where only
-//! the numerical abscissa converged, `omega_W <= 0` still proves stability.
+//! eigenvalue decompositions, `O(n^3)`: about a second for `n = 1000`, two minutes for 4000).
+//! Large sparse ones ([`audit`] above [`AuditOptions::dense_limit`]) go by the sparse LU:
+//! the spectral abscissa by shift-invert Arnoldi on the balanced operator in the energy
+//! coordinates, with an error bound and a certificate ([`rightmost_eigenvalues`], module
+//! [`rightmost_eigenvalues`]'s docs), the spectral radius by Arnoldi on the operator
+//! ([`spectral_radius`]), the numerical abscissa by Lanczos on the symmetric part (extremal
+//! eigenvalue of a symmetric operator: reliable). A closure ([`audit_fn`]) has no LU: its
+//! spectral abscissa comes from thick-restart Arnoldi on `A` itself, wanting the largest real
+//! part, which is reliable only where the rightmost eigenvalue is also far out in modulus.
+//!
+//! Why Arnoldi on `A` is not enough (the earlier iterative audit of CSR matrices): its Ritz
+//! values lie in the field of values `{x^H A x : |x| = 1}`, whose right edge is the numerical
+//! abscissa `omega`, and converge first to the eigenvalues of largest modulus. The rightmost
+//! eigenvalue of a stiff operator (a Laplacian's `-2 pi^2` against a radius of `1e4`-`1e7`, an
+//! elastic pair's eigenvalues on the imaginary axis) is deep inside in modulus, and the Ritz
+//! value of largest real part is, until convergence, a point of the field of values between the
+//! spectrum and `omega`. For the shear band's elastic operator at 2000 particles (4000
+//! unknowns; velocity and stress unknowns on cells from `1e-6` to `1e-2`) `omega` is `4.5e9`
+//! against a radius of `8.9e8` and a spectral abscissa of 0 (the dense solve in the energy
+//! coordinates): Arnoldi on `A` reported a spectral abscissa of `+6.3e6`, a growing mode that
+//! is not there (residual `0.1` of the radius, flagged as not converged, but a caller of
+//! [`AuditReport::has_growing_mode`] saw a growing mode). Shift-invert puts the eigenvalues
+//! nearest the shift outermost, and balancing brings the field of values to the spectrum:
+//! the sparse path finds 0 to `1e-13` in a second.
+//!
+//! Each iterative number carries its residual and whether it met the tolerance
+//! ([`AuditReport`]); where only the numerical abscissa converged, `omega_W <= 0` still proves
+//! stability.
 
 mod arnoldi;
+mod balance;
 mod iterative;
 mod lu;
 mod rightmost;

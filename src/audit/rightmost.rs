@@ -17,7 +17,20 @@
 //! box's part right of `x* = sigma - sqrt(R^2 - nu^2)` (so `R^2 >= (omega - sigma)^2 + nu^2`),
 //! every eigenvalue with `Re lambda > x*` is among the `k` found, and the largest real part
 //! found, when it is at least `x*`, is the spectral abscissa ([`RightmostReport::certified_above`]).
-//! The default shift is `sigma = omega + 0.05 |omega|` (right of every eigenvalue).
+//! The default shift is `sigma_1 = omega + 0.05 |omega|` (right of every eigenvalue); that
+//! first pass runs to a loose tolerance (`1e-4`), and a second pass at `sigma_2 = alpha_1 +
+//! 0.05 |alpha_1|`, just right of the rightmost eigenvalue found, where that eigenvalue is
+//! nearest by far and converges in a few restarts, computes the eigenvalues to the full
+//! tolerance with their left vectors. A given shift ([`RightmostOptions::shift`]) makes one
+//! pass.
+//!
+//! **Balancing.** Both functions first replace `A` by `D A D^{-1}` (`D` diagonal, powers of
+//! two, Osborne's balancing; [`RightmostOptions::balance`]): the same eigenvalues, exactly.
+//! An operator whose unknowns have very different scales (the stress and velocity of an
+//! elastic pair, on cells from `1e-6` to `1e-2`) is far from normal as it stands: its field of
+//! values reaches orders of magnitude right of its spectrum, Ritz values wander there, and the
+//! eigenvalues are ill conditioned; balanced, it is close to its energy coordinates. The
+//! vectors, residuals, conditions and the Bendixson box below are those of the balanced matrix.
 //!
 //! **The error bound.** Each reported `lambda^` comes with its unit right vector `x` and the
 //! residual `r = ||A x - lambda^ x||_2`, computed with `A` itself (not the Krylov estimate):
@@ -39,6 +52,7 @@
 //! in a few restarts; its bound is the same `kappa r` (without the left vectors: `r` is the
 //! bound for a normal `A`).
 
+use super::balance::balance;
 use super::arnoldi::{start_vector, thick_restart, Params};
 use super::iterative::lanczos_largest;
 use super::lu::ShiftedLu;
@@ -59,11 +73,16 @@ pub struct RightmostOptions {
     pub max_restarts: usize,
     /// The Ritz residual tolerance relative to the largest Ritz value modulus (default 1e-10).
     pub tol: f64,
-    /// The shift `sigma` (`None`: `omega + 0.05 |omega|`, module docs).
+    /// The shift `sigma` of a single pass (`None`: two passes, `sigma_1 = omega + 0.05
+    /// |omega|` and `sigma_2` right of the rightmost eigenvalue found, module docs).
     pub shift: Option<f64>,
     /// Whether to compute the left eigenvectors for the condition numbers (default true; about
     /// doubles the solves; without them `kappa` is taken as 1, the normal case).
     pub condition: bool,
+    /// Whether to balance the matrix first (default true): the iteration then runs on `D A
+    /// D^{-1}`, `D` a diagonal of powers of two equalising row and column norms (Osborne,
+    /// as LAPACK's `dgebal`): the same eigenvalues, nearer normal (module docs).
+    pub balance: bool,
 }
 
 impl Default for RightmostOptions {
@@ -75,6 +94,7 @@ impl Default for RightmostOptions {
             tol: 1e-10,
             shift: None,
             condition: true,
+            balance: true,
         }
     }
 }
@@ -118,7 +138,8 @@ pub struct RightmostReport {
     pub shift: f64,
     /// The shift `sigma_2` of the refining pass (`sigma_1` where the shift was given).
     pub refined_shift: f64,
-    /// The eigenvalues found nearest the shift, largest real part first.
+    /// The eigenvalues found nearest the shifts (both passes, each once), largest real part
+    /// first.
     pub eigenvalues: Vec<RitzEstimate>,
     /// The largest real part found (the spectral abscissa when [`Self::certified`]).
     pub spectral_abscissa: f64,
@@ -130,7 +151,8 @@ pub struct RightmostReport {
     pub covered_radius: f64,
     /// `omega = lambda_max((A + A^T) / 2)`: no eigenvalue has a larger real part.
     pub numerical_abscissa: f64,
-    /// `nu = ||(A - A^T) / 2||_2`: no eigenvalue has a larger imaginary part in modulus.
+    /// `nu = ||(A - A^T) / 2||_2`: no eigenvalue has a larger imaginary part in modulus (`NaN`
+    /// where it was not needed: a first estimate already too large for the certificate).
     pub imag_bound: f64,
     /// `x*`: every eigenvalue with a real part above it is listed (`None` where the disk of
     /// radius [`Self::covered_radius`] does not reach across the Bendixson box; more
@@ -203,6 +225,8 @@ fn residual(a: &CsrMatrix, lambda: c64, re: &[f64], im: &[f64]) -> f64 {
 /// A non-square or empty matrix, or non-finite entries.
 pub fn spectral_radius(a: &CsrMatrix, opts: &RightmostOptions) -> Result<RadiusReport> {
     let n = check_square(a)?;
+    let balanced = opts.balance.then(|| balance(a));
+    let a = balanced.as_ref().unwrap_or(a);
     let p = Params {
         nev: 2,
         m: opts.krylov_dim.min(24),
@@ -227,12 +251,20 @@ pub fn spectral_radius(a: &CsrMatrix, opts: &RightmostOptions) -> Result<RadiusR
     })
 }
 
-/// The Bendixson box of `a`: `(omega, nu)` (module docs), by Lanczos, each raised by its
-/// Ritz residual.
-fn bendixson(a: &CsrMatrix) -> (f64, f64) {
+/// Lanczos options for the Bendixson box: a short basis (full reorthogonalisation costs `m^2
+/// n` a restart) and a tolerance that only the certificate's margin needs.
+fn box_options() -> AuditOptions {
+    AuditOptions {
+        krylov_dim: 30,
+        max_restarts: 30,
+        tol: 1e-6,
+        ..AuditOptions::default()
+    }
+}
+
+/// `omega = lambda_max((A + A^T) / 2)` by Lanczos, raised by its Ritz residual.
+fn numerical_abscissa(a: &CsrMatrix, at: &CsrMatrix) -> f64 {
     let n = a.nrows();
-    let at = crate::derived::transpose(a);
-    let opts = AuditOptions::default();
     let (mut t1, mut t2) = (vec![0.0; n], vec![0.0; n]);
     let mut sym = |x: &[f64], y: &mut [f64]| {
         a.mul_vec_into(x, &mut t1);
@@ -241,10 +273,16 @@ fn bendixson(a: &CsrMatrix) -> (f64, f64) {
             y[i] = 0.5 * (t1[i] + t2[i]);
         }
     };
-    let (omega, res, scale) = lanczos_largest(n, &mut sym, &opts);
-    let omega = omega + res * scale;
-    // nu^2 = lambda_max(K^T K), K = (A - A^T) / 2: K^T K x = -K (K x).
-    let (mut t3, mut t4) = (vec![0.0; n], vec![0.0; n]);
+    let (omega, res, scale) = lanczos_largest(n, &mut sym, &box_options());
+    omega + res * scale
+}
+
+/// `nu = ||(A - A^T) / 2||_2` by Lanczos on `K^T K = -K^2` (`K = (A - A^T) / 2`), raised by
+/// its Ritz residual; `None` once a first short run shows `nu > limit` (Ritz values of a
+/// symmetric matrix lie below its largest eigenvalue, so that is a proof).
+fn imag_bound(a: &CsrMatrix, at: &CsrMatrix, limit: f64) -> Option<f64> {
+    let n = a.nrows();
+    let (mut t1, mut t2, mut t3, mut t4) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let mut skew = |x: &[f64], y: &mut [f64]| {
         a.mul_vec_into(x, &mut t1);
         at.mul_vec_into(x, &mut t2);
@@ -257,8 +295,16 @@ fn bendixson(a: &CsrMatrix) -> (f64, f64) {
             y[i] = -0.5 * (t1[i] - t4[i]);
         }
     };
-    let (nu2, res, scale) = lanczos_largest(n, &mut skew, &opts);
-    (omega, (nu2 + res * scale).max(0.0).sqrt())
+    let quick = AuditOptions {
+        max_restarts: 1,
+        ..box_options()
+    };
+    let (nu2, _, _) = lanczos_largest(n, &mut skew, &quick);
+    if nu2 > limit * limit {
+        return None;
+    }
+    let (nu2, res, scale) = lanczos_largest(n, &mut skew, &box_options());
+    Some((nu2 + res * scale).max(0.0).sqrt())
 }
 
 /// The rightmost eigenvalues of a sparse `a`: shift-invert thick-restart Arnoldi on the sparse
@@ -294,7 +340,10 @@ fn bendixson(a: &CsrMatrix) -> (f64, f64) {
 /// ```
 pub fn rightmost_eigenvalues(a: &CsrMatrix, opts: &RightmostOptions) -> Result<RightmostReport> {
     let n = check_square(a)?;
-    let (omega, nu) = bendixson(a);
+    let balanced = opts.balance.then(|| balance(a));
+    let a = balanced.as_ref().unwrap_or(a);
+    let at = crate::derived::transpose(a);
+    let omega = numerical_abscissa(a, &at);
     let norm_inf = (0..n)
         .map(|i| a.row(i).1.iter().map(|v| v.abs()).sum::<f64>())
         .fold(0.0, f64::max);
@@ -311,7 +360,7 @@ pub fn rightmost_eigenvalues(a: &CsrMatrix, opts: &RightmostOptions) -> Result<R
     let given = opts.shift.is_some();
     let sigma1 = opts.shift.unwrap_or(omega + margin(omega));
     let loose = Params {
-        tol: opts.tol.max(1e-6),
+        tol: opts.tol.max(1e-4),
         ..p
     };
     let first = pass(a, sigma1, if given { p } else { loose }, opts.condition && given)?;
@@ -335,9 +384,16 @@ pub fn rightmost_eigenvalues(a: &CsrMatrix, opts: &RightmostOptions) -> Result<R
     eigenvalues.sort_by(|x, y| y.re.total_cmp(&x.re));
     let converged = first.converged && last.converged;
     let covered_radius = if first.converged { first.radius } else { 0.0 };
-    let reach = covered_radius.powi(2) - nu * nu;
-    let certified_above = (converged && reach >= (omega - sigma1).powi(2))
-        .then(|| sigma1 - reach.max(0.0).sqrt());
+    // The disk covers the box right of x* when R^2 >= (omega - sigma_1)^2 + nu^2.
+    let room = covered_radius.powi(2) - (omega - sigma1).powi(2);
+    let nu = if converged && room > 0.0 {
+        imag_bound(a, &at, room.sqrt())
+    } else {
+        None
+    };
+    let certified_above = nu
+        .filter(|nu| nu * nu <= room)
+        .map(|nu| sigma1 - (covered_radius.powi(2) - nu * nu).sqrt());
     let top = eigenvalues[0];
     Ok(RightmostReport {
         size: n,
@@ -349,7 +405,7 @@ pub fn rightmost_eigenvalues(a: &CsrMatrix, opts: &RightmostOptions) -> Result<R
         eigenvalues,
         covered_radius,
         numerical_abscissa: omega,
-        imag_bound: nu,
+        imag_bound: nu.unwrap_or(f64::NAN),
         certified_above,
         converged,
         solves: first.solves + second.as_ref().map_or(0, |s| s.solves),
@@ -395,7 +451,7 @@ fn pass(a: &CsrMatrix, sigma: f64, p: Params, condition: bool) -> Result<Pass> {
             let r = residual(a, lambda, &q.re, &q.im);
             let kappa = left
                 .as_ref()
-                .map_or(1.0, |l| self::condition(lambda, q, l, &to_lambda));
+                .map_or(1.0, |l| self::condition(lambda, sigma, q, l, &to_lambda));
             RitzEstimate {
                 re: lambda.re,
                 im: lambda.im.abs(),
@@ -422,9 +478,12 @@ fn pass(a: &CsrMatrix, sigma: f64, p: Params, condition: bool) -> Result<Pass> {
 
 /// `kappa = 1 / |w^T x|` for the unit right vector of `q` and the unit left vector of the
 /// left pair nearest `lambda` (`A^T w = lambda w`, so `w^T x` is `y^H x` with `y = conj(w)`);
-/// infinite where no left pair lies within `1e-6 |lambda|` of it.
+/// infinite where no left pair lies within `1e-6 (|lambda| + |lambda - sigma|)` of it (the
+/// precision of `theta` relative to its size, mapped back; a defective eigenvalue, whose left
+/// and right vectors are orthogonal, gives an infinite or huge `kappa` too).
 fn condition(
     lambda: c64,
+    sigma: f64,
     q: &super::arnoldi::Ritz,
     left: &super::arnoldi::Outcome,
     to_lambda: &dyn Fn(c64) -> c64,
@@ -435,7 +494,7 @@ fn condition(
         .map(|l| ((to_lambda(l.theta) - lambda).norm(), l))
         .min_by(|a, b| a.0.total_cmp(&b.0));
     match near {
-        Some((d, l)) if d <= 1e-6 * lambda.norm().max(f64::MIN_POSITIVE) => {
+        Some((d, l)) if d <= 1e-6 * (lambda.norm() + (lambda - sigma).norm()) => {
             let (mut re, mut im) = (0.0, 0.0);
             for i in 0..q.re.len() {
                 re += l.re[i] * q.re[i] - l.im[i] * q.im[i];

@@ -9,6 +9,7 @@ mod common;
 mod examples_common;
 
 mod audit;
+mod audit_sparse;
 mod convergence;
 mod convergence_2d3d;
 mod derived;
