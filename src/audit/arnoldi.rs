@@ -115,7 +115,10 @@ fn ranked(hk: &Mat<f64>, score: &dyn Fn(c64) -> f64) -> Result<Vec<(c64, Vec<c64
             (s[i], y)
         })
         .collect();
-    if out.iter().any(|(t, _)| !(t.re.is_finite() && t.im.is_finite())) {
+    if out
+        .iter()
+        .any(|(t, _)| !(t.re.is_finite() && t.im.is_finite()))
+    {
         return Err(evd_failed());
     }
     out.sort_by(|a, b| {

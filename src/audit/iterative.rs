@@ -2,7 +2,7 @@
 //! `A` for the rightmost eigenvalue, Lanczos on the symmetric part for the numerical abscissa.
 
 use super::arnoldi::{normalise, orthogonalise, start_vector, thick_restart, Params};
-use super::rightmost::{rightmost_eigenvalues, spectral_radius, RightmostOptions};
+use super::rightmost::{rightmost_eigenvalues, spectral_radius};
 use super::{Apply, AuditOptions, AuditReport};
 use crate::error::Result;
 use crate::sparse::CsrMatrix;
@@ -174,9 +174,9 @@ pub(crate) fn sparse_audit(a: &CsrMatrix, w: &[f64], opts: &AuditOptions) -> Res
             }
         }
     }
-    let ro = RightmostOptions::default();
-    let right = rightmost_eigenvalues(&b, &ro)?;
-    let radius = spectral_radius(&b, &ro)?;
+    let ro = &opts.rightmost;
+    let right = rightmost_eigenvalues(&b, ro)?;
+    let radius = spectral_radius(&b, ro)?;
     let at = crate::derived::transpose(a);
     let (omega, nres) = numerical_abscissa(
         n,

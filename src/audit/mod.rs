@@ -89,6 +89,9 @@ pub struct AuditOptions {
     /// The iterative path's tolerance: eigen-residual relative to the spectral radius estimate
     /// (default 1e-8).
     pub tol: f64,
+    /// The options of the sparse path's spectral abscissa and radius ([`audit`] of a matrix
+    /// above the dense limit: [`rightmost_eigenvalues`], [`spectral_radius`]).
+    pub rightmost: RightmostOptions,
 }
 
 impl Default for AuditOptions {
@@ -100,6 +103,7 @@ impl Default for AuditOptions {
             krylov_dim: 80,
             max_restarts: 60,
             tol: 1e-8,
+            rightmost: RightmostOptions::default(),
         }
     }
 }

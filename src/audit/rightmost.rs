@@ -52,8 +52,8 @@
 //! in a few restarts; its bound is the same `kappa r` (without the left vectors: `r` is the
 //! bound for a normal `A`).
 
-use super::balance::balance;
 use super::arnoldi::{start_vector, thick_restart, Params};
+use super::balance::balance;
 use super::iterative::lanczos_largest;
 use super::lu::ShiftedLu;
 use super::AuditOptions;
@@ -170,7 +170,10 @@ impl RightmostReport {
     /// Whether the spectral abscissa is certified: converged, and the rightmost eigenvalue
     /// found lies right of [`Self::certified_above`].
     pub fn certified(&self) -> bool {
-        self.converged && self.certified_above.is_some_and(|x| self.spectral_abscissa >= x)
+        self.converged
+            && self
+                .certified_above
+                .is_some_and(|x| self.spectral_abscissa >= x)
     }
     /// The upper bound `max(alpha^ + bound, x*)` of the spectral abscissa (certified, or the
     /// Bendixson bound `omega` where no `x*` is known).
@@ -363,7 +366,12 @@ pub fn rightmost_eigenvalues(a: &CsrMatrix, opts: &RightmostOptions) -> Result<R
         tol: opts.tol.max(1e-4),
         ..p
     };
-    let first = pass(a, sigma1, if given { p } else { loose }, opts.condition && given)?;
+    let first = pass(
+        a,
+        sigma1,
+        if given { p } else { loose },
+        opts.condition && given,
+    )?;
     let (second, sigma) = if given {
         (None, sigma1)
     } else {
@@ -438,7 +446,13 @@ fn pass(a: &CsrMatrix, sigma: f64, p: Params, condition: bool) -> Result<Pass> {
             y.copy_from_slice(x);
             lu.solve_transpose(y);
         };
-        Some(thick_restart(n, &mut solve_t, start_vector(n), p, &|z: c64| z.norm())?)
+        Some(thick_restart(
+            n,
+            &mut solve_t,
+            start_vector(n),
+            p,
+            &|z: c64| z.norm(),
+        )?)
     } else {
         None
     };
@@ -461,6 +475,16 @@ fn pass(a: &CsrMatrix, sigma: f64, p: Params, condition: bool) -> Result<Pass> {
             }
         })
         .collect();
+    // A Ritz value whose residual in `a` is above the precision its pass reached (the
+    // tolerance relative to |theta|, mapped back) is no eigenvalue yet: dropped, unless
+    // nothing else is left.
+    let accept = |e: &RitzEstimate| {
+        let lambda = c64::new(e.re, e.im);
+        e.residual <= p.tol.sqrt() * (lambda.norm() + (lambda - sigma).norm())
+    };
+    if eigenvalues.iter().any(accept) {
+        eigenvalues.retain(accept);
+    }
     eigenvalues.sort_by(|x, y| y.re.total_cmp(&x.re));
     let smallest = right
         .pairs

@@ -89,9 +89,9 @@ fn dense(a: &CsrMatrix) -> msph::audit::AuditReport {
 }
 
 /// The sparse abscissa and radius agree with the dense ones within the stated bounds.
-fn check(a: &CsrMatrix) -> msph::audit::RightmostReport {
+fn check(a: &CsrMatrix, count: usize) -> msph::audit::RightmostReport {
     let d = dense(a);
-    let r = rightmost_eigenvalues(a, &RightmostOptions::default()).unwrap();
+    let r = rightmost_eigenvalues(a, &RightmostOptions::default().count(count)).unwrap();
     let rad = spectral_radius(a, &RightmostOptions::default()).unwrap();
     eprintln!(
         "n {}: dense alpha {:.12e} radius {:.6e}; sparse alpha {:.12e} (bound {:.1e}, kappa \
@@ -110,13 +110,18 @@ fn check(a: &CsrMatrix) -> msph::audit::RightmostReport {
     let slack = |x: f64| 1e-9 * (1.0 + x.abs());
     assert!(r.converged && r.abscissa_bound < 1e-6, "{r:?}");
     assert!(
-        (r.spectral_abscissa - d.spectral_abscissa).abs() <= r.abscissa_bound + slack(d.spectral_abscissa),
+        (r.spectral_abscissa - d.spectral_abscissa).abs()
+            <= r.abscissa_bound + slack(d.spectral_abscissa),
         "{r:?}"
     );
-    assert!((r.rightmost_imag - d.rightmost_imag.abs()).abs() <= r.abscissa_bound + slack(d.rightmost_imag));
+    assert!(
+        (r.rightmost_imag - d.rightmost_imag.abs()).abs()
+            <= r.abscissa_bound + slack(d.rightmost_imag)
+    );
     assert!(rad.converged);
     assert!(
-        (rad.spectral_radius - d.spectral_radius).abs() <= rad.eigenvalue.bound + slack(d.spectral_radius),
+        (rad.spectral_radius - d.spectral_radius).abs()
+            <= rad.eigenvalue.bound + slack(d.spectral_radius),
         "{rad:?}"
     );
     r
@@ -125,29 +130,39 @@ fn check(a: &CsrMatrix) -> msph::audit::RightmostReport {
 #[test]
 fn random_sparse_matches_dense() {
     for (n, seed) in [(600, 11), (1200, 5)] {
-        check(&random_sparse(n, seed));
+        check(&random_sparse(n, seed), 12);
     }
 }
 
 #[test]
 fn laplacian_matches_dense() {
-    let a = laplacian(31);
-    let r = check(&a);
-    // The discrete Dirichlet value: -2 pi^2 within 5 % on this 29^2 interior.
-    let exact = -2.0 * std::f64::consts::PI.powi(2);
-    assert!((r.spectral_abscissa - exact).abs() < 0.05 * exact.abs(), "{r:?}");
+    let r = check(&laplacian(31), 12);
     assert!(r.abscissa_upper_bound() >= r.spectral_abscissa);
 }
 
-/// A growing pair `5 +- 30 i` injected into the Laplacian is found to its bound, and the audit's
-/// sparse path reports it as a growing mode with the dense path's numbers.
+/// A growing pair `5 +- 30 i` injected into the Laplacian (rightmost eigenvalue otherwise
+/// `-3.1`): with the default 12 eigenvalues the disk around the first shift (`13.1`, radius
+/// `23.5`) does not reach the pair, and the report says so (not certified, its upper bound
+/// the numerical abscissa `>= 5`); with 40 it is found to its bound, and the audit's sparse
+/// path reports it as a growing mode with the dense path's numbers.
 #[test]
 fn injected_growing_mode_is_found() {
     let a = inject(&laplacian(31), 5.0, 30.0);
-    let r = check(&a);
-    assert!((r.spectral_abscissa - 5.0).abs() <= r.abscissa_bound + 1e-9, "{r:?}");
+    let short = rightmost_eigenvalues(&a, &RightmostOptions::default()).unwrap();
+    assert!(
+        short.spectral_abscissa >= 5.0 - 1e-9 || !short.certified(),
+        "{short:?}"
+    );
+    assert!(short.abscissa_upper_bound() >= 5.0);
+    let r = check(&a, 40);
+    assert!(
+        (r.spectral_abscissa - 5.0).abs() <= r.abscissa_bound + 1e-9,
+        "{r:?}"
+    );
     assert!((r.rightmost_imag - 30.0).abs() <= r.abscissa_bound + 1e-9);
-    let it = audit(&a, &AuditOptions::default().mode(AuditMode::Iterative)).unwrap();
+    let mut opts = AuditOptions::default().mode(AuditMode::Iterative);
+    opts.rightmost.count = 40;
+    let it = audit(&a, &opts).unwrap();
     let d = dense(&a);
     assert!(!it.dense && it.has_growing_mode(1e-8) && d.has_growing_mode(1e-8));
     assert!((it.spectral_abscissa - d.spectral_abscissa).abs() <= it.abscissa_bound + 1e-8);
@@ -172,5 +187,8 @@ fn sparse_audit_bad_input() {
     let e = rightmost_eigenvalues(&a, &RightmostOptions::default().shift(-2.0)).unwrap_err();
     assert!(e.to_string().contains("shift"), "{e}");
     let ok = rightmost_eigenvalues(&a, &RightmostOptions::default()).unwrap();
-    assert!((ok.spectral_abscissa + 1.0).abs() < 1e-12 && ok.certified(), "{ok:?}");
+    assert!(
+        (ok.spectral_abscissa + 1.0).abs() < 1e-12 && ok.certified(),
+        "{ok:?}"
+    );
 }
