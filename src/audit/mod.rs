@@ -35,8 +35,10 @@
 //! coordinates): Arnoldi on `A` reported a spectral abscissa of `+6.3e6`, a growing mode that
 //! is not there (residual `0.1` of the radius, flagged as not converged, but a caller of
 //! [`AuditReport::has_growing_mode`] saw a growing mode). Shift-invert puts the eigenvalues
-//! nearest the shift outermost, and balancing brings the field of values to the spectrum:
-//! the sparse path finds 0 to `1e-13` in a second.
+//! nearest the shift outermost; in the energy coordinates (the audit's weights) the field of
+//! values hugs the spectrum, and the sparse path finds `3.6e-14` (bound `3e-8`, the radius
+//! `8.9e8`) in half a second. Given the plain matrix without weights, balancing alone does
+//! not reach that conditioning there: the result is flagged as not converged.
 //!
 //! Each iterative number carries its residual and whether it met the tolerance
 //! ([`AuditReport`]); where only the numerical abscissa converged, `omega_W <= 0` still proves
