@@ -14,6 +14,15 @@
 //! one-way to the Laplacian (block upper triangular: the spectrum is the union), a known
 //! growing mode. `--matrix-free` also runs the Arnoldi of `audit_fn` on the matrix itself.
 //! Prints one line per case (`--json`: one object).
+//!
+//! Measured (2 cores shared with other builds, so times are upper bounds): against the dense
+//! audit (`--per-axis 41,57 --clouds graded,random,jittered --dense`, 1521 and 3025 unknowns)
+//! the abscissa agrees to 9e-14..3.5e-10 (relative at most 1.2e-14), within its bound plus
+//! the dense solve's round-off, the radius to relative 3e-11; 0.15-1.3 s against 2-23 s dense.
+//! Jittered 2D: 9801 unknowns 26 s, 39 601 unknowns 57-187 s, 99 856 unknowns 257 s
+//! (abscissa -19.7377, bound 3e-11, -2 pi^2 = -19.7392; radius 2.54e5 in 4.8 s); jittered
+//! 3D, 24 per axis (10 648 unknowns): 257 s (abscissa +0.2136, a growing mode, bound 2e-13):
+//! the LU's fill, not the iteration, dominates in 3D.
 
 mod common;
 #[path = "common/wave.rs"]
