@@ -250,7 +250,7 @@ pub fn smoothing_lengths_knn<const D: usize>(positions: &[[f64; D]], c: f64) -> 
     for (i, p) in positions.iter().enumerate() {
         check_position(i, p)?;
     }
-    let d = crate::neighbours::kth_nearest_distance(positions, k);
+    let d = crate::knn::kth_nearest_distance(positions, k);
     d.iter()
         .enumerate()
         .map(|(i, &di)| {
@@ -300,7 +300,7 @@ pub fn volumes_knn<const D: usize>(positions: &[[f64; D]], k: usize) -> Result<V
         2 => std::f64::consts::PI,
         _ => 4.0 * std::f64::consts::PI / 3.0,
     };
-    let d = crate::support::knn_distances(positions, k)?;
+    let d = crate::knn::knn_distances(positions, k)?;
     Ok(d.iter()
         .map(|&dk| omega * dk.powi(D as i32) / k as f64)
         .collect())

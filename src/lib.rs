@@ -33,6 +33,7 @@ pub mod derived;
 pub mod distributed;
 pub mod error;
 pub mod kernel;
+mod knn;
 pub mod krylov;
 pub mod moments;
 mod monomorphic;

@@ -13,7 +13,7 @@
 
 use crate::cloud::Cloud;
 use crate::error::{MsphError, Result};
-use crate::monomorphic::{cast_points, cast_ref, dispatch};
+use crate::monomorphic::{cast_ref, dispatch};
 use crate::sparse::SparsityPattern;
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use rayon::prelude::*;
@@ -651,7 +651,10 @@ fn coincident<const D: usize>(
     }
 }
 
-/// The same lists by an all-pairs search, `O(n^2)`: the reference for tests.
+/// The lists of [`find_neighbours`] by an all-pairs search, `O(n^2)`: a test reference, kept
+/// public so that tests outside the crate (and an application's own) can check the k-d tree
+/// search against it. Not meant for computations: it is quadratic in the particles and, unlike
+/// [`find_neighbours`], does not refuse coincident particles.
 pub fn find_neighbours_brute_force<const D: usize>(
     cloud: &ExtendedCloud<D>,
     support: f64,
@@ -670,45 +673,6 @@ pub fn find_neighbours_brute_force<const D: usize>(
             .collect::<Vec<_>>()
     });
     SparsityPattern::from_rows(cloud.len(), rows).expect("indices are in range")
-}
-
-/// The distance from each point to its `k`-th nearest *other* point, compiled once per
-/// dimension (`crate::monomorphic`; the callers have checked that `D` is 1, 2 or 3).
-pub(crate) fn kth_nearest_distance<const D: usize>(positions: &[[f64; D]], k: usize) -> Vec<f64> {
-    match D {
-        1 => kth_nearest_1d(cast_points(positions), k),
-        2 => kth_nearest_2d(cast_points(positions), k),
-        3 => kth_nearest_3d(cast_points(positions), k),
-        d => unreachable!("kth_nearest_distance in {d} dimensions"),
-    }
-}
-
-fn kth_nearest_1d(x: &[[f64; 1]], k: usize) -> Vec<f64> {
-    kth_nearest_concrete(x, k)
-}
-
-fn kth_nearest_2d(x: &[[f64; 2]], k: usize) -> Vec<f64> {
-    kth_nearest_concrete(x, k)
-}
-
-fn kth_nearest_3d(x: &[[f64; 3]], k: usize) -> Vec<f64> {
-    kth_nearest_concrete(x, k)
-}
-
-fn kth_nearest_concrete<const D: usize>(positions: &[[f64; D]], k: usize) -> Vec<f64> {
-    let tree: ImmutableKdTree<f64, D> =
-        ImmutableKdTree::new_from_slice(positions).expect("fewer than u32::MAX points");
-    let kk = std::num::NonZero::new(k + 1).expect("k + 1 > 0");
-    positions
-        .par_iter()
-        .map(|p| {
-            let found = tree
-                .query(p)
-                .nearest_n::<SquaredEuclidean<f64>>(kk)
-                .execute();
-            found.last().map_or(0.0, |r| r.distance.sqrt())
-        })
-        .collect()
 }
 
 /// The distance from each query point to its `k`-th nearest source point (`k >= 1`; a source at

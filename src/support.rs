@@ -27,11 +27,12 @@
 //! The count `k` uses the real particles only: near a mirror plane the ghosts only add to it.
 
 use crate::cloud::{smoothing_lengths_1d, Cloud};
+use crate::knn::knn_distances;
 use crate::error::{MsphError, Result};
 use crate::moments::system_size;
 use crate::monomorphic::{cast_ref, dispatch};
 use crate::neighbours::{
-    build_tree, kth_nearest_distance, search_rows, search_rows_raising, spatial_order,
+    build_tree, search_rows, search_rows_raising, spatial_order,
     ExtendedCloud, MirrorPlane, PairSmoothing, Raise,
 };
 use crate::sparse::SparsityPattern;
@@ -149,34 +150,6 @@ impl SupportRule {
             }
         }
     }
-}
-
-/// The distance from each particle to its `k`-th nearest other particle, with the typed errors
-/// of a cloud that cannot give `k` neighbours.
-pub(crate) fn knn_distances<const D: usize>(positions: &[[f64; D]], k: usize) -> Result<Vec<f64>> {
-    let n = positions.len();
-    if n == 0 {
-        return Ok(Vec::new());
-    }
-    if n <= k {
-        return Err(MsphError::Unservable {
-            particle: n - 1,
-            why: format!(
-                "{n} particles in all, a support needs {} (k = {k} neighbours and the particle)",
-                k + 1
-            ),
-            fix: "add particles, lower the Taylor order, or use a rule with a smaller k",
-        });
-    }
-    let d = kth_nearest_distance(positions, k.max(1));
-    if let Some(i) = d.iter().position(|&x| x.is_nan() || x <= 0.0) {
-        return Err(MsphError::Unservable {
-            particle: i,
-            why: format!("its {k} nearest neighbours all coincide with it"),
-            fix: "remove coincident particles or merge their volumes",
-        });
-    }
-    Ok(d)
 }
 
 /// The support stage: extended cloud, smoothing lengths, k-d tree and neighbour lists.
