@@ -27,13 +27,13 @@
 //! The count `k` uses the real particles only: near a mirror plane the ghosts only add to it.
 
 use crate::cloud::{smoothing_lengths_1d, Cloud};
-use crate::knn::knn_distances;
 use crate::error::{MsphError, Result};
+use crate::knn::knn_distances;
 use crate::moments::system_size;
 use crate::monomorphic::{cast_ref, dispatch};
 use crate::neighbours::{
-    build_tree, search_rows, search_rows_raising, spatial_order,
-    ExtendedCloud, MirrorPlane, PairSmoothing, Raise,
+    build_tree, search_rows, search_rows_raising, spatial_order, ExtendedCloud, MirrorPlane,
+    PairSmoothing, Raise,
 };
 use crate::sparse::SparsityPattern;
 use kiddo::ImmutableKdTree;

@@ -120,7 +120,11 @@ impl Graph {
 /// cycle and the line of each of its edges otherwise.
 pub fn assert_no_cycle(src: &Path) {
     let graph = Graph::read(src);
-    assert!(graph.edges.len() > 3, "too few modules found in {}", src.display());
+    assert!(
+        graph.edges.len() > 3,
+        "too few modules found in {}",
+        src.display()
+    );
     if let Some(cycle) = graph.cycle() {
         let n = cycle.len();
         let steps: Vec<String> = (0..n)

@@ -17,7 +17,10 @@ fn the_check_sees_a_cycle_and_skips_comments() {
     std::fs::create_dir_all(src.join("b")).unwrap();
     let write = |path: &str, text: &str| std::fs::write(src.join(path), text).unwrap();
     write("lib.rs", "pub mod a; pub mod b; pub mod c; pub mod d;");
-    write("a.rs", "use crate::{c, b::X};\n// crate::d\nconst S: &str = \"crate::d\";");
+    write(
+        "a.rs",
+        "use crate::{c, b::X};\n// crate::d\nconst S: &str = \"crate::d\";",
+    );
     write("b/mod.rs", "mod inner;");
     write("b/inner.rs", "mod t { use super::super::super::d::Y; }");
     write("c.rs", "");
@@ -25,7 +28,10 @@ fn the_check_sees_a_cycle_and_skips_comments() {
     let cycle = graph::Graph::read(&src).cycle().expect("a -> b -> d -> a");
     let modules: Vec<&str> = cycle.iter().map(|(m, _)| m.as_str()).collect();
     assert_eq!(modules, ["a", "b", "d"]);
-    assert_eq!((cycle[1].1.file.as_str(), cycle[1].1.line), ("b/inner.rs", 1));
+    assert_eq!(
+        (cycle[1].1.file.as_str(), cycle[1].1.line),
+        ("b/inner.rs", 1)
+    );
     // Without d's import: no cycle (the comment and the string in a.rs name d, but do not count).
     write("d.rs", "");
     assert!(graph::Graph::read(&src).cycle().is_none());

@@ -19,10 +19,10 @@ use msph::audit::{
     BDF_STABILITY_ANGLE_DEG,
 };
 use shear_band::layout::{paper_layout, refined};
+use shear_band::measure::odd_even_rms;
 use shear_band::measure::Snapshot;
 use shear_band::model::{ElasticPair, Scheme, ShearBand};
 use shear_band::run::{run, RunConfig, RunSummary, TimeIntegrator, CORE_Y};
-use shear_band::scheme::odd_even_rms;
 use shear_band::study::{eta0, eta_times_us};
 use std::io::Write;
 

@@ -230,7 +230,7 @@ pub const ENERGY_HEADER: [&str; 8] = [
 
 impl EnergyLedger {
     /// The row of [`ENERGY_HEADER`] at the last recorded time, its time converted by `scales`.
-    pub fn row(&self, scales: &crate::scene::Scales) -> [f64; 8] {
+    pub fn row(&self, scales: &crate::units::Scales) -> [f64; 8] {
         [
             scales.t_us(self.t),
             self.last.kinetic,

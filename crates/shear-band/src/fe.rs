@@ -3,10 +3,10 @@
 //!
 //! The paper judges MSPH against a converged finite element (FE) solution on the graded meshes
 //! `y_n = ((n - 1) / 200)^p`, `n = 1..201`, `p = 3, 4, 5` ([`fe_mesh`]). Here the FE solution
-//! is the *same model* as the MSPH one ([`super::model::ShearBand`]: the same unknowns, local
+//! is the *same model* as the MSPH one ([`ShearBand`](crate::model::ShearBand): the same unknowns, local
 //! terms, material law, initial and boundary conditions, output and measurements); only the
 //! three spatial operators `s -> s_y`, `v -> v_y` and `theta -> theta_yy` differ
-//! ([`ShearOperators::finite_element`]).
+//! ([`fe_operators`]).
 //!
 //! ## The Galerkin formulation
 //! Linear elements on the mesh, every field interpolated nodally by the hat functions `phi_i`,
@@ -27,8 +27,7 @@
 //! stays second-order accurate in the mesh ratio and the second derivative is first order in
 //! the local grading `L_i - L_{i-1}`, which for `y = (n/200)^p` is itself `O(1/200^2)`.
 
-use super::model::ShearOperators;
-use super::ShearBandError;
+use crate::ShearBandError;
 use msph::operators::Operator;
 use msph::sparse::{CsrMatrix, SparsityPattern};
 use std::sync::Arc;
@@ -78,54 +77,52 @@ fn operator(n: usize, rows: Vec<Vec<(usize, f64)>>, offset: Vec<f64>) -> Operato
     }
 }
 
-impl ShearOperators {
-    /// The Galerkin linear-element operators of the module docs on the sorted mesh `y`
-    /// (first node at 0, last at 1).
-    ///
-    /// # Errors
-    /// A mesh that is not sorted, strictly increasing, from 0 to 1 ([`super::layout::validate`]).
-    pub fn finite_element(y: &[f64]) -> Result<Self, ShearBandError> {
-        super::layout::validate(y)?;
-        let n = y.len();
-        let l: Vec<f64> = y.windows(2).map(|w| w[1] - w[0]).collect();
-        let mut ds = Vec::with_capacity(n);
-        let mut dv = Vec::with_capacity(n);
-        let mut lap = Vec::with_capacity(n);
-        let mut dv_offset = vec![0.0; n];
-        for i in 0..n {
-            if i == 0 {
-                // Mirrored first element: s even (s_y = 0), v odd (v_y = v_1 / L_0),
-                // theta even (theta_yy = 2 (theta_1 - theta_0) / L_0^2).
-                ds.push(vec![]);
-                dv.push(vec![(1, 1.0 / l[0])]);
-                let c = 2.0 / (l[0] * l[0]);
-                lap.push(vec![(0, -c), (1, c)]);
-            } else if i == n - 1 {
-                // Mirrored last element: s even, v odd about 1 (v_y = (1 - v_{n-2}) / L),
-                // theta even.
-                let ll = l[n - 2];
-                ds.push(vec![]);
-                dv.push(vec![(n - 2, -1.0 / ll)]);
-                dv_offset[i] = 1.0 / ll;
-                let c = 2.0 / (ll * ll);
-                lap.push(vec![(n - 2, c), (n - 1, -c)]);
-            } else {
-                let (a, b) = (l[i - 1], l[i]);
-                let d = 1.0 / (a + b);
-                ds.push(vec![(i - 1, -d), (i + 1, d)]);
-                dv.push(vec![(i - 1, -d), (i + 1, d)]);
-                let m = 2.0 / (a + b);
-                lap.push(vec![(i - 1, m / a), (i, -m / a - m / b), (i + 1, m / b)]);
-            }
+/// The Galerkin linear-element operators of the module docs on the sorted mesh `y` (first node
+/// at 0, last at 1): `s -> s_y`, `v -> v_y` (with the offset of `v` odd about 1 at `y = 1`) and
+/// `theta -> theta_yy`, the three that
+/// [`ShearOperators::finite_element`](crate::model::ShearOperators::finite_element) holds.
+///
+/// # Errors
+/// A mesh that is not sorted, strictly increasing, from 0 to 1 ([`crate::layout::validate`]).
+pub fn fe_operators(y: &[f64]) -> Result<(Operator, Operator, Operator), ShearBandError> {
+    crate::layout::validate(y)?;
+    let n = y.len();
+    let l: Vec<f64> = y.windows(2).map(|w| w[1] - w[0]).collect();
+    let mut ds = Vec::with_capacity(n);
+    let mut dv = Vec::with_capacity(n);
+    let mut lap = Vec::with_capacity(n);
+    let mut dv_offset = vec![0.0; n];
+    for i in 0..n {
+        if i == 0 {
+            // Mirrored first element: s even (s_y = 0), v odd (v_y = v_1 / L_0),
+            // theta even (theta_yy = 2 (theta_1 - theta_0) / L_0^2).
+            ds.push(vec![]);
+            dv.push(vec![(1, 1.0 / l[0])]);
+            let c = 2.0 / (l[0] * l[0]);
+            lap.push(vec![(0, -c), (1, c)]);
+        } else if i == n - 1 {
+            // Mirrored last element: s even, v odd about 1 (v_y = (1 - v_{n-2}) / L),
+            // theta even.
+            let ll = l[n - 2];
+            ds.push(vec![]);
+            dv.push(vec![(n - 2, -1.0 / ll)]);
+            dv_offset[i] = 1.0 / ll;
+            let c = 2.0 / (ll * ll);
+            lap.push(vec![(n - 2, c), (n - 1, -c)]);
+        } else {
+            let (a, b) = (l[i - 1], l[i]);
+            let d = 1.0 / (a + b);
+            ds.push(vec![(i - 1, -d), (i + 1, d)]);
+            dv.push(vec![(i - 1, -d), (i + 1, d)]);
+            let m = 2.0 / (a + b);
+            lap.push(vec![(i - 1, m / a), (i, -m / a - m / b), (i + 1, m / b)]);
         }
-        Ok(Self {
-            ds: operator(n, ds, vec![0.0; n]),
-            dv: operator(n, dv, dv_offset),
-            lap: Some(operator(n, lap, vec![0.0; n])),
-            dissipation: None,
-            staggering: None,
-        })
     }
+    Ok((
+        operator(n, ds, vec![0.0; n]),
+        operator(n, dv, dv_offset),
+        operator(n, lap, vec![0.0; n]),
+    ))
 }
 
 /// Linear interpolation of the samples `(x, f)` (`x` sorted ascending) at `xq`, constant beyond
@@ -166,21 +163,21 @@ mod tests {
     #[test]
     fn operators_are_exact_where_they_should_be() {
         let y = fe_mesh(21, 1.0).unwrap();
-        let ops = ShearOperators::finite_element(&y).unwrap();
+        let (ds_op, dv_op, lap_op) = fe_operators(&y).unwrap();
         let lin: Vec<f64> = y.iter().map(|&y| 2.0 + 3.0 * y).collect();
-        let ds = ops.ds.apply(&lin);
+        let ds = ds_op.apply(&lin);
         for i in 1..20 {
             assert!((ds[i] - 3.0).abs() < 1e-12);
         }
         // theta = y^2 is even about 0; about 1 it is not, so check interior and y = 0.
         let q: Vec<f64> = y.iter().map(|&y| y * y).collect();
-        let lap = ops.lap.as_ref().unwrap().apply(&q);
+        let lap = lap_op.apply(&q);
         for i in 0..20 {
             assert!((lap[i] - 2.0).abs() < 1e-9, "{i} {}", lap[i]);
         }
         // v = y satisfies v(0) = 0 (odd) and v(1) = 1: v_y = 1 at both ends.
         let v: Vec<f64> = y.to_vec();
-        let dv = ops.dv.apply(&v);
+        let dv = dv_op.apply(&v);
         assert!(dv.iter().all(|&d| (d - 1.0).abs() < 1e-12));
     }
 

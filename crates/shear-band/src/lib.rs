@@ -42,31 +42,10 @@ pub mod run;
 pub mod scene;
 pub mod scheme;
 pub mod study;
+pub mod units;
 
 use msph::error::MsphError;
 use thiserror::Error;
-
-/// Conversions from the nondimensional variables of Eq. 3.12 to physical units at the paper's
-/// scales (average strain rate 500 1/s, `H = 2.58 mm`, so that 60.55 us is `t = 0.030275`).
-/// A run reports in its own scene's scales ([`scene::Scales`], carried by the model).
-pub mod units {
-    /// The average strain rate, 1/s.
-    pub const STRAIN_RATE: f64 = 500.0;
-    /// Micrometres per unit of `y` (`H = 2.58 mm`).
-    pub const UM_PER_Y: f64 = 2580.0;
-    /// Degrees Celsius per unit of `theta` (Sec. 3.2).
-    pub const C_PER_THETA: f64 = 89.6;
-    /// Metres per second per unit of `v` (`H` times the strain rate).
-    pub const M_S_PER_V: f64 = 1.29;
-    /// Microseconds from nondimensional time: `t_physical = t / 500 s`.
-    pub fn t_us(t: f64) -> f64 {
-        t / STRAIN_RATE * 1e6
-    }
-    /// Nondimensional time from microseconds.
-    pub fn t_from_us(us: f64) -> f64 {
-        us * 1e-6 * STRAIN_RATE
-    }
-}
 
 /// Errors of the shear band model: bad input, and states the material law refuses.
 #[derive(Debug, Clone, PartialEq, Error)]

@@ -1,7 +1,7 @@
 //! Measurements on the computed solution, each with an operational definition.
 //!
 //! Times are nondimensional unless a name ends in `_us` (microseconds, by the model's
-//! [`Scales`](crate::scene::Scales));
+//! [`Scales`](crate::units::Scales));
 //! positions are nondimensional `y` unless a name ends in `_um`.
 
 use super::model::{ShearBand, GAMMA_P, PSI, S, THETA, V};
@@ -30,7 +30,7 @@ pub struct Snapshot {
     pub gamma_p: Vec<f64>,
     /// Plastic strain rate `phi` (Eq. 3.17, odd flow rule).
     pub plastic_rate: Vec<f64>,
-    /// The time in microseconds (by the model's [`Scales`](crate::scene::Scales)).
+    /// The time in microseconds (by the model's [`Scales`](crate::units::Scales)).
     pub t_us: f64,
 }
 
@@ -511,6 +511,20 @@ pub struct Onset {
 /// output interval). Returns the onset with threshold `beta` among `onsets`.
 pub fn t_asb(onsets: &[Onset], beta: f64) -> Option<f64> {
     onsets.iter().find(|o| o.beta == beta).and_then(|o| o.t_us)
+}
+
+/// The RMS over the interior velocity points (the particles, or the staggered scheme's
+/// velocity points) with `y <= y_max` of the odd-even component
+/// `(v[i-1] - 2 v[i] + v[i+1]) / 4` of the velocity (a pure mode `c + (-1)^i A` gives `A`; a
+/// smooth profile `|v''| Delta^2 / 4`): the measure of the schemes' comparison
+/// (`crates/shear-band/docs/schemes.md`), with `run::CORE_Y` as `y_max`. `NaN` if no interior particle lies there.
+pub fn odd_even_rms(snapshot: &Snapshot, y_max: f64) -> f64 {
+    let (y, v) = (&snapshot.y_v, &snapshot.v);
+    let d: Vec<f64> = (1..v.len().saturating_sub(1))
+        .take_while(|&i| y[i] <= y_max)
+        .map(|i| (v[i - 1] - 2.0 * v[i] + v[i + 1]) / 4.0)
+        .collect();
+    (d.iter().map(|x| x * x).sum::<f64>() / d.len() as f64).sqrt()
 }
 
 #[cfg(test)]

@@ -78,9 +78,9 @@
 //! operators' patterns placed in the interleaved layout plus the local 5x5 couplings, the
 //! diagonal always present.
 
-use super::scene::Scales;
-pub use super::scheme::{Dissipation, ElasticSpectrum, Scheme, DEFAULT_STRENGTH};
 use super::{FlowRate, InitialConditions, Material, ShearBandError};
+pub use crate::scheme::{Dissipation, Scheme, DEFAULT_STRENGTH};
+use crate::units::Scales;
 use msph::neighbours::PairSmoothing;
 use msph::ode::{OdeSystem, RhsError};
 use msph::sparse::{CsrMatrix, SparsityPattern};
@@ -90,7 +90,7 @@ pub use super::physics::{Face, Fields, Physics, GAMMA_P, PSI, S, THETA, V};
 mod jacobian;
 mod operators;
 mod pattern;
-pub use operators::{ShearOperators, Staggering};
+pub use operators::{ElasticSpectrum, ShearOperators, Staggering};
 use pattern::{jacobian_pattern, local_couplings, local_positions, operator_positions};
 
 /// The volumes of the particles on the mirror planes (module docs).

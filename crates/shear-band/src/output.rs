@@ -3,8 +3,8 @@
 //! to its last output time on disk.
 
 use super::measure::Snapshot;
-use super::scene::Scales;
 use super::ShearBandError;
+use crate::units::Scales;
 use std::fmt::Write as _;
 use std::fs::File;
 use std::io::{BufWriter, Seek, SeekFrom, Write};

@@ -9,7 +9,7 @@
 
 use shear_band::measure::Snapshot;
 use shear_band::run::RunSummary;
-use shear_band::scene::Scales;
+use shear_band::units::Scales;
 
 /// The margin added on each side of a fitted value range, as a fraction of the range.
 pub const PAD: f64 = 0.04;

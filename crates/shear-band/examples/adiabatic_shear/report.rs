@@ -1,9 +1,9 @@
 //! The demo's results: one JSON object (`--json`) or a table beside the paper's values.
 
+use shear_band::measure::odd_even_rms;
 use shear_band::measure::FRONT_GAUGES_Y;
 use shear_band::model::Discretisation;
 use shear_band::run::{RunConfig, RunSummary, CORE_Y, JUMP_GAUGES_Y, RESOLVED_PEAK_INTERVALS};
-use shear_band::scheme::odd_even_rms;
 
 pub fn json(config: &RunConfig, s: &RunSummary) -> serde_json::Value {
     let w = &s.work;

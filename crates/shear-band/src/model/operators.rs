@@ -4,7 +4,8 @@
 //! ([`Staggering`]).
 
 use super::{BoundaryVolume, Discretisation, Dissipation, ElasticPair, Face, Physics, Scheme};
-use crate::ShearBandError;
+use crate::{Material, ShearBandError};
+use msph::audit::{assemble_blocks, audit, AuditMode, AuditOptions, AuditReport, Block};
 use msph::cloud::{smoothing_lengths_1d, volumes_1d, Cloud};
 use msph::derived::{affine_offset, negative_adjoint, negative_adjoint_between, Consistency};
 use msph::kernel::{kernel_by_name, Kernel};
@@ -88,6 +89,23 @@ impl ShearOperators {
     /// (ill-conditioned moment matrix, too few neighbours).
     pub fn new(y: &[f64], disc: &Discretisation) -> Result<Self, ShearBandError> {
         Self::for_physics(y, disc, &Physics::full())
+    }
+
+    /// The finite element reference's operators on the sorted mesh `y` (first node at 0, last at
+    /// 1): the Galerkin linear-element `s_y`, `v_y` and `theta_yy` of [`crate::fe`]
+    /// ([`crate::fe::fe_operators`]), no dissipation, collocated.
+    ///
+    /// # Errors
+    /// A mesh that is not sorted, strictly increasing, from 0 to 1 ([`crate::layout::validate`]).
+    pub fn finite_element(y: &[f64]) -> Result<Self, ShearBandError> {
+        let (ds, dv, lap) = crate::fe::fe_operators(y)?;
+        Ok(Self {
+            ds,
+            dv,
+            lap: Some(lap),
+            dissipation: None,
+            staggering: None,
+        })
     }
 
     /// Builds the operators `physics` needs: `s_y` and `v_y` always; `theta_yy` only with
@@ -361,4 +379,186 @@ fn interpolation(ds: &CsrMatrix, y: &[f64], z: &[f64], near0: &[bool]) -> CsrMat
     }
     let pattern = SparsityPattern::from_rows(n, rows).expect("two sorted columns a row");
     CsrMatrix::new(Arc::new(pattern), values)
+}
+
+/// The spectrum of the linearised elastic part ([`ShearOperators::elastic_spectrum`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ElasticSpectrum {
+    /// The largest real part of an eigenvalue (the spectral abscissa), nondimensional 1/time.
+    pub max_re: f64,
+    /// The spectral radius.
+    pub radius: f64,
+}
+
+impl ElasticSpectrum {
+    /// Whether no eigenvalue has a real part above `1e-8` times the spectral radius: the
+    /// round-off of a dense eigenvalue solve of this non-normal matrix (about `eps ||A||
+    /// kappa_V`, with room for an eigenvector condition of `~1e7`). An instability that matters
+    /// over a run (growth `e^(Re t)`, `t ~ 0.03`) has `Re > ~100`, i.e. `> 1e-6` of the radius
+    /// on the Eq. 3.25 layouts (`rho(A) ~ 1e8`).
+    pub fn is_stable(&self) -> bool {
+        self.max_re <= 1e-8 * self.radius
+    }
+
+    /// The amplification `e^(max_re t)` of the worst mode over the nondimensional time `t`.
+    pub fn growth_over(&self, t: f64) -> f64 {
+        (self.max_re.max(0.0) * t).exp()
+    }
+}
+
+impl ShearOperators {
+    /// The eigenvalues of the linearised elastic part `v' = s_y / rho`, `s' = mu v_y` with the
+    /// velocity held at both ends (the affine offsets do not enter), by a dense eigenvalue solve
+    /// of the `2 n x 2 n` matrix: `O(n^3)`, about a second for the 442 particles of Eq. 3.25.
+    /// Which pair rule, kernel and `h` give a stable semi-discretisation on a graded layout is
+    /// not obvious (module docs); this is the check.
+    pub fn elastic_spectrum(&self, material: &Material) -> ElasticSpectrum {
+        let report = self
+            .elastic_audit(material, AuditOptions::default().mode(AuditMode::Dense))
+            .expect("the elastic operator's blocks have matching sizes");
+        ElasticSpectrum {
+            max_re: report.spectral_abscissa,
+            radius: report.spectral_radius,
+        }
+    }
+
+    /// The linearised elastic part `v' = s_y / rho`, `s' = mu v_y` (velocity held at both
+    /// ends, affine offsets left out) as one CSR matrix over `(v, s)`, velocities first.
+    /// With a dissipation ([`Scheme::Dissipative`], [`Scheme::Staggered`] with a strength) its
+    /// blocks are included.
+    pub fn elastic_operator(&self, material: &Material) -> CsrMatrix {
+        let n = self.ds.matrix.nrows();
+        let ds_free = zero_rows(&self.ds.matrix, &self.held_velocities());
+        let c = material.wave_speed();
+        let diss = self
+            .dissipation
+            .as_ref()
+            .map(|d| (zero_rows(&d.v, &self.held_velocities()), d.s.clone()));
+        let mut blocks = vec![
+            Block {
+                row: 0,
+                col: 1,
+                scale: 1.0 / material.rho,
+                matrix: &ds_free,
+            },
+            Block {
+                row: 1,
+                col: 0,
+                scale: material.mu,
+                matrix: &self.dv.matrix,
+            },
+        ];
+        if let Some((qv, qs)) = &diss {
+            blocks.push(Block {
+                row: 0,
+                col: 0,
+                scale: c,
+                matrix: qv,
+            });
+            blocks.push(Block {
+                row: 1,
+                col: 1,
+                scale: c,
+                matrix: qs,
+            });
+        }
+        assemble_blocks(&[n, n], &blocks).expect("square blocks of one size")
+    }
+
+    /// The held velocities: the particles on both planes, or with [`Scheme::Staggered`] the
+    /// velocity point on `y = 1`.
+    pub fn held_velocities(&self) -> Vec<usize> {
+        let n = self.ds.matrix.nrows();
+        match &self.staggering {
+            None => vec![0, n - 1],
+            Some(_) => vec![n - 1],
+        }
+    }
+
+    /// The energy weights of the elastic energy over `(v, s)` on the layout `y` of these
+    /// operators: [`Self::elastic_energy_weights`], with the velocity points' cells `M_v` for
+    /// `v` when the scheme is staggered (`sum M_v rho v^2 / 2 + sum M_s s^2 / (2 mu)`).
+    ///
+    /// # Errors
+    /// A layout `y` that is not sorted in `[0, 1]`.
+    pub fn energy_weights(
+        &self,
+        y: &[f64],
+        material: &Material,
+    ) -> Result<Vec<f64>, ShearBandError> {
+        let mut w = Self::elastic_energy_weights(y, material)?;
+        if let Some(st) = &self.staggering {
+            for (wi, &m) in w.iter_mut().zip(&st.cells) {
+                *wi = m * material.rho;
+            }
+        }
+        Ok(w)
+    }
+
+    /// The energy weights of the elastic energy `sum V_i (rho v_i^2 + s_i^2 / mu) / 2` over
+    /// `(v, s)`, with `V` the cells of `[0, 1]` (half cells at the planes), `v` and `s`
+    /// collocated (see [`Self::energy_weights`] for the staggered scheme).
+    ///
+    /// # Errors
+    /// A layout `y` that is not sorted in `[0, 1]`.
+    pub fn elastic_energy_weights(
+        y: &[f64],
+        material: &Material,
+    ) -> Result<Vec<f64>, ShearBandError> {
+        let v = volumes_1d(y, 0.0, 1.0)?;
+        Ok(v.iter()
+            .map(|&m| m * material.rho)
+            .chain(v.iter().map(|&m| m / material.mu))
+            .collect())
+    }
+
+    /// [`Self::elastic_operator`] in the energy coordinates, `W^{1/2} A W^{-1/2}` with `W` the
+    /// energy weights of [`Self::energy_weights`] on the layout `y`: the same eigenvalues, and
+    /// the energy norm becomes the Euclidean one. For an energy-conserving pair it is
+    /// skew-symmetric, so a dense eigenvalue solve of it is accurate to `eps |A|`, while one of
+    /// `A` itself carries the conditioning of `W^{1/2}` (cells from `1e-6` to `1e-2`, `rho` and
+    /// `1 / mu` apart by orders of magnitude): on the refined layouts that round-off shows as
+    /// a spurious spectral abscissa of `~1e-2` of the radius.
+    ///
+    /// # Errors
+    /// A layout `y` that is not sorted in `[0, 1]`.
+    pub fn elastic_operator_in_energy_coordinates(
+        &self,
+        y: &[f64],
+        material: &Material,
+    ) -> Result<CsrMatrix, ShearBandError> {
+        let w = self.energy_weights(y, material)?;
+        let mut a = self.elastic_operator(material);
+        for i in 0..a.nrows() {
+            let range = a.pattern().row_range(i);
+            let cols = a.pattern().row(i).to_vec();
+            for (v, &j) in a.values_mut()[range].iter_mut().zip(&cols) {
+                *v *= (w[i] / w[j]).sqrt();
+            }
+        }
+        Ok(a)
+    }
+
+    /// The stability audit ([`msph::audit`]) of [`Self::elastic_operator`] with `opts` (give
+    /// [`Self::energy_weights`] for the numerical abscissa in the energy norm).
+    ///
+    /// # Errors
+    /// Bad weights in `opts`, or a dense eigenvalue solve that failed.
+    pub fn elastic_audit(
+        &self,
+        material: &Material,
+        opts: AuditOptions,
+    ) -> Result<AuditReport, ShearBandError> {
+        Ok(audit(&self.elastic_operator(material), &opts)?)
+    }
+}
+
+/// `a` with the rows `rows` emptied (their entries set to zero).
+pub(crate) fn zero_rows(a: &CsrMatrix, rows: &[usize]) -> CsrMatrix {
+    let mut out = a.clone();
+    for &i in rows {
+        let r = out.pattern().row_range(i);
+        out.values_mut()[r].iter_mut().for_each(|v| *v = 0.0);
+    }
+    out
 }

@@ -6,7 +6,7 @@ use super::TimeIntegrator;
 use crate::fe::fe_mesh;
 use crate::layout::paper_layout;
 use crate::model::{Discretisation, Physics, ShearBand, ShearOperators, DEFAULT_BETAS};
-use crate::scene::Scales;
+use crate::units::Scales;
 use crate::{InitialConditions, Material, ShearBandError};
 use std::path::PathBuf;
 

@@ -11,7 +11,7 @@ use crate::measure::{
 };
 use crate::model::ShearBand;
 use crate::output::CsvWriter;
-use crate::scene::Scales;
+use crate::units::Scales;
 use crate::ShearBandError;
 use msph::ode::Stats;
 use std::path::Path;

@@ -45,7 +45,9 @@ mod run_config;
 #[cfg(test)]
 mod tests;
 
-pub use resolve::{Problem, Scales};
+use crate::units::paper;
+pub use crate::units::Scales;
+pub use resolve::Problem;
 
 /// A scene that cannot be served: the key, the value, and what to do.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -442,16 +444,6 @@ macro_rules! overlay_fields {
 
 /// The paper's physical constants (module docs): Eq. 3.22 in SI units for a steel density of
 /// 7860 kg/m^3 at 500 1/s and H = 2.58 mm.
-pub(crate) mod paper {
-    pub const DENSITY: f64 = 7860.0;
-    pub const YIELD_STRESS: f64 = 332_989_460.285_132_4;
-    pub const SHEAR_MODULUS: f64 = 80_017_367_306.517_32;
-    pub const SPECIFIC_HEAT: f64 = 472.824_456_284_550_54;
-    pub const CONDUCTIVITY: f64 = 49.203_576_622_835_37;
-    pub const SOFTENING_A: f64 = 0.005_550_223_214_285_715;
-    pub const STRAIN_RATE: f64 = 500.0;
-    pub const HALF_HEIGHT: f64 = 2.58e-3;
-}
 
 impl Scene {
     /// The paper's problem (Sec. 3.1-3.2, Eqs. 3.19 and 3.22) with every field set.

@@ -2,62 +2,6 @@
 
 use super::*;
 
-/// The scales of Eq. 3.12 that turn physical values into the equations' and back.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Scales {
-    /// The half height `H`, m.
-    pub length_m: f64,
-    /// The nominal strain rate `g0`, 1/s: times are in units of `1 / g0`.
-    pub strain_rate_per_s: f64,
-    /// The temperature unit `T_ref = k0 / (rho c)`, K.
-    pub temperature_k: f64,
-    /// The stress unit `k0`, Pa.
-    pub stress_pa: f64,
-}
-
-impl Default for Scales {
-    fn default() -> Self {
-        Self::paper()
-    }
-}
-
-impl Scales {
-    /// The paper's scales (Sec. 3.2): `H = 2.58 mm`, 500 1/s, 89.6 K and the yield stress of
-    /// [`Scene::paper`] (333 MPa).
-    pub fn paper() -> Self {
-        Self {
-            length_m: super::paper::HALF_HEIGHT,
-            strain_rate_per_s: super::paper::STRAIN_RATE,
-            temperature_k: crate::units::C_PER_THETA,
-            stress_pa: super::paper::YIELD_STRESS,
-        }
-    }
-    /// Micrometres per unit of `y`.
-    pub fn um_per_y(&self) -> f64 {
-        self.length_m * 1e6
-    }
-    /// Kelvin (degrees C of temperature rise) per unit of `theta`.
-    pub fn k_per_theta(&self) -> f64 {
-        self.temperature_k
-    }
-    /// The plastic strain rate in 1/s of a nondimensional one.
-    pub fn per_s(&self, rate: f64) -> f64 {
-        rate * self.strain_rate_per_s
-    }
-    /// Microseconds of a nondimensional time.
-    pub fn t_us(&self, t: f64) -> f64 {
-        t / self.strain_rate_per_s * 1e6
-    }
-    /// The nondimensional time of `us` microseconds.
-    pub fn t_from_us(&self, us: f64) -> f64 {
-        us * 1e-6 * self.strain_rate_per_s
-    }
-    /// Metres per second per unit of velocity, `H g0`.
-    pub fn velocity_m_s(&self) -> f64 {
-        self.length_m * self.strain_rate_per_s
-    }
-}
-
 /// A resolved scene in the equations' variables: the material of Eqs. 3.13-3.17, the initial
 /// state of Eq. 3.19, the face condition and the scales.
 #[derive(Clone, Debug, PartialEq)]

@@ -6,9 +6,9 @@
 use msph::audit::AuditOptions;
 use shear_band::energy::quadrature_weights;
 use shear_band::layout::paper_layout;
+use shear_band::measure::odd_even_rms;
 use shear_band::model::{Discretisation, Scheme, ShearBand, ShearOperators, S, V};
 use shear_band::run::{run, RunConfig, TimeIntegrator, CORE_Y};
-use shear_band::scheme::odd_even_rms;
 use shear_band::{InitialConditions, Material};
 
 /// The dissipation's power is negative on states with rough velocity and stress deviations

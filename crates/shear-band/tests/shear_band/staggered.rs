@@ -373,7 +373,7 @@ fn staggered_run_through_the_collapse() {
     );
     assert_eq!(e.dissipated, 0.0);
     for snap in &s.snapshots {
-        let rms = shear_band::scheme::odd_even_rms(snap, shear_band::run::CORE_Y);
+        let rms = shear_band::measure::odd_even_rms(snap, shear_band::run::CORE_Y);
         eprintln!(
             "{:.1} us: odd-even RMS {rms}, gamma_p(0) {}",
             snap.t_us(),
