@@ -2,8 +2,8 @@
 //!
 //! Meshless differential operators by the modified smoothed-particle hydrodynamics (MSPH)
 //! method of Zhang and Batra (Batra and Zhang, J. Comput. Phys. 201, 2004, Sec. 2) on scattered
-//! particles in 1D, 2D and 3D, and an adaptive BDF integrator for the stiff systems they
-//! produce. The library holds no application; the paper's shear band study is a separate crate
+//! particles in 1D, 2D and 3D, and adaptive stiff integrators (variable-order BDF and Radau IIA
+//! of order 5) for the systems they produce. The library holds no application; the paper's shear band study is a separate crate
 //! of the workspace that uses this public API.
 //!
 //! The pipeline, one module a stage:
@@ -16,13 +16,30 @@
 //! 5. [`audit`]: the stability of a linear or linearised semi-discrete operator (spectral and
 //!    numerical abscissa);
 //! 6. [`kernel`]: the smoothing kernels, pluggable through a trait;
-//! 7. [`ode`]: an adaptive variable-order BDF integrator for the stiff systems the operators
-//!    produce.
+//! 7. [`ode`]: adaptive stiff integrators for the systems the operators produce, a
+//!    variable-order BDF ([`ode::Bdf`]) and Radau IIA of order 5 ([`ode::Radau`]), behind one
+//!    trait ([`ode::Integrator`]).
 //!
 //! Around it: [`krylov`], preconditioned BiCGSTAB and GMRES for the nonsymmetric systems the
 //! operators give, [`vtk`], particle fields as legacy VTK files, and [`validation`], the clouds and
 //! test function of the validation studies. With the `mpi` feature, `distributed`
 //! spreads the cloud, the operators and the Krylov solves over MPI ranks.
+//!
+//! ## Layers
+//! Each module uses only modules on the rows below its own (the test `tests/layers` reads the
+//! `use` paths and fails on an import cycle):
+//!
+//! ```text
+//! distributed                         (feature mpi) operators and solves over ranks
+//! operators                           the weight matrices
+//! support                             support rules, neighbour lists, built once
+//! neighbours  validation              k-d tree lists and mirror ghosts; validation clouds
+//! cloud       audit                   positions, volumes, smoothing lengths; stability audit
+//! knn  derived  moments  krylov  ode  k-nearest distances; derived operators; moment
+//!                                     systems; Krylov solvers; stiff integrators
+//! monomorphic  sparse                 dimension dispatch; CSR matrices
+//! error  kernel  vtk                  errors, kernels, VTK output
+//! ```
 
 #![warn(missing_docs)]
 
@@ -65,6 +82,8 @@ pub mod prelude {
     };
     pub use crate::neighbours::{MirrorPlane, PairSmoothing, Parity};
     pub use crate::ode::{Advance, Bdf, BdfOptions, OdeError, OdeSystem, RhsError, Tolerance};
+    pub use crate::ode::{Integrator, Radau, RadauOptions};
+    pub use crate::operators::MomentSystem;
     pub use crate::operators::{
         Adaptive, BuildSummary, Derivative, IllConditioned, Operator, OperatorBuilder, Operators,
         ParticleReport, PoorQuality,

@@ -3,19 +3,43 @@
 //! Eqs. 3.13-3.17 on the half-height `0 <= y <= 1`, discretised by MSPH.
 //!
 //! - this module: the material law (Eqs. 3.10-3.11, 3.16-3.17, parameters Eq. 3.22), the
-//!   thermal softening ([`ThermalSoftening`]), the initial conditions (Eq. 3.19), units
-//!   ([`units`]) and the errors ([`ShearBandError`]);
+//!   thermal softening ([`ThermalSoftening`]), the initial conditions (Eq. 3.19) and the errors
+//!   ([`ShearBandError`]);
+//! - [`units`]: the paper's units and the [`units::Scales`] of any problem;
 //! - [`layout`]: the particle layouts of Eq. 3.25 and user layouts;
 //! - [`physics`]: which fields and terms a problem needs, and where each field sits in the state;
+//! - [`scheme`]: the schemes of the elastic pair after the collapse and their hyperviscosity;
+//! - [`fe`]: the finite element reference's operators and meshes (Eqs. 3.23-3.24);
 //! - [`model`]: the MSPH semi-discretisation, a system of ODEs with a banded analytic Jacobian,
-//!   holding only what its [`physics::Physics`] needs;
+//!   holding only what its [`physics::Physics`] needs, and the spectrum of its elastic part;
 //! - [`measure`]: t_ASB, the unloading wave, the band width and the peaks;
-//! - [`output`]: CSV writers that flush row by row;
 //! - [`energy`]: the energy balance (boundary work against kinetic + elastic + thermal);
-//! - [`checkpoint`]: checkpoints of a run, to resume it;
+//! - [`output`]: CSV writers that flush row by row;
+//! - [`config`]: what a run is ([`config::RunConfig`]);
+//! - [`state`]: what a run has and a checkpoint keeps (history, integrator, run state);
+//! - [`checkpoint`]: the checkpoint file, to resume a run;
 //! - [`run`]: a whole run to a final time with outputs and measurements, by MSPH or by the
-//!   finite element reference of [`fe`];
+//!   finite element reference;
+//! - [`scene`]: a problem in physical units, from a TOML file or the command line;
 //! - [`study`]: the error measure of Eq. 3.24 over time, parameter sensitivities, Eq. 3.28.
+//!
+//! ## Layers
+//! Each module uses only modules on the rows below its own (the test `tests/layers.rs` reads
+//! the `use` paths and fails on an import cycle); the crate root's types (material, errors)
+//! are below them all:
+//!
+//! ```text
+//! scene   study            problems in physical units; studies over many runs
+//! run                      the driver: integrate, observe, checkpoint, summarise
+//! checkpoint               the file format
+//! state                    history, integrator snapshot, run state
+//! config                   what a run is
+//! output                   CSV files of the history and the snapshots
+//! measure energy           what is measured of a state; the energy balance
+//! model                    the semi-discretisation, its operators and their spectrum
+//! scheme  fe               the schemes' definitions; the finite element reference
+//! units   layout  physics  scales, particle layouts, fields
+//! ```
 //!
 //! ## The flow rule (Eq. 3.17, made odd in `s`)
 //! The plastic strain rate is `gamma_p' = A s = phi(s, Y)` with the flow stress
@@ -31,6 +55,7 @@
 //! naming the particle, never a NaN.
 
 pub mod checkpoint;
+pub mod config;
 pub mod energy;
 pub mod fe;
 pub mod layout;
@@ -41,6 +66,7 @@ pub mod physics;
 pub mod run;
 pub mod scene;
 pub mod scheme;
+pub mod state;
 pub mod study;
 pub mod units;
 

@@ -3,7 +3,7 @@
 //! naming which (format version 4; a version-3 checkpoint has no such item and holds BDF).
 
 use super::{CheckpointError, Reader, Writer};
-use crate::run::IntegratorSnapshot;
+use crate::state::IntegratorSnapshot;
 use msph::ode::{BdfSnapshot, RadauSnapshot, Stats};
 
 /// Writes the `integrator` item and the method's state.

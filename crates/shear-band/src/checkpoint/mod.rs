@@ -27,9 +27,11 @@
 //! The CSV files are not copied into the checkpoint: it records their length in bytes, and a
 //! resumed run cuts them back to that length and continues them.
 
+use crate::config::{Method, RunConfig};
 use crate::energy::{Energy, EnergyLedger};
 use crate::measure::{FrontArrivals, Onset};
-use crate::run::{History, IntegratorSnapshot, Method, RunConfig};
+use crate::state::History;
+pub use crate::state::RunState;
 use std::collections::HashMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -105,33 +107,6 @@ pub enum CheckpointError {
         /// The last output time in the checkpoint, us.
         checkpoint_us: f64,
     },
-}
-
-/// Everything a run needs to continue.
-#[derive(Clone, Debug, PartialEq)]
-pub struct RunState {
-    /// [`config_items`] of the configuration that wrote it.
-    pub configuration: Vec<(String, String)>,
-    /// The last output time processed, us (later output times are still to do).
-    pub last_output_us: f64,
-    /// The onsets located so far.
-    pub onsets: Vec<Onset>,
-    /// The time history kept in memory.
-    pub history: History,
-    /// The length of `history_y0.csv` when the checkpoint was written, bytes.
-    pub history_csv_bytes: u64,
-    /// The length of `energy.csv` when the checkpoint was written, bytes.
-    pub energy_csv_bytes: u64,
-    /// The times (nondimensional) and interleaved states of the snapshots taken so far.
-    pub snapshot_states: Vec<(f64, Vec<f64>)>,
-    /// The time and state of the last output (for the final measurements).
-    pub last_state: Option<(f64, Vec<f64>)>,
-    /// The energy balance.
-    pub energy: EnergyLedger,
-    /// The front's arrivals recorded so far.
-    pub arrivals: FrontArrivals,
-    /// The integrator.
-    pub integrator: IntegratorSnapshot,
 }
 
 /// A configuration item by item, as `(name, value)`: the names are the command line's

@@ -1,38 +1,12 @@
 //! The time integrator of a run: BDF (capped at [`RunConfig::max_order`]) or Radau IIA of
 //! order 5 ([`TimeIntegrator`]), behind one type ([`RunIntegrator`]) the driver steps, and
-//! the state a checkpoint keeps of either ([`IntegratorSnapshot`]).
+//! the state a checkpoint keeps of either ([`IntegratorSnapshot`], in [`crate::state`]).
 
-use super::RunConfig;
+use crate::config::{RunConfig, TimeIntegrator};
 use crate::model::ShearBand;
+use crate::state::IntegratorSnapshot;
 use crate::ShearBandError;
-use msph::ode::{
-    Bdf, BdfOptions, BdfSnapshot, Integrator, OdeError, Radau, RadauOptions, RadauSnapshot,
-    Tolerance,
-};
-
-/// Which stiff integrator a run uses.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum TimeIntegrator {
-    /// Variable-order BDF (`msph::ode::Bdf`) up to [`RunConfig::max_order`]. The paper's run
-    /// ([`RunConfig::paper`]): the elastic pair's eigenvalues on the imaginary axis cap the
-    /// usable order at 2, which sets the step count.
-    #[default]
-    Bdf,
-    /// Radau IIA of order 5 (`msph::ode::Radau`): A-stable, so the imaginary-axis modes allow
-    /// order 5 with steps set by accuracy; with [`RADAU_REFACTOR_RATIO`] and
-    /// [`RADAU_JACOBIAN_RATE`]. [`RunConfig::max_order`] does not apply.
-    Radau,
-}
-
-impl TimeIntegrator {
-    /// The name used by the scene and the command line: `bdf` or `radau`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Bdf => "bdf",
-            Self::Radau => "radau",
-        }
-    }
-}
+use msph::ode::{Bdf, BdfOptions, Integrator, OdeError, Radau, RadauOptions, Tolerance};
 
 /// Radau's LU factors of step size `h_f` serve a step `h` while `|h / h_f - 1| <= 0.2`
 /// ([`RadauOptions::refactor_ratio`]; RADAU5 refactorises at every new step size). Chosen by
@@ -74,25 +48,6 @@ pub enum RunIntegrator {
     Bdf(Bdf<ShearBand>),
     /// Radau IIA.
     Radau(Radau<ShearBand>),
-}
-
-/// The integrator's whole state in a checkpoint.
-#[derive(Clone, Debug, PartialEq)]
-pub enum IntegratorSnapshot {
-    /// [`Bdf::snapshot`] (both boxed: the states differ in size by hundreds of bytes).
-    Bdf(Box<BdfSnapshot>),
-    /// [`Radau::snapshot`].
-    Radau(Box<RadauSnapshot>),
-}
-
-impl IntegratorSnapshot {
-    /// The method that wrote it.
-    pub fn method(&self) -> TimeIntegrator {
-        match self {
-            Self::Bdf(_) => TimeIntegrator::Bdf,
-            Self::Radau(_) => TimeIntegrator::Radau,
-        }
-    }
 }
 
 /// BDF's options for `config`.

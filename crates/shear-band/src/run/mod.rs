@@ -12,7 +12,6 @@
 //! continued from its final checkpoint to a later final time gives, bit for bit, the run made
 //! to that time in one go.
 
-mod config;
 mod integrator;
 mod observers;
 mod outdir;
@@ -20,16 +19,17 @@ mod preflight;
 mod progress;
 mod summary;
 
-pub use config::{
-    paper_snapshot_times_us, Method, OutputTimes, RunConfig, DEFAULT_PRIMARY_BETA, FE_NODES,
+pub use crate::config::{
+    paper_snapshot_times_us, Method, OutputTimes, RunConfig, TimeIntegrator, DEFAULT_PRIMARY_BETA,
+    FE_NODES,
 };
 pub use integrator::{
-    bdf_options, radau_options, IntegratorSnapshot, RunIntegrator, TimeIntegrator,
-    RADAU_CONDENSE_MAX_ENTRIES, RADAU_JACOBIAN_RATE, RADAU_REFACTOR_RATIO,
+    bdf_options, radau_options, RunIntegrator, RADAU_CONDENSE_MAX_ENTRIES, RADAU_JACOBIAN_RATE,
+    RADAU_REFACTOR_RATIO,
 };
 pub use observers::{
-    ArrivalLog, EnergyLog, History, HistoryLog, Observer, OnsetLog, Output, SnapshotLog,
-    ARRIVALS_FILE, ENERGY_FILE, HISTORY_FILE,
+    ArrivalLog, EnergyLog, HistoryLog, Observer, OnsetLog, Output, SnapshotLog, ARRIVALS_FILE,
+    ENERGY_FILE, HISTORY_FILE,
 };
 pub use outdir::{is_run_file, prepare_out_dir, MANIFEST_FILE};
 pub use preflight::{fast_elastic_spectrum, preflight, support_check, Warning, SUPPORT_LIMIT};
@@ -39,9 +39,12 @@ pub use summary::{
     RESOLVED_PEAK_INTERVALS, WAVE_WINDOW_US,
 };
 
-use crate::checkpoint::{self, RunState};
+pub use crate::state::{History, IntegratorSnapshot};
+
+use crate::checkpoint;
 use crate::energy::EnergyLedger;
 use crate::measure::{t_asb, FrontArrivals, Snapshot};
+use crate::state::RunState;
 use crate::ShearBandError;
 use msph::ode::{Advance, Integrator, OdeError};
 use std::path::PathBuf;

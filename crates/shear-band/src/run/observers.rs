@@ -9,6 +9,7 @@ use crate::energy::{EnergyLedger, ENERGY_HEADER};
 use crate::measure::{FrontArrivals, Onset, Snapshot};
 use crate::model::ShearBand;
 use crate::output::{history_row, write_snapshot, CsvWriter, HISTORY_HEADER};
+use crate::state::History;
 use crate::ShearBandError;
 use std::path::{Path, PathBuf};
 
@@ -36,52 +37,6 @@ pub trait Observer {
     /// # Errors
     /// Output that cannot be written; a state the model refuses.
     fn observe(&mut self, out: &Output<'_>) -> Result<(), ShearBandError>;
-}
-
-/// The rows of the time history at `y = 0` kept in memory: every row while there are at most
-/// [`History::CAPACITY`], then every second one, every fourth, ... (each time the store fills,
-/// every second kept row is dropped and the stride doubles), so that its memory is bounded
-/// whatever the length of the run. The CSV file holds every row.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct History {
-    /// The rows kept (columns [`HISTORY_HEADER`]).
-    pub rows: Vec<[f64; 7]>,
-    /// A row is kept when its index is a multiple of this.
-    pub stride: usize,
-    /// Rows seen so far.
-    pub seen: usize,
-}
-
-impl History {
-    /// The most rows kept (at 0.002 us, the fine history interval, 100 us of history).
-    pub const CAPACITY: usize = 50_000;
-
-    /// An empty history.
-    pub fn new() -> Self {
-        Self {
-            rows: Vec::new(),
-            stride: 1,
-            seen: 0,
-        }
-    }
-
-    /// Offers a row.
-    pub fn push(&mut self, row: [f64; 7]) {
-        if self.seen.is_multiple_of(self.stride) {
-            if self.rows.len() == Self::CAPACITY {
-                let mut k = 0;
-                self.rows.retain(|_| {
-                    k += 1;
-                    k % 2 == 1
-                });
-                self.stride *= 2;
-            }
-            if self.seen.is_multiple_of(self.stride) {
-                self.rows.push(row);
-            }
-        }
-        self.seen += 1;
-    }
 }
 
 /// The time history at `y = 0`: [`History`] in memory, every row in `history_y0.csv`.

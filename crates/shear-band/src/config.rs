@@ -1,14 +1,38 @@
-//! What a run is: the points, the material, the discretisation, the tolerances, the output
-//! times, the onset thresholds ([`RunConfig`]), and the output times generated as the run goes
-//! ([`OutputTimes`]).
+//! What a run is: the points, the material, the discretisation, the time integrator
+//! ([`TimeIntegrator`]), the tolerances, the output times, the onset thresholds
+//! ([`RunConfig`]), and the output times generated as the run goes ([`OutputTimes`]). Below
+//! the checkpoints, which store a configuration item by item, and the run driver.
 
-use super::TimeIntegrator;
 use crate::fe::fe_mesh;
 use crate::layout::paper_layout;
 use crate::model::{Discretisation, Physics, ShearBand, ShearOperators, DEFAULT_BETAS};
 use crate::units::Scales;
 use crate::{InitialConditions, Material, ShearBandError};
 use std::path::PathBuf;
+
+/// Which stiff integrator a run uses.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum TimeIntegrator {
+    /// Variable-order BDF (`msph::ode::Bdf`) up to [`RunConfig::max_order`]. The paper's run
+    /// ([`RunConfig::paper`]): the elastic pair's eigenvalues on the imaginary axis cap the
+    /// usable order at 2, which sets the step count.
+    #[default]
+    Bdf,
+    /// Radau IIA of order 5 (`msph::ode::Radau`): A-stable, so the imaginary-axis modes allow
+    /// order 5 with steps set by accuracy; with [`RADAU_REFACTOR_RATIO`](crate::run::RADAU_REFACTOR_RATIO) and
+    /// [`RADAU_JACOBIAN_RATE`](crate::run::RADAU_JACOBIAN_RATE). [`RunConfig::max_order`] does not apply.
+    Radau,
+}
+
+impl TimeIntegrator {
+    /// The name used by the scene and the command line: `bdf` or `radau`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Bdf => "bdf",
+            Self::Radau => "radau",
+        }
+    }
+}
 
 /// The spatial discretisation of a run: which operators `s -> s_y`, `v -> v_y` and
 /// `theta -> theta_yy` the one model ([`ShearBand`]) uses on the points [`RunConfig::layout`].
