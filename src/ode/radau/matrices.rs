@@ -5,37 +5,16 @@
 //! The two systems are independent, so with [`RadauOptions::concurrent_min_unknowns`] or
 //! more unknowns in them (after condensation) each factorisation pair, and each Newton
 //! iteration's pair of solves, may run on two threads of rayon's pool (`rayon::join`). The
-//! complex system costs about twice the real one (condensed shear band, 1326 unknowns,
-//! bandwidths 18: 0.42 against 0.24 ms a factorisation, 60 against 33 us a solve, with the
-//! condensation's eliminations another 0.15 ms and 15 us), so at best the real one is hidden
-//! behind it: 0.11 of the run's 0.33 s of linear algebra. Whether that pays depends on the
-//! machine's other core, so [`Mode`] times both ways as the run goes and takes the faster.
-//! Every operation is the same as in the sequential order, so are the results, bit for bit.
+//! complex system costs about twice the real one, so at best the real one is hidden behind
+//! it. Whether that pays depends on the machine's other core, so [`Mode`] times both ways as
+//! the run goes and takes the faster. Every operation is the same as in the sequential order,
+//! so are the results, bit for bit. The default threshold, 400 unknowns, leaves out small
+//! systems, whose solves take a few microseconds, where even the timing would cost.
+//! Sequential against concurrent on the benchmark problems (Brusselator, shear band):
 //!
-//! Measured on the project's 2-core machine while other jobs kept about one core busy
-//! (load 3.5-5), best / median wall:
-//!
-//! | run | sequential | with concurrency |
-//! |---|---|---|
-//! | shear band 442 to 61.5 us, `shear_band_integrators --radau-only`, 7 runs each | 0.490 / 0.508 s | 0.495 / 0.512 s |
-//! | the same, `cargo bench -p msph-bench --bench shear_band` | 514.7 ms | 519.0 ms |
-//! | `--bench radau`: shear band 198 / 442 particles | 224 / 1335 ms | 223 / 624 ms |
-//! | `--bench radau`: Brusselator 500 / 2000 / 8000 unknowns | 2.42 / 13.7 / 56.1 ms | 3.03 / 14.6 / 66.9 ms |
-//!
-//!
-//! Again on an idle machine, with the default shear band scheme (stress points with a
-//! hyperviscosity, bandwidths 11 after condensation: 0.36 ms a factorisation pair, 90 us a
-//! solve pair) and the threshold of [`Mode`] at 1 ms, `--bench radau`, sequential /
-//! concurrent: Brusselator 500 / 2000 / 8000 unknowns 2.21 / 2.23, 8.78 / 8.76, 38.1 / 39.4 ms;
-//! shear band 198 / 442 particles 125.8 / 126.5, 205.7 / 204.5 ms: nothing here is large
-//! enough for the overlap to pay.
-//!
-//! With the other core busy the overlap gains nothing and the choice keeps the loss within
-//! the noise on the shear band; the Brusselator (bandwidths 2, cheap solves, a sparse complex
-//! LU) gains nothing at any size. The criterion figures of the second and last rows swing by
-//! tens of percent between samples on this loaded machine. The default threshold, 400
-//! unknowns, admits the shear band's layouts (594 unknowns at 198 particles) and leaves out
-//! small systems, whose solves take a few microseconds, where even the timing would cost.
+//! ```text
+//! cargo bench -p msph-bench --bench radau
+//! ```
 //!
 //! [`RadauOptions::concurrent_min_unknowns`]: super::RadauOptions::concurrent_min_unknowns
 

@@ -17,12 +17,12 @@
 //!   the sparse solver (and with `Auto` when the real matrix is banded) the complex one is
 //!   factorised by faer's complex sparse LU; with the dense or banded solver it is solved as a
 //!   real `2n x 2n` system with interleaved real and imaginary parts, which keeps the band
-//!   (bandwidths `2k + 1`) at about twice the flops. On the 2210-unknown shear band (bandwidths
-//!   16) a complex sparse factorisation costs 0.7 ms, the interleaved banded one 6-8 ms, the
-//!   real banded one 0.45 ms. With [`RadauOptions::condense_max_entries`] the complex Schur
-//!   complement is factorised by the banded LU in complex arithmetic, its real and imaginary
-//!   parts in separate planes (condensed shear band, 1326 unknowns, bandwidths 18: about
-//!   0.42 ms a complex and 0.24 ms a real factorisation, 60 and 33 us a solve). The two systems
+//!   (bandwidths `2k + 1`) at about twice the flops. With
+//!   [`RadauOptions::condense_max_entries`] the complex Schur complement is factorised by the
+//!   banded LU in complex arithmetic, its real and imaginary parts in separate planes, at about
+//!   twice the cost of the real factorisation (the factorisation and solve times of a run are
+//!   in [`Stats`](super::Stats) and [`SolveTimings`](super::linsolve::SolveTimings); on the
+//!   benchmark problems: `cargo bench -p msph-bench --bench radau`). The two systems
 //!   may be factorised and solved concurrently ([`RadauOptions::concurrent_min_unknowns`]).
 //!   [`RadauOptions::refactor_ratio`] lets the factors of one step size serve nearby ones. The iteration stops when `θ/(1-θ) ||ΔW|| <= κ`,
 //!   `κ = max(10 u / rtol', min(0.03, rtol'^{1/2}))`; it is abandoned (step halved) if the rate
