@@ -143,8 +143,7 @@ fn velocity_derivative_is_consistent() {
 }
 
 /// The paper's whole 442-particle run to 61.5 us (its collocated scheme, BDF) with the
-/// default pair: measured 6163 steps (about 3800 after the collapse), ~1 s, t_ASB =
-/// 60.393 us; with [`ElasticPair::Msph`] the same run needs ~1.15 million steps. Asserted:
+/// default pair (its steps and t_ASB: the results table of the crate's README); with [`ElasticPair::Msph`] the same run needs ~1.15 million steps. Asserted:
 /// reaches 61.5 us in under 20 000 steps, t_ASB within 0.02 us of 60.394 us, the mid-jump
 /// unloading front within 5 % of sqrt(mu/rho).
 #[test]
