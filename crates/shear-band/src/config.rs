@@ -8,19 +8,24 @@ use crate::layout::paper_layout;
 use crate::model::{Discretisation, Physics, ShearBand, ShearOperators, DEFAULT_BETAS};
 use crate::units::Scales;
 use crate::{InitialConditions, Material, ShearBandError};
+use clap::ValueEnum;
+use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
-/// Which stiff integrator a run uses.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+/// Which stiff integrator a run uses; a scene's `numerics.integrator` (`bdf`, `radau`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, ValueEnum)]
+#[serde(rename_all = "kebab-case")]
 pub enum TimeIntegrator {
     /// Variable-order BDF (`msph::ode::Bdf`) up to [`RunConfig::max_order`]. The paper's run
     /// ([`RunConfig::paper`]): the elastic pair's eigenvalues on the imaginary axis cap the
     /// usable order at 2, which sets the step count.
     #[default]
+    #[value(help = "BDF up to max_order")]
     Bdf,
     /// Radau IIA of order 5 (`msph::ode::Radau`): A-stable, so the imaginary-axis modes allow
     /// order 5 with steps set by accuracy; with [`RADAU_REFACTOR_RATIO`](crate::run::RADAU_REFACTOR_RATIO) and
     /// [`RADAU_JACOBIAN_RATE`](crate::run::RADAU_JACOBIAN_RATE). [`RunConfig::max_order`] does not apply.
+    #[value(help = "Radau IIA of order 5")]
     Radau,
 }
 

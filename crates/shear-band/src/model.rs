@@ -81,9 +81,11 @@
 use super::{FlowRate, InitialConditions, Material, ShearBandError};
 pub use crate::scheme::{Dissipation, Scheme, DEFAULT_STRENGTH};
 use crate::units::Scales;
+use clap::ValueEnum;
 use msph::neighbours::PairSmoothing;
 use msph::ode::{OdeSystem, RhsError};
 use msph::sparse::{CsrMatrix, SparsityPattern};
+use serde::{Deserialize, Serialize};
 
 pub use super::physics::{Face, Fields, Physics, GAMMA_P, PSI, S, THETA, V};
 
@@ -93,13 +95,17 @@ mod pattern;
 pub use operators::{ElasticSpectrum, ShearOperators, Staggering};
 use pattern::{jacobian_pattern, local_couplings, local_positions, operator_positions};
 
-/// The volumes of the particles on the mirror planes (module docs).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+/// The volumes of the particles on the mirror planes (module docs); a scene's
+/// `numerics.boundary_volume` (`mirrored`, `half`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, ValueEnum)]
+#[serde(rename_all = "kebab-case")]
 pub enum BoundaryVolume {
     /// The full mirrored cell (twice the half cell).
     #[default]
+    #[value(help = "The full mirrored cell")]
     Mirrored,
     /// The half cell inside `[0, 1]`.
+    #[value(help = "The half cell inside the slab")]
     Half,
 }
 
@@ -124,12 +130,15 @@ pub struct Discretisation {
 
 /// How the pair of first derivatives of the elastic part (`s_y` in the momentum equation,
 /// `v_y` in the stress equation) is built (module docs, "Elastic pair"). In every variant
-/// `s_y` is the MSPH estimate (Eq. 2.12, `s` even at both planes).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+/// `s_y` is the MSPH estimate (Eq. 2.12, `s` even at both planes). A scene's
+/// `numerics.elastic_pair` (`msph`, `adjoint`, `adjoint-consistent`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, ValueEnum)]
+#[serde(rename_all = "kebab-case")]
 pub enum ElasticPair {
     /// `v_y` by MSPH too, with its own parities (odd at `y = 0`, odd about 1 at `y = 1`).
     /// Consistent, but the elastic operator is not skew-adjoint in the energy norm: transient
     /// growth of short waves, which after the collapse costs about a million steps.
+    #[value(help = "v_y by MSPH too")]
     Msph,
     /// `v_y = -M^{-1} (P D_s)^T M` on the free velocities (`M = diag(V)` with the half cells
     /// at the planes, `P` the rows of the free velocities), plus the offset that makes `v = y`
@@ -140,6 +149,7 @@ pub enum ElasticPair {
     /// On the 442 layout its `t_ASB` (60.420 us) lies nearer the converged value (about
     /// 60.412 us) than the default's (60.393), but on the coarser layouts of Eq. 3.25 it lets
     /// large odd-even velocity modes grow after the collapse.
+    #[value(help = "v_y the negative adjoint of s_y")]
     Adjoint,
     /// [`Self::Adjoint`] plus the diagonal term that makes `v_y` of a constant vanish in the
     /// rows clear of the planes: consistent (errors ~1e-2 at the grading changes, of the order
@@ -150,6 +160,9 @@ pub enum ElasticPair {
     /// mode (Re = 188 at h = 1.5 Delta on the 442 layout; check with
     /// [`ShearOperators::elastic_spectrum`]).
     #[default]
+    #[value(
+        help = "The adjoint with the row-sum term that makes v_y of a constant vanish (default)"
+    )]
     AdjointConsistent,
 }
 

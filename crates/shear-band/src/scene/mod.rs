@@ -32,6 +32,7 @@
 //! `thermal_face = "held"` holds `theta(H)` at its initial value. `numerics.all_terms = true`
 //! keeps conduction and `psi` whatever the material needs (the full model, for timing).
 
+use crate::config::TimeIntegrator;
 use crate::model::{BoundaryVolume, ElasticPair};
 use crate::run::RunConfig;
 use crate::ShearBandError;
@@ -263,28 +264,6 @@ pub enum PairChoice {
     Mean,
 }
 
-/// How the elastic pair of first derivatives is built ([`crate::model::ElasticPair`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, ValueEnum)]
-#[serde(rename_all = "kebab-case")]
-pub enum ElasticPairChoice {
-    /// [`crate::model::ElasticPair::AdjointConsistent`].
-    AdjointConsistent,
-    /// [`crate::model::ElasticPair::Adjoint`].
-    Adjoint,
-    /// [`crate::model::ElasticPair::Msph`].
-    Msph,
-}
-
-/// The volumes of the particles on the planes ([`crate::model::BoundaryVolume`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, ValueEnum)]
-#[serde(rename_all = "kebab-case")]
-pub enum BoundaryVolumeChoice {
-    /// The full mirrored cell.
-    Mirrored,
-    /// The half cell inside the slab.
-    Half,
-}
-
 /// The scheme after the collapse ([`crate::model::Scheme`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, ValueEnum)]
 #[serde(rename_all = "kebab-case")]
@@ -307,16 +286,6 @@ impl SchemeChoice {
             crate::model::Scheme::Staggered { .. } => Self::Staggered,
         }
     }
-}
-
-/// The time integrator ([`crate::run::TimeIntegrator`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, ValueEnum)]
-#[serde(rename_all = "kebab-case")]
-pub enum IntegratorChoice {
-    /// BDF up to `max_order`.
-    Bdf,
-    /// Radau IIA of order 5.
-    Radau,
 }
 
 /// The numerics: layout, kernel, smoothing length, derivative pair, integrator.
@@ -343,10 +312,10 @@ pub struct NumericsScene {
     pub pair: Option<PairChoice>,
     /// The elastic derivative pair.
     #[arg(long, value_enum)]
-    pub elastic_pair: Option<ElasticPairChoice>,
+    pub elastic_pair: Option<ElasticPair>,
     /// The volumes of the particles at `y = 0` and `y = H`.
     #[arg(long, value_enum)]
-    pub boundary_volume: Option<BoundaryVolumeChoice>,
+    pub boundary_volume: Option<BoundaryVolume>,
     /// The scheme after the collapse (default staggered: stress points; `collocated` with
     /// `integrator = "bdf"` is the paper's run; `dissipative` the collocated pair with a
     /// hyperviscosity).
@@ -372,7 +341,7 @@ pub struct NumericsScene {
     /// The time integrator (default radau; `bdf` with `scheme = "collocated"` is the paper's
     /// run).
     #[arg(long, value_enum)]
-    pub integrator: Option<IntegratorChoice>,
+    pub integrator: Option<TimeIntegrator>,
     /// The largest BDF order (1 to 5; BDF only).
     #[arg(long)]
     pub max_order: Option<usize>,
@@ -483,15 +452,15 @@ impl Scene {
                 kernel: Some(KernelChoice::Gaussian),
                 h_factor: Some(1.5),
                 pair: Some(PairChoice::Mean),
-                elastic_pair: Some(ElasticPairChoice::AdjointConsistent),
-                boundary_volume: Some(BoundaryVolumeChoice::Mirrored),
+                elastic_pair: Some(ElasticPair::AdjointConsistent),
+                boundary_volume: Some(BoundaryVolume::Mirrored),
                 scheme: Some(SchemeChoice::of(&crate::model::Scheme::default())),
                 dissipation: Some(crate::scheme::DEFAULT_STRENGTH),
                 staggered_h_factor: Some(crate::scheme::STAGGERED_H_FACTOR),
                 staggered_dissipation: Some(crate::scheme::STAGGERED_STRENGTH),
                 rtol: Some(1e-7),
                 atol: Some(1e-7),
-                integrator: Some(IntegratorChoice::Radau),
+                integrator: Some(TimeIntegrator::Radau),
                 max_order: Some(2),
                 beta: Some(10.0),
                 all_terms: Some(false),

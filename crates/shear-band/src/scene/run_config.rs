@@ -54,10 +54,7 @@ impl Scene {
         config.rtol = rtol;
         config.atol = atol;
         config.max_order = max_order;
-        config.integrator = match nu.integrator.unwrap_or(IntegratorChoice::Radau) {
-            IntegratorChoice::Bdf => crate::run::TimeIntegrator::Bdf,
-            IntegratorChoice::Radau => crate::run::TimeIntegrator::Radau,
-        };
+        config.integrator = nu.integrator.unwrap_or(TimeIntegrator::Radau);
         config.t_end_us = problem.t_end_us;
         // The run's own time marks (history intervals, where the fine history starts, when
         // onsets are armed) are the paper's at 500 1/s: at another strain rate they are kept
@@ -87,14 +84,7 @@ impl Scene {
             PairChoice::Scatter => PairSmoothing::Scatter,
             PairChoice::Mean => PairSmoothing::Mean,
         };
-        d.elastic_pair = match nu
-            .elastic_pair
-            .unwrap_or(ElasticPairChoice::AdjointConsistent)
-        {
-            ElasticPairChoice::AdjointConsistent => ElasticPair::AdjointConsistent,
-            ElasticPairChoice::Adjoint => ElasticPair::Adjoint,
-            ElasticPairChoice::Msph => ElasticPair::Msph,
-        };
+        d.elastic_pair = nu.elastic_pair.unwrap_or(ElasticPair::AdjointConsistent);
         d.scheme = match nu
             .scheme
             .unwrap_or(SchemeChoice::of(&crate::model::Scheme::default()))
@@ -114,10 +104,7 @@ impl Scene {
                 }
             }
         };
-        d.boundary_volume = match nu.boundary_volume.unwrap_or(BoundaryVolumeChoice::Mirrored) {
-            BoundaryVolumeChoice::Mirrored => BoundaryVolume::Mirrored,
-            BoundaryVolumeChoice::Half => BoundaryVolume::Half,
-        };
+        d.boundary_volume = nu.boundary_volume.unwrap_or(BoundaryVolume::Mirrored);
         Ok(config)
     }
 }
