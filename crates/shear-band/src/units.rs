@@ -20,7 +20,8 @@ pub fn t_from_us(us: f64) -> f64 {
     us * 1e-6 * STRAIN_RATE
 }
 
-/// The paper's physical values (Sec. 3.1-3.2, Eq. 3.22), SI units.
+/// The paper's physical constants (Sec. 3.1-3.2): Eq. 3.22 in SI units for a steel density of
+/// 7860 kg/m^3 at 500 1/s and H = 2.58 mm.
 pub(crate) mod paper {
     pub const DENSITY: f64 = 7860.0;
     pub const YIELD_STRESS: f64 = 332_989_460.285_132_4;

@@ -411,9 +411,6 @@ macro_rules! overlay_fields {
     };
 }
 
-/// The paper's physical constants (module docs): Eq. 3.22 in SI units for a steel density of
-/// 7860 kg/m^3 at 500 1/s and H = 2.58 mm.
-
 impl Scene {
     /// The paper's problem (Sec. 3.1-3.2, Eqs. 3.19 and 3.22) with every field set.
     pub fn paper() -> Self {
