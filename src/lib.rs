@@ -3,8 +3,8 @@
 //! Meshless differential operators by the modified smoothed-particle hydrodynamics (MSPH)
 //! method of Zhang and Batra (Batra and Zhang, J. Comput. Phys. 201, 2004, Sec. 2) on scattered
 //! particles in 1D, 2D and 3D, and adaptive stiff integrators (variable-order BDF and Radau IIA
-//! of order 5) for the systems they produce. The library holds no application; the paper's shear band study is a separate crate
-//! of the workspace that uses this public API.
+//! of order 5) for the systems they produce. The library holds no application; the paper's
+//! shear band study is a separate crate of the workspace that uses this public API.
 //!
 //! The pipeline, one module a stage:
 //! 1. [`cloud`]: positions, volumes `m/rho`, smoothing lengths;
