@@ -32,6 +32,7 @@
 //! `thermal_face = "held"` holds `theta(H)` at its initial value. `numerics.all_terms = true`
 //! keeps conduction and `psi` whatever the material needs (the full model, for timing).
 
+use crate::config::TimeIntegrator;
 use crate::model::{BoundaryVolume, ElasticPair};
 use crate::run::RunConfig;
 use crate::ShearBandError;
@@ -45,7 +46,9 @@ mod run_config;
 #[cfg(test)]
 mod tests;
 
-pub use resolve::{Problem, Scales};
+use crate::units::paper;
+pub use crate::units::Scales;
+pub use resolve::Problem;
 
 /// A scene that cannot be served: the key, the value, and what to do.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -261,28 +264,6 @@ pub enum PairChoice {
     Mean,
 }
 
-/// How the elastic pair of first derivatives is built ([`crate::model::ElasticPair`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, ValueEnum)]
-#[serde(rename_all = "kebab-case")]
-pub enum ElasticPairChoice {
-    /// [`crate::model::ElasticPair::AdjointConsistent`].
-    AdjointConsistent,
-    /// [`crate::model::ElasticPair::Adjoint`].
-    Adjoint,
-    /// [`crate::model::ElasticPair::Msph`].
-    Msph,
-}
-
-/// The volumes of the particles on the planes ([`crate::model::BoundaryVolume`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, ValueEnum)]
-#[serde(rename_all = "kebab-case")]
-pub enum BoundaryVolumeChoice {
-    /// The full mirrored cell.
-    Mirrored,
-    /// The half cell inside the slab.
-    Half,
-}
-
 /// The scheme after the collapse ([`crate::model::Scheme`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, ValueEnum)]
 #[serde(rename_all = "kebab-case")]
@@ -305,16 +286,6 @@ impl SchemeChoice {
             crate::model::Scheme::Staggered { .. } => Self::Staggered,
         }
     }
-}
-
-/// The time integrator ([`crate::run::TimeIntegrator`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, ValueEnum)]
-#[serde(rename_all = "kebab-case")]
-pub enum IntegratorChoice {
-    /// BDF up to `max_order`.
-    Bdf,
-    /// Radau IIA of order 5.
-    Radau,
 }
 
 /// The numerics: layout, kernel, smoothing length, derivative pair, integrator.
@@ -341,10 +312,10 @@ pub struct NumericsScene {
     pub pair: Option<PairChoice>,
     /// The elastic derivative pair.
     #[arg(long, value_enum)]
-    pub elastic_pair: Option<ElasticPairChoice>,
+    pub elastic_pair: Option<ElasticPair>,
     /// The volumes of the particles at `y = 0` and `y = H`.
     #[arg(long, value_enum)]
-    pub boundary_volume: Option<BoundaryVolumeChoice>,
+    pub boundary_volume: Option<BoundaryVolume>,
     /// The scheme after the collapse (default staggered: stress points; `collocated` with
     /// `integrator = "bdf"` is the paper's run; `dissipative` the collocated pair with a
     /// hyperviscosity).
@@ -370,7 +341,7 @@ pub struct NumericsScene {
     /// The time integrator (default radau; `bdf` with `scheme = "collocated"` is the paper's
     /// run).
     #[arg(long, value_enum)]
-    pub integrator: Option<IntegratorChoice>,
+    pub integrator: Option<TimeIntegrator>,
     /// The largest BDF order (1 to 5; BDF only).
     #[arg(long)]
     pub max_order: Option<usize>,
@@ -440,19 +411,6 @@ macro_rules! overlay_fields {
     };
 }
 
-/// The paper's physical constants (module docs): Eq. 3.22 in SI units for a steel density of
-/// 7860 kg/m^3 at 500 1/s and H = 2.58 mm.
-pub(crate) mod paper {
-    pub const DENSITY: f64 = 7860.0;
-    pub const YIELD_STRESS: f64 = 332_989_460.285_132_4;
-    pub const SHEAR_MODULUS: f64 = 80_017_367_306.517_32;
-    pub const SPECIFIC_HEAT: f64 = 472.824_456_284_550_54;
-    pub const CONDUCTIVITY: f64 = 49.203_576_622_835_37;
-    pub const SOFTENING_A: f64 = 0.005_550_223_214_285_715;
-    pub const STRAIN_RATE: f64 = 500.0;
-    pub const HALF_HEIGHT: f64 = 2.58e-3;
-}
-
 impl Scene {
     /// The paper's problem (Sec. 3.1-3.2, Eqs. 3.19 and 3.22) with every field set.
     pub fn paper() -> Self {
@@ -491,15 +449,15 @@ impl Scene {
                 kernel: Some(KernelChoice::Gaussian),
                 h_factor: Some(1.5),
                 pair: Some(PairChoice::Mean),
-                elastic_pair: Some(ElasticPairChoice::AdjointConsistent),
-                boundary_volume: Some(BoundaryVolumeChoice::Mirrored),
+                elastic_pair: Some(ElasticPair::AdjointConsistent),
+                boundary_volume: Some(BoundaryVolume::Mirrored),
                 scheme: Some(SchemeChoice::of(&crate::model::Scheme::default())),
                 dissipation: Some(crate::scheme::DEFAULT_STRENGTH),
                 staggered_h_factor: Some(crate::scheme::STAGGERED_H_FACTOR),
                 staggered_dissipation: Some(crate::scheme::STAGGERED_STRENGTH),
                 rtol: Some(1e-7),
                 atol: Some(1e-7),
-                integrator: Some(IntegratorChoice::Radau),
+                integrator: Some(TimeIntegrator::Radau),
                 max_order: Some(2),
                 beta: Some(10.0),
                 all_terms: Some(false),
