@@ -29,11 +29,11 @@ mod common;
 mod wave;
 
 use clap::Parser;
-use common::dirichlet::restrict;
 use msph::audit::{
     audit, audit_fn, rightmost_eigenvalues, spectral_radius, AuditMode, AuditOptions,
     RightmostOptions,
 };
+use msph::boundary::Dirichlet;
 use msph::prelude::{Derivative, GaussianPolynomial, OperatorBuilder};
 use msph::sparse::{CsrMatrix, SparsityPattern};
 use msph::validation::unit_box;
@@ -98,8 +98,7 @@ fn laplacian(dim: usize, n: usize, kind: &str) -> Result<CsrMatrix, Box<dyn std:
         }
         _ => return Err(format!("--dim {dim}: 2 or 3").into()),
     };
-    let zero = vec![0.0; held.len()];
-    Ok(restrict(&lap, &held, &zero, 1.0).matrix)
+    Ok(Dirichlet::new(&lap, &held)?.into_matrix())
 }
 
 /// The interior block on `(n - 2)^2` uniformly random points in the unit square and `4 (n -
@@ -130,8 +129,7 @@ fn random_laplacian(n: usize) -> Result<CsrMatrix, Box<dyn std::error::Error>> {
         .request(Derivative::Laplacian)
         .build()?;
     let lap = ops.matrix(Derivative::Laplacian)?;
-    let zero = vec![0.0; on_boundary.len()];
-    Ok(restrict(&lap, &on_boundary, &zero, 1.0).matrix)
+    Ok(Dirichlet::new(&lap, &on_boundary)?.into_matrix())
 }
 
 /// `[[a, c], [0, B]]` with `B = [[re, im], [-im, re]]` and `c` coupling the last two unknowns

@@ -9,14 +9,17 @@
 //! cargo run --release --example stability_table -- --dims 2,3 --sizes 1e3,4e3
 //! ```
 //!
-//! Clouds: `n` interior points of `msph::validation::Scatter` (random, Halton, clustered) or a
-//! lattice / jittered lattice of the unit box, with boundary points on the box's faces at
-//! spacing `n^(-1/D)`; volumes and smoothing lengths by `Cloud::from_positions`. The abscissa is
+//! Clouds: `msph::boundary::BoundaryCloud::unit_box` (random, Halton, clustered: `n` interior
+//! points of `msph::validation::Scatter` at least `FACE_MARGIN` boundary spacings from the faces,
+//! and boundary points on the faces at spacing about `n^(-1/D)`), or a lattice / jittered
+//! lattice of the unit box's interior with boundary points on its faces; volumes and smoothing
+//! lengths by `Cloud::from_positions`. The abscissa is
 //! from the dense eigenvalue solve (`msph::audit::eigenvalues`) up to `--dense-max` unknowns,
 //! and `-` above it.
 
 use clap::Parser;
 use msph::audit::eigenvalues;
+use msph::boundary::BoundaryCloud;
 use msph::operators::Stability;
 use msph::prelude::*;
 use msph::sparse::{CsrMatrix, SparsityPattern};
@@ -44,8 +47,10 @@ struct Args {
     #[arg(long, default_value = "gaussian")]
     kernel: String,
     /// Interior points closer to the box's boundary than this many boundary spacings are
-    /// dropped.
-    #[arg(long, default_value_t = 0.0)]
+    /// dropped; negative (the default): the scattered clouds are
+    /// `msph::boundary::BoundaryCloud::unit_box` (a margin of `FACE_MARGIN` spacings), the
+    /// lattices keep every point.
+    #[arg(long, default_value_t = -1.0, allow_negative_numbers = true)]
     clearance: f64,
     /// Builds timed (the least wall time is printed), on one thread.
     #[arg(long, default_value_t = 3)]
@@ -139,8 +144,22 @@ fn row<const D: usize>(
     policy: Stability,
 ) -> Result<String, MsphError> {
     let kernel = kernel_by_name(&args.kernel).expect("known kernel");
-    let (pts, held) = cloud_points::<D>(kind, n, args.clearance);
-    let cloud = Cloud::from_positions(pts)?;
+    let (cloud, held) = match kind {
+        "random" | "halton" | "clustered" if args.clearance < 0.0 => {
+            let scatter = match kind {
+                "random" => Scatter::Random { seed: 1 },
+                "halton" => Scatter::Halton,
+                _ => Scatter::Clustered { seed: 1 },
+            };
+            let bc = BoundaryCloud::<D>::unit_box(scatter, n)?;
+            let held = bc.flags.boundary_mask();
+            (bc.cloud, held)
+        }
+        _ => {
+            let (pts, held) = cloud_points::<D>(kind, n, args.clearance.max(0.0));
+            (Cloud::from_positions(pts)?, held)
+        }
+    };
     let mut wall = f64::INFINITY;
     let mut built = None;
     for _ in 0..args.repeat.max(1) {
@@ -175,15 +194,6 @@ fn row<const D: usize>(
         .zip(&held)
         .filter(|(r, h)| !**h && r.gershgorin > 1e-12)
         .count();
-    if std::env::var("MSPH_DEBUG_POS").is_ok() {
-        for (i, r) in ops.reports().iter().enumerate() {
-            if !held[i] && r.gershgorin > 1e-12 {
-                let x = cloud.positions()[i];
-                let db = x.iter().map(|&v| v.min(1.0 - v)).fold(1.0, f64::min);
-                eprintln!("{policy:?} row {i} x {x:?} dist {db:.4} nb {} growth {} g {:.3} h {:.4} m1 {:.3}", r.neighbours, r.growth, r.gershgorin, r.h, r.first_moment);
-            }
-        }
-    }
     let abscissa = if ni <= args.dense_max {
         let ev = eigenvalues(&interior_block(&l, &held))?;
         let a = ev.iter().map(|e| e.0).fold(f64::NEG_INFINITY, f64::max);

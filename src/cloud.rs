@@ -96,7 +96,7 @@ impl<const D: usize> Cloud<D> {
             let h = smoothing_lengths_knn(&positions, c)?;
             // Coincident particles: a nearest other particle closer than round-off relative to
             // h, named with the closest other one (found by a scan: this is the error path).
-            let d1 = crate::neighbours::kth_nearest_distance(&positions, 1);
+            let d1 = crate::knn::kth_nearest_distance(&positions, 1);
             if let Some(i) = (0..positions.len()).find(|&i| d1[i].is_nan() || d1[i] <= 1e-12 * h[i])
             {
                 let dist = |j: usize| -> f64 {

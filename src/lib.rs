@@ -33,13 +33,15 @@
 //! `use` paths and fails on an import cycle):
 //!
 //! ```text
-//! distributed                         (feature mpi) operators and solves over ranks
+//! distributed  interop                (features mpi, nalgebra) over ranks; nalgebra types
+//! boundary                            boundary flags, Dirichlet and Neumann rows
 //! operators                           the weight matrices
 //! support                             support rules, neighbour lists, built once
 //! neighbours  validation              k-d tree lists and mirror ghosts; validation clouds
 //! cloud       audit                   positions, volumes, smoothing lengths; stability audit
-//! knn  derived  moments  krylov  ode  k-nearest distances; derived operators; moment
-//!                                     systems; Krylov solvers; stiff integrators
+//! knn  derived  moments  solve  ode   k-nearest distances; derived operators; moment
+//!                                     systems; sparse direct solve; stiff integrators
+//! krylov                              Krylov solvers
 //! monomorphic  sparse                 dimension dispatch; CSR matrices
 //! error  kernel  vtk                  errors, kernels, VTK output
 //! ```

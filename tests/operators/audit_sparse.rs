@@ -7,10 +7,10 @@
 //! to first order; the dense solve itself is exact to about `eps ||A|| kappa` (`eps ||A|| ~
 //! 1e-12` here), so each comparison allows `bound + 1e-9 (1 + |lambda|)`.
 
-use crate::examples_common::dirichlet::restrict;
 use msph::audit::{
     audit, rightmost_eigenvalues, spectral_radius, AuditMode, AuditOptions, RightmostOptions,
 };
+use msph::boundary::Dirichlet;
 use msph::prelude::{Derivative, GaussianPolynomial, OperatorBuilder};
 use msph::sparse::{CsrMatrix, SparsityPattern};
 use msph::validation::{unit_box, CloudKind};
@@ -58,7 +58,7 @@ fn laplacian(n: usize) -> CsrMatrix {
         .build()
         .unwrap();
     let lap = ops.matrix(Derivative::Laplacian).unwrap();
-    restrict(&lap, &bc.on_boundary, &vec![0.0; bc.len()], 1.0).matrix
+    Dirichlet::new(&lap, &bc.on_boundary).unwrap().into_matrix()
 }
 
 /// `[[a, c], [0, B]]`, `B = [[re, im], [-im, re]]`, `c` coupling the two new unknowns into
