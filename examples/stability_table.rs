@@ -15,10 +15,10 @@
 //! lattice of the unit box's interior with boundary points on its faces; volumes and smoothing
 //! lengths by `Cloud::from_positions`. The abscissa is
 //! from the dense eigenvalue solve (`msph::audit::eigenvalues`) up to `--dense-max` unknowns,
-//! and `-` above it.
+//! by shift-invert Arnoldi with its error bound up to `--sparse-max`, and `-` above it.
 
 use clap::Parser;
-use msph::audit::eigenvalues;
+use msph::audit::{eigenvalues, rightmost_eigenvalues, RightmostOptions};
 use msph::boundary::BoundaryCloud;
 use msph::operators::Stability;
 use msph::prelude::*;
@@ -58,6 +58,10 @@ struct Args {
     /// The largest interior block whose spectrum is computed (dense, O(n^3)).
     #[arg(long, default_value_t = 4000)]
     dense_max: usize,
+    /// The largest interior block whose rightmost eigenvalues are computed by shift-invert
+    /// Arnoldi (`msph::audit::rightmost_eigenvalues`) when the dense solve is not.
+    #[arg(long, default_value_t = 0)]
+    sparse_max: usize,
 }
 
 /// Interior points and boundary points of the unit box.
