@@ -198,12 +198,19 @@ fn row<const D: usize>(
         .zip(&held)
         .filter(|(r, h)| !**h && r.gershgorin > 1e-12)
         .count();
+    let continuous = -(D as f64) * std::f64::consts::PI.powi(2);
     let abscissa = if ni <= args.dense_max {
         let ev = eigenvalues(&interior_block(&l, &held))?;
         let a = ev.iter().map(|e| e.0).fold(f64::NEG_INFINITY, f64::max);
+        format!("{a:.4e} ({:+.1} %)", 100.0 * (a / continuous - 1.0))
+    } else if ni <= args.sparse_max {
+        let r = rightmost_eigenvalues(&interior_block(&l, &held), &RightmostOptions::default())?;
+        let a = r.spectral_abscissa;
         format!(
-            "{a:.4e} ({:+.1} %)",
-            100.0 * (a / (-(D as f64) * std::f64::consts::PI.powi(2)) - 1.0)
+            "{a:.4e} ({:+.1} %, bound {:.0e}{})",
+            100.0 * (a / continuous - 1.0),
+            r.abscissa_bound,
+            if r.converged { "" } else { ", not converged" }
         )
     } else {
         "-".into()
