@@ -313,7 +313,8 @@ fn newton<const D: usize>(
             break;
         }
         let mut dir = g;
-        if !spd_solve(&mut h, &mut dir, m) || !(dot(&g, &dir) > 0.0) {
+        let ascends = |d: &[f64; MAX_M]| dot(&g, d) > 0.0;
+        if !spd_solve(&mut h, &mut dir, m) || !ascends(&dir) {
             // No active neighbour, or a direction that does not ascend: the gradient.
             dir = g;
         }
@@ -329,7 +330,7 @@ fn newton<const D: usize>(
             *sj += t * rj;
         }
         // An unbounded dual (no positive stencil) runs the multiplier off to infinity.
-        if lam[..m].iter().any(|v| !(v.abs() <= 1e12)) {
+        if lam[..m].iter().any(|v| v.is_nan() || v.abs() > 1e12) {
             return None;
         }
     }

@@ -247,14 +247,14 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
                     let wk = self.ctx.kernel.w(q);
                     xi.push(o);
                     // The centre (and any point at its position) carries no constraint.
-                    omega.push(if j == i || !(wk > 0.0) {
+                    omega.push(if j == i || wk.is_nan() || wk <= 0.0 {
                         0.0
                     } else {
                         wk * self.ctx.packed[j].v
                     });
                 }
                 let vmax = omega.iter().copied().fold(0.0, f64::max);
-                if !(vmax > 0.0) {
+                if vmax.is_nan() || vmax <= 0.0 {
                     return Err(NoPositive::NotFound);
                 }
                 for o in omega.iter_mut() {
