@@ -282,9 +282,14 @@ pub fn smoothing_lengths_knn<const D: usize>(positions: &[[f64; D]], c: f64) -> 
             if di > 0.0 {
                 Ok(c * di)
             } else {
+                // The k-th nearest at distance 0: at least k others sit on particle i; name
+                // one (a scan: this is the error path).
+                let other = (0..positions.len())
+                    .find(|&j| j != i && positions[j] == positions[i])
+                    .unwrap_or(i);
                 Err(MsphError::CoincidentParticles {
-                    particle: i,
-                    other: i,
+                    particle: i.min(other),
+                    other: i.max(other),
                     distance: 0.0,
                     h: 0.0,
                 })

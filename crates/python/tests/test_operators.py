@@ -117,7 +117,7 @@ def test_one_and_three_dimensions():
         (lambda p: msph.Cloud(p[None]), "expected an array of shape (n, D)"),
         (lambda p: msph.Cloud("abc"), "positions"),
         (lambda p: msph.Cloud(p, np.ones((1500, 1))), "volumes: expected"),
-        (lambda p: msph.Cloud(np.zeros((10, 2))), "the cloud cannot be served: 10 particles"),
+        (lambda p: msph.Cloud(np.zeros((10, 2))), "particles 0 and 1 coincide"),
         (lambda p: msph.build_operators(msph.Cloud(np.r_[p, p[4:5]]), "dx"), "particles 4 and 1500 coincide"),
         (lambda p: msph.build_operators(msph.Cloud(p), "dz"), "axis 2 does not exist in 2 dimensions"),
         (lambda p: msph.build_operators(msph.Cloud(p), "curl"), "unknown derivative"),
