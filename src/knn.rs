@@ -60,10 +60,21 @@ fn kth_nearest_3d(x: &[[f64; 3]], k: usize) -> Vec<f64> {
 }
 
 fn kth_nearest_concrete<const D: usize>(positions: &[[f64; D]], k: usize) -> Vec<f64> {
+    // The particle itself is its own nearest source: the k-th other is the (k + 1)-th.
+    kth_nearest_source(positions, positions, k + 1)
+}
+
+/// The distance from each query point to its `k`-th nearest source point (`k >= 1`; a source at
+/// the query point counts).
+pub(crate) fn kth_nearest_source<const D: usize>(
+    sources: &[[f64; D]],
+    queries: &[[f64; D]],
+    k: usize,
+) -> Vec<f64> {
     let tree: ImmutableKdTree<f64, D> =
-        ImmutableKdTree::new_from_slice(positions).expect("fewer than u32::MAX points");
-    let kk = std::num::NonZero::new(k + 1).expect("k + 1 > 0");
-    positions
+        ImmutableKdTree::new_from_slice(sources).expect("fewer than u32::MAX points");
+    let kk = std::num::NonZero::new(k.max(1)).expect("k > 0");
+    queries
         .par_iter()
         .map(|p| {
             let found = tree

@@ -675,28 +675,6 @@ pub fn find_neighbours_brute_force<const D: usize>(
     SparsityPattern::from_rows(cloud.len(), rows).expect("indices are in range")
 }
 
-/// The distance from each query point to its `k`-th nearest source point (`k >= 1`; a source at
-/// the query point counts).
-pub(crate) fn kth_nearest_source<const D: usize>(
-    sources: &[[f64; D]],
-    queries: &[[f64; D]],
-    k: usize,
-) -> Vec<f64> {
-    let tree: ImmutableKdTree<f64, D> =
-        ImmutableKdTree::new_from_slice(sources).expect("fewer than u32::MAX points");
-    let kk = std::num::NonZero::new(k.max(1)).expect("k > 0");
-    queries
-        .par_iter()
-        .map(|p| {
-            let found = tree
-                .query(p)
-                .nearest_n::<SquaredEuclidean<f64>>(kk)
-                .execute();
-            found.last().map_or(0.0, |r| r.distance.sqrt())
-        })
-        .collect()
-}
-
 /// Replaces rows of CSR arrays in place. `row_ptr` (the old layout, updated to the new one)
 /// describes every array of `arrays`; `replaced` lists `(row, new length)` by increasing row, and
 /// `fill(k, a, dst)` writes the new entries of the `k`-th replaced row into `dst`, its range of

@@ -434,7 +434,7 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
             SupportRule::AtLeast { k, margin } | SupportRule::NeighbourCount { k, margin } => {
                 let n = sup.extended().n_real();
                 let src = &sup.extended().positions()[..n];
-                let d = crate::neighbours::kth_nearest_source(src, x, k);
+                let d = crate::knn::kth_nearest_source(src, x, k);
                 let keep = matches!(sup.rule(), SupportRule::AtLeast { .. });
                 let r = self.kernel.support();
                 Ok(h.iter()
