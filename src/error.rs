@@ -192,6 +192,18 @@ pub enum MsphError {
         /// What it must satisfy.
         why: &'static str,
     },
+    /// A weight beyond the range of the scalar it is to be stored in.
+    #[error("row {row} (the particle or target), column {column}: weight {value:e} lies beyond the range of {scalar}; keep the weights in f64, or rescale the coordinates (a k-th derivative's weights scale as h^-k)")]
+    WeightOutOfRange {
+        /// The row of the entry: the particle or target whose stencil it belongs to.
+        row: usize,
+        /// The column of the entry: the neighbour (over the extended cloud for raw weights).
+        column: usize,
+        /// The `f64` weight.
+        value: f64,
+        /// The scalar asked for, `"f32"`.
+        scalar: &'static str,
+    },
 }
 
 /// `target N: ` and the inner message without its `particle N: ` prefix when `N` is the

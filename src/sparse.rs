@@ -5,8 +5,116 @@
 //! [`SparsityPattern`] is the sparsity pattern of the Jacobian of any right-hand side built from
 //! these operators, which is how the integrator learns which columns it may colour together.
 
+//!
+//! # The scalar of the values
+//! [`CsrMatrix<T>`] stores its values in `T`, `f64` (the default: `CsrMatrix` is
+//! `CsrMatrix<f64>`) or `f32` ([`Scalar`]). The operators are always solved in `f64`; storing
+//! their weights in `f32` ([`CsrMatrix::to_scalar`], [`crate::operators::Operators::to_scalar`])
+//! halves the values' memory (the column indices stay `usize`, 8 bytes an entry), and each
+//! stored weight is the `f64` weight rounded to nearest, a relative error of at most
+//! `u = 2^-24` (half of `f32::EPSILON`). A product `sum_j w_ij f_j` then moves by at most
+//! `u sum_j |w_ij f_j|` before its own summation error: a floor `eps_f32 sum_j |w_ij f_j|` per
+//! row under which no operator order's truncation error can be seen.
+//!
+//! The trade of the two mat-vecs of an `f32` matrix:
+//! - [`CsrMatrix::mul_vec_into`] (`f64` vectors, each weight widened exactly, the sum in
+//!   `f64`): the result differs from the `f64` matrix's by the weights' rounding alone, at most
+//!   `u sum_j |w_ij f_j|` plus `f64` round-off; the vectors' traffic is unchanged.
+//! - [`CsrMatrix::mul_vec_into_scalar`] (`f32` vectors, the sum in `f32`): half the vectors'
+//!   traffic too, and the field's own rounding and an `f32` summation added, at most
+//!   `gamma_{n+2} sum_j |w_ij f_j|` with `gamma_k = k u / (1 - k u)` for a row of `n` entries.
+//!
+//! ```
+//! use msph::sparse::{CsrMatrix, SparsityPattern};
+//! use std::sync::Arc;
+//!
+//! let p = Arc::new(SparsityPattern::from_rows(2, vec![vec![0, 1]]).unwrap());
+//! let a = CsrMatrix::new(p, vec![0.1, 1.0 / 3.0]);
+//! let a32: CsrMatrix<f32> = a.to_scalar()?;
+//! // Each stored weight is the f64 weight rounded to nearest.
+//! assert_eq!(a32.values(), &[0.1f32, 1.0 / 3.0]);
+//! // f64 vectors, the sum in f64: within u (|0.1| + |1/3|) of the f64 product.
+//! let (y64, y32) = (a.mul_vec(&[1.0, 1.0]), a32.mul_vec(&[1.0, 1.0]));
+//! assert!((y32[0] - y64[0]).abs() <= 0.5 * f64::from(f32::EPSILON) * (0.1 + 1.0 / 3.0));
+//! // f32 vectors, the sum in f32.
+//! let mut z = [0.0f32];
+//! a32.mul_vec_into_scalar(&[1.0, 1.0], &mut z);
+//! assert!((f64::from(z[0]) - y64[0]).abs() <= 3.0 * f64::from(f32::EPSILON) * (0.1 + 1.0 / 3.0));
+//! # Ok::<(), msph::MsphError>(())
+//! ```
+
 use crate::error::MsphError;
 use faer::sparse::{SparseRowMat, SymbolicSparseRowMat};
+use std::sync::Arc;
+
+mod sealed {
+    pub trait Sealed {}
+    impl Sealed for f32 {}
+    impl Sealed for f64 {}
+}
+
+/// The scalar a [`CsrMatrix`] stores its values in: `f64` or `f32` (a sealed trait over
+/// [`num_traits::Float`]). The operators are solved in `f64` and stored in either.
+pub trait Scalar:
+    num_traits::Float
+    + std::fmt::Debug
+    + std::fmt::Display
+    + Default
+    + Send
+    + Sync
+    + 'static
+    + sealed::Sealed
+{
+    /// The type's name, `"f32"` or `"f64"` (for tables and messages).
+    const NAME: &'static str;
+    /// `v` rounded to the nearest value of the type (ties to even; the identity for `f64`).
+    /// A finite `v` beyond the type's range gives an infinity: the checked conversions
+    /// ([`CsrMatrix::to_scalar`]) reject it.
+    fn from_f64_nearest(v: f64) -> Self;
+    /// The value as an `f64` (exact for both types).
+    fn into_f64(self) -> f64;
+}
+
+impl Scalar for f64 {
+    const NAME: &'static str = "f64";
+    #[inline(always)]
+    fn from_f64_nearest(v: f64) -> Self {
+        v
+    }
+    #[inline(always)]
+    fn into_f64(self) -> f64 {
+        self
+    }
+}
+
+impl Scalar for f32 {
+    const NAME: &'static str = "f32";
+    #[inline(always)]
+    fn from_f64_nearest(v: f64) -> Self {
+        v as f32
+    }
+    #[inline(always)]
+    fn into_f64(self) -> f64 {
+        f64::from(self)
+    }
+}
+
+/// `values` rounded to `S` ([`Scalar::from_f64_nearest`]), or the position of the first finite
+/// value that `S` cannot hold (it would round to an infinity).
+pub(crate) fn round_values<T: Scalar, S: Scalar>(values: &[T]) -> Result<Vec<S>, (usize, f64)> {
+    let out: Vec<S> = values
+        .iter()
+        .map(|&v| S::from_f64_nearest(v.into_f64()))
+        .collect();
+    match values
+        .iter()
+        .zip(&out)
+        .position(|(v, o)| v.is_finite() && !o.is_finite())
+    {
+        Some(k) => Err((k, values[k].into_f64())),
+        None => Ok(out),
+    }
+}
 
 /// The structure of a CSR matrix: row `i` holds the columns `col_idx[row_ptr[i]..row_ptr[i + 1]]`,
 /// sorted ascending and without duplicates.
@@ -231,6 +339,18 @@ impl SparsityPattern {
         Self::from_rows(ncols, rows)
     }
 
+    /// The error for a value at position `k` of a value array on this pattern that `S` cannot
+    /// hold: its row and column named.
+    pub(crate) fn out_of_range<S: Scalar>(&self, k: usize, value: f64) -> MsphError {
+        let row = self.row_ptr.partition_point(|&p| p <= k) - 1;
+        MsphError::WeightOutOfRange {
+            row,
+            column: self.col_idx[k],
+            value,
+            scalar: S::NAME,
+        }
+    }
+
     /// The symbolic structure as `faer` wants it, for sparse LU of a matrix with this pattern.
     pub fn to_faer(&self) -> SymbolicSparseRowMat<usize> {
         SymbolicSparseRowMat::new_checked(
@@ -243,11 +363,12 @@ impl SparsityPattern {
     }
 }
 
-/// A CSR matrix: a [`SparsityPattern`] with one value per stored entry.
+/// A CSR matrix: a [`SparsityPattern`] with one value per stored entry, in the scalar `T`
+/// (`f64` unless named: see [the module's section on the scalar](self#the-scalar-of-the-values)).
 #[derive(Clone, Debug, PartialEq)]
-pub struct CsrMatrix {
-    pattern: std::sync::Arc<SparsityPattern>,
-    values: Vec<f64>,
+pub struct CsrMatrix<T = f64> {
+    pattern: Arc<SparsityPattern>,
+    values: Vec<T>,
 }
 
 impl CsrMatrix {
@@ -255,73 +376,8 @@ impl CsrMatrix {
     ///
     /// # Panics
     /// If `values.len() != pattern.nnz()`.
-    pub fn new(pattern: std::sync::Arc<SparsityPattern>, values: Vec<f64>) -> Self {
-        assert_eq!(values.len(), pattern.nnz(), "one value per stored entry");
-        Self { pattern, values }
-    }
-    /// The structure.
-    pub fn pattern(&self) -> &SparsityPattern {
-        &self.pattern
-    }
-    /// The shared structure (cheap to clone).
-    pub fn pattern_arc(&self) -> &std::sync::Arc<SparsityPattern> {
-        &self.pattern
-    }
-    /// The stored values, row by row.
-    pub fn values(&self) -> &[f64] {
-        &self.values
-    }
-    /// The stored values, mutable.
-    pub fn values_mut(&mut self) -> &mut [f64] {
-        &mut self.values
-    }
-    /// Number of rows.
-    pub fn nrows(&self) -> usize {
-        self.pattern.nrows
-    }
-    /// Number of columns.
-    pub fn ncols(&self) -> usize {
-        self.pattern.ncols
-    }
-    /// The entry `(i, j)`, zero where it is not stored.
-    pub fn get(&self, i: usize, j: usize) -> f64 {
-        self.pattern.find(i, j).map_or(0.0, |k| self.values[k])
-    }
-    /// Row `i` as (columns, values).
-    pub fn row(&self, i: usize) -> (&[usize], &[f64]) {
-        let r = self.pattern.row_range(i);
-        (&self.pattern.col_idx[r.clone()], &self.values[r])
-    }
-
-    /// The matrix with only the entries `(i, j, a_ij)` that `keep` accepts stored (the others
-    /// become structural zeros): the same shape, a smaller pattern.
-    ///
-    /// ```
-    /// use msph::sparse::{CsrMatrix, SparsityPattern};
-    /// use std::sync::Arc;
-    /// let p = SparsityPattern::from_rows(3, vec![vec![0, 1, 2], vec![1]]).unwrap();
-    /// let a = CsrMatrix::new(Arc::new(p), vec![1.0, 1e-20, 2.0, 3.0]);
-    /// let b = a.retain(|_, j, _| j != 2);
-    /// assert_eq!(b.row(0), (&[0usize, 1][..], &[1.0, 1e-20][..]));
-    /// assert_eq!(b.get(1, 1), 3.0);
-    /// ```
-    pub fn retain(&self, keep: impl Fn(usize, usize, f64) -> bool) -> CsrMatrix {
-        let mut rows = Vec::with_capacity(self.nrows());
-        let mut values = Vec::new();
-        for i in 0..self.nrows() {
-            let (cols, w) = self.row(i);
-            let mut row = Vec::with_capacity(cols.len());
-            for (&j, &v) in cols.iter().zip(w) {
-                if keep(i, j, v) {
-                    row.push(j);
-                    values.push(v);
-                }
-            }
-            rows.push(row);
-        }
-        let pattern = SparsityPattern::from_rows(self.ncols(), rows)
-            .expect("a subset of sorted, in-range rows");
-        CsrMatrix::new(std::sync::Arc::new(pattern), values)
+    pub fn new(pattern: Arc<SparsityPattern>, values: Vec<f64>) -> Self {
+        Self::from_values(pattern, values)
     }
 
     /// The matrix without the entries of at most `rel` times the largest magnitude in their
@@ -345,7 +401,127 @@ impl CsrMatrix {
         self.retain(|i, _, w| w.abs() > rel * row_max[i])
     }
 
-    /// `y = A x`.
+    /// The matrix as a `faer` sparse row matrix (copies the structure and values).
+    pub fn to_faer(&self) -> SparseRowMat<usize, f64> {
+        SparseRowMat::new(self.pattern.to_faer(), self.values.clone())
+    }
+}
+
+impl<T: Scalar> CsrMatrix<T> {
+    /// A matrix on `pattern` with values in any [`Scalar`] (one per stored entry); for `f64`,
+    /// [`CsrMatrix::new`] is the same.
+    ///
+    /// # Panics
+    /// If `values.len() != pattern.nnz()`.
+    pub fn from_values(pattern: Arc<SparsityPattern>, values: Vec<T>) -> Self {
+        assert_eq!(values.len(), pattern.nnz(), "one value per stored entry");
+        Self { pattern, values }
+    }
+    /// The structure.
+    pub fn pattern(&self) -> &SparsityPattern {
+        &self.pattern
+    }
+    /// The shared structure (cheap to clone).
+    pub fn pattern_arc(&self) -> &Arc<SparsityPattern> {
+        &self.pattern
+    }
+    /// The stored values, row by row.
+    pub fn values(&self) -> &[T] {
+        &self.values
+    }
+    /// The stored values, mutable.
+    pub fn values_mut(&mut self) -> &mut [T] {
+        &mut self.values
+    }
+    /// Number of rows.
+    pub fn nrows(&self) -> usize {
+        self.pattern.nrows
+    }
+    /// Number of columns.
+    pub fn ncols(&self) -> usize {
+        self.pattern.ncols
+    }
+    /// The entry `(i, j)`, zero where it is not stored.
+    pub fn get(&self, i: usize, j: usize) -> T {
+        self.pattern
+            .find(i, j)
+            .map_or(T::zero(), |k| self.values[k])
+    }
+    /// Row `i` as (columns, values).
+    pub fn row(&self, i: usize) -> (&[usize], &[T]) {
+        let r = self.pattern.row_range(i);
+        (&self.pattern.col_idx[r.clone()], &self.values[r])
+    }
+
+    /// The same matrix with its values in `S`, each rounded to nearest
+    /// ([`Scalar::from_f64_nearest`]: exact from `f32` to `f64`, a relative change of at most
+    /// `2^-24` from `f64` to `f32`); the pattern is shared, not copied.
+    ///
+    /// ```
+    /// use msph::sparse::{CsrMatrix, SparsityPattern};
+    /// use std::sync::Arc;
+    /// let p = Arc::new(SparsityPattern::from_rows(2, vec![vec![0, 1], vec![1]]).unwrap());
+    /// let a = CsrMatrix::new(p.clone(), vec![1.0 / 3.0, -2.0, 1e-50]);
+    /// let a32 = a.to_scalar::<f32>()?;
+    /// assert_eq!(a32.values(), &[(1.0f64 / 3.0) as f32, -2.0, 0.0]);
+    /// // Back to f64: exact.
+    /// assert_eq!(a32.to_scalar::<f64>()?.values()[1], -2.0);
+    /// // A weight f32 cannot hold is an error naming its entry, not an infinity.
+    /// let big = CsrMatrix::new(p, vec![1.0, 1e300, 1.0]);
+    /// assert!(big.to_scalar::<f32>().unwrap_err().to_string().contains("row 0, column 1"));
+    /// # Ok::<(), msph::MsphError>(())
+    /// ```
+    ///
+    /// # Errors
+    /// [`MsphError::WeightOutOfRange`] for a finite value beyond the range of `S` (more than
+    /// about `3.4e38` in magnitude for `f32`), naming its row and column.
+    pub fn to_scalar<S: Scalar>(&self) -> Result<CsrMatrix<S>, MsphError> {
+        match round_values::<T, S>(&self.values) {
+            Ok(values) => Ok(CsrMatrix::from_values(self.pattern.clone(), values)),
+            Err((k, value)) => Err(self.pattern.out_of_range::<S>(k, value)),
+        }
+    }
+
+    /// The bytes of the stored values (the pattern, shared between the outputs of one build,
+    /// not counted: [`SparsityPattern::nnz`] `usize` column indices and `nrows + 1` row
+    /// pointers).
+    pub fn value_bytes(&self) -> usize {
+        self.values.len() * std::mem::size_of::<T>()
+    }
+
+    /// The matrix with only the entries `(i, j, a_ij)` that `keep` accepts stored (the others
+    /// become structural zeros): the same shape, a smaller pattern.
+    ///
+    /// ```
+    /// use msph::sparse::{CsrMatrix, SparsityPattern};
+    /// use std::sync::Arc;
+    /// let p = SparsityPattern::from_rows(3, vec![vec![0, 1, 2], vec![1]]).unwrap();
+    /// let a = CsrMatrix::new(Arc::new(p), vec![1.0, 1e-20, 2.0, 3.0]);
+    /// let b = a.retain(|_, j, _| j != 2);
+    /// assert_eq!(b.row(0), (&[0usize, 1][..], &[1.0, 1e-20][..]));
+    /// assert_eq!(b.get(1, 1), 3.0);
+    /// ```
+    pub fn retain(&self, keep: impl Fn(usize, usize, T) -> bool) -> CsrMatrix<T> {
+        let mut rows = Vec::with_capacity(self.nrows());
+        let mut values = Vec::new();
+        for i in 0..self.nrows() {
+            let (cols, w) = self.row(i);
+            let mut row = Vec::with_capacity(cols.len());
+            for (&j, &v) in cols.iter().zip(w) {
+                if keep(i, j, v) {
+                    row.push(j);
+                    values.push(v);
+                }
+            }
+            rows.push(row);
+        }
+        let pattern = SparsityPattern::from_rows(self.ncols(), rows)
+            .expect("a subset of sorted, in-range rows");
+        CsrMatrix::from_values(Arc::new(pattern), values)
+    }
+
+    /// `y = A x` for `f64` vectors, the sum in `f64` (each value widened exactly: for an `f32`
+    /// matrix the result is the `f64` product of the rounded weights).
     ///
     /// # Panics
     /// If the lengths do not match the shape (a programming error on the hot path; use
@@ -360,8 +536,29 @@ impl CsrMatrix {
             *yi = p.col_idx[r.clone()]
                 .iter()
                 .zip(&self.values[r])
-                .map(|(&j, &w)| w * x[j])
+                .map(|(&j, &w)| w.into_f64() * x[j])
                 .sum();
+        }
+    }
+
+    /// `y = A x` with the vectors in the matrix's own scalar and the sum in it: for an `f32`
+    /// matrix, `f32` vectors (half the traffic of `f64` ones) and an `f32` sum, at most
+    /// `gamma_n sum_j |a_ij x_j|` from the exact product of the stored values for a row of `n`
+    /// entries (`gamma_n = n u / (1 - n u)`, `u = 2^-24`); for `f64`, [`Self::mul_vec_into`].
+    ///
+    /// # Panics
+    /// If the lengths do not match the shape.
+    pub fn mul_vec_into_scalar(&self, x: &[T], y: &mut [T]) {
+        if let Err(e) = self.check_shape(x.len(), y.len()) {
+            panic!("CsrMatrix::mul_vec_into_scalar: {e}");
+        }
+        let p = &*self.pattern;
+        for (i, yi) in y.iter_mut().enumerate() {
+            let r = p.row_ptr[i]..p.row_ptr[i + 1];
+            *yi = p.col_idx[r.clone()]
+                .iter()
+                .zip(&self.values[r])
+                .fold(T::zero(), |s, (&j, &w)| s + w * x[j]);
         }
     }
 
@@ -393,7 +590,7 @@ impl CsrMatrix {
         Ok(())
     }
 
-    /// `A x` as a new vector.
+    /// `A x` as a new vector (`f64`, the sum in `f64`).
     ///
     /// # Panics
     /// If `x.len()` is not the number of columns (see [`Self::try_mul_vec_into`]).
@@ -403,14 +600,9 @@ impl CsrMatrix {
         y
     }
 
-    /// The matrix as a `faer` sparse row matrix (copies the structure and values).
-    pub fn to_faer(&self) -> SparseRowMat<usize, f64> {
-        SparseRowMat::new(self.pattern.to_faer(), self.values.clone())
-    }
-
     /// The dense matrix, row-major (for tests and small problems).
-    pub fn to_dense(&self) -> Vec<Vec<f64>> {
-        let mut d = vec![vec![0.0; self.ncols()]; self.nrows()];
+    pub fn to_dense(&self) -> Vec<Vec<T>> {
+        let mut d = vec![vec![T::zero(); self.ncols()]; self.nrows()];
         for (i, row) in d.iter_mut().enumerate() {
             let (c, v) = self.row(i);
             for (&j, &w) in c.iter().zip(v) {
@@ -421,6 +613,22 @@ impl CsrMatrix {
     }
 }
 
+impl TryFrom<&CsrMatrix> for CsrMatrix<f32> {
+    type Error = MsphError;
+    /// [`CsrMatrix::to_scalar`]`::<f32>`.
+    fn try_from(a: &CsrMatrix) -> Result<Self, MsphError> {
+        a.to_scalar()
+    }
+}
+
+impl From<&CsrMatrix<f32>> for CsrMatrix {
+    /// The same matrix in `f64` (exact).
+    fn from(a: &CsrMatrix<f32>) -> Self {
+        let values = a.values.iter().map(|&v| f64::from(v)).collect();
+        CsrMatrix::new(a.pattern.clone(), values)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -428,7 +636,7 @@ mod tests {
     #[test]
     fn a_wrong_length_is_a_typed_error_or_a_named_panic() {
         let p = SparsityPattern::from_rows(3, vec![vec![0, 2], vec![1]]).unwrap();
-        let a = CsrMatrix::new(std::sync::Arc::new(p), vec![1.0, 2.0, 3.0]);
+        let a = CsrMatrix::new(Arc::new(p), vec![1.0, 2.0, 3.0]);
         let mut y = vec![0.0; 2];
         let e = a.try_mul_vec_into(&[1.0, 1.0], &mut y).unwrap_err();
         assert!(
@@ -497,10 +705,114 @@ mod tests {
         assert_eq!(p.row(3), &[3]);
     }
 
+    /// Rows of 1 to 60 entries, values spread over eight decades with both signs, and an
+    /// input vector of mixed signs (a deterministic generator).
+    fn scattered_matrix() -> (CsrMatrix, Vec<f64>) {
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        let mut next = move || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let ncols = 200;
+        let mut rows = Vec::new();
+        for i in 0..300 {
+            let len = 1 + i % 60;
+            rows.push((0..len).map(|_| (next() * ncols as f64) as usize).collect());
+        }
+        let p = SparsityPattern::from_rows(ncols, rows).unwrap();
+        let v = (0..p.nnz())
+            .map(|_| (next() - 0.5) * 10f64.powf(8.0 * next() - 4.0))
+            .collect();
+        let x = (0..ncols).map(|_| 2.0 * next() - 1.0).collect();
+        (CsrMatrix::new(Arc::new(p), v), x)
+    }
+
+    #[test]
+    fn f32_values_are_the_f64_values_rounded_and_back_is_exact() {
+        let (a, _) = scattered_matrix();
+        let a32 = a.to_scalar::<f32>().unwrap();
+        assert!(Arc::ptr_eq(a.pattern_arc(), a32.pattern_arc()));
+        for (&v, &w) in a.values().iter().zip(a32.values()) {
+            assert_eq!(w, v as f32);
+            // Round to nearest: no other f32 is closer.
+            let (lo, hi) = (f64::from(w.next_down()), f64::from(w.next_up()));
+            let d = (f64::from(w) - v).abs();
+            assert!(d <= (lo - v).abs() && d <= (hi - v).abs());
+        }
+        let back = CsrMatrix::from(&a32);
+        assert_eq!(back, a32.to_scalar::<f64>().unwrap());
+        assert_eq!(back.to_scalar::<f32>().unwrap(), a32);
+        assert_eq!(CsrMatrix::<f32>::try_from(&a).unwrap(), a32);
+        assert_eq!(a32.value_bytes() * 2, a.value_bytes());
+    }
+
+    #[test]
+    fn a_weight_beyond_f32_names_its_row_and_column() {
+        // Row 1 is empty: the entry at position 2 belongs to row 2, column 3.
+        let p = SparsityPattern::from_rows(4, vec![vec![0, 1], vec![], vec![3]]).unwrap();
+        let a = CsrMatrix::new(Arc::new(p), vec![1.0, 2.0, -1e39]);
+        let e = a.to_scalar::<f32>().unwrap_err();
+        assert_eq!(
+            e,
+            MsphError::WeightOutOfRange {
+                row: 2,
+                column: 3,
+                value: -1e39,
+                scalar: "f32"
+            }
+        );
+        assert!(e.to_string().contains("keep the weights in f64"), "{e}");
+        // The largest finite f32 and the subnormals are held (the latter to nearest).
+        let p = SparsityPattern::from_rows(2, vec![vec![0, 1]]).unwrap();
+        let a = CsrMatrix::new(Arc::new(p), vec![f64::from(f32::MAX), 1e-45]);
+        assert_eq!(a.to_scalar::<f32>().unwrap().values(), &[f32::MAX, 1e-45]);
+    }
+
+    /// `gamma_k = k u / (1 - k u)`, the bound of a `k`-term sum's relative round-off.
+    fn gamma(k: usize, u: f64) -> f64 {
+        k as f64 * u / (1.0 - k as f64 * u)
+    }
+
+    #[test]
+    fn f32_matvecs_are_within_their_stated_bounds() {
+        let (a, x) = scattered_matrix();
+        let a32 = a.to_scalar::<f32>().unwrap();
+        let (u32_, u64_) = (0.5 * f64::from(f32::EPSILON), 0.5 * f64::EPSILON);
+        let y64 = a.mul_vec(&x);
+        let y32 = a32.mul_vec(&x);
+        let x32: Vec<f32> = x.iter().map(|&v| v as f32).collect();
+        let mut z = vec![0.0f32; a.nrows()];
+        a32.mul_vec_into_scalar(&x32, &mut z);
+        let (mut worst_weights, mut worst_f32) = (0.0f64, 0.0f64);
+        for i in 0..a.nrows() {
+            let (c, w) = a.row(i);
+            let n = c.len();
+            let s: f64 = c.iter().zip(w).map(|(&j, &wj)| (wj * x[j]).abs()).sum();
+            // f64 vectors: the weights' rounding, u S, plus the two f64 sums' round-off.
+            let bound = u32_ * s + 3.0 * gamma(n, u64_) * s;
+            let d = (y32[i] - y64[i]).abs();
+            assert!(d <= bound, "row {i}: {d:e} > {bound:e}");
+            worst_weights = worst_weights.max(d / (u32_ * s));
+            // f32 vectors and an f32 sum: gamma_{n+2} S, plus the reference's f64 round-off.
+            let bound = gamma(n + 2, u32_) * s + 2.0 * gamma(n, u64_) * s;
+            let d = (f64::from(z[i]) - y64[i]).abs();
+            assert!(d <= bound, "row {i}: {d:e} > {bound:e}");
+            worst_f32 = worst_f32.max(d / (u32_ * s));
+        }
+        // The bounds are not vacuous: the rounding is seen, at a fair part of them.
+        assert!(worst_weights > 0.1, "{worst_weights}");
+        assert!(worst_f32 > 1.0, "{worst_f32}");
+        // For f64 values the two mat-vecs agree (up to the sign of a zero).
+        let mut z64 = vec![0.0; a.nrows()];
+        a.mul_vec_into_scalar(&x, &mut z64);
+        assert_eq!(z64, y64);
+    }
+
     #[test]
     fn matvec() {
-        let p =
-            std::sync::Arc::new(SparsityPattern::from_rows(3, vec![vec![0, 1], vec![2]]).unwrap());
+        let p = Arc::new(SparsityPattern::from_rows(3, vec![vec![0, 1], vec![2]]).unwrap());
         let a = CsrMatrix::new(p, vec![1.0, 2.0, 3.0]);
         assert_eq!(a.mul_vec(&[1.0, 1.0, 2.0]), vec![3.0, 6.0]);
     }

@@ -151,6 +151,7 @@ mod dispatch;
 mod fit;
 mod layer;
 mod positive;
+mod precision;
 mod report;
 mod stability;
 mod stencil;
@@ -162,7 +163,7 @@ pub use stability::Stability;
 use crate::error::{MsphError, Result};
 use crate::moments::{first_index, second_index, NMAX};
 use crate::neighbours::{Ghost, MirrorPlane, Parity};
-use crate::sparse::{CsrMatrix, SparsityPattern};
+use crate::sparse::{CsrMatrix, Scalar, SparsityPattern};
 use rayon::prelude::*;
 use std::sync::Arc;
 
@@ -546,15 +547,17 @@ pub(crate) fn error_particle(e: &MsphError) -> usize {
     }
 }
 
-/// Operator weights on the neighbour pattern of the real particles over the extended cloud.
+/// Operator weights on the neighbour pattern of the real particles over the extended cloud,
+/// stored in `T`: `f64` as built, `f32` through [`Self::to_scalar`] (solved in `f64`, rounded
+/// once; see [`crate::sparse`] for the memory and the error this costs).
 #[derive(Clone, Debug)]
-pub struct Operators<const D: usize> {
+pub struct Operators<const D: usize, T = f64> {
     n_rows: usize,
     n_real: usize,
     ghosts: Vec<Ghost>,
     planes: Vec<MirrorPlane>,
     pattern: Arc<SparsityPattern>,
-    weights: Vec<(Derivative, Vec<f64>)>,
+    weights: Vec<(Derivative, Vec<T>)>,
     reports: Vec<ParticleReport>,
     order: usize,
     summary: BuildSummary,
@@ -595,7 +598,7 @@ impl Operator {
     }
 }
 
-impl<const D: usize> Operators<D> {
+impl<const D: usize, T: Scalar> Operators<D, T> {
     /// Number of rows: the particles, or the target points of
     /// [`OperatorBuilder::targets`].
     pub fn len(&self) -> usize {
@@ -639,14 +642,14 @@ impl<const D: usize> Operators<D> {
     ///
     /// # Errors
     /// [`MsphError::BadParameter`] if `d` was not requested.
-    pub fn raw(&self, d: Derivative) -> Result<CsrMatrix> {
-        Ok(CsrMatrix::new(
+    pub fn raw(&self, d: Derivative) -> Result<CsrMatrix<T>> {
+        Ok(CsrMatrix::from_values(
             self.pattern.clone(),
             self.values(d)?.to_vec(),
         ))
     }
 
-    fn values(&self, d: Derivative) -> Result<&[f64]> {
+    fn values(&self, d: Derivative) -> Result<&[T]> {
         let d = d.canonical();
         self.weights
             .iter()
@@ -661,7 +664,9 @@ impl<const D: usize> Operators<D> {
 
     /// The operator for a field whose parity across mirror plane `k` is `parity[k]`: each
     /// ghost's weight is added to its source (times -1 for odd parity), and `2 b` times it to the
-    /// offset for [`Parity::OddAbout`]`(b)`.
+    /// offset for [`Parity::OddAbout`]`(b)`. The fold is summed in `f64` (from `f32` weights,
+    /// the rounded weights widened); for an `f32` operator rounded once after the fold, fold
+    /// the `f64` weights and round the result ([`CsrMatrix::to_scalar`]).
     ///
     /// # Errors
     /// `d` not requested, or `parity.len()` not the number of planes.
@@ -684,7 +689,7 @@ impl<const D: usize> Operators<D> {
         for (i, off) in offset.iter_mut().enumerate() {
             folded.clear();
             for k in self.pattern.row_range(i) {
-                let (c, wk) = (self.pattern.col_idx()[k], w[k]);
+                let (c, wk) = (self.pattern.col_idx()[k], w[k].into_f64());
                 if c < n {
                     folded.push((c, wk));
                 } else {
@@ -723,13 +728,13 @@ impl<const D: usize> Operators<D> {
     ///
     /// # Errors
     /// [`MsphError::BadParameter`] if `d` was not requested.
-    pub fn weights(&self, d: Derivative) -> Result<&[f64]> {
+    pub fn weights(&self, d: Derivative) -> Result<&[T]> {
         self.values(d)
     }
 
     /// `out = W f` for the output `d`, without forming a [`CsrMatrix`] (no copy of the weights),
     /// when the operators were built without mirror planes. `f` has one entry per source, `out`
-    /// one per row.
+    /// one per row; the sum is in `f64` whatever the weights' scalar.
     ///
     /// # Errors
     /// `d` not requested, mirror planes present (use [`Self::operator`]), or lengths of `f` or
@@ -759,7 +764,7 @@ impl<const D: usize> Operators<D> {
                 *oi = col_idx[r.clone()]
                     .iter()
                     .zip(&w[r])
-                    .map(|(&j, &wj)| wj * f[j])
+                    .map(|(&j, &wj)| wj.into_f64() * f[j])
                     .sum();
             }
         });
@@ -771,13 +776,13 @@ impl<const D: usize> Operators<D> {
     ///
     /// # Errors
     /// Mirror planes present (use [`Self::operator`] with parities).
-    pub fn into_matrices(self) -> Result<Vec<(Derivative, CsrMatrix)>> {
+    pub fn into_matrices(self) -> Result<Vec<(Derivative, CsrMatrix<T>)>> {
         self.no_planes()?;
         let pattern = self.pattern;
         Ok(self
             .weights
             .into_iter()
-            .map(|(d, w)| (d, CsrMatrix::new(pattern.clone(), w)))
+            .map(|(d, w)| (d, CsrMatrix::from_values(pattern.clone(), w)))
             .collect())
     }
 
@@ -809,9 +814,9 @@ impl<const D: usize> Operators<D> {
     ///
     /// # Errors
     /// `d` not requested, or mirror planes present (use [`Self::operator`] with parities).
-    pub fn matrix(&self, d: Derivative) -> Result<CsrMatrix> {
+    pub fn matrix(&self, d: Derivative) -> Result<CsrMatrix<T>> {
         self.no_planes()?;
         let w = self.values(d)?;
-        Ok(CsrMatrix::new(self.pattern.clone(), w.to_vec()))
+        Ok(CsrMatrix::from_values(self.pattern.clone(), w.to_vec()))
     }
 }
