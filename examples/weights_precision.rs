@@ -16,9 +16,12 @@
 //! `f64` weights on `f64` vectors; `f32` weights on `f64` vectors, the sum in `f64`
 //! (`CsrMatrix::mul_vec_into`); `f32` weights on `f32` vectors, the sum in `f32`
 //! (`CsrMatrix::mul_vec_into_scalar`). `apply` is `Operators::apply_into` of every output
-//! (the gradient and the Laplacian, `f64` vectors) on the build's rayon pool. Memory: the
-//! weights of all outputs (`Operators::weight_bytes`) and the pattern they share (8-byte
-//! column indices and row pointers), which the storage scalar does not change.
+//! (the gradient and the Laplacian, `f64` vectors) on the build's rayon pool. Each time is of
+//! one product: the fastest and the median wall time, and the mean CPU time (of the thread
+//! for the serial products, of all threads for `apply`), which leaves out the time spent
+//! waiting for a core on a loaded machine. Memory: the weights of all outputs
+//! (`Operators::weight_bytes`) and the pattern they share (8-byte column indices and row
+//! pointers), which the storage scalar does not change.
 //!
 //! Errors against the exact derivatives of `f = sin 2x cos 3y exp(z / 2)` (RMS over all
 //! particles, and max), for each of the three products. The rounding floor of a row is
@@ -56,12 +59,14 @@ struct Args {
     json: bool,
 }
 
-/// A timed job's fastest and median run (s): on a shared machine the fastest is the one least
-/// disturbed by other work.
+/// A timed product's fastest and median wall time and mean CPU time (s): on a shared machine
+/// the fastest run is the one least disturbed by other work, and the CPU time leaves out the
+/// waits for a core.
 #[derive(serde::Serialize, Clone, Copy)]
 struct Timing {
     min: f64,
     median: f64,
+    cpu: f64,
 }
 
 /// The error norms of one product: the Laplacian's RMS and max, the gradient's RMS.
@@ -128,23 +133,53 @@ fn random_cloud<const D: usize>(n: usize) -> Cloud<D> {
     Cloud::new(p, vec![1.0 / n as f64; n], h).expect("valid cloud")
 }
 
-/// The minimum and the median of each job's wall times over `reps` rounds, the jobs
-/// interleaved within a round (so that a change of the machine's load falls on all of them).
-fn interleaved_times(reps: usize, jobs: &mut [&mut dyn FnMut()]) -> Vec<Timing> {
-    let mut t = vec![Vec::with_capacity(reps); jobs.len()];
+/// CPU time (user + system, clock ticks of 10 ms) of the calling thread (`/proc/thread-self`)
+/// or of the whole process (`/proc/self`, all threads), in seconds.
+fn cpu_seconds(thread: bool) -> f64 {
+    let path = if thread {
+        "/proc/thread-self/stat"
+    } else {
+        "/proc/self/stat"
+    };
+    let parse = || -> Option<f64> {
+        let s = std::fs::read_to_string(path).ok()?;
+        // Fields after the parenthesised command name; utime and stime are fields 14 and 15.
+        let f: Vec<&str> = s[s.rfind(')')? + 2..].split_whitespace().collect();
+        Some((f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?) / 100.0)
+    };
+    parse().unwrap_or(f64::NAN)
+}
+
+/// Each job's time per product over `reps` rounds, the jobs interleaved within a round (so
+/// that a change of the machine's load falls on all of them): the fastest and the median wall
+/// time, and the mean CPU time (of this thread for serial jobs, of the process for jobs on a
+/// pool: time spent waiting for a core is not counted). A round runs each job `m` times in a
+/// row, `m` chosen so that a run of the first job takes at least 0.2 s (the ticks' resolution).
+fn interleaved_times(reps: usize, thread: bool, jobs: &mut [&mut dyn FnMut()]) -> Vec<Timing> {
+    let t0 = Instant::now();
+    jobs[0]();
+    let m = (0.2 / t0.elapsed().as_secs_f64()).ceil().clamp(1.0, 100.0) as usize;
+    let mut wall = vec![Vec::with_capacity(reps); jobs.len()];
+    let mut cpu = vec![0.0; jobs.len()];
     for _ in 0..reps.max(1) {
-        for (job, tk) in jobs.iter_mut().zip(&mut t) {
-            let t0 = Instant::now();
-            job();
-            tk.push(t0.elapsed().as_secs_f64());
+        for ((job, w), c) in jobs.iter_mut().zip(&mut wall).zip(&mut cpu) {
+            let (t0, c0) = (Instant::now(), cpu_seconds(thread));
+            for _ in 0..m {
+                job();
+            }
+            w.push(t0.elapsed().as_secs_f64() / m as f64);
+            *c += cpu_seconds(thread) - c0;
         }
     }
-    t.into_iter()
-        .map(|mut v| {
+    let runs = (reps.max(1) * m) as f64;
+    wall.into_iter()
+        .zip(cpu)
+        .map(|(mut v, c)| {
             v.sort_by(f64::total_cmp);
             Timing {
                 min: v[0],
                 median: v[v.len() / 2],
+                cpu: c / runs,
             }
         })
         .collect()
@@ -222,6 +257,7 @@ fn measure<const D: usize>(n: usize, args: &Args) -> Row {
     let apply = pool.install(|| {
         interleaved_times(
             args.reps,
+            false,
             &mut [
                 &mut || {
                     for &d in &outputs {
@@ -247,6 +283,7 @@ fn measure<const D: usize>(n: usize, args: &Args) -> Row {
     let (mut y, mut yw, mut y32) = (vec![0.0; n], vec![0.0; n], vec![0.0f32; n]);
     let matvec = interleaved_times(
         args.reps,
+        true,
         &mut [
             &mut || l64.mul_vec_into(&f, &mut y),
             &mut || l32.mul_vec_into(&f, &mut yw),
@@ -303,12 +340,19 @@ fn measure<const D: usize>(n: usize, args: &Args) -> Row {
 }
 
 fn print_tables(rows: &[Row]) {
-    println!("Times in ms, fastest / median of the runs.");
+    println!("Times of one product in ms: fastest / median wall time, and mean CPU time.");
     println!();
     println!("| D | n | nnz/output | weights f64 MB | weights f32 MB | pattern MB | mat-vec f64 | f32 w, f64 sum | f32 | apply f64 | apply f32 |");
     println!("|---|---|---|---|---|---|---|---|---|---|---|");
     let mb = |b: usize| b as f64 / 1e6;
-    let ms = |t: Timing| format!("{:.1} / {:.1}", 1e3 * t.min, 1e3 * t.median);
+    let ms = |t: Timing| {
+        format!(
+            "{:.1} / {:.1}, {:.1}",
+            1e3 * t.min,
+            1e3 * t.median,
+            1e3 * t.cpu
+        )
+    };
     for r in rows {
         println!(
             "| {} | {} | {} | {:.1} | {:.1} | {:.1} | {} | {} | {} | {} | {} |",
