@@ -62,10 +62,6 @@ struct Work {
     tempv: Vec<f64>,
     /// Event-function values at the end of the last step.
     g_tmp: Vec<f64>,
-    /// Whether the next accepted corrector iterate is checked with one more correction (set
-    /// by a factorisation with a finite-difference Jacobian on a pattern; always false between
-    /// steps, so not part of the state).
-    verify: bool,
 }
 
 impl<S: OdeSystem> Bdf<S> {
@@ -106,7 +102,6 @@ impl<S: OdeSystem> Bdf<S> {
                 ycur: vec![0.0; n],
                 tempv: vec![0.0; n],
                 g_tmp: vec![0.0; ne],
-                verify: false,
             },
         })
     }

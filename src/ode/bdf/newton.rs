@@ -115,9 +115,10 @@ impl Bdf<dyn OdeSystem + '_> {
             self.st.jcur = false;
         }
         self.st.stats.factorizations += 1;
-        // A finite-difference Jacobian on the system's pattern (the only kind that uses right-
-        // hand sides on a pattern): check the first accepted iterate with this matrix.
-        self.work.verify = self.guarded();
+        // A finite-difference Jacobian on the system's pattern: check the first accepted
+        // iterate with a fresh one (whether the pattern is complete), and once it was found
+        // poor, with every matrix.
+        self.st.verify = self.pattern_fd() && (self.st.jcur || self.st.poor_jacobian);
         self.st.nstlp = self.st.nst;
         self.st.gammap = self.st.gamma;
         self.st.gamrat = 1.0;
@@ -197,8 +198,8 @@ impl Bdf<dyn OdeSystem + '_> {
         // The rate the last iteration ended with: above SLOW_RATE the matrix in use (a poor
         // Jacobian, an incomplete pattern) contracts slowly, and no first iterate is accepted
         // on its own norm until an iteration contracts well again.
-        let guarded = self.guarded();
-        let slow_start = guarded && self.st.crate_ > SLOW_RATE && self.st.crate_ != 1.0;
+        let slow_start =
+            self.st.poor_jacobian && self.st.crate_ > SLOW_RATE && self.st.crate_ != 1.0;
         if !newton {
             self.st.crate_ = 1.0;
         }
@@ -217,7 +218,7 @@ impl Bdf<dyn OdeSystem + '_> {
             self.st.acor.fill(0.0);
             // The rate estimate of earlier steps is not trusted for a first iterate.
             self.st.crate_ = 1.0;
-            match self.iterate(newton, guarded, slow_start) {
+            match self.iterate(newton, slow_start) {
                 Ok(()) => return Ok(()),
                 Err(Failure::Diverged) if newton && !self.st.jcur => {
                     convfail = ConvFail::BadJ;
@@ -240,19 +241,20 @@ impl Bdf<dyn OdeSystem + '_> {
     /// `||δ_m|| φ(c) <= tq_4` ([`slow_rate_factor`]), failed after `max_newton_iters` or on
     /// divergence.
     ///
-    /// With a finite-difference Jacobian on the system's pattern (`guarded`: missing entries
-    /// and the colouring's cross-talk can make `M` poor), *strict* iterations (after an
-    /// iteration that ended slowly, or when the check below finds a slow mode) accept only
+    /// With a finite-difference Jacobian on the system's pattern, missing entries can make `M`
+    /// poor. The first accepted iterate after each factorisation with a *fresh* Jacobian is
+    /// checked with one more correction, which is not applied if it shrank by [`SLOW_RATE`] or
+    /// more: with a complete pattern a fresh Jacobian contracts fast, the check passes and the
+    /// iteration is CVODE's, step for step. A fresh Jacobian that contracts slowly marks the
+    /// Jacobian as poor for the rest of the run (it is the pattern, not a stale matrix), and from
+    /// then on the corrector is guarded: every factorisation is checked, and *strict* iterations
+    /// (after an iteration that ended slowly, or when a check finds a slow mode) accept only
     /// from the third correction on, with `c` the largest ratio `||δ_m|| / ||δ_{m-1}||` of the
-    /// attempt: a mode that contracts slowly can hide behind a fast one in the first ratio
-    /// (ROBER on a diagonal pattern drifted to 8 % mass error through iterates accepted at a
-    /// first ratio of 0.3). After each factorisation with such a Jacobian (fresh or reused:
-    /// checking only fresh ones let ROBER's error back to 3.5e-3), the first accepted iterate
-    /// is checked with one more correction: if it shrank by less than [`SLOW_RATE`], the
-    /// iteration goes on strictly; otherwise the iterate is kept as it was (one right-hand
-    /// side per factorisation). An analytic or dense finite-difference Jacobian keeps CVODE's
-    /// test unchanged.
-    fn iterate(&mut self, newton: bool, guarded: bool, slow_start: bool) -> Result<(), Failure> {
+    /// attempt (a mode that contracts slowly can hide behind a fast one in the first ratio:
+    /// ROBER on a diagonal pattern drifted to 8 % mass error through iterates accepted at a first
+    /// ratio of 0.3). An analytic or dense finite-difference Jacobian keeps CVODE's test.
+    fn iterate(&mut self, newton: bool, slow_start: bool) -> Result<(), Failure> {
+        let mut guarded = self.st.poor_jacobian;
         let mut delp = 0.0;
         let mut m = 0;
         let maxcor = self.opts.max_newton_iters;
@@ -283,7 +285,7 @@ impl Bdf<dyn OdeSystem + '_> {
                 del * slow_rate_factor(self.st.crate_) <= self.st.tq[4]
             };
             if passes || (guarded && del <= ROUNDOFF_ACCEPT * self.st.tq[4]) {
-                if newton && !strict && std::mem::take(&mut self.work.verify) {
+                if newton && !strict && std::mem::take(&mut self.st.verify) {
                     // One more correction from the accepted iterate, not applied if it shrank.
                     Self::eval_rhs(
                         &mut self.sys,
@@ -295,8 +297,10 @@ impl Bdf<dyn OdeSystem + '_> {
                     self.st.stats.newton_iters += 1;
                     let next = self.newton_correction()?;
                     if next > SLOW_RATE * del && next > ROUNDOFF_ACCEPT * self.st.tq[4] {
-                        // δ_{m+1} applied; the loop goes on with δ_{m+2}.
+                        // δ_{m+1} applied; the loop goes on with δ_{m+2}, guarded.
                         self.apply_newton_correction();
+                        self.st.poor_jacobian = true;
+                        guarded = true;
                         strict = true;
                         max_ratio = max_ratio.max(next / del);
                         self.st.crate_ = max_ratio;
@@ -341,12 +345,10 @@ impl Bdf<dyn OdeSystem + '_> {
         }
     }
 
-    /// Whether the corrector guards against a poor iteration matrix (the slow-rate test, strict
-    /// iterations and the check after a factorisation): with a finite-difference Jacobian on
-    /// the system's pattern, where entries missing from the pattern (and the colouring's
-    /// cross-talk between them) can make `M` poor. An analytic Jacobian or a dense
-    /// finite-difference one gets CVODE's test, as before.
-    fn guarded(&self) -> bool {
+    /// Whether the Jacobian is a finite difference on the system's pattern (the only kind whose
+    /// pattern can be incomplete, which [`Self::iterate`] checks for). An analytic Jacobian or a
+    /// dense finite-difference one gets CVODE's test.
+    fn pattern_fd(&self) -> bool {
         self.matrix.as_ref().is_some_and(|m| m.pattern().is_some())
             && self.st.stats.rhs_calls_jacobian > 0
     }
@@ -414,5 +416,50 @@ impl Bdf<dyn OdeSystem + '_> {
             *y = z0 + a;
         }
         wrms(&self.work.tempv, &self.st.ewt)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::ode::test_problems::{Rober, StiffProblem};
+    use crate::ode::{Bdf, BdfOptions, OdeSystem, RhsError, Tolerance};
+    use crate::sparse::SparsityPattern;
+
+    /// ROBER with finite differences on a pattern holding only the diagonal.
+    struct DiagonalRober;
+
+    impl OdeSystem for DiagonalRober {
+        fn len(&self) -> usize {
+            3
+        }
+        fn rhs(&mut self, t: f64, y: &[f64], f: &mut [f64]) -> Result<(), RhsError> {
+            Rober.rhs(t, y, f)
+        }
+        fn jacobian_pattern(&self) -> Option<SparsityPattern> {
+            Some(SparsityPattern::identity(3))
+        }
+    }
+
+    /// POLLU's pattern is complete: no fresh Jacobian contracts slowly, the corrector is never
+    /// guarded and takes CVODE's iterates (the run's steps are those of the unguarded test).
+    /// ROBER's diagonal-only pattern is found poor.
+    #[test]
+    fn only_an_incomplete_pattern_is_guarded() {
+        let p = StiffProblem::Pollu;
+        for k in 4..=10 {
+            let rtol = 10f64.powi(-k);
+            let opts = BdfOptions::with_tolerances(rtol, Tolerance::Scalar(p.atol(rtol)));
+            let mut b = Bdf::new(p.system(), 0.0, &p.y0(), opts).unwrap();
+            b.advance_to(p.t_end()).unwrap();
+            assert!(!b.st.poor_jacobian, "POLLU at rtol {rtol:e} was guarded");
+            assert!(b.stats().rhs_calls_jacobian > 0);
+        }
+        let opts = BdfOptions::with_tolerances(1e-6, Tolerance::Scalar(1e-10));
+        let mut b = Bdf::new(DiagonalRober, 0.0, &[1.0, 0.0, 0.0], opts).unwrap();
+        b.advance_to(40.0).unwrap();
+        assert!(
+            b.st.poor_jacobian,
+            "ROBER's diagonal pattern was not found poor"
+        );
     }
 }

@@ -108,6 +108,12 @@ pub struct BdfState {
     /// Last correction `y_n - y_n^(0)` (the saved one for order increase is in `zn[qmax]`).
     #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
     pub acor: Vec<f64>,
+    /// Whether the next accepted corrector iterate is checked with one more correction (set
+    /// by a factorisation with a finite-difference Jacobian on a pattern).
+    pub verify: bool,
+    /// Whether a fresh finite-difference Jacobian on the pattern was found to contract slowly
+    /// (an incomplete pattern): the corrector is guarded from then on.
+    pub poor_jacobian: bool,
     /// Whether the initial step was chosen.
     pub started: bool,
     /// Stability-limit-detection history (the last `z_q` vectors, concatenated).
@@ -175,6 +181,8 @@ impl BdfState {
             jcur: false,
             ewt: vec![0.0; n],
             acor: vec![0.0; n],
+            verify: false,
+            poor_jacobian: false,
             started: false,
             stald: Vec::new(),
             t_g: t0,

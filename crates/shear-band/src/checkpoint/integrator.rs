@@ -143,6 +143,10 @@ fn write_bdf(w: &mut Writer, b: &BdfSnapshot) {
     w.f64s("bdf_stald", &b.stald);
     w.f64s("bdf_g_prev", &b.g_prev);
     w.bool("bdf_jcur", b.jcur);
+    w.usizes(
+        "bdf_guard",
+        &[usize::from(b.verify), usize::from(b.poor_jacobian)],
+    );
     w.usizes("bdf_stats", &stats_counts(&b.stats));
 }
 
@@ -153,6 +157,10 @@ fn read_bdf(r: &Reader<'_>) -> Result<BdfSnapshot, CheckpointError> {
         r.fixed(r.f64s("bdf_scalars")?, "bdf_scalars")?;
     let [jac_valid, factored, started, events_initialized] =
         r.fixed(r.usizes("bdf_flags")?, "bdf_flags")?;
+    let guard: [usize; 2] = match r.items.contains_key("bdf_guard") {
+        true => r.fixed(r.usizes("bdf_guard")?, "bdf_guard")?,
+        false => [0, 0],
+    };
     Ok(BdfSnapshot {
         n,
         qmax,
@@ -192,6 +200,8 @@ fn read_bdf(r: &Reader<'_>) -> Result<BdfSnapshot, CheckpointError> {
         events_initialized: events_initialized == 1,
         // Checkpoints written before the item was saved continue with a stale Jacobian flag.
         jcur: r.items.contains_key("bdf_jcur") && r.usize("bdf_jcur")? == 1,
+        verify: guard[0] == 1,
+        poor_jacobian: guard[1] == 1,
         stats: stats_from_counts(r, r.usizes("bdf_stats")?)?,
     })
 }
