@@ -48,12 +48,10 @@ fn solve(
     let t0 = Instant::now();
     let sys = Brusselator1D::new(n);
     let y0 = sys.initial_state();
-    let opts = BdfOptions {
-        rtol,
-        atol: Tolerance::Scalar(atol),
-        linear_solver: kind,
-        ..Default::default()
-    };
+    let opts = BdfOptions::default()
+        .rtol(rtol)
+        .atol(Tolerance::Scalar(atol))
+        .linear_solver(kind);
     let mut bdf = Bdf::new(sys, 0.0, &y0, opts).expect("valid options");
     let setup = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();

@@ -119,16 +119,14 @@ fn run(
             heat,
             0.0,
             &y0,
-            BdfOptions {
-                rtol: args.rtol,
-                atol: Tolerance::Scalar(args.atol),
-                t_stop: Some(args.t_final),
-                ..Default::default()
-            },
+            BdfOptions::default()
+                .rtol(args.rtol)
+                .atol(Tolerance::Scalar(args.atol))
+                .t_stop(args.t_final),
         )?),
         "radau" => {
             let mut o = RadauOptions::with_tolerances(args.rtol, Tolerance::Scalar(args.atol));
-            o.t_stop = Some(args.t_final);
+            o.common.t_stop = Some(args.t_final);
             Box::new(Radau::new(heat, 0.0, &y0, o)?)
         }
         other => return Err(format!("unknown integrator {other}: bdf or radau").into()),

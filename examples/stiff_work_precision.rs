@@ -43,12 +43,10 @@ fn solve(
     let atol = Tolerance::Scalar(p.atol(rtol));
     match method {
         Method::Bdf => {
-            let opts = BdfOptions {
-                rtol,
-                atol,
-                stability_limit_detection: stald,
-                ..Default::default()
-            };
+            let opts = BdfOptions::default()
+                .rtol(rtol)
+                .atol(atol)
+                .stability_limit_detection(stald);
             let mut bdf = Bdf::new(p.system(), 0.0, &p.y0(), opts).expect("valid options");
             let res = bdf.advance_to(p.t_end());
             (res, bdf.stats().clone())

@@ -19,12 +19,10 @@ fn brusselator(c: &mut Criterion) {
             b.iter(|| {
                 let sys = Brusselator1D::new(1000);
                 let y0 = sys.initial_state();
-                let opts = BdfOptions {
-                    rtol: 1e-7,
-                    atol: Tolerance::Scalar(1e-7),
-                    linear_solver: kind,
-                    ..Default::default()
-                };
+                let opts = BdfOptions::default()
+                    .rtol(1e-7)
+                    .atol(Tolerance::Scalar(1e-7))
+                    .linear_solver(kind);
                 let mut bdf = Bdf::new(sys, 0.0, &y0, opts).unwrap();
                 black_box(bdf.advance_to(10.0).unwrap())
             })
@@ -37,11 +35,9 @@ fn rober(c: &mut Criterion) {
     c.bench_function("rober_1e11_rtol1e-8", |b| {
         b.iter(|| {
             let p = StiffProblem::Rober;
-            let opts = BdfOptions {
-                rtol: 1e-8,
-                atol: Tolerance::Scalar(p.atol(1e-8)),
-                ..Default::default()
-            };
+            let opts = BdfOptions::default()
+                .rtol(1e-8)
+                .atol(Tolerance::Scalar(p.atol(1e-8)));
             let mut bdf = Bdf::new(p.system(), 0.0, &p.y0(), opts).unwrap();
             black_box(bdf.advance_to(p.t_end()).unwrap())
         })

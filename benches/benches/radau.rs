@@ -23,7 +23,7 @@ fn run<S: OdeSystem>(
     t_end: f64,
     concurrent: bool,
 ) -> usize {
-    opts.t_stop = Some(t_end);
+    opts.common.t_stop = Some(t_end);
     opts.concurrent_min_unknowns = if concurrent { 0 } else { usize::MAX };
     let mut radau = Radau::new(sys, 0.0, y0, opts).expect("options");
     loop {

@@ -38,7 +38,7 @@ fn shear_band(c: &mut Criterion) {
     let t_end = units::t_from_us(config.t_end_us);
     let options = |sequential: bool| {
         let mut o = radau_options(&config);
-        o.t_stop = Some(t_end);
+        o.common.t_stop = Some(t_end);
         if sequential {
             o.concurrent_min_unknowns = usize::MAX;
         }

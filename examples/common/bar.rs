@@ -170,11 +170,9 @@ pub fn simulate(setup: &BarSetup, times: &[f64]) -> Result<BarRun, Box<dyn std::
         dv: vec![0.0; n],
         ds: vec![0.0; n],
     };
-    let opts = BdfOptions {
-        rtol: setup.rtol,
-        atol: Tolerance::Scalar(setup.atol),
-        ..Default::default()
-    };
+    let opts = BdfOptions::default()
+        .rtol(setup.rtol)
+        .atol(Tolerance::Scalar(setup.atol));
     let mut bdf = Bdf::new(sys, 0.0, &vec![0.0; 2 * n], opts)?;
     let mut snapshots = Vec::with_capacity(times.len());
     for &t in times {

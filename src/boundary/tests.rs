@@ -304,11 +304,9 @@ fn heat_equation_by_bdf_and_radau() {
     let t = 0.05;
     let decay = (-2.0 * PI * PI * t).exp();
     let zero = vec![0.0; bc.len()];
-    let opts = BdfOptions {
-        rtol: 1e-7,
-        atol: Tolerance::Scalar(1e-10),
-        ..Default::default()
-    };
+    let opts = BdfOptions::default()
+        .rtol(1e-7)
+        .atol(Tolerance::Scalar(1e-10));
     let mut bdf = Bdf::new(Linear(d.matrix().clone()), 0.0, &y0, opts).unwrap();
     let Advance::Reached { y, .. } = bdf.advance_to(t).unwrap() else {
         panic!("no events")

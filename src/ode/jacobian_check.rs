@@ -45,8 +45,9 @@
 use super::{OdeError, OdeSystem, Tolerance};
 use crate::sparse::SparsityPattern;
 
-/// Options of [`check_jacobian`].
+/// Options of [`check_jacobian`] (built from `Default` with the setters, named after the fields).
 #[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct JacobianCheckOptions {
     /// Relative disagreement above which an entry is reported (default `1e-4`; the central
     /// difference's truncation error is about `u^{2/3} ≈ 4e-11` relative on smooth functions).
@@ -66,6 +67,17 @@ impl Default for JacobianCheckOptions {
             typical: Tolerance::Scalar(1e-6),
             max_reported: 100,
         }
+    }
+}
+
+impl JacobianCheckOptions {
+    crate::ode::options::option_setters! {
+        /// Sets [`JacobianCheckOptions::rel_tol`].
+        rel_tol(rel_tol): f64;
+        /// Sets [`JacobianCheckOptions::typical`].
+        typical(typical): Tolerance;
+        /// Sets [`JacobianCheckOptions::max_reported`].
+        max_reported(max_reported): usize;
     }
 }
 

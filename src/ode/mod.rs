@@ -200,7 +200,7 @@
 //!     fn event_kind(&self, _k: usize) -> EventKind { EventKind::terminal(EventDirection::Falling) }
 //! }
 //!
-//! let opts = BdfOptions { rtol: 1e-8, atol: Tolerance::Scalar(1e-10), ..Default::default() };
+//! let opts = BdfOptions::default().rtol(1e-8).atol(Tolerance::Scalar(1e-10));
 //! let mut ball = Bdf::new(Ball, 0.0, &[10.0, 0.0], opts).unwrap();
 //! let mut impacts = Vec::new();
 //! while impacts.len() < 10 {
@@ -299,7 +299,7 @@
 //!
 //! // The tolerances of CVODE's cvRoberts_dns example.
 //! let atol = Tolerance::PerComponent(vec![1e-8, 1e-14, 1e-6]);
-//! let opts = BdfOptions { rtol: 1e-4, atol, ..Default::default() };
+//! let opts = BdfOptions::default().rtol(1e-4).atol(atol);
 //! let mut bdf = Bdf::new(Robertson, 0.0, &[1.0, 0.0, 0.0], opts).unwrap();
 //! let Advance::Reached { y, .. } = bdf.advance_to(40.0).unwrap() else { unreachable!() };
 //! // y1(40) = 0.715827...; the global error is a few times rtol.
@@ -316,18 +316,18 @@ mod integrator;
 pub mod jacobian;
 pub mod jacobian_check;
 pub mod linsolve;
+mod options;
 pub mod radau;
 #[cfg(feature = "serde")]
 mod serde_bits;
 pub mod test_problems;
 
-pub use bdf::{
-    Advance, Bdf, BdfOptions, BdfSnapshot, BdfState, LinearSolverKind, NewtonKind, Stats, Tolerance,
-};
+pub use bdf::{Advance, Bdf, BdfOptions, BdfSnapshot, BdfState, NewtonKind, Stats};
 pub use error::{OdeError, RhsError};
 pub use events::{EventDirection, EventKind, EventRecord};
 pub use integrator::{Integrator, Snapshot};
 pub use jacobian_check::{check_jacobian, JacobianCheckOptions, JacobianEntry, JacobianReport};
+pub use options::{LinearSolverKind, StepOptions, Tolerance};
 pub use radau::{Concurrency, Radau, RadauOptions, RadauSnapshot, RadauState};
 
 /// Unit roundoff of `f64`.

@@ -75,11 +75,7 @@ fn bouncing_ball_ten_bounces_in_one_integrator() {
     for direction in [EventDirection::Falling, EventDirection::Both] {
         let ball = Ball(direction);
         let atol = Tolerance::Scalar(1e-10);
-        let bdf_opts = BdfOptions {
-            rtol: 1e-8,
-            atol: atol.clone(),
-            ..Default::default()
-        };
+        let bdf_opts = BdfOptions::default().rtol(1e-8).atol(atol.clone());
         let mut bdf = Bdf::new(ball, 0.0, &[H0, 0.0], bdf_opts).unwrap();
         let mut radau = Radau::new(
             ball,
@@ -149,11 +145,9 @@ impl OdeSystem for Osc {
 fn recorded_rising_events_do_not_stop() {
     let pi = std::f64::consts::PI;
     let kind = EventKind::recorded(EventDirection::Rising);
-    let opts = BdfOptions {
-        rtol: 1e-10,
-        atol: Tolerance::Scalar(1e-12),
-        ..Default::default()
-    };
+    let opts = BdfOptions::default()
+        .rtol(1e-10)
+        .atol(Tolerance::Scalar(1e-12));
     let mut bdf = Bdf::new(Osc(kind), 0.0, &[1.0, 0.0], opts).unwrap();
     let ropts = RadauOptions::with_tolerances(1e-10, Tolerance::Scalar(1e-12));
     let mut radau = Radau::new(Osc(kind), 0.0, &[1.0, 0.0], ropts).unwrap();

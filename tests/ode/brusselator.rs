@@ -8,12 +8,10 @@ use msph::ode::{Advance, Bdf, BdfOptions, LinearSolverKind, Stats, Tolerance};
 fn solve(tol: f64, kind: LinearSolverKind) -> (Vec<f64>, Stats, LinearSolverKind) {
     let sys = Brusselator1D::new(100);
     let y0 = sys.initial_state();
-    let opts = BdfOptions {
-        rtol: tol,
-        atol: Tolerance::Scalar(tol),
-        linear_solver: kind,
-        ..Default::default()
-    };
+    let opts = BdfOptions::default()
+        .rtol(tol)
+        .atol(Tolerance::Scalar(tol))
+        .linear_solver(kind);
     let mut bdf = Bdf::new(sys, 0.0, &y0, opts).unwrap();
     let Advance::Reached { y, .. } = bdf.advance_to(10.0).unwrap() else {
         panic!("no events")

@@ -65,7 +65,7 @@ fn run(condense: usize, solver: LinearSolverKind) -> (Vec<f64>, usize, usize) {
     }
     let mut o = RadauOptions::with_tolerances(1e-7, Tolerance::Scalar(1e-9));
     o.condense_max_entries = condense;
-    o.linear_solver = solver;
+    o.common.linear_solver = solver;
     let mut r = Radau::new(Cells { n, k: 1e6 }, 0.0, &y0, o).unwrap();
     let Advance::Reached { y, .. } = r.advance_to(0.05).unwrap() else {
         unreachable!("no events")

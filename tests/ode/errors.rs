@@ -55,11 +55,9 @@ impl OdeSystem for Oscillator {
 }
 
 fn opts() -> BdfOptions {
-    BdfOptions {
-        rtol: 1e-6,
-        atol: Tolerance::Scalar(1e-9),
-        ..Default::default()
-    }
+    BdfOptions::default()
+        .rtol(1e-6)
+        .atol(Tolerance::Scalar(1e-9))
 }
 
 #[test]
@@ -101,10 +99,7 @@ fn refused_rhs_gives_rhs_refused() {
 
 #[test]
 fn too_many_steps() {
-    let o = BdfOptions {
-        max_steps: 50,
-        ..opts()
-    };
+    let o = opts().max_steps(50);
     let mut bdf = Bdf::new(Oscillator, 0.0, &[1.0, 0.0], o).unwrap();
     match bdf.advance_to(100.0) {
         Err(OdeError::TooManySteps {
@@ -142,26 +137,17 @@ fn bad_input() {
         Bdf::new(BlowUp, 0.0, &[1.0, 2.0], opts()),
         Err(OdeError::BadInput { .. })
     ));
-    let o = BdfOptions {
-        rtol: -1.0,
-        ..opts()
-    };
+    let o = opts().rtol(-1.0);
     assert!(matches!(
         Bdf::new(BlowUp, 0.0, &[1.0], o),
         Err(OdeError::BadInput { .. })
     ));
-    let o = BdfOptions {
-        atol: Tolerance::PerComponent(vec![1e-6, 1e-6]),
-        ..opts()
-    };
+    let o = opts().atol(Tolerance::PerComponent(vec![1e-6, 1e-6]));
     assert!(matches!(
         Bdf::new(BlowUp, 0.0, &[1.0], o),
         Err(OdeError::BadInput { .. })
     ));
-    let o = BdfOptions {
-        max_order: 6,
-        ..opts()
-    };
+    let o = opts().max_order(6);
     assert!(matches!(
         Bdf::new(BlowUp, 0.0, &[1.0], o),
         Err(OdeError::BadInput { .. })
@@ -181,10 +167,7 @@ fn bad_input() {
 
 #[test]
 fn t_stop_is_never_passed() {
-    let o = BdfOptions {
-        t_stop: Some(1.0),
-        ..opts()
-    };
+    let o = opts().t_stop(1.0);
     let mut bdf = Bdf::new(NanAfterOne, 0.0, &[1.0], o).unwrap();
     // The right-hand side is NaN beyond t = 1, so passing t_stop would fail.
     match bdf.advance_to(5.0).unwrap() {
@@ -298,10 +281,7 @@ impl OdeSystem for NanNextToTheState {
 #[test]
 fn a_non_finite_jacobian_is_reported_as_such() {
     // Re-evaluated at least every 5 steps, so the NaN is met soon after t = 1.
-    let o = BdfOptions {
-        jacobian_max_age: 5,
-        ..opts()
-    };
+    let o = opts().jacobian_max_age(5);
     let mut bdf = Bdf::new(NanJacobian, 0.0, &[1.0, 1.0], o).unwrap();
     match bdf.advance_to(10.0) {
         Err(e @ OdeError::NonFiniteJacobian { .. }) => {

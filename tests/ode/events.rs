@@ -45,11 +45,9 @@ impl OdeSystem for Oscillator {
 /// ~1e-9; `1e-8` leaves a factor 10 for the accumulated global error.
 #[test]
 fn decay_events_at_ln2_and_2ln2() {
-    let opts = BdfOptions {
-        rtol: 1e-10,
-        atol: Tolerance::Scalar(1e-12),
-        ..Default::default()
-    };
+    let opts = BdfOptions::default()
+        .rtol(1e-10)
+        .atol(Tolerance::Scalar(1e-12));
     let mut bdf = Bdf::new(Decay, 0.0, &[1.0], opts).unwrap();
     let ln2 = std::f64::consts::LN_2;
     match bdf.advance_to(5.0).unwrap() {
@@ -87,11 +85,9 @@ fn decay_events_at_ln2_and_2ln2() {
 /// An output time before the root: `Reached` first, then the event.
 #[test]
 fn output_before_event() {
-    let opts = BdfOptions {
-        rtol: 1e-8,
-        atol: Tolerance::Scalar(1e-10),
-        ..Default::default()
-    };
+    let opts = BdfOptions::default()
+        .rtol(1e-8)
+        .atol(Tolerance::Scalar(1e-10));
     let mut bdf = Bdf::new(Decay, 0.0, &[1.0], opts).unwrap();
     assert!(matches!(bdf.advance_to(0.5).unwrap(), Advance::Reached { t, .. } if t == 0.5));
     assert!(matches!(bdf.advance_to(0.6).unwrap(), Advance::Reached { t, .. } if t == 0.6));
@@ -105,11 +101,9 @@ fn output_before_event() {
 /// Zeros of `cos t` at `π/2 + kπ`, alternating direction, each reported once.
 #[test]
 fn oscillator_zero_crossings() {
-    let opts = BdfOptions {
-        rtol: 1e-9,
-        atol: Tolerance::Scalar(1e-11),
-        ..Default::default()
-    };
+    let opts = BdfOptions::default()
+        .rtol(1e-9)
+        .atol(Tolerance::Scalar(1e-11));
     let mut bdf = Bdf::new(Oscillator, 0.0, &[1.0, 0.0], opts).unwrap();
     let mut found = Vec::new();
     while let Advance::Event { t, rising, .. } = bdf.advance_to(10.0).unwrap() {

@@ -48,12 +48,10 @@ impl OdeSystem for AnalyticBrusselator {
 }
 
 fn run<S: OdeSystem>(sys: S, y0: &[f64], kind: LinearSolverKind) -> (Vec<f64>, msph::ode::Stats) {
-    let opts = BdfOptions {
-        rtol: 1e-8,
-        atol: Tolerance::Scalar(1e-8),
-        linear_solver: kind,
-        ..Default::default()
-    };
+    let opts = BdfOptions::default()
+        .rtol(1e-8)
+        .atol(Tolerance::Scalar(1e-8))
+        .linear_solver(kind);
     let mut bdf = Bdf::new(sys, 0.0, y0, opts).unwrap();
     let Advance::Reached { y, .. } = bdf.advance_to(10.0).unwrap() else {
         panic!("no events")
@@ -98,12 +96,10 @@ fn fixed_point_iteration_for_nonstiff() {
             Ok(())
         }
     }
-    let opts = BdfOptions {
-        rtol: 1e-8,
-        atol: Tolerance::Scalar(1e-10),
-        newton: NewtonKind::FixedPoint,
-        ..Default::default()
-    };
+    let opts = BdfOptions::default()
+        .rtol(1e-8)
+        .atol(Tolerance::Scalar(1e-10))
+        .newton(NewtonKind::FixedPoint);
     let mut bdf = Bdf::new(Rot, 0.0, &[1.0, 0.0], opts).unwrap();
     let Advance::Reached { y, .. } = bdf.advance_to(5.0).unwrap() else {
         panic!()
@@ -122,11 +118,9 @@ fn fixed_point_iteration_for_nonstiff() {
 fn invalidate_jacobian_reevaluates() {
     let b = Brusselator1D::new(20);
     let y0 = b.initial_state();
-    let opts = BdfOptions {
-        rtol: 1e-6,
-        atol: Tolerance::Scalar(1e-6),
-        ..Default::default()
-    };
+    let opts = BdfOptions::default()
+        .rtol(1e-6)
+        .atol(Tolerance::Scalar(1e-6));
     let mut bdf = Bdf::new(b, 0.0, &y0, opts).unwrap();
     bdf.advance_to(1.0).unwrap();
     let before = bdf.stats().jac_evals;
@@ -154,11 +148,9 @@ fn finite_differences_respect_a_domain_bound() {
             Ok(())
         }
     }
-    let opts = BdfOptions {
-        rtol: 1e-6,
-        atol: Tolerance::Scalar(1e-8),
-        ..Default::default()
-    };
+    let opts = BdfOptions::default()
+        .rtol(1e-6)
+        .atol(Tolerance::Scalar(1e-8));
     let mut bdf = Bdf::new(Bounded, 0.0, &[1.0], opts).unwrap();
     let Advance::Reached { y, .. } = bdf.advance_to(1.0).unwrap() else {
         panic!()

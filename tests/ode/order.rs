@@ -92,18 +92,9 @@ fn error_at<S: OdeSystem>(
     q: usize,
     n: usize,
 ) -> f64 {
-    let opts = BdfOptions {
-        // Tight tolerances: they only steer the Newton iteration here (no error control), which
+    let opts = BdfOptions::default().// Tight tolerances(they only steer the Newton iteration here (no error control)).which
         // must converge far below the discretisation error.
-        rtol: 1e-14,
-        atol: Tolerance::Scalar(1e-15),
-        fixed_order: Some(q),
-        fixed_step: Some(t_end / n as f64),
-        t_stop: Some(t_end),
-        max_newton_iters: 10,
-        jacobian_max_age: 1,
-        ..Default::default()
-    };
+        rtol(1e-14).atol(Tolerance::Scalar(1e-15)).fixed_order(q).fixed_step(t_end / n as f64).t_stop(t_end).max_newton_iters(10).jacobian_max_age(1);
     let mut bdf = Bdf::new(sys, 0.0, y0, opts).unwrap();
     bdf.set_history_derivatives(derivs).unwrap();
     while bdf.t() < t_end {

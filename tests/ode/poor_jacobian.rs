@@ -44,11 +44,9 @@ impl OdeSystem for WrongSignRober {
 /// ROBER at `t = 40` from BDF at `rtol = 1e-12` with the analytic Jacobian (its global error
 /// is some 1e-11 relative, far below the 1e-5 the tests below allow).
 fn reference_at_40() -> Vec<f64> {
-    let opts = BdfOptions {
-        rtol: 1e-12,
-        atol: Tolerance::Scalar(1e-20),
-        ..Default::default()
-    };
+    let opts = BdfOptions::default()
+        .rtol(1e-12)
+        .atol(Tolerance::Scalar(1e-20));
     let mut b = Bdf::new(Rober, 0.0, &[1.0, 0.0, 0.0], opts).unwrap();
     let Advance::Reached { y, .. } = b.advance_to(40.0).unwrap() else {
         unreachable!()
@@ -70,11 +68,7 @@ type Outcome = (&'static str, Result<Vec<f64>, OdeError>, usize);
 fn run_both<S: OdeSystem + Clone>(sys: S) -> Vec<Outcome> {
     let (rtol, atol) = (1e-6, Tolerance::Scalar(1e-10));
     let y0 = [1.0, 0.0, 0.0];
-    let opts = BdfOptions {
-        rtol,
-        atol: atol.clone(),
-        ..Default::default()
-    };
+    let opts = BdfOptions::default().rtol(rtol).atol(atol.clone());
     let mut bdf = Bdf::new(sys.clone(), 0.0, &y0, opts).unwrap();
     let mut radau = Radau::new(sys, 0.0, &y0, RadauOptions::with_tolerances(rtol, atol)).unwrap();
     let mut out = Vec::new();
@@ -213,14 +207,8 @@ fn dense_matrix_too_large_is_refused() {
 #[test]
 fn check_jacobian_option_refuses_before_the_first_step() {
     let y0 = [0.9, 1e-5, 0.1];
-    let bdf_opts = BdfOptions {
-        check_jacobian: true,
-        ..Default::default()
-    };
-    let radau_opts = RadauOptions {
-        check_jacobian: true,
-        ..Default::default()
-    };
+    let bdf_opts = BdfOptions::default().check_jacobian(true);
+    let radau_opts = RadauOptions::default().check_jacobian(true);
     let e = Bdf::new(WrongSignRober, 0.0, &y0, bdf_opts.clone())
         .unwrap()
         .advance_to(1.0)

@@ -56,12 +56,10 @@ fn rotor_on_the_imaginary_axis() {
     };
     let err = (y[0] - 50f64.sin()).abs().max((y[1] - 50f64.cos()).abs());
     assert!(err < 1e-4, "Radau error {err:e}");
-    let bdf_opts = BdfOptions {
-        rtol: 1e-5,
-        atol: Tolerance::Scalar(1e-7),
-        stability_limit_detection: false,
-        ..Default::default()
-    };
+    let bdf_opts = BdfOptions::default()
+        .rtol(1e-5)
+        .atol(Tolerance::Scalar(1e-7))
+        .stability_limit_detection(false);
     let mut b = Bdf::new(Rotor { w: 1000.0 }, 0.0, &[0.0, 1.0], bdf_opts).unwrap();
     while !matches!(b.advance_to(50.0).unwrap(), Advance::Reached { .. }) {}
     assert!(
@@ -162,7 +160,7 @@ fn chain_with_each_linear_solver() {
         LinearSolverKind::Dense,
     ] {
         let mut o = radau_opts(1e-6, 1e-8);
-        o.linear_solver = kind;
+        o.common.linear_solver = kind;
         let mut r = Radau::new(Chain { m: 40 }, 0.0, &y0, o).unwrap();
         assert_eq!(r.linear_solver(), kind);
         let Advance::Reached { y, .. } = r.advance_to(t_end).unwrap() else {

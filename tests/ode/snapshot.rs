@@ -16,15 +16,12 @@ fn check<S: OdeSystem, F: Fn() -> S>(make: F, y0: &[f64], opts: BdfOptions, t1: 
     let mut a = Bdf::new(make(), 0.0, y0, opts.clone()).unwrap();
     a.advance_to(t1).unwrap();
     let snap: BdfSnapshot = a.snapshot();
-    // Round-trip through plain numbers, as a caller writing it to disk would.
-    let snap2 = BdfSnapshot {
-        zn: snap
-            .zn
-            .iter()
-            .map(|z| z.iter().map(|x| f64::from_bits(x.to_bits())).collect())
-            .collect(),
-        ..snap.clone()
-    };
+    // Round-trip through text, as a caller writing it to disk would (the fields are private:
+    // a snapshot is stored through the serde feature).
+    #[cfg(feature = "serde")]
+    let snap2: BdfSnapshot = serde_json::from_str(&serde_json::to_string(&snap).unwrap()).unwrap();
+    #[cfg(not(feature = "serde"))]
+    let snap2 = snap.clone();
     let mut b = Bdf::from_snapshot(make(), snap2, opts).unwrap();
     assert_eq!(a.stats(), b.stats());
     for &t in outs {
@@ -44,11 +41,9 @@ fn check<S: OdeSystem, F: Fn() -> S>(make: F, y0: &[f64], opts: BdfOptions, t1: 
 
 #[test]
 fn rober_resumes_bit_for_bit() {
-    let opts = BdfOptions {
-        rtol: 1e-6,
-        atol: Tolerance::PerComponent(vec![1e-10, 1e-14, 1e-10]),
-        ..Default::default()
-    };
+    let opts = BdfOptions::default()
+        .rtol(1e-6)
+        .atol(Tolerance::PerComponent(vec![1e-10, 1e-14, 1e-10]));
     check(
         || Rober,
         &[1.0, 0.0, 0.0],
@@ -63,12 +58,10 @@ fn brusselator_banded_and_sparse_resume_bit_for_bit() {
     for kind in [LinearSolverKind::Banded, LinearSolverKind::SparseLu] {
         let sys = Brusselator1D::new(40);
         let y0 = sys.initial_state();
-        let opts = BdfOptions {
-            rtol: 1e-6,
-            atol: Tolerance::Scalar(1e-6),
-            linear_solver: kind,
-            ..Default::default()
-        };
+        let opts = BdfOptions::default()
+            .rtol(1e-6)
+            .atol(Tolerance::Scalar(1e-6))
+            .linear_solver(kind);
         check(
             move || Brusselator1D::new(40),
             &y0,
@@ -85,11 +78,9 @@ fn brusselator_banded_and_sparse_resume_bit_for_bit() {
 #[test]
 fn every_step_resumes_bit_for_bit() {
     for p in [StiffProblem::Vdpol, StiffProblem::Orego] {
-        let opts = BdfOptions {
-            rtol: 1e-5,
-            atol: Tolerance::Scalar(p.atol(1e-5)),
-            ..Default::default()
-        };
+        let opts = BdfOptions::default()
+            .rtol(1e-5)
+            .atol(Tolerance::Scalar(p.atol(1e-5)));
         let mut a = Bdf::new(p.system(), 0.0, &p.y0(), opts.clone()).unwrap();
         a.step().unwrap();
         let t_end = p.t_end();
@@ -121,11 +112,9 @@ fn every_step_resumes_bit_for_bit() {
 #[cfg(feature = "serde")]
 #[test]
 fn serde_round_trip_resumes_bit_for_bit() {
-    let opts = BdfOptions {
-        rtol: 1e-6,
-        atol: Tolerance::PerComponent(vec![1e-10, 1e-14, 1e-10]),
-        ..Default::default()
-    };
+    let opts = BdfOptions::default()
+        .rtol(1e-6)
+        .atol(Tolerance::PerComponent(vec![1e-10, 1e-14, 1e-10]));
     let mut a = Bdf::new(Rober, 0.0, &[1.0, 0.0, 0.0], opts.clone()).unwrap();
     a.advance_to(3.7).unwrap();
     // (`BdfOptions` is not serialised: its default `h_max` is infinite, which JSON cannot hold.)
@@ -139,9 +128,12 @@ fn serde_round_trip_resumes_bit_for_bit() {
     assert_eq!(a.snapshot(), b.snapshot());
 }
 
-/// Snapshots that do not fit are refused with a message naming what is wrong, never continued.
+/// Snapshots that do not fit are refused with a message naming what is wrong, never continued
+/// (edited through their serialised form, the only way a caller can change one).
+#[cfg(feature = "serde")]
 #[test]
 fn mismatched_snapshots_are_refused() {
+    use serde_json::{json, Value};
     let opts = BdfOptions::default();
     let mut a = Bdf::new(Rober, 0.0, &[1.0, 0.0, 0.0], opts.clone()).unwrap();
     a.advance_to(1.0).unwrap();
@@ -154,21 +146,20 @@ fn mismatched_snapshots_are_refused() {
         Err(e) => panic!("expected BadInput naming {what:?}, got {e}"),
         Ok(_) => panic!("a snapshot with a bad {what} was accepted"),
     };
-    let mut short_row = snap.clone();
-    short_row.zn[2].pop();
-    refused(short_row, opts.clone(), "Nordsieck row 2");
-    let mut order = snap.clone();
-    order.q = 9;
-    refused(order, opts.clone(), "order 9");
-    let mut tau = snap.clone();
-    tau.tau.push(1.0);
-    refused(tau, opts.clone(), "tau");
-    let lower = BdfOptions {
-        max_order: 3,
-        ..opts.clone()
+    let edit = |f: &dyn Fn(&mut Value)| -> BdfSnapshot {
+        let mut v = serde_json::to_value(&snap).unwrap();
+        f(&mut v);
+        serde_json::from_value(v).unwrap()
     };
-    refused(snap.clone(), lower, "maximum order");
-    let mut jac = snap;
-    jac.jac.truncate(4);
+    let short_row = edit(&|v| {
+        v["zn"][2].as_array_mut().unwrap().pop();
+    });
+    refused(short_row, opts.clone(), "Nordsieck row 2");
+    let order = edit(&|v| v["q"] = json!(9));
+    refused(order, opts.clone(), "order 9");
+    let tau = edit(&|v| v["tau"].as_array_mut().unwrap().push(json!(1f64.to_bits())));
+    refused(tau, opts.clone(), "tau");
+    refused(snap.clone(), opts.clone().max_order(3), "maximum order");
+    let jac = edit(&|v| v["jac"].as_array_mut().unwrap().truncate(4));
     refused(jac, opts, "jac");
 }

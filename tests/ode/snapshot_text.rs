@@ -4,6 +4,7 @@
 
 use msph::ode::test_problems::Rober;
 use msph::ode::{Bdf, BdfOptions, BdfSnapshot, Radau, RadauOptions, RadauSnapshot, Tolerance};
+use serde_json::json;
 
 fn bits(v: &[f64]) -> Vec<u64> {
     v.iter().map(|x| x.to_bits()).collect()
@@ -15,11 +16,7 @@ fn atol() -> Tolerance {
 
 #[test]
 fn bdf_continues_bit_for_bit_through_json_text() {
-    let opts = BdfOptions {
-        rtol: 1e-6,
-        atol: atol(),
-        ..Default::default()
-    };
+    let opts = BdfOptions::default().rtol(1e-6).atol(atol());
     let mut a = Bdf::new(Rober, 0.0, &[1.0, 0.0, 0.0], opts.clone()).unwrap();
     a.advance_to(3.7).unwrap();
     let text = serde_json::to_string(&a.snapshot()).unwrap();
@@ -36,7 +33,7 @@ fn bdf_continues_bit_for_bit_through_json_text() {
 
     // Other tolerances would change the run's meaning: refused, naming them.
     let snap: BdfSnapshot = serde_json::from_str(&text).unwrap();
-    let looser = BdfOptions { rtol: 1e-4, ..opts };
+    let looser = opts.rtol(1e-4);
     let e = Bdf::from_snapshot(Rober, snap, looser)
         .err()
         .expect("refused");
@@ -66,15 +63,26 @@ fn radau_continues_bit_for_bit_through_json_text() {
 fn special_values_survive_text() {
     let mut a = Radau::new(Rober, 0.0, &[1.0, 0.0, 0.0], RadauOptions::default()).unwrap();
     a.advance_to(1.0).unwrap();
-    let mut s = a.snapshot();
+    // The fields are private: the values are put in through the serialised form.
+    let mut v = serde_json::to_value(a.snapshot()).unwrap();
     let nan = f64::from_bits(0x7ff8_0000_dead_beef);
-    s.err_acc = nan;
-    s.theta = f64::NEG_INFINITY;
+    v["err_acc"] = json!(nan.to_bits());
+    v["theta"] = json!(f64::NEG_INFINITY.to_bits());
     // The value the default parser misreads (3.393340476562359e-9 back as ...592e-9).
-    s.y[1] = 3.3933404765623592e-9;
+    v["y"][1] = json!(3.3933404765623592e-9f64.to_bits());
+    let s: RadauSnapshot = serde_json::from_value(v.clone()).unwrap();
     let back: RadauSnapshot = serde_json::from_str(&serde_json::to_string(&s).unwrap()).unwrap();
-    assert_eq!(back.err_acc.to_bits(), nan.to_bits());
-    assert_eq!(back.theta, f64::NEG_INFINITY);
-    assert_eq!(bits(&back.y), bits(&s.y));
-    assert_eq!(bits(&back.cont), bits(&s.cont));
+    let w = serde_json::to_value(&back).unwrap();
+    assert_eq!(
+        f64::from_bits(w["err_acc"].as_u64().unwrap()).to_bits(),
+        nan.to_bits()
+    );
+    assert_eq!(
+        f64::from_bits(w["theta"].as_u64().unwrap()),
+        f64::NEG_INFINITY
+    );
+    assert_eq!(bits(back.y()), bits(s.y()));
+    assert_eq!(back.y()[1], 3.3933404765623592e-9);
+    assert_eq!(w["cont"], v["cont"]);
+    assert_eq!(w, v);
 }

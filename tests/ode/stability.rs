@@ -20,12 +20,10 @@ impl OdeSystem for Rotor {
 }
 
 fn run(stald: bool) -> (f64, Stats) {
-    let opts = BdfOptions {
-        rtol: 1e-3,
-        atol: Tolerance::Scalar(1e-5),
-        stability_limit_detection: stald,
-        ..Default::default()
-    };
+    let opts = BdfOptions::default()
+        .rtol(1e-3)
+        .atol(Tolerance::Scalar(1e-5))
+        .stability_limit_detection(stald);
     let mut bdf = Bdf::new(Rotor { w: 1000.0 }, 0.0, &[0.0, 1.0], opts).unwrap();
     let Advance::Reached { y, .. } = bdf.advance_to(50.0).unwrap() else {
         panic!("no events")

@@ -8,11 +8,9 @@ use msph::ode::test_problems::StiffProblem;
 use msph::ode::{Advance, Bdf, BdfOptions, Tolerance};
 
 fn run(p: StiffProblem, rtol: f64) -> (f64, usize) {
-    let opts = BdfOptions {
-        rtol,
-        atol: Tolerance::Scalar(p.atol(rtol)),
-        ..Default::default()
-    };
+    let opts = BdfOptions::default()
+        .rtol(rtol)
+        .atol(Tolerance::Scalar(p.atol(rtol)));
     let mut bdf = Bdf::new(p.system(), 0.0, &p.y0(), opts).unwrap();
     match bdf.advance_to(p.t_end()) {
         Ok(Advance::Reached { t, y }) => {

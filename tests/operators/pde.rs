@@ -115,11 +115,9 @@ fn heat_equation_on_scattered_clouds() {
         let d = Dirichlet::on_boundary(&lap, &bc.flags).unwrap();
         let mode = |p: &[f64; 2]| (PI * p[0]).sin() * (PI * p[1]).sin();
         let u0: Vec<f64> = bc.positions().iter().map(mode).collect();
-        let opts = BdfOptions {
-            rtol: 1e-6,
-            atol: Tolerance::Scalar(1e-9),
-            ..Default::default()
-        };
+        let opts = BdfOptions::default()
+            .rtol(1e-6)
+            .atol(Tolerance::Scalar(1e-9));
         let y0 = d.gather(&u0).unwrap();
         let mut bdf = Bdf::new(Linear(d.matrix().clone()), 0.0, &y0, opts).unwrap();
         let t = 0.05;

@@ -40,11 +40,9 @@ fn heat_plate_converges_at_second_order() {
                 .iter()
                 .map(|&i| exact("sine", &bc.positions[i], 0.0))
                 .collect();
-            let opts = BdfOptions {
-                rtol: 1e-8,
-                atol: Tolerance::Scalar(1e-11),
-                ..Default::default()
-            };
+            let opts = BdfOptions::default()
+                .rtol(1e-8)
+                .atol(Tolerance::Scalar(1e-11));
             let mut bdf = Bdf::new(Heat::new(sys.matrix().clone()), 0.0, &y0, opts).unwrap();
             let Advance::Reached { y, .. } = bdf.advance_to(t_final).unwrap() else {
                 panic!("no events")

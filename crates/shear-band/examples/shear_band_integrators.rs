@@ -315,22 +315,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         args.repeat.max(1)
     } {
         let (sys, y0) = timed(&config)?;
-        let opts = BdfOptions {
-            rtol: config.rtol,
-            atol: Tolerance::Scalar(config.atol),
-            max_order: 2,
-            max_steps: config.max_steps,
-            t_stop,
-            ..BdfOptions::default()
-        };
+        let mut opts = BdfOptions::default()
+            .rtol(config.rtol)
+            .atol(Tolerance::Scalar(config.atol))
+            .max_order(2)
+            .max_steps(config.max_steps);
+        opts.common.t_stop = t_stop;
         let bdf = Bdf::new(sys, 0.0, &y0, opts)?;
         best(&mut rows, run("BDF", 2, bdf, &config)?.0);
     }
     for _ in 0..args.repeat.max(1) {
         let (sys, y0) = timed(&config)?;
         let mut opts = RadauOptions::with_tolerances(config.rtol, Tolerance::Scalar(config.atol));
-        opts.max_steps = config.max_steps;
-        opts.t_stop = t_stop;
+        opts.common.max_steps = config.max_steps;
+        opts.common.t_stop = t_stop;
         opts.refactor_ratio = args.refactor_ratio;
         opts.jacobian_rate = args.jacobian_rate;
         opts.newton_tol = match args.newton_tol {
@@ -338,7 +336,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             Some(0.0) => None,
             given => given,
         };
-        opts.linear_solver = solver;
+        opts.common.linear_solver = solver;
         opts.condense_max_entries = args.condense;
         if let Some(m) = args.concurrent_min {
             opts.concurrent_min_unknowns = m;

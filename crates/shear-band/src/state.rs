@@ -54,8 +54,10 @@ impl History {
     }
 }
 
-/// The integrator's whole state in a checkpoint.
-#[derive(Clone, Debug, PartialEq)]
+/// The integrator's whole state in a checkpoint (serialised through msph's `serde` feature,
+/// which keeps every `f64` bit for bit; the variant named `bdf` or `radau`).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum IntegratorSnapshot {
     /// [`Bdf::snapshot`] (both boxed: the states differ in size by hundreds of bytes).
     Bdf(Box<BdfSnapshot>),

@@ -92,7 +92,7 @@ impl Bdf<dyn OdeSystem + '_> {
                 self.st.t
             )));
         }
-        if let Some(ts) = self.opts.t_stop
+        if let Some(ts) = self.opts.common.t_stop
             && t > ts
         {
             return Err(OdeError::bad(format!(

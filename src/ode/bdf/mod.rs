@@ -24,15 +24,14 @@ mod start;
 mod state;
 mod step;
 
-pub(crate) use options::validate;
-pub use options::{BdfOptions, LinearSolverKind, NewtonKind, Tolerance};
+pub use options::{BdfOptions, NewtonKind};
 pub use output::Advance;
 pub use state::{BdfSnapshot, BdfState, Stats};
 
 use super::events::{EventBook, EventRecord};
 use super::jacobian::FdJacobian;
 use super::linsolve::{self, IterationMatrix};
-use super::{OdeError, OdeSystem};
+use super::{LinearSolverKind, OdeError, OdeSystem};
 
 /// Variable-order, variable-step BDF integrator (orders 1-5, Nordsieck form, CVODE's strategy).
 pub struct Bdf<S: OdeSystem + ?Sized> {
@@ -70,15 +69,7 @@ impl<S: OdeSystem> Bdf<S> {
     /// until the first step.
     pub fn new(system: S, t0: f64, y0: &[f64], options: BdfOptions) -> Result<Self, OdeError> {
         let n = system.len();
-        let atol = options::validate(n, y0, &options)?;
-        if !t0.is_finite() {
-            return Err(OdeError::bad("t0 is not finite"));
-        }
-        if let Some(ts) = options.t_stop
-            && (ts.is_nan() || ts < t0)
-        {
-            return Err(OdeError::bad(format!("t_stop = {ts} is before t0 = {t0}")));
-        }
+        let atol = options::validate(n, t0, y0, &options)?;
         let qmax = options.fixed_order.unwrap_or(options.max_order);
         let q = options.fixed_order.unwrap_or(1);
         let (matrix, fd, jac_len) = Self::linear_setup(&system, n, &options)?;
@@ -88,7 +79,7 @@ impl<S: OdeSystem> Bdf<S> {
             st.hold_order();
         }
         st.stats.jacobian_colors = fd.as_ref().map_or(0, |f| f.num_colors());
-        st.set_ewt(options.rtol, &atol);
+        st.set_ewt(options.common.rtol, &atol);
         Ok(Self {
             events: EventBook::new(&system),
             sys: system,
@@ -107,7 +98,7 @@ impl<S: OdeSystem> Bdf<S> {
     }
 
     /// The iteration matrix, the finite-difference Jacobian and the number of Jacobian values
-    /// for `options.newton` and `options.linear_solver`.
+    /// for `options.newton` and `options.common.linear_solver`.
     #[allow(clippy::type_complexity)]
     fn linear_setup(
         system: &S,
@@ -127,13 +118,13 @@ impl<S: OdeSystem> Bdf<S> {
                 p.ncols()
             )));
         }
-        if options.linear_solver == LinearSolverKind::Banded && pattern.is_none() && n > 0 {
+        if options.common.linear_solver == LinearSolverKind::Banded && pattern.is_none() && n > 0 {
             return Err(OdeError::bad("the banded solver needs a Jacobian pattern"));
         }
-        let bytes = linsolve::matrix_bytes(options.linear_solver, n, pattern.as_ref())
+        let bytes = linsolve::matrix_bytes(options.common.linear_solver, n, pattern.as_ref())
             .saturating_add(linsolve::jacobian_bytes(n, pattern.as_ref()));
-        linsolve::check_memory(n, options.linear_solver, pattern.as_ref(), bytes)?;
-        let m = IterationMatrix::new(options.linear_solver, n, pattern.as_ref())
+        linsolve::check_memory(n, options.common.linear_solver, pattern.as_ref(), bytes)?;
+        let m = IterationMatrix::new(options.common.linear_solver, n, pattern.as_ref())
             .map_err(OdeError::bad)?;
         let fd = FdJacobian::new(n, pattern.as_ref());
         let nv = pattern.as_ref().map_or(n * n, |p| p.nnz());
@@ -267,6 +258,6 @@ impl<S: OdeSystem + ?Sized> Bdf<S> {
 
     /// Sets the error weights from the current solution.
     fn set_ewt(&mut self) {
-        self.st.set_ewt(self.opts.rtol, &self.atol);
+        self.st.set_ewt(self.opts.common.rtol, &self.atol);
     }
 }

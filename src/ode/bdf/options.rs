@@ -1,26 +1,8 @@
-//! The options of the integrator ([`BdfOptions`]: tolerances, order and step limits, the
-//! corrector and linear solvers, the failure limits) and their validation.
+//! The options of the BDF integrator ([`BdfOptions`]: the shared [`StepOptions`], order and
+//! step-size limits, the corrector, the failure limits) and their validation.
 
-use crate::ode::OdeError;
-
-/// Absolute tolerance, `atol_i` in the error weights `w_i = 1 / (rtol |y_i| + atol_i)`.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Tolerance {
-    /// The same for every component.
-    Scalar(f64),
-    /// One per component.
-    PerComponent(Vec<f64>),
-}
-
-impl Tolerance {
-    /// The tolerance of component `i`.
-    pub fn get(&self, i: usize) -> f64 {
-        match self {
-            Tolerance::Scalar(a) => *a,
-            Tolerance::PerComponent(v) => v[i],
-        }
-    }
-}
+use crate::ode::options::{option_setters, step_option_setters};
+use crate::ode::{OdeError, StepOptions};
 
 /// The nonlinear solver for the corrector equation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -32,44 +14,26 @@ pub enum NewtonKind {
     FixedPoint,
 }
 
-/// The linear solver for `M = I - γ J`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum LinearSolverKind {
-    /// Dense LU if `n <= 64` or there is no pattern; banded LU if the pattern's lower plus upper
-    /// bandwidth is at most 64; sparse LU otherwise.
-    #[default]
-    Auto,
-    /// Dense LU with partial pivoting (`n^2` storage, `n^3/3` flops per factorisation).
-    Dense,
-    /// Banded LU with partial pivoting, bandwidths taken from the pattern.
-    Banded,
-    /// Sparse LU (faer), symbolic analysis done once.
-    SparseLu,
-}
-
-/// Options of [`Bdf`](super::Bdf).
+/// Options of [`Bdf`](super::Bdf): the [`StepOptions`] both integrators share and BDF's own,
+/// built from `Default` with the setters (one per field, named after it):
+///
+/// ```
+/// use msph::ode::{BdfOptions, Tolerance};
+/// let o = BdfOptions::default().rtol(1e-8).atol(Tolerance::Scalar(1e-10)).max_order(4);
+/// assert_eq!(o, BdfOptions::with_tolerances(1e-8, Tolerance::Scalar(1e-10)).max_order(4));
+/// ```
 #[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct BdfOptions {
-    /// Relative tolerance (default `1e-6`).
-    pub rtol: f64,
-    /// Absolute tolerance (default `1e-9`).
-    pub atol: Tolerance,
+    /// The options both integrators share (tolerances, step limits, `t_stop`, linear solver,
+    /// Jacobian check).
+    pub common: StepOptions,
     /// Maximum order, `1..=5` (default 5).
     pub max_order: usize,
-    /// Initial step; `None` = CVODE's estimate from `f(t0, y0)` and a second-derivative estimate.
-    pub h0: Option<f64>,
-    /// Maximum step size (default `f64::INFINITY`).
-    pub h_max: f64,
     /// Minimum step size (default 0); a step below it is an error.
     pub h_min: f64,
-    /// Maximum number of steps in the life of the integrator (default 500 000).
-    pub max_steps: usize,
-    /// A time never to step past (the last step is shortened to land on it).
-    pub t_stop: Option<f64>,
     /// The corrector iteration (default modified Newton).
     pub newton: NewtonKind,
-    /// The linear solver (default [`LinearSolverKind::Auto`]).
-    pub linear_solver: LinearSolverKind,
     /// Keep the order fixed at this value (for order tests). Default `None`.
     pub fixed_order: Option<usize>,
     /// Take steps of exactly this size, without error control (for order tests). Default `None`.
@@ -86,27 +50,15 @@ pub struct BdfOptions {
     pub max_error_test_failures: usize,
     /// Maximum corrector convergence failures at one step (default 10).
     pub max_convergence_failures: usize,
-    /// Before the first step, compare the Jacobian (analytic one and pattern) with central
-    /// differences at the initial state ([`check_jacobian`](crate::ode::check_jacobian)) and
-    /// refuse a disagreeing one with [`OdeError::JacobianCheck`](crate::ode::OdeError::JacobianCheck)
-    /// (default `false`: it costs `2n` right-hand sides and `n^2` values, for small instances;
-    /// couplings that vanish at the initial state are not seen).
-    pub check_jacobian: bool,
 }
 
 impl Default for BdfOptions {
     fn default() -> Self {
         Self {
-            rtol: 1e-6,
-            atol: Tolerance::Scalar(1e-9),
+            common: StepOptions::default(),
             max_order: 5,
-            h0: None,
-            h_max: f64::INFINITY,
             h_min: 0.0,
-            max_steps: 500_000,
-            t_stop: None,
             newton: NewtonKind::Modified,
-            linear_solver: LinearSolverKind::Auto,
             fixed_order: None,
             fixed_step: None,
             stability_limit_detection: true,
@@ -114,55 +66,46 @@ impl Default for BdfOptions {
             jacobian_max_age: 50,
             max_error_test_failures: 7,
             max_convergence_failures: 10,
-            check_jacobian: false,
         }
     }
 }
 
 impl BdfOptions {
-    /// The default options with these tolerances (as [`RadauOptions::with_tolerances`](crate::ode::RadauOptions::with_tolerances)).
-    pub fn with_tolerances(rtol: f64, atol: Tolerance) -> Self {
-        Self {
-            rtol,
-            atol,
-            ..Self::default()
-        }
+    step_option_setters!();
+
+    option_setters! {
+        /// Sets [`BdfOptions::max_order`].
+        max_order(max_order): usize;
+        /// Sets [`BdfOptions::h_min`].
+        h_min(h_min): f64;
+        /// Sets [`BdfOptions::newton`].
+        newton(newton): NewtonKind;
+        /// Sets [`BdfOptions::fixed_order`].
+        fixed_order(fixed_order): usize as Some;
+        /// Sets [`BdfOptions::fixed_step`].
+        fixed_step(fixed_step): f64 as Some;
+        /// Sets [`BdfOptions::stability_limit_detection`].
+        stability_limit_detection(stability_limit_detection): bool;
+        /// Sets [`BdfOptions::max_newton_iters`].
+        max_newton_iters(max_newton_iters): usize;
+        /// Sets [`BdfOptions::jacobian_max_age`].
+        jacobian_max_age(jacobian_max_age): usize;
+        /// Sets [`BdfOptions::max_error_test_failures`].
+        max_error_test_failures(max_error_test_failures): usize;
+        /// Sets [`BdfOptions::max_convergence_failures`].
+        max_convergence_failures(max_convergence_failures): usize;
     }
 }
 
-/// Checks `y0` and the options for a system of `n` unknowns; returns `atol_i` per component.
-pub(crate) fn validate(n: usize, y0: &[f64], opts: &BdfOptions) -> Result<Vec<f64>, OdeError> {
-    if y0.len() != n {
-        return Err(OdeError::bad(format!(
-            "y0 has {} components, the system {n}",
-            y0.len()
-        )));
-    }
-    if y0.iter().any(|v| !v.is_finite()) {
-        return Err(OdeError::bad("y0 is not finite"));
-    }
-    if !(opts.rtol >= 0.0 && opts.rtol.is_finite()) {
-        return Err(OdeError::bad(format!(
-            "rtol = {} must be finite and >= 0",
-            opts.rtol
-        )));
-    }
-    let atol: Vec<f64> = (0..n)
-        .map(|i| match &opts.atol {
-            Tolerance::Scalar(a) => Ok(*a),
-            Tolerance::PerComponent(v) if v.len() == n => Ok(v[i]),
-            Tolerance::PerComponent(v) => Err(OdeError::bad(format!(
-                "atol has {} components, the system {n}",
-                v.len()
-            ))),
-        })
-        .collect::<Result<_, _>>()?;
-    if let Some(i) = atol.iter().position(|&a| !(a > 0.0 && a.is_finite())) {
-        return Err(OdeError::bad(format!(
-            "atol[{i}] = {} must be finite and > 0",
-            atol[i]
-        )));
-    }
+/// Checks `t0`, `y0` and the options for a system of `n` unknowns; returns `atol_i` per
+/// component.
+pub(crate) fn validate(
+    n: usize,
+    t0: f64,
+    y0: &[f64],
+    opts: &BdfOptions,
+) -> Result<Vec<f64>, OdeError> {
+    let atol = opts.common.validate(n, t0, y0)?;
     if !(1..=5).contains(&opts.max_order) {
         return Err(OdeError::bad(format!(
             "max_order = {} must be in 1..=5",
@@ -181,20 +124,10 @@ pub(crate) fn validate(n: usize, y0: &[f64], opts: &BdfOptions) -> Result<Vec<f6
             "fixed_step = {h} must be finite and > 0"
         )));
     }
-    if let Some(h) = opts.h0
-        && !(h > 0.0 && h.is_finite())
-    {
-        return Err(OdeError::bad(format!("h0 = {h} must be finite and > 0")));
-    }
-    if opts.h_max.is_nan()
-        || opts.h_min.is_nan()
-        || opts.h_max <= 0.0
-        || opts.h_min < 0.0
-        || opts.h_min > opts.h_max
-    {
+    if !(opts.h_min >= 0.0 && opts.h_min <= opts.common.h_max) {
         return Err(OdeError::bad(format!(
-            "need 0 <= h_min <= h_max, 0 < h_max (h_min = {}, h_max = {})",
-            opts.h_min, opts.h_max
+            "need 0 <= h_min <= h_max (h_min = {}, h_max = {})",
+            opts.h_min, opts.common.h_max
         )));
     }
     if opts.max_newton_iters == 0

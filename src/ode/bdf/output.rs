@@ -87,7 +87,7 @@ impl Bdf<dyn OdeSystem + '_> {
         }
         self.ensure_started(Some(t_out))?;
         self.sync_events()?;
-        let t_end = self.opts.t_stop.map_or(t_out, |ts| ts.min(t_out));
+        let t_end = self.opts.common.t_stop.map_or(t_out, |ts| ts.min(t_out));
         loop {
             if let Some((index, t, g, rising)) = self.find_event()? {
                 if t <= t_end {

@@ -84,7 +84,7 @@ impl Bdf<dyn OdeSystem + '_> {
             self.st.hprime = self.st.h;
         } else {
             self.st.eta = self.st.eta.min(self.st.etamax);
-            self.st.eta /= (self.st.h.abs() * self.st.eta / self.opts.h_max).max(1.0);
+            self.st.eta /= (self.st.h.abs() * self.st.eta / self.opts.common.h_max).max(1.0);
             self.st.hprime = self.st.h * self.st.eta;
             if self.st.qprime < self.st.q {
                 self.st.nscon = 0;

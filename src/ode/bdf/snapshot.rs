@@ -53,13 +53,13 @@ impl<S: OdeSystem> Bdf<S> {
         // The error weights were computed from the snapshot's solution with the tolerances of
         // its run: other tolerances would continue a different run from a state of this one.
         let mut expect = snap.clone_shape_ewt();
-        expect.set_ewt(self.opts.rtol, &self.atol);
+        expect.set_ewt(self.opts.common.rtol, &self.atol);
         if let Some(i) = (0..n).find(|&i| expect.ewt[i].to_bits() != snap.ewt[i].to_bits()) {
             return Err(OdeError::bad(format!(
                 "the snapshot was taken with other tolerances than rtol = {:e}, atol[{i}] = {:e} \
                  (its error weight {:e} of component {i}, these give {:e}): restore it with the \
                  options of its run",
-                self.opts.rtol, self.atol[i], snap.ewt[i], expect.ewt[i]
+                self.opts.common.rtol, self.atol[i], snap.ewt[i], expect.ewt[i]
             )));
         }
         let factored = snap.factored;

@@ -17,7 +17,7 @@ impl Bdf<dyn OdeSystem + '_> {
         let n = self.st.n;
         let t0 = self.st.t;
         let y0 = self.st.zn[0].clone();
-        if self.opts.check_jacobian && self.st.stats.steps == 0 {
+        if self.opts.common.check_jacobian && self.st.stats.steps == 0 {
             let opts = crate::ode::JacobianCheckOptions::default();
             let report = crate::ode::check_jacobian(&mut self.sys, t0, &y0, &opts)?;
             self.st.stats.rhs_calls += report.rhs_calls;
@@ -41,26 +41,26 @@ impl Bdf<dyn OdeSystem + '_> {
                 source,
             }
         })?;
-        let tend = match (t_out, self.opts.t_stop) {
+        let tend = match (t_out, self.opts.common.t_stop) {
             (Some(a), Some(b)) => Some(a.min(b)),
             (a, b) => a.or(b),
         };
         let mut h = if let Some(h) = self.opts.fixed_step {
             h
-        } else if let Some(h) = self.opts.h0 {
+        } else if let Some(h) = self.opts.common.h0 {
             h
         } else {
             self.initial_step(t0, &y0, &f0, tend)
         };
-        h = h.min(self.opts.h_max);
-        if let Some(ts) = self.opts.t_stop
+        h = h.min(self.opts.common.h_max);
+        if let Some(ts) = self.opts.common.t_stop
             && ts > t0
             && t0 + h > ts
         {
             h = ts - t0;
         }
         if h.is_nan() || h <= 0.0 {
-            return Err(OdeError::bad(match self.opts.t_stop {
+            return Err(OdeError::bad(match self.opts.common.t_stop {
                 Some(ts) if ts <= t0 => format!("no step possible: t_stop = {ts} equals t0"),
                 _ => format!("zero initial step at t0 = {t0} (h0 = {h})"),
             }));

@@ -16,125 +16,150 @@ use crate::ode::{worst_components, OdeError};
 /// `j = 0..=qmax`, each of length `n`; `tau` the last step sizes (`tau[1]` the latest); `jac`
 /// the Jacobian values in use (pattern order, or `n*n` row-major), `factored` whether
 /// `I - gammap * jac` was factorised (it is refactorised on restore, which reproduces the same
-/// factors). With the `serde` feature it is `Serialize` and `Deserialize`, every `f64` as
-/// the `u64` of its bit pattern, so that any format (JSON text included) restores it bit for
+/// factors). Its fields are private: it is stored through the `serde` feature, with which it
+/// is `Serialize` and `Deserialize`, every `f64` as the `u64` of its bit pattern, so that any format (JSON text included) restores it bit for
 /// bit, NaN and infinities included. Restoring it with other tolerances or another maximum
 /// order is refused ([`Bdf::from_snapshot`](super::Bdf::from_snapshot)).
 #[derive(Clone, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct BdfState {
     /// Number of unknowns.
-    pub n: usize,
+    pub(crate) n: usize,
     /// Maximum order (`fixed_order` or `max_order`).
-    pub qmax: usize,
+    pub(crate) qmax: usize,
     /// Current time.
     #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
-    pub t: f64,
+    pub(crate) t: f64,
     /// Step size the Nordsieck array is scaled to.
     #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
-    pub h: f64,
+    pub(crate) h: f64,
     /// Step size for the next step.
     #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
-    pub hprime: f64,
+    pub(crate) hprime: f64,
     /// Last successful step size.
     #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
-    pub hu: f64,
+    pub(crate) hu: f64,
     /// Last step-size ratio.
     #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
-    pub eta: f64,
+    pub(crate) eta: f64,
     /// Bound on the next step-size ratio.
     #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
-    pub etamax: f64,
+    pub(crate) etamax: f64,
     /// Current order.
-    pub q: usize,
+    pub(crate) q: usize,
     /// Order for the next step.
-    pub qprime: usize,
+    pub(crate) qprime: usize,
     /// Steps to wait before considering an order change.
-    pub qwait: usize,
+    pub(crate) qwait: usize,
     /// Nordsieck array: `zn[j]` is `z_j`, `j = 0..=qmax`.
     #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
-    pub zn: Vec<Vec<f64>>,
+    pub(crate) zn: Vec<Vec<f64>>,
     /// Last step sizes, `tau[1]` the latest (`qmax + 2` entries).
     #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
-    pub tau: Vec<f64>,
+    pub(crate) tau: Vec<f64>,
     /// Error-test constants `tq[1..=5]` (`tq[0]` unused).
     #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
-    pub tq: [f64; 6],
+    pub(crate) tq: [f64; 6],
     /// Coefficients of the corrector polynomial (`qmax + 1` entries).
     #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
-    pub l: Vec<f64>,
+    pub(crate) l: Vec<f64>,
     /// `tq[5]` saved for the order-increase estimate.
     #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
-    pub saved_tq5: f64,
+    pub(crate) saved_tq5: f64,
     /// `h / l_1` of the current step.
     #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
-    pub gamma: f64,
+    pub(crate) gamma: f64,
     /// `gamma` at the last factorisation.
     #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
-    pub gammap: f64,
+    pub(crate) gammap: f64,
     /// `gamma / gammap`.
     #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
-    pub gamrat: f64,
+    pub(crate) gamrat: f64,
     /// `1 / l_1`.
     #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
-    pub rl1: f64,
+    pub(crate) rl1: f64,
     /// Newton convergence rate estimate.
     #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
-    pub crate_: f64,
+    pub(crate) crate_: f64,
     /// Norm of the last correction.
     #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
-    pub acnrm: f64,
+    pub(crate) acnrm: f64,
     /// Steps taken.
-    pub nst: usize,
+    pub(crate) nst: usize,
     /// Steps since the last step-size or order change.
-    pub nscon: usize,
+    pub(crate) nscon: usize,
     /// Step of the last factorisation.
-    pub nstlp: usize,
+    pub(crate) nstlp: usize,
     /// Step of the last Jacobian evaluation.
-    pub nstlj: usize,
+    pub(crate) nstlj: usize,
     /// Jacobian values in use.
     #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
-    pub jac: Vec<f64>,
+    pub(crate) jac: Vec<f64>,
     /// Whether `jac` may be reused.
-    pub jac_valid: bool,
+    pub(crate) jac_valid: bool,
     /// Whether `I - gammap * jac` was factorised.
-    pub factored: bool,
+    pub(crate) factored: bool,
     /// Whether `jac` was evaluated by the last setup of the iteration matrix (a corrector that
     /// fails with a current Jacobian does not retry with a fresh one).
-    pub jcur: bool,
+    pub(crate) jcur: bool,
     /// Error weights `w_i = 1 / (rtol |y_i| + atol_i)`.
     #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
-    pub ewt: Vec<f64>,
+    pub(crate) ewt: Vec<f64>,
     /// Last correction `y_n - y_n^(0)` (the saved one for order increase is in `zn[qmax]`).
     #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
-    pub acor: Vec<f64>,
+    pub(crate) acor: Vec<f64>,
     /// Whether the next accepted corrector iterate is checked with one more correction (set
     /// by a factorisation with a finite-difference Jacobian on a pattern).
-    pub verify: bool,
+    pub(crate) verify: bool,
     /// Whether a fresh finite-difference Jacobian on the pattern was found to contract slowly
     /// (an incomplete pattern): the corrector is guarded from then on.
-    pub poor_jacobian: bool,
+    pub(crate) poor_jacobian: bool,
     /// Whether the initial step was chosen.
-    pub started: bool,
+    pub(crate) started: bool,
     /// Stability-limit-detection history (the last `z_q` vectors, concatenated).
     #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
-    pub stald: Vec<f64>,
+    pub(crate) stald: Vec<f64>,
     /// Time of the last event-function evaluation.
     #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
-    pub t_g: f64,
+    pub(crate) t_g: f64,
     /// Event-function values at `t_g`.
     #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
-    pub g_prev: Vec<f64>,
+    pub(crate) g_prev: Vec<f64>,
     /// Whether `g_prev` is set.
-    pub events_initialized: bool,
+    pub(crate) events_initialized: bool,
     /// The work counters.
-    pub stats: Stats,
+    pub(crate) stats: Stats,
 }
 
 /// A snapshot of a [`Bdf`](super::Bdf) integrator is its state.
 pub type BdfSnapshot = BdfState;
 
 impl BdfState {
+    /// The number of unknowns.
+    pub fn len(&self) -> usize {
+        self.n
+    }
+    /// Whether the system has no unknowns.
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+    /// The time the state is at (the end of the last step).
+    pub fn t(&self) -> f64 {
+        self.t
+    }
+    /// The solution at [`Self::t`] (the Nordsieck array's first row).
+    pub fn y(&self) -> &[f64] {
+        &self.zn[0]
+    }
+    /// The current order.
+    pub fn order(&self) -> usize {
+        self.q
+    }
+    /// The work counters up to this state.
+    pub fn stats(&self) -> &Stats {
+        &self.stats
+    }
+
     /// The state before the first step: `y0` at `t0`, order `q` (up to `qmax`), `jac_len`
     /// Jacobian values and `num_events` event functions.
     pub(super) fn initial(

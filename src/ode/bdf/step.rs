@@ -55,16 +55,16 @@ impl Bdf<dyn OdeSystem + '_> {
 
     /// One step from a started integrator.
     pub(super) fn step_inner(&mut self) -> Result<(), OdeError> {
-        if self.st.stats.steps >= self.opts.max_steps {
+        if self.st.stats.steps >= self.opts.common.max_steps {
             return Err(OdeError::TooManySteps {
                 t: self.st.t,
                 h: self.h(),
                 order: self.st.q,
-                max_steps: self.opts.max_steps,
+                max_steps: self.opts.common.max_steps,
                 worst: self.st.worst(),
             });
         }
-        if let Some(ts) = self.opts.t_stop
+        if let Some(ts) = self.opts.common.t_stop
             && self.st.t >= ts
         {
             return Err(OdeError::bad(format!(
@@ -108,7 +108,7 @@ impl Bdf<dyn OdeSystem + '_> {
     /// Shortens (or stretches, within round-off) the step to land on `t_stop` if it would pass
     /// it; returns whether it lands there.
     fn land_on_stop(&mut self) -> bool {
-        let Some(ts) = self.opts.t_stop else {
+        let Some(ts) = self.opts.common.t_stop else {
             return false;
         };
         let st = &mut self.st;
@@ -141,7 +141,7 @@ impl Bdf<dyn OdeSystem + '_> {
             }
             first_attempt = false;
             self.st.predict();
-            if lands_on_stop && let Some(ts) = self.opts.t_stop {
+            if lands_on_stop && let Some(ts) = self.opts.common.t_stop {
                 self.st.t = ts;
             }
             self.st.set_coeffs();

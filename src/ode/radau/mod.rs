@@ -194,22 +194,7 @@ impl<S: OdeSystem> Radau<S> {
     /// prepares the linear solvers; no right-hand side is evaluated until the first step.
     pub fn new(system: S, t0: f64, y0: &[f64], options: RadauOptions) -> Result<Self, OdeError> {
         let n = system.len();
-        let bdf_like = super::BdfOptions {
-            rtol: options.rtol,
-            atol: options.atol.clone(),
-            h0: options.h0,
-            h_max: options.h_max,
-            ..Default::default()
-        };
-        let atol_user = super::bdf::validate(n, y0, &bdf_like)?;
-        if !t0.is_finite() {
-            return Err(OdeError::bad("t0 is not finite"));
-        }
-        if let Some(ts) = options.t_stop
-            && (ts.is_nan() || ts < t0)
-        {
-            return Err(OdeError::bad(format!("t_stop = {ts} is before t0 = {t0}")));
-        }
+        let atol_user = options.common.validate(n, t0, y0)?;
         if options.max_newton_iters < 2 || options.max_failures == 0 {
             return Err(OdeError::bad(
                 "max_newton_iters must be >= 2 and max_failures >= 1",
@@ -225,7 +210,7 @@ impl<S: OdeSystem> Radau<S> {
             )));
         }
         // RADAU5's tolerance transformation (its rtol > 0 path; rtol = 0 keeps atol as is).
-        let rtol_user = options.rtol.max(10.0 * super::UROUND);
+        let rtol_user = options.common.rtol.max(10.0 * super::UROUND);
         let rtol = 0.1 * rtol_user.powf(2.0 / 3.0);
         let atol: Vec<f64> = atol_user.iter().map(|a| rtol * a / rtol_user).collect();
         let fnewt = options
@@ -246,10 +231,10 @@ impl<S: OdeSystem> Radau<S> {
                 p.ncols()
             )));
         }
-        if options.linear_solver == LinearSolverKind::Banded && pattern.is_none() && n > 0 {
+        if options.common.linear_solver == LinearSolverKind::Banded && pattern.is_none() && n > 0 {
             return Err(OdeError::bad("the banded solver needs a Jacobian pattern"));
         }
-        let part = match (&pattern, options.linear_solver) {
+        let part = match (&pattern, options.common.linear_solver) {
             (
                 Some(p),
                 LinearSolverKind::Auto | LinearSolverKind::Banded | LinearSolverKind::SparseLu,
@@ -264,9 +249,9 @@ impl<S: OdeSystem> Radau<S> {
         // The complex matrix: about 9 times the real one when dense (the 2n x 2n interleaved
         // LU and its index), 4 times when banded (interleaved or in two planes), twice when
         // sparse (complex values).
-        let real_bytes = super::linsolve::matrix_bytes(options.linear_solver, m, m_pattern);
+        let real_bytes = super::linsolve::matrix_bytes(options.common.linear_solver, m, m_pattern);
         let complex_factor =
-            match super::linsolve::resolve_kind(options.linear_solver, m, m_pattern) {
+            match super::linsolve::resolve_kind(options.common.linear_solver, m, m_pattern) {
                 LinearSolverKind::Dense | LinearSolverKind::Auto => 10,
                 LinearSolverKind::Banded => 5,
                 LinearSolverKind::SparseLu => 3,
@@ -274,13 +259,13 @@ impl<S: OdeSystem> Radau<S> {
         let bytes = real_bytes
             .saturating_mul(complex_factor)
             .saturating_add(super::linsolve::jacobian_bytes(n, pattern.as_ref()));
-        super::linsolve::check_memory(n, options.linear_solver, m_pattern, bytes)?;
-        let real =
-            IterationMatrix::new(options.linear_solver, m, m_pattern).map_err(OdeError::bad)?;
+        super::linsolve::check_memory(n, options.common.linear_solver, m_pattern, bytes)?;
+        let real = IterationMatrix::new(options.common.linear_solver, m, m_pattern)
+            .map_err(OdeError::bad)?;
         // With `Auto`, a banded real matrix gets a complex sparse LU: faer's complex
         // factorisation costs about a quarter of the banded LU of the interleaved real form
         // (measured on the 2210-unknown shear band, bandwidths 16).
-        let complex_kind = match (options.linear_solver, real.kind()) {
+        let complex_kind = match (options.common.linear_solver, real.kind()) {
             (LinearSolverKind::Auto, LinearSolverKind::Banded) => LinearSolverKind::SparseLu,
             (_, k) => k,
         };

@@ -1,35 +1,25 @@
 //! The options of the Radau IIA integrator.
 
-use crate::ode::{LinearSolverKind, Tolerance};
+use crate::ode::options::{option_setters, step_option_setters};
+use crate::ode::StepOptions;
 
-/// Options of [`Radau`](super::Radau). Built as [`BdfOptions`](crate::ode::BdfOptions) are:
-/// with a struct literal over `Default`, or with [`RadauOptions::with_tolerances`] and the
-/// other fields set:
+/// Options of [`Radau`](super::Radau): the [`StepOptions`] both integrators share and Radau's
+/// own, built as [`BdfOptions`](crate::ode::BdfOptions) are, from `Default` (or
+/// [`RadauOptions::with_tolerances`]) with the setters:
 ///
 /// ```
 /// use msph::ode::{BdfOptions, RadauOptions, Tolerance};
-/// let r = RadauOptions { rtol: 1e-8, atol: Tolerance::Scalar(1e-10), ..Default::default() };
-/// let b = BdfOptions { rtol: 1e-8, atol: Tolerance::Scalar(1e-10), ..Default::default() };
+/// let r = RadauOptions::default().rtol(1e-8).atol(Tolerance::Scalar(1e-10));
+/// let b = BdfOptions::default().rtol(1e-8).atol(Tolerance::Scalar(1e-10));
 /// assert_eq!(r, RadauOptions::with_tolerances(1e-8, Tolerance::Scalar(1e-10)));
-/// assert_eq!(b, BdfOptions::with_tolerances(1e-8, Tolerance::Scalar(1e-10)));
+/// assert_eq!(r.common, b.common);
 /// ```
 #[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct RadauOptions {
-    /// Relative tolerance (default `1e-6`).
-    pub rtol: f64,
-    /// Absolute tolerance (default `1e-9`).
-    pub atol: Tolerance,
-    /// Initial step size (default: estimated from `||y0|| / ||f(t0, y0)||`).
-    pub h0: Option<f64>,
-    /// Maximum step size (default `f64::INFINITY`).
-    pub h_max: f64,
-    /// Maximum number of steps in the life of the integrator (default 500 000).
-    pub max_steps: usize,
-    /// A time never to step past (the last step is shortened to land on it).
-    pub t_stop: Option<f64>,
-    /// The linear solver of both iteration matrices (default [`LinearSolverKind::Auto`], chosen
-    /// by the real `n x n` matrix).
-    pub linear_solver: LinearSolverKind,
+    /// The options both integrators share (tolerances, step limits, `t_stop`, linear solver of
+    /// both iteration matrices, Jacobian check).
+    pub common: StepOptions,
     /// Maximum simplified-Newton iterations per attempt (default 7, RADAU5's `NIT`).
     pub max_newton_iters: usize,
     /// The Jacobian is re-evaluated after a step whose Newton contraction rate `θ` exceeded this
@@ -69,24 +59,12 @@ pub struct RadauOptions {
     /// sequential. The results are the same either way, bit for bit. The default, 400, is
     /// from `cargo bench -p msph-bench --bench radau` (module `matrices` has the table).
     pub concurrent_min_unknowns: usize,
-    /// Before the first step, compare the Jacobian (analytic one and pattern) with central
-    /// differences at the initial state ([`check_jacobian`](crate::ode::check_jacobian)) and
-    /// refuse a disagreeing one with [`OdeError::JacobianCheck`](crate::ode::OdeError::JacobianCheck)
-    /// (default `false`: it costs `2n` right-hand sides and `n^2` values, for small instances;
-    /// couplings that vanish at the initial state are not seen).
-    pub check_jacobian: bool,
 }
 
 impl Default for RadauOptions {
     fn default() -> Self {
         Self {
-            rtol: 1e-6,
-            atol: Tolerance::Scalar(1e-9),
-            h0: None,
-            h_max: f64::INFINITY,
-            max_steps: 500_000,
-            t_stop: None,
-            linear_solver: LinearSolverKind::Auto,
+            common: StepOptions::default(),
             max_newton_iters: 7,
             jacobian_rate: 1e-3,
             keep_step_ratio: 1.2,
@@ -95,18 +73,29 @@ impl Default for RadauOptions {
             max_failures: 20,
             condense_max_entries: 0,
             concurrent_min_unknowns: 400,
-            check_jacobian: false,
         }
     }
 }
 
 impl RadauOptions {
-    /// The default options with these tolerances.
-    pub fn with_tolerances(rtol: f64, atol: Tolerance) -> Self {
-        Self {
-            rtol,
-            atol,
-            ..Self::default()
-        }
+    step_option_setters!();
+
+    option_setters! {
+        /// Sets [`RadauOptions::max_newton_iters`].
+        max_newton_iters(max_newton_iters): usize;
+        /// Sets [`RadauOptions::jacobian_rate`].
+        jacobian_rate(jacobian_rate): f64;
+        /// Sets [`RadauOptions::keep_step_ratio`].
+        keep_step_ratio(keep_step_ratio): f64;
+        /// Sets [`RadauOptions::refactor_ratio`].
+        refactor_ratio(refactor_ratio): f64;
+        /// Sets [`RadauOptions::newton_tol`].
+        newton_tol(newton_tol): f64 as Some;
+        /// Sets [`RadauOptions::max_failures`].
+        max_failures(max_failures): usize;
+        /// Sets [`RadauOptions::condense_max_entries`].
+        condense_max_entries(condense_max_entries): usize;
+        /// Sets [`RadauOptions::concurrent_min_unknowns`].
+        concurrent_min_unknowns(concurrent_min_unknowns): usize;
     }
 }

@@ -78,7 +78,7 @@ impl Radau<dyn OdeSystem + '_> {
             self.st.t_g = t;
             self.st.events_initialized = true;
         }
-        let t_end = self.opts.t_stop.map_or(t_out, |ts| ts.min(t_out));
+        let t_end = self.opts.common.t_stop.map_or(t_out, |ts| ts.min(t_out));
         loop {
             if ne > 0 && self.st.t > self.st.t_g {
                 let tn = self.st.t;
@@ -173,7 +173,7 @@ impl Radau<dyn OdeSystem + '_> {
                 self.st.t
             )));
         }
-        if let Some(ts) = self.opts.t_stop
+        if let Some(ts) = self.opts.common.t_stop
             && t > ts
         {
             return Err(OdeError::bad(format!(

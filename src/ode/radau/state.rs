@@ -9,81 +9,101 @@ use crate::ode::{OdeError, Stats};
 /// memory, the event history and the counters. The names follow Hairer's RADAU5.
 /// [`Radau::snapshot`](super::Radau::snapshot) returns it and
 /// [`Radau::from_snapshot`](super::Radau::from_snapshot) continues from it bit for bit (the
-/// factorisations are recomputed from the saved Jacobian and step size). Like
-/// [`BdfState`](crate::ode::BdfState) it is plain data with public fields, so that an
-/// application can store it in its own format (a shear band checkpoint does) and build it back.
-/// With the `serde` feature it is `Serialize` and `Deserialize`, every `f64` as the `u64` of
-/// its bit pattern (exact through any format, JSON text included). It holds no tolerances:
+/// factorisations are recomputed from the saved Jacobian and step size). Its fields are
+/// private: it is stored through the `serde` feature, with which it is `Serialize` and
+/// `Deserialize`, every `f64` as the `u64` of its bit pattern (exact through any format, JSON
+/// text included, NaN and infinities too). It holds no tolerances:
 /// restore it with the options of its run (other `rtol` / `atol` continue the state under the
 /// new tolerances, a different run).
 #[derive(Clone, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct RadauState {
     /// Number of unknowns.
-    pub n: usize,
+    pub(crate) n: usize,
     /// Current time (end of the last step).
     #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
-    pub t: f64,
+    pub(crate) t: f64,
     /// The solution at `t`.
     #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
-    pub y: Vec<f64>,
+    pub(crate) y: Vec<f64>,
     /// `f(t, y)`.
     #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
-    pub f0: Vec<f64>,
+    pub(crate) f0: Vec<f64>,
     /// The step size of the next attempt.
     #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
-    pub h: f64,
+    pub(crate) h: f64,
     /// The last successful step size (0 before the first step).
     #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
-    pub h_old: f64,
+    pub(crate) h_old: f64,
     /// The collocation polynomial of the last step, `3n` values (RADAU5's `CONT(N+1..4N)`):
     /// `y(t + s h_old) = y + s (c1 + (s - c2 + 1)(c2' + (s - c1 + 1) c3'))`.
     #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
-    pub cont: Vec<f64>,
+    pub(crate) cont: Vec<f64>,
     /// The Jacobian values in use (pattern order, or `n*n` row-major).
     #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
-    pub jac: Vec<f64>,
+    pub(crate) jac: Vec<f64>,
     /// Whether `jac` may be used.
-    pub jac_valid: bool,
+    pub(crate) jac_valid: bool,
     /// Whether `jac` was evaluated at the current `(t, y)` (RADAU5's `CALJAC`).
-    pub jac_current: bool,
+    pub(crate) jac_current: bool,
     /// The step size the iteration matrices were factorised for (0: not factorised).
     #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
-    pub h_factored: f64,
+    pub(crate) h_factored: f64,
     /// The last Newton contraction rate.
     #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
-    pub theta: f64,
+    pub(crate) theta: f64,
     /// `θ / (1 - θ)` of the last iteration (RADAU5's `FACCON`).
     #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
-    pub faccon: f64,
+    pub(crate) faccon: f64,
     /// Whether no step was accepted yet.
-    pub first: bool,
+    pub(crate) first: bool,
     /// Whether the last attempt was rejected.
-    pub reject: bool,
+    pub(crate) reject: bool,
     /// The last accepted step size and error, for Gustafsson's predictive controller.
     #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
-    pub h_acc: f64,
+    pub(crate) h_acc: f64,
     /// See `h_acc`.
     #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
-    pub err_acc: f64,
+    pub(crate) err_acc: f64,
     /// Whether the initial step was chosen.
-    pub started: bool,
+    pub(crate) started: bool,
     /// Time of the last event-function evaluation.
     #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
-    pub t_g: f64,
+    pub(crate) t_g: f64,
     /// Event-function values at `t_g`.
     #[cfg_attr(feature = "serde", serde(with = "crate::ode::serde_bits"))]
-    pub g_prev: Vec<f64>,
+    pub(crate) g_prev: Vec<f64>,
     /// Whether `g_prev` is set.
-    pub events_initialized: bool,
+    pub(crate) events_initialized: bool,
     /// The work counters (`factorizations` counts pairs: the real and the complex matrix).
-    pub stats: Stats,
+    pub(crate) stats: Stats,
 }
 
 /// A snapshot of a [`Radau`](super::Radau) integrator is its state.
 pub type RadauSnapshot = RadauState;
 
 impl RadauState {
+    /// The number of unknowns.
+    pub fn len(&self) -> usize {
+        self.n
+    }
+    /// Whether the system has no unknowns.
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+    /// The time the state is at (the end of the last step).
+    pub fn t(&self) -> f64 {
+        self.t
+    }
+    /// The solution at [`Self::t`].
+    pub fn y(&self) -> &[f64] {
+        &self.y
+    }
+    /// The work counters up to this state.
+    pub fn stats(&self) -> &Stats {
+        &self.stats
+    }
+
     pub(super) fn initial(t0: f64, y0: &[f64], jac_len: usize, num_events: usize) -> Self {
         let n = y0.len();
         Self {

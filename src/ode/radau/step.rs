@@ -68,7 +68,7 @@ impl Radau<dyn OdeSystem + '_> {
             return Ok(());
         }
         let t0 = self.st.t;
-        if self.opts.check_jacobian && self.st.stats.steps == 0 {
+        if self.opts.common.check_jacobian && self.st.stats.steps == 0 {
             let opts = crate::ode::JacobianCheckOptions::default();
             let report = crate::ode::check_jacobian(&mut self.sys, t0, &self.st.y, &opts)?;
             self.st.stats.rhs_calls += report.rhs_calls;
@@ -98,10 +98,11 @@ impl Radau<dyn OdeSystem + '_> {
         self.set_ewt();
         let span = self
             .opts
+            .common
             .t_stop
             .or(t_out)
             .map_or(f64::INFINITY, |te| (te - t0).abs());
-        let h = match self.opts.h0 {
+        let h = match self.opts.common.h0 {
             Some(h) => h,
             None => {
                 let d0 = wrms(&self.st.y, &self.work.ewt);
@@ -118,7 +119,7 @@ impl Radau<dyn OdeSystem + '_> {
                 }
             }
         };
-        self.st.h = h.min(self.opts.h_max);
+        self.st.h = h.min(self.opts.common.h_max);
         if span > 0.0 {
             self.st.h = self.st.h.min(span);
         }
@@ -133,16 +134,16 @@ impl Radau<dyn OdeSystem + '_> {
         // The last Newton failure that a refused or non-finite right-hand side caused.
         let mut last_rhs_failure: Option<(Option<RhsError>, Option<usize>)> = None;
         loop {
-            if self.st.stats.steps >= self.opts.max_steps {
+            if self.st.stats.steps >= self.opts.common.max_steps {
                 return Err(OdeError::TooManySteps {
                     t: self.st.t,
                     h: self.st.h,
                     order: 5,
-                    max_steps: self.opts.max_steps,
+                    max_steps: self.opts.common.max_steps,
                     worst: Vec::new(),
                 });
             }
-            if let Some(ts) = self.opts.t_stop
+            if let Some(ts) = self.opts.common.t_stop
                 && self.st.t + 1.0001 * self.st.h >= ts
             {
                 self.st.h = ts - self.st.t;
@@ -553,7 +554,7 @@ impl Radau<dyn OdeSystem + '_> {
         if let Some(i) = self.st.f0.iter().position(|v| !v.is_finite()) {
             return Err(self.failure_error(h, None, Some(i)));
         }
-        hnew = hnew.min(self.opts.h_max);
+        hnew = hnew.min(self.opts.common.h_max);
         if self.st.reject {
             hnew = hnew.min(h);
         }

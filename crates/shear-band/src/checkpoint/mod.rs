@@ -5,11 +5,14 @@
 //! files had been written), so that [`crate::run::run_controlled`] can continue a stopped or
 //! killed run.
 //!
-//! ## Format (version 4)
+//! ## Format (version 5)
 //! A text file, one item a line: `key count v1 v2 ...`. The first line is
-//! `msph-shear-band-checkpoint 4`. Version 4 added the `integrator` item (`bdf` or `radau`)
-//! and Radau's state (`radau_*` items); a version-3 checkpoint (BDF only, no `integrator`
-//! configuration item) is still read, as a BDF run's. Every `f64` is written as the 16 hexadecimal digits of its
+//! `msph-shear-band-checkpoint 5`. The run's state is held in items of numbers; the
+//! integrator's in the `integrator_state` item, msph's opaque state serialised through its
+//! `serde` feature (module `integrator`). Version 5 replaced the field-by-field `bdf_*` and
+//! `radau_*` items of versions 3 and 4 by that item: an older checkpoint is refused with
+//! [`CheckpointError::UnsupportedVersion`] naming its version. A new part of the run's state
+//! is a new item (a key of its own, read by its name). Every `f64` of the run's items is written as the 16 hexadecimal digits of its
 //! IEEE 754 bits, so the restored state is bit-identical to the saved one (a decimal format
 //! would need 17 significant digits and a correctly rounding parser for the same guarantee);
 //! integers in decimal; the configuration items as text with `%`, space and line breaks
@@ -40,9 +43,9 @@ use thiserror::Error;
 mod integrator;
 
 /// The format version written (and the newest read).
-pub const VERSION: usize = 4;
+pub const VERSION: usize = 5;
 /// The oldest format version read.
-pub const OLDEST_VERSION: usize = 3;
+pub const OLDEST_VERSION: usize = 5;
 /// The checkpoint's file name in the output directory.
 pub const FILE_NAME: &str = "checkpoint.txt";
 const MAGIC: &str = "msph-shear-band-checkpoint";
@@ -409,8 +412,6 @@ pub fn save(dir: &Path, state: &RunState) -> Result<PathBuf, crate::ShearBandErr
 struct Reader<'a> {
     items: HashMap<String, Vec<String>>,
     path: &'a Path,
-    /// The format version.
-    version: usize,
 }
 
 impl Reader<'_> {
@@ -541,11 +542,7 @@ fn parse<'a>(text: &str, path: &'a Path) -> Result<Reader<'a>, CheckpointError> 
     if !ended {
         return Err(bad("truncated (no end line)"));
     }
-    Ok(Reader {
-        items,
-        path,
-        version,
-    })
+    Ok(Reader { items, path })
 }
 
 /// Reads the checkpoint in `dir` and checks that `config` wrote it (its final time may differ).
@@ -567,7 +564,7 @@ pub fn load(dir: &Path, config: &RunConfig) -> Result<RunState, CheckpointError>
     let [history_csv_bytes, energy_csv_bytes] = r.fixed(r.usizes("csv_bytes")?, "csv_bytes")?;
     let (snapshot_states, last_state) = read_states(&r)?;
     let energy = read_energy(&r)?;
-    let integrator = integrator::read_integrator(&r, r.version)?;
+    let integrator = integrator::read_integrator(&r)?;
     let arrivals = read_arrivals(&r)?;
     let last_output_us = r.f64("last_output_us")?;
     if config.t_end_us < last_output_us - 1e-9 {
@@ -592,8 +589,8 @@ pub fn load(dir: &Path, config: &RunConfig) -> Result<RunState, CheckpointError>
     })
 }
 
-/// The configuration items the checkpoint records ([`config_items`]; a version-3 checkpoint
-/// gets `integrator bdf`), checked against `config`'s.
+/// The configuration items the checkpoint records ([`config_items`]), checked against
+/// `config`'s.
 ///
 /// # Errors
 /// [`CheckpointError::Malformed`] for a missing or unreadable item,
@@ -608,10 +605,6 @@ fn read_configuration(
             r.text(&format!("config_name_{k}"))?,
             r.text(&format!("config_value_{k}"))?,
         ));
-    }
-    if r.version < 4 && !configuration.iter().any(|(k, _)| k == "integrator") {
-        // Version 3 had BDF only.
-        configuration.push(("integrator".into(), "bdf".into()));
     }
     let now = config_items(config);
     if !configuration.iter().any(|(k, _)| k == "scheme") {

@@ -52,19 +52,17 @@ pub enum RunIntegrator {
 
 /// BDF's options for `config`.
 pub fn bdf_options(config: &RunConfig) -> BdfOptions {
-    BdfOptions {
-        rtol: config.rtol,
-        atol: Tolerance::Scalar(config.atol),
-        max_steps: config.max_steps,
-        max_order: config.max_order,
-        ..BdfOptions::default()
-    }
+    BdfOptions::default()
+        .rtol(config.rtol)
+        .atol(Tolerance::Scalar(config.atol))
+        .max_steps(config.max_steps)
+        .max_order(config.max_order)
 }
 
 /// Radau's options for `config`.
 pub fn radau_options(config: &RunConfig) -> RadauOptions {
     let mut o = RadauOptions::with_tolerances(config.rtol, Tolerance::Scalar(config.atol));
-    o.max_steps = config.max_steps;
+    o.common.max_steps = config.max_steps;
     o.refactor_ratio = RADAU_REFACTOR_RATIO;
     o.jacobian_rate = RADAU_JACOBIAN_RATE;
     o.condense_max_entries = RADAU_CONDENSE_MAX_ENTRIES;

@@ -1,6 +1,7 @@
 //! A run stopped and resumed from its checkpoints gives the same results as the uninterrupted
 //! run, to the last bit: the checkpoint stores every `f64` by its bits and the integrator's
-//! whole state ([`msph::ode::BdfSnapshot`]), and nothing else enters the arithmetic.
+//! whole state (msph's `BdfSnapshot` or `RadauSnapshot` through serde), and nothing else
+//! enters the arithmetic.
 //!
 //! The 198-particle layout to 60.5 us (about 0.6 s a run): through the elastic transient, the
 //! change to the fine history interval at 60 us and the onset of the band (t_ASB = 60.357 us
@@ -193,9 +194,10 @@ fn extended_run_is_bit_identical() {
     let _ = std::fs::remove_dir_all(c.out_dir.unwrap());
 }
 
-/// One hexadecimal digit changed in the integrator's state (`bdf_zn`, the Nordsieck history):
-/// the checksum refuses the checkpoint with [`CheckpointError::Corrupt`], and `--resume`
-/// fails with it instead of continuing from a wrong state.
+/// One digit changed in the integrator's state (the first value of the Nordsieck history in
+/// the `integrator_state` item, still valid JSON and a valid bit pattern): the checksum
+/// refuses the checkpoint with [`CheckpointError::Corrupt`], and `--resume` fails with it
+/// instead of continuing from a wrong state.
 #[test]
 fn corrupted_checkpoint_is_refused() {
     let mut c = config("corrupt");
@@ -204,16 +206,17 @@ fn corrupted_checkpoint_is_refused() {
     let dir = c.out_dir.clone().unwrap();
     let path = checkpoint::path(&dir);
     let text = std::fs::read_to_string(&path).unwrap();
-    let line = text.lines().position(|l| l.starts_with("bdf_zn ")).unwrap();
+    let line = text
+        .lines()
+        .position(|l| l.starts_with("integrator_state "))
+        .unwrap();
     let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
-    // The last digit of the fifth value: still a valid hexadecimal number.
-    let tokens: Vec<&str> = lines[line].split(' ').collect();
-    let mut v = tokens[6].to_string();
-    let last = v.pop().unwrap();
-    v.push(if last == '0' { '1' } else { '0' });
-    let mut tokens: Vec<String> = tokens.iter().map(|t| t.to_string()).collect();
-    tokens[6] = v;
-    lines[line] = tokens.join(" ");
+    // The last digit of the first Nordsieck value.
+    let at = lines[line].find("\"zn\":[[").unwrap() + 7;
+    let end = at + lines[line][at..].find([',', ']']).unwrap();
+    let last = lines[line].as_bytes()[end - 1];
+    let digit = if last == b'0' { "1" } else { "0" };
+    lines[line].replace_range(end - 1..end, digit);
     std::fs::write(&path, lines.join("\n") + "\n").unwrap();
     let e = checkpoint::load(&dir, &c).unwrap_err();
     assert!(matches!(e, CheckpointError::Corrupt { .. }), "{e}");
@@ -269,45 +272,20 @@ fn resume_errors_name_the_option_in_microseconds() {
     let _ = std::fs::remove_dir_all(dir);
 }
 
-/// `text` (a version-4 BDF checkpoint) as version 3 wrote it: no `integrator` item, no
-/// `integrator` configuration item, and its own checksum.
+/// `text` (a checkpoint) with the version `version` in its first line, and its own checksum.
 fn as_version(text: &str, version: usize) -> String {
-    let (mut names, mut values, mut rest) = (Vec::new(), Vec::new(), Vec::new());
-    for l in text.lines().skip(1) {
-        let t: Vec<&str> = l.split(' ').collect();
-        if l.starts_with("config_name_") {
-            names.push(t[2]);
-        } else if l.starts_with("config_value_") {
-            values.push(t[2]);
-        } else if !(l.starts_with("configuration ")
-            || l.starts_with("integrator ")
-            || l.starts_with("crc32 "))
-        {
-            rest.push(l);
-        }
-    }
-    let mut body = format!("msph-shear-band-checkpoint {version}\n");
-    let pairs: Vec<_> = names
-        .iter()
-        .zip(&values)
-        .filter(|(n, _)| **n != "integrator")
-        .collect();
-    body.push_str(&format!("configuration 1 {}\n", pairs.len()));
-    for (k, (n, v)) in pairs.iter().enumerate() {
-        body.push_str(&format!("config_name_{k} 1 {n}\nconfig_value_{k} 1 {v}\n"));
-    }
-    for l in rest {
-        body.push_str(l);
-        body.push('\n');
-    }
+    let body_end = text.trim_end().rfind('\n').unwrap() + 1;
+    let body = &text[..body_end];
+    let first = body.find('\n').unwrap();
+    let body = format!("msph-shear-band-checkpoint {version}{}", &body[first..]);
     let crc = crc32fast::hash(body.as_bytes());
     format!("{body}crc32 1 {crc:08x}\n")
 }
 
-/// A checkpoint of version 3 (before Radau: no `integrator` items) is still resumed, as a BDF
-/// run's, to the same result as the version-4 one; an unknown version is refused with
-/// [`CheckpointError::UnsupportedVersion`]; a BDF checkpoint resumed by a Radau run is refused
-/// naming the option.
+/// A checkpoint of the versions before the integrator's state was serialised whole (3 and 4,
+/// with its `bdf_*` / `radau_*` items) or of an unknown version is refused with
+/// [`CheckpointError::UnsupportedVersion`] naming its version and the path; a BDF checkpoint
+/// resumed by a Radau run is refused naming the option.
 #[test]
 fn older_versions_and_other_integrators() {
     let mut c = config("versions");
@@ -316,25 +294,39 @@ fn older_versions_and_other_integrators() {
     let dir = c.out_dir.clone().unwrap();
     let path = checkpoint::path(&dir);
     let text = std::fs::read_to_string(&path).unwrap();
-    let v4 = checkpoint::load(&dir, &c).unwrap();
-    std::fs::write(&path, as_version(&text, 3)).unwrap();
-    let v3 = checkpoint::load(&dir, &c).unwrap();
-    // The same state (compared by Debug: the front arrivals not yet seen are NaN); the
-    // configuration's items only in another order.
-    let sorted = |mut s: checkpoint::RunState| {
-        s.configuration.sort();
-        format!("{s:?}")
-    };
-    assert!(
-        sorted(v3) == sorted(v4),
-        "a version-3 checkpoint reads as the same state"
-    );
-    std::fs::write(&path, as_version(&text, 2)).unwrap();
+    assert!(text.starts_with(&format!(
+        "msph-shear-band-checkpoint {}\n",
+        checkpoint::VERSION
+    )));
+    let current = checkpoint::load(&dir, &c).unwrap();
+    // The rewritten header with the same version reads as the same state.
+    std::fs::write(&path, as_version(&text, checkpoint::VERSION)).unwrap();
+    // (Compared by Debug: the front arrivals not yet seen are NaN.)
+    let again = checkpoint::load(&dir, &c).unwrap();
+    assert_eq!(format!("{again:?}"), format!("{current:?}"));
+    // A state of another shape (a field renamed), its checksum intact: refused naming the
+    // item and the field.
+    std::fs::write(&path, as_version(&text.replace("\"zn\":", "\"zz\":"), 5)).unwrap();
     let e = checkpoint::load(&dir, &c).unwrap_err();
+    assert!(matches!(e, CheckpointError::Malformed { .. }), "{e}");
+    let msg = e.to_string();
     assert!(
-        matches!(e, CheckpointError::UnsupportedVersion { found: 2, .. }),
-        "{e}"
+        msg.contains("integrator_state") && msg.contains("`zn`"),
+        "{msg}"
     );
+    for old in [2, 3, 4, 6] {
+        std::fs::write(&path, as_version(&text, old)).unwrap();
+        let e = checkpoint::load(&dir, &c).unwrap_err();
+        assert!(
+            matches!(e, CheckpointError::UnsupportedVersion { found, .. } if found == old),
+            "{e}"
+        );
+        let msg = e.to_string();
+        assert!(
+            msg.contains(&format!("version {old}")) && msg.contains(&path.display().to_string()),
+            "{msg}"
+        );
+    }
     std::fs::write(&path, &text).unwrap();
     let mut radau = c.clone();
     radau.integrator = TimeIntegrator::Radau;

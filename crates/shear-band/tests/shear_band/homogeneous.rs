@@ -31,12 +31,10 @@ fn no_perturbation_stays_homogeneous() {
     let theta0 = u0[THETA];
     assert_eq!(spread(&model, &u0, THETA), 0.0);
     let theta_100 = model.fields().at(100, THETA);
-    let opts = BdfOptions {
-        rtol: 1e-7,
-        atol: Tolerance::Scalar(1e-7),
-        max_order: 2,
-        ..BdfOptions::default()
-    };
+    let opts = BdfOptions::default()
+        .rtol(1e-7)
+        .atol(Tolerance::Scalar(1e-7))
+        .max_order(2);
     let mut bdf = Bdf::new(model, 0.0, &u0, opts).unwrap();
     let mut worst = (0.0f64, 0.0f64);
     for k in 1..=30 {
@@ -90,11 +88,11 @@ fn homogeneous_difference(rtol: f64) -> f64 {
     let ic = InitialConditions::homogeneous();
     let u0 = model.initial_state(&ic);
     let f = *model.fields();
-    let opts = |rtol: f64, max_order: usize| BdfOptions {
-        rtol,
-        atol: Tolerance::Scalar(rtol),
-        max_order,
-        ..BdfOptions::default()
+    let opts = |rtol: f64, max_order: usize| {
+        BdfOptions::default()
+            .rtol(rtol)
+            .atol(Tolerance::Scalar(rtol))
+            .max_order(max_order)
     };
     let mut bdf = Bdf::new(model, 0.0, &u0, opts(rtol, 2)).unwrap();
     let r0 = [u0[f.at(0, S)], ic.theta0, ic.psi, 0.0];
