@@ -309,6 +309,7 @@
 
 use crate::sparse::SparsityPattern;
 
+mod advance;
 mod bdf;
 mod error;
 mod events;
@@ -322,7 +323,8 @@ pub mod radau;
 mod serde_bits;
 pub mod test_problems;
 
-pub use bdf::{Advance, Bdf, BdfOptions, BdfSnapshot, BdfState, NewtonKind, Stats};
+pub use advance::Advance;
+pub use bdf::{Bdf, BdfOptions, BdfSnapshot, BdfState, NewtonKind, Stats};
 pub use error::{OdeError, RhsError};
 pub use events::{EventDirection, EventKind, EventRecord};
 pub use integrator::{Integrator, Snapshot};

@@ -2,7 +2,7 @@
 //! slow the Newton iteration but must not falsify the solution; the Jacobian checker finds it.
 //! A system too large for a dense iteration matrix is refused before anything is allocated.
 
-use msph::ode::test_problems::Rober;
+use msph::ode::test_problems::{Rober, StiffProblem};
 use msph::ode::{
     check_jacobian, Advance, Bdf, BdfOptions, Integrator, JacobianCheckOptions, OdeError,
     OdeSystem, Radau, RadauOptions, RhsError, Tolerance,
@@ -108,6 +108,26 @@ fn diagonal_pattern_is_slow_not_wrong() {
         assert!(e <= 1e-5, "{method}: relative error {e:e} at t = 40");
         assert!(mass <= 1e-5, "{method}: mass off by {mass:e}");
     }
+}
+
+/// POLLU's pattern is complete: no fresh Jacobian contracts slowly, so BDF's corrector is never
+/// guarded and takes CVODE's iterates (its steps are those of the unguarded corrector, and its
+/// accuracy with them); ROBER's diagonal-only pattern is found poor.
+#[test]
+fn only_an_incomplete_pattern_is_guarded() {
+    let p = StiffProblem::Pollu;
+    for k in 4..=10 {
+        let rtol = 10f64.powi(-k);
+        let opts = BdfOptions::with_tolerances(rtol, Tolerance::Scalar(p.atol(rtol)));
+        let mut b = Bdf::new(p.system(), 0.0, &p.y0(), opts).unwrap();
+        b.advance_to(p.t_end()).unwrap();
+        assert!(b.stats().rhs_calls_jacobian > 0);
+        assert!(!b.poor_jacobian_detected(), "POLLU at rtol {rtol:e}");
+    }
+    let opts = BdfOptions::with_tolerances(1e-6, Tolerance::Scalar(1e-10));
+    let mut b = Bdf::new(DiagonalRober, 0.0, &[1.0, 0.0, 0.0], opts).unwrap();
+    b.advance_to(40.0).unwrap();
+    assert!(b.poor_jacobian_detected(), "ROBER's diagonal pattern");
 }
 
 /// A wrong sign in the analytic Jacobian costs steps, never accuracy.

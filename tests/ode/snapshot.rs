@@ -2,9 +2,7 @@
 //! not fit the system or options is refused.
 
 use msph::ode::test_problems::{Brusselator1D, Rober, StiffProblem};
-use msph::ode::{
-    Advance, Bdf, BdfOptions, BdfSnapshot, LinearSolverKind, OdeError, OdeSystem, Tolerance,
-};
+use msph::ode::{Advance, Bdf, BdfOptions, BdfSnapshot, LinearSolverKind, OdeSystem, Tolerance};
 
 fn bits(v: &[f64]) -> Vec<u64> {
     v.iter().map(|x| x.to_bits()).collect()
@@ -133,6 +131,7 @@ fn serde_round_trip_resumes_bit_for_bit() {
 #[cfg(feature = "serde")]
 #[test]
 fn mismatched_snapshots_are_refused() {
+    use msph::ode::OdeError;
     use serde_json::{json, Value};
     let opts = BdfOptions::default();
     let mut a = Bdf::new(Rober, 0.0, &[1.0, 0.0, 0.0], opts.clone()).unwrap();

@@ -9,10 +9,10 @@
 //! * [`step`]: one step, its local error test and the recovery from failures;
 //! * [`select`]: the next step size and order;
 //! * [`stability`]: stability limit detection;
-//! * [`output`] and [`events`]: dense output, output times and event location;
+//! * [`output`]: the dense output, and output times, events and restarts through the path
+//!   both integrators share (`ode::advance`);
 //! * [`snapshot`]: taking a snapshot and continuing from one.
 
-mod events;
 mod newton;
 mod nordsieck;
 mod options;
@@ -25,13 +25,12 @@ mod state;
 mod step;
 
 pub use options::{BdfOptions, NewtonKind};
-pub use output::Advance;
 pub use state::{BdfSnapshot, BdfState, Stats};
 
 use super::events::{EventBook, EventRecord};
 use super::jacobian::FdJacobian;
 use super::linsolve::{self, IterationMatrix};
-use super::{LinearSolverKind, OdeError, OdeSystem};
+use super::{Advance, LinearSolverKind, OdeError, OdeSystem};
 
 /// Variable-order, variable-step BDF integrator (orders 1-5, Nordsieck form, CVODE's strategy).
 pub struct Bdf<S: OdeSystem + ?Sized> {
@@ -59,8 +58,6 @@ struct Work {
     ycur: Vec<f64>,
     /// The Newton residual / correction, and other temporaries.
     tempv: Vec<f64>,
-    /// Event-function values at the end of the last step.
-    g_tmp: Vec<f64>,
 }
 
 impl<S: OdeSystem> Bdf<S> {
@@ -92,7 +89,6 @@ impl<S: OdeSystem> Bdf<S> {
                 ftemp: vec![0.0; n],
                 ycur: vec![0.0; n],
                 tempv: vec![0.0; n],
-                g_tmp: vec![0.0; ne],
             },
         })
     }
@@ -241,6 +237,15 @@ impl<S: OdeSystem + ?Sized> Bdf<S> {
     pub fn take_events(&mut self) -> Vec<EventRecord> {
         std::mem::take(&mut self.events.log)
     }
+    /// Whether the Jacobian was found poor: a fresh finite-difference Jacobian on the system's
+    /// pattern left the corrector contracting slowly, so the pattern probably misses entries
+    /// ([`check_jacobian`](crate::ode::check_jacobian) names them). From then on the corrector
+    /// accepts only well-converged iterates (slower, never less accurate); with a complete
+    /// pattern this stays `false` and the corrector is CVODE's.
+    pub fn poor_jacobian_detected(&self) -> bool {
+        self.st.poor_jacobian
+    }
+
     /// The options in use.
     pub fn options(&self) -> &BdfOptions {
         &self.opts

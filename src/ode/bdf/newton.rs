@@ -205,13 +205,7 @@ impl Bdf<dyn OdeSystem + '_> {
         }
         loop {
             self.work.ycur.copy_from_slice(&self.st.zn[0]);
-            Self::eval_rhs(
-                &mut self.sys,
-                &mut self.st.stats,
-                self.st.t,
-                &self.work.ycur,
-                &mut self.work.ftemp,
-            )?;
+            self.rhs_at_iterate()?;
             if call_setup {
                 self.lsetup(convfail)?;
             }
@@ -287,13 +281,7 @@ impl Bdf<dyn OdeSystem + '_> {
             if passes || (guarded && del <= ROUNDOFF_ACCEPT * self.st.tq[4]) {
                 if newton && !strict && std::mem::take(&mut self.st.verify) {
                     // One more correction from the accepted iterate, not applied if it shrank.
-                    Self::eval_rhs(
-                        &mut self.sys,
-                        &mut self.st.stats,
-                        self.st.t,
-                        &self.work.ycur,
-                        &mut self.work.ftemp,
-                    )?;
+                    self.rhs_at_iterate()?;
                     self.st.stats.newton_iters += 1;
                     let next = self.newton_correction()?;
                     if next > SLOW_RATE * del && next > ROUNDOFF_ACCEPT * self.st.tq[4] {
@@ -309,13 +297,7 @@ impl Bdf<dyn OdeSystem + '_> {
                             return Err(Failure::Diverged);
                         }
                         delp = next;
-                        Self::eval_rhs(
-                            &mut self.sys,
-                            &mut self.st.stats,
-                            self.st.t,
-                            &self.work.ycur,
-                            &mut self.work.ftemp,
-                        )?;
+                        self.rhs_at_iterate()?;
                         continue;
                     }
                 }
@@ -335,14 +317,19 @@ impl Bdf<dyn OdeSystem + '_> {
                 return Err(Failure::Diverged);
             }
             delp = del;
-            Self::eval_rhs(
-                &mut self.sys,
-                &mut self.st.stats,
-                self.st.t,
-                &self.work.ycur,
-                &mut self.work.ftemp,
-            )?;
+            self.rhs_at_iterate()?;
         }
+    }
+
+    /// `f(t_n, y)` at the current iterate `y` (`ycur`) into `ftemp`.
+    fn rhs_at_iterate(&mut self) -> Result<(), Failure> {
+        Self::eval_rhs(
+            &mut self.sys,
+            &mut self.st.stats,
+            self.st.t,
+            &self.work.ycur,
+            &mut self.work.ftemp,
+        )
     }
 
     /// Whether the Jacobian is a finite difference on the system's pattern (the only kind whose
@@ -416,50 +403,5 @@ impl Bdf<dyn OdeSystem + '_> {
             *y = z0 + a;
         }
         wrms(&self.work.tempv, &self.st.ewt)
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use crate::ode::test_problems::{Rober, StiffProblem};
-    use crate::ode::{Bdf, BdfOptions, OdeSystem, RhsError, Tolerance};
-    use crate::sparse::SparsityPattern;
-
-    /// ROBER with finite differences on a pattern holding only the diagonal.
-    struct DiagonalRober;
-
-    impl OdeSystem for DiagonalRober {
-        fn len(&self) -> usize {
-            3
-        }
-        fn rhs(&mut self, t: f64, y: &[f64], f: &mut [f64]) -> Result<(), RhsError> {
-            Rober.rhs(t, y, f)
-        }
-        fn jacobian_pattern(&self) -> Option<SparsityPattern> {
-            Some(SparsityPattern::identity(3))
-        }
-    }
-
-    /// POLLU's pattern is complete: no fresh Jacobian contracts slowly, the corrector is never
-    /// guarded and takes CVODE's iterates (the run's steps are those of the unguarded test).
-    /// ROBER's diagonal-only pattern is found poor.
-    #[test]
-    fn only_an_incomplete_pattern_is_guarded() {
-        let p = StiffProblem::Pollu;
-        for k in 4..=10 {
-            let rtol = 10f64.powi(-k);
-            let opts = BdfOptions::with_tolerances(rtol, Tolerance::Scalar(p.atol(rtol)));
-            let mut b = Bdf::new(p.system(), 0.0, &p.y0(), opts).unwrap();
-            b.advance_to(p.t_end()).unwrap();
-            assert!(!b.st.poor_jacobian, "POLLU at rtol {rtol:e} was guarded");
-            assert!(b.stats().rhs_calls_jacobian > 0);
-        }
-        let opts = BdfOptions::with_tolerances(1e-6, Tolerance::Scalar(1e-10));
-        let mut b = Bdf::new(DiagonalRober, 0.0, &[1.0, 0.0, 0.0], opts).unwrap();
-        b.advance_to(40.0).unwrap();
-        assert!(
-            b.st.poor_jacobian,
-            "ROBER's diagonal pattern was not found poor"
-        );
     }
 }

@@ -135,14 +135,6 @@ pub struct BdfState {
 pub type BdfSnapshot = BdfState;
 
 impl BdfState {
-    /// The number of unknowns.
-    pub fn len(&self) -> usize {
-        self.n
-    }
-    /// Whether the system has no unknowns.
-    pub fn is_empty(&self) -> bool {
-        self.n == 0
-    }
     /// The time the state is at (the end of the last step).
     pub fn t(&self) -> f64 {
         self.t
