@@ -259,7 +259,7 @@ pub enum OdeError {
         /// only sizes beyond the address space are refused).
         available_bytes: Option<u64>,
     },
-    /// The Jacobian check before the first step ([`BdfOptions::check_jacobian`](crate::ode::BdfOptions::check_jacobian)) found entries that disagree
+    /// The Jacobian check before the first step ([`StepOptions::check_jacobian`](crate::ode::StepOptions::check_jacobian)) found entries that disagree
     /// with finite differences or are missing from the pattern.
     #[error("the Jacobian check at t = {t:e} failed: {report}")]
     JacobianCheck {

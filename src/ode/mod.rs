@@ -85,7 +85,7 @@
 //!   there.
 //! * **Dense output and events.** [`Bdf::interpolate`] evaluates the Nordsieck polynomial
 //!   anywhere in the last step; [`Bdf::advance_to`] never shortens steps to hit output times
-//!   (except that it never passes [`BdfOptions::t_stop`]) and locates sign changes of the event
+//!   (except that it never passes [`StepOptions::t_stop`]) and locates sign changes of the event
 //!   functions by the Illinois method on that polynomial.
 //!
 //! # Using it on a large model
@@ -260,9 +260,10 @@
 //!
 //! # Snapshot and resume
 //!
-//! `snapshot()` returns the whole state as plain data; `from_snapshot` with the same system
-//! and options continues bit for bit. With the crate's `serde` feature the states serialise,
-//! every `f64` as the `u64` of its bit pattern, so any format (JSON included) keeps them exact:
+//! `snapshot()` returns the whole state ([`BdfState`], [`RadauState`]: opaque, with accessors
+//! for its time, solution and counters); `from_snapshot` with the same system and options
+//! continues bit for bit. With the crate's `serde` feature the states serialise, every `f64` as
+//! the `u64` of its bit pattern, so any format (JSON included) keeps them exact:
 //!
 //! ```
 //! # #[cfg(feature = "serde")] {

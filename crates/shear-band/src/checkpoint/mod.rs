@@ -12,9 +12,10 @@
 //! `serde` feature (module `integrator`). Version 5 replaced the field-by-field `bdf_*` and
 //! `radau_*` items of versions 3 and 4 by that item: an older checkpoint is refused with
 //! [`CheckpointError::UnsupportedVersion`] naming its version. A new part of the run's state
-//! is a new item (a key of its own, read by its name). Every `f64` of the run's items is written as the 16 hexadecimal digits of its
-//! IEEE 754 bits, so the restored state is bit-identical to the saved one (a decimal format
-//! would need 17 significant digits and a correctly rounding parser for the same guarantee);
+//! is a new item (a key of its own, read by its name). Every `f64` of the run's items is
+//! written as the 16 hexadecimal digits of its IEEE 754 bits, so the restored state is
+//! bit-identical to the saved one (a decimal format would need 17 significant digits and a
+//! correctly rounding parser for the same guarantee);
 //! integers in decimal; the configuration items as text with `%`, space and line breaks
 //! percent-encoded. The last line, `crc32 1 xxxxxxxx`, is the CRC-32 (IEEE) of every byte
 //! before it: a checkpoint whose bytes changed (one hex digit of a state is enough to change
