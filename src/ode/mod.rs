@@ -85,7 +85,7 @@
 //!   there.
 //! * **Dense output and events.** [`Bdf::interpolate`] evaluates the Nordsieck polynomial
 //!   anywhere in the last step; [`Bdf::advance_to`] never shortens steps to hit output times
-//!   (except that it never passes [`BdfOptions::t_stop`]) and locates sign changes of the event
+//!   (except that it never passes [`StepOptions::t_stop`]) and locates sign changes of the event
 //!   functions by the Illinois method on that polynomial.
 //!
 //! # Using it on a large model
@@ -200,7 +200,7 @@
 //!     fn event_kind(&self, _k: usize) -> EventKind { EventKind::terminal(EventDirection::Falling) }
 //! }
 //!
-//! let opts = BdfOptions { rtol: 1e-8, atol: Tolerance::Scalar(1e-10), ..Default::default() };
+//! let opts = BdfOptions::default().rtol(1e-8).atol(Tolerance::Scalar(1e-10));
 //! let mut ball = Bdf::new(Ball, 0.0, &[10.0, 0.0], opts).unwrap();
 //! let mut impacts = Vec::new();
 //! while impacts.len() < 10 {
@@ -260,9 +260,10 @@
 //!
 //! # Snapshot and resume
 //!
-//! `snapshot()` returns the whole state as plain data; `from_snapshot` with the same system
-//! and options continues bit for bit. With the crate's `serde` feature the states serialise,
-//! every `f64` as the `u64` of its bit pattern, so any format (JSON included) keeps them exact:
+//! `snapshot()` returns the whole state ([`BdfState`], [`RadauState`]: opaque, with accessors
+//! for its time, solution and counters); `from_snapshot` with the same system and options
+//! continues bit for bit. With the crate's `serde` feature the states serialise, every `f64` as
+//! the `u64` of its bit pattern, so any format (JSON included) keeps them exact:
 //!
 //! ```
 //! # #[cfg(feature = "serde")] {
@@ -299,7 +300,7 @@
 //!
 //! // The tolerances of CVODE's cvRoberts_dns example.
 //! let atol = Tolerance::PerComponent(vec![1e-8, 1e-14, 1e-6]);
-//! let opts = BdfOptions { rtol: 1e-4, atol, ..Default::default() };
+//! let opts = BdfOptions::default().rtol(1e-4).atol(atol);
 //! let mut bdf = Bdf::new(Robertson, 0.0, &[1.0, 0.0, 0.0], opts).unwrap();
 //! let Advance::Reached { y, .. } = bdf.advance_to(40.0).unwrap() else { unreachable!() };
 //! // y1(40) = 0.715827...; the global error is a few times rtol.
@@ -309,6 +310,7 @@
 
 use crate::sparse::SparsityPattern;
 
+mod advance;
 mod bdf;
 mod error;
 mod events;
@@ -316,18 +318,19 @@ mod integrator;
 pub mod jacobian;
 pub mod jacobian_check;
 pub mod linsolve;
+mod options;
 pub mod radau;
 #[cfg(feature = "serde")]
 mod serde_bits;
 pub mod test_problems;
 
-pub use bdf::{
-    Advance, Bdf, BdfOptions, BdfSnapshot, BdfState, LinearSolverKind, NewtonKind, Stats, Tolerance,
-};
+pub use advance::Advance;
+pub use bdf::{Bdf, BdfOptions, BdfSnapshot, BdfState, NewtonKind, Stats};
 pub use error::{OdeError, RhsError};
 pub use events::{EventDirection, EventKind, EventRecord};
 pub use integrator::{Integrator, Snapshot};
 pub use jacobian_check::{check_jacobian, JacobianCheckOptions, JacobianEntry, JacobianReport};
+pub use options::{LinearSolverKind, StepOptions, Tolerance};
 pub use radau::{Concurrency, Radau, RadauOptions, RadauSnapshot, RadauState};
 
 /// Unit roundoff of `f64`.

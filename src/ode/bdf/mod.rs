@@ -9,10 +9,10 @@
 //! * [`step`]: one step, its local error test and the recovery from failures;
 //! * [`select`]: the next step size and order;
 //! * [`stability`]: stability limit detection;
-//! * [`output`] and [`events`]: dense output, output times and event location;
+//! * [`output`]: the dense output, and output times, events and restarts through the path
+//!   both integrators share (`ode::advance`);
 //! * [`snapshot`]: taking a snapshot and continuing from one.
 
-mod events;
 mod newton;
 mod nordsieck;
 mod options;
@@ -24,15 +24,13 @@ mod start;
 mod state;
 mod step;
 
-pub(crate) use options::validate;
-pub use options::{BdfOptions, LinearSolverKind, NewtonKind, Tolerance};
-pub use output::Advance;
+pub use options::{BdfOptions, NewtonKind};
 pub use state::{BdfSnapshot, BdfState, Stats};
 
 use super::events::{EventBook, EventRecord};
 use super::jacobian::FdJacobian;
 use super::linsolve::{self, IterationMatrix};
-use super::{OdeError, OdeSystem};
+use super::{Advance, LinearSolverKind, OdeError, OdeSystem};
 
 /// Variable-order, variable-step BDF integrator (orders 1-5, Nordsieck form, CVODE's strategy).
 pub struct Bdf<S: OdeSystem + ?Sized> {
@@ -60,12 +58,6 @@ struct Work {
     ycur: Vec<f64>,
     /// The Newton residual / correction, and other temporaries.
     tempv: Vec<f64>,
-    /// Event-function values at the end of the last step.
-    g_tmp: Vec<f64>,
-    /// Whether the next accepted corrector iterate is checked with one more correction (set
-    /// by a factorisation with a finite-difference Jacobian on a pattern; always false between
-    /// steps, so not part of the state).
-    verify: bool,
 }
 
 impl<S: OdeSystem> Bdf<S> {
@@ -74,15 +66,7 @@ impl<S: OdeSystem> Bdf<S> {
     /// until the first step.
     pub fn new(system: S, t0: f64, y0: &[f64], options: BdfOptions) -> Result<Self, OdeError> {
         let n = system.len();
-        let atol = options::validate(n, y0, &options)?;
-        if !t0.is_finite() {
-            return Err(OdeError::bad("t0 is not finite"));
-        }
-        if let Some(ts) = options.t_stop
-            && (ts.is_nan() || ts < t0)
-        {
-            return Err(OdeError::bad(format!("t_stop = {ts} is before t0 = {t0}")));
-        }
+        let atol = options::validate(n, t0, y0, &options)?;
         let qmax = options.fixed_order.unwrap_or(options.max_order);
         let q = options.fixed_order.unwrap_or(1);
         let (matrix, fd, jac_len) = Self::linear_setup(&system, n, &options)?;
@@ -92,7 +76,7 @@ impl<S: OdeSystem> Bdf<S> {
             st.hold_order();
         }
         st.stats.jacobian_colors = fd.as_ref().map_or(0, |f| f.num_colors());
-        st.set_ewt(options.rtol, &atol);
+        st.set_ewt(options.common.rtol, &atol);
         Ok(Self {
             events: EventBook::new(&system),
             sys: system,
@@ -105,14 +89,12 @@ impl<S: OdeSystem> Bdf<S> {
                 ftemp: vec![0.0; n],
                 ycur: vec![0.0; n],
                 tempv: vec![0.0; n],
-                g_tmp: vec![0.0; ne],
-                verify: false,
             },
         })
     }
 
     /// The iteration matrix, the finite-difference Jacobian and the number of Jacobian values
-    /// for `options.newton` and `options.linear_solver`.
+    /// for `options.newton` and `options.common.linear_solver`.
     #[allow(clippy::type_complexity)]
     fn linear_setup(
         system: &S,
@@ -132,13 +114,13 @@ impl<S: OdeSystem> Bdf<S> {
                 p.ncols()
             )));
         }
-        if options.linear_solver == LinearSolverKind::Banded && pattern.is_none() && n > 0 {
+        if options.common.linear_solver == LinearSolverKind::Banded && pattern.is_none() && n > 0 {
             return Err(OdeError::bad("the banded solver needs a Jacobian pattern"));
         }
-        let bytes = linsolve::matrix_bytes(options.linear_solver, n, pattern.as_ref())
+        let bytes = linsolve::matrix_bytes(options.common.linear_solver, n, pattern.as_ref())
             .saturating_add(linsolve::jacobian_bytes(n, pattern.as_ref()));
-        linsolve::check_memory(n, options.linear_solver, pattern.as_ref(), bytes)?;
-        let m = IterationMatrix::new(options.linear_solver, n, pattern.as_ref())
+        linsolve::check_memory(n, options.common.linear_solver, pattern.as_ref(), bytes)?;
+        let m = IterationMatrix::new(options.common.linear_solver, n, pattern.as_ref())
             .map_err(OdeError::bad)?;
         let fd = FdJacobian::new(n, pattern.as_ref());
         let nv = pattern.as_ref().map_or(n * n, |p| p.nnz());
@@ -255,6 +237,15 @@ impl<S: OdeSystem + ?Sized> Bdf<S> {
     pub fn take_events(&mut self) -> Vec<EventRecord> {
         std::mem::take(&mut self.events.log)
     }
+    /// Whether the Jacobian was found poor: a fresh finite-difference Jacobian on the system's
+    /// pattern left the corrector contracting slowly, so the pattern probably misses entries
+    /// ([`check_jacobian`](crate::ode::check_jacobian) names them). From then on the corrector
+    /// accepts only well-converged iterates (slower, never less accurate); with a complete
+    /// pattern this stays `false` and the corrector is CVODE's.
+    pub fn poor_jacobian_detected(&self) -> bool {
+        self.st.poor_jacobian
+    }
+
     /// The options in use.
     pub fn options(&self) -> &BdfOptions {
         &self.opts
@@ -272,6 +263,6 @@ impl<S: OdeSystem + ?Sized> Bdf<S> {
 
     /// Sets the error weights from the current solution.
     fn set_ewt(&mut self) {
-        self.st.set_ewt(self.opts.rtol, &self.atol);
+        self.st.set_ewt(self.opts.common.rtol, &self.atol);
     }
 }
