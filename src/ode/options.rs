@@ -185,7 +185,7 @@ impl StepOptions {
         {
             return Err(OdeError::bad(format!("h0 = {h} must be finite and > 0")));
         }
-        if !(self.h_max > 0.0) {
+        if self.h_max.is_nan() || self.h_max <= 0.0 {
             return Err(OdeError::bad(format!("h_max = {} must be > 0", self.h_max)));
         }
         if let Some(ts) = self.t_stop
