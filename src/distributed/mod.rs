@@ -34,7 +34,7 @@ pub use exchange::HaloExchange;
 pub use halo::{DistributedCloud, Halo, HaloStats};
 pub use krylov::{bicgstab, gmres, BlockPreconditioner};
 pub use matrix::{DistMatrix, GlobalRows};
-pub use operators::{DistributedOperatorBuilder, DistributedOperators, GlobalColumn};
+pub use operators::{Distributed, DistributedOperatorBuilder, DistributedOperators, GlobalColumn};
 pub use study::map_gather;
 
 use crate::error::MsphError;

@@ -20,10 +20,10 @@ use super::{agree, DistMatrix, DistributedCloud, Result};
 use crate::error::MsphError;
 use crate::kernel::{AsDynKernel, Kernel};
 use crate::moments::system_size;
-use crate::neighbours::{MirrorPlane, Parity};
+use crate::neighbours::Parity;
 use crate::operators::{
-    Derivative, IllConditioned, MomentSystem, OperatorBuilder, Operators, ParticleReport,
-    PoorQuality,
+    BuildSettings, Builder, Derivative, IllConditioned, OperatorBuilder, Operators, ParticleReport,
+    PoorQuality, Stage,
 };
 use crate::support::SupportRule;
 use mpi::traits::*;
@@ -42,55 +42,26 @@ pub enum GlobalColumn {
     },
 }
 
-/// Configures and builds [`DistributedOperators`]: the options of [`OperatorBuilder`], the pair
-/// smoothing taken from the cloud's [`super::Halo`].
-pub struct DistributedOperatorBuilder<'a, K: Kernel + ?Sized, const D: usize> {
+/// The inputs of a distributed build beside the shared [`BuildSettings`]: the partitioned
+/// cloud and the kernel (the pair smoothing is the cloud's [`super::Halo`]'s).
+pub struct Distributed<'a, K: Kernel + ?Sized, const D: usize> {
     cloud: &'a DistributedCloud<D>,
     kernel: &'a K,
-    order: usize,
-    planes: Vec<MirrorPlane>,
-    requests: Vec<Derivative>,
-    policy: IllConditioned,
-    condition_limit: f64,
 }
 
+impl<K: Kernel + ?Sized, const D: usize> Stage for Distributed<'_, K, D> {
+    const DIM: usize = D;
+}
+
+/// Configures and builds [`DistributedOperators`]: the shared options of [`Builder`] (those of
+/// [`OperatorBuilder`] that do not depend on a rank's neighbours: order, outputs, mirror
+/// planes, moment system, stability, policies).
+pub type DistributedOperatorBuilder<'a, K, const D: usize> = Builder<Distributed<'a, K, D>>;
+
 impl<'a, K: Kernel + ?Sized, const D: usize> DistributedOperatorBuilder<'a, K, D> {
-    /// The defaults of [`OperatorBuilder::new`].
+    /// The defaults of [`OperatorBuilder::new`] ([`BuildSettings::new`]).
     pub fn new(cloud: &'a DistributedCloud<D>, kernel: &'a K) -> Self {
-        Self {
-            cloud,
-            kernel,
-            order: 2,
-            planes: Vec::new(),
-            requests: Vec::new(),
-            policy: IllConditioned::Error,
-            condition_limit: 1e10,
-        }
-    }
-    /// The Taylor order (0, 1, 2).
-    pub fn order(mut self, order: usize) -> Self {
-        self.order = order;
-        self
-    }
-    /// Adds a mirror plane.
-    pub fn mirror(mut self, plane: MirrorPlane) -> Self {
-        self.planes.push(plane);
-        self
-    }
-    /// Asks for an output.
-    pub fn request(mut self, d: Derivative) -> Self {
-        self.requests.push(d);
-        self
-    }
-    /// The policy for ill-conditioned owned particles.
-    pub fn on_ill_conditioned(mut self, policy: IllConditioned) -> Self {
-        self.policy = policy;
-        self
-    }
-    /// The largest acceptable condition estimate.
-    pub fn condition_limit(mut self, limit: f64) -> Self {
-        self.condition_limit = limit;
-        self
+        Builder::with_stage(Distributed { cloud, kernel })
     }
 
     /// Builds the owned rows on every rank. Collective.
@@ -105,39 +76,40 @@ impl<'a, K: Kernel + ?Sized, const D: usize> DistributedOperatorBuilder<'a, K, D
     where
         K: AsDynKernel,
     {
-        let halo = self.cloud.halo();
-        let ids = self.cloud.global_ids();
-        let built = if self.kernel.support() > halo.support {
+        let Distributed { cloud, kernel } = self.stage;
+        let settings = self.settings;
+        let halo = cloud.halo();
+        let ids = cloud.global_ids();
+        let built = if kernel.support() > halo.support {
             Err(MsphError::BadParameter {
                 name: "kernel support (in units of h)",
-                value: self.kernel.support(),
+                value: kernel.support(),
                 why: "exceeds the halo's support; partition the cloud with Halo::for_kernel",
             })
         } else {
-            let mut b = OperatorBuilder::new(self.cloud.local(), self.kernel)
-                .order(self.order)
+            let mut b = OperatorBuilder::new(cloud.local(), kernel);
+            // The halo particles' rows under the fallback policy (the user's applies to the
+            // owned rows below); no boundary layer of the fit, no adaptive enlargement and the
+            // smoothing lengths as given: a halo particle's first moment and enlargement would
+            // depend on particles beyond the halo.
+            b.settings = BuildSettings {
+                policy: IllConditioned::FallBack,
+                system: settings.system.without_layer(),
+                ..settings.clone()
+            };
+            let b = b
                 .pair_smoothing(halo.pair)
-                .requests(self.requests.iter().copied())
-                .condition_limit(self.condition_limit)
-                .on_ill_conditioned(IllConditioned::FallBack)
-                // The smoothing lengths as given, no adaptive enlargement and no boundary layer
-                // of the fit: a halo particle's enlargement and first moment would depend on
-                // particles beyond the halo.
                 .support_rule(SupportRule::Given)
                 .adaptive(None)
-                .moment_system(MomentSystem::default_for(D).without_layer())
                 .on_poor_quality(PoorQuality::Report);
-            for &p in &self.planes {
-                b = b.mirror(p);
-            }
             b.build().map_err(|e| to_global(e, ids))
         };
         let ops = agree(comm, "the local operator build", built)?;
-        let failed = (self.policy == IllConditioned::Error)
+        let failed = (settings.policy == IllConditioned::Error)
             .then(|| {
-                self.cloud.owned().iter().find_map(|&k| {
+                cloud.owned().iter().find_map(|&k| {
                     let r = ops.reports()[k];
-                    (r.order < self.order).then(|| self.failure(ids[k], r))
+                    (r.order < settings.order).then(|| failure::<D>(&settings, ids[k], r))
                 })
             })
             .flatten();
@@ -149,30 +121,30 @@ impl<'a, K: Kernel + ?Sized, const D: usize> DistributedOperatorBuilder<'a, K, D
         Ok(DistributedOperators {
             ops,
             global: ids.to_vec(),
-            owner: self.cloud.owners().to_vec(),
-            owned: self.cloud.owned().to_vec(),
-            n_planes: self.planes.len(),
+            owner: cloud.owners().to_vec(),
+            owned: cloud.owned().to_vec(),
+            n_planes: settings.planes.len(),
         })
     }
+}
 
-    /// The error the single-process build gives for particle `id` that fell back.
-    fn failure(&self, id: usize, r: ParticleReport) -> MsphError {
-        let needed = system_size(D, self.order);
-        if r.neighbours < needed {
-            MsphError::TooFewNeighbours {
-                particle: id,
-                neighbours: r.neighbours,
-                needed,
-                order: self.order,
-            }
-        } else {
-            MsphError::IllConditioned {
-                particle: id,
-                order: self.order,
-                neighbours: r.neighbours,
-                condition: f64::NAN,
-                limit: self.condition_limit,
-            }
+/// The error the single-process build gives for particle `id` that fell back.
+fn failure<const D: usize>(s: &BuildSettings, id: usize, r: ParticleReport) -> MsphError {
+    let needed = system_size(D, s.order);
+    if r.neighbours < needed {
+        MsphError::TooFewNeighbours {
+            particle: id,
+            neighbours: r.neighbours,
+            needed,
+            order: s.order,
+        }
+    } else {
+        MsphError::IllConditioned {
+            particle: id,
+            order: s.order,
+            neighbours: r.neighbours,
+            condition: f64::NAN,
+            limit: s.condition_limit,
         }
     }
 }

@@ -1,138 +1,97 @@
-//! [`OperatorBuilder`]: the options of a build and the parallel loop over stencils.
+//! [`OperatorBuilder`]: the single-process build's options and the parallel loop over stencils.
 
 use super::assemble::{merge, Disjoint, OwnRow};
 use super::dispatch::{build_1d, build_2d, build_3d};
+use super::settings::{Builder, Stage};
 use super::stencil::{lattice_reference, solve, Ctx, Failure, Packed, Scratch};
 use super::{
-    Adaptive, BuildSummary, Derivative, IllConditioned, MomentSystem, Operators, ParticleReport,
-    PoorQuality, Stability,
+    Adaptive, BuildSummary, IllConditioned, Operators, ParticleReport, PoorQuality, Stability,
 };
 use crate::cloud::Cloud;
 use crate::error::{MsphError, Result};
 use crate::kernel::{AsDynKernel, Kernel};
 use crate::moments::system_size;
 use crate::monomorphic::dispatch;
-use crate::neighbours::{gather_row, search_rows, spatial_order, MirrorPlane, PairSmoothing};
+use crate::neighbours::{gather_row, search_rows, spatial_order, PairSmoothing};
 use crate::sparse::SparsityPattern;
 use crate::support::{Support, SupportOptions, SupportRule};
 use rayon::prelude::*;
 use std::sync::Arc;
 use std::time::Instant;
 
-/// Configures and builds [`Operators`].
-pub struct OperatorBuilder<'a, K: Kernel + ?Sized, const D: usize> {
+/// The inputs of a single-process build beside the shared [`BuildSettings`]: the cloud, the
+/// kernel, and the options of the support stage, the adaptive step, the targets and the pool.
+pub struct Serial<'a, K: Kernel + ?Sized, const D: usize> {
     pub(super) cloud: &'a Cloud<D>,
     pub(super) kernel: &'a K,
-    pub(super) order: usize,
-    pub(super) planes: Vec<MirrorPlane>,
     pub(super) pair: PairSmoothing,
-    pub(super) requests: Vec<Derivative>,
-    pub(super) policy: IllConditioned,
-    pub(super) condition_limit: f64,
     pub(super) rule: Option<SupportRule>,
     pub(super) support: Option<&'a Support<D>>,
     pub(super) adaptive: Option<Adaptive>,
-    pub(super) quality_limit: f64,
     pub(super) poor: PoorQuality,
     pub(super) targets: Option<(&'a [[f64; D]], &'a [f64])>,
     pub(super) threads: Option<usize>,
-    pub(super) system: MomentSystem,
-    pub(super) stability: Stability,
 }
+
+impl<K: Kernel + ?Sized, const D: usize> Stage for Serial<'_, K, D> {
+    const DIM: usize = D;
+}
+
+/// Configures and builds [`Operators`]: the shared options of [`Builder`] (order, outputs,
+/// mirror planes, moment system, stability, policies) and those of a single-process build.
+pub type OperatorBuilder<'a, K, const D: usize> = Builder<Serial<'a, K, D>>;
 
 impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
     /// A builder at order 2 (MSPH), gather smoothing lengths, no mirror planes, no outputs yet,
     /// the default support rule ([`SupportRule::default_for`]: the given h in 1D, at least 9
     /// (2D) or 15 (3D) neighbours), the default adaptive enlargement ([`Adaptive::default_for`]:
     /// off in 1D, `h_i` grown by 1.25 up to 2 times where a stencil fails in 2D and 3D), a
-    /// condition limit of `1e10`, a quality limit of 10 ([`Self::quality_limit`]), erroring on
-    /// stencils that are still singular, ill-conditioned or short of neighbours, and on those
+    /// condition limit of `1e10`, a quality limit of 10 ([`Builder::quality_limit`]), erroring
+    /// on stencils that are still singular, ill-conditioned or short of neighbours, and on those
     /// whose quality still exceeds the limit in 2D and 3D ([`PoorQuality::default_for`]; in 1D
     /// they are reported), and the default moment system ([`MomentSystem::default_for`]: the
     /// paper's Eq. 2.5 in 1D; in 2D and 3D Eq. 2.5 with a least-squares fit one order higher
     /// where a boundary truncates the support or the Laplacian's leading truncation term is
     /// large, [`MomentSystem::TruncationFit`]).
     pub fn new(cloud: &'a Cloud<D>, kernel: &'a K) -> Self {
-        Self {
+        Builder::with_stage(Serial {
             cloud,
             kernel,
-            order: 2,
-            planes: Vec::new(),
             pair: PairSmoothing::Gather,
-            requests: Vec::new(),
-            policy: IllConditioned::Error,
-            condition_limit: 1e10,
             rule: None,
             support: None,
             adaptive: Adaptive::default_for(D),
-            quality_limit: 10.0,
             poor: PoorQuality::default_for(D),
             targets: None,
             threads: None,
-            system: MomentSystem::default_for(D),
-            stability: Stability::default_for(D),
-        }
-    }
-    /// What to do with Laplacian rows whose Gershgorin disc reaches into the right half-plane
-    /// (default [`Stability::default_for`] the dimension: reported in 1D, replaced by the
-    /// positive least-norm stencil in 2D and 3D). How many rows were refitted is in
-    /// [`Operators::summary`], which ones in [`ParticleReport::positive`].
-    pub fn stability(mut self, stability: Stability) -> Self {
-        self.stability = stability;
-        self
-    }
-    /// The moment system of the stencils (default [`MomentSystem::default_for`] the dimension:
-    /// Eq. 2.5 in 1D, least squares where the support is truncated in 2D and 3D). How many
-    /// stencils were solved by least squares is in [`Operators::summary`], which ones in
-    /// [`ParticleReport::least_squares`].
-    pub fn moment_system(mut self, system: MomentSystem) -> Self {
-        self.system = system;
-        self
-    }
-    /// The Taylor order: 0 (SPH, Shepard-normalised value), 1 (CSPM), 2 (MSPH).
-    pub fn order(mut self, order: usize) -> Self {
-        self.order = order;
-        self
-    }
-    /// Adds a mirror plane (ghost particles across it). It must bound the cloud.
-    pub fn mirror(mut self, plane: MirrorPlane) -> Self {
-        self.planes.push(plane);
-        self
+        })
     }
     /// How a pair's smoothing length is taken (default [`PairSmoothing::Gather`]).
     pub fn pair_smoothing(mut self, pair: PairSmoothing) -> Self {
-        self.pair = pair;
+        self.stage.pair = pair;
         self
     }
     /// The support rule (default [`SupportRule::default_for`] the dimension and order).
     pub fn support_rule(mut self, rule: SupportRule) -> Self {
-        self.rule = Some(rule);
+        self.stage.rule = Some(rule);
         self
     }
     /// Reuses a support stage built once ([`Support::new`]): its smoothing lengths, mirror
     /// planes, pair rule and neighbour lists replace the builder's (the planes and pair rule
     /// given to the builder are ignored).
     pub fn with_support(mut self, support: &'a Support<D>) -> Self {
-        self.support = Some(support);
+        self.stage.support = Some(support);
         self
     }
     /// The adaptive enlargement of failing stencils (`None`: off).
     pub fn adaptive(mut self, adaptive: Option<Adaptive>) -> Self {
-        self.adaptive = adaptive;
-        self
-    }
-    /// The largest acceptable stencil quality (truncation bound over its lattice value, see
-    /// [`ParticleReport::quality`]); default 10 (lattice stencils, boundary ones included, are
-    /// below 4, graded ones below 7; on uniformly random clouds a few stencils in a thousand
-    /// exceed 10).
-    pub fn quality_limit(mut self, limit: f64) -> Self {
-        self.quality_limit = limit;
+        self.stage.adaptive = adaptive;
         self
     }
     /// What to do with a stencil whose quality still exceeds the limit after enlargement
     /// (default [`PoorQuality::default_for`] the dimension).
     pub fn on_poor_quality(mut self, p: PoorQuality) -> Self {
-        self.poor = p;
+        self.stage.poor = p;
         self
     }
     /// Builds the operators at the given target points (smoothing length `h[t]` at target `t`)
@@ -140,91 +99,28 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
     /// rule applies to the targets too (with [`SupportRule::AtLeast`] a target's h is raised to
     /// reach its `k` nearest sources).
     pub fn targets(mut self, positions: &'a [[f64; D]], h: &'a [f64]) -> Self {
-        self.targets = Some((positions, h));
+        self.stage.targets = Some((positions, h));
         self
     }
     /// Runs the build on a pool of its own with this many threads (default: rayon's current
     /// pool).
     pub fn threads(mut self, threads: usize) -> Self {
-        self.threads = Some(threads);
+        self.stage.threads = Some(threads);
         self
     }
-    /// Asks for an output. Only what is asked for is solved and stored.
-    pub fn request(mut self, d: Derivative) -> Self {
-        let d = d.canonical();
-        if !self.requests.contains(&d) {
-            self.requests.push(d);
-        }
-        self
-    }
-    /// Asks for several outputs.
-    pub fn requests(mut self, ds: impl IntoIterator<Item = Derivative>) -> Self {
-        for d in ds {
-            self = self.request(d);
-        }
-        self
-    }
-    /// Asks for the gradient: the `D` first derivatives
-    /// ([`Operators::gradient`] returns them together).
-    pub fn gradient(self) -> Self {
-        self.requests((0..D).map(Derivative::D))
-    }
-    /// The policy for stencils that are singular, ill-conditioned or short of neighbours after
-    /// enlargement (default [`IllConditioned::Error`]).
-    pub fn on_ill_conditioned(mut self, policy: IllConditioned) -> Self {
-        self.policy = policy;
-        self
-    }
-    /// The largest acceptable 1-norm condition estimate of a moment matrix (default `1e10`).
-    pub fn condition_limit(mut self, limit: f64) -> Self {
-        self.condition_limit = limit;
-        self
-    }
-
     fn check(&self) -> Result<()> {
-        if self.order > 2 {
-            return Err(MsphError::BadParameter {
-                name: "order",
-                value: self.order as f64,
-                why: "the Taylor order must be 0, 1 or 2",
-            });
-        }
-        if self.condition_limit.is_nan() || self.condition_limit <= 1.0 {
-            return Err(MsphError::BadParameter {
-                name: "condition limit",
-                value: self.condition_limit,
-                why: "must exceed 1",
-            });
-        }
-        if self.quality_limit.is_nan() || self.quality_limit < 1.0 {
-            return Err(MsphError::BadParameter {
-                name: "quality limit",
-                value: self.quality_limit,
-                why: "must be at least 1 (the lattice value)",
-            });
-        }
-        if let Some(a) = self.adaptive {
+        self.settings.check(D)?;
+        if let Some(a) = self.stage.adaptive {
             a.check()?;
         }
-        self.system.check()?;
-        for &d in &self.requests {
-            d.check(D)?;
-            if d.degree() > self.order {
-                return Err(MsphError::OrderTooLow {
-                    requested: d.to_string(),
-                    needed: d.degree(),
-                    order: self.order,
-                });
-            }
-        }
-        let needed = system_size(D, self.order);
-        if !self.cloud.is_empty() && self.cloud.len() < needed {
+        let needed = system_size(D, self.settings.order);
+        if !self.stage.cloud.is_empty() && self.stage.cloud.len() < needed {
             return Err(MsphError::Unservable {
-                particle: self.cloud.len().saturating_sub(1),
+                particle: self.stage.cloud.len().saturating_sub(1),
                 why: format!(
                     "{} particles in all, the order-{} moment system has {needed} unknowns",
-                    self.cloud.len(),
-                    self.order
+                    self.stage.cloud.len(),
+                    self.settings.order
                 ),
                 fix: "add particles or lower the Taylor order",
             });
@@ -260,7 +156,7 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
     /// [`Self::build`] at the concrete dimension and kernel type.
     pub(super) fn build_concrete(self) -> Result<Operators<D>> {
         self.check()?;
-        match self.threads {
+        match self.stage.threads {
             Some(t) => rayon::ThreadPoolBuilder::new()
                 .num_threads(t)
                 .build()
@@ -276,22 +172,22 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
 
     fn build_here(self) -> Result<Operators<D>> {
         let t0 = Instant::now();
-        let support = self.kernel.support();
+        let support = self.stage.kernel.support();
         let (owned, own_pattern) = self.own_support(support)?;
-        let sup: &Support<D> = match self.support {
+        let sup: &Support<D> = match self.stage.support {
             Some(s) => s,
             None => owned.as_ref().expect("built above"),
         };
         let ext = sup.extended();
         let pair = sup.pair();
         // Ghosts exist within the support's reach only: no growth beyond it.
-        let adaptive = self.adaptive.map(|mut a| {
+        let adaptive = self.stage.adaptive.map(|mut a| {
             a.max_growth = a.max_growth.min(sup.reach_growth());
             a
         });
         // Target rows, or the particles' own.
         let (pattern, centres, centre_h, visit): (Arc<SparsityPattern>, _, Vec<f64>, Vec<usize>) =
-            match self.targets {
+            match self.stage.targets {
                 None => (
                     own_pattern.unwrap_or_else(|| sup.pattern_arc().clone()),
                     &ext.positions()[..ext.n_real()],
@@ -312,33 +208,37 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
             .zip(ext.volumes().par_iter())
             .map(|(&x, &v)| Packed { x, v })
             .collect();
-        let reference = lattice_reference::<K, D>(self.kernel, self.order, &self.requests);
+        let reference = lattice_reference::<K, D>(
+            self.stage.kernel,
+            self.settings.order,
+            &self.settings.requests,
+        );
         let ctx = Ctx {
-            kernel: self.kernel,
+            kernel: self.stage.kernel,
             pair,
-            requests: &self.requests,
+            requests: &self.settings.requests,
             packed: &packed,
             h: ext.smoothing_lengths(),
-            condition_limit: self.condition_limit,
+            condition_limit: self.settings.condition_limit,
             reference: &reference,
-            system: self.system,
+            system: self.settings.system,
         };
         let h_max = ext.smoothing_lengths().iter().copied().fold(0.0, f64::max);
         let rows = Rows {
             ctx: &ctx,
-            order: self.order,
-            policy: self.policy,
-            poor: self.poor,
+            order: self.settings.order,
+            policy: self.settings.policy,
+            poor: self.stage.poor,
             adaptive,
-            quality_limit: self.quality_limit,
+            quality_limit: self.settings.quality_limit,
             support,
             h_max,
             tree: sup.tree(),
             pattern: &pattern,
             centres,
             centre_h: &centre_h,
-            rows_are_particles: self.targets.is_none(),
-            stability: self.stability,
+            rows_are_particles: self.stage.targets.is_none(),
+            stability: self.settings.stability,
         };
         // `rows` borrows the pattern; its last use is here, so the pattern can move on.
         let run = rows.run(&visit);
@@ -348,7 +248,7 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
                 (p, v, r)
             })
             .map_err(|e| {
-                if self.targets.is_some() {
+                if self.stage.targets.is_some() {
                     MsphError::AtTarget {
                         target: super::error_particle(&e),
                         source: Box::new(e),
@@ -361,8 +261,8 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
             &reports,
             search_seconds,
             t0.elapsed().as_secs_f64() - search_seconds,
-            self.order,
-            self.system,
+            self.settings.order,
+            self.settings.system,
         );
         Ok(Operators {
             n_rows: centres.len(),
@@ -370,9 +270,9 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
             ghosts: ext.ghosts().to_vec(),
             planes: ext.planes().to_vec(),
             pattern,
-            weights: self.requests.into_iter().zip(weights).collect(),
+            weights: self.settings.requests.into_iter().zip(weights).collect(),
             reports,
-            order: self.order,
+            order: self.settings.order,
             summary,
         })
     }
@@ -385,7 +285,7 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
         &self,
         support: f64,
     ) -> Result<(Option<Support<D>>, Option<Arc<SparsityPattern>>)> {
-        if let Some(s) = self.support {
+        if let Some(s) = self.stage.support {
             if s.kernel_support() != support {
                 return Err(MsphError::BadParameter {
                     name: "support kernel radius",
@@ -396,13 +296,17 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
             return Ok((None, None));
         }
         let opts = SupportOptions {
-            rule: Some(self.rule.unwrap_or(SupportRule::default_for(D, self.order))),
-            planes: self.planes.clone(),
-            pair: self.pair,
-            reach_growth: self.adaptive.map_or(1.0, |a| a.max_growth),
+            rule: Some(
+                self.stage
+                    .rule
+                    .unwrap_or(SupportRule::default_for(D, self.settings.order)),
+            ),
+            planes: self.settings.planes.clone(),
+            pair: self.stage.pair,
+            reach_growth: self.stage.adaptive.map_or(1.0, |a| a.max_growth),
         };
-        let mut s = Support::new_concrete(self.cloud, support, &opts)?;
-        let own_pattern = self.targets.is_none().then(|| s.take_pattern());
+        let mut s = Support::new_concrete(self.stage.cloud, support, &opts)?;
+        let own_pattern = self.stage.targets.is_none().then(|| s.take_pattern());
         Ok((Some(s), own_pattern))
     }
 
@@ -436,7 +340,7 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
                 let src = &sup.extended().positions()[..n];
                 let d = crate::knn::kth_nearest_source(src, x, k);
                 let keep = matches!(sup.rule(), SupportRule::AtLeast { .. });
-                let r = self.kernel.support();
+                let r = self.stage.kernel.support();
                 Ok(h.iter()
                     .zip(d)
                     .map(|(&ht, dk)| {

@@ -2,7 +2,8 @@
 //! [`OperatorBuilder::build`] erases the kernel to `&dyn Kernel` and calls [`build_1d`],
 //! [`build_2d`] or [`build_3d`], which are not generic and so are compiled in this crate only.
 
-use super::builder::OperatorBuilder;
+use super::builder::{OperatorBuilder, Serial};
+use super::settings::Builder;
 use super::Operators;
 use crate::error::Result;
 use crate::kernel::{AsDynKernel, Kernel};
@@ -24,43 +25,31 @@ impl<'a, K: Kernel + AsDynKernel + ?Sized, const D: usize> OperatorBuilder<'a, K
     /// The same builder with the kernel as a trait object, spelled at dimension `E`, which
     /// must equal `D`.
     pub(super) fn erased_at_dim<const E: usize>(self) -> OperatorBuilder<'a, dyn Kernel + 'a, E> {
-        let OperatorBuilder {
+        let Builder { settings, stage } = self;
+        let Serial {
             cloud,
             kernel,
-            order,
-            planes,
             pair,
-            requests,
-            policy,
-            condition_limit,
             rule,
             support,
             adaptive,
-            quality_limit,
             poor,
             targets,
             threads,
-            system,
-            stability,
-        } = self;
-        OperatorBuilder {
-            cloud: cast_ref(cloud),
-            kernel: kernel.as_dyn(),
-            order,
-            planes,
-            pair,
-            requests,
-            policy,
-            condition_limit,
-            rule,
-            support: support.map(cast_ref),
-            adaptive,
-            quality_limit,
-            poor,
-            targets: targets.map(|(x, h)| (cast_points::<D, E>(x), h)),
-            threads,
-            system,
-            stability,
+        } = stage;
+        Builder {
+            settings,
+            stage: Serial {
+                cloud: cast_ref(cloud),
+                kernel: kernel.as_dyn(),
+                pair,
+                rule,
+                support: support.map(cast_ref),
+                adaptive,
+                poor,
+                targets: targets.map(|(x, h)| (cast_points::<D, E>(x), h)),
+                threads,
+            },
         }
     }
 }

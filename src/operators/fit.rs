@@ -23,6 +23,7 @@ use super::stencil::{refuse_non_finite, worst_quality, Ctx, Failure, Solved};
 use super::Derivative;
 use super::ParticleReport;
 use crate::kernel::Kernel;
+use crate::moments::lu::{norm1, DenseLu};
 use crate::neighbours::gather_row;
 
 /// The highest order of the fit.
@@ -123,126 +124,6 @@ fn coefficients(d: Derivative, dim: usize, basis: &[[u8; 3]]) -> Vec<f64> {
     }
     c
 }
-
-/// Dense LU with partial pivoting of an `n x n` row-major matrix, for the fit's systems (up to
-/// 20 unknowns; the order-2 systems of Eq. 2.5 use the unrolled [`crate::moments`] one).
-struct DenseLu {
-    n: usize,
-    a: Vec<f64>,
-    piv: Vec<usize>,
-}
-
-impl DenseLu {
-    fn new(mut a: Vec<f64>, n: usize) -> Option<Self> {
-        debug_assert!(n <= MAX_UNKNOWNS);
-        let mut piv = vec![0; n];
-        for k in 0..n {
-            let (mut p, mut best) = (k, a[k * n + k].abs());
-            for r in k + 1..n {
-                if a[r * n + k].abs() > best {
-                    best = a[r * n + k].abs();
-                    p = r;
-                }
-            }
-            if best == 0.0 || !best.is_finite() {
-                return None;
-            }
-            piv[k] = p;
-            if p != k {
-                for c in 0..n {
-                    a.swap(k * n + c, p * n + c);
-                }
-            }
-            let inv = 1.0 / a[k * n + k];
-            for r in k + 1..n {
-                let l = a[r * n + k] * inv;
-                a[r * n + k] = l;
-                for c in k + 1..n {
-                    a[r * n + c] -= l * a[k * n + c];
-                }
-            }
-        }
-        Some(Self { n, a, piv })
-    }
-
-    fn solve(&self, x: &mut [f64]) {
-        let (n, a) = (self.n, &self.a);
-        for k in 0..n {
-            x.swap(k, self.piv[k]);
-        }
-        for r in 1..n {
-            let s: f64 = (0..r).map(|c| a[r * n + c] * x[c]).sum();
-            x[r] -= s;
-        }
-        for r in (0..n).rev() {
-            let s: f64 = (r + 1..n).map(|c| a[r * n + c] * x[c]).sum();
-            x[r] = (x[r] - s) / a[r * n + r];
-        }
-    }
-
-    fn solve_transposed(&self, x: &mut [f64]) {
-        let (n, a) = (self.n, &self.a);
-        for r in 0..n {
-            let s: f64 = (0..r).map(|c| a[c * n + r] * x[c]).sum();
-            x[r] = (x[r] - s) / a[r * n + r];
-        }
-        for r in (0..n).rev() {
-            let s: f64 = (r + 1..n).map(|c| a[c * n + r] * x[c]).sum();
-            x[r] -= s;
-        }
-        for k in (0..n).rev() {
-            x.swap(k, self.piv[k]);
-        }
-    }
-
-    /// Hager's estimate of `||B^{-1}||_1` with Higham's alternating-vector safeguard (as the
-    /// order-2 solver's).
-    fn inverse_norm1_estimate(&self) -> f64 {
-        let n = self.n;
-        // Stack vectors (n <= 20, the cubic basis in 3D): no allocation per iteration.
-        let mut x = [0.0; MAX_UNKNOWNS];
-        x[..n].fill(1.0 / n as f64);
-        let mut est = 0.0;
-        for iter in 0..5 {
-            let mut y = x;
-            self.solve(&mut y[..n]);
-            let e: f64 = y[..n].iter().map(|v| v.abs()).sum();
-            if iter > 0 && e <= est {
-                break;
-            }
-            est = e;
-            let mut z = [0.0; MAX_UNKNOWNS];
-            for (zk, &v) in z[..n].iter_mut().zip(&y[..n]) {
-                *zk = if v >= 0.0 { 1.0 } else { -1.0 };
-            }
-            self.solve_transposed(&mut z[..n]);
-            let (j, zmax) = z[..n].iter().enumerate().fold((0, 0.0f64), |b, (k, v)| {
-                if v.abs() > b.1 {
-                    (k, v.abs())
-                } else {
-                    b
-                }
-            });
-            let ztx: f64 = z[..n].iter().zip(&x[..n]).map(|(a, b)| a * b).sum();
-            if iter > 0 && zmax <= ztx {
-                break;
-            }
-            x = [0.0; MAX_UNKNOWNS];
-            x[j] = 1.0;
-        }
-        let mut b = [0.0; MAX_UNKNOWNS];
-        for (k, bk) in b[..n].iter_mut().enumerate() {
-            let s = if k % 2 == 0 { 1.0 } else { -1.0 };
-            *bk = s * (1.0 + k as f64 / (n as f64 - 1.0).max(1.0));
-        }
-        self.solve(&mut b[..n]);
-        let alt = 2.0 * b[..n].iter().map(|v| v.abs()).sum::<f64>() / (3.0 * n as f64);
-        est.max(alt)
-    }
-}
-
-/// The most unknowns of a fit: the cubic basis in 3D.
-const MAX_UNKNOWNS: usize = 20;
 
 /// The number of unknowns of the fit of `order` in `dim` dimensions, and the points it needs.
 pub(crate) fn fit_size(dim: usize, order: usize) -> (usize, usize) {
@@ -357,13 +238,11 @@ pub(crate) fn solve_fit<K: Kernel + ?Sized, const D: usize>(
             }
         }
     }
-    let norm1 = (0..n)
-        .map(|c| (0..n).map(|r| b[r * n + c].abs()).sum::<f64>())
-        .fold(0.0, f64::max);
-    let lu = DenseLu::new(b, n).ok_or(Failure::IllConditioned {
+    let norm = norm1(&b, n, n);
+    let lu = DenseLu::new(b, vec![0; n], n, n).ok_or(Failure::IllConditioned {
         condition: f64::INFINITY,
     })?;
-    let condition = norm1 * lu.inverse_norm1_estimate();
+    let condition = norm * lu.inverse_norm1_estimate();
     if !(condition.is_finite() && condition <= ctx.condition_limit) {
         return Err(Failure::IllConditioned { condition });
     }

@@ -152,11 +152,13 @@ mod fit;
 mod layer;
 mod positive;
 mod report;
+mod settings;
 mod stability;
 mod stencil;
 
-pub use builder::OperatorBuilder;
+pub use builder::{OperatorBuilder, Serial};
 pub use report::{BuildSummary, ParticleReport};
+pub use settings::{BuildSettings, Builder, Stage};
 pub use stability::Stability;
 
 use crate::error::{MsphError, Result};
@@ -189,14 +191,14 @@ impl Derivative {
         }
     }
 
-    fn canonical(self) -> Self {
+    pub(crate) fn canonical(self) -> Self {
         match self {
             Self::D2(a, b) if a > b => Self::D2(b, a),
             d => d,
         }
     }
 
-    fn check(self, dim: usize) -> Result<()> {
+    pub(crate) fn check(self, dim: usize) -> Result<()> {
         let bad = match self {
             Self::D(a) => (a >= dim).then_some(a),
             Self::D2(a, b) => (a.max(b) >= dim).then_some(a.max(b)),
@@ -417,7 +419,7 @@ impl MomentSystem {
         }
     }
 
-    fn check(&self) -> Result<()> {
+    pub(crate) fn check(&self) -> Result<()> {
         match self.fit_thresholds() {
             Some((t, _)) if t.is_nan() || t < 0.0 => Err(MsphError::BadParameter {
                 name: "first-moment threshold",

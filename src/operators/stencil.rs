@@ -26,9 +26,8 @@
 
 use super::{Derivative, MomentSystem};
 use crate::kernel::Kernel;
-use crate::moments::{
-    dot_prefix, kernel_row, norm1, rank1_update, system_size, taylor_row, SmallLu, NMAX,
-};
+use crate::moments::lu::{norm1, DenseLu, StackLu};
+use crate::moments::{dot_prefix, kernel_row, rank1_update, system_size, taylor_row, NMAX};
 use crate::neighbours::PairSmoothing;
 
 /// A point of the extended source cloud: position and volume side by side (one cache line per
@@ -142,10 +141,11 @@ pub(crate) fn solve<K: Kernel + ?Sized, const D: usize>(
     let least_squares = matches!(ctx.system, MomentSystem::LeastSquares);
     let (mut b, first_moment) = assemble(ctx, xc, hc, cols, p, least_squares, s);
     let rs = equilibrate(&mut b, n);
-    let lu = SmallLu::new(&b, n).ok_or(Failure::IllConditioned {
+    let norm = norm1(b.as_flattened(), n, NMAX);
+    let lu = DenseLu::new(b, [0; NMAX], n, NMAX).ok_or(Failure::IllConditioned {
         condition: f64::INFINITY,
     })?;
-    let condition = norm1(&b, n) * lu.inverse_norm1_estimate();
+    let condition = norm * lu.inverse_norm1_estimate();
     if !(condition.is_finite() && condition <= ctx.condition_limit) {
         return Err(Failure::IllConditioned { condition });
     }
@@ -204,7 +204,7 @@ pub(super) fn refuse_non_finite(w: &[f64]) -> Result<(), Failure> {
 
 /// Assembles the moment matrix `B = sum_j Phi(j) Theta(j)^T V_j` (Eq. 2.5, or its least-squares
 /// form when `least_squares` and `p > 0`) in coordinates scaled by `hc`, keeping `Phi(j) V_j`,
-/// `Theta(j)` and `|xi_j|^{p + 1}` of every point in `s`. Returns `B` (row-major, stride [`NMAX`]) and
+/// `Theta(j)` and `|xi_j|^{p + 1}` of every point in `s`. Returns `B` (row-major, [`NMAX`] columns) and
 /// the normalised first moment of the support.
 #[inline(always)]
 fn assemble<K: Kernel + ?Sized, const D: usize>(
@@ -215,11 +215,11 @@ fn assemble<K: Kernel + ?Sized, const D: usize>(
     p: usize,
     least_squares: bool,
     s: &mut Scratch,
-) -> ([f64; NMAX * NMAX], f64) {
+) -> ([[f64; NMAX]; NMAX], f64) {
     let n = system_size(D, p);
     let inv_h = 1.0 / hc;
     let inv_hd = inv_h.powi(D as i32);
-    let mut b = [0.0; NMAX * NMAX];
+    let mut b = [[0.0; NMAX]; NMAX];
     s.phi_v.clear();
     s.theta.clear();
     s.rho_p1.clear();
@@ -253,7 +253,7 @@ fn assemble<K: Kernel + ?Sized, const D: usize>(
     if least_squares && p > 0 {
         // Phi_alpha(j) V_j = W_j V_j Theta_alpha(j): from the kernel values already in hand
         // (Phi_0 = W, Theta_0 = 1, so column 0 is unchanged).
-        b = [0.0; NMAX * NMAX];
+        b = [[0.0; NMAX]; NMAX];
         for (pv, th) in s.phi_v.iter_mut().zip(&s.theta) {
             let wv = pv[0];
             for (q, t) in pv[..n].iter_mut().zip(th) {
@@ -268,14 +268,14 @@ fn assemble<K: Kernel + ?Sized, const D: usize>(
 /// Equilibrates the rows of the `n x n` matrix `b` (each divided by its largest magnitude, where
 /// that is positive and finite) and returns the row scale factors, which also apply to `Phi`.
 #[inline(always)]
-fn equilibrate(b: &mut [f64; NMAX * NMAX], n: usize) -> [f64; NMAX] {
+fn equilibrate(b: &mut [[f64; NMAX]; NMAX], n: usize) -> [f64; NMAX] {
     let mut rs = [1.0; NMAX];
     for r in 0..n {
-        let m = (0..n).map(|c| b[r * NMAX + c].abs()).fold(0.0, f64::max);
+        let m = (0..n).map(|c| b[r][c].abs()).fold(0.0, f64::max);
         if m > 0.0 && m.is_finite() {
             rs[r] = 1.0 / m;
             for c in 0..n {
-                b[r * NMAX + c] *= rs[r];
+                b[r][c] *= rs[r];
             }
         }
     }
@@ -290,7 +290,7 @@ fn equilibrate(b: &mut [f64; NMAX * NMAX], n: usize) -> [f64; NMAX] {
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn output_weights<const D: usize>(
-    lu: &SmallLu,
+    lu: &StackLu<NMAX>,
     rs: &[f64; NMAX],
     hc: f64,
     d: Derivative,

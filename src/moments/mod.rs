@@ -25,6 +25,8 @@
 
 use crate::kernel::Kernel;
 
+pub(crate) mod lu;
+
 /// The largest system size: 3D, order 2.
 pub(crate) const NMAX: usize = 10;
 
@@ -165,16 +167,16 @@ pub(crate) fn taylor_row<const D: usize>(xi: &[f64; D], order: usize, out: &mut 
 /// sizes that occur (1, 2, 3, 4, 6, 10).
 #[inline(always)]
 pub(crate) fn rank1_update(
-    b: &mut [f64; NMAX * NMAX],
+    b: &mut [[f64; NMAX]; NMAX],
     phi: &[f64; NMAX],
     theta: &[f64; NMAX],
     n: usize,
 ) {
     #[inline(always)]
-    fn fixed<const N: usize>(b: &mut [f64; NMAX * NMAX], phi: &[f64; NMAX], theta: &[f64; NMAX]) {
+    fn fixed<const N: usize>(b: &mut [[f64; NMAX]; NMAX], phi: &[f64; NMAX], theta: &[f64; NMAX]) {
         for r in 0..N {
             let pr = phi[r];
-            let row = &mut b[r * NMAX..r * NMAX + N];
+            let row = &mut b[r][..N];
             for (bc, tc) in row.iter_mut().zip(&theta[..N]) {
                 *bc += pr * tc;
             }
@@ -191,7 +193,7 @@ pub(crate) fn rank1_update(
             for r in 0..n {
                 let pr = phi[r];
                 for c in 0..n {
-                    b[r * NMAX + c] += pr * theta[c];
+                    b[r][c] += pr * theta[c];
                 }
             }
         }
@@ -226,231 +228,9 @@ pub(crate) fn dot_prefix(z: &[f64; NMAX], p: &[f64; NMAX], m: usize) -> f64 {
     }
 }
 
-/// LU factorisation with partial pivoting of an `n x n` matrix (`n <= NMAX`), row-major, in place.
-#[derive(Clone, Debug)]
-pub(crate) struct SmallLu {
-    n: usize,
-    a: [f64; NMAX * NMAX],
-    piv: [usize; NMAX],
-}
-
-impl SmallLu {
-    /// Factorises the leading `n x n` block of `b` (row stride `NMAX`). `None` if a pivot is zero
-    /// or not finite.
-    #[inline]
-    pub(crate) fn new(b: &[f64; NMAX * NMAX], n: usize) -> Option<Self> {
-        let mut a = *b;
-        let mut piv = [0; NMAX];
-        for k in 0..n {
-            let mut p = k;
-            let mut best = a[k * NMAX + k].abs();
-            for r in k + 1..n {
-                let v = a[r * NMAX + k].abs();
-                if v > best {
-                    best = v;
-                    p = r;
-                }
-            }
-            if best == 0.0 || !best.is_finite() {
-                return None;
-            }
-            piv[k] = p;
-            if p != k {
-                for c in 0..n {
-                    a.swap(k * NMAX + c, p * NMAX + c);
-                }
-            }
-            let inv = 1.0 / a[k * NMAX + k];
-            for r in k + 1..n {
-                let l = a[r * NMAX + k] * inv;
-                a[r * NMAX + k] = l;
-                if l != 0.0 {
-                    for c in k + 1..n {
-                        a[r * NMAX + c] -= l * a[k * NMAX + c];
-                    }
-                }
-            }
-        }
-        Some(Self { n, a, piv })
-    }
-
-    /// Solves `B x = b` in place.
-    #[inline]
-    pub(crate) fn solve(&self, x: &mut [f64]) {
-        // A constant size per arm lets the compiler unroll the triangular solves.
-        match self.n {
-            1 => self.solve_impl(x, 1),
-            2 => self.solve_impl(x, 2),
-            3 => self.solve_impl(x, 3),
-            4 => self.solve_impl(x, 4),
-            6 => self.solve_impl(x, 6),
-            10 => self.solve_impl(x, 10),
-            n => self.solve_impl(x, n),
-        }
-    }
-
-    #[inline(always)]
-    fn solve_impl(&self, x: &mut [f64], n: usize) {
-        let a = &self.a;
-        let x = &mut x[..n];
-        for k in 0..n {
-            x.swap(k, self.piv[k]);
-        }
-        for r in 1..n {
-            let s: f64 = (0..r).map(|c| a[r * NMAX + c] * x[c]).sum();
-            x[r] -= s;
-        }
-        for r in (0..n).rev() {
-            let s: f64 = (r + 1..n).map(|c| a[r * NMAX + c] * x[c]).sum();
-            x[r] = (x[r] - s) / a[r * NMAX + r];
-        }
-    }
-
-    /// Solves `B^T x = b` in place.
-    #[inline]
-    pub(crate) fn solve_transposed(&self, x: &mut [f64]) {
-        match self.n {
-            1 => self.solve_transposed_impl(x, 1),
-            2 => self.solve_transposed_impl(x, 2),
-            3 => self.solve_transposed_impl(x, 3),
-            4 => self.solve_transposed_impl(x, 4),
-            6 => self.solve_transposed_impl(x, 6),
-            10 => self.solve_transposed_impl(x, 10),
-            n => self.solve_transposed_impl(x, n),
-        }
-    }
-
-    #[inline(always)]
-    fn solve_transposed_impl(&self, x: &mut [f64], n: usize) {
-        let a = &self.a;
-        let x = &mut x[..n];
-        // U^T y = b.
-        for r in 0..n {
-            let s: f64 = (0..r).map(|c| a[c * NMAX + r] * x[c]).sum();
-            x[r] = (x[r] - s) / a[r * NMAX + r];
-        }
-        // L^T w = y.
-        for r in (0..n).rev() {
-            let s: f64 = (r + 1..n).map(|c| a[c * NMAX + r] * x[c]).sum();
-            x[r] -= s;
-        }
-        for k in (0..n).rev() {
-            x.swap(k, self.piv[k]);
-        }
-    }
-
-    /// Hager's estimate of `||B^{-1}||_1` (as in LAPACK `dlacon`; Higham, Accuracy and Stability of Numerical Algorithms, Sec. 15.3), a lower
-    /// bound that is almost always within a factor 3 of the truth.
-    #[inline]
-    pub(crate) fn inverse_norm1_estimate(&self) -> f64 {
-        let n = self.n;
-        let mut x = [1.0 / n as f64; NMAX];
-        let mut est = 0.0;
-        for iter in 0..5 {
-            let mut y = x;
-            self.solve(&mut y[..n]);
-            let e: f64 = y[..n].iter().map(|v| v.abs()).sum();
-            if iter > 0 && e <= est {
-                break;
-            }
-            est = e;
-            let mut z = [0.0; NMAX];
-            for k in 0..n {
-                z[k] = if y[k] >= 0.0 { 1.0 } else { -1.0 };
-            }
-            self.solve_transposed(&mut z[..n]);
-            let (mut j, mut zmax) = (0, 0.0);
-            for (k, v) in z[..n].iter().enumerate() {
-                if v.abs() > zmax {
-                    zmax = v.abs();
-                    j = k;
-                }
-            }
-            let ztx: f64 = (0..n).map(|k| z[k] * x[k]).sum();
-            if iter > 0 && zmax <= ztx {
-                break;
-            }
-            x = [0.0; NMAX];
-            x[j] = 1.0;
-        }
-        // Higham's safeguard: the alternating vector.
-        let mut b = [0.0; NMAX];
-        for (k, bk) in b[..n].iter_mut().enumerate() {
-            let s = if k % 2 == 0 { 1.0 } else { -1.0 };
-            *bk = s * (1.0 + k as f64 / (n as f64 - 1.0).max(1.0));
-        }
-        self.solve(&mut b[..n]);
-        let alt = 2.0 * b[..n].iter().map(|v| v.abs()).sum::<f64>() / (3.0 * n as f64);
-        est.max(alt)
-    }
-}
-
-/// The 1-norm of the leading `n x n` block.
-#[inline]
-pub(crate) fn norm1(b: &[f64; NMAX * NMAX], n: usize) -> f64 {
-    (0..n)
-        .map(|c| (0..n).map(|r| b[r * NMAX + c].abs()).sum::<f64>())
-        .fold(0.0, f64::max)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn mat(n: usize, f: impl Fn(usize, usize) -> f64) -> [f64; NMAX * NMAX] {
-        let mut a = [0.0; NMAX * NMAX];
-        for r in 0..n {
-            for c in 0..n {
-                a[r * NMAX + c] = f(r, c);
-            }
-        }
-        a
-    }
-
-    #[test]
-    fn lu_solves_both_ways() {
-        let n = 5;
-        let a = mat(n, |r, c| {
-            if r == c {
-                0.1
-            } else {
-                1.0 / (1.0 + r as f64 + 2.0 * c as f64)
-            }
-        });
-        let lu = SmallLu::new(&a, n).unwrap();
-        let x0 = [1.0, -2.0, 3.0, 0.5, -1.5];
-        for transposed in [false, true] {
-            let mut b = [0.0; 5];
-            for r in 0..n {
-                b[r] = (0..n).map(|c| if transposed { a[c * NMAX + r] } else { a[r * NMAX + c] } * x0[c]).sum();
-            }
-            if transposed {
-                lu.solve_transposed(&mut b);
-            } else {
-                lu.solve(&mut b);
-            }
-            for k in 0..n {
-                // Round-off: condition (~1e2) times machine epsilon, with margin.
-                assert!((b[k] - x0[k]).abs() < 1e-12, "{transposed} {k} {}", b[k]);
-            }
-        }
-    }
-
-    #[test]
-    fn condition_estimate_of_hilbert() {
-        // 1-norm condition of the 6x6 Hilbert matrix is 2.907e7.
-        let n = 6;
-        let a = mat(n, |r, c| 1.0 / (r + c + 1) as f64);
-        let lu = SmallLu::new(&a, n).unwrap();
-        let k = norm1(&a, n) * lu.inverse_norm1_estimate();
-        assert!(k > 2.907e7 / 3.0 && k <= 2.907e7 * 1.0001, "{k}");
-    }
-
-    #[test]
-    fn singular_is_none() {
-        let a = mat(3, |r, _| r as f64);
-        assert!(SmallLu::new(&a, 3).is_none());
-    }
 
     #[test]
     fn sizes() {
