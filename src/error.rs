@@ -182,6 +182,22 @@ pub enum MsphError {
         /// What to do.
         fix: &'static str,
     },
+    /// A Taylor order above what the kernel's smoothness supplies to the paper's moment system
+    /// (Eq. 2.5 tests with the kernel's derivatives up to the order).
+    #[error(
+        "the {kernel} kernel supplies derivatives up to order {max_order} only, the moment system \
+         of order {order} needs them up to {order}: use MomentSystem::LeastSquares (kernel \
+         values only), a kernel smooth to that order (gaussian, exponential), or order at most \
+         {max_order}"
+    )]
+    KernelOrder {
+        /// The kernel's name.
+        kernel: &'static str,
+        /// The order asked for.
+        order: usize,
+        /// The kernel's highest order ([`crate::kernel::Kernel::max_order`]).
+        max_order: usize,
+    },
     /// A parameter outside its range.
     #[error("{name} = {value}: {why}")]
     BadParameter {

@@ -60,6 +60,62 @@ pub trait Kernel: Send + Sync {
     fn w_dw_over_q_d2w(&self, q: f64) -> (f64, f64, f64) {
         (self.w(q), self.dw_over_q(q), self.d2w(q))
     }
+    /// The highest order `k` of the radial derivatives `w_k = (q^{-1} d/dq)^k w` this kernel
+    /// gives finite at every `q`, the centre included (see [`Self::radial_derivatives`]): the
+    /// highest Taylor order of the paper's moment system (Eq. 2.5) with this kernel. The
+    /// default, 2, is what [`Self::dw_over_q`] and [`Self::d2w`] supply; a kernel smooth at the
+    /// centre to higher order overrides both methods.
+    fn max_order(&self) -> usize {
+        2
+    }
+    /// The radial derivatives `out[k] = w_k(q) = (q^{-1} d/dq)^k w(q)`, `k < out.len()` (at
+    /// most [`Self::max_order`] + 1 entries): the derivatives of `w` with respect to
+    /// `s = q^2 / 2`, of which every derivative `d^alpha W` of the radial kernel is made
+    /// (`crate::moments::basis`). The default gives `w`, `w' / q` and `(w'' - w' / q) / q^2`
+    /// (zero at `q = 0`, where it multiplies `xi_a xi_b = 0` at order 2).
+    fn radial_derivatives(&self, q: f64, out: &mut [f64]) {
+        let (w, g, d2) = self.w_dw_over_q_d2w(q);
+        for (k, o) in out.iter_mut().enumerate() {
+            *o = match k {
+                0 => w,
+                1 => g,
+                2 if q > 0.0 => (d2 - g) / (q * q),
+                _ => 0.0,
+            };
+        }
+    }
+}
+
+/// `out[k] = (d/ds)^k [P(s) e^{-2 s}]` for the polynomial `P` (coefficients lowest first) by
+/// Leibniz's rule: `sum_j C(k, j) P^{(j)}(s) (-2)^{k - j} e^{-2 s}`.
+fn poly_exp_derivatives(p: &[f64], s: f64, out: &mut [f64]) {
+    let e = (-2.0 * s).exp();
+    // The derivatives of P at s, P^{(j)}, j < p.len().
+    let mut dp = vec![0.0; p.len()];
+    let mut c: Vec<f64> = p.to_vec();
+    for d in dp.iter_mut() {
+        *d = c.iter().rev().fold(0.0, |acc, &ci| acc * s + ci);
+        c = c
+            .iter()
+            .enumerate()
+            .skip(1)
+            .map(|(i, &ci)| i as f64 * ci)
+            .collect();
+        if c.is_empty() {
+            break;
+        }
+    }
+    for (k, o) in out.iter_mut().enumerate() {
+        let mut sum = 0.0;
+        let mut binom = 1.0;
+        for j in 0..=k {
+            if j < dp.len() {
+                sum += binom * dp[j] * (-2f64).powi((k - j) as i32);
+            }
+            binom = binom * (k - j) as f64 / (j + 1) as f64;
+        }
+        *o = sum * e;
+    }
 }
 
 /// The normalised kernel and its derivatives in `D` dimensions, for every [`Kernel`] (also
@@ -269,6 +325,21 @@ impl Kernel for GaussianPolynomial {
         let d2 = -e * p + q * q * e * (2.0 * p + (1.0 - u) * (4.5 - 3.0 * u));
         (w, g, d2)
     }
+    /// Smooth at the centre to every order (a polynomial in `q^2` times `exp(-q^2)`); its
+    /// derivatives of order 3 and more jump at the edge of the support, `q = 2`, where the
+    /// kernel and its first two derivatives vanish.
+    fn max_order(&self) -> usize {
+        crate::moments::basis::BASIS_ORDER_MAX
+    }
+    /// With `s = q^2 / 2`, `w = (1 - s / 2)^3 exp(-2 s)`: its derivatives in `s` by Leibniz's
+    /// rule.
+    fn radial_derivatives(&self, q: f64, out: &mut [f64]) {
+        if q >= 2.0 {
+            out.fill(0.0);
+            return;
+        }
+        poly_exp_derivatives(&[1.0, -1.5, 0.75, -0.125], 0.5 * q * q, out);
+    }
 }
 
 /// The truncated exponential kernel of Eq. 3.26: `w(q) = exp(-q^2) - exp(-4)`, support 2 (with the
@@ -312,11 +383,32 @@ impl Kernel for TruncatedExponential {
             (4.0 * q * q - 2.0) * (-q * q).exp()
         }
     }
+    /// Smooth at the centre to every order (the kernel jumps at the edge of its support).
+    fn max_order(&self) -> usize {
+        crate::moments::basis::BASIS_ORDER_MAX
+    }
+    /// `w_0 = exp(-q^2) - exp(-4)`, `w_k = (-2)^k exp(-q^2)` for `k >= 1`.
+    fn radial_derivatives(&self, q: f64, out: &mut [f64]) {
+        if q > 2.0 {
+            out.fill(0.0);
+            return;
+        }
+        let e = (-q * q).exp();
+        let mut c = 1.0;
+        for (k, o) in out.iter_mut().enumerate() {
+            *o = if k == 0 { e - (-4.0f64).exp() } else { c * e };
+            c *= -2.0;
+        }
+    }
 }
 
 /// The modified quartic spline of Sec. 3.4: with `d = q / 2`,
 /// `w = (1 - d^2)^3 (1 - 6 d^2 + 8 d^3 - 3 d^4) = (1 - d)^6 (1 + d)^3 (1 + 3 d)`, support 2.
 /// Normalisation `C_1 = 1155/1436`, `C_2 = 1155/(562 pi)`, `C_3 = 45045/(26464 pi)` (for `h^-d`).
+///
+/// Its `8 d^3` term makes its third derivatives jump at the centre (`|x|^3` is `C^2` there):
+/// the paper's moment system takes it up to order 2 ([`Kernel::max_order`]); the least-squares
+/// form, which uses the kernel's values only, at any order.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct QuarticSpline;
 
@@ -405,7 +497,8 @@ impl Kernel for QuarticSpline {
 
 /// The cubic B-spline (M4) kernel: `w = 1 - 3/2 q^2 + 3/4 q^3` for `q < 1`, `(2 - q)^3 / 4` for
 /// `1 <= q < 2`; `sigma = 2/3, 10/(7 pi), 1/pi` in 1, 2, 3 D. The standard kernel of SPH, here
-/// for comparison.
+/// for comparison. `C^2` (its `q^3` term at the centre, its pieces at `q = 1`): the paper's
+/// moment system takes it up to order 2, the least-squares form at any order.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct CubicSpline;
 
@@ -494,6 +587,12 @@ impl<K: Kernel + ?Sized> Kernel for Box<K> {
     }
     fn sigma(&self, dim: usize) -> f64 {
         (**self).sigma(dim)
+    }
+    fn max_order(&self) -> usize {
+        (**self).max_order()
+    }
+    fn radial_derivatives(&self, q: f64, out: &mut [f64]) {
+        (**self).radial_derivatives(q, out)
     }
 }
 

@@ -25,10 +25,10 @@
 
 use crate::kernel::Kernel;
 
+pub(crate) mod basis;
 pub(crate) mod lu;
 
-/// The largest system size: 3D, order 2.
-pub(crate) const NMAX: usize = 10;
+pub use basis::{basis_index, multi_indices, system_size};
 
 /// The mixed second-order terms `(a, b)`, `a < b`, in basis order: `xy, yz, xz` (those with
 /// `b < D` in `D` dimensions). The one place the order of the cross terms is written down: the
@@ -59,51 +59,15 @@ pub fn second_index(dim: usize, a: usize, b: usize) -> usize {
     1 + 2 * dim + k
 }
 
-/// The multi-indices `|alpha| <= order` in `D` dimensions, ordered by degree as in Eq. 2.7:
-/// `1; x, y, z; xx, yy, zz, xy, yz, xz` (in 2D `1; x, y; xx, yy, xy`).
-pub fn multi_indices(dim: usize, order: usize) -> Vec<[u8; 3]> {
-    let mut out = vec![[0, 0, 0]];
-    if order >= 1 {
-        for a in 0..dim {
-            let mut m = [0; 3];
-            m[a] = 1;
-            out.push(m);
-        }
-    }
-    if order >= 2 {
-        for a in 0..dim {
-            let mut m = [0; 3];
-            m[a] = 2;
-            out.push(m);
-        }
-        for (a, b) in cross_terms(dim) {
-            let mut m = [0; 3];
-            m[a] = 1;
-            m[b] = 1;
-            out.push(m);
-        }
-    }
-    out
-}
-
-/// Number of unknowns of the order-`order` system in `dim` dimensions.
-pub fn system_size(dim: usize, order: usize) -> usize {
-    match order {
-        0 => 1,
-        1 => 1 + dim,
-        _ => (dim + 1) * (dim + 2) / 2,
-    }
-}
-
 /// `Phi_alpha(j)` for all `alpha` of the basis, for the scaled offset `xi` and `lambda = h_i / h_ij`:
 /// the derivatives of `lambda^D w(lambda |xi|)` with respect to `xi` (see [`Kernel`]).
 #[inline]
-pub(crate) fn kernel_row<K: Kernel + ?Sized, const D: usize>(
+pub(crate) fn kernel_row<K: Kernel + ?Sized, const D: usize, const N: usize>(
     kernel: &K,
     xi: &[f64; D],
     lambda: f64,
     order: usize,
-    out: &mut [f64; NMAX],
+    out: &mut [f64; N],
 ) {
     let rho2: f64 = xi.iter().map(|v| v * v).sum();
     let rho = rho2.sqrt();
@@ -143,7 +107,11 @@ pub(crate) fn kernel_row<K: Kernel + ?Sized, const D: usize>(
 
 /// `Theta_beta(j) = xi^beta / beta!` for the basis of [`multi_indices`].
 #[inline]
-pub(crate) fn taylor_row<const D: usize>(xi: &[f64; D], order: usize, out: &mut [f64; NMAX]) {
+pub(crate) fn taylor_row<const D: usize, const N: usize>(
+    xi: &[f64; D],
+    order: usize,
+    out: &mut [f64; N],
+) {
     out[0] = 1.0;
     if order == 0 {
         return;
@@ -163,32 +131,41 @@ pub(crate) fn taylor_row<const D: usize>(xi: &[f64; D], order: usize, out: &mut 
     }
 }
 
-/// `B += phi theta^T` on the leading `n x n` block (row stride `NMAX`), unrolled for the system
-/// sizes that occur (1, 2, 3, 4, 6, 10).
+/// `B += phi theta^T` on the leading `n x n` block, unrolled for the system sizes that occur
+/// (1, 2, 3, 4, 6, 10 at orders 0-2; 15, 20, 21, 28, 35 at orders 3-6).
 #[inline(always)]
-pub(crate) fn rank1_update(
-    b: &mut [[f64; NMAX]; NMAX],
-    phi: &[f64; NMAX],
-    theta: &[f64; NMAX],
+pub(crate) fn rank1_update<const N: usize>(
+    b: &mut [[f64; N]; N],
+    phi: &[f64; N],
+    theta: &[f64; N],
     n: usize,
 ) {
     #[inline(always)]
-    fn fixed<const N: usize>(b: &mut [[f64; NMAX]; NMAX], phi: &[f64; NMAX], theta: &[f64; NMAX]) {
-        for r in 0..N {
+    fn fixed<const M: usize, const N: usize>(
+        b: &mut [[f64; N]; N],
+        phi: &[f64; N],
+        theta: &[f64; N],
+    ) {
+        for r in 0..M {
             let pr = phi[r];
-            let row = &mut b[r][..N];
-            for (bc, tc) in row.iter_mut().zip(&theta[..N]) {
+            let row = &mut b[r][..M];
+            for (bc, tc) in row.iter_mut().zip(&theta[..M]) {
                 *bc += pr * tc;
             }
         }
     }
     match n {
-        1 => fixed::<1>(b, phi, theta),
-        2 => fixed::<2>(b, phi, theta),
-        3 => fixed::<3>(b, phi, theta),
-        4 => fixed::<4>(b, phi, theta),
-        6 => fixed::<6>(b, phi, theta),
-        10 => fixed::<10>(b, phi, theta),
+        1 => fixed::<1, N>(b, phi, theta),
+        2 => fixed::<2, N>(b, phi, theta),
+        3 => fixed::<3, N>(b, phi, theta),
+        4 => fixed::<4, N>(b, phi, theta),
+        6 => fixed::<6, N>(b, phi, theta),
+        10 => fixed::<10, N>(b, phi, theta),
+        15 => fixed::<15, N>(b, phi, theta),
+        20 => fixed::<20, N>(b, phi, theta),
+        21 => fixed::<21, N>(b, phi, theta),
+        28 => fixed::<28, N>(b, phi, theta),
+        35 => fixed::<35, N>(b, phi, theta),
         _ => {
             for r in 0..n {
                 let pr = phi[r];
@@ -202,9 +179,9 @@ pub(crate) fn rank1_update(
 
 /// `sum_{r < m} z_r p_r`, summed in index order, unrolled for the system sizes that occur.
 #[inline(always)]
-pub(crate) fn dot_prefix(z: &[f64; NMAX], p: &[f64; NMAX], m: usize) -> f64 {
+pub(crate) fn dot_prefix<const N: usize>(z: &[f64; N], p: &[f64; N], m: usize) -> f64 {
     #[inline(always)]
-    fn fixed<const M: usize>(z: &[f64; NMAX], p: &[f64; NMAX]) -> f64 {
+    fn fixed<const M: usize, const N: usize>(z: &[f64; N], p: &[f64; N]) -> f64 {
         let mut s = 0.0;
         for r in 0..M {
             s += z[r] * p[r];
@@ -212,12 +189,17 @@ pub(crate) fn dot_prefix(z: &[f64; NMAX], p: &[f64; NMAX], m: usize) -> f64 {
         s
     }
     match m {
-        1 => fixed::<1>(z, p),
-        2 => fixed::<2>(z, p),
-        3 => fixed::<3>(z, p),
-        4 => fixed::<4>(z, p),
-        6 => fixed::<6>(z, p),
-        10 => fixed::<10>(z, p),
+        1 => fixed::<1, N>(z, p),
+        2 => fixed::<2, N>(z, p),
+        3 => fixed::<3, N>(z, p),
+        4 => fixed::<4, N>(z, p),
+        6 => fixed::<6, N>(z, p),
+        10 => fixed::<10, N>(z, p),
+        15 => fixed::<15, N>(z, p),
+        20 => fixed::<20, N>(z, p),
+        21 => fixed::<21, N>(z, p),
+        28 => fixed::<28, N>(z, p),
+        35 => fixed::<35, N>(z, p),
         _ => {
             let mut s = 0.0;
             for r in 0..m {
@@ -231,15 +213,6 @@ pub(crate) fn dot_prefix(z: &[f64; NMAX], p: &[f64; NMAX], m: usize) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn sizes() {
-        for d in 1..=3 {
-            for p in 0..=2 {
-                assert_eq!(multi_indices(d, p).len(), system_size(d, p));
-            }
-        }
-    }
 
     #[test]
     fn indices_agree_with_the_multi_indices() {

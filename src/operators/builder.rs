@@ -3,9 +3,10 @@
 use super::assemble::{merge, Disjoint, OwnRow};
 use super::dispatch::{build_1d, build_2d, build_3d};
 use super::settings::{Builder, Stage};
-use super::stencil::{lattice_reference, solve, Ctx, Failure, Packed, Scratch};
+use super::stencil::{capacity, lattice_reference, solve, Ctx, Failure, Packed, Scratch};
 use super::{
-    Adaptive, BuildSummary, IllConditioned, Operators, ParticleReport, PoorQuality, Stability,
+    Adaptive, BuildSummary, IllConditioned, MomentSystem, Operators, ParticleReport, PoorQuality,
+    Stability,
 };
 use crate::cloud::Cloud;
 use crate::error::{MsphError, Result};
@@ -110,6 +111,14 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
     }
     fn check(&self) -> Result<()> {
         self.settings.check(D)?;
+        let (order, max) = (self.settings.order, self.stage.kernel.max_order());
+        if order > max && self.settings.system != MomentSystem::LeastSquares {
+            return Err(MsphError::KernelOrder {
+                kernel: self.stage.kernel.name(),
+                order,
+                max_order: max,
+            });
+        }
         if let Some(a) = self.stage.adaptive {
             a.check()?;
         }
@@ -238,7 +247,7 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
             centres,
             centre_h: &centre_h,
             rows_are_particles: self.stage.targets.is_none(),
-            stability: self.settings.stability,
+            stability: self.settings.stability_for(D),
         };
         // `rows` borrows the pattern; its last use is here, so the pattern can move on.
         let run = rows.run(&visit);
@@ -398,6 +407,16 @@ type Built = (Vec<Vec<f64>>, Vec<ParticleReport>, Vec<OwnRow>);
 
 impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
     fn run(&self, visit: &[usize]) -> Result<Built> {
+        // The stencils' buffers sized for the order's basis (the orders 0-2 in ten unknowns).
+        match capacity(system_size(D, self.order)) {
+            10 => self.run_with::<10>(visit),
+            20 => self.run_with::<20>(visit),
+            35 => self.run_with::<35>(visit),
+            _ => self.run_with::<84>(visit),
+        }
+    }
+
+    fn run_with<const N: usize>(&self, visit: &[usize]) -> Result<Built> {
         let nrows = self.centres.len();
         let nout = self.ctx.requests.len();
         let base = self.pattern;
@@ -416,7 +435,7 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
         let blocks: Vec<Block> = visit
             .par_chunks(BLOCK)
             .map(|ids| {
-                let mut s = Scratch::default();
+                let mut s = Scratch::<N>::default();
                 let mut w = Vec::new();
                 let mut own_rows = Vec::new();
                 let mut failure: Option<MsphError> = None;
@@ -471,7 +490,12 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
 
     /// Row `i`: solve, enlarge while it fails (and the adaptive step allows), then apply the
     /// policies to what still fails.
-    fn row(&self, i: usize, s: &mut Scratch, w: &mut Vec<f64>) -> Result<RowOut> {
+    fn row<const N: usize>(
+        &self,
+        i: usize,
+        s: &mut Scratch<N>,
+        w: &mut Vec<f64>,
+    ) -> Result<RowOut> {
         let ctx = self.ctx;
         let x = &self.centres[i];
         let h0 = self.centre_h[i];
@@ -558,13 +582,13 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
     /// Row `i` failed at the requested order with its support grown `g` times (its own
     /// columns, if enlarged): the error, or under [`IllConditioned::FallBack`] each output at
     /// the highest lower order that passes and can estimate it.
-    fn fall_back(
+    fn fall_back<const N: usize>(
         &self,
         i: usize,
         g: f64,
         own: Option<&[usize]>,
         failure: Failure,
-        s: &mut Scratch,
+        s: &mut Scratch<N>,
         w: &mut Vec<f64>,
     ) -> Result<ParticleReport> {
         let ctx = self.ctx;

@@ -27,26 +27,12 @@ use crate::moments::lu::{norm1, DenseLu};
 use crate::neighbours::gather_row;
 
 /// The highest order of the fit.
-pub(crate) const FIT_ORDER_MAX: usize = 3;
+pub(crate) const FIT_ORDER_MAX: usize = crate::moments::basis::BASIS_ORDER_MAX;
 
-/// The multi-indices `|beta| <= order` (`order <= 3`) in `dim` dimensions, by degree, those of
-/// degree at most 2 in the order of [`crate::moments::multi_indices`].
+/// The multi-indices `|beta| <= order` in `dim` dimensions, in the basis order of
+/// [`crate::moments::multi_indices`].
 pub(crate) fn monomials(dim: usize, order: usize) -> Vec<[u8; 3]> {
-    let mut out = crate::moments::multi_indices(dim, order.min(2));
-    if order >= 3 {
-        for a in 0..dim {
-            for b in a..dim {
-                for c in b..dim {
-                    let mut m = [0u8; 3];
-                    m[a] += 1;
-                    m[b] += 1;
-                    m[c] += 1;
-                    out.push(m);
-                }
-            }
-        }
-    }
-    out
+    crate::moments::multi_indices(dim, order)
 }
 
 /// A monomial `xi^beta / beta!` as the product it is evaluated by: `1 / beta!`, then the axes
@@ -54,7 +40,7 @@ pub(crate) fn monomials(dim: usize, order: usize) -> Vec<[u8; 3]> {
 #[derive(Clone, Copy)]
 struct Monomial {
     inv_fact: f64,
-    axes: [u8; 3],
+    axes: [u8; FIT_ORDER_MAX],
     degree: usize,
 }
 
@@ -64,7 +50,7 @@ fn products(basis: &[[u8; 3]], inv_fact: &[f64]) -> Vec<Monomial> {
         .iter()
         .zip(inv_fact)
         .map(|(m, &f)| {
-            let mut axes = [0u8; 3];
+            let mut axes = [0u8; FIT_ORDER_MAX];
             let mut degree = 0;
             for (a, &k) in m.iter().enumerate() {
                 for _ in 0..k {
@@ -106,7 +92,8 @@ fn coefficients(d: Derivative, dim: usize, basis: &[[u8; 3]]) -> Vec<f64> {
         m[a] = 1;
         m
     };
-    match d {
+    match d.canonical() {
+        Derivative::Partial(m) => set(m),
         Derivative::Value => set([0; 3]),
         Derivative::D(a) => set(unit(a)),
         Derivative::D2(a, b) => {

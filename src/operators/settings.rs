@@ -5,8 +5,11 @@
 //! as the `settings` of a [`Builder`]: the setters, their defaults and their checks are written
 //! here once, and each builder adds the options of its own stage.
 
+use super::stencil::MAX_UNKNOWNS;
 use super::{Derivative, IllConditioned, MomentSystem, Stability};
 use crate::error::{MsphError, Result};
+use crate::moments::basis::BASIS_ORDER_MAX;
+use crate::moments::system_size;
 use crate::neighbours::MirrorPlane;
 
 /// The options shared by the builders (see [`Builder`] for the setters and their defaults).
@@ -19,7 +22,8 @@ pub struct BuildSettings {
     pub(crate) condition_limit: f64,
     pub(crate) quality_limit: f64,
     pub(crate) system: MomentSystem,
-    pub(crate) stability: Stability,
+    /// `None`: [`BuildSettings::stability_for`]'s default.
+    pub(crate) stability: Option<Stability>,
 }
 
 impl BuildSettings {
@@ -35,7 +39,19 @@ impl BuildSettings {
             condition_limit: 1e10,
             quality_limit: 10.0,
             system: MomentSystem::default_for(dim),
-            stability: Stability::default_for(dim),
+            stability: None,
+        }
+    }
+
+    /// The stability pass of a `dim`-dimensional build: the one set, else
+    /// [`Stability::default_for`] the dimension at orders 0-2 and [`Stability::Report`] above
+    /// (the positive refit reproduces the quadratics only: at order 3 and more it would lower
+    /// the refitted rows' accuracy to second order).
+    pub fn stability_for(&self, dim: usize) -> Stability {
+        match self.stability {
+            Some(s) => s,
+            None if self.order <= 2 => Stability::default_for(dim),
+            None => Stability::Report,
         }
     }
 
@@ -51,11 +67,12 @@ impl BuildSettings {
 
     /// Checks the options of a `dim`-dimensional build.
     pub(crate) fn check(&self, dim: usize) -> Result<()> {
-        if self.order > 2 {
+        if self.order > BASIS_ORDER_MAX || system_size(dim, self.order) > MAX_UNKNOWNS {
             return Err(MsphError::BadParameter {
                 name: "order",
                 value: self.order as f64,
-                why: "the Taylor order must be 0, 1 or 2",
+                why: "the Taylor order must be at most 15 with at most 84 unknowns (order 6 in \
+                      3D, 11 in 2D): lower the order",
             });
         }
         if self.condition_limit.is_nan() || self.condition_limit <= 1.0 {
@@ -117,11 +134,12 @@ impl<S: Stage> Builder<S> {
     }
 
     /// What to do with Laplacian rows whose Gershgorin disc reaches into the right half-plane
-    /// (default [`Stability::default_for`] the dimension: reported in 1D, replaced by the
-    /// positive least-norm stencil in 2D and 3D). How many rows were refitted is in
+    /// (default [`BuildSettings::stability_for`]: at orders 0-2 reported in 1D, replaced by the
+    /// positive least-norm stencil in 2D and 3D; reported at higher orders). How many rows
+    /// were refitted is in
     /// [`super::Operators::summary`], which ones in [`super::ParticleReport::positive`].
     pub fn stability(mut self, stability: Stability) -> Self {
-        self.settings.stability = stability;
+        self.settings.stability = Some(stability);
         self
     }
     /// The moment system of the stencils (default [`MomentSystem::default_for`] the dimension:
@@ -132,7 +150,11 @@ impl<S: Stage> Builder<S> {
         self.settings.system = system;
         self
     }
-    /// The Taylor order: 0 (SPH, Shepard-normalised value), 1 (CSPM), 2 (MSPH; the default).
+    /// The Taylor order `p`: 0 (SPH, Shepard-normalised value), 1 (CSPM), 2 (MSPH; the
+    /// default), or higher: the basis of the `C(p + D, D)` monomials of degree at most `p`
+    /// (at most 84 unknowns). Above 2 the paper's system needs a kernel smooth to order `p`
+    /// ([`crate::kernel::Kernel::max_order`]; else [`MsphError::KernelOrder`]), the
+    /// least-squares form does not.
     pub fn order(mut self, order: usize) -> Self {
         self.settings.order = order;
         self

@@ -26,8 +26,9 @@
 
 use super::{Derivative, MomentSystem};
 use crate::kernel::Kernel;
+use crate::moments::basis::Basis;
 use crate::moments::lu::{norm1, DenseLu, StackLu};
-use crate::moments::{dot_prefix, kernel_row, rank1_update, system_size, taylor_row, NMAX};
+use crate::moments::{dot_prefix, kernel_row, rank1_update, system_size, taylor_row};
 use crate::neighbours::PairSmoothing;
 
 /// A point of the extended source cloud: position and volume side by side (one cache line per
@@ -76,15 +77,29 @@ impl<K: Kernel + ?Sized, const D: usize> Ctx<'_, K, D> {
     }
 }
 
-/// Per-worker buffers.
+/// Per-worker buffers, for systems of at most `N` unknowns.
 #[derive(Default)]
-pub(crate) struct Scratch {
-    phi_v: Vec<[f64; NMAX]>,
-    theta: Vec<[f64; NMAX]>,
+pub(crate) struct Scratch<const N: usize> {
+    phi_v: Vec<[f64; N]>,
+    theta: Vec<[f64; N]>,
     /// `|xi_j|^{p + 1}`, the factor of the truncation bound.
     rho_p1: Vec<f64>,
     /// `|xi_j|^2`, for the third moment of a second-derivative output.
     rho2: Vec<f64>,
+    /// The bases of the orders above 2 met so far (orders 0-2 have their unrolled rows).
+    bases: Vec<Basis>,
+}
+
+impl<const N: usize> Scratch<N> {
+    /// The basis of order `p > 2` in `D` dimensions, built on first use.
+    fn basis<const D: usize>(&mut self, p: usize) -> Basis {
+        if let Some(b) = self.bases.iter().find(|b| b.order == p) {
+            return b.clone();
+        }
+        let b = Basis::new(D, p);
+        self.bases.push(b.clone());
+        b
+    }
 }
 
 /// Why a stencil could not be solved at an order.
@@ -123,14 +138,14 @@ pub(crate) struct Solved {
 /// lattice reference (a solve at a constant `h`, folded by the compiler) moved in its last bit,
 /// and with it every stencil's quality.
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn solve<K: Kernel + ?Sized, const D: usize>(
+pub(crate) fn solve<K: Kernel + ?Sized, const D: usize, const N: usize>(
     ctx: &Ctx<'_, K, D>,
     xc: &[f64; D],
     hc: f64,
     cols: &[usize],
     p: usize,
     which: impl Fn(usize) -> bool,
-    s: &mut Scratch,
+    s: &mut Scratch<N>,
     w: &mut [f64],
 ) -> Result<Solved, Failure> {
     let n = system_size(D, p);
@@ -141,8 +156,8 @@ pub(crate) fn solve<K: Kernel + ?Sized, const D: usize>(
     let least_squares = matches!(ctx.system, MomentSystem::LeastSquares);
     let (mut b, first_moment) = assemble(ctx, xc, hc, cols, p, least_squares, s);
     let rs = equilibrate(&mut b, n);
-    let norm = norm1(b.as_flattened(), n, NMAX);
-    let lu = DenseLu::new(b, [0; NMAX], n, NMAX).ok_or(Failure::IllConditioned {
+    let norm = norm1(b.as_flattened(), n, N);
+    let lu = DenseLu::new(b, [0; N], n, N).ok_or(Failure::IllConditioned {
         condition: f64::INFINITY,
     })?;
     let condition = norm * lu.inverse_norm1_estimate();
@@ -162,7 +177,7 @@ pub(crate) fn solve<K: Kernel + ?Sized, const D: usize>(
             continue;
         }
         let o = &mut w[k * nc..(k + 1) * nc];
-        let (q, r) = output_weights::<D>(&lu, &rs, hc, d, p, s, checked == Some(k), o);
+        let (q, r) = output_weights::<D, N>(&lu, &rs, hc, d, p, s, checked == Some(k), o);
         if let Some((r, t3)) = r {
             residual = residual.max(r);
             third_moment = t3;
@@ -204,35 +219,53 @@ pub(super) fn refuse_non_finite(w: &[f64]) -> Result<(), Failure> {
 
 /// Assembles the moment matrix `B = sum_j Phi(j) Theta(j)^T V_j` (Eq. 2.5, or its least-squares
 /// form when `least_squares` and `p > 0`) in coordinates scaled by `hc`, keeping `Phi(j) V_j`,
-/// `Theta(j)` and `|xi_j|^{p + 1}` of every point in `s`. Returns `B` (row-major, [`NMAX`] columns) and
+/// `Theta(j)` and `|xi_j|^{p + 1}` of every point in `s`. Returns `B` (row-major, `N` columns) and
 /// the normalised first moment of the support.
 #[inline(always)]
-fn assemble<K: Kernel + ?Sized, const D: usize>(
+fn assemble<K: Kernel + ?Sized, const D: usize, const N: usize>(
     ctx: &Ctx<'_, K, D>,
     xc: &[f64; D],
     hc: f64,
     cols: &[usize],
     p: usize,
     least_squares: bool,
-    s: &mut Scratch,
-) -> ([[f64; NMAX]; NMAX], f64) {
+    s: &mut Scratch<N>,
+) -> ([[f64; N]; N], f64) {
     let n = system_size(D, p);
     let inv_h = 1.0 / hc;
     let inv_hd = inv_h.powi(D as i32);
-    let mut b = [[0.0; NMAX]; NMAX];
+    let mut b = [[0.0; N]; N];
     s.phi_v.clear();
     s.theta.clear();
     s.rho_p1.clear();
     s.rho2.clear();
-    let mut phi = [0.0; NMAX];
-    let mut theta = [0.0; NMAX];
+    let mut phi = [0.0; N];
+    let mut theta = [0.0; N];
+    // Orders above 2: the general rows of the basis, with the kernel's radial derivatives
+    // (the least-squares form needs its values only).
+    let general = (p > 2).then(|| s.basis::<D>(p));
+    let mut wk = [0.0; 16];
     // The zeroth and first kernel moments, for the first-moment criterion.
     let (mut m0, mut m1) = (0.0, [0.0; D]);
     for &j in cols {
         let pj = &ctx.packed[j];
         let (xi, lambda) = ctx.scaled_offset(j, xc, hc, inv_h);
-        kernel_row(ctx.kernel, &xi, lambda, p, &mut phi);
-        taylor_row(&xi, p, &mut theta);
+        match &general {
+            None => {
+                kernel_row(ctx.kernel, &xi, lambda, p, &mut phi);
+                taylor_row(&xi, p, &mut theta);
+            }
+            Some(basis) => {
+                let q = lambda * xi.iter().map(|v| v * v).sum::<f64>().sqrt();
+                if least_squares {
+                    phi[0] = lambda.powi(D as i32) * ctx.kernel.w(q);
+                } else {
+                    ctx.kernel.radial_derivatives(q, &mut wk[..=p]);
+                    basis.kernel_row(&xi, lambda, &wk[..=p], &mut phi[..n]);
+                }
+                basis.taylor_row(&xi, &mut theta[..n]);
+            }
+        }
         let v = pj.v * inv_hd;
         for q in phi[..n].iter_mut() {
             *q *= v;
@@ -241,7 +274,9 @@ fn assemble<K: Kernel + ?Sized, const D: usize>(
         for (m, x) in m1.iter_mut().zip(&xi) {
             *m += phi[0] * x;
         }
-        rank1_update(&mut b, &phi, &theta, n);
+        if !(least_squares && general.is_some()) {
+            rank1_update(&mut b, &phi, &theta, n);
+        }
         s.phi_v.push(phi);
         s.theta.push(theta);
         let rho2 = xi.iter().map(|x| x * x).sum::<f64>();
@@ -253,7 +288,7 @@ fn assemble<K: Kernel + ?Sized, const D: usize>(
     if least_squares && p > 0 {
         // Phi_alpha(j) V_j = W_j V_j Theta_alpha(j): from the kernel values already in hand
         // (Phi_0 = W, Theta_0 = 1, so column 0 is unchanged).
-        b = [[0.0; NMAX]; NMAX];
+        b = [[0.0; N]; N];
         for (pv, th) in s.phi_v.iter_mut().zip(&s.theta) {
             let wv = pv[0];
             for (q, t) in pv[..n].iter_mut().zip(th) {
@@ -268,8 +303,8 @@ fn assemble<K: Kernel + ?Sized, const D: usize>(
 /// Equilibrates the rows of the `n x n` matrix `b` (each divided by its largest magnitude, where
 /// that is positive and finite) and returns the row scale factors, which also apply to `Phi`.
 #[inline(always)]
-fn equilibrate(b: &mut [[f64; NMAX]; NMAX], n: usize) -> [f64; NMAX] {
-    let mut rs = [1.0; NMAX];
+fn equilibrate<const N: usize>(b: &mut [[f64; N]; N], n: usize) -> [f64; N] {
+    let mut rs = [1.0; N];
     for r in 0..n {
         let m = (0..n).map(|c| b[r][c].abs()).fold(0.0, f64::max);
         if m > 0.0 && m.is_finite() {
@@ -289,19 +324,19 @@ fn equilibrate(b: &mut [[f64; NMAX]; NMAX], n: usize) -> [f64; NMAX] {
 /// second derivative at order 2, the third moment `|sum_j h^2 w_j |xi_j|^2 xi_j|` (else NaN).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn output_weights<const D: usize>(
-    lu: &StackLu<NMAX>,
-    rs: &[f64; NMAX],
+fn output_weights<const D: usize, const N: usize>(
+    lu: &StackLu<N>,
+    rs: &[f64; N],
     hc: f64,
     d: Derivative,
     p: usize,
-    s: &Scratch,
+    s: &Scratch<N>,
     check: bool,
     o: &mut [f64],
 ) -> (f64, Option<(f64, f64)>) {
     let n = system_size(D, p);
     let scale = 1.0 / hc.powi(d.degree() as i32);
-    let c = d.coefficients(D);
+    let c = d.coefficients::<N>(D);
     let mut z = c;
     lu.solve_transposed(&mut z[..n]);
     // The weights are `(z rs / h^d) . Phi(j) V_j`, in this order of operations (the one the
@@ -311,7 +346,7 @@ fn output_weights<const D: usize>(
     }
     let unscale = hc.powi(d.degree() as i32);
     let mut q = 0.0;
-    let mut moments = [0.0; NMAX];
+    let mut moments = [0.0; N];
     let third = check && d.degree() == 2 && p == 2;
     let mut t3 = [0.0; D];
     for ((((ow, pv), th), &rho_p1), &rho2) in o
@@ -353,14 +388,58 @@ fn output_weights<const D: usize>(
     (q, checked)
 }
 
-/// `q` of each request at the centre of a Cartesian lattice of unit spacing with `h = 1.5`, unit
-/// volumes, the build's kernel and order (the reference of the quality measure).
+/// The buffer size of the stencils of `n` unknowns: 10 (orders 0-2), 20, 35 or 84.
+pub(crate) fn capacity(n: usize) -> usize {
+    match n {
+        0..=10 => 10,
+        11..=20 => 20,
+        21..=35 => 35,
+        _ => 84,
+    }
+}
+
+/// The most unknowns of a moment system (3D at order 6, 2D at order 11).
+pub(crate) const MAX_UNKNOWNS: usize = 84;
+
+/// `q` of each request at the centre of a Cartesian lattice of unit spacing with `h = 1.5`
+/// (raised by factors 1.1 at orders above 2 until the support holds `1.5` times as many
+/// neighbours as the basis has unknowns, the default support rule's count), unit volumes, the
+/// build's kernel and order (the reference of the quality measure).
 pub(crate) fn lattice_reference<K: Kernel + ?Sized, const D: usize>(
     kernel: &K,
     order: usize,
     requests: &[Derivative],
 ) -> Vec<f64> {
-    let h = 1.5;
+    let n = system_size(D, order);
+    if order <= 2 {
+        return lattice_reference_with::<K, D, 10>(kernel, order, requests, 1.5);
+    }
+    let need = (3 * n).div_ceil(2) as f64;
+    let r = kernel.support();
+    let mut h = 1.5f64;
+    // The lattice points within R h, by the volume of the ball (a close count at these radii).
+    let ball = |rad: f64| match D {
+        1 => 2.0 * rad,
+        2 => std::f64::consts::PI * rad * rad,
+        _ => 4.0 / 3.0 * std::f64::consts::PI * rad.powi(3),
+    };
+    while ball(r * h) < need + 1.0 {
+        h *= 1.1;
+    }
+    match capacity(n) {
+        20 => lattice_reference_with::<K, D, 20>(kernel, order, requests, h),
+        35 => lattice_reference_with::<K, D, 35>(kernel, order, requests, h),
+        _ => lattice_reference_with::<K, D, 84>(kernel, order, requests, h),
+    }
+}
+
+#[inline(always)]
+fn lattice_reference_with<K: Kernel + ?Sized, const D: usize, const N: usize>(
+    kernel: &K,
+    order: usize,
+    requests: &[Derivative],
+    h: f64,
+) -> Vec<f64> {
     let r = kernel.support() * h;
     let m = r.floor() as i64;
     let side = (2 * m + 1) as usize;
@@ -390,7 +469,7 @@ pub(crate) fn lattice_reference<K: Kernel + ?Sized, const D: usize>(
         system: MomentSystem::Kernel,
     };
     let mut w = vec![0.0; requests.len() * cols.len()];
-    let mut s = Scratch::default();
+    let mut s = Scratch::<N>::default();
     if solve(&ctx, &[0.0; D], h, &cols, order, |_| true, &mut s, &mut w).is_err() {
         return nan;
     }
