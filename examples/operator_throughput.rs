@@ -1,4 +1,5 @@
-//! Operator-build throughput beside accuracy: neighbour search, order-2 build of the gradient
+//! Operator-build throughput beside accuracy: neighbour search, build (at each Taylor order of
+//! `--orders`, default 2) of the gradient
 //! and the Laplacian with the default support (rule, adaptive enlargement), their application,
 //! and the errors of the gradient and Laplacian of `f = sin 2x cos 3y exp(z / 2)`, on sample
 //! clouds in 1D, 2D and 3D under rayon pools of the given thread counts. Prints a markdown table,
@@ -51,6 +52,9 @@ struct Args {
     /// Dimensions, comma-separated.
     #[arg(long, default_value = "1,2,3", value_delimiter = ',')]
     dims: Vec<usize>,
+    /// Taylor orders, comma-separated (one row per order, JSON key `order`).
+    #[arg(long, default_value = "2", value_delimiter = ',')]
+    orders: Vec<usize>,
     /// Rayon thread counts, comma-separated.
     #[arg(long, default_value = "1,2", value_delimiter = ',')]
     threads: Vec<usize>,
@@ -148,6 +152,7 @@ fn reset_peak() {
 #[derive(serde::Serialize)]
 struct Row {
     dim: usize,
+    order: usize,
     cloud: String,
     #[serde(rename = "particles")]
     n: usize,
@@ -247,8 +252,9 @@ fn timed_builds<const D: usize>(
     kernel: &dyn Kernel,
     reqs: &[Derivative],
     f: &[f64],
+    order: usize,
     args: &Args,
-) -> Timed<D> {
+) -> Result<Timed<D>, MsphError> {
     let (mut search, mut build, mut build_cpu, mut apply) =
         (f64::INFINITY, f64::INFINITY, f64::INFINITY, f64::INFINITY);
     let mut peak = None;
@@ -267,6 +273,7 @@ fn timed_builds<const D: usize>(
         // The adaptive step in 1D too (the default there is off): the end particles of a random
         // line may hold two points for three unknowns.
         let mut b = OperatorBuilder::new(cloud, kernel)
+            .order(order)
             .requests(reqs.iter().copied())
             .adaptive(Some(Adaptive::default()))
             .moment_system(args.system(D));
@@ -279,7 +286,7 @@ fn timed_builds<const D: usize>(
         if let Some(q) = args.quality_limit {
             b = b.quality_limit(q);
         }
-        let ops = b.build().expect("build");
+        let ops = b.build()?;
         build = build.min(t0.elapsed().as_secs_f64());
         if let (Some(a), Some(b)) = (c0, cpu_seconds()) {
             build_cpu = build_cpu.min(b - a);
@@ -296,14 +303,14 @@ fn timed_builds<const D: usize>(
         apply = apply.min(t0.elapsed().as_secs_f64());
         last = Some(ops);
     }
-    Timed {
+    Ok(Timed {
         search,
         build,
         build_cpu,
         apply,
         peak,
         ops: last.expect("at least one repetition"),
-    }
+    })
 }
 
 /// The gradient's and the Laplacian's errors against the exact field: RMS and max, the
@@ -425,18 +432,29 @@ fn run<const D: usize>(
         .map(Derivative::D)
         .chain([Derivative::Laplacian])
         .collect();
-    for &t in &args.threads {
+    for (&t, &order) in args
+        .threads
+        .iter()
+        .flat_map(|t| args.orders.iter().map(move |o| (t, o)))
+    {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(t)
             .build()
             .expect("thread pool");
         pool.install(|| {
-            let tm = timed_builds(&cloud, kernel, &reqs, &f, args);
+            let tm = match timed_builds(&cloud, kernel, &reqs, &f, order, args) {
+                Ok(tm) => tm,
+                Err(e) => {
+                    eprintln!("{D}D {name} n = {n} order {order}: the build failed: {e}");
+                    return;
+                }
+            };
             let e = errors(&cloud, &tm.ops, &exact, &f, kernel, args.worst);
             let s = tm.ops.summary();
             let nnz = tm.ops.pattern().nnz();
             rows.push(Row {
                 dim: D,
+                order,
                 cloud: name.to_string(),
                 n,
                 threads: t,
@@ -496,16 +514,17 @@ fn main() {
         return;
     }
     println!(
-        "kernel {}, order 2, outputs: gradient (D components) + Laplacian; h factors {:?}; default support; moment system {}",
-        args.kernel, args.factors, args.system
+        "kernel {}, orders {:?}, outputs: gradient (D components) + Laplacian; h factors {:?}; default support; moment system {}",
+        args.kernel, args.orders, args.factors, args.system
     );
     println!();
-    println!("| D | cloud | particles | threads | neighbours/particle | enlarged | least squares | fallbacks | search s | build s | build CPU s | build ns/particle | apply s | peak MB | gradient RMS / max | Laplacian RMS / max | max/RMS | Laplacian interior / boundary RMS |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("| D | order | cloud | particles | threads | neighbours/particle | enlarged | least squares | fallbacks | search s | build s | build CPU s | build ns/particle | apply s | peak MB | gradient RMS / max | Laplacian RMS / max | max/RMS | Laplacian interior / boundary RMS |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for r in &rows {
         println!(
-            "| {} | {} | {} | {} | {:.1} | {} | {} | {} | {:.3} | {:.3} | {:.2} | {:.0} | {:.4} | {} | {:.2e} / {:.2e} | {:.2e} / {:.2e} | {:.1} | {:.2e} / {:.2e} |",
+            "| {} | {} | {} | {} | {} | {:.1} | {} | {} | {} | {:.3} | {:.3} | {:.2} | {:.0} | {:.4} | {} | {:.2e} / {:.2e} | {:.2e} / {:.2e} | {:.1} | {:.2e} / {:.2e} |",
             r.dim,
+            r.order,
             r.cloud,
             r.n,
             r.threads,

@@ -36,6 +36,9 @@ struct Args {
     /// Dimensions.
     #[arg(long, default_value = "2", value_delimiter = ',')]
     dims: Vec<usize>,
+    /// The Taylor order of the builds.
+    #[arg(long, default_value_t = 2)]
+    order: usize,
     /// Clouds: random, halton, clustered, lattice, jittered.
     #[arg(
         long,
@@ -169,6 +172,7 @@ fn row<const D: usize>(
     for _ in 0..args.repeat.max(1) {
         let t0 = Instant::now();
         let ops = OperatorBuilder::new(&cloud, kernel.as_ref())
+            .order(args.order)
             .stability(policy)
             .threads(1)
             .request(Derivative::Laplacian)

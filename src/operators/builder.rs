@@ -47,7 +47,7 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
     /// the default support rule ([`SupportRule::default_for`]: the given h in 1D, at least 9
     /// (2D) or 15 (3D) neighbours), the default adaptive enlargement ([`Adaptive::default_for`]:
     /// off in 1D, `h_i` grown by 1.25 up to 2 times where a stencil fails in 2D and 3D), a
-    /// condition limit of `1e10`, a quality limit of 10 ([`Builder::quality_limit`]), erroring
+    /// condition limit of `1e10`, a quality limit of 10 at orders 0-2 ([`Builder::quality_limit`]), erroring
     /// on stencils that are still singular, ill-conditioned or short of neighbours, and on those
     /// whose quality still exceeds the limit in 2D and 3D ([`PoorQuality::default_for`]; in 1D
     /// they are reported), and the default moment system ([`MomentSystem::default_for`]: the
@@ -239,7 +239,7 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
             policy: self.settings.policy,
             poor: self.stage.poor,
             adaptive,
-            quality_limit: self.settings.quality_limit,
+            quality_limit: self.settings.quality_limit_for(),
             support,
             h_max,
             tree: sup.tree(),

@@ -20,7 +20,8 @@ pub struct BuildSettings {
     pub(crate) requests: Vec<Derivative>,
     pub(crate) policy: IllConditioned,
     pub(crate) condition_limit: f64,
-    pub(crate) quality_limit: f64,
+    /// `None`: [`BuildSettings::quality_limit_for`]'s default.
+    pub(crate) quality_limit: Option<f64>,
     pub(crate) system: MomentSystem,
     /// `None`: [`BuildSettings::stability_for`]'s default.
     pub(crate) stability: Option<Stability>,
@@ -37,11 +38,33 @@ impl BuildSettings {
             requests: Vec::new(),
             policy: IllConditioned::Error,
             condition_limit: 1e10,
-            quality_limit: 10.0,
+            quality_limit: None,
             system: MomentSystem::default_for(dim),
             stability: None,
         }
     }
+
+    /// The quality limit of the build: the one set, else [`Self::QUALITY_LIMIT`] at orders 0-2
+    /// and [`Self::QUALITY_LIMIT_HIGH`] above.
+    pub fn quality_limit_for(&self) -> f64 {
+        match self.quality_limit {
+            Some(q) => q,
+            None if self.order <= 2 => Self::QUALITY_LIMIT,
+            None => Self::QUALITY_LIMIT_HIGH,
+        }
+    }
+
+    /// The default quality limit at orders 0-2: 10 (lattice stencils, boundary ones included,
+    /// are below 4, graded ones below 7; on uniformly random clouds a few stencils in a
+    /// thousand exceed 10 and are enlarged).
+    pub const QUALITY_LIMIT: f64 = 10.0;
+
+    /// The default quality limit at orders 3 and more: 1000. Measured on 2D random clouds of
+    /// 1e4 and 1e5 points (docs/ORDERS.md): with 10 the builds at order 3 and 4 fail (stencils
+    /// of quality 17-27 after the adaptive step's full growth); 30 and 100 enlarge 5-20 % more
+    /// stencils and give a Laplacian max error 2-7 times larger than 1000 does (the enlarged
+    /// stencils' bound falls, their error does not); above 1000 nothing changes.
+    pub const QUALITY_LIMIT_HIGH: f64 = 1000.0;
 
     /// The stability pass of a `dim`-dimensional build: the one set, else
     /// [`Stability::default_for`] the dimension at orders 0-2 and [`Stability::Report`] above
@@ -82,10 +105,11 @@ impl BuildSettings {
                 why: "must exceed 1",
             });
         }
-        if self.quality_limit.is_nan() || self.quality_limit < 1.0 {
+        let q = self.quality_limit_for();
+        if q.is_nan() || q < 1.0 {
             return Err(MsphError::BadParameter {
                 name: "quality limit",
-                value: self.quality_limit,
+                value: q,
                 why: "must be at least 1 (the lattice value)",
             });
         }
@@ -165,11 +189,10 @@ impl<S: Stage> Builder<S> {
         self
     }
     /// The largest acceptable stencil quality (truncation bound over its lattice value, see
-    /// [`super::ParticleReport::quality`]); default 10 (lattice stencils, boundary ones
-    /// included, are below 4, graded ones below 7; on uniformly random clouds a few stencils in
-    /// a thousand exceed 10).
+    /// [`super::ParticleReport::quality`]); default [`BuildSettings::quality_limit_for`]: 10 at
+    /// orders 0-2, 1000 above.
     pub fn quality_limit(mut self, limit: f64) -> Self {
-        self.settings.quality_limit = limit;
+        self.settings.quality_limit = Some(limit);
         self
     }
     /// Asks for an output. Only what is asked for is solved and stored.

@@ -18,6 +18,7 @@ mod fuzz_operators;
 mod invariance;
 mod kernels;
 mod neighbours;
+mod orders;
 mod pde;
 mod problems;
 mod reproduction;
