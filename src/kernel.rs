@@ -86,32 +86,22 @@ pub trait Kernel: Send + Sync {
     }
 }
 
-/// `out[k] = (d/ds)^k [P(s) e^{-2 s}]` for the polynomial `P` (coefficients lowest first) by
+/// `out[k] = (d/ds)^k [P(s) e^{-2 s}]` for the cubic `P` (coefficients lowest first) by
 /// Leibniz's rule: `sum_j C(k, j) P^{(j)}(s) (-2)^{k - j} e^{-2 s}`.
-fn poly_exp_derivatives(p: &[f64], s: f64, out: &mut [f64]) {
+fn poly_exp_derivatives(p: &[f64; 4], s: f64, out: &mut [f64]) {
     let e = (-2.0 * s).exp();
-    // The derivatives of P at s, P^{(j)}, j < p.len().
-    let mut dp = vec![0.0; p.len()];
-    let mut c: Vec<f64> = p.to_vec();
-    for d in dp.iter_mut() {
-        *d = c.iter().rev().fold(0.0, |acc, &ci| acc * s + ci);
-        c = c
-            .iter()
-            .enumerate()
-            .skip(1)
-            .map(|(i, &ci)| i as f64 * ci)
-            .collect();
-        if c.is_empty() {
-            break;
-        }
-    }
+    // P^{(j)}(s), j <= 3 (a cubic).
+    let dp = [
+        ((p[3] * s + p[2]) * s + p[1]) * s + p[0],
+        (3.0 * p[3] * s + 2.0 * p[2]) * s + p[1],
+        6.0 * p[3] * s + 2.0 * p[2],
+        6.0 * p[3],
+    ];
     for (k, o) in out.iter_mut().enumerate() {
         let mut sum = 0.0;
         let mut binom = 1.0;
-        for j in 0..=k {
-            if j < dp.len() {
-                sum += binom * dp[j] * (-2f64).powi((k - j) as i32);
-            }
+        for (j, dpj) in dp.iter().enumerate().take(k + 1) {
+            sum += binom * dpj * (-2f64).powi((k - j) as i32);
             binom = binom * (k - j) as f64 / (j + 1) as f64;
         }
         *o = sum * e;

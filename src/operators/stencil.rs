@@ -87,16 +87,16 @@ pub(crate) struct Scratch<const N: usize> {
     /// `|xi_j|^2`, for the third moment of a second-derivative output.
     rho2: Vec<f64>,
     /// The bases of the orders above 2 met so far (orders 0-2 have their unrolled rows).
-    bases: Vec<Basis>,
+    bases: Vec<std::sync::Arc<Basis>>,
 }
 
 impl<const N: usize> Scratch<N> {
     /// The basis of order `p > 2` in `D` dimensions, built on first use.
-    fn basis<const D: usize>(&mut self, p: usize) -> Basis {
+    fn basis<const D: usize>(&mut self, p: usize) -> std::sync::Arc<Basis> {
         if let Some(b) = self.bases.iter().find(|b| b.order == p) {
             return b.clone();
         }
-        let b = Basis::new(D, p);
+        let b = std::sync::Arc::new(Basis::new(D, p));
         self.bases.push(b.clone());
         b
     }

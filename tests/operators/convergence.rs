@@ -53,6 +53,7 @@ fn field<const D: usize>(x: &[f64; D], d: Derivative) -> f64 {
         Derivative::D2(a, b) if a == b => -k * k * prod_except(&[]),
         Derivative::D2(a, b) => k * k * c[a] * c[b] * prod_except(&[a, b]),
         Derivative::Laplacian => -(D as f64) * k * k * prod_except(&[]),
+        Derivative::Partial(_) => unreachable!("not requested here"),
     }
 }
 

@@ -86,7 +86,11 @@ fn reproduces<const D: usize>(cloud: &Cloud<D>, p: usize, system: MomentSystem, 
         .build()
         .unwrap_or_else(|e| panic!("{D}D order {p} {system:?}: {e}"));
     let poly = Poly::<D>::new(p, 7 + p as u64);
-    let f: Vec<f64> = cloud.positions().iter().map(|x| poly.partial([0; 3], x)).collect();
+    let f: Vec<f64> = cloud
+        .positions()
+        .iter()
+        .map(|x| poly.partial([0; 3], x))
+        .collect();
     for &d in ds {
         let m = ops.matrix(d).unwrap();
         let got = m.mul_vec(&f);
@@ -167,7 +171,14 @@ fn orders_the_kernel_or_the_basis_cannot_serve_are_typed_errors() {
         .build()
         .unwrap_err();
     assert!(
-        matches!(e, MsphError::KernelOrder { kernel: "cubic", order: 3, max_order: 2 }),
+        matches!(
+            e,
+            MsphError::KernelOrder {
+                kernel: "cubic",
+                order: 3,
+                max_order: 2
+            }
+        ),
         "{e}"
     );
     assert!(e.to_string().contains("LeastSquares"), "{e}");
@@ -183,18 +194,85 @@ fn orders_the_kernel_or_the_basis_cannot_serve_are_typed_errors() {
         .order(12)
         .build()
         .unwrap_err();
-    assert!(matches!(e, MsphError::BadParameter { name: "order", .. }), "{e}");
+    assert!(
+        matches!(e, MsphError::BadParameter { name: "order", .. }),
+        "{e}"
+    );
     // A partial of degree above the order, or along an axis the cloud lacks.
     let e = OperatorBuilder::new(&c, &GaussianPolynomial)
         .order(3)
         .request(Derivative::Partial([2, 2, 0]))
         .build()
         .unwrap_err();
-    assert!(matches!(e, MsphError::OrderTooLow { needed: 4, order: 3, .. }), "{e}");
+    assert!(
+        matches!(
+            e,
+            MsphError::OrderTooLow {
+                needed: 4,
+                order: 3,
+                ..
+            }
+        ),
+        "{e}"
+    );
     let e = OperatorBuilder::new(&c, &GaussianPolynomial)
         .order(3)
         .request(Derivative::Partial([1, 0, 2]))
         .build()
         .unwrap_err();
     assert!(matches!(e, MsphError::BadAxis { axis: 2, dim: 2 }), "{e}");
+}
+
+/// Interior (farther than 0.1 from the walls) RMS errors of the gradient's x component and the
+/// Laplacian of `sin 2x cos 3y` at order 3 on a uniformly random 2D cloud of `n` points.
+fn interior_errors(n: usize) -> (f64, f64) {
+    let c = cloud::<2>(Scatter::Random { seed: 17 }, n);
+    let ops = OperatorBuilder::new(&c, &GaussianPolynomial)
+        .order(3)
+        .request(Derivative::D(0))
+        .request(Derivative::Laplacian)
+        .build()
+        .unwrap();
+    let f: Vec<f64> = c
+        .positions()
+        .iter()
+        .map(|x| (2.0 * x[0]).sin() * (3.0 * x[1]).cos())
+        .collect();
+    let gx = ops.matrix(Derivative::D(0)).unwrap().mul_vec(&f);
+    let lap = ops.matrix(Derivative::Laplacian).unwrap().mul_vec(&f);
+    let (mut eg, mut el, mut k) = (0.0, 0.0, 0);
+    for (i, x) in c.positions().iter().enumerate() {
+        if x.iter().any(|&v| !(0.1..=0.9).contains(&v)) {
+            continue;
+        }
+        let g = 2.0 * (2.0 * x[0]).cos() * (3.0 * x[1]).cos();
+        eg += (gx[i] - g).powi(2);
+        el += (lap[i] + 13.0 * f[i]).powi(2);
+        k += 1;
+    }
+    ((eg / k as f64).sqrt(), (el / k as f64).sqrt())
+}
+
+/// The measured orders at p = 3 on random 2D clouds of 2e3 to 3.2e4 points, in the mean
+/// spacing `n^{-1/2}`: the gradient's truncation error is `O(h^p)` and the Laplacian's
+/// `O(h^{p - 1})`. Accepted: at least `p - 0.2` and `p - 1.2` (the scatter of random clouds
+/// moves a three-point fit by about 0.1; measured 3.0 and 2.0 from 1e4 to 1e5), and at most one
+/// above the prediction.
+#[test]
+fn order_3_converges_at_its_predicted_orders_in_2d() {
+    let sizes = [2000, 8000, 32000];
+    let errs: Vec<(f64, f64)> = sizes.iter().map(|&n| interior_errors(n)).collect();
+    let spacing: Vec<f64> = sizes.iter().map(|&n| (n as f64).powf(-0.5)).collect();
+    let og =
+        msph::validation::fitted_order(&spacing, &errs.iter().map(|e| e.0).collect::<Vec<_>>());
+    let ol =
+        msph::validation::fitted_order(&spacing, &errs.iter().map(|e| e.1).collect::<Vec<_>>());
+    assert!(
+        (2.8..=4.0).contains(&og),
+        "gradient order {og:.2}, errors {errs:?}"
+    );
+    assert!(
+        (1.8..=3.0).contains(&ol),
+        "Laplacian order {ol:.2}, errors {errs:?}"
+    );
 }

@@ -66,6 +66,7 @@ fn check<const D: usize>(
                 Derivative::D(a) => f.gradient(x, a),
                 Derivative::D2(a, b) => f.hess[a][b],
                 Derivative::Laplacian => f.laplacian(),
+                Derivative::Partial(_) => unreachable!("not requested here"),
             };
             let rep = ops.reports()[i];
             prop_assert_eq!(rep.order, order);

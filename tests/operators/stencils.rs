@@ -108,6 +108,7 @@ fn check_quadratic<const D: usize>(n: usize, c: f64) {
                 }
                 Derivative::D2(a, b) => (a + 2 * b + 1) as f64 * if a == b { 2.0 } else { 1.0 },
                 Derivative::Laplacian => (0..D).map(|a| (3 * a + 1) as f64 * 2.0).sum(),
+                Derivative::Partial(_) => unreachable!("not requested here"),
             };
             // Round-off: condition estimate times eps times the field scale (~10), for the
             // nondimensional weights; derivatives carry 1/h^k.

@@ -114,6 +114,7 @@ impl<const D: usize> Quadratic<D> {
             Derivative::D(a) => (A1[a] + q * (0..D).map(|b| A2[a][b] * u[b]).sum::<f64>()) / l,
             Derivative::D2(a, b) => q * A2[a][b] / (l * l),
             Derivative::Laplacian => q * (0..D).map(|a| A2[a][a]).sum::<f64>() / (l * l),
+            Derivative::Partial(_) => unreachable!("not requested here"),
         }
     }
 }

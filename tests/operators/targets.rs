@@ -52,6 +52,7 @@ impl<const D: usize> Quad<D> {
             Derivative::Value => self.value(x),
             Derivative::D(k) => self.d(x, k),
             Derivative::Laplacian => self.laplacian(),
+            Derivative::Partial(_) => unreachable!("not requested here"),
             Derivative::D2(i, j) if i == j => 2.0 * self.a[i][i],
             Derivative::D2(i, j) => self.a[i.min(j)][i.max(j)],
         }

@@ -45,6 +45,12 @@ pub fn derivative_name(d: Derivative) -> String {
     match d {
         Derivative::Value => "value".into(),
         Derivative::Laplacian => "laplacian".into(),
+        Derivative::Partial(m) => {
+            let axes: String = (0..3)
+                .flat_map(|a| std::iter::repeat_n(AXES[a], m[a] as usize))
+                .collect();
+            format!("d{axes}")
+        }
         Derivative::D(a) => format!("d{}", AXES.get(a).copied().unwrap_or('?')),
         Derivative::D2(a, b) => {
             let (a, b) = (a.min(b), a.max(b));
