@@ -44,6 +44,8 @@ struct Case<const D: usize> {
     cloud: Cloud<D>,
     planes: Vec<MirrorPlane>,
     pair: PairSmoothing,
+    /// The Taylor order (the quartic spline at order 2, the Gaussian-polynomial kernel above).
+    order: usize,
 }
 
 fn box_case<const D: usize>(name: &'static str, n: usize, kind: CloudKind, c: f64) -> Case<D> {
@@ -53,6 +55,7 @@ fn box_case<const D: usize>(name: &'static str, n: usize, kind: CloudKind, c: f6
         cloud: b.cloud(c).expect("valid cloud"),
         planes: Vec::new(),
         pair: PairSmoothing::Gather,
+        order: 2,
     }
 }
 
@@ -76,6 +79,7 @@ fn scattered_case(name: &'static str, n: usize, clustered: bool) -> Case<2> {
         cloud: Cloud::new(p, vec![1.0 / n as f64; n], h).expect("valid cloud"),
         planes: Vec::new(),
         pair: PairSmoothing::Gather,
+        order: 2,
     }
 }
 
@@ -97,7 +101,20 @@ fn cases() -> (Vec<Case<3>>, Vec<Case<2>>) {
     clustered.planes = vec![MirrorPlane::new(1, 0.0)];
     let mut scatter = scattered_case("2D random, scatter pair smoothing", 1200, false);
     scatter.pair = PairSmoothing::Scatter;
-    (vec![mirrored, graded], vec![clustered, scatter])
+    // Order 4: h for the order-4 neighbour count, set once before the cloud is distributed.
+    let mut high = scattered_case("2D random, order 4, mirror plane x=0", 1200, false);
+    let h = SupportRule::default_for(2, 4)
+        .smoothing_lengths(&high.cloud, GaussianPolynomial.support())
+        .expect("a servable cloud");
+    high.cloud = Cloud::new(
+        high.cloud.positions().to_vec(),
+        high.cloud.volumes().to_vec(),
+        h,
+    )
+    .expect("valid cloud");
+    high.planes = vec![MirrorPlane::new(0, 0.0)];
+    high.order = 4;
+    (vec![mirrored, graded], vec![clustered, scatter, high])
 }
 
 fn requests(d: usize) -> Vec<Derivative> {
@@ -122,8 +139,13 @@ fn both<const D: usize>(
     ),
     String,
 > {
-    let kernel = QuarticSpline;
+    let kernel: Box<dyn Kernel> = if case.order > 2 {
+        Box::new(GaussianPolynomial)
+    } else {
+        Box::new(QuarticSpline)
+    };
     let mut b = given(OperatorBuilder::new(&case.cloud, &kernel))
+        .order(case.order)
         .pair_smoothing(case.pair)
         .requests(requests(D))
         .on_ill_conditioned(IllConditioned::FallBack);
@@ -136,8 +158,9 @@ fn both<const D: usize>(
     let halo = Halo::for_kernel(&kernel).pair(case.pair);
     let dc = DistributedCloud::from_replicated(w, &case.cloud, halo)
         .map_err(|e| format!("{}: partition: {e}", case.name))?;
-    let mut db =
-        DistributedOperatorBuilder::new(&dc, &kernel).on_ill_conditioned(IllConditioned::FallBack);
+    let mut db = DistributedOperatorBuilder::new(&dc, &kernel)
+        .order(case.order)
+        .on_ill_conditioned(IllConditioned::FallBack);
     for d in requests(D) {
         db = db.request(d);
     }
