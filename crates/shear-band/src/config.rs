@@ -126,6 +126,22 @@ pub struct RunConfig {
     /// default: run to [`Self::t_end_us`]). For studies of `t_ASB` alone, where the
     /// post-localisation phase is only cost.
     pub stop_after_asb_us: Option<f64>,
+    /// Refine the layout around the band as it narrows ([`Refine`]; `None`, the default: the
+    /// fixed layout [`Self::layout`]).
+    pub refine: Option<Refine>,
+}
+
+/// The criterion of the run's refinement around the band ([`crate::run`]): at an output time
+/// after `t_ASB` where the plastic strain rate's peak at half its height would span fewer than
+/// `peak_intervals` particle intervals by the next output time, the particles under the peak
+/// (and a margin) are halved in spacing, down to `min_spacing`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Refine {
+    /// The intervals the peak must span (default
+    /// [`RESOLVED_PEAK_INTERVALS`](crate::run::RESOLVED_PEAK_INTERVALS)).
+    pub peak_intervals: f64,
+    /// The smallest spacing made, in units of the half height.
+    pub min_spacing: f64,
 }
 
 /// The snapshot times of the paper's figures: 0, 20, 40 us and every 0.1 us from 60.5 to
@@ -173,6 +189,7 @@ impl RunConfig {
             integrator: TimeIntegrator::Bdf,
             max_order: 2,
             stop_after_asb_us: None,
+            refine: None,
         })
     }
 

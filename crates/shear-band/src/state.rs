@@ -99,3 +99,36 @@ pub struct RunState {
     /// The integrator.
     pub integrator: IntegratorSnapshot,
 }
+
+/// One refinement of the layout during a run ([`crate::run`]): when, and how many particles it
+/// added.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Refinement {
+    /// The output time at which the run was stopped, remapped and restarted, us.
+    pub t_us: f64,
+    /// The particles added.
+    pub added: usize,
+    /// The particles after it.
+    pub particles: usize,
+    /// The energy the remap changed, `E(new) - E(old)` at that time (nondimensional, the
+    /// balance's units).
+    pub energy: f64,
+}
+
+/// The layout a run has reached and how it got there: the positions the model runs on now
+/// (the configuration's layout until the first refinement) and every refinement so far. A
+/// checkpoint of a refined run must carry it to rebuild the model it resumes.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct LayoutState {
+    /// The current particle positions, sorted, from 0 to 1.
+    pub positions: Vec<f64>,
+    /// The refinements, in time order.
+    pub refinements: Vec<Refinement>,
+}
+
+impl LayoutState {
+    /// The energy all remaps have changed so far (0 without refinement).
+    pub fn remap_energy(&self) -> f64 {
+        self.refinements.iter().fold(0.0, |e, r| e + r.energy)
+    }
+}

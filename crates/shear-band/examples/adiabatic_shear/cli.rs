@@ -62,6 +62,8 @@ pub struct Resolved {
     pub checkpoint_every_s: f64,
     /// Whether to draw the figures.
     pub plots: bool,
+    /// The scene file's keys that the choices of the command line do not read (left out).
+    pub dropped: Vec<String>,
 }
 
 /// Reads the scene file named by `--scene` (none: an empty scene, all defaults).
@@ -90,7 +92,17 @@ pub fn resolve(cli: &Cli, file: Scene) -> Result<Resolved, String> {
     if cli.no_plots {
         over.output.plots = Some(false);
     }
-    let (scene, problem) = file.overlay(over).resolve().map_err(|e| e.to_string())?;
+    // An option the chosen scheme (integrator, layout) does not read is refused; a key of the
+    // file that an option's choice does not read is dropped, and said.
+    let merged = file.clone().overlay(over.clone());
+    let choices = merged.choices();
+    over.check_read(&choices).map_err(|e| e.to_string())?;
+    let dropped = file
+        .not_read(&choices)
+        .into_iter()
+        .map(|k| format!("the scene file's {k}; it is left out"))
+        .collect();
+    let (scene, problem) = merged.resolve().map_err(|e| e.to_string())?;
     let config = scene.run_config(&problem).map_err(|e| e.to_string())?;
     let o = &scene.output;
     let (every_us, every_s) = (
@@ -117,5 +129,6 @@ pub fn resolve(cli: &Cli, file: Scene) -> Result<Resolved, String> {
         checkpoint_every_us: every_us,
         checkpoint_every_s: every_s,
         plots,
+        dropped,
     })
 }

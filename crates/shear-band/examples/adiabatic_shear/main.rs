@@ -48,12 +48,11 @@ fn main() {
     let cli = Cli::parse();
     let file = cli::scene_file(&cli).unwrap_or_else(|e| fail(e));
     let resolved = cli::resolve(&cli, file).unwrap_or_else(|e| fail(e));
+    for d in &resolved.dropped {
+        eprintln!("warning: {d}");
+    }
     let config = resolved.config;
     config.validate().unwrap_or_else(|e| fail(e));
-    checks(&cli, &config);
-    let bar = progress_bar(cli.json);
-    let mut monitor = RateMonitor::new();
-    let mut progress = |p: &Progress| show(&bar, &mut monitor, p);
     let stop = Arc::new(AtomicBool::new(false));
     {
         let stop = stop.clone();
@@ -63,6 +62,10 @@ fn main() {
             );
         }
     }
+    checks(&cli, &config, &stop);
+    let bar = progress_bar(cli.json);
+    let mut monitor = RateMonitor::new();
+    let mut progress = |p: &Progress| show(&bar, &mut monitor, p);
     let control = RunControl::new(
         Some(resolved.checkpoint_every_us),
         Some(resolved.checkpoint_every_s),
@@ -103,21 +106,49 @@ fn main() {
 }
 
 /// The checks before the run: warnings, never a refusal (the user may want the experiment).
-fn checks(cli: &Cli, config: &RunConfig) {
-    if !cli.no_check {
-        match preflight(config, true) {
-            Ok(warnings) => {
-                for w in &warnings {
-                    eprintln!("warning: {w} (--no-check skips these checks)");
+/// They run beside the signal watch: Ctrl-C or SIGTERM during them ends the process at once,
+/// before anything is written (exit 130).
+fn checks(cli: &Cli, config: &RunConfig, stop: &AtomicBool) {
+    if cli.no_check && !cli.check_spectrum {
+        return;
+    }
+    let (audit, show) = (!cli.no_check, cli.check_spectrum);
+    let (tx, rx) = std::sync::mpsc::channel();
+    let job = config.clone();
+    std::thread::spawn(move || {
+        let _ = tx.send(run_checks(&job, audit, show));
+    });
+    let lines = loop {
+        match rx.recv_timeout(std::time::Duration::from_millis(20)) {
+            Ok(lines) => break lines,
+            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
+                if stop.load(Ordering::SeqCst) {
+                    eprintln!(
+                        "stopped by a signal during the checks before the run; nothing was written"
+                    );
+                    std::process::exit(130);
                 }
             }
-            Err(e) => fail(e),
+            Err(e) => fail(format!("the checks before the run stopped: {e}")),
+        }
+    };
+    for line in lines.unwrap_or_else(|e| fail(e)) {
+        eprintln!("{line}");
+    }
+}
+
+/// The checks' messages: the warnings of [`preflight`] (with `audit`) and the spectrum's
+/// extremes (with `show`).
+fn run_checks(config: &RunConfig, audit: bool, show: bool) -> Result<Vec<String>, String> {
+    let mut lines = Vec::new();
+    if audit {
+        for w in preflight(config, true).map_err(|e| e.to_string())? {
+            lines.push(format!("warning: {w} (--no-check skips these checks)"));
         }
     }
-    if cli.check_spectrum {
-        let model = config.model().unwrap_or_else(|e| fail(e));
-        let e = shear_band::run::fast_elastic_spectrum(model.operators(), model.material())
-            .unwrap_or_else(|e| fail(e));
+    if show {
+        let model = config.model().map_err(|e| e.to_string())?;
+        let e = shear_band::run::elastic_spectrum_of(&model).map_err(|e| e.to_string())?;
         let verdict = if e.is_stable() {
             "stable".to_string()
         } else {
@@ -126,11 +157,12 @@ fn checks(cli: &Cli, config: &RunConfig) {
                 e.growth_over(config.scales.t_from_us(config.t_end_us))
             )
         };
-        eprintln!(
+        lines.push(format!(
             "elastic spectrum: max Re {:.3e}, spectral radius {:.3e}: {verdict}",
             e.max_re, e.radius
-        );
+        ));
     }
+    Ok(lines)
 }
 
 fn progress_bar(hidden: bool) -> ProgressBar {

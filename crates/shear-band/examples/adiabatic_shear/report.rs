@@ -46,7 +46,7 @@ pub fn json(config: &RunConfig, s: &RunSummary) -> serde_json::Value {
         "factorizations": w.factorizations,
         "newton_iters": w.newton_iters,
         "conservation_residual": finite(s.conservation_residual),
-        "energy_residual": finite(s.energy.residual()),
+        "energy_residual": finite(s.energy_residual()),
         "energy_exchanged": s.energy.exchanged,
         "stopped": s.stopped,
         "resumed_from_us": s.resumed_from_us,
@@ -74,6 +74,15 @@ pub fn json(config: &RunConfig, s: &RunSummary) -> serde_json::Value {
         .map(|(t, p)| serde_json::json!({"t_us": t, "intervals": p.intervals()}))
         .collect::<Vec<_>>()
         .into();
+    v["peak_rate_time_us"] = s.peak_rate_time_us.into();
+    v["particles_final"] = s.particles_final.into();
+    v["refinements"] = s
+        .refinements
+        .iter()
+        .map(|r| serde_json::json!({"t_us": r.t_us, "added": r.added, "particles": r.particles, "energy": r.energy}))
+        .collect::<Vec<_>>()
+        .into();
+    v["remap_energy"] = s.remap_energy.into();
     for (key, t_us) in [("61_0", 61.0), ("61_5", 61.5)] {
         let snap = s.snapshots.iter().find(|x| (x.t_us() - t_us).abs() < 1e-6);
         v[format!("odd_even_rms_{key}")] = snap.map(|x| odd_even_rms(x, CORE_Y)).into();

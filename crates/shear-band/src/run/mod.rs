@@ -32,7 +32,10 @@ pub use observers::{
     ENERGY_FILE, HISTORY_FILE,
 };
 pub use outdir::{is_run_file, prepare_out_dir, MANIFEST_FILE};
-pub use preflight::{fast_elastic_spectrum, preflight, support_check, Warning, SUPPORT_LIMIT};
+pub use preflight::{
+    elastic_spectrum_of, fast_elastic_spectrum, preflight, sparse_elastic_spectrum, support_check,
+    Warning, DENSE_CHECK_PARTICLES, SUPPORT_LIMIT,
+};
 pub use progress::{Progress, Rate, RateMonitor};
 pub use summary::{
     RunSummary, Work, BAND_WIDTH_AT_US, CORE_Y, JUMPS_AFTER_US, JUMPS_BEFORE_US, JUMP_GAUGES_Y,
@@ -44,7 +47,7 @@ pub use crate::state::{History, IntegratorSnapshot};
 use crate::checkpoint;
 use crate::energy::EnergyLedger;
 use crate::measure::{t_asb, FrontArrivals, Snapshot};
-use crate::state::RunState;
+use crate::state::{LayoutState, RunState};
 use crate::ShearBandError;
 use msph::ode::{Advance, Integrator, OdeError};
 use std::path::PathBuf;
@@ -208,6 +211,7 @@ impl Session {
         let dir = config.out_dir.as_deref();
         let snapshots = |states, last| SnapshotLog {
             states,
+            taken: Vec::new(),
             last,
             dir: config.out_dir.clone(),
         };
@@ -227,6 +231,10 @@ impl Session {
                     energy: EnergyLog::open(st.energy, dir, Some(st.energy_csv_bytes))?,
                     arrivals: arrivals(st.arrivals),
                     snapshots: snapshots(st.snapshot_states, st.last_state),
+                    layout: LayoutState {
+                        positions: config.layout.clone(),
+                        refinements: Vec::new(),
+                    },
                 };
                 (integ, collected, st.last_output_us)
             }
@@ -239,6 +247,10 @@ impl Session {
                     energy: EnergyLog::open(ledger, dir, None)?,
                     arrivals: arrivals(FrontArrivals::new(&config.betas, config.layout.len())),
                     snapshots: snapshots(Vec::new(), None),
+                    layout: LayoutState {
+                        positions: config.layout.clone(),
+                        refinements: Vec::new(),
+                    },
                 };
                 let integ = RunIntegrator::new(config, model, &u0).map_err(integration)?;
                 (integ, collected, f64::NEG_INFINITY)

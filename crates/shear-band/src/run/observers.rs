@@ -157,6 +157,9 @@ impl Observer for ArrivalLog {
 pub struct SnapshotLog {
     /// `(t, u)` at each snapshot time so far.
     pub states: Vec<(f64, Vec<f64>)>,
+    /// The snapshots taken in this session, each on the layout of its time (a refined run's
+    /// states differ in length).
+    pub taken: Vec<Snapshot>,
     /// `(t, u)` at the last output.
     pub last: Option<(f64, Vec<f64>)>,
     /// Where the CSV files go.
@@ -170,6 +173,7 @@ impl Observer for SnapshotLog {
                 write_snapshot(dir, out.snapshot, out.model.scales())?;
             }
             self.states.push((out.t, out.u.to_vec()));
+            self.taken.push(out.snapshot.clone());
         }
         match &mut self.last {
             Some((t, u)) if u.len() == out.u.len() => {

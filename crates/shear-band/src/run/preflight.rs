@@ -5,7 +5,7 @@
 use super::{Method, RunConfig};
 use crate::model::{ElasticSpectrum, ShearOperators};
 use crate::{Material, ShearBandError};
-use msph::audit::eigenvalues;
+use msph::audit::{audit, eigenvalues, AuditMode, AuditOptions};
 use msph::cloud::smoothing_lengths_1d;
 use msph::kernel::kernel_by_name;
 use msph::sparse::{CsrMatrix, SparsityPattern};
@@ -20,7 +20,10 @@ pub enum Warning {
     /// the slab, the operators are no longer local, and the band (about 0.004 wide) cannot be
     /// resolved.
     SupportSpansSlab {
-        /// The `h` factor `c` of `h = c Delta`.
+        /// The option that sets it: `--h-factor` (collocated and dissipative schemes) or
+        /// `--staggered-h-factor` (the staggered scheme).
+        option: &'static str,
+        /// The `h` factor `c` of `h = c Delta` of the scheme's operators.
         h_factor: f64,
         /// The particle with the widest support.
         particle: usize,
@@ -41,12 +44,13 @@ impl std::fmt::Display for Warning {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Self::SupportSpansSlab {
+                option,
                 h_factor,
                 particle,
                 radius,
             } => write!(
                 f,
-                "--h-factor {h_factor}: the kernel's support at particle {particle} spans {:.0} % of the slab (0 <= y <= 1): the operators are not local and cannot resolve a band; the paper uses 1.5", 100.0 * radius
+                "{option} {h_factor}: the kernel's support at particle {particle} spans {:.0} % of the slab (0 <= y <= 1): the operators are not local and cannot resolve a band; the paper uses --h-factor 1.5 (collocated), the staggered scheme --staggered-h-factor {}", 100.0 * radius, crate::scheme::STAGGERED_H_FACTOR
             ),
             Self::GrowingMode { spectrum, growth } => write!(
                 f,
@@ -112,13 +116,76 @@ pub fn fast_elastic_spectrum(
     })
 }
 
+/// The most particles [`preflight`] checks by the dense [`fast_elastic_spectrum`] (`O(n^3)`:
+/// 0.3 s at 442 particles, 22 s at 4000); above, by [`sparse_elastic_spectrum`].
+pub const DENSE_CHECK_PARTICLES: usize = 1000;
+
+/// The spectrum of the same linearised elastic pair as [`fast_elastic_spectrum`] (the
+/// dissipation left out) at any size: the `2n x 2n` operator of
+/// [`ShearOperators::elastic_operator`] audited by [`msph::audit::audit`] on its sparse path,
+/// in the energy coordinates `rho M_v v^2 + M s^2 / mu` (`M_v` the velocity's cells, `M` the
+/// particles'): the spectral abscissa by shift-invert Arnoldi on faer's sparse LU
+/// ([`msph::audit::rightmost_eigenvalues`], with its error bound), the radius by Arnoldi on the
+/// operator (a lower bound, the largest Ritz value). `O(n)` per iteration on the banded LU.
+/// The abscissa returned is the upper bound `alpha^ + kappa r` where the audit did not
+/// certify it, so that an unconverged audit errs towards a warning.
+///
+/// # Errors
+/// Operators or cells that do not match, or an LU that fails.
+pub fn sparse_elastic_spectrum(
+    ops: &ShearOperators,
+    material: &Material,
+    velocity_cells: &[f64],
+    cells: &[f64],
+) -> Result<ElasticSpectrum, ShearBandError> {
+    let mut pair = ops.clone();
+    pair.dissipation = None;
+    let a = pair.elastic_operator(material);
+    let weights: Vec<f64> = velocity_cells
+        .iter()
+        .map(|&m| material.rho * m)
+        .chain(cells.iter().map(|&m| m / material.mu))
+        .collect();
+    let opts = AuditOptions::with_weights(weights).mode(AuditMode::Iterative);
+    let r = audit(&a, &opts)?;
+    let max_re = match r.converged {
+        true => r.spectral_abscissa,
+        false => r.spectral_abscissa + r.abscissa_bound,
+    };
+    Ok(ElasticSpectrum {
+        max_re,
+        radius: r.spectral_radius,
+    })
+}
+
+/// The elastic spectrum of `model` by the check that suits its size:
+/// [`fast_elastic_spectrum`] up to [`DENSE_CHECK_PARTICLES`], [`sparse_elastic_spectrum`] above.
+///
+/// # Errors
+/// As those.
+pub fn elastic_spectrum_of(
+    model: &crate::model::ShearBand,
+) -> Result<ElasticSpectrum, ShearBandError> {
+    if model.particles() <= DENSE_CHECK_PARTICLES {
+        return fast_elastic_spectrum(model.operators(), model.material());
+    }
+    let cells = msph::cloud::volumes_1d(model.positions(), 0.0, 1.0)?;
+    sparse_elastic_spectrum(
+        model.operators(),
+        model.material(),
+        model.velocity_cells(),
+        &cells,
+    )
+}
+
 /// The largest support radius (in units of the slab half-height) [`support_check`] accepts:
 /// a quarter of the slab, four times the widest support of the paper's runs (`h = 1.5 Delta`
 /// on the coarse spacing 0.02 of the 198-particle layout: radius 0.06; 0.015 at 442).
 pub const SUPPORT_LIMIT: f64 = 0.25;
 
 /// The support check alone (no operators built): the widest support radius
-/// `kernel.support() * h_i` against [`SUPPORT_LIMIT`], for an MSPH configuration.
+/// `kernel.support() * h_i` against [`SUPPORT_LIMIT`], for an MSPH configuration, with the
+/// smoothing length of the scheme's operators (`h_factor`, or the staggered scheme's own).
 ///
 /// # Errors
 /// An unknown kernel or a layout the smoothing lengths refuse.
@@ -129,7 +196,11 @@ pub fn support_check(config: &RunConfig) -> Result<Option<Warning>, ShearBandErr
     let kernel = kernel_by_name(&d.kernel).ok_or_else(|| ShearBandError::UnknownKernel {
         name: d.kernel.clone(),
     })?;
-    let h = smoothing_lengths_1d(&config.layout, d.h_factor)?;
+    let (option, h_factor) = match d.scheme {
+        crate::model::Scheme::Staggered { h_factor, .. } => ("--staggered-h-factor", h_factor),
+        _ => ("--h-factor", d.h_factor),
+    };
+    let h = smoothing_lengths_1d(&config.layout, h_factor)?;
     let (particle, h_max) =
         h.iter()
             .copied()
@@ -138,7 +209,8 @@ pub fn support_check(config: &RunConfig) -> Result<Option<Warning>, ShearBandErr
     let radius = kernel.support() * h_max;
     Ok(
         (radius > SUPPORT_LIMIT).then_some(Warning::SupportSpansSlab {
-            h_factor: d.h_factor,
+            option,
+            h_factor,
             particle,
             radius,
         }),
@@ -146,8 +218,8 @@ pub fn support_check(config: &RunConfig) -> Result<Option<Warning>, ShearBandErr
 }
 
 /// The checks before a run: [`support_check`], and with `audit` the elastic spectrum
-/// ([`fast_elastic_spectrum`], MSPH only: the finite elements' pair is skew-adjoint by
-/// construction).
+/// ([`elastic_spectrum_of`]: dense up to [`DENSE_CHECK_PARTICLES`], sparse above; MSPH only:
+/// the finite elements' pair is skew-adjoint by construction).
 ///
 /// # Errors
 /// A configuration whose operators cannot be built.
@@ -155,7 +227,7 @@ pub fn preflight(config: &RunConfig, audit: bool) -> Result<Vec<Warning>, ShearB
     let mut warnings: Vec<Warning> = support_check(config)?.into_iter().collect();
     if audit && matches!(config.method, Method::Msph(_)) && warnings.is_empty() {
         let model = config.model()?;
-        let spectrum = fast_elastic_spectrum(model.operators(), model.material())?;
+        let spectrum = elastic_spectrum_of(&model)?;
         if !spectrum.is_stable() {
             warnings.push(Warning::GrowingMode {
                 spectrum,

@@ -11,6 +11,7 @@ use crate::measure::{
 };
 use crate::model::ShearBand;
 use crate::output::CsvWriter;
+use crate::state::{LayoutState, Refinement};
 use crate::units::Scales;
 use crate::ShearBandError;
 use msph::ode::Stats;
@@ -133,9 +134,26 @@ pub struct RunSummary {
     pub resumed_from_us: Option<f64>,
     /// Checkpoints written in this session.
     pub checkpoints_written: usize,
+    /// The time of the largest plastic strain rate at `y = 0` over the time history, us
+    /// ([`peak_time`]: the vertex of the parabola through the largest sample and its two
+    /// neighbours, so between the output times; `None` without a history).
+    pub peak_rate_time_us: Option<f64>,
+    /// The particles at the end (more than [`Self::particles`] after a refinement).
+    pub particles_final: usize,
+    /// The refinements of the layout during the run (none with [`RunConfig::refine`] off).
+    pub refinements: Vec<Refinement>,
+    /// The energy the remaps changed, `sum E(new) - E(old)` (0 without refinement), booked in
+    /// [`Self::energy_residual`].
+    pub remap_energy: f64,
 }
 
 impl RunSummary {
+    /// The energy balance's residual with the remaps booked: [`EnergyLedger::residual`] minus
+    /// [`Self::remap_energy`].
+    pub fn energy_residual(&self) -> f64 {
+        self.energy.residual() - self.remap_energy
+    }
+
     /// The first snapshot time of [`Self::rate_peaks`] at which the peak spans fewer than
     /// [`RESOLVED_PEAK_INTERVALS`] particle intervals: from then on the band's centre is finer
     /// than the layout, and what is measured there (`gamma_p(0)`, the rate at `y = 0` and the
@@ -165,6 +183,7 @@ pub(super) struct Collected {
     pub energy: EnergyLog,
     pub arrivals: ArrivalLog,
     pub snapshots: SnapshotLog,
+    pub layout: LayoutState,
 }
 
 /// How a session ended, for the summary.
@@ -200,12 +219,17 @@ pub(super) fn summarize(
     collected: Collected,
     ending: Ending,
 ) -> Result<RunSummary, ShearBandError> {
-    let snapshots = collected
-        .snapshots
-        .states
-        .iter()
-        .map(|(t, u)| Snapshot::new(model, *t, u))
-        .collect::<Result<Vec<_>, _>>()?;
+    // The snapshots as taken (each on the layout of its time); those of a resumed run's
+    // first session, from their states on the model.
+    let snapshots = match collected.snapshots.taken.len() == collected.snapshots.states.len() {
+        true => collected.snapshots.taken.clone(),
+        false => collected
+            .snapshots
+            .states
+            .iter()
+            .map(|(t, u)| Snapshot::new(model, *t, u))
+            .collect::<Result<Vec<_>, _>>()?,
+    };
     let last = match &collected.snapshots.last {
         Some((t, u)) => Some(Snapshot::new(model, *t, u)?),
         None => None,
@@ -260,7 +284,19 @@ pub(super) fn summarize(
     };
     let rate_peaks = rate_peaks(&snapshots, t_asb_us);
     let energy = collected.energy.ledger;
+    let remap_energy = collected.layout.remap_energy();
+    let residual = energy.residual() - remap_energy;
+    let conservation_residual = if energy.exchanged > 0.0 {
+        residual / energy.exchanged
+    } else {
+        f64::NAN
+    };
+    let history = collected.history.history.rows;
     Ok(RunSummary {
+        peak_rate_time_us: peak_time(&history, 4),
+        particles_final: model.particles(),
+        refinements: collected.layout.refinements,
+        remap_energy,
         particles: config.layout.len(),
         unknowns_per_particle: model.fields().per_particle(),
         fields: model.fields().names(),
@@ -287,14 +323,36 @@ pub(super) fn summarize(
         t_reached_us,
         failure: ending.failure,
         wall_s: ending.wall_s,
-        conservation_residual: energy.relative_residual(),
+        conservation_residual,
         energy,
         stopped: ending.stopped,
         resumed_from_us: ending.resumed_from_us,
         checkpoints_written: ending.checkpoints_written,
         snapshots,
-        history: collected.history.history.rows,
+        history,
     })
+}
+
+/// The time (column 0) at which column `col` of the history `rows` is largest: the vertex of
+/// the parabola through the largest sample and its neighbours (exact for a quadratic peak; its
+/// error is `O(dt^2)` of the output interval, 0.002 us around the band), the sample's own
+/// time at either end. `None` for no rows.
+pub fn peak_time(rows: &[[f64; 7]], col: usize) -> Option<f64> {
+    let k = (0..rows.len()).max_by(|&a, &b| rows[a][col].total_cmp(&rows[b][col]))?;
+    if k == 0 || k + 1 == rows.len() {
+        return Some(rows[k][0]);
+    }
+    let (t0, t1, t2) = (rows[k - 1][0], rows[k][0], rows[k + 1][0]);
+    let (f0, f1, f2) = (rows[k - 1][col], rows[k][col], rows[k + 1][col]);
+    // The vertex of the interpolating parabola (Newton form).
+    let d01 = (f1 - f0) / (t1 - t0);
+    let d12 = (f2 - f1) / (t2 - t1);
+    let c = (d12 - d01) / (t2 - t0);
+    if !(c < 0.0) {
+        return Some(t1);
+    }
+    let t = 0.5 * (t0 + t1) - d01 / (2.0 * c);
+    Some(t.clamp(t0, t2))
 }
 
 /// The rate's peak at half height at each snapshot from `t_asb_us` on (none without a band).

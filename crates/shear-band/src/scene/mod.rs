@@ -41,6 +41,7 @@ use msph::neighbours::PairSmoothing;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
+mod applies;
 mod resolve;
 mod run_config;
 #[cfg(test)]
@@ -48,6 +49,7 @@ mod tests;
 
 use crate::units::paper;
 pub use crate::units::Scales;
+pub use applies::{Choices, NotRead};
 pub use resolve::Problem;
 
 /// A scene that cannot be served: the key, the value, and what to do.
@@ -82,6 +84,9 @@ pub enum SceneError {
         /// What it must satisfy, and how to mend it.
         fix: String,
     },
+    /// A key (an option) that the scene's choices do not read ([`Scene::not_read`]).
+    #[error("{0}")]
+    NotRead(Box<NotRead>),
     /// The file could not be read or parsed.
     #[error("{path}: {why}")]
     File {
@@ -352,6 +357,17 @@ pub struct NumericsScene {
     /// conductivity, `psi` with `n = 0`): the full model, to time the reduced one against.
     #[arg(long)]
     pub all_terms: Option<bool>,
+    /// Refine the layout around the band as it narrows (`false`: the fixed layout of the
+    /// paper).
+    #[arg(long)]
+    pub refine: Option<bool>,
+    /// The refinement's criterion: the particle intervals the plastic strain rate's peak must
+    /// span at half its height (with `refine = true`).
+    #[arg(long)]
+    pub refine_peak_intervals: Option<f64>,
+    /// The smallest particle spacing the refinement makes, micrometres (with `refine = true`).
+    #[arg(long)]
+    pub refine_min_spacing_um: Option<f64>,
 }
 
 /// What a run writes.
@@ -403,6 +419,9 @@ pub struct Scene {
     #[serde(default)]
     pub output: OutputScene,
 }
+
+/// The default smallest spacing of the refinement, micrometres (`numerics.refine_min_spacing_um`).
+pub const DEFAULT_REFINE_MIN_SPACING_UM: f64 = 0.25;
 
 /// Lays `over` on `base`, field by field: a field set in `over` wins.
 macro_rules! overlay_fields {
@@ -461,6 +480,9 @@ impl Scene {
                 max_order: Some(2),
                 beta: Some(10.0),
                 all_terms: Some(false),
+                refine: Some(false),
+                refine_peak_intervals: Some(crate::run::RESOLVED_PEAK_INTERVALS),
+                refine_min_spacing_um: Some(DEFAULT_REFINE_MIN_SPACING_UM),
             },
             output: OutputScene {
                 out: Some(PathBuf::from("out/adiabatic_shear")),
@@ -542,6 +564,9 @@ impl Scene {
                     max_order,
                     beta,
                     all_terms,
+                    refine,
+                    refine_peak_intervals,
+                    refine_min_spacing_um,
                 }
             ),
             output: overlay_fields!(
@@ -564,17 +589,20 @@ impl Scene {
     /// # Errors
     /// [`SceneError::File`] if it cannot be read or is not TOML, [`SceneError::MissingUnit`]
     /// for a physical key written without its unit, [`SceneError::UnknownKey`] for any other
-    /// key the format does not know.
+    /// key the format does not know, [`SceneError::NotRead`] for a key the file's own choices
+    /// do not read (e.g. `h_factor` under the staggered scheme).
     pub fn from_toml(text: &str, path: &str) -> Result<Self, SceneError> {
         let table: toml::Table = toml::from_str(text).map_err(|e| SceneError::File {
             path: path.to_string(),
             why: e.to_string(),
         })?;
         check_keys(&table)?;
-        toml::from_str(text).map_err(|e| SceneError::File {
+        let scene: Self = toml::from_str(text).map_err(|e| SceneError::File {
             path: path.to_string(),
             why: e.to_string(),
-        })
+        })?;
+        scene.check_read(&scene.choices())?;
+        Ok(scene)
     }
 
     /// The scene as TOML, every field that is set.

@@ -52,7 +52,8 @@ pub(super) fn non_negative(key: &'static str, v: Option<f64>) -> Result<f64, Sce
 }
 
 impl Scene {
-    /// The problem this scene states, after [`Scene::paper`]'s defaults are laid under it.
+    /// The problem this scene states, after [`Scene::paper`]'s defaults are laid under it; the
+    /// resolved scene holds only the keys its choices read ([`Scene::not_read`]).
     ///
     /// # Errors
     /// [`SceneError::BadValue`] naming the key: a constant that is negative, zero where it
@@ -60,6 +61,8 @@ impl Scene {
     /// vanish at `t = 0` anywhere in the slab; a Gaussian perturbation wider than the slab.
     pub fn resolve(self) -> Result<(Scene, Problem), SceneError> {
         let s = Scene::paper().overlay(self);
+        let choices = s.choices();
+        let s = s.without_not_read(&choices);
         let (m, l, i) = (&s.material, &s.loading, &s.initial);
         let rho = positive("material.density_kg_m3", m.density_kg_m3)?;
         let mu = positive("material.shear_modulus_pa", m.shear_modulus_pa)?;
@@ -80,7 +83,10 @@ impl Scene {
             "initial.perturbation_amplitude_k",
             i.perturbation_amplitude_k,
         )?;
-        let width_m = non_negative("initial.perturbation_width_m", i.perturbation_width_m)?;
+        let width_m = match i.perturbation_width_m {
+            None => 0.0,
+            w => non_negative("initial.perturbation_width_m", w)?,
+        };
         let shape = i.perturbation.unwrap_or(PerturbationShape::Paper);
         let t_ref = k0 / (rho * c);
         let scales = Scales {

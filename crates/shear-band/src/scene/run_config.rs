@@ -36,6 +36,7 @@ impl Scene {
         let rtol = positive("numerics.rtol", nu.rtol)?;
         let atol = positive("numerics.atol", nu.atol)?;
         let max_order = match nu.max_order {
+            None if nu.integrator != Some(TimeIntegrator::Bdf) => 2,
             Some(q @ 1..=5) => q,
             other => {
                 return Err(SceneError::BadValue {
@@ -78,7 +79,12 @@ impl Scene {
             .discretisation_mut()
             .expect("RunConfig::paper is an MSPH run");
         d.kernel = nu.kernel.unwrap_or(KernelChoice::Gaussian).name().into();
-        d.h_factor = positive("numerics.h_factor", nu.h_factor)?;
+        // The staggered scheme does not read `h_factor` (its own is `staggered_h_factor`): the
+        // discretisation keeps the default there.
+        d.h_factor = match nu.h_factor {
+            None if nu.scheme == Some(SchemeChoice::Staggered) => d.h_factor,
+            h => positive("numerics.h_factor", h)?,
+        };
         d.pair = match nu.pair.unwrap_or(PairChoice::Mean) {
             PairChoice::Gather => PairSmoothing::Gather,
             PairChoice::Scatter => PairSmoothing::Scatter,
@@ -105,6 +111,17 @@ impl Scene {
             }
         };
         d.boundary_volume = nu.boundary_volume.unwrap_or(BoundaryVolume::Mirrored);
+        if nu.refine == Some(true) {
+            let um = problem.scales.um_per_y();
+            config.refine = Some(crate::config::Refine {
+                peak_intervals: positive(
+                    "numerics.refine_peak_intervals",
+                    nu.refine_peak_intervals,
+                )?,
+                min_spacing: positive("numerics.refine_min_spacing_um", nu.refine_min_spacing_um)?
+                    / um,
+            });
+        }
         Ok(config)
     }
 }

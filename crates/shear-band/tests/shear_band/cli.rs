@@ -44,7 +44,11 @@ fn bad_names_and_values_name_the_option() {
 
 #[test]
 fn the_command_line_overrides_the_scene_file() {
-    let file = Scene::from_toml("[numerics]\nh_factor = 2.0\nrtol = 1e-6\n", "s.toml").unwrap();
+    let file = Scene::from_toml(
+        "[numerics]\nscheme = \"collocated\"\nh_factor = 2.0\nrtol = 1e-6\n",
+        "s.toml",
+    )
+    .unwrap();
     let r = resolve(&parse(&["--h-factor", "1.25"]), file).unwrap();
     let d = match &r.config.method {
         shear_band::run::Method::Msph(d) => d.clone(),
@@ -53,4 +57,37 @@ fn the_command_line_overrides_the_scene_file() {
     assert_eq!(d.h_factor, 1.25);
     assert_eq!(r.config.rtol, 1e-6);
     assert_eq!(r.scene.numerics.h_factor, Some(1.25));
+}
+
+/// An option the chosen scheme (integrator, layout, perturbation) does not read is refused,
+/// naming the option that applies; under the scheme that reads it, it counts.
+#[test]
+fn an_option_the_scheme_does_not_read_is_refused() {
+    let e = error(&["--h-factor", "2.0"]);
+    assert!(
+        e.contains("--h-factor") && e.contains("--staggered-h-factor"),
+        "{e}"
+    );
+    let e = error(&["--dissipation", "0.01"]);
+    assert!(e.contains("--staggered-dissipation"), "{e}");
+    let e = error(&["--scheme", "collocated", "--staggered-dissipation", "0"]);
+    assert!(e.contains("--dissipation"), "{e}");
+    let e = error(&["--max-order", "3"]);
+    assert!(e.contains("--integrator bdf"), "{e}");
+    let e = error(&["--refine-min-spacing-um", "0.5"]);
+    assert!(e.contains("--refine true"), "{e}");
+    let r = resolve(
+        &parse(&["--scheme", "collocated", "--h-factor", "2.0"]),
+        Scene::default(),
+    )
+    .unwrap();
+    assert_eq!(r.config.method.discretisation().unwrap().h_factor, 2.0);
+    // A scene file is held to its own choices.
+    let e = Scene::from_toml("[numerics]\nh_factor = 2.0\n", "s.toml").unwrap_err();
+    assert!(e.to_string().contains("staggered_h_factor"), "{e}");
+    // A file's key that a scheme chosen on the command line does not read is left out, and said.
+    let file = Scene::from_toml("[numerics]\nstaggered_h_factor = 1.25\n", "s.toml").unwrap();
+    let r = resolve(&parse(&["--scheme", "collocated"]), file).unwrap();
+    assert_eq!(r.dropped.len(), 1, "{:?}", r.dropped);
+    assert!(r.scene.numerics.staggered_h_factor.is_none());
 }
