@@ -65,6 +65,7 @@ mod monomorphic;
 pub mod neighbours;
 pub mod ode;
 pub mod operators;
+pub mod refine;
 pub mod solve;
 pub mod sparse;
 pub mod support;
