@@ -145,6 +145,14 @@ pub enum ShearBandError {
     /// A scene that cannot be served ([`scene::SceneError`]).
     #[error("scene: {0}")]
     Scene(String),
+    /// A combination of options that is not served, and what to do instead.
+    #[error("{what} is not served: {fix}")]
+    NotServed {
+        /// What was asked.
+        what: &'static str,
+        /// What to do instead.
+        fix: &'static str,
+    },
 }
 
 impl From<std::io::Error> for ShearBandError {

@@ -39,8 +39,9 @@ pub struct Cli {
     #[arg(long)]
     pub resume: bool,
     /// Skip the checks before the run (the support of the kernel against the slab, and the
-    /// spectrum of the linearised elastic part: a growing mode is warned about; about 0.3 s at
-    /// 442 particles).
+    /// spectrum of the linearised elastic part: a growing mode is warned about; dense up to
+    /// 1000 particles, about 0.3 s at 442; the sparse audit of the slow modes above, about
+    /// 0.1 s at 4000).
     #[arg(long)]
     pub no_check: bool,
     /// Print the elastic spectrum's extremes before the run, stable or not.

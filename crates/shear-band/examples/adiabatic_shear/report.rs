@@ -83,6 +83,7 @@ pub fn json(config: &RunConfig, s: &RunSummary) -> serde_json::Value {
         .collect::<Vec<_>>()
         .into();
     v["remap_energy"] = s.remap_energy.into();
+    v["output_s"] = s.output_s.into();
     for (key, t_us) in [("61_0", 61.0), ("61_5", 61.5)] {
         let snap = s.snapshots.iter().find(|x| (x.t_us() - t_us).abs() < 1e-6);
         v[format!("odd_even_rms_{key}")] = snap.map(|x| odd_even_rms(x, CORE_Y)).into();

@@ -78,11 +78,23 @@ impl RunIntegrator {
     /// # Errors
     /// The integrator's refusal of the options or the initial state.
     pub fn new(config: &RunConfig, model: ShearBand, u0: &[f64]) -> Result<Self, OdeError> {
+        Self::restart(config, model, 0.0, u0)
+    }
+
+    /// The integrator of `config` started afresh at `t0` from `u0`, as after a refinement of
+    /// the layout: Radau IIA from its first step, BDF from order 1.
+    ///
+    /// # Errors
+    /// The integrator's, on a state its first step cannot take.
+    pub fn restart(
+        config: &RunConfig,
+        model: ShearBand,
+        t0: f64,
+        u0: &[f64],
+    ) -> Result<Self, OdeError> {
         Ok(match config.integrator {
-            TimeIntegrator::Bdf => Self::Bdf(Bdf::new(model, 0.0, u0, bdf_options(config))?),
-            TimeIntegrator::Radau => {
-                Self::Radau(Radau::new(model, 0.0, u0, radau_options(config))?)
-            }
+            TimeIntegrator::Bdf => Self::Bdf(Bdf::new(model, t0, u0, bdf_options(config))?),
+            TimeIntegrator::Radau => Self::Radau(Radau::new(model, t0, u0, radau_options(config))?),
         })
     }
 

@@ -17,6 +17,7 @@ mod observers;
 mod outdir;
 mod preflight;
 mod progress;
+mod refine;
 mod summary;
 
 pub use crate::config::{
@@ -37,6 +38,7 @@ pub use preflight::{
     Warning, DENSE_CHECK_PARTICLES, SUPPORT_LIMIT,
 };
 pub use progress::{Progress, Rate, RateMonitor};
+pub use refine::{GRADING, OVERSHOOT, TRIGGER, ZONE};
 pub use summary::{
     RunSummary, Work, BAND_WIDTH_AT_US, CORE_Y, JUMPS_AFTER_US, JUMPS_BEFORE_US, JUMP_GAUGES_Y,
     RESOLVED_PEAK_INTERVALS, WAVE_WINDOW_US,
@@ -49,7 +51,7 @@ use crate::energy::EnergyLedger;
 use crate::measure::{t_asb, FrontArrivals, Snapshot};
 use crate::state::{LayoutState, RunState};
 use crate::ShearBandError;
-use msph::ode::{Advance, Integrator, OdeError};
+use msph::ode::{Advance, Integrator, OdeError, Stats};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -174,6 +176,10 @@ pub fn run(
 /// A run in progress: the integrator, the observers, the checkpoint clock.
 struct Session {
     integ: RunIntegrator,
+    /// The work of the integrators the refinements replaced.
+    prior: Stats,
+    /// Wall seconds spent in the measurements and outputs of the output times.
+    output_s: f64,
     collected: Collected,
     last_output_us: f64,
     checkpoint_dir: Option<PathBuf>,
@@ -194,6 +200,16 @@ impl Session {
             }
             (_, false) => None,
         };
+        if control.resume && config.refine.is_some() {
+            return Err(ShearBandError::NotServed {
+                what: "--resume of a run that refines its layout",
+                fix: "the checkpoint does not carry the refined layout yet: rerun from the start, \
+                      or resume with --refine false a run made without it",
+            });
+        }
+        if config.refine.is_some() && config.method.discretisation().is_none() {
+            return Err(refine::not_served());
+        }
         let resumed = match (&checkpoint_dir, control.resume) {
             (Some(dir), true) => Some(checkpoint::load(dir, config)?),
             _ => None,
@@ -258,6 +274,8 @@ impl Session {
         };
         Ok(Self {
             integ,
+            prior: Stats::default(),
+            output_s: 0.0,
             collected,
             last_output_us,
             checkpoint_dir,
@@ -276,8 +294,9 @@ impl Session {
         let scales = *self.integ.get().system().scales();
         let t = scales.t_from_us(t_us);
         let onsets = &mut self.collected.onsets;
+        let prior = self.prior.steps;
         let u = match solution_at(self.integ.get_mut(), t, &mut |i, te, rising, steps| {
-            onsets.event(i, scales.t_us(te), rising, steps)
+            onsets.event(i, scales.t_us(te), rising, prior + steps)
         }) {
             Ok(u) => u,
             Err(e) => {
@@ -291,6 +310,7 @@ impl Session {
                 return Ok(Err(format!("{e}{detail}")));
             }
         };
+        let clock = Instant::now();
         let model = self.integ.get().system();
         let snapshot = Snapshot::new(model, t, &u)?;
         let out = Output {
@@ -311,15 +331,20 @@ impl Session {
         for o in observers {
             o.observe(&out)?;
         }
+        self.output_s += clock.elapsed().as_secs_f64();
         self.last_output_us = t_us;
         Ok(Ok(snapshot))
     }
 
-    /// Writes a checkpoint (without a checkpoint folder, nothing).
+    /// Writes a checkpoint (without a checkpoint folder, nothing; nor for a run that refines
+    /// its layout, whose checkpoint would not carry it).
     fn save(&mut self, config: &RunConfig) -> Result<(), ShearBandError> {
         let Some(dir) = &self.checkpoint_dir else {
             return Ok(());
         };
+        if config.refine.is_some() {
+            return Ok(());
+        }
         let c = &self.collected;
         let st = RunState {
             configuration: checkpoint::config_items(config),
@@ -337,6 +362,71 @@ impl Session {
         checkpoint::save(dir, &st)?;
         self.checkpoints_written += 1;
         self.last_checkpoint = (self.last_output_us, Instant::now());
+        Ok(())
+    }
+
+    /// The integrator's work so far, the replaced integrators' included.
+    fn stats(&self) -> Stats {
+        let (mut s, c) = (self.prior.clone(), self.integ.get().stats());
+        s.steps += c.steps;
+        s.rejected_steps += c.rejected_steps;
+        s.rhs_calls += c.rhs_calls;
+        s.jac_evals += c.jac_evals;
+        s.factorizations += c.factorizations;
+        s.newton_iters += c.newton_iters;
+        s
+    }
+
+    /// Refines the layout if [`RunConfig::refine`] asks at the output `snapshot` (module
+    /// [`refine`]): every unknown remapped, the model rebuilt, the integrator restarted at the
+    /// output time (the next output is the next in the list: none lost or repeated), the
+    /// energy balance, the front's arrivals and the last state moved to the new layout.
+    fn refine_if_due(
+        &mut self,
+        config: &RunConfig,
+        t_us: f64,
+        snapshot: &Snapshot,
+    ) -> Result<(), ShearBandError> {
+        let Some(crit) = config.refine.filter(|_| t_us >= config.onset_armed_from_us) else {
+            return Ok(());
+        };
+        let Some(target) = refine::request(&crit, snapshot) else {
+            return Ok(());
+        };
+        let Some((t, u)) = self.collected.snapshots.last.clone() else {
+            return Ok(());
+        };
+        let model = self.integ.get().system();
+        let Some(r) = refine::refine(config, model, &u, &target, &crit)? else {
+            return Ok(());
+        };
+        self.prior = self.stats();
+        let c = &mut self.collected;
+        // The balance continues on the new layout; the remap's change is booked apart.
+        let ledger = &mut c.energy.ledger;
+        ledger.weights = crate::energy::quadrature_weights(&r.model)?;
+        ledger.record(&r.model, t, &r.u);
+        let arrivals = &mut c.arrivals.arrivals;
+        for a in arrivals.arrivals.iter_mut() {
+            *a = r
+                .origin
+                .iter()
+                .map(|o| o.map_or(f64::NAN, |i| a[i]))
+                .collect();
+        }
+        if !arrivals.last_rates.is_empty() {
+            arrivals.last_rates = r.model.stress_rates_over_mu(&r.u)?;
+        }
+        c.snapshots.last = Some((t, r.u.clone()));
+        c.layout.positions = r.model.positions().to_vec();
+        c.layout.refinements.push(crate::state::Refinement {
+            t_us,
+            added: r.added,
+            particles: r.model.particles(),
+            energy: r.energy,
+        });
+        self.integ = RunIntegrator::restart(config, r.model, t, &r.u)
+            .map_err(|e| ShearBandError::Integration(e.to_string()))?;
         Ok(())
     }
 
@@ -398,7 +488,7 @@ pub fn run_controlled(
             t_us,
             t_end_us: config.t_end_us,
             s0: snapshot.s[0],
-            steps: session.integ.get().stats().steps,
+            steps: session.stats().steps,
             wall_s: start.elapsed().as_secs_f64(),
         });
         if control.stop_requested() {
@@ -409,6 +499,7 @@ pub fn run_controlled(
         if session.checkpoint_due(control) {
             session.save(config)?;
         }
+        session.refine_if_due(config, t_us, &snapshot)?;
         let asb = t_asb(&session.collected.onsets.onsets, config.primary_beta);
         if let (Some(margin), Some(t_asb)) = (config.stop_after_asb_us, asb)
             && t_us >= t_asb + margin
@@ -425,8 +516,9 @@ pub fn run_controlled(
         resumed_from_us,
         checkpoints_written: session.checkpoints_written,
         wall_s: start.elapsed().as_secs_f64(),
+        output_s: session.output_s,
     };
-    let stats = session.integ.get().stats().clone();
+    let stats = session.stats();
     summarize(
         config,
         session.integ.get().system(),

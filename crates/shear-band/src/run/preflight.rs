@@ -5,7 +5,7 @@
 use super::{Method, RunConfig};
 use crate::model::{ElasticSpectrum, ShearOperators};
 use crate::{Material, ShearBandError};
-use msph::audit::{audit, eigenvalues, AuditMode, AuditOptions};
+use msph::audit::{eigenvalues, rightmost_eigenvalues, RightmostOptions};
 use msph::cloud::smoothing_lengths_1d;
 use msph::kernel::kernel_by_name;
 use msph::sparse::{CsrMatrix, SparsityPattern};
@@ -122,13 +122,19 @@ pub const DENSE_CHECK_PARTICLES: usize = 1000;
 
 /// The spectrum of the same linearised elastic pair as [`fast_elastic_spectrum`] (the
 /// dissipation left out) at any size: the `2n x 2n` operator of
-/// [`ShearOperators::elastic_operator`] audited by [`msph::audit::audit`] on its sparse path,
-/// in the energy coordinates `rho M_v v^2 + M s^2 / mu` (`M_v` the velocity's cells, `M` the
-/// particles'): the spectral abscissa by shift-invert Arnoldi on faer's sparse LU
-/// ([`msph::audit::rightmost_eigenvalues`], with its error bound), the radius by Arnoldi on the
-/// operator (a lower bound, the largest Ritz value). `O(n)` per iteration on the banded LU.
-/// The abscissa returned is the upper bound `alpha^ + kappa r` where the audit did not
-/// certify it, so that an unconverged audit errs towards a warning.
+/// [`ShearOperators::elastic_operator`] in the energy coordinates `W^(1/2) A W^(-1/2)`,
+/// `W` the energy's weights `rho M_v` (velocities) and `M / mu` (stresses), `M_v` the
+/// velocity's cells and `M` the particles': the spectral abscissa by shift-invert Arnoldi on
+/// faer's sparse LU ([`msph::audit::rightmost_eigenvalues`], without left vectors: the
+/// energy coordinates make the pair nearly normal, `kappa ~ 1`), returned as the rightmost
+/// eigenvalue found plus its residual bound; the radius bounded above by `max_i sum_j |B_ij|`
+/// (so [`ElasticSpectrum::is_stable`]'s `1e-8` of it is at most as strict as the dense
+/// check's). `O(n)` per iteration on the banded LU (0.13 s at 4000 particles). Its limit: a
+/// real shift finds the eigenvalues nearest it, the slow modes of the pair; a growing mode far
+/// up the imaginary axis is not among them (the exponential kernel's, Re 188 on the 442
+/// layout, which the dense check finds, is missed: `tests/shear_band/preflight.rs`), and the
+/// Bendixson certificate does not reach across the pair's imaginary axis. On the stable pairs
+/// both checks agree.
 ///
 /// # Errors
 /// Operators or cells that do not match, or an LU that fails.
@@ -140,23 +146,44 @@ pub fn sparse_elastic_spectrum(
 ) -> Result<ElasticSpectrum, ShearBandError> {
     let mut pair = ops.clone();
     pair.dissipation = None;
-    let a = pair.elastic_operator(material);
-    let weights: Vec<f64> = velocity_cells
+    let mut b = pair.elastic_operator(material);
+    let w: Vec<f64> = velocity_cells
         .iter()
         .map(|&m| material.rho * m)
         .chain(cells.iter().map(|&m| m / material.mu))
         .collect();
-    let opts = AuditOptions::with_weights(weights).mode(AuditMode::Iterative);
-    let r = audit(&a, &opts)?;
-    let max_re = match r.converged {
-        true => r.spectral_abscissa,
-        false => r.spectral_abscissa + r.abscissa_bound,
-    };
+    // B = W^(1/2) A W^(-1/2): the energy coordinates, where the pair is nearly skew.
+    for i in 0..b.nrows() {
+        let range = b.pattern().row_range(i);
+        let cols: Vec<usize> = b.pattern().row(i).to_vec();
+        for (v, j) in b.values_mut()[range].iter_mut().zip(cols) {
+            *v *= (w[i] / w[j]).sqrt();
+        }
+    }
+    // One pass at a shift of the slowest mode's order (`pi c / 2` for the slab): the
+    // eigenvalues nearest it are the slow ones of the pair.
+    let mut opts = RightmostOptions::default()
+        .count(CHECK_EIGENVALUES)
+        .shift(material.wave_speed());
+    opts.condition = false;
+    opts.tol = CHECK_TOL;
+    let right = rightmost_eigenvalues(&b, &opts)?;
+    // The radius bounded by the largest row sum of |B| (the energy coordinates make B nearly
+    // skew, so it is close to the radius): no Arnoldi on B for it.
+    let norm = (0..b.nrows())
+        .map(|i| b.row(i).1.iter().map(|v| v.abs()).sum::<f64>())
+        .fold(0.0, f64::max);
     Ok(ElasticSpectrum {
-        max_re,
-        radius: r.spectral_radius,
+        max_re: right.spectral_abscissa + right.abscissa_bound,
+        radius: norm,
     })
 }
+
+/// The eigenvalues [`sparse_elastic_spectrum`] asks of the shift-invert Arnoldi.
+const CHECK_EIGENVALUES: usize = 6;
+/// Their Ritz residual tolerance, relative to the largest Ritz value (far below the `1e-8`
+/// of the radius that [`ElasticSpectrum::is_stable`] allows the abscissa).
+const CHECK_TOL: f64 = 1e-9;
 
 /// The elastic spectrum of `model` by the check that suits its size:
 /// [`fast_elastic_spectrum`] up to [`DENSE_CHECK_PARTICLES`], [`sparse_elastic_spectrum`] above.

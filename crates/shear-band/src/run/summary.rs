@@ -115,6 +115,9 @@ pub struct RunSummary {
     pub failure: Option<String>,
     /// Wall-clock time, s (model build and integration, outputs included).
     pub wall_s: f64,
+    /// The part of [`Self::wall_s`] spent in the measurements and outputs of the output times
+    /// (the fields derived from the state, the observers, their CSV rows).
+    pub output_s: f64,
     /// The integrator's work.
     pub work: Work,
     /// The snapshots taken.
@@ -193,6 +196,7 @@ pub(super) struct Ending {
     pub resumed_from_us: Option<f64>,
     pub checkpoints_written: usize,
     pub wall_s: f64,
+    pub output_s: f64,
 }
 
 fn work(stats: &Stats, onsets: &[Onset], primary_beta: f64) -> Work {
@@ -323,6 +327,7 @@ pub(super) fn summarize(
         t_reached_us,
         failure: ending.failure,
         wall_s: ending.wall_s,
+        output_s: ending.output_s,
         conservation_residual,
         energy,
         stopped: ending.stopped,

@@ -420,8 +420,9 @@ pub struct Scene {
     pub output: OutputScene,
 }
 
-/// The default smallest spacing of the refinement, micrometres (`numerics.refine_min_spacing_um`).
-pub const DEFAULT_REFINE_MIN_SPACING_UM: f64 = 0.25;
+/// The default smallest spacing of the refinement, micrometres (`numerics.refine_min_spacing_um`):
+/// about the centre spacing of the 4000-particle refined layout (2.2e-6 H).
+pub const DEFAULT_REFINE_MIN_SPACING_UM: f64 = 0.005;
 
 /// Lays `over` on `base`, field by field: a field set in `over` wins.
 macro_rules! overlay_fields {

@@ -16,6 +16,7 @@ mod outdir;
 mod paper;
 mod preflight;
 mod progress;
+mod refine;
 mod resolution;
 mod scenes;
 mod schemes;

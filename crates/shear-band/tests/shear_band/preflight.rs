@@ -3,7 +3,9 @@
 
 use shear_band::layout::paper_layout;
 use shear_band::model::{Discretisation, ElasticPair, ShearOperators};
-use shear_band::run::{fast_elastic_spectrum, preflight, RunConfig, Warning};
+use shear_band::run::{
+    fast_elastic_spectrum, preflight, sparse_elastic_spectrum, RunConfig, Warning,
+};
 use shear_band::Material;
 
 /// The reduced `n x n` problem against the full `2n x 2n` one on the 442-particle layout,
@@ -81,4 +83,41 @@ fn known_unstable_configurations_are_warned_about() {
     let w = preflight(&wide, false).unwrap();
     assert!(matches!(w[..], [Warning::SupportSpansSlab { .. }]), "{w:?}");
     assert!(w[0].to_string().contains("--h-factor 100"), "{}", w[0]);
+}
+
+/// The sparse check (the one above `DENSE_CHECK_PARTICLES`) against the dense one on the 442
+/// layout: the same verdict on the stable default and collocated pairs, and the radius bound
+/// within a factor 2 above the radius. Its limit, stated by this test: the shift-invert pass
+/// sees the slow modes only, and the exponential kernel's growing mode (Re 188, found by the
+/// dense check) is not among them; the dense check keeps the layouts up to 1000 particles.
+#[test]
+fn the_sparse_check_agrees_with_the_dense_one() {
+    let y = paper_layout(442).unwrap();
+    let m = Material::paper();
+    let collocated = Discretisation {
+        scheme: shear_band::model::Scheme::Collocated,
+        ..Discretisation::default()
+    };
+    let exponential = Discretisation {
+        kernel: "exponential".into(),
+        ..collocated.clone()
+    };
+    for d in [Discretisation::default(), collocated, exponential] {
+        let model = shear_band::model::ShearBand::new(&y, m, &d).unwrap();
+        let cells = msph::cloud::volumes_1d(&y, 0.0, 1.0).unwrap();
+        let ops = model.operators();
+        let dense = fast_elastic_spectrum(ops, &m).unwrap();
+        let sparse = sparse_elastic_spectrum(ops, &m, model.velocity_cells(), &cells).unwrap();
+        eprintln!(
+            "{} {}: dense {dense:?}, sparse {sparse:?}",
+            d.kernel,
+            d.scheme.name()
+        );
+        assert!(sparse.radius >= dense.radius && sparse.radius < 2.0 * dense.radius);
+        if d.kernel == "exponential" {
+            assert!(!dense.is_stable() && sparse.max_re < dense.max_re, "{d:?}");
+        } else {
+            assert!(dense.is_stable() && sparse.is_stable(), "{d:?}");
+        }
+    }
 }
