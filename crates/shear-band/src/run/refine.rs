@@ -3,8 +3,9 @@
 //!
 //! **When.** At an output time from [`RunConfig::onset_armed_from_us`] on, when the plastic
 //! strain rate's peak at half its height ([`Snapshot::rate_peak`]) spans fewer than
-//! [`TRIGGER`] times [`Refine::peak_intervals`] particle intervals (the margin keeps it above
-//! the criterion itself between two output times, 0.002 us apart around the band).
+//! [`TRIGGER`] times [`Refine::peak_intervals`] of the coarsest particle interval under it
+//! (before the collapse its flanks lie where the layout grades out; the margin keeps the peak
+//! above the criterion itself between two output times, 0.002 us apart around the band).
 //!
 //! **Where.** The particles within [`ZONE`] peak widths of the peak's centre ask for the spacing
 //! `width / (OVERSHOOT peak_intervals)` ([`OVERSHOOT`]: the peak then spans twice the criterion,
@@ -62,19 +63,24 @@ pub(super) struct Remapped {
 /// The spacing asked for at each particle of `snapshot`, if a refinement is due (module docs).
 pub(super) fn request(crit: &Refine, snapshot: &Snapshot) -> Option<Vec<f64>> {
     let p = snapshot.rate_peak(0.5)?;
-    if p.intervals() >= TRIGGER * crit.peak_intervals {
+    let (y, yc) = (&snapshot.y, snapshot.y[p.particle]);
+    // The coarsest interval under the peak's half-height zone (its flanks may lie where the
+    // layout grades out, coarser than at its top).
+    let coarsest = y
+        .windows(2)
+        .filter(|w| w[1] >= yc - 0.5 * p.width && w[0] <= yc + 0.5 * p.width)
+        .map(|w| w[1] - w[0])
+        .fold(p.spacing, f64::max);
+    if p.width / coarsest >= TRIGGER * crit.peak_intervals {
         return None;
     }
     let spacing = (p.width / (OVERSHOOT * crit.peak_intervals)).max(crit.min_spacing);
-    if spacing >= 0.999 * p.spacing {
+    if spacing >= 0.999 * coarsest {
         return None;
     }
-    let yc = snapshot.y[p.particle];
     Some(
-        snapshot
-            .y
-            .iter()
-            .map(|&y| match (y - yc).abs() <= ZONE * p.width {
+        y.iter()
+            .map(|&yi| match (yi - yc).abs() <= ZONE * p.width {
                 true => spacing,
                 false => 1.0,
             })
