@@ -81,7 +81,12 @@ fn main() {
     let summary = run_controlled(&config, &control, &mut progress).unwrap_or_else(|e| fail(e));
     bar.finish_and_clear();
     let out = resolved.out;
-    if summary.stopped {
+    if summary.stopped && config.refine.is_some() {
+        eprintln!(
+            "stopped by a signal at {:.4} us; a run that refines its layout keeps no checkpoint (it would not carry the layout): rerun it from the start",
+            summary.t_reached_us
+        );
+    } else if summary.stopped {
         eprintln!(
             "stopped by a signal at {:.4} us; checkpoint in {}. Continue with the same options and --resume:\n  {}",
             summary.t_reached_us,

@@ -11,6 +11,14 @@
 //! its steps, so that the sequence of steps does not depend on the final time, and a run
 //! continued from its final checkpoint to a later final time gives, bit for bit, the run made
 //! to that time in one go.
+//!
+//! With [`RunConfig::refine`] the layout is refined around the band as it narrows (the
+//! criterion, the new layout and the remap: [`TRIGGER`], [`OVERSHOOT`], [`ZONE`], [`GRADING`]
+//! and `run/refine.rs`): after the outputs of the output time where it is due, every unknown is
+//! remapped, the model rebuilt and the integrator restarted there (Radau from its first step,
+//! BDF from order 1), so that the next output time is the next of the list, none lost or
+//! repeated; the energy the remap changes is booked in [`RunSummary::remap_energy`]. Such a
+//! run writes no checkpoint and refuses `resume` (a checkpoint does not carry the layout).
 
 mod integrator;
 mod observers;
