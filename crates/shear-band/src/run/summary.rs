@@ -353,7 +353,7 @@ pub fn peak_time(rows: &[[f64; 7]], col: usize) -> Option<f64> {
     let d01 = (f1 - f0) / (t1 - t0);
     let d12 = (f2 - f1) / (t2 - t1);
     let c = (d12 - d01) / (t2 - t0);
-    if !(c < 0.0) {
+    if c.is_nan() || c >= 0.0 {
         return Some(t1);
     }
     let t = 0.5 * (t0 + t1) - d01 / (2.0 * c);
