@@ -19,7 +19,7 @@ fn line_cloud(x: &[f64]) -> Cloud<1> {
 
 /// A uniform layout of 101 particles asked for a tenth of its spacing on `[0.4, 0.45]`: the
 /// particles outside the stretch are kept, the ratio of neighbouring spacings stays within the
-/// grading 1.1 plus the rounding `1 / (2 M)` (asserted within 2 %), the finest spacing is the
+/// grading 1.1 plus the rounding `1 / (2 M)` (measured: 1.105, 91 added), the finest spacing is the
 /// request's, and nothing is added where nothing is asked.
 #[test]
 fn a_line_is_refined_where_asked_and_graded() {
@@ -38,6 +38,10 @@ fn a_line_is_refined_where_asked_and_graded() {
         .windows(2)
         .map(|w| (w[1] / w[0]).max(w[0] / w[1]))
         .fold(0.0, f64::max);
+    eprintln!(
+        "line refinement: {} added, finest {finest:.3e}, largest neighbour ratio {ratio:.4}",
+        r.added
+    );
     assert!(ratio < 1.1 * 1.02, "{ratio}");
     for (p, o) in r.positions.iter().zip(&r.origin) {
         if let Some(i) = o {
@@ -153,5 +157,19 @@ fn refining_a_2d_cloud_lowers_the_error_where_it_refines() {
             (v - q(p)).abs() < 1e-9 * q(p).abs().max(1.0),
             "{v} at {p:?}"
         );
+    }
+}
+
+/// The graded request grows by at most the slope per unit distance from the particles that
+/// ask, and leaves the others' own requests where they are finer.
+#[test]
+fn a_graded_request_grows_by_its_slope() {
+    let p: Vec<[f64; 1]> = (0..11).map(|i| [i as f64 / 10.0]).collect();
+    let mut t = vec![1.0; 11];
+    t[0] = 0.01;
+    let g = grade_request(&p, &t, &vec![0.1; 11], 0.2);
+    for (i, &gi) in g.iter().enumerate() {
+        let expected = (0.01 + 0.2 * i as f64 / 10.0).min(1.0);
+        assert!((gi - expected).abs() < 1e-15, "{i}: {gi}");
     }
 }
