@@ -45,14 +45,8 @@ fn fail(msg: impl std::fmt::Display) -> ! {
 }
 
 fn main() {
-    let cli = Cli::parse();
-    let file = cli::scene_file(&cli).unwrap_or_else(|e| fail(e));
-    let resolved = cli::resolve(&cli, file).unwrap_or_else(|e| fail(e));
-    for d in &resolved.dropped {
-        eprintln!("warning: {d}");
-    }
-    let config = resolved.config;
-    config.validate().unwrap_or_else(|e| fail(e));
+    // The signal watch first: Ctrl-C or SIGTERM from here on stops the process cleanly (before
+    // the run: at once, nothing written; during it: at the next output time, with a checkpoint).
     let stop = Arc::new(AtomicBool::new(false));
     {
         let stop = stop.clone();
@@ -62,6 +56,14 @@ fn main() {
             );
         }
     }
+    let cli = Cli::parse();
+    let file = cli::scene_file(&cli).unwrap_or_else(|e| fail(e));
+    let resolved = cli::resolve(&cli, file).unwrap_or_else(|e| fail(e));
+    for d in &resolved.dropped {
+        eprintln!("warning: {d}");
+    }
+    let config = resolved.config;
+    config.validate().unwrap_or_else(|e| fail(e));
     checks(&cli, &config, &stop);
     let bar = progress_bar(cli.json);
     let mut monitor = RateMonitor::new();
@@ -114,6 +116,13 @@ fn main() {
 /// They run beside the signal watch: Ctrl-C or SIGTERM during them ends the process at once,
 /// before anything is written (exit 130).
 fn checks(cli: &Cli, config: &RunConfig, stop: &AtomicBool) {
+    let stopped = || {
+        eprintln!("stopped by a signal during the checks before the run; nothing was written");
+        std::process::exit(130);
+    };
+    if stop.load(Ordering::SeqCst) {
+        stopped();
+    }
     if cli.no_check && !cli.check_spectrum {
         return;
     }
