@@ -11,12 +11,21 @@
 //! its steps, so that the sequence of steps does not depend on the final time, and a run
 //! continued from its final checkpoint to a later final time gives, bit for bit, the run made
 //! to that time in one go.
+//!
+//! With [`RunConfig::refine`] the layout is refined around the band as it narrows (the
+//! criterion, the new layout and the remap: [`TRIGGER`], [`OVERSHOOT`], [`ZONE`], [`GRADING`]
+//! and `run/refine.rs`): after the outputs of the output time where it is due, every unknown is
+//! remapped, the model rebuilt and the integrator restarted there (Radau from its first step,
+//! BDF from order 1), so that the next output time is the next of the list, none lost or
+//! repeated; the energy the remap changes is booked in [`RunSummary::remap_energy`]. Such a
+//! run writes no checkpoint and refuses `resume` (a checkpoint does not carry the layout).
 
 mod integrator;
 mod observers;
 mod outdir;
 mod preflight;
 mod progress;
+mod refine;
 mod summary;
 
 pub use crate::config::{
@@ -32,8 +41,12 @@ pub use observers::{
     ENERGY_FILE, HISTORY_FILE,
 };
 pub use outdir::{is_run_file, prepare_out_dir, MANIFEST_FILE};
-pub use preflight::{fast_elastic_spectrum, preflight, support_check, Warning, SUPPORT_LIMIT};
+pub use preflight::{
+    elastic_spectrum_of, fast_elastic_spectrum, preflight, sparse_elastic_spectrum, support_check,
+    Warning, DENSE_CHECK_PARTICLES, SUPPORT_LIMIT,
+};
 pub use progress::{Progress, Rate, RateMonitor};
+pub use refine::{GRADING, OVERSHOOT, TRIGGER, ZONE};
 pub use summary::{
     RunSummary, Work, BAND_WIDTH_AT_US, CORE_Y, JUMPS_AFTER_US, JUMPS_BEFORE_US, JUMP_GAUGES_Y,
     RESOLVED_PEAK_INTERVALS, WAVE_WINDOW_US,
@@ -44,9 +57,9 @@ pub use crate::state::{History, IntegratorSnapshot};
 use crate::checkpoint;
 use crate::energy::EnergyLedger;
 use crate::measure::{t_asb, FrontArrivals, Snapshot};
-use crate::state::RunState;
+use crate::state::{LayoutState, RunState};
 use crate::ShearBandError;
-use msph::ode::{Advance, Integrator, OdeError};
+use msph::ode::{Advance, Integrator, OdeError, Stats};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -171,6 +184,10 @@ pub fn run(
 /// A run in progress: the integrator, the observers, the checkpoint clock.
 struct Session {
     integ: RunIntegrator,
+    /// The work of the integrators the refinements replaced.
+    prior: Stats,
+    /// Wall seconds spent in the measurements and outputs of the output times.
+    output_s: f64,
     collected: Collected,
     last_output_us: f64,
     checkpoint_dir: Option<PathBuf>,
@@ -191,6 +208,16 @@ impl Session {
             }
             (_, false) => None,
         };
+        if control.resume && config.refine.is_some() {
+            return Err(ShearBandError::NotServed {
+                what: "--resume of a run that refines its layout",
+                fix: "the checkpoint does not carry the refined layout yet: rerun from the start, \
+                      or resume with --refine false a run made without it",
+            });
+        }
+        if config.refine.is_some() && config.method.discretisation().is_none() {
+            return Err(refine::not_served());
+        }
         let resumed = match (&checkpoint_dir, control.resume) {
             (Some(dir), true) => Some(checkpoint::load(dir, config)?),
             _ => None,
@@ -208,6 +235,7 @@ impl Session {
         let dir = config.out_dir.as_deref();
         let snapshots = |states, last| SnapshotLog {
             states,
+            taken: Vec::new(),
             last,
             dir: config.out_dir.clone(),
         };
@@ -227,6 +255,10 @@ impl Session {
                     energy: EnergyLog::open(st.energy, dir, Some(st.energy_csv_bytes))?,
                     arrivals: arrivals(st.arrivals),
                     snapshots: snapshots(st.snapshot_states, st.last_state),
+                    layout: LayoutState {
+                        positions: config.layout.clone(),
+                        refinements: Vec::new(),
+                    },
                 };
                 (integ, collected, st.last_output_us)
             }
@@ -239,6 +271,10 @@ impl Session {
                     energy: EnergyLog::open(ledger, dir, None)?,
                     arrivals: arrivals(FrontArrivals::new(&config.betas, config.layout.len())),
                     snapshots: snapshots(Vec::new(), None),
+                    layout: LayoutState {
+                        positions: config.layout.clone(),
+                        refinements: Vec::new(),
+                    },
                 };
                 let integ = RunIntegrator::new(config, model, &u0).map_err(integration)?;
                 (integ, collected, f64::NEG_INFINITY)
@@ -246,6 +282,8 @@ impl Session {
         };
         Ok(Self {
             integ,
+            prior: Stats::default(),
+            output_s: 0.0,
             collected,
             last_output_us,
             checkpoint_dir,
@@ -264,8 +302,9 @@ impl Session {
         let scales = *self.integ.get().system().scales();
         let t = scales.t_from_us(t_us);
         let onsets = &mut self.collected.onsets;
+        let prior = self.prior.steps;
         let u = match solution_at(self.integ.get_mut(), t, &mut |i, te, rising, steps| {
-            onsets.event(i, scales.t_us(te), rising, steps)
+            onsets.event(i, scales.t_us(te), rising, prior + steps)
         }) {
             Ok(u) => u,
             Err(e) => {
@@ -279,6 +318,7 @@ impl Session {
                 return Ok(Err(format!("{e}{detail}")));
             }
         };
+        let clock = Instant::now();
         let model = self.integ.get().system();
         let snapshot = Snapshot::new(model, t, &u)?;
         let out = Output {
@@ -299,15 +339,20 @@ impl Session {
         for o in observers {
             o.observe(&out)?;
         }
+        self.output_s += clock.elapsed().as_secs_f64();
         self.last_output_us = t_us;
         Ok(Ok(snapshot))
     }
 
-    /// Writes a checkpoint (without a checkpoint folder, nothing).
+    /// Writes a checkpoint (without a checkpoint folder, nothing; nor for a run that refines
+    /// its layout, whose checkpoint would not carry it).
     fn save(&mut self, config: &RunConfig) -> Result<(), ShearBandError> {
         let Some(dir) = &self.checkpoint_dir else {
             return Ok(());
         };
+        if config.refine.is_some() {
+            return Ok(());
+        }
         let c = &self.collected;
         let st = RunState {
             configuration: checkpoint::config_items(config),
@@ -325,6 +370,71 @@ impl Session {
         checkpoint::save(dir, &st)?;
         self.checkpoints_written += 1;
         self.last_checkpoint = (self.last_output_us, Instant::now());
+        Ok(())
+    }
+
+    /// The integrator's work so far, the replaced integrators' included.
+    fn stats(&self) -> Stats {
+        let (mut s, c) = (self.prior.clone(), self.integ.get().stats());
+        s.steps += c.steps;
+        s.rejected_steps += c.rejected_steps;
+        s.rhs_calls += c.rhs_calls;
+        s.jac_evals += c.jac_evals;
+        s.factorizations += c.factorizations;
+        s.newton_iters += c.newton_iters;
+        s
+    }
+
+    /// Refines the layout if [`RunConfig::refine`] asks at the output `snapshot` (module
+    /// [`refine`]): every unknown remapped, the model rebuilt, the integrator restarted at the
+    /// output time (the next output is the next in the list: none lost or repeated), the
+    /// energy balance, the front's arrivals and the last state moved to the new layout.
+    fn refine_if_due(
+        &mut self,
+        config: &RunConfig,
+        t_us: f64,
+        snapshot: &Snapshot,
+    ) -> Result<(), ShearBandError> {
+        let Some(crit) = config.refine.filter(|_| t_us >= config.onset_armed_from_us) else {
+            return Ok(());
+        };
+        let Some(target) = refine::request(&crit, snapshot) else {
+            return Ok(());
+        };
+        let Some((t, u)) = self.collected.snapshots.last.clone() else {
+            return Ok(());
+        };
+        let model = self.integ.get().system();
+        let Some(r) = refine::refine(config, model, &u, &target, &crit)? else {
+            return Ok(());
+        };
+        self.prior = self.stats();
+        let c = &mut self.collected;
+        // The balance continues on the new layout; the remap's change is booked apart.
+        let ledger = &mut c.energy.ledger;
+        ledger.weights = crate::energy::quadrature_weights(&r.model)?;
+        ledger.record(&r.model, t, &r.u);
+        let arrivals = &mut c.arrivals.arrivals;
+        for a in arrivals.arrivals.iter_mut() {
+            *a = r
+                .origin
+                .iter()
+                .map(|o| o.map_or(f64::NAN, |i| a[i]))
+                .collect();
+        }
+        if !arrivals.last_rates.is_empty() {
+            arrivals.last_rates = r.model.stress_rates_over_mu(&r.u)?;
+        }
+        c.snapshots.last = Some((t, r.u.clone()));
+        c.layout.positions = r.model.positions().to_vec();
+        c.layout.refinements.push(crate::state::Refinement {
+            t_us,
+            added: r.added,
+            particles: r.model.particles(),
+            energy: r.energy,
+        });
+        self.integ = RunIntegrator::restart(config, r.model, t, &r.u)
+            .map_err(|e| ShearBandError::Integration(e.to_string()))?;
         Ok(())
     }
 
@@ -386,7 +496,7 @@ pub fn run_controlled(
             t_us,
             t_end_us: config.t_end_us,
             s0: snapshot.s[0],
-            steps: session.integ.get().stats().steps,
+            steps: session.stats().steps,
             wall_s: start.elapsed().as_secs_f64(),
         });
         if control.stop_requested() {
@@ -397,6 +507,7 @@ pub fn run_controlled(
         if session.checkpoint_due(control) {
             session.save(config)?;
         }
+        session.refine_if_due(config, t_us, &snapshot)?;
         let asb = t_asb(&session.collected.onsets.onsets, config.primary_beta);
         if let (Some(margin), Some(t_asb)) = (config.stop_after_asb_us, asb)
             && t_us >= t_asb + margin
@@ -413,8 +524,9 @@ pub fn run_controlled(
         resumed_from_us,
         checkpoints_written: session.checkpoints_written,
         wall_s: start.elapsed().as_secs_f64(),
+        output_s: session.output_s,
     };
-    let stats = session.integ.get().stats().clone();
+    let stats = session.stats();
     summarize(
         config,
         session.integ.get().system(),
