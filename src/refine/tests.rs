@@ -167,7 +167,7 @@ fn a_graded_request_grows_by_its_slope() {
     let p: Vec<[f64; 1]> = (0..11).map(|i| [i as f64 / 10.0]).collect();
     let mut t = vec![1.0; 11];
     t[0] = 0.01;
-    let g = grade_request(&p, &t, &vec![0.1; 11], 0.2);
+    let g = grade_request(&p, &t, &[0.1; 11], 0.2);
     for (i, &gi) in g.iter().enumerate() {
         let expected = (0.01 + 0.2 * i as f64 / 10.0).min(1.0);
         assert!((gi - expected).abs() < 1e-15, "{i}: {gi}");
