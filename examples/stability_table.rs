@@ -52,7 +52,7 @@ struct Args {
     /// lattices keep every point.
     #[arg(long, default_value_t = -1.0, allow_negative_numbers = true)]
     clearance: f64,
-    /// Builds timed (the least wall time is printed), on one thread.
+    /// Builds timed (the least wall and CPU times are printed), on one thread.
     #[arg(long, default_value_t = 3)]
     repeat: usize,
     /// The largest interior block whose spectrum is computed (dense, O(n^3)).
@@ -116,6 +116,37 @@ fn cloud_points<const D: usize>(
     (pts, held)
 }
 
+/// The pool of one thread the builds run on (one pool for the whole run: its thread's CPU time
+/// stays counted in [`cpu_seconds`]).
+fn one_thread() -> &'static rayon::ThreadPool {
+    static POOL: std::sync::OnceLock<rayon::ThreadPool> = std::sync::OnceLock::new();
+    POOL.get_or_init(|| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .expect("a pool of one thread")
+    })
+}
+
+/// The CPU time of this process's threads so far, in seconds (Linux: the sum of
+/// `/proc/self/task/*/schedstat`; `NaN` elsewhere): a build's cost on a shared machine, where
+/// its wall time also counts the other processes' time slices.
+fn cpu_seconds() -> f64 {
+    let Ok(tasks) = std::fs::read_dir("/proc/self/task") else {
+        return f64::NAN;
+    };
+    let mut ns = 0u64;
+    for t in tasks.flatten() {
+        let stat = std::fs::read_to_string(t.path().join("schedstat")).unwrap_or_default();
+        ns += stat
+            .split_whitespace()
+            .next()
+            .and_then(|v| v.parse::<u64>().ok())
+            .unwrap_or(0);
+    }
+    ns as f64 * 1e-9
+}
+
 /// The interior block of `l` (rows and columns of the particles not held).
 fn interior_block(l: &CsrMatrix, held: &[bool]) -> CsrMatrix {
     let mut index = vec![usize::MAX; held.len()];
@@ -165,15 +196,19 @@ fn row<const D: usize>(
         }
     };
     let mut wall = f64::INFINITY;
+    let mut cpu = f64::INFINITY;
     let mut built = None;
     for _ in 0..args.repeat.max(1) {
+        let c0 = cpu_seconds();
         let t0 = Instant::now();
-        let ops = OperatorBuilder::new(&cloud, kernel.as_ref())
-            .stability(policy)
-            .threads(1)
-            .request(Derivative::Laplacian)
-            .build()?;
+        let ops = one_thread().install(|| {
+            OperatorBuilder::new(&cloud, kernel.as_ref())
+                .stability(policy)
+                .request(Derivative::Laplacian)
+                .build()
+        })?;
         wall = wall.min(t0.elapsed().as_secs_f64());
+        cpu = cpu.min(cpu_seconds() - c0);
         built = Some(ops);
     }
     let ops = built.expect("built once at least");
@@ -216,7 +251,7 @@ fn row<const D: usize>(
         "-".into()
     };
     Ok(format!(
-        "| {D}D {kind} | {ni} | {policy:?} | {abscissa} | {rms:.3e} | {emax:.3e} | {:.1} | {} | {interior_not_positive} | {wall:.3} |",
+        "| {D}D {kind} | {ni} | {policy:?} | {abscissa} | {rms:.3e} | {emax:.3e} | {:.1} | {} | {interior_not_positive} | {wall:.3} | {cpu:.3} |",
         emax / rms,
         s.positive,
     ))
@@ -224,8 +259,8 @@ fn row<const D: usize>(
 
 fn main() {
     let args = Args::parse();
-    println!("| cloud | interior | stability | spectral abscissa (vs -D pi^2) | Laplacian RMS | max | max/RMS | refitted | interior not positive | build wall (s) |");
-    println!("|---|---|---|---|---|---|---|---|---|---|");
+    println!("| cloud | interior | stability | spectral abscissa (vs -D pi^2) | Laplacian RMS | max | max/RMS | refitted | interior not positive | build wall (s) | build CPU (s) |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
     for &d in &args.dims {
         for size in &args.sizes {
             let n = size.parse::<f64>().expect("a size") as usize;

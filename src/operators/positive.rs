@@ -177,27 +177,213 @@ fn exact_step(bd: f64, s: &[f64], r: &[f64], omega: &[f64]) -> Option<f64> {
     (lo > 0.0).then_some(if hi.is_finite() { 0.5 * (lo + hi) } else { lo })
 }
 
-/// The positive least-norm Laplacian weights of a stencil.
+/// The buffers of the positive fit, kept across the rows a worker refits: the monomials of
+/// every neighbour up to the cubics (the quadratic fit uses their first
+/// [`constraints`]`(D, 2)` entries), the kernel weights, and the Newton iteration's state.
+#[derive(Default)]
+pub(crate) struct PositiveFit {
+    /// `a_j`: the monomials of degrees 1 to 3 of `xi_j`.
+    rows: Vec<[f64; MAX_M]>,
+    /// `omega_j`.
+    omega: Vec<f64>,
+    /// `s_j = a_j . lambda`.
+    s: Vec<f64>,
+    /// `r_j = a_j . d` along the Newton direction `d`.
+    r: Vec<f64>,
+    /// Whether neighbour `j` is in the active Hessian.
+    active: Vec<bool>,
+    /// The weights `u_j` of the last successful fit.
+    pub(crate) u: Vec<f64>,
+}
+
+impl PositiveFit {
+    /// Loads a support: the neighbours' offsets `xi[j]` from the centre in units of `h` (the
+    /// centre itself, at `xi = 0`, may be among them with `omega = 0`: its weight comes out 0 and
+    /// is set by the caller) and their weights `omega[j] >= 0` in the norm.
+    pub(crate) fn load<const D: usize>(&mut self, xi: &[[f64; D]], omega: &[f64]) {
+        self.rows.clear();
+        let mut a = [0.0; MAX_M];
+        for x in xi {
+            monomials(x, 3, &mut a);
+            self.rows.push(a);
+        }
+        self.omega.clear();
+        self.omega.extend_from_slice(omega);
+    }
+
+    /// The positive least-norm Laplacian weights of the loaded support reproducing the
+    /// monomials up to `degree` (2 or 3), in [`Self::u`] (`u_j = h^2 w_ij >= 0`). Returns the
+    /// largest constraint residual `max_k |sum_j u_j a_jk - b_k|` (round-off), or why no
+    /// stencil was found.
+    pub(crate) fn solve<const D: usize>(
+        &mut self,
+        xi: &[[f64; D]],
+        degree: usize,
+    ) -> Result<f64, NoPositive> {
+        if one_sided(xi, &self.omega) {
+            return Err(NoPositive::OneSided);
+        }
+        self.newton::<D>(degree).ok_or(NoPositive::NotFound)
+    }
+
+    /// The semismooth Newton iteration on the dual (see the module's documentation). The
+    /// active Hessian is updated by the neighbours whose activity changed, and assembled anew
+    /// when none did (so that the step that ends the iteration is exact) or when most did.
+    fn newton<const D: usize>(&mut self, degree: usize) -> Option<f64> {
+        let m = constraints(D, degree);
+        let b = rhs::<D>();
+        let n = self.rows.len();
+        let (rows, omega) = (&self.rows, &self.omega);
+        self.s.clear();
+        self.s.resize(n, 0.0);
+        self.r.clear();
+        self.r.resize(n, 0.0);
+        self.active.clear();
+        self.active.resize(n, false);
+        let (s, r, active) = (&mut self.s, &mut self.r, &mut self.active);
+        let dot = |a: &[f64; MAX_M], l: &[f64; MAX_M]| (0..m).map(|k| a[k] * l[k]).sum::<f64>();
+        // `h += sign omega_j a_j a_j^T`, lower triangle.
+        let rank1 = |h: &mut [[f64; MAX_M]; MAX_M], a: &[f64; MAX_M], w: f64| {
+            for p in 0..m {
+                let wp = w * a[p];
+                for q in 0..=p {
+                    h[p][q] += wp * a[q];
+                }
+            }
+        };
+        let symmetrise = |h: &mut [[f64; MAX_M]; MAX_M]| {
+            for p in 0..m {
+                for q in p + 1..m {
+                    h[p][q] = h[q][p];
+                }
+            }
+        };
+        // Start from the unconstrained least-norm multiplier (every neighbour active).
+        let mut hess = [[0.0; MAX_M]; MAX_M];
+        for ((a, &om), act) in rows.iter().zip(omega).zip(active.iter_mut()) {
+            if om > 0.0 {
+                rank1(&mut hess, a, om);
+                *act = true;
+            }
+        }
+        symmetrise(&mut hess);
+        let mut lam = b;
+        let mut work = hess;
+        if !spd_solve(&mut work, &mut lam, m) {
+            return None;
+        }
+        let tol = 1e-12 * 2.0;
+        let mut converged = false;
+        // The cubic attempt, which fails on most scattered supports, gets fewer iterations.
+        let budget = if degree >= 3 {
+            MAX_NEWTON_CUBIC
+        } else {
+            MAX_NEWTON
+        };
+        for _ in 0..budget {
+            // From lambda itself, not accumulated along the steps (whose round-off would stay
+            // in the weights); the gradient `b - sum_j omega_j max(s_j, 0) a_j`.
+            let mut g = b;
+            let mut changed = 0usize;
+            let mut count = 0usize;
+            for (((sj, a), &om), &act) in s.iter_mut().zip(rows).zip(omega).zip(active.iter()) {
+                *sj = dot(a, &lam);
+                let on = *sj > 0.0 && om > 0.0;
+                if on {
+                    let w = om * *sj;
+                    for k in 0..m {
+                        g[k] -= w * a[k];
+                    }
+                    count += 1;
+                }
+                changed += usize::from(on != act);
+            }
+            if g[..m].iter().all(|v| v.abs() <= tol) {
+                converged = true;
+                break;
+            }
+            if changed == 0 || 2 * changed > count {
+                hess = [[0.0; MAX_M]; MAX_M];
+                for (((a, &om), &sj), act) in
+                    rows.iter().zip(omega).zip(s.iter()).zip(active.iter_mut())
+                {
+                    *act = sj > 0.0 && om > 0.0;
+                    if *act {
+                        rank1(&mut hess, a, om);
+                    }
+                }
+            } else {
+                for (((a, &om), &sj), act) in
+                    rows.iter().zip(omega).zip(s.iter()).zip(active.iter_mut())
+                {
+                    let on = sj > 0.0 && om > 0.0;
+                    if on != *act {
+                        rank1(&mut hess, a, if on { om } else { -om });
+                        *act = on;
+                    }
+                }
+            }
+            symmetrise(&mut hess);
+            let mut dir = g;
+            work = hess;
+            let ascends = |d: &[f64; MAX_M]| dot(&g, d) > 0.0;
+            if !spd_solve(&mut work, &mut dir, m) || !ascends(&dir) {
+                // No active neighbour, or a direction that does not ascend: the gradient.
+                dir = g;
+            }
+            for (rj, a) in r.iter_mut().zip(rows) {
+                *rj = dot(a, &dir);
+            }
+            let bd = dot(&b, &dir);
+            let t = exact_step(bd, s, r, omega)?;
+            for k in 0..m {
+                lam[k] += t * dir[k];
+            }
+            // An unbounded dual (no positive stencil) runs the multiplier off to infinity.
+            if lam[..m].iter().any(|v| v.is_nan() || v.abs() > 1e12) {
+                return None;
+            }
+        }
+        if !converged {
+            return None;
+        }
+        self.u.clear();
+        self.u.extend(
+            rows.iter()
+                .zip(omega)
+                .map(|(a, &om)| om * dot(a, &lam).max(0.0)),
+        );
+        let mut res = [0.0; MAX_M];
+        for (a, &uj) in rows.iter().zip(self.u.iter()) {
+            for k in 0..m {
+                res[k] += uj * a[k];
+            }
+        }
+        let worst = (0..m).fold(0.0f64, |acc, k| acc.max((res[k] - b[k]).abs()));
+        (worst <= 1e-11).then_some(worst)
+    }
+}
+
+/// The positive least-norm Laplacian weights of a stencil ([`PositiveFit`] on one support).
 ///
-/// `xi[j]` are the neighbours' offsets from the centre in units of `h` (the centre itself, at
-/// `xi = 0`, may be among them: its weight comes out 0 and is set by the caller), `omega[j] > 0`
-/// their weights in the norm. On success `u[j] = h^2 w_ij >= 0` for every neighbour and the
-/// function returns the largest constraint residual `max_k |sum_j u_j a_jk - b_k|` (round-off);
-/// `None` when no positive stencil exists on these points (or the solver did not find one in
-/// its iteration budget).
+/// `xi[j]` are the neighbours' offsets from the centre in units of `h`, `omega[j] >= 0` their
+/// weights in the norm. On success `u[j] = h^2 w_ij >= 0` for every neighbour and the
+/// function returns the largest constraint residual (round-off).
+#[cfg(test)]
 pub(crate) fn positive_laplacian<const D: usize>(
     xi: &[[f64; D]],
     omega: &[f64],
     degree: usize,
     u: &mut Vec<f64>,
 ) -> Result<f64, NoPositive> {
-    if one_sided(xi, omega) {
-        return Err(NoPositive::OneSided);
-    }
-    newton(xi, omega, degree, u).ok_or(NoPositive::NotFound)
+    let mut fit = PositiveFit::default();
+    fit.load(xi, omega);
+    let r = fit.solve(xi, degree)?;
+    *u = std::mem::take(&mut fit.u);
+    Ok(r)
 }
 
-/// Why [`positive_laplacian`] found no stencil.
+/// Why [`PositiveFit::solve`] found no stencil.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum NoPositive {
     /// Every neighbour lies in the closed half-space on the side of the weighted centroid: no
@@ -234,123 +420,6 @@ fn one_sided<const D: usize>(xi: &[[f64; D]], omega: &[f64]) -> bool {
         e[a] = c[a].signum();
         c[a] != 0.0 && within(&e)
     })
-}
-
-/// The semismooth Newton iteration on the dual (see the module's documentation).
-fn newton<const D: usize>(
-    xi: &[[f64; D]],
-    omega: &[f64],
-    degree: usize,
-    u: &mut Vec<f64>,
-) -> Option<f64> {
-    let m = constraints(D, degree);
-    let b = rhs::<D>();
-    let mut rows: Vec<[f64; MAX_M]> = Vec::with_capacity(xi.len());
-    let mut a = [0.0; MAX_M];
-    for x in xi {
-        monomials(x, degree, &mut a);
-        rows.push(a);
-    }
-    let n = rows.len();
-    // s_j = a_j . lambda, kept up to date along the steps.
-    let mut s = vec![0.0; n];
-    let mut r = vec![0.0; n];
-    let dot = |a: &[f64; MAX_M], l: &[f64; MAX_M]| (0..m).map(|k| a[k] * l[k]).sum::<f64>();
-    // The active Hessian `sum_{s_j > 0} omega_j a_j a_j^T` (every row if `all`) and the dual's
-    // gradient `b - sum_j omega_j max(s_j, 0) a_j`.
-    let assemble = |s: &[f64], all: bool| {
-        let mut h = [[0.0; MAX_M]; MAX_M];
-        let mut g = b;
-        for ((a, &om), &sj) in rows.iter().zip(omega).zip(s) {
-            if all || sj > 0.0 {
-                for p in 0..m {
-                    let w = om * a[p];
-                    for q in 0..=p {
-                        h[p][q] += w * a[q];
-                    }
-                }
-            }
-            if sj > 0.0 {
-                let w = om * sj;
-                for k in 0..m {
-                    g[k] -= w * a[k];
-                }
-            }
-        }
-        for p in 0..m {
-            for q in p + 1..m {
-                h[p][q] = h[q][p];
-            }
-        }
-        (h, g)
-    };
-    // Start from the unconstrained least-norm multiplier (every neighbour active).
-    let mut lam = b;
-    let (mut h0, _) = assemble(&s, true);
-    if !spd_solve(&mut h0, &mut lam, m) {
-        return None;
-    }
-    for (sj, a) in s.iter_mut().zip(&rows) {
-        *sj = dot(a, &lam);
-    }
-    let tol = 1e-12 * 2.0;
-    let mut converged = false;
-    // The cubic attempt, which fails on most scattered supports, gets fewer iterations.
-    let budget = if degree >= 3 {
-        MAX_NEWTON_CUBIC
-    } else {
-        MAX_NEWTON
-    };
-    for _ in 0..budget {
-        // From lambda itself, not accumulated along the steps (whose round-off would stay in
-        // the weights).
-        for (sj, a) in s.iter_mut().zip(&rows) {
-            *sj = dot(a, &lam);
-        }
-        let (mut h, g) = assemble(&s, false);
-        if g[..m].iter().all(|v| v.abs() <= tol) {
-            converged = true;
-            break;
-        }
-        let mut dir = g;
-        let ascends = |d: &[f64; MAX_M]| dot(&g, d) > 0.0;
-        if !spd_solve(&mut h, &mut dir, m) || !ascends(&dir) {
-            // No active neighbour, or a direction that does not ascend: the gradient.
-            dir = g;
-        }
-        for (rj, a) in r.iter_mut().zip(&rows) {
-            *rj = dot(a, &dir);
-        }
-        let bd = dot(&b, &dir);
-        let t = exact_step(bd, &s, &r, omega)?;
-        for k in 0..m {
-            lam[k] += t * dir[k];
-        }
-        for (sj, &rj) in s.iter_mut().zip(&r) {
-            *sj += t * rj;
-        }
-        // An unbounded dual (no positive stencil) runs the multiplier off to infinity.
-        if lam[..m].iter().any(|v| v.is_nan() || v.abs() > 1e12) {
-            return None;
-        }
-    }
-    if !converged {
-        return None;
-    }
-    u.clear();
-    u.extend(
-        rows.iter()
-            .zip(omega)
-            .map(|(a, &om)| om * dot(a, &lam).max(0.0)),
-    );
-    let mut res = [0.0; MAX_M];
-    for (r, &uj) in rows.iter().zip(u.iter()) {
-        for k in 0..m {
-            res[k] += uj * r[k];
-        }
-    }
-    let worst = (0..m).fold(0.0f64, |a, k| a.max((res[k] - b[k]).abs()));
-    (worst <= 1e-11).then_some(worst)
 }
 
 #[cfg(test)]

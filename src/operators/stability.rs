@@ -22,7 +22,7 @@
 
 use super::assemble::OwnRow;
 use super::builder::Rows;
-use super::positive::{positive_laplacian, NoPositive};
+use super::positive::{NoPositive, PositiveFit};
 use super::{Derivative, ParticleReport};
 use crate::error::{MsphError, Result};
 use crate::kernel::Kernel;
@@ -140,10 +140,10 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
         let refits: Vec<(usize, std::result::Result<Refit, NoPositive>)> = (0..n)
             .into_par_iter()
             .filter(|&i| indicator[i] > ROUND_OFF)
-            .map(|i| {
+            .map_init(PositiveFit::default, |pf, i| {
                 let r = &reports[i];
                 let wall = r.first_moment > WALL_FIRST_MOMENT;
-                (i, self.positive_row(i, row_of(i).0, r.growth, wall))
+                (i, self.positive_row(i, row_of(i).0, r.growth, wall, pf))
             })
             .collect();
         if policy == Stability::Strict
@@ -230,55 +230,53 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
         cols0: &[usize],
         g: f64,
         wall: bool,
+        pf: &mut PositiveFit,
     ) -> std::result::Result<Refit, NoPositive> {
         let x = &self.centres[i];
         let h0 = self.centre_h[i];
         let mut xi = Vec::new();
         let mut omega = Vec::new();
-        let mut u = Vec::new();
-        let mut fit_degree =
-            |cols: &[usize], h: f64, degree: usize| -> std::result::Result<Vec<f64>, NoPositive> {
-                xi.clear();
-                omega.clear();
-                let inv_h = 1.0 / h;
-                for &j in cols {
-                    let (o, lambda) = self.ctx.scaled_offset(j, x, h, inv_h);
-                    let q = lambda * o.iter().map(|v| v * v).sum::<f64>().sqrt();
-                    let wk = self.ctx.kernel.w(q);
-                    xi.push(o);
-                    // The centre (and any point at its position) carries no constraint.
-                    omega.push(if j == i || wk.is_nan() || wk <= 0.0 {
-                        0.0
-                    } else {
-                        wk * self.ctx.packed[j].v
-                    });
-                }
-                let vmax = omega.iter().copied().fold(0.0, f64::max);
-                if vmax.is_nan() || vmax <= 0.0 {
-                    return Err(NoPositive::NotFound);
-                }
-                for o in omega.iter_mut() {
-                    *o /= vmax;
-                }
-                positive_laplacian(&xi, &omega, degree, &mut u)?;
-                let inv_h2 = inv_h * inv_h;
-                let mut w: Vec<f64> = cols
-                    .iter()
-                    .zip(&u)
-                    .map(|(&j, &uj)| if j == i { 0.0 } else { uj * inv_h2 })
-                    .collect();
-                let sum: f64 = w.iter().sum();
-                let c = cols
-                    .iter()
-                    .position(|&j| j == i)
-                    .ok_or(NoPositive::NotFound)?;
-                w[c] = -sum;
-                Ok(w)
-            };
         // The cubics reproduced too where a positive stencil does (second order on a scattered
-        // support), else the quadratics.
-        let mut fit =
-            |cols: &[usize], h: f64| fit_degree(cols, h, 3).or_else(|_| fit_degree(cols, h, 2));
+        // support), else the quadratics, on the same loaded support.
+        let mut fit = |cols: &[usize], h: f64| -> std::result::Result<Vec<f64>, NoPositive> {
+            xi.clear();
+            omega.clear();
+            let inv_h = 1.0 / h;
+            for &j in cols {
+                let (o, lambda) = self.ctx.scaled_offset(j, x, h, inv_h);
+                let q = lambda * o.iter().map(|v| v * v).sum::<f64>().sqrt();
+                let wk = self.ctx.kernel.w(q);
+                xi.push(o);
+                // The centre (and any point at its position) carries no constraint.
+                omega.push(if j == i || wk.is_nan() || wk <= 0.0 {
+                    0.0
+                } else {
+                    wk * self.ctx.packed[j].v
+                });
+            }
+            let vmax = omega.iter().copied().fold(0.0, f64::max);
+            if vmax.is_nan() || vmax <= 0.0 {
+                return Err(NoPositive::NotFound);
+            }
+            for o in omega.iter_mut() {
+                *o /= vmax;
+            }
+            pf.load(&xi, &omega);
+            pf.solve(&xi, 3).or_else(|_| pf.solve(&xi, 2))?;
+            let inv_h2 = inv_h * inv_h;
+            let mut w: Vec<f64> = cols
+                .iter()
+                .zip(&pf.u)
+                .map(|(&j, &uj)| if j == i { 0.0 } else { uj * inv_h2 })
+                .collect();
+            let sum: f64 = w.iter().sum();
+            let c = cols
+                .iter()
+                .position(|&j| j == i)
+                .ok_or(NoPositive::NotFound)?;
+            w[c] = -sum;
+            Ok(w)
+        };
         let mut last = match fit(cols0, h0 * g) {
             Ok(w) => return Ok((i, None, w)),
             // A wall row's support stays one-sided however large: no enlargement there (an
