@@ -43,6 +43,10 @@ struct Args {
         value_delimiter = ','
     )]
     clouds: Vec<String>,
+    /// Stability policies compared: report (the moment system's weights), positive (the
+    /// default), strict.
+    #[arg(long, default_value = "report,positive", value_delimiter = ',')]
+    policies: Vec<String>,
     /// Kernel name.
     #[arg(long, default_value = "gaussian")]
     kernel: String,
@@ -265,7 +269,13 @@ fn main() {
         for size in &args.sizes {
             let n = size.parse::<f64>().expect("a size") as usize;
             for kind in &args.clouds {
-                for policy in [Stability::Report, Stability::Positive] {
+                for policy in &args.policies {
+                    let policy = match policy.as_str() {
+                        "report" => Stability::Report,
+                        "positive" => Stability::Positive,
+                        "strict" => Stability::Strict,
+                        other => panic!("unknown policy {other}"),
+                    };
                     let r = match d {
                         2 => row::<2>(&args, kind, n, policy),
                         3 => row::<3>(&args, kind, n, policy),

@@ -137,10 +137,23 @@ impl<K: Kernel + ?Sized, const D: usize> Rows<'_, '_, K, D> {
         if policy == Stability::Report {
             return Ok(());
         }
+        // A row on a face of the sources' bounding box has every source on one side of it, on
+        // any support: no positive stencil (a Farkas certificate), no fit tried.
+        let (mut lo, mut hi) = ([f64::INFINITY; D], [f64::NEG_INFINITY; D]);
+        for p in self.ctx.packed {
+            for a in 0..D {
+                lo[a] = lo[a].min(p.x[a]);
+                hi[a] = hi[a].max(p.x[a]);
+            }
+        }
+        let on_face = |x: &[f64; D]| (0..D).any(|a| x[a] <= lo[a] || x[a] >= hi[a]);
         let refits: Vec<(usize, std::result::Result<Refit, NoPositive>)> = (0..n)
             .into_par_iter()
             .filter(|&i| indicator[i] > ROUND_OFF)
             .map_init(PositiveFit::default, |pf, i| {
+                if on_face(&self.centres[i]) {
+                    return (i, Err(NoPositive::OneSided));
+                }
                 let r = &reports[i];
                 let wall = r.first_moment > WALL_FIRST_MOMENT;
                 (i, self.positive_row(i, row_of(i).0, r.growth, wall, pf))
