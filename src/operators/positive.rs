@@ -100,33 +100,33 @@ fn rhs<const D: usize>() -> [f64; MAX_M] {
     b
 }
 
-/// Solves the symmetric positive semi-definite `m x m` system `h x = g` in place (`g` becomes
+/// Solves the symmetric positive semi-definite `M x M` system `h x = g` in place (`g` becomes
 /// `x`) by Cholesky with a relative diagonal shift where a pivot is not positive. Returns false
 /// if the matrix is zero.
-fn spd_solve(h: &mut [[f64; MAX_M]; MAX_M], g: &mut [f64; MAX_M], m: usize) -> bool {
-    let scale = (0..m).map(|i| h[i][i]).fold(0.0, f64::max);
+fn spd_solve<const M: usize>(h: &mut [[f64; M]; M], g: &mut [f64; M]) -> bool {
+    let scale = (0..M).map(|i| h[i][i]).fold(0.0, f64::max);
     if !(scale > 0.0 && scale.is_finite()) {
         return false;
     }
     let shift = 1e-13 * scale;
-    for j in 0..m {
+    for j in 0..M {
         let mut d = h[j][j] - (0..j).map(|k| h[j][k] * h[j][k]).sum::<f64>();
         if d <= shift {
             d += shift;
         }
         let d = d.sqrt();
         h[j][j] = d;
-        for i in j + 1..m {
+        for i in j + 1..M {
             let s = h[i][j] - (0..j).map(|k| h[i][k] * h[j][k]).sum::<f64>();
             h[i][j] = s / d;
         }
     }
-    for i in 0..m {
+    for i in 0..M {
         let s = g[i] - (0..i).map(|k| h[i][k] * g[k]).sum::<f64>();
         g[i] = s / h[i][i];
     }
-    for i in (0..m).rev() {
-        let s = g[i] - (i + 1..m).map(|k| h[k][i] * g[k]).sum::<f64>();
+    for i in (0..M).rev() {
+        let s = g[i] - (i + 1..M).map(|k| h[k][i] * g[k]).sum::<f64>();
         g[i] = s / h[i][i];
     }
     true
@@ -177,6 +177,82 @@ fn exact_step(bd: f64, s: &[f64], r: &[f64], omega: &[f64]) -> Option<f64> {
     (lo > 0.0).then_some(if hi.is_finite() { 0.5 * (lo + hi) } else { lo })
 }
 
+/// The largest number of distinct products of two constraint monomials: the monomials of
+/// degrees 2 to 6 in 3D.
+const MAX_P: usize = 80;
+
+/// The distinct products of two of the constraint monomials (degrees 1 to 3) in dimension
+/// `dim`: the Hessian entry `(p, q)` is the weighted sum of product `pair[p][q]`.
+struct Products {
+    dim: usize,
+    /// A pair `(p, q)` for each distinct product.
+    rep: Vec<(u8, u8)>,
+    /// The product of entry `(p, q)`.
+    pair: [[u8; MAX_M]; MAX_M],
+    /// `prefix[m]`: the products of the pairs `p, q < m` are the first `prefix[m]`.
+    prefix: [usize; MAX_M + 1],
+}
+
+impl Products {
+    fn new<const D: usize>() -> Self {
+        // The constraint monomials' exponents, in the order of `monomials`.
+        let mut exps: Vec<[u8; 3]> = Vec::new();
+        for p in 0..D {
+            let mut e = [0; 3];
+            e[p] += 1;
+            exps.push(e);
+        }
+        for p in 0..D {
+            for q in p..D {
+                let mut e = [0; 3];
+                e[p] += 1;
+                e[q] += 1;
+                exps.push(e);
+            }
+        }
+        for p in 0..D {
+            for q in p..D {
+                for r in q..D {
+                    let mut e = [0; 3];
+                    e[p] += 1;
+                    e[q] += 1;
+                    e[r] += 1;
+                    exps.push(e);
+                }
+            }
+        }
+        let mut seen: Vec<[u8; 3]> = Vec::new();
+        let mut t = Self {
+            dim: D,
+            rep: Vec::new(),
+            pair: [[0; MAX_M]; MAX_M],
+            prefix: [0; MAX_M + 1],
+        };
+        for p in 0..exps.len() {
+            for q in 0..=p {
+                let e: [u8; 3] = std::array::from_fn(|a| exps[p][a] + exps[q][a]);
+                let k = seen.iter().position(|x| *x == e).unwrap_or_else(|| {
+                    seen.push(e);
+                    t.rep.push((p as u8, q as u8));
+                    seen.len() - 1
+                });
+                t.pair[p][q] = k as u8;
+                t.pair[q][p] = k as u8;
+            }
+            t.prefix[p + 1] = seen.len();
+        }
+        for m in exps.len() + 1..=MAX_M {
+            t.prefix[m] = seen.len();
+        }
+        t
+    }
+
+    /// The number of distinct products.
+    fn count(&self) -> usize {
+        self.rep.len()
+    }
+}
+
 /// The buffers of the positive fit, kept across the rows a worker refits: the monomials of
 /// every neighbour up to the cubics (the quadratic fit uses their first
 /// [`constraints`]`(D, 2)` entries), the kernel weights, and the Newton iteration's state.
@@ -184,6 +260,11 @@ fn exact_step(bd: f64, s: &[f64], r: &[f64], omega: &[f64]) -> Option<f64> {
 pub(crate) struct PositiveFit {
     /// `a_j`: the monomials of degrees 1 to 3 of `xi_j`.
     rows: Vec<[f64; MAX_M]>,
+    /// The distinct products `a_jp a_jq` of every neighbour, [`Products::count`] a row: the
+    /// Hessian `sum_j omega_j a_j a_j^T` is assembled from their weighted sums.
+    prods: Vec<f64>,
+    /// Which product each Hessian entry is, for the dimension loaded.
+    table: Option<Products>,
     /// `omega_j`.
     omega: Vec<f64>,
     /// `s_j = a_j . lambda`.
@@ -201,11 +282,18 @@ impl PositiveFit {
     /// centre itself, at `xi = 0`, may be among them with `omega = 0`: its weight comes out 0 and
     /// is set by the caller) and their weights `omega[j] >= 0` in the norm.
     pub(crate) fn load<const D: usize>(&mut self, xi: &[[f64; D]], omega: &[f64]) {
+        if self.table.as_ref().is_none_or(|t| t.dim != D) {
+            self.table = Some(Products::new::<D>());
+        }
+        let table = self.table.as_ref().expect("set above");
         self.rows.clear();
+        self.prods.clear();
         let mut a = [0.0; MAX_M];
         for x in xi {
             monomials(x, 3, &mut a);
             self.rows.push(a);
+            self.prods
+                .extend(table.rep.iter().map(|&(p, q)| a[p as usize] * a[q as usize]));
         }
         self.omega.clear();
         self.omega.extend_from_slice(omega);
@@ -226,12 +314,25 @@ impl PositiveFit {
         self.newton::<D>(degree).ok_or(NoPositive::NotFound)
     }
 
-    /// The semismooth Newton iteration on the dual (see the module's documentation). The
-    /// active Hessian is updated by the neighbours whose activity changed, and assembled anew
-    /// when none did (so that the step that ends the iteration is exact) or when most did.
+    /// The semismooth Newton iteration on the dual for the monomials up to `degree`, on arrays
+    /// of the number of constraints (known at compile time: the loops over them unrolled).
     fn newton<const D: usize>(&mut self, degree: usize) -> Option<f64> {
-        let m = constraints(D, degree);
-        let b = rhs::<D>();
+        match constraints(D, degree) {
+            2 => self.newton_m::<D, 2>(),
+            3 => self.newton_m::<D, 3>(),
+            5 => self.newton_m::<D, 5>(),
+            9 => self.newton_m::<D, 9>(),
+            19 => self.newton_m::<D, 19>(),
+            _ => None,
+        }
+    }
+
+    /// The semismooth Newton iteration on the dual in `M` unknowns (see the module's
+    /// documentation). The active Hessian is updated by the neighbours whose activity changed,
+    /// and assembled anew when most did.
+    fn newton_m<const D: usize, const M: usize>(&mut self) -> Option<f64> {
+        let b: [f64; M] = std::array::from_fn(|k| rhs::<D>()[k]);
+        let degree = if M > constraints(D, 2) { 3 } else { 2 };
         let n = self.rows.len();
         let (rows, omega) = (&self.rows, &self.omega);
         self.s.clear();
@@ -241,35 +342,31 @@ impl PositiveFit {
         self.active.clear();
         self.active.resize(n, false);
         let (s, r, active) = (&mut self.s, &mut self.r, &mut self.active);
-        let dot = |a: &[f64; MAX_M], l: &[f64; MAX_M]| (0..m).map(|k| a[k] * l[k]).sum::<f64>();
-        // `h += sign omega_j a_j a_j^T`, lower triangle.
-        let rank1 = |h: &mut [[f64; MAX_M]; MAX_M], a: &[f64; MAX_M], w: f64| {
-            for p in 0..m {
-                let wp = w * a[p];
-                for q in 0..=p {
-                    h[p][q] += wp * a[q];
-                }
+        let head = |a: &[f64; MAX_M]| -> [f64; M] { std::array::from_fn(|k| a[k]) };
+        let dot = |a: &[f64; M], l: &[f64; M]| (0..M).map(|k| a[k] * l[k]).sum::<f64>();
+        let table = self.table.as_ref()?;
+        let (prods, kk, stride) = (&self.prods, table.prefix[M], table.count());
+        // `acc += w (products of a_j)`: the Hessian's distinct entries.
+        let rank1 = |acc: &mut [f64; MAX_P], j: usize, w: f64| {
+            let pj = &prods[j * stride..j * stride + kk];
+            for (c, &v) in acc[..kk].iter_mut().zip(pj) {
+                *c += w * v;
             }
         };
-        let symmetrise = |h: &mut [[f64; MAX_M]; MAX_M]| {
-            for p in 0..m {
-                for q in p + 1..m {
-                    h[p][q] = h[q][p];
-                }
-            }
+        let expand = |acc: &[f64; MAX_P]| -> [[f64; M]; M] {
+            std::array::from_fn(|p| std::array::from_fn(|q| acc[table.pair[p][q] as usize]))
         };
         // Start from the unconstrained least-norm multiplier (every neighbour active).
-        let mut hess = [[0.0; MAX_M]; MAX_M];
-        for ((a, &om), act) in rows.iter().zip(omega).zip(active.iter_mut()) {
+        let mut acc = [0.0; MAX_P];
+        for (j, (&om, act)) in omega.iter().zip(active.iter_mut()).enumerate() {
             if om > 0.0 {
-                rank1(&mut hess, a, om);
+                rank1(&mut acc, j, om);
                 *act = true;
             }
         }
-        symmetrise(&mut hess);
         let mut lam = b;
-        let mut work = hess;
-        if !spd_solve(&mut work, &mut lam, m) {
+        let mut work = expand(&acc);
+        if !spd_solve(&mut work, &mut lam) {
             return None;
         }
         let tol = 1e-12 * 2.0;
@@ -280,67 +377,74 @@ impl PositiveFit {
         } else {
             MAX_NEWTON
         };
+        for (sj, a) in s.iter_mut().zip(rows) {
+            *sj = dot(&head(a), &lam);
+        }
+        // Rank-one updates since the Hessian was last assembled.
+        let mut updates = 0usize;
         for _ in 0..budget {
-            // From lambda itself, not accumulated along the steps (whose round-off would stay
-            // in the weights); the gradient `b - sum_j omega_j max(s_j, 0) a_j`.
+            // The gradient `b - sum_j omega_j max(s_j, 0) a_j` (`s` follows the steps; the
+            // weights at the end are computed from lambda itself).
             let mut g = b;
             let mut changed = 0usize;
             let mut count = 0usize;
-            for (((sj, a), &om), &act) in s.iter_mut().zip(rows).zip(omega).zip(active.iter()) {
-                *sj = dot(a, &lam);
-                let on = *sj > 0.0 && om > 0.0;
+            for ((&sj, a), (&om, &act)) in s.iter().zip(rows).zip(omega.iter().zip(active.iter())) {
+                let a = head(a);
+                let on = sj > 0.0 && om > 0.0;
                 if on {
-                    let w = om * *sj;
-                    for k in 0..m {
+                    let w = om * sj;
+                    for k in 0..M {
                         g[k] -= w * a[k];
                     }
                     count += 1;
                 }
                 changed += usize::from(on != act);
             }
-            if g[..m].iter().all(|v| v.abs() <= tol) {
+            if g.iter().all(|v| v.abs() <= tol) {
                 converged = true;
                 break;
             }
-            if changed == 0 || 2 * changed > count {
-                hess = [[0.0; MAX_M]; MAX_M];
-                for (((a, &om), &sj), act) in
-                    rows.iter().zip(omega).zip(s.iter()).zip(active.iter_mut())
-                {
-                    *act = sj > 0.0 && om > 0.0;
-                    if *act {
-                        rank1(&mut hess, a, om);
-                    }
-                }
+            // Assembled anew when most neighbours changed, or when the updates since the last
+            // assembly outnumber the neighbours (their round-off would slow the last steps).
+            let fresh = 2 * changed > count || updates + changed > n;
+            if fresh {
+                acc = [0.0; MAX_P];
+                updates = 0;
             } else {
-                for (((a, &om), &sj), act) in
-                    rows.iter().zip(omega).zip(s.iter()).zip(active.iter_mut())
-                {
-                    let on = sj > 0.0 && om > 0.0;
-                    if on != *act {
-                        rank1(&mut hess, a, if on { om } else { -om });
-                        *act = on;
-                    }
-                }
+                updates += changed;
             }
-            symmetrise(&mut hess);
+            for (j, ((&om, &sj), act)) in omega.iter().zip(s.iter()).zip(active.iter_mut()).enumerate()
+            {
+                let on = sj > 0.0 && om > 0.0;
+                if fresh {
+                    if on {
+                        rank1(&mut acc, j, om);
+                    }
+                } else if on != *act {
+                    rank1(&mut acc, j, if on { om } else { -om });
+                }
+                *act = on;
+            }
             let mut dir = g;
-            work = hess;
-            let ascends = |d: &[f64; MAX_M]| dot(&g, d) > 0.0;
-            if !spd_solve(&mut work, &mut dir, m) || !ascends(&dir) {
+            work = expand(&acc);
+            let ascends = |d: &[f64; M]| dot(&g, d) > 0.0;
+            if !spd_solve(&mut work, &mut dir) || !ascends(&dir) {
                 // No active neighbour, or a direction that does not ascend: the gradient.
                 dir = g;
             }
             for (rj, a) in r.iter_mut().zip(rows) {
-                *rj = dot(a, &dir);
+                *rj = dot(&head(a), &dir);
             }
             let bd = dot(&b, &dir);
             let t = exact_step(bd, s, r, omega)?;
-            for k in 0..m {
+            for k in 0..M {
                 lam[k] += t * dir[k];
             }
+            for (sj, &rj) in s.iter_mut().zip(r.iter()) {
+                *sj += t * rj;
+            }
             // An unbounded dual (no positive stencil) runs the multiplier off to infinity.
-            if lam[..m].iter().any(|v| v.is_nan() || v.abs() > 1e12) {
+            if lam.iter().any(|v| v.is_nan() || v.abs() > 1e12) {
                 return None;
             }
         }
@@ -351,15 +455,15 @@ impl PositiveFit {
         self.u.extend(
             rows.iter()
                 .zip(omega)
-                .map(|(a, &om)| om * dot(a, &lam).max(0.0)),
+                .map(|(a, &om)| om * dot(&head(a), &lam).max(0.0)),
         );
-        let mut res = [0.0; MAX_M];
+        let mut res = [0.0; M];
         for (a, &uj) in rows.iter().zip(self.u.iter()) {
-            for k in 0..m {
+            for k in 0..M {
                 res[k] += uj * a[k];
             }
         }
-        let worst = (0..m).fold(0.0f64, |acc, k| acc.max((res[k] - b[k]).abs()));
+        let worst = (0..M).fold(0.0f64, |acc, k| acc.max((res[k] - b[k]).abs()));
         (worst <= 1e-11).then_some(worst)
     }
 }
