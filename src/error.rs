@@ -117,7 +117,7 @@ pub enum MsphError {
         source: Box<MsphError>,
     },
     /// An output whose stencil failed the quality test even with the largest support allowed.
-    #[error("particle {particle}: the {output} stencil fails the quality test (truncation bound {quality:.2e} times its lattice value, limit {limit:.1e}) with h enlarged {growth:.2}x (the most the adaptive step allowed); add particles around it, raise the growth limit, or allow a fallback for this output")]
+    #[error("particle {particle}: the {output} stencil fails the quality test (truncation bound {quality:.2e} times its lattice value, limit {limit:.1e}) with h enlarged {growth:.2}x (the most the adaptive step allowed); add particles around it, raise the growth limit (OperatorBuilder::adaptive), or keep the best stencil and count it with OperatorBuilder::on_poor_quality(PoorQuality::Report) (the default at target points, where one outside the sources' convex hull extrapolates)")]
     PoorStencil {
         /// Index of the particle.
         particle: usize,

@@ -34,6 +34,8 @@ pub struct OperatorBuilder<'a, K: Kernel + ?Sized, const D: usize> {
     pub(super) adaptive: Option<Adaptive>,
     pub(super) quality_limit: f64,
     pub(super) poor: PoorQuality,
+    /// Whether [`Self::on_poor_quality`] was called (else a build at targets reports).
+    pub(super) poor_set: bool,
     pub(super) targets: Option<(&'a [[f64; D]], &'a [f64])>,
     pub(super) threads: Option<usize>,
     pub(super) system: MomentSystem,
@@ -67,6 +69,7 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
             adaptive: Adaptive::default_for(D),
             quality_limit: 10.0,
             poor: PoorQuality::default_for(D),
+            poor_set: false,
             targets: None,
             threads: None,
             system: MomentSystem::default_for(D),
@@ -130,9 +133,13 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
         self
     }
     /// What to do with a stencil whose quality still exceeds the limit after enlargement
-    /// (default [`PoorQuality::default_for`] the dimension).
+    /// (default [`PoorQuality::default_for`] the dimension; at target points
+    /// ([`Self::targets`]) [`PoorQuality::Report`]: a target outside the sources' convex hull
+    /// extrapolates, its stencil's quality above the limit on any support, and is marked
+    /// [`ParticleReport::poor`] and counted in [`Operators::summary`]).
     pub fn on_poor_quality(mut self, p: PoorQuality) -> Self {
         self.poor = p;
+        self.poor_set = true;
         self
     }
     /// Builds the operators at the given target points (smoothing length `h[t]` at target `t`)
@@ -328,7 +335,11 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
             ctx: &ctx,
             order: self.order,
             policy: self.policy,
-            poor: self.poor,
+            poor: if self.targets.is_some() && !self.poor_set {
+                PoorQuality::Report
+            } else {
+                self.poor
+            },
             adaptive,
             quality_limit: self.quality_limit,
             support,

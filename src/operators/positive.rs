@@ -292,8 +292,12 @@ impl PositiveFit {
         for x in xi {
             monomials(x, 3, &mut a);
             self.rows.push(a);
-            self.prods
-                .extend(table.rep.iter().map(|&(p, q)| a[p as usize] * a[q as usize]));
+            self.prods.extend(
+                table
+                    .rep
+                    .iter()
+                    .map(|&(p, q)| a[p as usize] * a[q as usize]),
+            );
         }
         self.omega.clear();
         self.omega.extend_from_slice(omega);
@@ -413,7 +417,11 @@ impl PositiveFit {
             } else {
                 updates += changed;
             }
-            for (j, ((&om, &sj), act)) in omega.iter().zip(s.iter()).zip(active.iter_mut()).enumerate()
+            for (j, ((&om, &sj), act)) in omega
+                .iter()
+                .zip(s.iter())
+                .zip(active.iter_mut())
+                .enumerate()
             {
                 let on = sj > 0.0 && om > 0.0;
                 if fresh {

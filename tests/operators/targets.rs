@@ -257,3 +257,138 @@ fn a_bad_target_is_named() {
         .unwrap_err();
     assert!(matches!(e, MsphError::AtTarget { target: 1, .. }), "{e}");
 }
+
+/// Whether `p` lies in the convex hull of `pts` (2D: Andrew's monotone chain, then the sign of
+/// every edge's cross product).
+fn in_hull(pts: &[[f64; 2]], p: &[f64; 2]) -> bool {
+    let mut s: Vec<[f64; 2]> = pts.to_vec();
+    s.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    let cross = |o: &[f64; 2], a: &[f64; 2], b: &[f64; 2]| {
+        (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+    };
+    let mut hull: Vec<[f64; 2]> = Vec::new();
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &[f64; 2]>> = if pass == 0 {
+            Box::new(s.iter())
+        } else {
+            Box::new(s.iter().rev())
+        };
+        for q in iter {
+            while hull.len() >= start + 2
+                && cross(&hull[hull.len() - 2], &hull[hull.len() - 1], q) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(*q);
+        }
+        hull.pop();
+    }
+    (0..hull.len()).all(|k| cross(&hull[k], &hull[(k + 1) % hull.len()], p) >= 0.0)
+}
+
+/// A 50 x 50 grid of targets over the bounding box of 2,500 uniformly random sources builds
+/// with the defaults, the targets outside the sources' convex hull included (there the
+/// stencils extrapolate; a stencil whose quality stays above the limit is kept, marked poor
+/// and counted). The errors of the value, the x derivative and the Laplacian of
+/// `f = sin(pi x) cos(pi y)` are measured apart inside and outside the hull.
+///
+/// Tolerances: the truncation of the order-2 fit at the mean smoothing length `h` (about 0.03
+/// here), `pi^3 h^3` for the value, `pi^3 h^2` for the first derivative and `pi^4 h` for the
+/// Laplacian (first order on scattered points); outside the hull ten times these (one-sided,
+/// extrapolating stencils). Measured: inside 1.4e-4 / 1.2e-2 / 0.97, outside 1.7e-3 / 7.4e-2 /
+/// 3.2 (of 2,303 and 197 targets), 2 targets poor.
+#[test]
+fn a_grid_over_the_bounding_box_builds_with_the_defaults() {
+    let src = random_points::<2>(2500, 11);
+    let cloud = Cloud::from_positions(src.clone()).expect("cloud");
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for p in &src {
+        for a in 0..2 {
+            lo[a] = lo[a].min(p[a]);
+            hi[a] = hi[a].max(p[a]);
+        }
+    }
+    let m = 50;
+    let grid: Vec<[f64; 2]> = (0..m * m)
+        .map(|k| {
+            let (i, j) = (k % m, k / m);
+            [
+                lo[0] + (hi[0] - lo[0]) * i as f64 / (m - 1) as f64,
+                lo[1] + (hi[1] - lo[1]) * j as f64 / (m - 1) as f64,
+            ]
+        })
+        .collect();
+    let hm = cloud.smoothing_lengths().iter().sum::<f64>() / cloud.len() as f64;
+    let h = vec![hm; grid.len()];
+    let ops = OperatorBuilder::new(&cloud, &GaussianPolynomial)
+        .targets(&grid, &h)
+        .request(Derivative::Value)
+        .request(Derivative::D(0))
+        .request(Derivative::D(1))
+        .request(Derivative::Laplacian)
+        .build()
+        .expect("a grid over the bounding box builds with the defaults");
+    let pi = std::f64::consts::PI;
+    let f = |x: &[f64; 2]| (pi * x[0]).sin() * (pi * x[1]).cos();
+    let fx = |x: &[f64; 2]| pi * (pi * x[0]).cos() * (pi * x[1]).cos();
+    let u: Vec<f64> = src.iter().map(f).collect();
+    let apply = |d: Derivative| ops.matrix(d).expect("requested").mul_vec(&u);
+    let (v, gx, lap) = (
+        apply(Derivative::Value),
+        apply(Derivative::D(0)),
+        apply(Derivative::Laplacian),
+    );
+    // [value, d/dx, laplacian] worst errors inside and outside the hull.
+    let mut err = [[0.0f64; 3]; 2];
+    let mut counts = [0usize; 2];
+    for (k, x) in grid.iter().enumerate() {
+        let side = usize::from(!in_hull(&src, x));
+        counts[side] += 1;
+        let e = [
+            (v[k] - f(x)).abs(),
+            (gx[k] - fx(x)).abs(),
+            (lap[k] + 2.0 * pi * pi * f(x)).abs(),
+        ];
+        for c in 0..3 {
+            assert!(e[c].is_finite(), "target {k} at {x:?}: error {}", e[c]);
+            err[side][c] = err[side][c].max(e[c]);
+        }
+    }
+    eprintln!(
+        "inside {} targets: max errors value/dx/lap {:?}; outside {}: {:?}; poor {}",
+        counts[0],
+        err[0],
+        counts[1],
+        err[1],
+        ops.summary().poor
+    );
+    assert!(counts[1] > 0, "the grid's corners lie outside the hull");
+    let tol = [
+        pi.powi(3) * hm.powi(3),
+        pi.powi(3) * hm * hm,
+        pi.powi(4) * hm,
+    ];
+    for c in 0..3 {
+        assert!(
+            err[0][c] <= tol[c],
+            "inside, output {c}: {:?} vs {tol:?}",
+            err[0]
+        );
+        assert!(
+            err[1][c] <= 10.0 * tol[c],
+            "outside, output {c}: {:?} vs {tol:?}",
+            err[1]
+        );
+    }
+    // Only extrapolating targets are poor, and the summary counts them.
+    let poor: Vec<usize> = (0..grid.len()).filter(|&k| ops.reports()[k].poor).collect();
+    assert_eq!(poor.len(), ops.summary().poor);
+    for &k in &poor {
+        assert!(
+            !in_hull(&src, &grid[k]),
+            "target {k} at {:?} is poor inside the hull",
+            grid[k]
+        );
+    }
+}
