@@ -239,10 +239,13 @@ fn run_main(args: Args) -> Result<(), Box<dyn std::error::Error>> {
                     let f = |k: &str| r[k].as_f64().unwrap_or(f64::NAN);
                     let u = |k: &str| r[k].as_u64().unwrap_or(0);
                     println!(
-                        "{:>6} {:>9} {:>10.3e} {:>10.3e} {:>10.3e} {:>9.2e} {:>6} {:>7} {:>5} {:>8.2}{}",
+                        "{:>6} {:>9} {:>10} {:>10.3e} {:>10.3e} {:>9.2e} {:>6} {:>7} {:>5} {:>8.2}{}",
                         n,
                         u("particles"),
-                        f("spectral_abscissa"),
+                        // "-" where the audit was skipped (null in --json).
+                        r["spectral_abscissa"]
+                            .as_f64()
+                            .map_or("-".to_string(), |a| format!("{a:.3e}")),
                         r["error"]["max"].as_f64().unwrap_or(f64::NAN),
                         r["error"]["l2"].as_f64().unwrap_or(f64::NAN),
                         f("relative_max_error"),
