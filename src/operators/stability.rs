@@ -18,7 +18,8 @@
 //! and where none exists even then (a particle on a wall, whose neighbours all lie on one side)
 //! the row keeps its moment-system weights and is counted in
 //! [`BuildSummary::not_positive`](super::BuildSummary::not_positive): such rows are the
-//! boundary rows a Dirichlet or Neumann condition replaces.
+//! boundary rows a Dirichlet or Neumann condition replaces. A row on a face of the sources'
+//! bounding box is such a row on any support (every source on one side of it) and gets no fit.
 
 use super::assemble::OwnRow;
 use super::builder::Rows;
