@@ -30,6 +30,8 @@ pub struct Serial<'a, K: Kernel + ?Sized, const D: usize> {
     pub(super) support: Option<&'a Support<D>>,
     pub(super) adaptive: Option<Adaptive>,
     pub(super) poor: PoorQuality,
+    /// Whether [`Self::on_poor_quality`] was called (else a build at targets reports).
+    pub(super) poor_set: bool,
     pub(super) targets: Option<(&'a [[f64; D]], &'a [f64])>,
     pub(super) threads: Option<usize>,
 }
@@ -63,6 +65,7 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
             support: None,
             adaptive: Adaptive::default_for(D),
             poor: PoorQuality::default_for(D),
+            poor_set: false,
             targets: None,
             threads: None,
         })
@@ -90,9 +93,13 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
         self
     }
     /// What to do with a stencil whose quality still exceeds the limit after enlargement
-    /// (default [`PoorQuality::default_for`] the dimension).
+    /// (default [`PoorQuality::default_for`] the dimension; at target points
+    /// ([`Self::targets`]) [`PoorQuality::Report`]: a target outside the sources' convex hull
+    /// extrapolates, its stencil's quality above the limit on any support, and is marked
+    /// [`ParticleReport::poor`] and counted in [`Operators::summary`]).
     pub fn on_poor_quality(mut self, p: PoorQuality) -> Self {
         self.stage.poor = p;
+        self.stage.poor_set = true;
         self
     }
     /// Builds the operators at the given target points (smoothing length `h[t]` at target `t`)
@@ -237,7 +244,11 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
             ctx: &ctx,
             order: self.settings.order,
             policy: self.settings.policy,
-            poor: self.stage.poor,
+            poor: if self.stage.targets.is_some() && !self.stage.poor_set {
+                PoorQuality::Report
+            } else {
+                self.stage.poor
+            },
             adaptive,
             quality_limit: self.settings.quality_limit_for(),
             support,

@@ -34,6 +34,7 @@ impl<'a, K: Kernel + AsDynKernel + ?Sized, const D: usize> OperatorBuilder<'a, K
             support,
             adaptive,
             poor,
+            poor_set,
             targets,
             threads,
         } = stage;
@@ -47,6 +48,7 @@ impl<'a, K: Kernel + AsDynKernel + ?Sized, const D: usize> OperatorBuilder<'a, K
                 support: support.map(cast_ref),
                 adaptive,
                 poor,
+                poor_set,
                 targets: targets.map(|(x, h)| (cast_points::<D, E>(x), h)),
                 threads,
             },
