@@ -61,6 +61,10 @@ struct Args {
     /// Threads of msph's pool (diffsol's faer context is sequential).
     #[arg(long, default_value_t = 1)]
     threads: usize,
+    /// The time the curves and ratios use: `cpu` (the process's CPU seconds, robust when other
+    /// processes share the cores) or `wall`.
+    #[arg(long, default_value = "cpu")]
+    time: String,
     /// Print one JSON object instead of the markdown tables.
     #[arg(long)]
     json: bool,
@@ -120,6 +124,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 
 fn measure(case: &Case, solver: Solver, rtol: f64, refy: &[f64], args: &Args) -> Row {
     let mut walls = Vec::new();
+    let mut cpus = Vec::new();
     let mut last = None;
     let mut spent = 0.0;
     // `reps` runs, up to five times as many for cases of a few milliseconds (their median is
@@ -132,6 +137,7 @@ fn measure(case: &Case, solver: Solver, rtol: f64, refy: &[f64], args: &Args) ->
             Ok(r) => {
                 spent += r.wall;
                 walls.push(r.wall);
+                cpus.push(r.cpu);
                 last = Some(r);
             }
             Err(e) => {
@@ -151,6 +157,8 @@ fn measure(case: &Case, solver: Solver, rtol: f64, refy: &[f64], args: &Args) ->
     let mut r = last.expect("at least one run");
     let runs = walls.len();
     r.wall = median(walls);
+    r.cpu = median(cpus);
+
     let m = case.mescd(&r.y, refy, rtol);
     Row {
         problem: case.name.clone(),
@@ -158,6 +166,18 @@ fn measure(case: &Case, solver: Solver, rtol: f64, refy: &[f64], args: &Args) ->
         rtol,
         runs,
         result: Ok((r, m)),
+    }
+}
+
+/// Whether the curves use CPU seconds (`--time cpu`) rather than wall seconds.
+static USE_CPU: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+
+/// The time of a run the curves use.
+fn metric(r: &Run) -> f64 {
+    if *USE_CPU.get().unwrap_or(&true) {
+        r.cpu
+    } else {
+        r.wall
     }
 }
 
@@ -178,7 +198,7 @@ fn curve(rows: &[Row], problem: &str, solver: Solver) -> Vec<(f64, f64)> {
     let mut pts: Vec<(f64, f64)> = rows
         .iter()
         .filter(|r| r.problem == problem && r.solver == solver)
-        .filter_map(|r| r.result.as_ref().ok().map(|(run, m)| (*m, run.wall)))
+        .filter_map(|r| r.result.as_ref().ok().map(|(run, m)| (*m, metric(run))))
         .filter(|p| p.0.is_finite())
         .collect();
     pts.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -226,6 +246,7 @@ fn row_json(r: &Row) -> Json {
     match &r.result {
         Ok((run, m)) => {
             j["wall_seconds"] = json!(run.wall);
+            j["cpu_seconds"] = json!(run.cpu);
             j["mescd"] = json!(m);
             j["steps"] = json!(run.steps);
             j["rejected_steps"] = json!(run.rejected);
@@ -233,6 +254,12 @@ fn row_json(r: &Row) -> Json {
             j["newton_iters"] = json!(run.newton_iters);
             j["rhs_calls"] = json!(run.rhs_calls);
             j["jac_evals"] = json!(run.jac_evals);
+            j["rhs_seconds"] = json!(run.rhs_s);
+            j["jacobian_seconds"] = json!(run.jac_s);
+            if let Some((f, s)) = run.factor_solve_s {
+                j["factor_seconds"] = json!(f);
+                j["solve_seconds"] = json!(s);
+            }
         }
         Err(e) => j["failure"] = json!(e),
     }
@@ -241,6 +268,10 @@ fn row_json(r: &Row) -> Json {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
+    match args.time.as_str() {
+        "cpu" | "wall" => USE_CPU.set(args.time == "cpu").expect("set once"),
+        other => return Err(format!("--time {other}: cpu or wall").into()),
+    }
     rayon::ThreadPoolBuilder::new()
         .num_threads(args.threads)
         .build_global()?;
@@ -327,16 +358,17 @@ fn compare(cases: &[Case], rows: &[Row]) -> Json {
 }
 
 fn print_tables(rows: &[Row], summary: &Json) {
-    println!("| problem | solver | rtol | wall (s) | runs | mescd | steps | rejected | factorisations | Newton | rhs | Jacobians |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("| problem | solver | rtol | wall (s) | CPU (s) | runs | mescd | steps | rejected | factorisations | Newton | rhs | Jacobians |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for r in rows {
         match &r.result {
             Ok((run, m)) => println!(
-                "| {} | {} | {:.0e} | {:.4} | {} | {:.2} | {} | {} | {} | {} | {} | {} |",
+                "| {} | {} | {:.0e} | {:.4} | {:.4} | {} | {:.2} | {} | {} | {} | {} | {} | {} |",
                 r.problem,
                 r.solver.name(),
                 r.rtol,
                 run.wall,
+                run.cpu,
                 r.runs,
                 m,
                 run.steps,
@@ -347,7 +379,7 @@ fn print_tables(rows: &[Row], summary: &Json) {
                 run.jac_evals
             ),
             Err(e) => println!(
-                "| {} | {} | {:.0e} | failed: {} |||||||||",
+                "| {} | {} | {:.0e} | failed: {} ||||||||||",
                 r.problem,
                 r.solver.name(),
                 r.rtol,
@@ -380,7 +412,7 @@ fn print_tables(rows: &[Row], summary: &Json) {
         );
     }
     if let Some(g) = summary["geometric_mean_best"].as_f64() {
-        println!("\nGeometric mean of the faster msph method's wall over diffsol BDF's at equal accuracy: {g:.2}");
+        println!("\nGeometric mean of the faster msph method's time over diffsol BDF's at equal accuracy: {g:.2}");
     }
 }
 
@@ -432,7 +464,11 @@ fn plot(
         chart
             .configure_mesh()
             .x_desc("mescd (digits)")
-            .y_desc("wall (s)")
+            .y_desc(if *USE_CPU.get().unwrap_or(&true) {
+                "CPU time (s)"
+            } else {
+                "wall (s)"
+            })
             .y_label_formatter(&|v| format!("{v:.0e}"))
             .label_style(("sans-serif", 13))
             .draw()?;

@@ -7,7 +7,12 @@ use crate::race_problems::Case;
 use diffsol::{
     FaerLU, FaerMat, FaerSparseLU, FaerSparseMat, OdeSolverMethod, OdeSolverStopReason, Vector,
 };
-use msph::ode::{Advance, Bdf, BdfOptions, Integrator, Radau, RadauOptions, Tolerance};
+use msph::ode::{
+    Advance, Bdf, BdfOptions, Integrator, OdeSystem, Radau, RadauOptions, RhsError, Tolerance,
+};
+use msph::sparse::SparsityPattern;
+use std::cell::Cell;
+use std::rc::Rc;
 use std::time::Instant;
 
 /// The solvers of the race.
@@ -53,6 +58,9 @@ pub struct Run {
     pub y: Vec<f64>,
     /// Wall seconds (solver set-up and integration).
     pub wall: f64,
+    /// CPU seconds of the process over the same span (equal to the wall on an idle machine,
+    /// single-threaded; below it when other processes share the cores).
+    pub cpu: f64,
     /// Accepted steps.
     pub steps: usize,
     /// Factorisations (msph) / linear-solver set-ups (diffsol).
@@ -65,6 +73,75 @@ pub struct Run {
     pub jac_evals: usize,
     /// Rejected steps (error test).
     pub rejected: usize,
+    /// Seconds in the right-hand side.
+    pub rhs_s: f64,
+    /// Seconds in the analytic Jacobian.
+    pub jac_s: f64,
+    /// msph only: seconds assembling and factorising `M`, and solving with it.
+    pub factor_solve_s: Option<(f64, f64)>,
+}
+
+/// CPU seconds used by this process so far.
+pub fn cpu_seconds() -> f64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid timespec to write; the clock id is a constant of the platform.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) };
+    assert_eq!(rc, 0, "CLOCK_PROCESS_CPUTIME_ID is available on Linux");
+    ts.tv_sec as f64 + 1e-9 * ts.tv_nsec as f64
+}
+
+/// Time spent in a system's right-hand side and Jacobian.
+#[derive(Default)]
+struct Clock {
+    rhs: Cell<f64>,
+    jac: Cell<f64>,
+}
+
+/// A system whose right-hand side and Jacobian are timed into a shared [`Clock`].
+struct Timed {
+    sys: Box<dyn OdeSystem>,
+    clock: Rc<Clock>,
+}
+
+impl Timed {
+    fn new(sys: Box<dyn OdeSystem>) -> (Self, Rc<Clock>) {
+        let clock = Rc::new(Clock::default());
+        (
+            Self {
+                sys,
+                clock: clock.clone(),
+            },
+            clock,
+        )
+    }
+}
+
+impl OdeSystem for Timed {
+    fn len(&self) -> usize {
+        self.sys.len()
+    }
+    fn rhs(&mut self, t: f64, y: &[f64], f: &mut [f64]) -> Result<(), RhsError> {
+        let s = Instant::now();
+        let r = self.sys.rhs(t, y, f);
+        self.clock
+            .rhs
+            .set(self.clock.rhs.get() + s.elapsed().as_secs_f64());
+        r
+    }
+    fn jacobian_pattern(&self) -> Option<SparsityPattern> {
+        self.sys.jacobian_pattern()
+    }
+    fn jacobian(&mut self, t: f64, y: &[f64], j: &mut [f64]) -> Result<bool, RhsError> {
+        let s = Instant::now();
+        let r = self.sys.jacobian(t, y, j);
+        self.clock
+            .jac
+            .set(self.clock.jac.get() + s.elapsed().as_secs_f64());
+        r
+    }
 }
 
 /// Integrates `case` to its end time with `solver` at `rtol` (and the case's `atol(rtol)`).
@@ -86,10 +163,11 @@ pub fn run(case: &Case, solver: Solver, rtol: f64) -> Result<Run, String> {
 }
 
 fn msph_run(case: &Case, solver: Solver, rtol: f64, atol: f64) -> Result<Run, String> {
-    let sys = case.system();
+    let (sys, clock) = Timed::new(case.system());
     let t0 = Instant::now();
+    let c0 = cpu_seconds();
     let tol = Tolerance::Scalar(atol);
-    let mut integ: Box<dyn Integrator<System = Box<dyn msph::ode::OdeSystem>>> = match solver {
+    let mut integ: Box<dyn Integrator<System = Timed>> = match solver {
         Solver::MsphBdf => {
             let opts = BdfOptions {
                 rtol,
@@ -110,10 +188,16 @@ fn msph_run(case: &Case, solver: Solver, rtol: f64, atol: f64) -> Result<Run, St
         Advance::Event { .. } => return Err("unexpected event".into()),
     };
     let wall = t0.elapsed().as_secs_f64();
+    let cpu = cpu_seconds() - c0;
     let s = integ.stats();
+    let lt = integ.solve_timings();
     Ok(Run {
+        rhs_s: clock.rhs.get(),
+        jac_s: clock.jac.get(),
+        factor_solve_s: Some((lt.factor.as_secs_f64(), lt.solve.as_secs_f64())),
         y,
         wall,
+        cpu,
         steps: s.steps,
         factorizations: s.factorizations,
         newton_iters: s.newton_iters,
@@ -126,8 +210,9 @@ fn msph_run(case: &Case, solver: Solver, rtol: f64, atol: f64) -> Result<Run, St
 macro_rules! diffsol_runner {
     ($name:ident, $mat:ty, $ls:ty) => {
         fn $name(case: &Case, bdf: bool, rtol: f64, atol: f64) -> Result<Run, String> {
-            let sys = case.system();
+            let (sys, clock) = Timed::new(case.system());
             let t0 = Instant::now();
+            let c0 = cpu_seconds();
             let problem = MsphEqn::<$mat, _>::new(sys, &case.y0).problem(rtol, atol);
             let e = |e: diffsol::error::DiffsolError| e.to_string();
             let (y, st) = if bdf {
@@ -142,7 +227,12 @@ macro_rules! diffsol_runner {
                 (s.state().y.clone_as_vec(), s.get_statistics().clone())
             };
             let wall = t0.elapsed().as_secs_f64();
+            let cpu = cpu_seconds() - c0;
             Ok(Run {
+                cpu,
+                rhs_s: clock.rhs.get(),
+                jac_s: clock.jac.get(),
+                factor_solve_s: None,
                 y,
                 wall,
                 steps: st.number_of_steps,

@@ -6,18 +6,18 @@
 //!   column, as `dgbtf2` / `dgbtrs` do.
 //! * [`SparseLu`]: faer's supernodal/simplicial sparse LU. The symbolic analysis (fill-reducing
 //!   ordering and elimination structure) is done once in [`SparseLu::new`] and reused for every
-//!   numeric refactorisation.
+//!   numeric refactorisation, in the factors' own storage.
 //!
 //! [`IterationMatrix`] chooses one, assembles `M` from the Jacobian values and solves with it.
 
 mod banded;
+mod sparse_lu;
 
 pub use banded::{BandedLu, LuScalar};
+pub use sparse_lu::{SparseLu, SparseScalar};
 
 use super::LinearSolverKind;
 use crate::sparse::SparsityPattern;
-use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
-use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 
 /// The pattern of an iteration matrix `gamma I - J` on the Jacobian's pattern (dense without
 /// one): `J`'s pattern joined with the diagonal, the position in it of each of `J`'s entries
@@ -121,77 +121,6 @@ impl DenseLu {
                 .sum();
             b[i] = (b[i] - s) / row[i];
         }
-    }
-}
-
-/// Sparse LU of a matrix with a fixed pattern: faer's LU with the symbolic analysis done once.
-///
-/// The matrix is handed to faer as the CSC matrix `A^T` (same arrays as the CSR of `A`), and
-/// `A x = b` is solved as the transposed system `(A^T)^T x = b`, so no conversion is needed.
-///
-/// Real (`f64`, the default) or complex (`faer::c64`, for the complex iteration matrix of
-/// [`Radau`](super::Radau)).
-#[derive(Clone, Debug)]
-pub struct SparseLu<T: SparseScalar = f64> {
-    pattern: SparsityPattern,
-    symbolic: SymbolicLu<usize>,
-    lu: Option<Lu<usize, T>>,
-    values: Vec<T>,
-}
-
-/// A scalar [`SparseLu`] factorises: `f64` or `faer::c64`.
-pub trait SparseScalar: faer::traits::ComplexField + Copy + Default + std::fmt::Debug {}
-impl SparseScalar for f64 {}
-impl SparseScalar for faer::c64 {}
-
-impl<T: SparseScalar> SparseLu<T> {
-    /// The symbolic analysis of a square pattern.
-    pub fn new(pattern: SparsityPattern) -> Result<Self, String> {
-        let n = pattern.nrows();
-        let sym =
-            SymbolicSparseColMatRef::new_checked(n, n, pattern.row_ptr(), None, pattern.col_idx());
-        let symbolic =
-            SymbolicLu::try_new(sym).map_err(|e| format!("sparse LU symbolic analysis: {e:?}"))?;
-        let nnz = pattern.nnz();
-        Ok(Self {
-            pattern,
-            symbolic,
-            lu: None,
-            values: vec![T::default(); nnz],
-        })
-    }
-    /// The pattern of the matrix.
-    pub fn pattern(&self) -> &SparsityPattern {
-        &self.pattern
-    }
-    /// The values (CSR order of [`Self::pattern`]), to be filled before [`Self::factor`].
-    pub fn values_mut(&mut self) -> &mut [T] {
-        &mut self.values
-    }
-    /// Numeric factorisation, reusing the symbolic analysis.
-    pub fn factor(&mut self) -> Result<(), String> {
-        let n = self.pattern.nrows();
-        let sym = SymbolicSparseColMatRef::new_checked(
-            n,
-            n,
-            self.pattern.row_ptr(),
-            None,
-            self.pattern.col_idx(),
-        );
-        let mat = SparseColMatRef::new(sym, &self.values);
-        self.lu = None;
-        let lu = Lu::try_new_with_symbolic(self.symbolic.clone(), mat)
-            .map_err(|e| format!("sparse LU: {e:?}"))?;
-        self.lu = Some(lu);
-        Ok(())
-    }
-    /// Solves `A x = b` in place.
-    pub fn solve(&self, b: &mut [T]) {
-        use faer::linalg::solvers::Solve;
-        let lu = self.lu.as_ref().expect("factor() before solve()");
-        let n = b.len();
-        let rhs = faer::MatMut::from_column_major_slice_mut(b, n, 1);
-        lu.solve_transpose_in_place(rhs);
     }
 }
 
