@@ -300,9 +300,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 let row = measure(case, solver, rtol, &refy, &args);
                 match &row.result {
                     Ok((r, m)) => eprintln!(
-                        "  {:<17} {rtol:.0e}: {:.4} s, mescd {m:.2}, {} steps",
+                        "  {:<17} {rtol:.0e}: wall {:.4} s, CPU {:.4} s, mescd {m:.2}, {} steps",
                         solver.name(),
                         r.wall,
+                        r.cpu,
                         r.steps
                     ),
                     Err(e) => eprintln!("  {:<17} {rtol:.0e}: failed: {e}", solver.name()),
