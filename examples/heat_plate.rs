@@ -271,7 +271,19 @@ fn run_main(args: Args) -> Result<(), Box<dyn std::error::Error>> {
             // The Laplacian is O(h^2) inside a lattice and O(h) on scattered clouds.
             let predicted = if cloud.scattered() { 1.0 } else { 2.0 };
             if !args.json {
-                println!("  measured order: max {omax:.2}, L2 {ol2:.2} (predicted {predicted})");
+                // "-" with fewer than two sizes (null in --json).
+                let o = |v: f64| {
+                    if v.is_finite() {
+                        format!("{v:.2}")
+                    } else {
+                        "-".to_string()
+                    }
+                };
+                println!(
+                    "  measured order: max {}, L2 {} (predicted {predicted})",
+                    o(omax),
+                    o(ol2)
+                );
             }
             out.push(
                 json!({"initial": initial, "cloud": cloud.name(), "rows": rows,
