@@ -22,6 +22,11 @@
 //! assert_eq!(k.gradient(&[0.0, 0.0], h), [0.0, 0.0]);
 //! ```
 
+/// The [`Kernel::max_order`] of a kernel smooth at the centre to every order: the Taylor
+/// order is then limited by the basis alone (an order above the basis limit is refused by the
+/// builder, naming the limit).
+pub const EVERY_ORDER: usize = usize::MAX;
+
 /// A radial kernel, described by its shape `w(q)`, `q = r / h`.
 ///
 /// Implementations give `w`, `w'` and `w''` for `0 <= q`, zero beyond [`Kernel::support`]. The
@@ -319,7 +324,7 @@ impl Kernel for GaussianPolynomial {
     /// derivatives of order 3 and more jump at the edge of the support, `q = 2`, where the
     /// kernel and its first two derivatives vanish.
     fn max_order(&self) -> usize {
-        crate::moments::basis::BASIS_ORDER_MAX
+        EVERY_ORDER
     }
     /// With `s = q^2 / 2`, `w = (1 - s / 2)^3 exp(-2 s)`: its derivatives in `s` by Leibniz's
     /// rule.
@@ -375,7 +380,7 @@ impl Kernel for TruncatedExponential {
     }
     /// Smooth at the centre to every order (the kernel jumps at the edge of its support).
     fn max_order(&self) -> usize {
-        crate::moments::basis::BASIS_ORDER_MAX
+        EVERY_ORDER
     }
     /// `w_0 = exp(-q^2) - exp(-4)`, `w_k = (-2)^k exp(-q^2)` for `k >= 1`.
     fn radial_derivatives(&self, q: f64, out: &mut [f64]) {
