@@ -10,7 +10,8 @@
 //! the multi-indices `|alpha|, |beta| <= p`: `n = C(p + D, D)` unknowns (order 0 is the
 //! Shepard-normalised SPH value, order 1 CSPM, order 2 MSPH; in 3D at order 2 the ten unknowns
 //! of Eq. 2.9). Orders 0-2 have the unrolled rows of this module; every order has the general
-//! rows of [`basis`], which owns the basis and its order. The factorisation is [`lu`]'s.
+//! rows of `moments::basis`, which owns the basis and its order. The factorisation is
+//! `moments::lu`'s.
 //!
 //! Since `F = B^{-1} T` is linear in the `f_j`, every requested derivative `c . F` (a row of the
 //! Hessian, the Laplacian, ...) is a weighted sum `sum_j w_j f_j` with

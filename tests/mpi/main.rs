@@ -347,8 +347,10 @@ fn check_rows<const D: usize>(w: &SimpleCommunicator, case: &Case<D>) -> Outcome
                 "{}: {d} row of particle {g} differs from the single-process build",
                 case.name
             );
+            // Compared as printed (exact for every f64, and NaN equal to NaN: the third moment
+            // is NaN above order 2).
             ensure!(
-                dist.report(k) == single.reports()[g],
+                format!("{:?}", dist.report(k)) == format!("{:?}", single.reports()[g]),
                 "{}: report of particle {g} differs",
                 case.name
             );
