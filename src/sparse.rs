@@ -468,7 +468,7 @@ impl<T: Scalar> CsrMatrix<T> {
     /// assert_eq!(a32.to_scalar::<f64>()?.values()[1], -2.0);
     /// // A weight f32 cannot hold is an error naming its entry, not an infinity.
     /// let big = CsrMatrix::new(p, vec![1.0, 1e300, 1.0]);
-    /// assert!(big.to_scalar::<f32>().unwrap_err().to_string().contains("row 0, column 1"));
+    /// assert!(big.to_scalar::<f32>().unwrap_err().to_string().contains("row 0 (the particle or target), column 1"));
     /// # Ok::<(), msph::MsphError>(())
     /// ```
     ///

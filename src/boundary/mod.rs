@@ -100,8 +100,9 @@
 //! let dirichlet = Dirichlet::on_boundary(&lap, &bc.flags)?;
 //! let mode = |p: &[f64; 2]| (PI * p[0]).sin() * (PI * p[1]).sin();
 //! let u0: Vec<f64> = bc.positions().iter().map(mode).collect();
-//! let opts = BdfOptions::default().//!     rtol(1e-6).//!     atol(Tolerance::Scalar(1e-9)).//!     ..Default(:default()
-//!);
+//! let opts = BdfOptions::default()
+//!     .rtol(1e-6)
+//!     .atol(Tolerance::Scalar(1e-9));
 //! let y0 = dirichlet.gather(&u0)?;
 //! let mut bdf = Bdf::new(Linear(dirichlet.matrix().clone()), 0.0, &y0, opts)?;
 //! let t = 0.05;

@@ -81,7 +81,7 @@ fn bad_smoothing_lengths_and_parameters() {
     assert!(matches!(
         build(
             OperatorBuilder::new(&c, &k)
-                .order(3)
+                .order(16)
                 .request(Derivative::Value)
         ),
         MsphError::BadParameter { name: "order", .. }
