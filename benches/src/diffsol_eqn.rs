@@ -198,13 +198,13 @@ impl<M: JacobianFill, S: OdeSystem + 'static> NonLinearOpJacobian for Rhs<'_, M,
             let vals = e.vals.borrow();
             match &e.pattern {
                 None => {
-                    for i in 0..e.n {
-                        y[i] = (0..e.n).map(|j| vals[i * e.n + j] * v[j]).sum();
+                    for (i, yi) in y.iter_mut().enumerate().take(e.n) {
+                        *yi = (0..e.n).map(|j| vals[i * e.n + j] * v[j]).sum();
                     }
                 }
                 Some(p) => {
-                    for i in 0..e.n {
-                        y[i] = p
+                    for (i, yi) in y.iter_mut().enumerate().take(e.n) {
+                        *yi = p
                             .row_range(i)
                             .zip(p.row(i))
                             .map(|(k, &j)| vals[k] * v[j])
