@@ -67,10 +67,10 @@ fn errors(cloud: &Cloud<2>) -> Vec<String> {
         Cloud::<4>::new(vec![[0.0; 4]; 3], vec![1.0; 3], vec![1.0; 3]).expect_err("a 4D cloud");
     let kernel = kernel_by_name("gaussian").expect("a kernel");
     let order = OperatorBuilder::new(cloud, &kernel)
-        .order(3)
+        .order(16)
         .request(Derivative::Laplacian)
         .build()
-        .expect_err("order 3");
+        .expect_err("order 16, above the basis limit");
     let low = OperatorBuilder::new(cloud, &kernel)
         .order(1)
         .request(Derivative::Laplacian)

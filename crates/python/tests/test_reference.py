@@ -61,7 +61,7 @@ def test_bad_inputs_raise_the_library_message(positions, reference):
     attempts = [
         lambda: msph.Cloud(p),
         lambda: msph.Cloud(np.zeros((3, 4)), np.ones(3), np.ones(3)),
-        lambda: msph.build_operators(cloud, "laplacian", order=3),
+        lambda: msph.build_operators(cloud, "laplacian", order=16),
         lambda: msph.build_operators(cloud, "laplacian", order=1),
         lambda: msph.Cloud(positions, np.ones(1499), np.full(1500, 0.1)),
         lambda: msph.Cloud(positions, cloud.volumes, np.where(np.arange(1500) == 7, -1.0, cloud.smoothing_lengths)),

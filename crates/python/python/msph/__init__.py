@@ -308,7 +308,7 @@ def build_operators(
     if target_h is not None:
         th = _float_array(target_h, "target_h", 1, "(m,)")
     if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or order < 0:
-        raise MsphError(f"order = {order!r}: the Taylor order must be 0, 1 or 2")
+        raise MsphError(f"order = {order!r}: the Taylor order must be a non-negative integer")
     native = _msph.build(
         cloud._native,
         names,
