@@ -5,7 +5,7 @@
 //! compressed rows. It is built once, can be inspected ([`Support::neighbours`],
 //! [`Support::pattern`], [`Support::search_seconds`]) and handed to several
 //! [`OperatorBuilder`](crate::operators::OperatorBuilder)s
-//! ([`OperatorBuilder::with_support`](crate::operators::OperatorBuilder::with_support)).
+//! ([`OperatorBuilder::support`](crate::operators::OperatorBuilder::support)).
 //!
 //! The rules, with `R` the kernel's support in units of h (2 for the crate's kernels), so that
 //! particle `i` sees the points within `R h_i`:

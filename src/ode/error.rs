@@ -27,7 +27,7 @@ type Source = Arc<dyn Error + Send + Sync + 'static>;
 ///     fn len(&self) -> usize { 1 }
 ///     fn rhs(&mut self, _t: f64, y: &[f64], f: &mut [f64]) -> Result<(), RhsError> {
 ///         if y[0] > 2000.0 {
-///             return Err(RhsError::from_source(OutOfTable(y[0])).with_component(0));
+///             return Err(RhsError::from_source(OutOfTable(y[0])).at_component(0));
 ///         }
 ///         f[0] = 1000.0;
 ///         Ok(())
@@ -70,7 +70,7 @@ impl RhsError {
     }
 
     /// The same refusal, naming the offending component.
-    pub fn with_component(mut self, component: usize) -> Self {
+    pub fn at_component(mut self, component: usize) -> Self {
         self.component = Some(component);
         self
     }

@@ -83,7 +83,7 @@ impl<'a, K: Kernel + ?Sized, const D: usize> OperatorBuilder<'a, K, D> {
     /// Reuses a support stage built once ([`Support::new`]): its smoothing lengths, mirror
     /// planes, pair rule and neighbour lists replace the builder's (the planes and pair rule
     /// given to the builder are ignored).
-    pub fn with_support(mut self, support: &'a Support<D>) -> Self {
+    pub fn support(mut self, support: &'a Support<D>) -> Self {
         self.stage.support = Some(support);
         self
     }

@@ -59,7 +59,7 @@
 //!
 //! # Stages
 //! The support stage ([`crate::support::Support`]) can be built once and reused for several
-//! builds ([`OperatorBuilder::with_support`]); each build reports what it did per stencil
+//! builds ([`OperatorBuilder::support`]); each build reports what it did per stencil
 //! ([`Operators::reports`]) and in a summary ([`Operators::summary`]): the stencils whose support
 //! the adaptive step enlarged ([`Adaptive`]), those that fell back to a lower order
 //! ([`IllConditioned::FallBack`], only for outputs a lower order can estimate), those whose
@@ -78,9 +78,9 @@
 //! let support = Support::new(&cloud, GaussianPolynomial.support(), &opts)?;
 //! assert!(support.mean_neighbours() >= 10.0);
 //! // Two builds on the same lists, on two threads.
-//! let grad = OperatorBuilder::new(&cloud, &GaussianPolynomial).with_support(&support)
+//! let grad = OperatorBuilder::new(&cloud, &GaussianPolynomial).support(&support)
 //!     .gradient().threads(2).build()?;
-//! let lap = OperatorBuilder::new(&cloud, &GaussianPolynomial).with_support(&support)
+//! let lap = OperatorBuilder::new(&cloud, &GaussianPolynomial).support(&support)
 //!     .request(Derivative::Laplacian).build()?;
 //! println!("{}", lap.summary());
 //! // A field even across y = 0 (zero normal derivative there): x^2 + y^2.

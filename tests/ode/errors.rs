@@ -22,7 +22,7 @@ impl OdeSystem for RefuseAfterOne {
     }
     fn rhs(&mut self, t: f64, y: &[f64], f: &mut [f64]) -> Result<(), RhsError> {
         if t > 1.0 {
-            return Err(RhsError::new("temperature out of table range").with_component(0));
+            return Err(RhsError::new("temperature out of table range").at_component(0));
         }
         f[0] = -y[0];
         Ok(())
@@ -197,7 +197,7 @@ impl OdeSystem for Cavitating {
     }
     fn rhs(&mut self, _t: f64, y: &[f64], f: &mut [f64]) -> Result<(), RhsError> {
         if y[0] < 0.0 {
-            return Err(RhsError::from_source(Cavitation { pressure: y[0] }).with_component(0));
+            return Err(RhsError::from_source(Cavitation { pressure: y[0] }).at_component(0));
         }
         f[0] = -1.0;
         Ok(())

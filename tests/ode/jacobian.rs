@@ -142,7 +142,7 @@ fn finite_differences_respect_a_domain_bound() {
         }
         fn rhs(&mut self, _t: f64, y: &[f64], f: &mut [f64]) -> Result<(), RhsError> {
             if y[0] > 1.0 {
-                return Err(RhsError::new("above saturation").with_component(0));
+                return Err(RhsError::new("above saturation").at_component(0));
             }
             f[0] = -(y[0] - 1.0).powi(2);
             Ok(())

@@ -167,7 +167,7 @@ fn a_support_is_reused() {
     assert!(sup.search_seconds() >= 0.0);
     for d in [Derivative::Laplacian, Derivative::D(1)] {
         let a = OperatorBuilder::new(&c, &GaussianPolynomial)
-            .with_support(&sup)
+            .support(&sup)
             .request(d)
             .build()
             .unwrap();
