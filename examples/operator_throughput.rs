@@ -37,7 +37,9 @@
 //! resident set before the build: the cloud itself is not counted, the neighbour lists, the
 //! weights and all temporaries are.
 
+mod common;
 use clap::Parser;
+use common::field;
 use msph::operators::MomentSystem;
 use msph::prelude::*;
 use msph::validation::{unit_box, CloudKind, Scatter};
@@ -181,17 +183,6 @@ struct Row {
     laplacian_boundary_max: f64,
     /// Where the Laplacian's largest error is: the particle's distance to the boundary over h.
     laplacian_argmax_wall_h: f64,
-}
-
-/// `f = sin 2x cos 3y exp(z / 2)` (the missing coordinates zero), its gradient and Laplacian.
-fn field<const D: usize>(x: &[f64; D]) -> (f64, [f64; 3], f64) {
-    let c = |a: usize| if a < D { x[a] } else { 0.0 };
-    let (sx, cx) = (2.0 * c(0)).sin_cos();
-    let (sy, cy) = (3.0 * c(1)).sin_cos();
-    let e = (c(2) / 2.0).exp();
-    let f = sx * cy * e;
-    let lap = (-4.0 - if D > 1 { 9.0 } else { 0.0 } + if D > 2 { 0.25 } else { 0.0 }) * f;
-    (f, [2.0 * cx * cy * e, -3.0 * sx * sy * e, 0.5 * f], lap)
 }
 
 /// The cloud of the given name with `n` particles (about `n` for lattices).

@@ -30,7 +30,9 @@
 //! be seen; `shift` is the measured `|W32 f - W64 f|` (`f64` sums). `const` is the largest
 //! `|sum_j w_ij|` of the Laplacian, the product on a constant field (zero in exact arithmetic).
 
+mod common;
 use clap::Parser;
+use common::field;
 use msph::prelude::*;
 use msph::sparse::Scalar;
 use msph::validation::Scatter;
@@ -111,17 +113,6 @@ struct Row {
     /// max_i |sum_j w_ij| of the Laplacian (its product on a constant field).
     laplacian_const_f64: f64,
     laplacian_const_f32: f64,
-}
-
-/// `f = sin 2x cos 3y exp(z / 2)` (the missing coordinates zero), its gradient and Laplacian.
-fn field<const D: usize>(x: &[f64; D]) -> (f64, [f64; 3], f64) {
-    let c = |a: usize| if a < D { x[a] } else { 0.0 };
-    let (sx, cx) = (2.0 * c(0)).sin_cos();
-    let (sy, cy) = (3.0 * c(1)).sin_cos();
-    let e = (c(2) / 2.0).exp();
-    let f = sx * cy * e;
-    let lap = (-4.0 - if D > 1 { 9.0 } else { 0.0 } + if D > 2 { 0.25 } else { 0.0 }) * f;
-    (f, [2.0 * cx * cy * e, -3.0 * sx * sy * e, 0.5 * f], lap)
 }
 
 /// The cloud table's random cloud: the same seed, volumes and smoothing lengths.

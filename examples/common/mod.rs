@@ -14,6 +14,18 @@ use msph::validation::{unit_box, CloudKind, TestFunction};
 use serde_json::{json, Value as Json};
 use std::time::Instant;
 
+/// `f = sin 2x cos 3y exp(z / 2)` (the missing coordinates zero), its gradient and Laplacian:
+/// the scattered-cloud examples' test field.
+pub fn field<const D: usize>(x: &[f64; D]) -> (f64, [f64; 3], f64) {
+    let c = |a: usize| if a < D { x[a] } else { 0.0 };
+    let (sx, cx) = (2.0 * c(0)).sin_cos();
+    let (sy, cy) = (3.0 * c(1)).sin_cos();
+    let e = (c(2) / 2.0).exp();
+    let f = sx * cy * e;
+    let lap = (-4.0 - if D > 1 { 9.0 } else { 0.0 } + if D > 2 { 0.25 } else { 0.0 }) * f;
+    (f, [2.0 * cx * cy * e, -3.0 * sx * sy * e, 0.5 * f], lap)
+}
+
 /// The max and volume-weighted L2 (RMS) norms of an error over a set of particles.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Norms {
