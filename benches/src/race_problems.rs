@@ -336,16 +336,21 @@ pub fn bruss1d_case(n: usize) -> Case {
     }
 }
 
-/// The 2D Brusselator on `m` random interior points of the unit square (`2m` unknowns), order-2
-/// Gaussian-kernel Laplacian, `α = 0.02`, `p(x, y, 0) = sin(πx) sin(πy)`, `q = 0`, `t ∈ [0, 1]`.
-pub fn bruss2d_case(m: usize) -> msph::Result<Case> {
-    let bc = BoundaryCloud::<2>::unit_box(Scatter::Random { seed: 12345 }, m)?;
+/// The order-2 Gaussian-kernel Laplacian of a boundary cloud, its boundary rows eliminated.
+fn dirichlet_laplacian<const D: usize>(bc: &BoundaryCloud<D>) -> msph::Result<Dirichlet> {
     let kernel = kernel_by_name("gaussian").expect("a known kernel");
     let ops = OperatorBuilder::new(&bc.cloud, &kernel)
         .request(Derivative::Laplacian)
         .build()?;
     let lap = ops.matrix(Derivative::Laplacian)?;
-    let d = Dirichlet::on_boundary(&lap, &bc.flags)?;
+    Dirichlet::on_boundary(&lap, &bc.flags)
+}
+
+/// The 2D Brusselator on `m` random interior points of the unit square (`2m` unknowns), order-2
+/// Gaussian-kernel Laplacian, `α = 0.02`, `p(x, y, 0) = sin(πx) sin(πy)`, `q = 0`, `t ∈ [0, 1]`.
+pub fn bruss2d_case(m: usize) -> msph::Result<Case> {
+    let bc = BoundaryCloud::<2>::unit_box(Scatter::Random { seed: 12345 }, m)?;
+    let d = dirichlet_laplacian(&bc)?;
     let p0: Vec<f64> = bc
         .positions()
         .iter()
@@ -373,12 +378,7 @@ pub fn heat3d_case(k: usize) -> msph::Result<Case> {
         seed: 12345,
     };
     let bc = BoundaryCloud::<3>::lattice(k, kind, 1.6)?;
-    let kernel = kernel_by_name("gaussian").expect("a known kernel");
-    let ops = OperatorBuilder::new(&bc.cloud, &kernel)
-        .request(Derivative::Laplacian)
-        .build()?;
-    let lap = ops.matrix(Derivative::Laplacian)?;
-    let d = Dirichlet::on_boundary(&lap, &bc.flags)?;
+    let d = dirichlet_laplacian(&bc)?;
     let th0: Vec<f64> = bc
         .positions()
         .iter()
